@@ -1,0 +1,33 @@
+# Every target creates .venv with the machine's python3 and installs the project when missing.
+PY ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+
+.PHONY: demo test bench lint urdf clean
+
+$(STAMP): pyproject.toml
+	test -x $(BIN)/python || $(PY) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(BIN)/rss-pin report --out report
+
+test: $(STAMP)
+	$(BIN)/ruff check rss_pin solvers tests benchmarks
+	$(BIN)/python -m pytest -q
+
+bench: $(STAMP)
+	$(BIN)/python benchmarks/bench.py --json bench.json
+
+lint: $(STAMP)
+	$(BIN)/ruff check rss_pin solvers tests benchmarks
+
+# regenerate the committed URDF from the xacro + YAML geometry
+urdf: $(STAMP)
+	$(BIN)/rss-pin urdf
+
+clean:
+	rm -rf $(VENV) report .pytest_cache

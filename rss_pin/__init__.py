@@ -1,0 +1,46 @@
+"""rss_pin: control toolkit for the Robotic Space Simulator (RSS).
+
+Public entry points::
+
+    from rss_pin import load_platform, leg_lengths, ForwardKinematics, aux_interval
+
+Conventions: SI units, radians; twists and wrenches ordered ``[linear; angular]``; poses of the
+top plate {P} given in the carriage frame {C}. See the README for the frames.
+"""
+
+from .errors import (
+    ConvergenceError,
+    InputFileError,
+    ModelError,
+    NonFiniteInputError,
+    RssPinError,
+    ShapeError,
+    UnreachablePoseError,
+)
+from .kinematics import (
+    ForwardKinematics,
+    check_pose,
+    closed_configuration,
+    condition_number,
+    forward_kinematics,
+    inverse_jacobian,
+    inverse_jacobian_pinocchio,
+    jacobian,
+    leg_lengths,
+    leg_lengths_batch,
+    loop_closure_residual,
+    payload_jacobian,
+    reachable_batch,
+)
+from .model import AuxAxis, Platform, load_platform
+from .workspace import Interval, aux_interval, eq5_interval, workspace_map, x_interval, yaw_interval
+
+__all__ = [
+    "AuxAxis", "ConvergenceError", "ForwardKinematics", "InputFileError", "Interval", "ModelError",
+    "NonFiniteInputError", "Platform", "RssPinError", "ShapeError", "UnreachablePoseError",
+    "aux_interval", "check_pose", "closed_configuration", "condition_number", "eq5_interval",
+    "forward_kinematics", "inverse_jacobian", "inverse_jacobian_pinocchio", "jacobian",
+    "leg_lengths", "leg_lengths_batch", "load_platform", "loop_closure_residual",
+    "payload_jacobian", "reachable_batch", "workspace_map", "x_interval", "yaw_interval",
+]
+__version__ = "0.1.0"

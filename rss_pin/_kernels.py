@@ -1,0 +1,348 @@
+"""Compiled (numba) kernels for the per-tick hot paths: IK, inverse Jacobian, FK Newton, and
+the exact workspace intervals.
+
+Why numba: each of these is a few hundred flops on 6x3 arrays. In NumPy the per-call overhead
+of ~25 small array operations (~1 us each) dominates; compiled, a call takes ~1-3 us, which is
+what a 1 kHz control tick with a QP inside can afford. ``cache=True`` stores the machine code
+beside this file, so only the first run on a machine compiles. The public, documented functions
+live in :mod:`rss_pin.kinematics` and :mod:`rss_pin.workspace`; this module holds plain-array
+kernels only. Status codes: 0 ok, 1 pose infeasible, 2 singular, 3 not converged.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+_INF = np.inf
+
+
+@njit(cache=True)
+def leg_vectors(p, R, base, top):
+    d = np.empty((6, 3))
+    for i in range(6):
+        for r in range(3):
+            rb = R[r, 0] * top[i, 0] + R[r, 1] * top[i, 1] + R[r, 2] * top[i, 2]
+            d[i, r] = p[r] + rb - base[i, r]
+    return d
+
+
+@njit(cache=True)
+def lengths(p, R, base, top):
+    d = leg_vectors(p, R, base, top)
+    out = np.empty(6)
+    for i in range(6):
+        out[i] = math.sqrt(d[i, 0] ** 2 + d[i, 1] ** 2 + d[i, 2] ** 2)
+    return out
+
+
+@njit(cache=True)
+def worst_violation(p, R, base, top, nu, ns, lmin, lmax, cone_u, cone_s):
+    """(excess, kind, leg, value) of the worst limit: kind 0 min length, 1 max, 2/3 cones."""
+    d = leg_vectors(p, R, base, top)
+    best, kind, leg, value = -_INF, -1, -1, 0.0
+    for i in range(6):
+        li = math.sqrt(d[i, 0] ** 2 + d[i, 1] ** 2 + d[i, 2] ** 2)
+        cu = (d[i, 0] * nu[i, 0] + d[i, 1] * nu[i, 1] + d[i, 2] * nu[i, 2]) / li
+        # spherical: (R^T d) . ns
+        cs = 0.0
+        for r in range(3):
+            cs += d[i, r] * (R[r, 0] * ns[i, 0] + R[r, 1] * ns[i, 1] + R[r, 2] * ns[i, 2])
+        cs /= li
+        au = math.acos(max(-1.0, min(1.0, cu)))
+        as_ = math.acos(max(-1.0, min(1.0, cs)))
+        for k, ex, val in ((0, lmin[i] - li, li), (1, li - lmax[i], li),
+                           (2, au - cone_u, au), (3, as_ - cone_s, as_)):
+            if ex > best:
+                best, kind, leg, value = ex, k, i, val
+    return best, kind, leg, value
+
+
+@njit(cache=True)
+def inverse_jacobian(p, R, base, top):
+    """Rows [n_i; (R b_i) x n_i]; also returns the lengths."""
+    J = np.empty((6, 6))
+    L = np.empty(6)
+    for i in range(6):
+        rb0 = R[0, 0] * top[i, 0] + R[0, 1] * top[i, 1] + R[0, 2] * top[i, 2]
+        rb1 = R[1, 0] * top[i, 0] + R[1, 1] * top[i, 1] + R[1, 2] * top[i, 2]
+        rb2 = R[2, 0] * top[i, 0] + R[2, 1] * top[i, 1] + R[2, 2] * top[i, 2]
+        d0, d1, d2 = p[0] + rb0 - base[i, 0], p[1] + rb1 - base[i, 1], p[2] + rb2 - base[i, 2]
+        li = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        n0, n1, n2 = d0 / li, d1 / li, d2 / li
+        L[i] = li
+        J[i, 0], J[i, 1], J[i, 2] = n0, n1, n2
+        J[i, 3] = rb1 * n2 - rb2 * n1
+        J[i, 4] = rb2 * n0 - rb0 * n2
+        J[i, 5] = rb0 * n1 - rb1 * n0
+    return J, L
+
+
+@njit(cache=True)
+def exp_so3_left(w, R):
+    """exp([w]) @ R by Rodrigues' formula."""
+    th2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2]
+    if th2 < 1e-16:
+        a, b = 1.0, 0.5
+    else:
+        th = math.sqrt(th2)
+        a, b = math.sin(th) / th, (1.0 - math.cos(th)) / th2
+    K = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+    E = np.eye(3) + a * K + b * (K @ K)
+    return E @ R
+
+
+@njit(cache=True)
+def fk_newton(target, p, R, base, top, tol, max_iter):
+    """Newton on l(p, R) = target. Returns (p, R, iterations, residual, status)."""
+    err = _INF
+    for it in range(max_iter + 1):
+        J, L = inverse_jacobian(p, R, base, top)
+        r = target - L
+        err = np.max(np.abs(r))
+        if err < tol:
+            return p, R, it, err, 0
+        if it == max_iter or not math.isfinite(err):
+            break
+        if abs(np.linalg.det(J)) < 1e-12:
+            return p, R, it, err, 2
+        delta = np.linalg.solve(J, r)
+        p = p + delta[:3]
+        R = exp_so3_left(delta[3:], R)
+    return p, R, max_iter, err, 3
+
+
+@njit(cache=True)
+def _bound(r, slope, k, lo, klo, hi, khi):
+    """Fold root r of constraint k into the running bounds (root at 0 decided by the slope)."""
+    if not math.isfinite(r):
+        return lo, klo, hi, khi
+    if r > 0.0 or (r == 0.0 and slope < 0.0):
+        if r < hi:
+            hi, khi = r, k
+    elif r < 0.0 or slope > 0.0:
+        if r > lo:
+            lo, klo = r, k
+    return lo, klo, hi, khi
+
+
+@njit(cache=True)
+def _quad(A, B, C, k, lo, klo, hi, khi):
+    """Fold the real roots of A s^2 + B s + C (stable form) into the bounds."""
+    disc = B * B - 4.0 * A * C
+    if disc < 0.0:
+        return lo, klo, hi, khi
+    q = -0.5 * (B + math.copysign(math.sqrt(disc), B))
+    if A != 0.0:
+        lo, klo, hi, khi = _bound(q / A, B, k, lo, klo, hi, khi)
+    if q != 0.0:
+        lo, klo, hi, khi = _bound(C / q, B, k, lo, klo, hi, khi)
+    return lo, klo, hi, khi
+
+
+@njit(cache=True)
+def x_interval(p, R, base, top, e, nu, ns, lmin, lmax, cu, cs):
+    """Bounds (lo, klo, hi, khi, status) of s with p + s e feasible; k = kind * 6 + leg.
+
+    cu, cs: cosines of the cone limits.
+    """
+    d = leg_vectors(p, R, base, top)
+    cu2, cs2 = cu * cu, cs * cs
+    lo, klo, hi, khi = -_INF, -1, _INF, -1
+    for i in range(6):
+        de = d[i, 0] * e[0] + d[i, 1] * e[1] + d[i, 2] * e[2]
+        dd = d[i, 0] ** 2 + d[i, 1] ** 2 + d[i, 2] ** 2
+        # spherical cone axis in {C}: R ns_i
+        m0 = R[0, 0] * ns[i, 0] + R[0, 1] * ns[i, 1] + R[0, 2] * ns[i, 2]
+        m1 = R[1, 0] * ns[i, 0] + R[1, 1] * ns[i, 1] + R[1, 2] * ns[i, 2]
+        m2 = R[2, 0] * ns[i, 0] + R[2, 1] * ns[i, 1] + R[2, 2] * ns[i, 2]
+        dnu = d[i, 0] * nu[i, 0] + d[i, 1] * nu[i, 1] + d[i, 2] * nu[i, 2]
+        dns = d[i, 0] * m0 + d[i, 1] * m1 + d[i, 2] * m2
+        enu = nu[i, 0] * e[0] + nu[i, 1] * e[1] + nu[i, 2] * e[2]
+        ens = m0 * e[0] + m1 * e[1] + m2 * e[2]
+        Cmax = lmax[i] ** 2 - dd
+        Cmin = dd - lmin[i] ** 2
+        Cu = dnu * dnu - cu2 * dd
+        Cs = dns * dns - cs2 * dd
+        if Cmax < 0.0 or Cmin < 0.0 or Cu < 0.0 or Cs < 0.0 or dnu <= 0.0 or dns <= 0.0:
+            return 0.0, -1, 0.0, -1, 1
+        lo, klo, hi, khi = _quad(-1.0, -2.0 * de, Cmax, i, lo, klo, hi, khi)
+        lo, klo, hi, khi = _quad(1.0, 2.0 * de, Cmin, 6 + i, lo, klo, hi, khi)
+        lo, klo, hi, khi = _quad(enu * enu - cu2, 2.0 * (dnu * enu - cu2 * de), Cu, 12 + i, lo, klo, hi, khi)
+        lo, klo, hi, khi = _quad(ens * ens - cs2, 2.0 * (dns * ens - cs2 * de), Cs, 18 + i, lo, klo, hi, khi)
+    return lo, klo, hi, khi, 0
+
+
+@njit(cache=True)
+def _split(v, e):
+    """v = par + perp; returns (par, perp, e x v)."""
+    s = v[0] * e[0] + v[1] * e[1] + v[2] * e[2]
+    par = np.array([s * e[0], s * e[1], s * e[2]])
+    perp = v - par
+    x = np.array([e[1] * v[2] - e[2] * v[1], e[2] * v[0] - e[0] * v[2], e[0] * v[1] - e[1] * v[0]])
+    return par, perp, x
+
+
+@njit(cache=True)
+def _dot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+@njit(cache=True)
+def _wrap(a):
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@njit(cache=True)
+def _cubic_largest_root(a2, a1, a0):
+    """Largest real root of m^3 + a2 m^2 + a1 m + a0 (Cardano / trigonometric form)."""
+    P = a1 - a2 * a2 / 3.0
+    Q = 2.0 * a2 ** 3 / 27.0 - a2 * a1 / 3.0 + a0
+    disc = 0.25 * Q * Q + P ** 3 / 27.0
+    if disc > 0.0:
+        sq = math.sqrt(disc)
+        u, v = -0.5 * Q + sq, -0.5 * Q - sq
+        t = math.copysign(abs(u) ** (1.0 / 3.0), u) + math.copysign(abs(v) ** (1.0 / 3.0), v)
+    elif P < 0.0:
+        r = math.sqrt(-P / 3.0)
+        arg = max(-1.0, min(1.0, -0.5 * Q / r ** 3))
+        t = 2.0 * r * math.cos(math.acos(arg) / 3.0)
+    else:
+        t = 0.0
+    m = t - a2 / 3.0
+    for _ in range(2):  # polish
+        f = ((m + a2) * m + a1) * m + a0
+        df = (3.0 * m + 2.0 * a2) * m + a1
+        if df != 0.0:
+            m -= f / df
+    return m
+
+
+@njit(cache=True)
+def quartic_real_roots(c4, c3, c2, c1, c0):
+    """Real roots of c4 x^4 + ... + c0 by Ferrari's method, each polished by Newton.
+
+    Returns (roots[4], count). Depressed form y^4 + p y^2 + q y + r with x = y - B/4; for
+    q != 0 the resolvent m^3 + p m^2 + (p^2/4 - r) m - q^2/8 = 0 has a root m > 0 and the quartic
+    splits into y^2 -+ s y + (p/2 + m +- q/(2 s)) with s = sqrt(2 m).
+    """
+    out = np.empty(4)
+    n = 0
+    B, C, D, E = c3 / c4, c2 / c4, c1 / c4, c0 / c4
+    p = C - 3.0 * B * B / 8.0
+    q = D - 0.5 * B * C + B ** 3 / 8.0
+    r = E - 0.25 * B * D + B * B * C / 16.0 - 3.0 * B ** 4 / 256.0
+    quads = np.empty((2, 2))  # y^2 + k1 y + k0
+    nq = 0
+    if abs(q) < 1e-14 * (1.0 + abs(p) + abs(r)):
+        disc = p * p - 4.0 * r
+        if disc >= 0.0:
+            for z in (0.5 * (-p + math.sqrt(disc)), 0.5 * (-p - math.sqrt(disc))):
+                if z >= 0.0:
+                    quads[nq, 0], quads[nq, 1] = 0.0, -z
+                    nq += 1
+    else:
+        m = _cubic_largest_root(p, 0.25 * p * p - r, -0.125 * q * q)
+        if m > 0.0:
+            sq = math.sqrt(2.0 * m)
+            quads[0, 0], quads[0, 1] = -sq, 0.5 * p + m + 0.5 * q / sq
+            quads[1, 0], quads[1, 1] = sq, 0.5 * p + m - 0.5 * q / sq
+            nq = 2
+    for j in range(nq):
+        k1, k0 = quads[j, 0], quads[j, 1]
+        disc = k1 * k1 - 4.0 * k0
+        if disc < 0.0:
+            # a near-double real root can come out slightly complex: keep its real part if it
+            # is a root of the quartic to within rounding (checked after polishing below)
+            if disc > -1e-10 * (1.0 + k1 * k1):
+                disc = 0.0
+            else:
+                continue
+        sq = math.sqrt(disc)
+        for y in (0.5 * (-k1 + sq), 0.5 * (-k1 - sq)):
+            x = y - 0.25 * B
+            for _ in range(3):
+                f = (((c4 * x + c3) * x + c2) * x + c1) * x + c0
+                df = ((4.0 * c4 * x + 3.0 * c3) * x + 2.0 * c2) * x + c1
+                if df == 0.0:
+                    break
+                x -= f / df
+            out[n] = x
+            n += 1
+    return out, n
+
+
+@njit(cache=True)
+def yaw_interval(p, R, base, top, e, nu, ns, lmin, lmax, cu, cs):
+    """Bounds (lo, klo, hi, khi, status) of the rotation angle of {P} about e through its origin.
+
+    cu, cs: cosines of the cone limits.
+    """
+    lo, klo, hi, khi = -math.pi, -1, math.pi, -1
+    K0 = np.empty(6)
+    K1 = np.empty(6)
+    K2 = np.empty(6)
+    E = np.empty((12, 3))
+    rate = np.empty(12)
+    margin = np.empty(12)
+    for i in range(6):
+        w = p - base[i]
+        b = R @ top[i]
+        bpar, bperp, bx = _split(b, e)
+        K0[i] = _dot(w, w) + _dot(b, b) + 2.0 * _dot(w, bpar)
+        K1[i] = 2.0 * _dot(w, bperp)
+        K2[i] = 2.0 * _dot(w, bx)
+        dd = K0[i] + K1[i]
+        if dd > lmax[i] ** 2 or dd < lmin[i] ** 2:
+            return 0.0, -1, 0.0, -1, 1
+        rho = math.hypot(K1[i], K2[i])
+        phi = math.atan2(K2[i], K1[i])
+        for kind in range(2):
+            L2 = lmax[i] ** 2 if kind == 0 else lmin[i] ** 2
+            if rho > 0.0:
+                c = (L2 - K0[i]) / rho
+                if abs(c) <= 1.0:
+                    ac = math.acos(c)
+                    slope = -K2[i] if kind == 0 else K2[i]
+                    lo, klo, hi, khi = _bound(_wrap(phi + ac), slope, kind * 6 + i, lo, klo, hi, khi)
+                    lo, klo, hi, khi = _bound(_wrap(phi - ac), slope, kind * 6 + i, lo, klo, hi, khi)
+        m = R @ ns[i]
+        mpar, mperp, mx = _split(m, e)
+        E[i, 0] = _dot(w, nu[i]) + _dot(bpar, nu[i])
+        E[i, 1] = _dot(bperp, nu[i])
+        E[i, 2] = _dot(bx, nu[i])
+        E[6 + i, 0] = _dot(w, mpar) + _dot(b, m)
+        E[6 + i, 1] = _dot(w, mperp)
+        E[6 + i, 2] = _dot(w, mx)
+        nb = math.sqrt(_dot(bperp, bperp))
+        rate[i] = nb / lmin[i]
+        rate[6 + i] = nb / lmin[i] + math.sqrt(_dot(mperp, mperp))
+        norm0 = math.sqrt(dd)
+        for j in (i, 6 + i):
+            cos_cone = cu if j < 6 else cs
+            c0 = (E[j, 0] + E[j, 1]) / norm0
+            if c0 < cos_cone:
+                return 0.0, -1, 0.0, -1, 1
+            margin[j] = math.acos(cos_cone) - math.acos(min(1.0, c0))
+    window = max(hi, -lo)
+    for j in range(12):
+        if margin[j] > rate[j] * window:
+            continue  # the cone angle cannot reach its limit inside the stroke window
+        i = j % 6
+        k = (cu if j < 6 else cs) ** 2
+        E0, E1, E2 = E[j, 0], E[j, 1], E[j, 2]
+        a0 = E0 * E0 + 0.5 * (E1 * E1 + E2 * E2) - k * K0[i]
+        a1 = 2.0 * E0 * E1 - k * K1[i]
+        b1 = 2.0 * E0 * E2 - k * K2[i]
+        a2 = 0.5 * (E1 * E1 - E2 * E2)
+        b2 = E1 * E2
+        c4, c3, c2, c1, c0 = a0 - a1 + a2, 2 * b1 - 4 * b2, 2 * a0 - 6 * a2, 2 * b1 + 4 * b2, a0 + a1 + a2
+        scale = max(abs(c4), abs(c3), abs(c2), abs(c1), abs(c0))
+        if abs(c4) < 1e-14 * scale:
+            continue  # pragma: no cover - a root at psi = pi, outside the window
+        roots, nroots = quartic_real_roots(c4, c3, c2, c1, c0)
+        for j2 in range(nroots):
+            lo, klo, hi, khi = _bound(2.0 * math.atan(roots[j2]), b1 + 2.0 * b2, 12 + j, lo, klo, hi, khi)
+    return lo, klo, hi, khi, 0

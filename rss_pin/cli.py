@@ -1,0 +1,169 @@
+"""The ``rss-pin`` command line. Metres and radians unless a flag says degrees.
+
+Pose offsets are ``x, y, z, roll, pitch, yaw`` of {P} from its neutral pose in {C}: position
+added to the neutral position, rotation ``Rz(yaw) Ry(pitch) Rx(roll)``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+import numpy as np
+
+from .errors import InputFileError, RssPinError
+
+POSE_COLUMNS = ("x", "y", "z", "roll", "pitch", "yaw")
+LEG_COLUMNS = tuple(f"l{i}" for i in range(1, 7))
+
+
+def _describe(args) -> int:
+    from .model import load_platform
+
+    P = load_platform(args.platform)
+    S = P.sensor_placement
+    from .spatial import matrix_to_rpy
+
+    out = {
+        "name": P.name,
+        "aux": {"type": P.aux.kind, "axis": P.aux.axis.tolist(), "lower": P.aux.lower,
+                "upper": P.aux.upper, "velocity": P.aux.velocity},
+        "legs": {"base_anchors": P.base_anchors.tolist(), "top_anchors": P.top_anchors.tolist(),
+                 "length_min": P.length_min.tolist(), "length_max": P.length_max.tolist(),
+                 "velocity": P.leg_velocity.tolist(), "universal_cone": P.universal_cone,
+                 "spherical_cone": P.spherical_cone},
+        "neutral_pose": P.neutral_position.tolist() + matrix_to_rpy(P.neutral_rotation).tolist(),
+        "sensor": {"xyz": S.translation.tolist(), "rpy": matrix_to_rpy(S.rotation).tolist()},
+    }
+    if args.json:
+        print(json.dumps(out, indent=2))
+    else:
+        print(f"{P.name}: {P.aux.kind} aux axis {P.aux.axis.tolist()} in [{P.aux.lower:g}, {P.aux.upper:g}]")
+        print(f"legs {P.length_min[0]:g}..{P.length_max[0]:g} m; neutral pose {out['neutral_pose']}")
+    return 0
+
+
+def _ik(args) -> int:
+    from .io import read_table, write_table
+    from .kinematics import check_pose, leg_lengths_batch, reachable_batch
+    from .model import load_platform
+    from .spatial import rpy_to_matrix_batch
+
+    P = load_platform(args.platform)
+    t = read_table(args.poses, POSE_COLUMNS)
+    off = np.column_stack([t[c] for c in POSE_COLUMNS])
+    pos = P.neutral_position + off[:, :3]
+    rot = rpy_to_matrix_batch(off[:, 3:]) @ P.neutral_rotation
+    ok = reachable_batch(P, pos, rot)
+    if not ok.all():
+        k = int(np.flatnonzero(~ok)[0])
+        try:
+            check_pose(P, pos[k], rot[k])
+        except RssPinError as exc:
+            raise InputFileError(args.poses, k + 2, None, f"pose out of reach: {exc}") from None
+    write_table(args.out, LEG_COLUMNS, leg_lengths_batch(P, pos, rot))
+    return 0
+
+
+def _fk(args) -> int:
+    from .io import read_table, write_table
+    from .kinematics import ForwardKinematics
+    from .model import load_platform
+
+    P = load_platform(args.platform)
+    t = read_table(args.legs, LEG_COLUMNS)
+    L = np.column_stack([t[c] for c in LEG_COLUMNS])
+    fk = ForwardKinematics(P)
+    out = np.empty((len(L), 6))
+    for k, lengths in enumerate(L):
+        try:
+            p, R = fk.solve(lengths)
+        except RssPinError as exc:
+            raise InputFileError(args.legs, k + 2, None, str(exc)) from None
+        out[k] = P.offset_from_pose(p, R)
+    write_table(args.out, POSE_COLUMNS, out)
+    return 0
+
+
+def _workspace(args) -> int:
+    from .model import load_platform
+    from .workspace import aux_interval, eq5_interval
+
+    P = load_platform(args.platform)
+    p, R = P.pose_from_offset(args.pose)
+    iv = aux_interval(P, p, R)
+    out = {"axis": P.aux.hexapod_coordinate, "exact": [iv.lo, iv.hi],
+           "approx": list(eq5_interval(P, args.pose)), "limits": [iv.lo_limit, iv.hi_limit]}
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(f"{out['axis']}: exact [{iv.lo:.6f}, {iv.hi:.6f}] ({iv.lo_limit} / {iv.hi_limit}); "
+              f"Eq. 5 [{out['approx'][0]:.6f}, {out['approx'][1]:.6f}]")
+    return 0
+
+
+def _urdf(args) -> int:
+    from .urdf import write_all
+
+    for path in write_all():
+        print(path)
+    return 0
+
+
+def _report(args) -> int:
+    from .report import workspace_report
+
+    workspace_report(args.out)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="rss-pin", description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="command", required=True)
+    plat = dict(help="slide, rotary, or a path to a .urdf or .yaml geometry")
+
+    s = sub.add_parser("describe", help="geometry, limits and frames of a platform")
+    s.add_argument("platform", **plat)
+    s.add_argument("--json", action="store_true", help="print JSON")
+    s.set_defaults(func=_describe)
+
+    s = sub.add_parser("ik", help="leg lengths l1..l6 from pose offsets x,y,z,roll,pitch,yaw (m, rad)")
+    s.add_argument("platform", **plat)
+    s.add_argument("--poses", required=True, help="CSV with columns x,y,z,roll,pitch,yaw")
+    s.add_argument("--out", required=True, help="CSV written with columns l1..l6")
+    s.set_defaults(func=_ik)
+
+    s = sub.add_parser("fk", help="pose offsets from leg lengths (Newton, warm-started row to row)")
+    s.add_argument("platform", **plat)
+    s.add_argument("--legs", required=True, help="CSV with columns l1..l6")
+    s.add_argument("--out", required=True, help="CSV written with columns x,y,z,roll,pitch,yaw")
+    s.set_defaults(func=_fk)
+
+    s = sub.add_parser("workspace", help="exact and Eq. 5 interval of the aux-aligned coordinate")
+    s.add_argument("platform", **plat)
+    s.add_argument("--pose", nargs=6, type=float, default=[0.0] * 6,
+                   metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"), help="pose offset (m, rad)")
+    s.add_argument("--json", action="store_true", help="print JSON")
+    s.set_defaults(func=_workspace)
+
+    s = sub.add_parser("urdf", help="regenerate urdf/*.urdf from the xacro and YAML geometry")
+    s.set_defaults(func=_urdf)
+
+    s = sub.add_parser("report", help="workspace report: figures and figures of merit")
+    s.add_argument("--out", default="report", help="output folder")
+    s.set_defaults(func=_report)
+    return ap
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except RssPinError as exc:
+        print(f"rss-pin: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,112 @@
+"""Exceptions of rss_pin, rooted in :class:`RssPinError`.
+
+Each exception carries the data that explains it (which leg, which value, which limit), so a
+caller can act on it without parsing the message.
+"""
+
+from __future__ import annotations
+
+
+class RssPinError(Exception):
+    """Base class of every error raised by rss_pin."""
+
+
+class ModelError(RssPinError):
+    """A geometry (YAML), xacro or URDF description is malformed.
+
+    Attributes:
+        path: File that holds the problem.
+        element: Key (YAML) or element/attribute (URDF) at fault.
+    """
+
+    def __init__(self, path, element: str, message: str):
+        self.path = str(path)
+        self.element = element
+        super().__init__(f"{self.path}: {element}: {message}")
+
+
+class NonFiniteInputError(RssPinError, ValueError):
+    """An input holds NaN or an infinity.
+
+    Attributes:
+        field: Name of the argument.
+        index: Flat index of the first non-finite entry.
+    """
+
+    def __init__(self, field: str, index: int, value: float):
+        self.field = field
+        self.index = index
+        self.value = value
+        super().__init__(f"{field}[{index}] is {value!r}: inputs must be finite")
+
+
+class ShapeError(RssPinError, ValueError):
+    """An array argument has the wrong shape."""
+
+    def __init__(self, field: str, shape, expected: str):
+        self.field = field
+        self.shape = tuple(shape)
+        super().__init__(f"{field} has shape {self.shape}, expected {expected}")
+
+
+class UnreachablePoseError(RssPinError, ValueError):
+    """A pose puts a leg outside its stroke or a joint outside its cone.
+
+    Attributes:
+        joint: What is violated, e.g. ``"leg 3 length"`` or ``"leg 3 spherical cone"``.
+        value: The value reached [m or rad].
+        lower: Lower limit [m or rad] (``None`` for a cone, whose lower limit is 0).
+        upper: Upper limit [m or rad].
+        excess: By how much the limit is passed [m or rad], always positive.
+    """
+
+    def __init__(self, joint: str, value: float, lower: float | None, upper: float, unit: str):
+        self.joint = joint
+        self.value = float(value)
+        self.lower = lower
+        self.upper = float(upper)
+        if lower is not None and value < lower:
+            self.excess = float(lower - value)
+            where = f"below its minimum {lower:.6g} {unit}"
+        else:
+            self.excess = float(value - upper)
+            where = f"above its maximum {upper:.6g} {unit}"
+        super().__init__(
+            f"{joint} is {value:.6g} {unit}, {where} by {self.excess:.3g} {unit}"
+        )
+
+
+class ConvergenceError(RssPinError, RuntimeError):
+    """An iterative solver did not converge.
+
+    Attributes:
+        iterations: Iterations spent.
+        residual: Last residual norm.
+    """
+
+    def __init__(self, what: str, iterations: int, residual: float, hint: str = ""):
+        self.iterations = iterations
+        self.residual = float(residual)
+        msg = f"{what} did not converge in {iterations} iterations (residual {residual:.3g})"
+        super().__init__(msg + (f": {hint}" if hint else ""))
+
+
+class InputFileError(RssPinError, ValueError):
+    """A CSV or log file is malformed.
+
+    Attributes:
+        path: The file.
+        line: 1-based line number in the file (the header is line 1), or ``None``.
+        column: Column name, or ``None``.
+    """
+
+    def __init__(self, path, line: int | None, column: str | None, message: str):
+        self.path = str(path)
+        self.line = line
+        self.column = column
+        where = self.path
+        if line is not None:
+            where += f", line {line}"
+        if column is not None:
+            where += f", column {column!r}"
+        super().__init__(f"{where}: {message}")

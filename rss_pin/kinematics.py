@@ -1,0 +1,274 @@
+r"""Closed-chain kinematics of a platform: leg lengths, closed configuration, FK, Jacobians.
+
+Pose of {P} in {C}: position ``p`` [m] and rotation ``R``. Leg ``i`` runs from base anchor
+:math:`a_i` (in {C}) to top anchor :math:`b_i` (in {P}):
+
+.. math:: d_i = p + R b_i - a_i, \qquad l_i = \lVert d_i \rVert, \qquad n_i = d_i / l_i .
+
+Twists are ordered ``[linear; angular]`` (Pinocchio's order): ``[v; w]`` with ``v`` the velocity
+of the origin of {P} and ``w`` the angular velocity, both in {C} axes. Then
+
+.. math:: \dot l_i = n_i^\top v + ((R b_i) \times n_i)^\top \omega ,
+
+the rows of the inverse Jacobian :func:`inverse_jacobian`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from . import _kernels as _k
+from .errors import ConvergenceError, UnreachablePoseError
+from .model import Platform
+from .spatial import as_finite
+
+
+def leg_vectors(platform: Platform, p, R) -> np.ndarray:
+    """``(6, 3)`` leg vectors :math:`d_i = p + R b_i - a_i` in {C} [m]."""
+    return p + platform.top_anchors @ R.T - platform.base_anchors
+
+
+def cone_angles(platform: Platform, R, d) -> tuple[np.ndarray, np.ndarray]:
+    """Angles [rad] of each leg from its universal cone axis (in {C}) and spherical axis (in {P})."""
+    u = d / np.sqrt((d * d).sum(axis=1))[:, None]
+    cu = (u * platform.universal_axes).sum(axis=1)
+    cs = ((u @ R) * platform.spherical_axes).sum(axis=1)
+    return np.arccos(np.clip(cu, -1.0, 1.0)), np.arccos(np.clip(cs, -1.0, 1.0))
+
+
+def check_pose(platform: Platform, p, R) -> None:
+    """Raise :class:`UnreachablePoseError` for the worst violated limit of the pose, if any."""
+    P = platform
+    excess, kind, leg, value = _k.worst_violation(
+        np.asarray(p, float), np.asarray(R, float), P.base_anchors, P.top_anchors,
+        P.universal_axes, P.spherical_axes, P.length_min, P.length_max,
+        P.universal_cone, P.spherical_cone)
+    if excess <= 0.0:
+        return
+    name = f"leg {leg + 1}"
+    if kind < 2:
+        raise UnreachablePoseError(f"{name} length", value, P.length_min[leg], P.length_max[leg], "m")
+    joint, limit = ("universal", P.universal_cone) if kind == 2 else ("spherical", P.spherical_cone)
+    raise UnreachablePoseError(f"{name} {joint} cone angle", value, None, limit, "rad")
+
+
+def leg_lengths(platform: Platform, p, R, check: bool = True) -> np.ndarray:
+    """Inverse kinematics: the six leg lengths [m] for the pose ``(p, R)`` of {P} in {C}.
+
+    With ``check`` (the default) the inputs must be finite and the pose within every stroke and
+    cone, else :class:`~rss_pin.errors.UnreachablePoseError` names the leg and the excess.
+    """
+    if check:
+        p = as_finite(p, "p", (3,))
+        R = as_finite(R, "R", (3, 3))
+        check_pose(platform, p, R)
+    d = leg_vectors(platform, p, R)
+    return np.sqrt((d * d).sum(axis=1))
+
+
+def leg_lengths_batch(platform: Platform, positions, rotations) -> np.ndarray:
+    """Vectorised IK: ``(N, 3)`` positions and ``(N, 3, 3)`` rotations to ``(N, 6)`` lengths [m].
+
+    No limit check (use :func:`reachable_batch`); non-finite input raises.
+    """
+    P = as_finite(positions, "positions", (-1, 3))
+    Rs = as_finite(rotations, "rotations", (P.shape[0], 3, 3))
+    # d[n, i, :] = P[n] + Rs[n] @ b_i - a_i, written as one matmul over the batch
+    d = np.matmul(platform.top_anchors, Rs.transpose(0, 2, 1))
+    d += (P[:, None, :] - platform.base_anchors)
+    return np.sqrt(np.einsum("nij,nij->ni", d, d))
+
+
+def reachable_batch(platform: Platform, positions, rotations) -> np.ndarray:
+    """``(N,)`` booleans: pose within every stroke and every cone."""
+    P = as_finite(positions, "positions", (-1, 3))
+    Rs = as_finite(rotations, "rotations", (P.shape[0], 3, 3))
+    d = np.matmul(platform.top_anchors, Rs.transpose(0, 2, 1)) + (P[:, None, :] - platform.base_anchors)
+    L = np.sqrt(np.einsum("nij,nij->ni", d, d))
+    u = d / L[..., None]
+    cu = np.einsum("nij,ij->ni", u, platform.universal_axes)
+    cs = np.einsum("nij,njk,ik->ni", u, Rs, platform.spherical_axes)
+    ok = ((L >= platform.length_min) & (L <= platform.length_max)
+          & (cu >= math.cos(platform.universal_cone)) & (cs >= math.cos(platform.spherical_cone)))
+    return ok.all(axis=1)
+
+
+def closed_configuration(platform: Platform, p, R, aux: float = 0.0, check: bool = True) -> np.ndarray:
+    """The full Pinocchio configuration ``q`` (nq,) that closes all six loops, in closed form.
+
+    Universal angles from the leg direction in the universal-joint frame
+    (``Rx(u1) Ry(u2) e_z = [sin u2, -sin u1 cos u2, cos u1 cos u2]``), the prismatic extension
+    from the length, spherical angles from ``Rx(s1) Ry(s2) Rz(s3) = R_leg^T R R_socket``, and
+    the plate's free-flyer from its offset to the neutral placement.
+    """
+    p = as_finite(p, "p", (3,))
+    R = as_finite(R, "R", (3, 3))
+    if check:
+        check_pose(platform, p, R)
+    model = platform.model
+    q = pin.neutral(model)
+    q[platform.aux.q_index] = aux
+    d = leg_vectors(platform, p, R)
+    lengths = np.sqrt((d * d).sum(axis=1))
+    for i in range(6):
+        Ru = platform.universal_rotations[i]
+        w = Ru.T @ (d[i] / lengths[i])
+        u2 = math.asin(max(-1.0, min(1.0, w[0])))
+        u1 = math.atan2(-w[1], w[2])
+        c1, s1, c2, s2 = math.cos(u1), math.sin(u1), math.cos(u2), math.sin(u2)
+        R_leg = Ru @ np.array([[c2, 0.0, s2], [s1 * s2, c1, -s1 * c2], [-c1 * s2, s1, c1 * c2]])
+        M = R_leg.T @ R @ platform.socket_rotations[i]
+        b = math.asin(max(-1.0, min(1.0, M[0, 2])))
+        a = math.atan2(-M[1, 2], M[2, 2])
+        c = math.atan2(-M[0, 1], M[0, 0])
+        q[platform.leg_q_index[i]] = (u1, u2, lengths[i] - platform.retracted_offset[i], a, b, c)
+    neutral = pin.SE3(platform.neutral_rotation, platform.neutral_position)
+    rel = neutral.actInv(pin.SE3(R, p))
+    q[platform.plate_q_index:platform.plate_q_index + 7] = pin.SE3ToXYZQUAT(rel)
+    return q
+
+
+def loop_closure_residual(platform: Platform, q) -> float:
+    """Largest norm over the six closures of ``log6(tip^-1 socket)`` for configuration ``q``."""
+    model = platform.model
+    data = model.createData()
+    pin.forwardKinematics(model, data, q)
+    worst = 0.0
+    for cm in platform.constraint_models:
+        M1 = data.oMi[cm.joint1_id] * cm.joint1_placement
+        M2 = data.oMi[cm.joint2_id] * cm.joint2_placement
+        worst = max(worst, float(np.linalg.norm(pin.log6(M1.actInv(M2)).vector)))
+    return worst
+
+
+def inverse_jacobian(platform: Platform, p, R) -> np.ndarray:
+    """Analytic ``(6, 6)`` map from the twist ``[v; w]`` of {P} (in {C}) to leg rates [m/s].
+
+    Row ``i`` is ``[n_i; (R b_i) x n_i]``.
+    """
+    return _k.inverse_jacobian(np.asarray(p, float), np.asarray(R, float),
+                               platform.base_anchors, platform.top_anchors)[0]
+
+
+def inverse_jacobian_pinocchio(platform: Platform, q) -> np.ndarray:
+    """The inverse Jacobian from Pinocchio's constraint Jacobians at closed configuration ``q``.
+
+    With the stacked 36 x 43 Jacobian :math:`J_c` of the six 6D closures, every admissible
+    velocity satisfies :math:`J_c \\dot q = 0`. Holding the aux joint still and prescribing the
+    plate's free-flyer velocity :math:`\\nu` (body frame), the leg joints follow from
+    :math:`J_{c,legs} \\dot q_{legs} = -J_{c,plate} \\nu`; the prismatic rows are the leg rates.
+    The body velocity is then re-expressed as the twist ``[v; w]`` in {C}.
+    """
+    model = platform.model
+    data = model.createData()
+    cdatas = pin.StdVec_RigidConstraintData()
+    for cm in platform.constraint_models:
+        cdatas.append(cm.createData())
+    pin.computeJointJacobians(model, data, q)
+    pin.framesForwardKinematics(model, data, q)
+    for cm, cd in zip(platform.constraint_models, cdatas, strict=False):
+        cm.calc(model, data, cd)
+    Jc = pin.getConstraintsJacobian(model, data, platform.constraint_models, cdatas)
+    legs = platform.leg_v_index.ravel()
+    plate = np.arange(platform.plate_v_index, platform.plate_v_index + 6)
+    X = np.linalg.solve(Jc[:, legs], -Jc[:, plate])  # (36, 6): leg joint rates per unit nu
+    act = X.reshape(6, 6, 6)[:, 2, :]  # prismatic rows, in leg order
+    # the free-flyer's body frame is {P}: nu = [R^T v; R^T w] with R the rotation of {P} in {C}
+    R = (pin.SE3(platform.neutral_rotation, platform.neutral_position)
+         * pin.XYZQUATToSE3(q[platform.plate_q_index:platform.plate_q_index + 7])).rotation
+    T = np.zeros((6, 6))
+    T[:3, :3] = R.T
+    T[3:, 3:] = R.T
+    return act @ T
+
+
+def jacobian(platform: Platform, p, R) -> np.ndarray:
+    """Forward ``(6, 6)`` Jacobian: twist ``[v; w]`` of {P} in {C} per unit leg rate."""
+    return np.linalg.inv(inverse_jacobian(platform, p, R))
+
+
+def condition_number(platform: Platform, p, R) -> float:
+    """2-norm condition number of the inverse Jacobian (``inf`` at a singular pose).
+
+    Angular columns are scaled by the top radius so that the number is unit-consistent.
+    """
+    J = inverse_jacobian(platform, p, R)
+    scale = float(np.max(np.linalg.norm(platform.top_anchors, axis=1)))
+    J[:, 3:] /= scale
+    s = np.linalg.svd(J, compute_uv=False)
+    return float(s[0] / s[-1]) if s[-1] > 0 else math.inf
+
+
+def payload_jacobian(platform: Platform, aux: float, p, R) -> np.ndarray:
+    """The combined ``(6, 7)`` map of Eq. 2: twist of {P} in {0} per ``[aux rate, leg rates]``.
+
+    The twist ``[v; w]`` is the velocity of the origin of {P} and the angular velocity, in {0}
+    axes. Column 0 is the aux axis (a translation along its axis, or a rotation about it through
+    the carriage origin); columns 1..6 are the hexapod's Jacobian rotated into {0}.
+    """
+    o, Rc = platform.carriage_pose(aux)
+    J = np.empty((6, 7))
+    a = platform.aux.axis  # in {0}; a rotation about it leaves it fixed
+    if platform.aux.kind == "prismatic":
+        J[:3, 0] = a
+        J[3:, 0] = 0.0
+    else:
+        r = Rc @ p  # origin of {P} relative to the carriage origin, which is on the axis
+        J[:3, 0] = np.cross(a, r)
+        J[3:, 0] = a
+    Jh = jacobian(platform, p, R)
+    J[:3, 1:] = Rc @ Jh[:3]
+    J[3:, 1:] = Rc @ Jh[3:]
+    return J
+
+
+class ForwardKinematics:
+    """Forward kinematics by Newton's method on the closed chain, warm-started.
+
+    Solves :math:`l(p, R) = l^*` for the pose of {P} in {C}: each step solves
+    :math:`J^{-1}(p, R)\\,\\delta = l^* - l(p, R)` for a twist ``delta`` and updates
+    ``p += delta_v``, ``R = exp([delta_w]) R``. Converges when the largest leg-length residual is
+    below ``tol`` [m]. The last solution is the next call's starting guess.
+    """
+
+    def __init__(self, platform: Platform, tol: float = 1e-10, max_iter: int = 30):
+        self.platform = platform
+        self.tol = tol
+        self.max_iter = max_iter
+        self.reset()
+        self.iterations = 0
+
+    def reset(self) -> None:
+        """Restart from the neutral pose."""
+        self.p = self.platform.neutral_position.copy()
+        self.R = self.platform.neutral_rotation.copy()
+
+    def solve(self, lengths, guess: tuple | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Pose ``(p, R)`` of {P} in {C} with the given six leg lengths [m]."""
+        P = self.platform
+        target = as_finite(lengths, "lengths", (6,))
+        bad = np.flatnonzero((target < P.length_min) | (target > P.length_max))
+        if bad.size:
+            i = int(bad[0])
+            raise UnreachablePoseError(f"leg {i + 1} length", target[i], P.length_min[i],
+                                       P.length_max[i], "m")
+        p, R = (self.p, self.R) if guess is None else (
+            as_finite(guess[0], "guess position", (3,)), as_finite(guess[1], "guess rotation", (3, 3)))
+        p, R, it, err, status = _k.fk_newton(target, p, R, P.base_anchors, P.top_anchors,
+                                             self.tol, self.max_iter)
+        self.iterations = it
+        if status == 0:
+            self.p, self.R = p, R
+            check_pose(P, p, R)
+            return p.copy(), R.copy()
+        hint = ("singular pose" if status == 2
+                else "the lengths may be unreachable together, or the guess too far")
+        raise ConvergenceError("forward kinematics", it, err, hint)
+
+
+def forward_kinematics(platform: Platform, lengths, guess: tuple | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """One-shot :class:`ForwardKinematics` from ``guess`` (default: neutral)."""
+    return ForwardKinematics(platform).solve(lengths, guess)

@@ -1,0 +1,102 @@
+"""Small rotation and validation helpers shared by the library.
+
+Conventions: a rotation from roll, pitch, yaw is ``R = Rz(yaw) @ Ry(pitch) @ Rx(roll)`` (the
+URDF ``rpy`` convention); angles in [rad].
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .errors import NonFiniteInputError, ShapeError
+
+
+def as_finite(x, field: str, shape: tuple | None = None) -> np.ndarray:
+    """Return ``x`` as a float array, raising if it is not finite or not of ``shape``.
+
+    ``shape`` may hold ``-1`` for a free dimension.
+    """
+    a = np.asarray(x, dtype=float)
+    if shape is not None:
+        if a.ndim != len(shape) or any(s != -1 and s != n for s, n in zip(shape, a.shape, strict=False)):
+            want = "(" + ", ".join("N" if s == -1 else str(s) for s in shape) + ")"
+            raise ShapeError(field, a.shape, want)
+    if not np.isfinite(a).all():
+        i = int(np.flatnonzero(~np.isfinite(a.ravel()))[0])
+        raise NonFiniteInputError(field, i, float(a.ravel()[i]))
+    return a
+
+
+def rpy_to_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """Rotation matrix ``Rz(yaw) Ry(pitch) Rx(roll)``."""
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+
+
+def rpy_to_matrix_batch(rpy: np.ndarray) -> np.ndarray:
+    """Vectorised :func:`rpy_to_matrix`: ``(N, 3)`` angles to ``(N, 3, 3)`` matrices."""
+    cr, cp, cy = np.cos(rpy).T
+    sr, sp, sy = np.sin(rpy).T
+    R = np.empty((rpy.shape[0], 3, 3))
+    R[:, 0, 0] = cy * cp
+    R[:, 0, 1] = cy * sp * sr - sy * cr
+    R[:, 0, 2] = cy * sp * cr + sy * sr
+    R[:, 1, 0] = sy * cp
+    R[:, 1, 1] = sy * sp * sr + cy * cr
+    R[:, 1, 2] = sy * sp * cr - cy * sr
+    R[:, 2, 0] = -sp
+    R[:, 2, 1] = cp * sr
+    R[:, 2, 2] = cp * cr
+    return R
+
+
+def matrix_to_rpy(R: np.ndarray) -> np.ndarray:
+    """Inverse of :func:`rpy_to_matrix` (pitch in [-pi/2, pi/2])."""
+    pitch = math.atan2(-R[2, 0], math.hypot(R[0, 0], R[1, 0]))
+    roll = math.atan2(R[2, 1], R[2, 2])
+    yaw = math.atan2(R[1, 0], R[0, 0])
+    return np.array([roll, pitch, yaw])
+
+
+def matrix_to_rpy_batch(R: np.ndarray) -> np.ndarray:
+    """Vectorised :func:`matrix_to_rpy`: ``(N, 3, 3)`` to ``(N, 3)``."""
+    pitch = np.arctan2(-R[:, 2, 0], np.hypot(R[:, 0, 0], R[:, 1, 0]))
+    roll = np.arctan2(R[:, 2, 1], R[:, 2, 2])
+    yaw = np.arctan2(R[:, 1, 0], R[:, 0, 0])
+    return np.stack([roll, pitch, yaw], axis=1)
+
+
+def skew(w) -> np.ndarray:
+    """The 3x3 matrix ``[w]`` with ``[w] @ v == cross(w, v)``."""
+    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+
+
+def exp_so3(w) -> np.ndarray:
+    """Rodrigues' formula: the rotation ``exp([w])`` for a rotation vector ``w`` [rad]."""
+    th2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2]
+    K = skew(w)
+    if th2 < 1e-16:
+        return np.eye(3) + K + 0.5 * (K @ K)
+    th = math.sqrt(th2)
+    return np.eye(3) + (math.sin(th) / th) * K + ((1.0 - math.cos(th)) / th2) * (K @ K)
+
+
+def quat_to_matrix(qw: float, qx: float, qy: float, qz: float) -> np.ndarray:
+    """Rotation matrix of the unit quaternion ``(qw, qx, qy, qz)``."""
+    return np.array(
+        [
+            [1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qz * qw), 2 * (qx * qz + qy * qw)],
+            [2 * (qx * qy + qz * qw), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qx * qw)],
+            [2 * (qx * qz - qy * qw), 2 * (qy * qz + qx * qw), 1 - 2 * (qx * qx + qy * qy)],
+        ]
+    )

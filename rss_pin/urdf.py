@@ -1,0 +1,184 @@
+"""Expand the platform xacro from Python (no ROS), validate the URDF, and write it.
+
+The geometry of each platform lives in a YAML file beside the xacro macro (``urdf/slide.yaml``,
+``urdf/rotary.yaml``). :func:`expand` checks that YAML against :data:`GEOMETRY_KEYS`, so a missing
+or bad key is reported by name before xacro sees it, then runs the PyPI ``xacro`` processor and
+returns the URDF text. :func:`validate` parses the result with ``yourdfpy``.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from pathlib import Path
+
+import yaml
+
+from .errors import ModelError
+
+#: Folder holding the xacro macro, the YAML geometries and the generated URDF files.
+URDF_DIR = Path(__file__).resolve().parent.parent / "urdf"
+XACRO_TOP = "platform.urdf.xacro"
+PLATFORMS = ("slide", "rotary")
+
+_POS = "positive number"
+_NUM = "number"
+_VEC3 = "list of 3 numbers"
+#: Required keys of a geometry file and what each must hold.
+GEOMETRY_KEYS = {
+    "name": "name",
+    "aux.type": "'prismatic' or 'revolute'",
+    "aux.axis": _VEC3,
+    "aux.effort": _POS,
+    "carriage.height": _NUM,
+    "carriage.mass": _POS,
+    "carriage.size": _VEC3,
+    "hexapod.base_radius": _POS,
+    "hexapod.base_half_angle_deg": _POS,
+    "hexapod.top_radius": _POS,
+    "hexapod.top_half_angle_deg": _POS,
+    "hexapod.neutral_height": _POS,
+    "hexapod.leg_length_min": _POS,
+    "hexapod.leg_length_max": _POS,
+    "hexapod.leg_velocity": _POS,
+    "hexapod.leg_effort": _POS,
+    "hexapod.universal_cone_deg": _POS,
+    "hexapod.spherical_cone_deg": _POS,
+    "hexapod.cylinder.mass": _POS,
+    "hexapod.cylinder.radius": _POS,
+    "hexapod.rod.mass": _POS,
+    "hexapod.rod.radius": _POS,
+    "plate.mass": _POS,
+    "plate.size": _VEC3,
+    "sensor.xyz": _VEC3,
+    "sensor.rpy_deg": _VEC3,
+    "sensor.mass": _POS,
+    "mount.xyz": _VEC3,
+    "mount.rpy_deg": _VEC3,
+}
+_AUX_KEYS = {
+    "prismatic": {"aux.lower": _NUM, "aux.upper": _NUM, "aux.velocity": _POS},
+    "revolute": {"aux.lower_deg": _NUM, "aux.upper_deg": _NUM, "aux.velocity_deg": _POS},
+}
+
+
+def _lookup(doc, dotted: str):
+    node = doc
+    for part in dotted.split("."):
+        if not isinstance(node, dict) or part not in node:
+            raise KeyError(dotted)
+        node = node[part]
+    return node
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _check(path: Path, key: str, kind: str, value) -> None:
+    ok = {
+        _NUM: _is_number(value),
+        _POS: _is_number(value) and value > 0,
+        _VEC3: isinstance(value, list) and len(value) == 3 and all(map(_is_number, value)),
+        "name": isinstance(value, str) and re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", value or ""),
+        "'prismatic' or 'revolute'": value in ("prismatic", "revolute"),
+    }[kind]
+    if not ok:
+        raise ModelError(path, key, f"must be a {kind}, got {value!r}")
+
+
+def load_geometry(path) -> dict:
+    """Read and check a YAML geometry file; errors name the file, the line or the key."""
+    path = Path(path)
+    try:
+        doc = yaml.safe_load(path.read_text())
+    except OSError as exc:
+        raise ModelError(path, "file", str(exc)) from exc
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f"line {mark.line + 1}" if mark is not None else "yaml"
+        raise ModelError(path, where, f"not valid YAML: {getattr(exc, 'problem', exc)}") from exc
+    if not isinstance(doc, dict):
+        raise ModelError(path, "top level", "must be a mapping of keys")
+    keys = dict(GEOMETRY_KEYS)
+    try:
+        keys.update(_AUX_KEYS.get(_lookup(doc, "aux.type"), {}))
+    except KeyError:
+        pass
+    for key, kind in keys.items():
+        try:
+            value = _lookup(doc, key)
+        except KeyError:
+            raise ModelError(path, key, "missing") from None
+        _check(path, key, kind, value)
+    h = doc["hexapod"]
+    stroke = h["leg_length_max"] - h["leg_length_min"]
+    if stroke <= 0:
+        raise ModelError(path, "hexapod.leg_length_max",
+                         f"{h['leg_length_max']} must exceed leg_length_min {h['leg_length_min']}")
+    for key in ("universal_cone_deg", "spherical_cone_deg"):
+        if not h[key] < 90:
+            raise ModelError(path, f"hexapod.{key}", f"{h[key]} must be below 90 degrees")
+    lo_key, hi_key = ("aux.lower", "aux.upper") if doc["aux"]["type"] == "prismatic" else (
+        "aux.lower_deg", "aux.upper_deg")
+    if not _lookup(doc, lo_key) < _lookup(doc, hi_key):
+        raise ModelError(path, hi_key, f"must exceed {lo_key}")
+    return doc
+
+
+_BANNER = re.compile(r"<!-- =+ -->\s*<!-- \|.*?\| -->\s*<!-- \|.*?\| -->\s*<!-- =+ -->\s*", re.S)
+
+
+def expand(geometry) -> str:
+    """URDF text of the platform described by a YAML geometry file (or a platform name)."""
+    import xacro
+
+    path = geometry_path(geometry)
+    doc = load_geometry(path)
+    try:
+        xml = xacro.process_file(
+            str(URDF_DIR / XACRO_TOP),
+            mappings={"name": doc["name"], "geometry": str(path.resolve())},
+        ).toprettyxml(indent="  ")
+    except Exception as exc:  # xacro raises its own XacroException and plain errors
+        raise ModelError(path, "xacro", str(exc)) from exc
+    header = (
+        "<!-- Generated by rss_pin.urdf.expand from urdf/platform.urdf.xacro with "
+        f"{path.name}: do not edit, run `rss-pin urdf` -->\n"
+    )
+    xml = _BANNER.sub("", xml, count=1)
+    return xml.replace("?>\n", "?>\n" + header, 1)
+
+
+def geometry_path(geometry) -> Path:
+    """``urdf/NAME.yaml`` for a platform name, else the given path."""
+    if isinstance(geometry, str) and geometry in PLATFORMS:
+        return URDF_DIR / f"{geometry}.yaml"
+    return Path(geometry)
+
+
+def validate(urdf_text: str, source="<urdf>") -> None:
+    """Parse with ``yourdfpy`` and check its own validation; raise :class:`ModelError`."""
+    import io
+
+    import yourdfpy
+
+    try:
+        robot = yourdfpy.URDF.load(io.StringIO(urdf_text), build_scene_graph=False,
+                                   load_meshes=False)
+    except Exception as exc:
+        raise ModelError(source, "urdf", f"yourdfpy cannot parse it: {exc}") from exc
+    if not robot.validate():
+        raise ModelError(source, "urdf", "yourdfpy validation failed")
+
+
+def write_all(out_dir: Path = URDF_DIR) -> list[Path]:
+    """Expand, validate and write ``NAME.urdf`` for every platform; return the paths."""
+    paths = []
+    for name in PLATFORMS:
+        text = expand(name)
+        validate(text, f"{name}.urdf")
+        out = Path(out_dir) / f"{name}.urdf"
+        out.write_text(text)
+        paths.append(out)
+    return paths

@@ -1,0 +1,205 @@
+r"""Exact workspace of the aux-aligned hexapod coordinate, the paper's Eq. 5, and maps.
+
+For the current pose of {P} in {C}, :func:`aux_interval` returns the exact interval of the hexapod
+coordinate aligned with the aux axis -- ``x`` for the slide (a translation of {P} along the
+carriage x axis), ``yaw`` for the rotary (a rotation of {P} about the carriage z axis through its
+origin) -- over which every leg stays within its stroke and every joint within its cone, all
+other pose coordinates held. Every constraint is written :math:`g(s) \ge 0` and solved in closed
+form:
+
+* along a line, :math:`\lVert d_i(s)\rVert^2` and the cone function
+  :math:`(d_i \cdot n)^2 - \cos^2\theta\,\lVert d_i\rVert^2` are quadratics in ``s``;
+* along yaw, :math:`\lVert d_i(\psi)\rVert^2 = A + B\cos\psi + C\sin\psi` (two roots by
+  ``acos``), and the cone function is a trigonometric polynomial of degree 2, a quartic in
+  :math:`t = \tan(\psi/2)`, solved by the eigenvalues of its companion matrix -- only for cones
+  that a Lipschitz bound on the cone angle cannot rule out inside the stroke-limited window.
+
+The interval is returned in the offset convention of the CLI (``x`` offset from neutral [m],
+or ``yaw`` [rad]), with the name of the limit met at each end.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from . import _kernels as _k
+from .kinematics import check_pose, reachable_batch
+from .model import Platform
+from .spatial import as_finite, rpy_to_matrix
+
+#: The paper's reduced platform volume for Eq. 5: +-[0.45, 0.45, 0.30] m.
+PLAT_MAX = (0.45, 0.45, 0.30)
+#: Yaw half-range used by the rotary analogue of Eq. 5 [rad] (not in the paper; see eq5_interval).
+YAW_MAX = math.radians(30.0)
+
+_KINDS = ("max length", "min length", "universal cone", "spherical cone")
+
+
+class Interval(NamedTuple):
+    """``[lo, hi]`` of the coordinate and the limit met at each end (e.g. ``"leg 3 max length"``)."""
+
+    lo: float
+    hi: float
+    lo_limit: str
+    hi_limit: str
+
+
+def _name(k: int) -> str:
+    return f"leg {k % 6 + 1} {_KINDS[k // 6]}" if k >= 0 else "half turn"
+
+
+def _finish(platform: Platform, p, R, out, x0: float) -> Interval:
+    lo, klo, hi, khi, status = out
+    if status:
+        check_pose(platform, p, R)  # raises, naming the leg and the excess
+    return Interval(x0 + lo, x0 + hi, _name(klo), _name(khi))
+
+
+def _args(platform: Platform, p, R):
+    return (p, R, platform.base_anchors, platform.top_anchors, platform.aux.axis_local,
+            platform.universal_axes, platform.spherical_axes, platform.length_min,
+            platform.length_max, math.cos(platform.universal_cone), math.cos(platform.spherical_cone))
+
+
+def x_interval(platform: Platform, p, R) -> Interval:
+    """Exact interval of the x offset of {P} (along the aux axis, in {C}) at pose ``(p, R)``."""
+    p = as_finite(p, "p", (3,))
+    R = as_finite(R, "R", (3, 3))
+    x0 = float((p - platform.neutral_position) @ platform.aux.axis_local)
+    return _finish(platform, p, R, _k.x_interval(*_args(platform, p, R)), x0)
+
+
+def yaw_interval(platform: Platform, p, R) -> Interval:
+    """Exact interval of the yaw of {P} about the aux axis (in {C}) at pose ``(p, R)`` [rad].
+
+    The yaw coordinate is the one of ``R = Rz(yaw) Ry(pitch) Rx(roll)``: rotating {P} about the
+    carriage z axis through its own origin, position held. The interval stays within a half turn
+    of the current yaw.
+    """
+    p = as_finite(p, "p", (3,))
+    R = as_finite(R, "R", (3, 3))
+    Rr = R @ platform.neutral_rotation.T
+    yaw0 = math.atan2(Rr[1, 0], Rr[0, 0])
+    return _finish(platform, p, R, _k.yaw_interval(*_args(platform, p, R)), yaw0)
+
+
+def aux_interval(platform: Platform, p, R) -> Interval:
+    """:func:`x_interval` for a prismatic aux axis, :func:`yaw_interval` for a revolute one."""
+    return x_interval(platform, p, R) if platform.aux.kind == "prismatic" else yaw_interval(platform, p, R)
+
+
+def eq5_interval(platform: Platform, offset, plat_max=PLAT_MAX, yaw_max: float = YAW_MAX) -> tuple[float, float]:
+    r"""The paper's Eq. 5 approximation of the interval, from the pose offset ``[x y z r p y]``.
+
+    .. math:: x_{bound} = x_{max} \cos\!\big(\tfrac{\pi}{2}\tfrac{y}{y_{max}}\big)
+              \cos\!\big(\tfrac{\pi}{2}\tfrac{z}{z_{max}}\big)
+
+    with ``plat_max = +-[0.45, 0.45, 0.30] m``, ignoring orientation; the interval is
+    ``[-x_bound, x_bound]`` (empty, ``(0, 0)``, outside the box). For the rotary platform the
+    paper gives no formula; the analogue used here is
+    ``yaw_bound = yaw_max cos(pi/2 x/x_max) cos(pi/2 y/y_max) cos(pi/2 z/z_max)``.
+    """
+    o = as_finite(offset, "offset", (6,))
+    xm, ym, zm = plat_max
+
+    def c(v, vmax):
+        return math.cos(0.5 * math.pi * v / vmax) if abs(v) < vmax else 0.0
+
+    if platform.aux.kind == "prismatic":
+        bound = xm * c(o[1], ym) * c(o[2], zm)
+    else:
+        bound = yaw_max * c(o[0], xm) * c(o[1], ym) * c(o[2], zm)
+    return -bound, bound
+
+
+def bisection_interval(platform: Platform, p, R, tol: float = 1e-12, span: float | None = None) -> tuple[float, float]:
+    """Brute-force reference for :func:`aux_interval`: march out, then bisect the feasibility edge.
+
+    Slow on purpose; used by the tests and as the benchmark baseline.
+    """
+    e = platform.aux.axis_local
+    prismatic = platform.aux.kind == "prismatic"
+    span = span if span is not None else (2.0 if prismatic else math.pi)
+
+    def pose(s):
+        if prismatic:
+            return p + s * e, R
+        return p, rpy_to_matrix(0.0, 0.0, s) @ R
+
+    def ok(s):
+        pp, RR = pose(s)
+        return bool(reachable_batch(platform, pp[None], RR[None])[0])
+
+    out = []
+    for sign in (-1.0, 1.0):
+        step, s = span / 256, 0.0
+        while s + step <= span and ok(sign * (s + step)):
+            s += step
+        a, b = s, min(s + step, span)
+        while b - a > tol:
+            mid = 0.5 * (a + b)
+            a, b = (mid, b) if ok(sign * mid) else (a, mid)
+        out.append(sign * a)
+    if prismatic:
+        x0 = float((p - platform.neutral_position) @ e)
+    else:
+        Rr = R @ platform.neutral_rotation.T
+        x0 = math.atan2(Rr[1, 0], Rr[0, 0])
+    return x0 + out[0], x0 + out[1]
+
+
+def workspace_map(platform: Platform, u, v, plane: str = "yz", offset=None) -> np.ndarray:
+    """Grid map of the exact interval over a plane of offsets: ``(len(v), len(u), 2)`` [lo, hi].
+
+    ``plane`` names the two offset coordinates varied (``"yz"``, ``"xy"``, ``"xz"``); the rest
+    come from ``offset`` (default neutral). Unreachable grid points hold NaN.
+    """
+    base = np.zeros(6) if offset is None else as_finite(offset, "offset", (6,)).copy()
+    idx = ["xyz".index(plane[0]), "xyz".index(plane[1])]
+    out = np.full((len(v), len(u), 2), np.nan)
+    for j, vv in enumerate(v):
+        for i, uu in enumerate(u):
+            o = base.copy()
+            o[idx[0]], o[idx[1]] = uu, vv
+            p, R = platform.pose_from_offset(o)
+            try:
+                iv = aux_interval(platform, p, R)
+            except ValueError:
+                continue
+            out[j, i] = iv.lo, iv.hi
+    return out
+
+
+def box_reachable(platform: Platform, half_extents, R=None, center=None) -> bool:
+    """Exact test: is the whole axis-aligned box ``center +- half_extents`` reachable at ``R``?
+
+    At fixed orientation each leg's feasible positions are a spherical shell intersected with two
+    convex cones (apex at the universal centre). The box lies inside a ball or a convex cone iff
+    its 8 corners do, and misses the inner ball iff its distance to the ball's centre is at least
+    ``length_min``; so corners plus one clamp per leg decide it exactly.
+    """
+    h = as_finite(half_extents, "half_extents", (3,))
+    R = platform.neutral_rotation if R is None else as_finite(R, "R", (3, 3))
+    c = platform.neutral_position if center is None else as_finite(center, "center", (3,))
+    signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
+    corners = c + signs * h
+    if not reachable_batch(platform, corners, np.broadcast_to(R, (8, 3, 3))).all():
+        return False
+    # the box point nearest to each leg's inner-ball centre a_i - R b_i
+    centres = platform.base_anchors - platform.top_anchors @ R.T
+    nearest = np.clip(centres, c - h, c + h)
+    return bool((np.linalg.norm(nearest - centres, axis=1) >= platform.length_min).all())
+
+
+def largest_box_scale(platform: Platform, shape=PLAT_MAX, tol: float = 1e-6) -> float:
+    """Largest ``s`` with the box ``+- s * shape`` about neutral reachable (bisection on the exact test)."""
+    lo, hi = 0.0, 1.0
+    while box_reachable(platform, np.multiply(hi, shape)):
+        lo, hi = hi, 2 * hi
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if box_reachable(platform, np.multiply(mid, shape)) else (lo, mid)
+    return lo
