@@ -132,7 +132,7 @@
     <child link="leg1_tip"/>
     <origin rpy="0 0 0" xyz="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit effort="0" lower="-1.1344640137963142" upper="1.1344640137963142" velocity="10"/>
+    <limit effort="0" lower="-3.141592653589793" upper="3.141592653589793" velocity="10"/>
   </joint>
   <joint name="leg1_socket_joint" type="fixed">
     <parent link="plate"/>
@@ -223,7 +223,7 @@
     <child link="leg2_tip"/>
     <origin rpy="0 0 0" xyz="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit effort="0" lower="-1.1344640137963142" upper="1.1344640137963142" velocity="10"/>
+    <limit effort="0" lower="-3.141592653589793" upper="3.141592653589793" velocity="10"/>
   </joint>
   <joint name="leg2_socket_joint" type="fixed">
     <parent link="plate"/>
@@ -314,7 +314,7 @@
     <child link="leg3_tip"/>
     <origin rpy="0 0 0" xyz="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit effort="0" lower="-1.1344640137963142" upper="1.1344640137963142" velocity="10"/>
+    <limit effort="0" lower="-3.141592653589793" upper="3.141592653589793" velocity="10"/>
   </joint>
   <joint name="leg3_socket_joint" type="fixed">
     <parent link="plate"/>
@@ -405,7 +405,7 @@
     <child link="leg4_tip"/>
     <origin rpy="0 0 0" xyz="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit effort="0" lower="-1.1344640137963142" upper="1.1344640137963142" velocity="10"/>
+    <limit effort="0" lower="-3.141592653589793" upper="3.141592653589793" velocity="10"/>
   </joint>
   <joint name="leg4_socket_joint" type="fixed">
     <parent link="plate"/>
@@ -496,7 +496,7 @@
     <child link="leg5_tip"/>
     <origin rpy="0 0 0" xyz="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit effort="0" lower="-1.1344640137963142" upper="1.1344640137963142" velocity="10"/>
+    <limit effort="0" lower="-3.141592653589793" upper="3.141592653589793" velocity="10"/>
   </joint>
   <joint name="leg5_socket_joint" type="fixed">
     <parent link="plate"/>
@@ -587,7 +587,7 @@
     <child link="leg6_tip"/>
     <origin rpy="0 0 0" xyz="0 0 0"/>
     <axis xyz="0 0 1"/>
-    <limit effort="0" lower="-1.1344640137963142" upper="1.1344640137963142" velocity="10"/>
+    <limit effort="0" lower="-3.141592653589793" upper="3.141592653589793" velocity="10"/>
   </joint>
   <joint name="leg6_socket_joint" type="fixed">
     <parent link="plate"/>

@@ -1,0 +1,127 @@
+"""Benchmarks: medians per call, each beside a baseline measured in the same run.
+
+    python benchmarks/bench.py --json bench.json
+
+Writes ``{"NAME": {"median_us", "baseline_us", "baseline", "n", ...}}`` and prints a table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy.optimize import root
+
+from rss_pin import ForwardKinematics, aux_interval, inverse_jacobian, leg_lengths, leg_lengths_batch, load_platform
+from rss_pin.kinematics import closed_configuration, inverse_jacobian_pinocchio
+from rss_pin.spatial import exp_so3, rpy_to_matrix_batch
+from rss_pin.workspace import bisection_interval
+
+
+def median_us(fn, args_list, repeat: int = 7) -> float:
+    """Median over ``repeat`` passes of the mean time per call over ``args_list`` [us]."""
+    fn(*args_list[0])  # warm (compiles numba kernels on a fresh machine)
+    per = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for a in args_list:
+            fn(*a)
+        per.append((time.perf_counter() - t0) / len(args_list) * 1e6)
+    return statistics.median(per)
+
+
+def trajectory(P, n, seed=0):
+    """A smooth reachable path of n poses (1 kHz-like steps)."""
+    t = np.linspace(0, 2 * np.pi, n)
+    off = np.column_stack([0.3 * np.sin(t), 0.2 * np.sin(2 * t), 0.1 * np.cos(t),
+                           0.15 * np.sin(3 * t), 0.1 * np.cos(2 * t), 0.2 * np.sin(t)])
+    return [P.pose_from_offset(o) for o in off]
+
+
+def bench_fk(P):
+    poses = trajectory(P, 400)
+    lengths = [leg_lengths(P, p, R) for p, R in poses]
+    fk = ForwardKinematics(P)
+    fk.solve(lengths[0])
+    ours = median_us(fk.solve, [(L,) for L in lengths])
+
+    state = {"p": poses[0][0].copy(), "R": poses[0][1].copy()}
+
+    def scipy_fk(L):
+        p0, R0 = state["p"], state["R"]
+
+        def f(x):
+            return leg_lengths(P, p0 + x[:3], exp_so3(x[3:]) @ R0, check=False) - L
+
+        sol = root(f, np.zeros(6), method="hybr", tol=1e-12)
+        state["p"], state["R"] = p0 + sol.x[:3], exp_so3(sol.x[3:]) @ R0
+
+    base = median_us(scipy_fk, [(L,) for L in lengths], repeat=3)
+    return {"median_us": ours, "baseline_us": base, "n": len(lengths),
+            "baseline": "scipy.optimize.root (hybr) on the same leg equations, same warm start"}
+
+
+def bench_interval(P, n=200):
+    poses = trajectory(P, n)
+    ours = median_us(lambda p, R: aux_interval(P, p, R), poses)
+    base = median_us(lambda p, R: bisection_interval(P, p, R, tol=1e-9), poses[:20], repeat=3)
+    return {"median_us": ours, "baseline_us": base, "n": n,
+            "baseline": "march + bisection on the exact feasibility test to 1e-9"}
+
+
+def bench_jacobian(P, n=200):
+    poses = trajectory(P, n)
+    ours = median_us(lambda p, R: inverse_jacobian(P, p, R), poses)
+    qs = [(closed_configuration(P, p, R),) for p, R in poses[:50]]
+    base = median_us(lambda q: inverse_jacobian_pinocchio(P, q), qs, repeat=3)
+    return {"median_us": ours, "baseline_us": base, "n": n,
+            "baseline": "the same 6x6 from Pinocchio's 36x43 constraint Jacobian (solve)"}
+
+
+def bench_ik(P, n=200_000):
+    rng = np.random.default_rng(0)
+    off = rng.uniform(-1, 1, (n, 6)) * [0.4, 0.4, 0.25, 0.3, 0.3, 0.3]
+    pos = P.neutral_position + off[:, :3]
+    rot = rpy_to_matrix_batch(off[:, 3:])
+    per = []
+    for _ in range(5):
+        t0 = time.perf_counter()
+        leg_lengths_batch(P, pos, rot)
+        per.append(time.perf_counter() - t0)
+    t = statistics.median(per)
+    loop = median_us(lambda p, R: leg_lengths(P, p, R, check=False), list(zip(pos[:2000], rot[:2000], strict=True)),
+                     repeat=3)
+    return {"median_us": t / n * 1e6, "baseline_us": loop, "n": n, "poses_per_s": n / t,
+            "baseline": "leg_lengths one pose at a time in a Python loop"}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--json", default="bench.json", help="file to update with the figures")
+    args = ap.parse_args(argv)
+    slide, rotary = load_platform("slide"), load_platform("rotary")
+    results = {
+        "fk_warm": bench_fk(slide),
+        "workspace_interval": bench_interval(slide),
+        "workspace_interval_yaw": bench_interval(rotary),
+        "jacobian": bench_jacobian(slide),
+        "ik_batch": bench_ik(slide),
+    }
+    path = Path(args.json)
+    merged = json.loads(path.read_text()) if path.exists() else {}
+    merged.update(results)
+    path.write_text(json.dumps(merged, indent=2) + "\n")
+    print(f"| {'figure':24s} | {'median [us]':>11s} | {'baseline [us]':>13s} | {'ratio':>7s} | baseline |")
+    print(f"|{'-' * 26}|{'-' * 13}|{'-' * 15}|{'-' * 9}|----------|")
+    for name, r in results.items():
+        extra = f" ({r['poses_per_s'] / 1e6:.1f}e6 poses/s)" if "poses_per_s" in r else ""
+        print(f"| {name:24s} | {r['median_us']:11.3f} | {r['baseline_us']:13.1f} | "
+              f"{r['baseline_us'] / r['median_us']:6.0f}x | {r['baseline']}{extra} |")
+
+
+if __name__ == "__main__":
+    main()

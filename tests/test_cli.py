@@ -1,0 +1,63 @@
+"""The rss-pin command line: describe, ik, fk, workspace."""
+
+import json
+
+import numpy as np
+import pytest
+from conftest import random_reachable
+
+from rss_pin.cli import main
+from rss_pin.io import read_table, write_table
+
+
+def test_describe_json(capsys, platform):
+    assert main(["describe", platform.name, "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["name"] == platform.name
+    assert out["aux"]["type"] == platform.aux.kind
+    assert set(out["aux"]) >= {"type", "axis", "lower", "upper"}
+    assert np.array(out["legs"]["base_anchors"]).shape == (6, 3)
+    assert np.array(out["legs"]["top_anchors"]).shape == (6, 3)
+    assert len(out["neutral_pose"]) == 6 and len(out["sensor"]["xyz"]) == 3
+    np.testing.assert_allclose(out["neutral_pose"][:3], platform.neutral_position)
+
+
+def test_ik_then_fk_round_trip(tmp_path, platform):
+    _, _, off = random_reachable(platform, 30, seed=7)
+    cols = ["x", "y", "z", "roll", "pitch", "yaw"]
+    write_table(tmp_path / "poses.csv", cols, off)
+    assert main(["ik", platform.name, "--poses", str(tmp_path / "poses.csv"), "--out", str(tmp_path / "legs.csv")]) == 0
+    legs = read_table(tmp_path / "legs.csv", [f"l{i}" for i in range(1, 7)])
+    assert len(legs["l1"]) == 30
+    assert main(["fk", platform.name, "--legs", str(tmp_path / "legs.csv"), "--out", str(tmp_path / "back.csv")]) == 0
+    back = read_table(tmp_path / "back.csv", cols)
+    np.testing.assert_allclose(np.column_stack([back[c] for c in cols]), off, atol=1e-9)
+
+
+def test_ik_unreachable_row_names_the_line(tmp_path, capsys):
+    (tmp_path / "p.csv").write_text("x,y,z,roll,pitch,yaw\n0,0,0,0,0,0\n0,0,1.5,0,0,0\n")
+    assert main(["ik", "slide", "--poses", str(tmp_path / "p.csv"), "--out", str(tmp_path / "o.csv")]) == 2
+    err = capsys.readouterr().err
+    assert "line 3" in err and "leg" in err and "by" in err
+    assert not (tmp_path / "o.csv").exists()
+
+
+def test_ik_missing_column(tmp_path, capsys):
+    (tmp_path / "p.csv").write_text("x,y,z,roll,pitch\n0,0,0,0,0\n")
+    assert main(["ik", "slide", "--poses", str(tmp_path / "p.csv"), "--out", str(tmp_path / "o.csv")]) == 2
+    assert "column 'yaw'" in capsys.readouterr().err
+
+
+def test_workspace_json(capsys, platform):
+    assert main(["workspace", platform.name, "--pose", "0", "0.1", "-0.05", "0", "0", "0", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["axis"] == ("x" if platform.aux.kind == "prismatic" else "yaw")
+    lo, hi = out["exact"]
+    alo, ahi = out["approx"]
+    assert lo < 0 < hi and alo < 0 < ahi
+
+
+@pytest.mark.parametrize("bad", ["nan", "inf"])
+def test_workspace_non_finite_pose(capsys, bad):
+    assert main(["workspace", "slide", "--pose", bad, "0", "0", "0", "0", "0"]) == 2
+    assert "finite" in capsys.readouterr().err

@@ -1,0 +1,102 @@
+"""The xacro/YAML sources, the committed URDF, and the errors for malformed descriptions."""
+
+import pinocchio as pin
+import pytest
+import yaml
+
+from rss_pin import ModelError, load_platform
+from rss_pin import urdf as U
+
+
+@pytest.mark.parametrize("name", U.PLATFORMS)
+def test_committed_urdf_equals_fresh_expansion(name):
+    assert (U.URDF_DIR / f"{name}.urdf").read_text() == U.expand(name)
+
+
+@pytest.mark.parametrize("name", U.PLATFORMS)
+def test_urdf_loads_in_pinocchio_and_yourdfpy(name):
+    text = (U.URDF_DIR / f"{name}.urdf").read_text()
+    U.validate(text, name)
+    model = pin.buildModelFromXML(text)
+    # aux (1) + six legs of u1 u2 p s1 s2 s3 (36) + free-flyer plate (7 / 6)
+    assert (model.nq, model.nv) == (44, 43)
+    assert model.existFrame("fts") and model.existFrame("payload_mount")
+
+
+@pytest.mark.parametrize("name", U.PLATFORMS)
+def test_every_body_has_plausible_mass(name):
+    model = pin.buildModelFromXML((U.URDF_DIR / f"{name}.urdf").read_text())
+    for i in range(1, model.njoints):
+        inertia = model.inertias[i]
+        assert inertia.mass > 0, model.names[i]
+        assert (pin.Inertia(inertia).inertia.diagonal() > 0).all(), model.names[i]
+
+
+def _write_geometry(tmp_path, mutate):
+    doc = yaml.safe_load((U.URDF_DIR / "slide.yaml").read_text())
+    mutate(doc)
+    path = tmp_path / "g.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    return path
+
+
+def test_yaml_geometry_loads_through_xacro(tmp_path):
+    path = _write_geometry(tmp_path, lambda d: d["hexapod"].update(top_radius=0.95))
+    P = load_platform(path)
+    assert abs(float(((P.top_anchors[:, :2] ** 2).sum(axis=1) ** 0.5).max()) - 0.95) < 1e-12
+
+
+def test_missing_key_is_named(tmp_path):
+    path = _write_geometry(tmp_path, lambda d: d["hexapod"].pop("leg_length_max"))
+    with pytest.raises(ModelError, match=r"hexapod\.leg_length_max: missing") as exc:
+        load_platform(path)
+    assert exc.value.element == "hexapod.leg_length_max" and str(path) in str(exc.value)
+
+
+def test_bad_value_is_named(tmp_path):
+    path = _write_geometry(tmp_path, lambda d: d["hexapod"].update(base_radius="wide"))
+    with pytest.raises(ModelError, match=r"hexapod\.base_radius: must be a positive number, got 'wide'"):
+        load_platform(path)
+
+
+def test_inverted_stroke_is_refused(tmp_path):
+    path = _write_geometry(tmp_path, lambda d: d["hexapod"].update(leg_length_max=1.0))
+    with pytest.raises(ModelError, match="leg_length_max"):
+        load_platform(path)
+
+
+def test_yaml_syntax_error_names_the_line(tmp_path):
+    path = tmp_path / "bad.yaml"
+    path.write_text("name: x\nhexapod: [1, 2\n")
+    with pytest.raises(ModelError, match=r"line \d+"):
+        load_platform(path)
+
+
+def test_urdf_without_closures_is_refused(tmp_path):
+    text = (U.URDF_DIR / "slide.urdf").read_text()
+    start = text.index("<rss_pin_platform")
+    end = text.index("</rss_pin_platform>") + len("</rss_pin_platform>")
+    path = tmp_path / "open.urdf"
+    path.write_text(text[:start] + text[end:])
+    with pytest.raises(ModelError, match="rss_pin_platform"):
+        load_platform(path)
+
+
+def test_urdf_with_missing_joint_is_named(tmp_path):
+    text = (U.URDF_DIR / "slide.urdf").read_text().replace('actuator="leg3_p"', 'actuator="leg3_q"')
+    path = tmp_path / "bad.urdf"
+    path.write_text(text)
+    with pytest.raises(ModelError, match="joint 'leg3_q'"):
+        load_platform(path)
+
+
+def test_broken_xml_names_the_line(tmp_path):
+    path = tmp_path / "broken.urdf"
+    path.write_text("<robot name='x'>\n<link name='a'>\n</robot>\n")
+    with pytest.raises(ModelError, match="line 3"):
+        load_platform(path)
+
+
+def test_missing_file_is_named(tmp_path):
+    with pytest.raises(ModelError, match="nothere.urdf"):
+        load_platform(tmp_path / "nothere.urdf")
