@@ -69,24 +69,27 @@ def leg_lengths(platform: Platform, p, R, check: bool = True) -> np.ndarray:
     return np.sqrt((d * d).sum(axis=1))
 
 
+def _batch_leg_vectors(platform: Platform, positions, rotations):
+    P = as_finite(positions, "positions", (-1, 3))
+    Rs = as_finite(rotations, "rotations", (P.shape[0], 3, 3))
+    # d[n, i, :] = P[n] + Rs[n] @ b_i - a_i, as one matmul over the batch
+    d = np.matmul(platform.top_anchors, Rs.transpose(0, 2, 1))
+    d += P[:, None, :] - platform.base_anchors
+    return d, Rs
+
+
 def leg_lengths_batch(platform: Platform, positions, rotations) -> np.ndarray:
     """Vectorised IK: ``(N, 3)`` positions and ``(N, 3, 3)`` rotations to ``(N, 6)`` lengths [m].
 
     No limit check (use :func:`reachable_batch`); non-finite input raises.
     """
-    P = as_finite(positions, "positions", (-1, 3))
-    Rs = as_finite(rotations, "rotations", (P.shape[0], 3, 3))
-    # d[n, i, :] = P[n] + Rs[n] @ b_i - a_i, written as one matmul over the batch
-    d = np.matmul(platform.top_anchors, Rs.transpose(0, 2, 1))
-    d += (P[:, None, :] - platform.base_anchors)
+    d, _ = _batch_leg_vectors(platform, positions, rotations)
     return np.sqrt(np.einsum("nij,nij->ni", d, d))
 
 
 def reachable_batch(platform: Platform, positions, rotations) -> np.ndarray:
     """``(N,)`` booleans: pose within every stroke and every cone."""
-    P = as_finite(positions, "positions", (-1, 3))
-    Rs = as_finite(rotations, "rotations", (P.shape[0], 3, 3))
-    d = np.matmul(platform.top_anchors, Rs.transpose(0, 2, 1)) + (P[:, None, :] - platform.base_anchors)
+    d, Rs = _batch_leg_vectors(platform, positions, rotations)
     L = np.sqrt(np.einsum("nij,nij->ni", d, d))
     u = d / L[..., None]
     cu = np.einsum("nij,ij->ni", u, platform.universal_axes)

@@ -20,6 +20,7 @@ import pinocchio as pin
 
 from . import urdf as _urdf
 from .errors import ModelError
+from .spatial import as_finite, matrix_to_rpy, rpy_to_matrix
 
 LEG_JOINTS = ("u1", "u2", "p", "s1", "s2", "s3")
 
@@ -109,15 +110,11 @@ class Platform:
 
         ``p = p0 + [x, y, z]`` and ``R = Rz(yaw) Ry(pitch) Rx(roll) R0``.
         """
-        from .spatial import as_finite, rpy_to_matrix
-
         o = as_finite(offset, "offset", (6,))
         return self.neutral_position + o[:3], rpy_to_matrix(*o[3:]) @ self.neutral_rotation
 
     def offset_from_pose(self, p, R) -> np.ndarray:
         """Inverse of :meth:`pose_from_offset`."""
-        from .spatial import matrix_to_rpy
-
         return np.concatenate([np.asarray(p) - self.neutral_position,
                                matrix_to_rpy(np.asarray(R) @ self.neutral_rotation.T)])
 

@@ -133,11 +133,19 @@ def test_payload_jacobian_matches_finite_differences(platform):
         np.testing.assert_allclose(J[3:, j], w, atol=1e-7)
 
 
-def test_condition_number_is_finite_and_grows_toward_the_edge(slide):
-    c0 = condition_number(slide, slide.neutral_position, slide.neutral_rotation)
-    assert 1.0 <= c0 < 20
-    p, R = slide.pose_from_offset([0.0, 0.0, 0.3, 0.0, 0.0, 0.0])
-    assert condition_number(slide, p, R) != c0
+def test_condition_number_respects_the_three_fold_symmetry(platform):
+    """Turning a pose by 120 deg about the {C} z axis (p -> Rz p, R -> Rz R Rz^T) maps legs onto
+    legs: the same lengths, permuted, and the same conditioning."""
+    P = platform
+    p, R, _ = random_reachable(P, 10, seed=8)
+    Rz = rpy_to_matrix(0, 0, 2 * math.pi / 3)
+    for k in range(len(p)):
+        c = condition_number(P, p[k], R[k])
+        assert 1.0 <= c < 1e3
+        p2, R2 = Rz @ p[k], Rz @ R[k] @ Rz.T
+        assert math.isclose(condition_number(P, p2, R2), c, rel_tol=1e-9)
+        np.testing.assert_allclose(np.sort(leg_lengths(P, p2, R2)),
+                                   np.sort(leg_lengths(P, p[k], R[k])), atol=1e-12)
 
 
 def test_unreachable_pose_names_leg_and_excess(slide):
