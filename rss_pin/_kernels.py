@@ -346,3 +346,148 @@ def yaw_interval(p, R, base, top, e, nu, ns, lmin, lmax, cu, cs):
         for j2 in range(nroots):
             lo, klo, hi, khi = _bound(2.0 * math.atan(roots[j2]), b1 + 2.0 * b2, 12 + j, lo, klo, hi, khi)
     return lo, klo, hi, khi, 0
+
+
+# --- controller tick -------------------------------------------------------------------------------
+
+
+@njit(cache=True)
+def carriage(aux, revolute, axis_local, Mrot, Mtrans):
+    """Pose (o, Rc) of {C} in {0} at aux position ``aux``."""
+    if not revolute:
+        return Mtrans + Mrot @ (aux * axis_local), Mrot.copy()
+    c, s = math.cos(aux), math.sin(aux)
+    k = axis_local
+    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    Ra = np.eye(3) + s * K + (1.0 - c) * (K @ K)
+    return Mtrans.copy(), Mrot @ Ra
+
+
+@njit(cache=True)
+def rotate_twist_in(Rc, t):
+    """[Rc^T v; Rc^T w]."""
+    out = np.empty(6)
+    out[:3] = Rc.T @ t[:3]
+    out[3:] = Rc.T @ t[3:]
+    return out
+
+
+_GEO_LAYOUT = (("axis_local", 3), ("axis", 3), ("Mrot", 9), ("Mtrans", 3), ("base", 18), ("top", 18),
+               ("nu", 18), ("ns", 18), ("lmin", 6), ("lmax", 6), ("neutral_p", 3), ("neutral_R", 9),
+               ("vleg", 6), ("scalars", 11))
+
+
+def pack_geometry(P, margin, speed_margin, dt) -> np.ndarray:
+    """The platform's constants as one flat array for :func:`tick` (numba dispatch cost grows
+    with the number of arguments)."""
+    M = P.carriage_placement
+    scalars = [float(P.aux.kind == "revolute"), math.cos(P.universal_cone), math.cos(P.spherical_cone),
+               P.universal_cone, P.spherical_cone, P.aux.lower, P.aux.upper, margin, speed_margin,
+               P.aux.velocity, dt]
+    parts = [P.aux.axis_local, P.aux.axis, M.rotation, M.translation, P.base_anchors, P.top_anchors,
+             P.universal_axes, P.spherical_axes, P.length_min, P.length_max, P.neutral_position,
+             P.neutral_rotation, P.leg_velocity, scalars]
+    return np.ascontiguousarray(np.concatenate([np.ravel(np.asarray(x, float)) for x in parts]))
+
+
+@njit(cache=True)
+def _unpack(geo):
+    i = 0
+    axis_local = geo[i:i + 3]
+    i += 3
+    axis = geo[i:i + 3]
+    i += 3
+    Mrot = geo[i:i + 9].copy().reshape(3, 3)
+    i += 9
+    Mtrans = geo[i:i + 3]
+    i += 3
+    base = geo[i:i + 18].copy().reshape(6, 3)
+    i += 18
+    top = geo[i:i + 18].copy().reshape(6, 3)
+    i += 18
+    nu = geo[i:i + 18].copy().reshape(6, 3)
+    i += 18
+    ns = geo[i:i + 18].copy().reshape(6, 3)
+    i += 18
+    lmin = geo[i:i + 6]
+    i += 6
+    lmax = geo[i:i + 6]
+    i += 6
+    neutral_p = geo[i:i + 3]
+    i += 3
+    neutral_R = geo[i:i + 9].copy().reshape(3, 3)
+    i += 9
+    vleg = geo[i:i + 6]
+    i += 6
+    sc = geo[i:i + 11]
+    return (axis_local, axis, Mrot, Mtrans, base, top, nu, ns, lmin, lmax, neutral_p, neutral_R, vleg, sc)
+
+
+@njit(cache=True)
+def tick_state(aux, pw, p, R, geo):
+    """Everything the next tick needs from the state: J_inv, lengths, the aux share, QP bounds,
+    the exact interval and the workspace ratios. Status 1 if the pose is infeasible."""
+    (axis_local, axis, Mrot, Mtrans, base, top, nu, ns, lmin, lmax, neutral_p, neutral_R, vleg,
+     sc) = _unpack(geo)
+    revolute = sc[0] > 0.5
+    cu, cs, aux_lo, aux_hi, margin, speed_margin, vaux, dt = sc[1], sc[2], sc[5], sc[6], sc[7], sc[8], sc[9], sc[10]
+    J, L = inverse_jacobian(p, R, base, top)
+    if revolute:
+        lo, klo, hi, khi, status = yaw_interval(p, R, base, top, axis_local, nu, ns, lmin, lmax, cu, cs)
+        Rr = R @ neutral_R.T
+        h = math.atan2(Rr[1, 0], Rr[0, 0])
+    else:
+        lo, klo, hi, khi, status = x_interval(p, R, base, top, axis_local, nu, ns, lmin, lmax, cu, cs)
+        h = _dot(p - neutral_p, axis_local)
+    lo += h
+    hi += h
+    ws_plat = 2.0 * (h - lo) / (hi - lo) - 1.0 if hi > lo else 0.0
+    ws_aux = 2.0 * (aux - aux_lo) / (aux_hi - aux_lo) - 1.0
+    o, Rc = carriage(aux, revolute, axis_local, Mrot, Mtrans)
+    cw = np.zeros(6)
+    if revolute:
+        r = pw - o
+        cw[0] = axis[1] * r[2] - axis[2] * r[1]
+        cw[1] = axis[2] * r[0] - axis[0] * r[2]
+        cw[2] = axis[0] * r[1] - axis[1] * r[0]
+        cw[3:] = axis
+    else:
+        cw[:3] = axis
+    share = J @ rotate_twist_in(Rc, cw)
+    lb = np.empty(7)
+    ub = np.empty(7)
+    va = speed_margin * vaux
+    lb[0] = max(-va, min(0.0, (aux_lo - aux) / dt))
+    ub[0] = min(va, max(0.0, (aux_hi - aux) / dt))
+    for i in range(6):
+        vl = speed_margin * vleg[i]
+        lb[1 + i] = max(-vl, min(0.0, (lmin[i] + margin - L[i]) / dt))
+        ub[1 + i] = min(vl, max(0.0, (lmax[i] - margin - L[i]) / dt))
+    return J, L, share, lb, ub, lo, hi, h, ws_plat, ws_aux, Rc, status
+
+
+@njit(cache=True)
+def advance(aux, pw, Rw, t, s, a_rate, L_prev, geo):
+    """The state after a tick with aux rate ``a_rate`` and payload twist ``s t``, and whether every
+    stroke, cone, leg speed and aux limit holds exactly there."""
+    (axis_local, axis, Mrot, Mtrans, base, top, nu, ns, lmin, lmax, neutral_p, neutral_R, vleg,
+     sc) = _unpack(geo)
+    revolute = sc[0] > 0.5
+    cone_u, cone_s, aux_lo, aux_hi, dt = sc[3], sc[4], sc[5], sc[6], sc[10]
+    aux1 = aux + a_rate * dt
+    pw1 = pw + s * t[:3] * dt
+    w = s * t[3:] * dt
+    Rw1 = exp_so3_left(w, Rw)
+    o, Rc = carriage(aux1, revolute, axis_local, Mrot, Mtrans)
+    p1 = Rc.T @ (pw1 - o)
+    R1 = Rc.T @ Rw1
+    ok = aux_lo <= aux1 <= aux_hi
+    L1 = lengths(p1, R1, base, top)
+    if ok:
+        excess = worst_violation(p1, R1, base, top, nu, ns, lmin, lmax, cone_u, cone_s)[0]
+        ok = excess <= 0.0
+    if ok:
+        for i in range(6):
+            if abs(L1[i] - L_prev[i]) > vleg[i] * dt * (1.0 + 1e-9):
+                ok = False
+    return ok, aux1, pw1, Rw1, p1, R1, L1

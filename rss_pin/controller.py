@@ -1,0 +1,236 @@
+r"""One control tick: (sensor ->) spacecraft -> strategy -> QP -> legs.
+
+:class:`Controller` keeps the run's state -- aux position, payload pose in {0}, hexapod pose in
+{C}, leg lengths -- and one warm-started QP. Each tick:
+
+1. the commanded payload twist ``t`` (of {P}, in {0}; from :meth:`Controller.step_twist`, or from
+   the spacecraft under the sensed wrench in :meth:`Controller.step`);
+2. the strategy's aux rate (:mod:`rss_pin.solvers`), from the tick context;
+3. the QP (:mod:`rss_pin.solvers.qp`): aux rate, leg rates and command scale ``s`` within every
+   limit, the payload twist exactly ``s t``;
+4. the new state, exactly: the aux advances by its rate, the payload pose by ``s t`` (constant
+   twist over the tick), the hexapod pose is what joins the two, and its leg lengths come from
+   closed-form IK. The QP is linear; the margin on the strokes absorbs its second-order error,
+   and a final exact check of every stroke, cone and speed holds the platform still
+   (``saturated``) rather than ever let an out-of-limit command out.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _kernels as _k
+from .errors import UnreachablePoseError
+from .kinematics import check_pose
+from .model import Platform
+from .spacecraft import DEFAULT_INERTIA, DEFAULT_MASS, Spacecraft
+from .spatial import as_finite, matrix_to_rpy
+
+
+@dataclass
+class TickResult:
+    """The outcome of a tick (SI units, twists ``[v; w]``).
+
+    ``legs``: commanded lengths l1..l6; ``aux``/``aux_rate``: aux position and rate; ``p``/``R``:
+    pose of {P} in {C} (``plat_offset`` relative to neutral, ``[x y z roll pitch yaw]``);
+    ``ee_position``/``ee_rotation``: the payload ({P}) in {0}; ``twist``: the payload twist applied
+    (``scale * command``); ``e``, ``ws_plat``, ``ws_aux``: the strategy's error and the workspace
+    ratios; ``saturated``: the command could not be met in full.
+    """
+
+    legs: np.ndarray
+    aux: float
+    aux_rate: float
+    p: np.ndarray
+    R: np.ndarray
+    ee_position: np.ndarray
+    ee_rotation: np.ndarray
+    twist: np.ndarray
+    command: np.ndarray
+    scale: float
+    e: float
+    ws_plat: float
+    ws_aux: float
+    saturated: bool
+    platform: Platform
+
+    @property
+    def plat_offset(self) -> np.ndarray:
+        return self.platform.offset_from_pose(self.p, self.R)
+
+    @property
+    def ee_rpy(self) -> np.ndarray:
+        return matrix_to_rpy(self.ee_rotation)
+
+
+class Controller:
+    """Aux/hexapod allocation for one platform at tick ``dt``.
+
+    Args:
+        platform: The platform.
+        strategy: A strategy name (``rss_pin.solvers.STRATEGIES``) or instance.
+        dt: Tick [s].
+        aux: Initial aux position [m or rad].
+        offset: Initial pose offset of {P} from neutral in {C} ``[x y z roll pitch yaw]``.
+        margin: Stroke kept free at both ends of every leg [m].
+        speed_margin: Fraction of the leg and aux speed limits the QP may use.
+        spacecraft: Dynamics for :meth:`step` (default: zero-g :class:`Spacecraft`, 500 kg).
+        com: Position of the spacecraft's centre of mass in {P} [m].
+    """
+
+    def __init__(self, platform: Platform, strategy="workspace", dt: float = 1e-3, *, aux: float = 0.0,
+                 offset=None, margin: float = 0.005, speed_margin: float = 0.98, spacecraft=None,
+                 com=(0.0, 0.0, 0.3)):
+        from .solvers import AllocationQP, Strategy, TickContext, make_strategy
+
+        if not (math.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt must be positive and finite, got {dt!r}")
+        self.platform = P = platform
+        self.dt = dt
+        self.margin = margin
+        self.speed_margin = speed_margin
+        self.strategy = strategy if isinstance(strategy, Strategy) else make_strategy(strategy)
+        aux = float(aux)
+        if not P.aux.lower <= aux <= P.aux.upper:
+            raise UnreachablePoseError("aux position", aux, P.aux.lower, P.aux.upper,
+                                       "m" if P.aux.kind == "prismatic" else "rad")
+        self.aux = aux
+        self.aux_rate = 0.0
+        self.p, self.R = P.pose_from_offset(np.zeros(6) if offset is None else offset)
+        check_pose(P, self.p, self.R)
+        self.pw, self.Rw = P.world_pose(self.aux, self.p, self.R)
+        self.spacecraft = spacecraft if spacecraft is not None else Spacecraft(
+            dt, M=np.diag([DEFAULT_MASS] * 3 + list(DEFAULT_INERTIA)))
+        self.com = as_finite(com, "com", (3,))
+        Mz = float(P.aux.axis @ self.spacecraft.M[3:, 3:] @ P.aux.axis)
+        self.ctx = TickContext(platform=P, dt=dt, mass=self.spacecraft.M[0, 0] if P.aux.kind == "prismatic" else Mz)
+        self.qp = AllocationQP(hard=self.strategy.hard)
+        self._vaux = speed_margin * P.aux.velocity
+        self._geo = _k.pack_geometry(P, margin, speed_margin, dt)
+        self._refresh()
+        self.strategy.reset(self.ctx)
+        self.t = 0.0
+
+    # -- state -> context ---------------------------------------------------------------------
+    def _refresh(self):
+        """Fill the context from the state: Jacobian, shares, QP bounds, interval, ratios."""
+        P, c = self.platform, self.ctx
+        (J, L, share, self._lb, self._ub, lo, hi, h, ws_plat, ws_aux, self._Rc,
+         status) = _k.tick_state(self.aux, self.pw, self.p, self.R, self._geo)
+        if status:
+            check_pose(P, self.p, self.R)  # raises, naming the leg
+        c.aux, c.aux_rate, c.p, c.R, c.lengths, c.J_inv = self.aux, self.aux_rate, self.p, self.R, L, J
+        c.aux_share, c.lo, c.hi, c.h, c.ws_plat, c.ws_aux = share, lo, hi, h, ws_plat, ws_aux
+
+    # -- the tick -------------------------------------------------------------------------------
+    def step_twist(self, twist) -> TickResult:
+        """One tick with the payload twist ``[v; w]`` of {P} in {0} commanded [m/s, rad/s].
+
+        A non-finite or misshapen twist raises :class:`~rss_pin.errors.NonFiniteInputError`
+        (nothing moves); a command beyond the limits is scaled down and flagged ``saturated``.
+        """
+        t = np.asarray(twist, dtype=float)
+        if t.shape != (6,) or not np.isfinite(t).all():
+            t = as_finite(twist, "twist", (6,))
+        P, c = self.platform, self.ctx
+        c.twist = t
+        c.twist_share = c.J_inv @ _k.rotate_twist_in(self._Rc, t)
+        rate = float(self.strategy.rate(c))
+        if not math.isfinite(rate):
+            rate = 0.0
+        lb, ub = self._lb, self._ub
+        if self.strategy.hard:
+            rate = min(max(rate, -self._vaux), self._vaux)
+        self.qp.set(c.aux_share, c.twist_share, rate, lb, ub)
+        z = self.qp.solve()
+        ok, s, a_rate = False, 0.0, 0.0
+        if z is not None:
+            s, a_rate = min(1.0, max(0.0, float(z[7]))), min(ub[0], max(lb[0], float(z[0])))
+            ok, new, delta = self._try(t, s, a_rate, z)
+            if not ok and delta is not None:
+                # the QP is linear in the leg rates: re-solve once with the second-order error just
+                # seen taken off the bounds of the legs that would leave their margin band
+                lb2, ub2 = lb.copy(), ub.copy()
+                lo_band, hi_band = P.length_min + self.margin, P.length_max - self.margin
+                ub2[1:] = np.minimum(ub[1:], (np.maximum(hi_band, c.lengths) - c.lengths - delta) / self.dt)
+                lb2[1:] = np.maximum(lb[1:], (np.minimum(lo_band, c.lengths) - c.lengths - delta) / self.dt)
+                ub2[1:] = np.maximum(ub2[1:], lb2[1:])
+                self.qp.set(c.aux_share, c.twist_share, rate, lb2, ub2)
+                z2 = self.qp.solve()
+                if z2 is not None:
+                    s2, a2 = min(1.0, max(0.0, float(z2[7]))), min(ub[0], max(lb[0], float(z2[0])))
+                    ok, new2, _ = self._try(t, s2, a2, z2)
+                    if ok:
+                        s, a_rate, new = s2, a2, new2
+                lam = 0.5
+                while not ok and lam > 1e-3:  # backtrack along the first solution: same direction
+                    ok, new, _ = self._try(t, lam * s, lam * a_rate, None)
+                    if ok:
+                        s, a_rate = lam * s, lam * a_rate
+                    lam *= 0.5
+        if not ok:  # solver failure, or no step passes the exact checks: hold still
+            s, a_rate = 0.0, 0.0
+        e_strategy = self.strategy.error
+        if ok:
+            aux, pw, Rw, p, R = new
+            self.aux, self.aux_rate, self.pw, self.Rw, self.p, self.R = aux, a_rate, pw, Rw, p, R
+            self._refresh()
+        else:  # held still: only the aux rate changes
+            self.aux_rate = c.aux_rate = 0.0
+        self.strategy.observe(c, a_rate)
+        self.t += self.dt
+        return TickResult(
+            legs=c.lengths, aux=self.aux, aux_rate=a_rate, p=self.p, R=self.R, ee_position=self.pw,
+            ee_rotation=self.Rw,
+            twist=s * t, command=t, scale=s,
+            e=c.ws_plat - c.ws_aux if e_strategy is None else e_strategy,
+            ws_plat=c.ws_plat, ws_aux=c.ws_aux, saturated=s < 1.0 - 1e-9, platform=P)
+
+    def _try(self, t, s, a_rate, z):
+        """Exact state after a step; ``(ok, state, delta)`` with ``delta`` the second-order leg
+        error when the step is within every hard limit but leaves the margin band."""
+        P, c = self.platform, self.ctx
+        ok, aux, pw, Rw, p, R, L1 = _k.advance(self.aux, self.pw, self.Rw, t, s, a_rate, c.lengths, self._geo)
+        if not ok:
+            return False, None, None
+        lo_band, hi_band = P.length_min + self.margin, P.length_max - self.margin
+        # a leg may not leave the band, nor go further out if it already is
+        out = ((L1 > hi_band) & (L1 > c.lengths)) | ((L1 < lo_band) & (L1 < c.lengths))
+        if out.any():
+            delta = None if z is None else L1 - (c.lengths + z[1:7] * self.dt)
+            return False, None, delta
+        return True, (aux, pw, Rw, p, R), None
+
+    def step(self, wrench=None, operator_input=None) -> TickResult:
+        """One tick driven by the spacecraft dynamics.
+
+        ``wrench``: the external wrench ``F_ext = [f; tau]`` in {S} (torque about the origin of
+        {S}), e.g. from :mod:`rss_pin.payload`; ``operator_input``: the operator's attitude-control
+        wrench at the centre of mass, in {0}. Both are moved to the centre of mass, in {0}, and
+        summed; the spacecraft's twist becomes the payload command. When the tick saturates the
+        spacecraft's velocity is set to what the platform could do (an inelastic stop).
+        """
+        F = np.zeros(6)
+        com_w = self.pw + self.Rw @ self.com
+        if wrench is not None:
+            w = as_finite(wrench, "wrench", (6,))
+            S = self.platform.sensor_placement
+            R_s = self.Rw @ S.rotation
+            p_s = self.pw + self.Rw @ S.translation
+            f = R_s @ w[:3]
+            F[:3] += f
+            F[3:] += R_s @ w[3:] + np.cross(p_s - com_w, f)
+        if operator_input is not None:
+            F += as_finite(operator_input, "operator_input", (6,))
+        v = self.spacecraft.step(F)
+        # twist of {P}'s origin from the centre-of-mass twist
+        t = np.concatenate([v[:3] + np.cross(v[3:], self.pw - com_w), v[3:]])
+        res = self.step_twist(t)
+        if res.saturated:
+            wv = res.twist[3:]
+            com_new = self.pw + self.Rw @ self.com
+            self.spacecraft.v = np.concatenate([res.twist[:3] + np.cross(wv, com_new - self.pw), wv])
+        return res

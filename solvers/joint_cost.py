@@ -1,0 +1,48 @@
+r"""``joint-cost``: Section II-B, the joint-based cost function method.
+
+.. math:: C = \sum_{i=1}^{7} \alpha_i (q_i - q_{0,i})^2 ,\qquad
+          e = \frac{\partial C}{\partial x} = \sum_{legs} 2(l_i - l_{0,i})\frac{\partial l_i}{\partial x}
+              - 2\alpha_{aux}(a - a_0)
+
+(Eq. 7: ``dq_aux/dx = -1``, the hexapod moving opposite to the aux to hold the payload), with
+``alpha = 1`` for the legs and ``alpha_aux = 0.30``; ``x`` is the aux-aligned hexapod coordinate
+(yaw for the rotary) and ``dl_i/dx`` a column of the inverse Jacobian. Eq. 8:
+``F_aux = K_d e' + K_p e``, ``K_p = 200``, ``K_d = 2 sqrt(K_p M)``, integrated to the aux rate.
+"""
+
+from __future__ import annotations
+
+from rss_pin.kinematics import leg_lengths
+
+from .base import PDIntegrator, Strategy, TickContext
+
+
+class JointCost(Strategy):
+    name = "joint-cost"
+
+    def __init__(self, kp: float = 200.0, alpha_aux: float = 0.30, alpha_legs: float = 1.0):
+        self.kp = kp
+        self.alpha_aux = alpha_aux
+        self.alpha_legs = alpha_legs
+        self._e = 0.0
+
+    def reset(self, ctx: TickContext) -> None:
+        P = ctx.platform
+        self.l0 = leg_lengths(P, P.neutral_position, P.neutral_rotation)
+        self.pd = PDIntegrator(self.kp, ctx.mass)
+        self.pd.v = ctx.aux_rate
+
+    def gradient(self, ctx: TickContext) -> float:
+        dl = ctx.J_inv[:, ctx.aux_column]
+        return float(2.0 * self.alpha_legs * ((ctx.lengths - self.l0) @ dl) - 2.0 * self.alpha_aux * ctx.aux)
+
+    def rate(self, ctx: TickContext) -> float:
+        self._e = self.gradient(ctx)
+        return self.pd.update(self._e, ctx.dt)
+
+    def observe(self, ctx: TickContext, applied_rate: float) -> None:
+        self.pd.v = applied_rate
+
+    @property
+    def error(self) -> float:
+        return self._e

@@ -1,0 +1,88 @@
+r"""The allocation QP shared by every strategy: one ``proxsuite.proxqp.dense.QP`` per run.
+
+Variables ``z = [a', l'_1..l'_6, s]``: aux rate, leg rates, and the command scale ``s``.
+
+* Equality (velocity conserved): the legs move exactly as the commanded payload twist ``t``,
+  scaled by ``s``, minus what the aux motion already provides,
+
+  .. math:: l' + a'\,w - s\,u = 0, \qquad u = J^{-1} T^\top t,\quad w = J^{-1} T^\top c_{aux},
+
+  with ``J^{-1}`` the hexapod's inverse Jacobian, ``T = blockdiag(R_C, R_C)`` and ``c_aux`` the
+  payload twist per unit aux rate. A *hard* strategy adds ``a' - s r = 0``.
+* Bounds: each leg within ``[l_min + margin, l_max - margin]`` after the tick and within its
+  speed limit, the aux within its position and speed limits, ``0 <= s <= 1``.
+* Cost: ``w_a (a' - r)^2 + eps |l'|^2 - W_s s`` (``r`` the strategy's rate; a soft strategy only).
+  ``W_s`` dominates, so ``s = 1`` -- the command met exactly -- whenever the bounds allow; else the
+  command keeps its direction and shrinks to the largest feasible ``s``.
+
+The QP is built once, then ``update()``-d and warm-started each tick.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import proxsuite
+
+N = 8
+_WA, _EPS, _ETA, _WS = 1.0, 1e-6, 1e-9, 1e3
+
+
+class AllocationQP:
+    """One warm-started proxsuite QP for a run; :meth:`solve` returns ``z`` or ``None`` on failure."""
+
+    def __init__(self, hard: bool, eps_abs: float = 1e-10):
+        self.hard = hard
+        self.n_eq = 7 if hard else 6
+        self.H = np.diag([_WA, *([_EPS] * 6), _ETA])
+        if hard:
+            self.H[0, 0] = _EPS
+        self.g = np.zeros(N)
+        self.g[-1] = -_WS
+        self.A = np.zeros((self.n_eq, N))
+        self.A[:6, 1:7] = np.eye(6)
+        self.b = np.zeros(self.n_eq)
+        self.lb = np.zeros(N)
+        self.ub = np.ones(N)
+        qp = proxsuite.proxqp.dense.QP(N, self.n_eq, 0, True)
+        qp.settings.eps_abs = eps_abs
+        qp.settings.eps_rel = 0.0
+        qp.settings.verbose = False
+        qp.settings.max_iter = 200
+        # must be set before init(): proxsuite 0.8 crashes if changed between init() and solve()
+        qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+        self.qp = qp
+        self._initialised = False
+        self.status = None
+
+    def set(self, w, u, rate, lb, ub) -> None:
+        """Fill the problem of this tick (see the module docstring)."""
+        self.A[:6, 0] = w
+        self.A[:6, 7] = -u
+        if self.hard:
+            self.A[6, 0] = 1.0
+            self.A[6, 7] = -rate
+        else:
+            self.g[0] = -_WA * rate
+        self.lb[:7] = lb
+        self.ub[:7] = ub
+
+    def solve(self):
+        """Solve the problem set by :meth:`set`; ``z`` (8,) or ``None`` if proxsuite did not solve it."""
+        qp = self.qp
+        if not self._initialised:
+            qp.init(self.H, self.g, self.A, self.b, None, None, None, self.lb, self.ub)
+            self._initialised = True
+        else:
+            qp.update(g=self.g, A=self.A, l_box=self.lb, u_box=self.ub)
+        qp.solve()
+        self.status = qp.results.info.status
+        if self.status != proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED:
+            return None
+        return qp.results.x
+
+    def solve_reference(self):
+        """The same problem through ``qpsolvers.solve_qp(..., solver="proxqp")`` (rebuilt; for tests)."""
+        import qpsolvers
+
+        return qpsolvers.solve_qp(self.H, self.g, None, None, self.A, self.b, self.lb, self.ub,
+                                  solver="proxqp", eps_abs=1e-12, eps_rel=0.0)
