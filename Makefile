@@ -14,6 +14,7 @@ $(STAMP): pyproject.toml
 
 demo: $(STAMP)
 	$(BIN)/rss-pin report --out report
+	$(BIN)/rss-pin compare --out report/compare
 
 test: $(STAMP)
 	$(BIN)/ruff check rss_pin solvers tests benchmarks

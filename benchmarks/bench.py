@@ -99,6 +99,43 @@ def bench_ik(P, n=200_000):
             "baseline": "leg_lengths one pose at a time in a Python loop"}
 
 
+def bench_controller_tick(P, strategy="workspace", n=3000):
+    """A full tick on a steady command, phase by phase, beside one qpsolvers call on the same QP."""
+    import math
+
+    import qpsolvers
+
+    from rss_pin import _kernels as K
+    from rss_pin.controller import Controller
+
+    dt = 1e-3
+    ctl = Controller(P, strategy, dt, aux=-1.0)
+
+    def cmd(k):
+        return np.array([0.2, 0.05 * math.sin(k * 1e-3), 0.0, 0.0, 0.0, 0.02])
+
+    for k in range(200):
+        ctl.step_twist(cmd(k))
+    cmds = [(cmd(k),) for k in range(n)]
+    tick = median_us(ctl.step_twist, cmds)
+    c = ctl.ctx
+    phases = {
+        "context (IK, Jacobian, exact interval, shares)": median_us(
+            lambda: K.tick_state(ctl.aux, ctl.pw, ctl.p, ctl.R, ctl._geo), [()] * n),
+        "strategy": median_us(lambda: ctl.strategy.rate(c), [()] * n),
+        "QP update + solve (proxsuite, warm)": median_us(
+            lambda: (ctl.qp.set(c.aux_share, c.twist_share, 0.0, ctl._lb, ctl._ub), ctl.qp.solve()), [()] * n),
+        "exact step + limit check": median_us(
+            lambda: K.advance(ctl.aux, ctl.pw, ctl.Rw, cmds[0][0], 1.0, 0.0, c.lengths, ctl._geo), [()] * n),
+    }
+    qp = ctl.qp
+    base = median_us(lambda: qpsolvers.solve_qp(qp.H, qp.g, None, None, qp.A, qp.b, qp.lb, qp.ub, solver="proxqp",
+                                                eps_abs=1e-10, eps_rel=0.0), [()] * 300, repeat=5)
+    return {"median_us": tick, "baseline_us": base, "n": n, "strategy": strategy,
+            "baseline": "one qpsolvers.solve_qp(..., solver='proxqp') on the same QP (no tick around it)",
+            "phases_us": phases}
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", default="bench.json", help="file to update with the figures")
@@ -110,6 +147,8 @@ def main(argv=None):
         "workspace_interval_yaw": bench_interval(rotary),
         "jacobian": bench_jacobian(slide),
         "ik_batch": bench_ik(slide),
+        "controller_tick": bench_controller_tick(slide),
+        "controller_tick_rotary": bench_controller_tick(rotary),
     }
     path = Path(args.json)
     merged = json.loads(path.read_text()) if path.exists() else {}
@@ -120,7 +159,9 @@ def main(argv=None):
     for name, r in results.items():
         extra = f" ({r['poses_per_s'] / 1e6:.1f}e6 poses/s)" if "poses_per_s" in r else ""
         print(f"| {name:24s} | {r['median_us']:11.3f} | {r['baseline_us']:13.1f} | "
-              f"{r['baseline_us'] / r['median_us']:6.0f}x | {r['baseline']}{extra} |")
+              f"{r['baseline_us'] / r['median_us']:6.1f}x | {r['baseline']}{extra} |")
+        for phase, us in r.get("phases_us", {}).items():
+            print(f"|   {phase:46s} | {us:8.2f} us |")
 
 
 if __name__ == "__main__":

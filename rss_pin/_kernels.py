@@ -491,3 +491,36 @@ def advance(aux, pw, Rw, t, s, a_rate, L_prev, geo):
             if abs(L1[i] - L_prev[i]) > vleg[i] * dt * (1.0 + 1e-9):
                 ok = False
     return ok, aux1, pw1, Rw1, p1, R1, L1
+
+
+@njit(cache=True)
+def command_share(J, Rc, t, w, lb, ub):
+    """Leg rates ``u`` of the command with the aux held, its pre-scale ``kappa >= 1`` (no ``s``
+    above ``1/kappa`` is feasible: each leg needs ``s |u_i| <= range_i + |w_i| range_aux``), and
+    whether ``t`` is finite."""
+    finite = True
+    for k in range(6):
+        if not math.isfinite(t[k]):
+            finite = False
+    u = J @ rotate_twist_in(Rc, t)
+    kappa = 1.0
+    ra = ub[0] - lb[0]
+    for i in range(6):
+        cap = ub[1 + i] - lb[1 + i] + abs(w[i]) * ra
+        need = abs(u[i])
+        if need > kappa * cap:
+            kappa = need / cap if cap > 0.0 else 1e300
+    return u, kappa, finite
+
+
+@njit(cache=True)
+def band_excess(L1, L0, z_legs, dt, lmin, lmax, margin):
+    """Whether a leg leaves the margin band (or goes further out than it was), and the
+    second-order error ``L1 - (L0 + z dt)`` of the linear prediction."""
+    out = False
+    delta = np.empty(6)
+    for i in range(6):
+        delta[i] = L1[i] - (L0[i] + z_legs[i] * dt)
+        if (L1[i] > lmax[i] - margin and L1[i] > L0[i]) or (L1[i] < lmin[i] + margin and L1[i] < L0[i]):
+            out = True
+    return out, delta

@@ -103,6 +103,30 @@ def _workspace(args) -> int:
     return 0
 
 
+def _simulate(args) -> int:
+    from .model import load_platform
+    from .sim import run
+
+    P = load_platform(args.platform)
+    path = args.twist_file or args.wrench_file
+    scenario = "file" if path else args.scenario
+    if scenario == "file" and not path:
+        raise InputFileError("--scenario file", None, None, "needs --twist-file or --wrench-file")
+    log = run(P, scenario, args.strategy, args.dt, duration=args.duration, path=path, impose=args.impose)
+    log.save(args.out)
+    print(json.dumps({"platform": P.name, "scenario": log.scenario, "strategy": log.strategy,
+                      "ticks": len(log.data), **log.metrics}))
+    return 0
+
+
+def _compare(args) -> int:
+    from .compare import compare
+
+    compare(args.out, dt=args.dt)
+    print(f"figures and report.md written to {args.out}/")
+    return 0
+
+
 def _urdf(args) -> int:
     from .urdf import write_all
 
@@ -146,6 +170,26 @@ def build_parser() -> argparse.ArgumentParser:
                    metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"), help="pose offset (m, rad)")
     s.add_argument("--json", action="store_true", help="print JSON")
     s.set_defaults(func=_workspace)
+
+    from .scenarios import SCENARIOS
+    from .solvers import STRATEGIES
+
+    s = sub.add_parser("simulate", help="closed-loop run of a scenario with a strategy; writes the run log")
+    s.add_argument("platform", **plat)
+    s.add_argument("--scenario", choices=SCENARIOS + ("file",), default="impulse")
+    s.add_argument("--strategy", choices=tuple(STRATEGIES), default="workspace")
+    s.add_argument("--duration", type=float, help="seconds (default: the scenario's)")
+    s.add_argument("--dt", type=float, default=1e-3, help="tick [s] (default 0.001)")
+    s.add_argument("--twist-file", help="CSV t,vx,vy,vz,wx,wy,wz (m/s, rad/s, world frame)")
+    s.add_argument("--wrench-file", help="CSV t,fx,fy,fz,tx,ty,tz (N, N m, world frame, at the spacecraft CoM)")
+    s.add_argument("--impose", action="store_true", help="impose the strategy's aux rate, as in the paper")
+    s.add_argument("--out", required=True, help="run log: .csv, or .parquet")
+    s.set_defaults(func=_simulate)
+
+    s = sub.add_parser("compare", help="every scenario x strategy x platform: figures and a report table")
+    s.add_argument("--out", default="report/compare", help="output folder")
+    s.add_argument("--dt", type=float, default=4e-3, help="tick [s] (default 0.004, the paper's 250 Hz)")
+    s.set_defaults(func=_compare)
 
     s = sub.add_parser("urdf", help="regenerate urdf/*.urdf from the xacro and YAML geometry")
     s.set_defaults(func=_urdf)

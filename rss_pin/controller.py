@@ -79,11 +79,14 @@ class Controller:
         speed_margin: Fraction of the leg and aux speed limits the QP may use.
         spacecraft: Dynamics for :meth:`step` (default: zero-g :class:`Spacecraft`, 500 kg).
         com: Position of the spacecraft's centre of mass in {P} [m].
+        impose: Impose the strategy's aux rate (scaled with the command) instead of following it
+            softly -- how the paper ran its strategies (its step 2: the aux rate is taken out of
+            the platform's velocity); the QP then cannot move the aux to rescue the command.
     """
 
     def __init__(self, platform: Platform, strategy="workspace", dt: float = 1e-3, *, aux: float = 0.0,
                  offset=None, margin: float = 0.005, speed_margin: float = 0.98, spacecraft=None,
-                 com=(0.0, 0.0, 0.3)):
+                 com=(0.0, 0.0, 0.3), impose: bool = False):
         from .solvers import AllocationQP, Strategy, TickContext, make_strategy
 
         if not (math.isfinite(dt) and dt > 0):
@@ -107,7 +110,8 @@ class Controller:
         self.com = as_finite(com, "com", (3,))
         Mz = float(P.aux.axis @ self.spacecraft.M[3:, 3:] @ P.aux.axis)
         self.ctx = TickContext(platform=P, dt=dt, mass=self.spacecraft.M[0, 0] if P.aux.kind == "prismatic" else Mz)
-        self.qp = AllocationQP(hard=self.strategy.hard)
+        self.hard = self.strategy.hard or impose
+        self.qp = AllocationQP(hard=self.hard)
         self._vaux = speed_margin * P.aux.velocity
         self._geo = _k.pack_geometry(P, margin, speed_margin, dt)
         self._refresh()
@@ -133,23 +137,32 @@ class Controller:
         (nothing moves); a command beyond the limits is scaled down and flagged ``saturated``.
         """
         t = np.asarray(twist, dtype=float)
-        if t.shape != (6,) or not np.isfinite(t).all():
+        if t.shape != (6,):
             t = as_finite(twist, "twist", (6,))
         P, c = self.platform, self.ctx
-        c.twist = t
-        c.twist_share = c.J_inv @ _k.rotate_twist_in(self._Rc, t)
+        lb, ub = self._lb, self._ub
+        u, kappa, finite = _k.command_share(c.J_inv, self._Rc, t, c.aux_share, lb, ub)
+        if not finite:
+            as_finite(t, "twist", (6,))  # raises, naming the entry
+        c.twist, c.twist_share = t, u
         rate = float(self.strategy.rate(c))
         if not math.isfinite(rate):
             rate = 0.0
-        lb, ub = self._lb, self._ub
-        if self.strategy.hard:
-            rate = min(max(rate, -self._vaux), self._vaux)
-        self.qp.set(c.aux_share, c.twist_share, rate, lb, ub)
+        # a rate outside what the aux can do this tick means "as far as possible": clip it, so the
+        # tracking term never outweighs meeting the command
+        rate = min(max(rate, lb[0]), ub[0]) if not self.hard else min(max(rate, -self._vaux), self._vaux)
+        # kappa pre-scales a command far beyond the limits, keeping the QP well conditioned
+        self.qp.set(c.aux_share, c.twist_share / kappa, rate, lb, ub)
         z = self.qp.solve()
         ok, s, a_rate = False, 0.0, 0.0
         if z is not None:
-            s, a_rate = min(1.0, max(0.0, float(z[7]))), min(ub[0], max(lb[0], float(z[0])))
-            ok, new, delta = self._try(t, s, a_rate, z)
+            s, a_rate = min(1.0, max(0.0, float(z[7]))) / kappa, min(ub[0], max(lb[0], float(z[0])))
+            if s >= 1.0 - 1e-6:  # the solver's tolerance away from the full command: try it exactly
+                ok, new, delta = self._try(t, 1.0, a_rate, z)
+                if ok:
+                    s = 1.0
+            if s < 1.0:
+                ok, new, delta = self._try(t, s, a_rate, z)
             if not ok and delta is not None:
                 # the QP is linear in the leg rates: re-solve once with the second-order error just
                 # seen taken off the bounds of the legs that would leave their margin band
@@ -158,10 +171,10 @@ class Controller:
                 ub2[1:] = np.minimum(ub[1:], (np.maximum(hi_band, c.lengths) - c.lengths - delta) / self.dt)
                 lb2[1:] = np.maximum(lb[1:], (np.minimum(lo_band, c.lengths) - c.lengths - delta) / self.dt)
                 ub2[1:] = np.maximum(ub2[1:], lb2[1:])
-                self.qp.set(c.aux_share, c.twist_share, rate, lb2, ub2)
+                self.qp.set(c.aux_share, c.twist_share / kappa, rate, lb2, ub2)
                 z2 = self.qp.solve()
                 if z2 is not None:
-                    s2, a2 = min(1.0, max(0.0, float(z2[7]))), min(ub[0], max(lb[0], float(z2[0])))
+                    s2, a2 = min(1.0, max(0.0, float(z2[7]))) / kappa, min(ub[0], max(lb[0], float(z2[0])))
                     ok, new2, _ = self._try(t, s2, a2, z2)
                     if ok:
                         s, a_rate, new = s2, a2, new2
@@ -196,11 +209,11 @@ class Controller:
         ok, aux, pw, Rw, p, R, L1 = _k.advance(self.aux, self.pw, self.Rw, t, s, a_rate, c.lengths, self._geo)
         if not ok:
             return False, None, None
-        lo_band, hi_band = P.length_min + self.margin, P.length_max - self.margin
-        # a leg may not leave the band, nor go further out if it already is
-        out = ((L1 > hi_band) & (L1 > c.lengths)) | ((L1 < lo_band) & (L1 < c.lengths))
-        if out.any():
-            delta = None if z is None else L1 - (c.lengths + z[1:7] * self.dt)
+        if z is None:  # a backtracked step: only the band matters, not the prediction error
+            out, _ = _k.band_excess(L1, c.lengths, np.zeros(6), self.dt, P.length_min, P.length_max, self.margin)
+            return (False, None, None) if out else (True, (aux, pw, Rw, p, R), None)
+        out, delta = _k.band_excess(L1, c.lengths, z[1:7], self.dt, P.length_min, P.length_max, self.margin)
+        if out:
             return False, None, delta
         return True, (aux, pw, Rw, p, R), None
 

@@ -65,7 +65,11 @@ def _triangle(t: float, period: float, speed: float) -> float:
 
 
 def make_scenario(name: str, platform: Platform, duration: float | None = None, path=None) -> Scenario:
-    """The named scenario for ``platform`` (``file`` needs ``path``)."""
+    """The named scenario for ``platform`` (``file`` needs ``path``, not the platform)."""
+    if name == "file":
+        if path is None:
+            raise ValueError("the file scenario needs a CSV path")
+        return scenario_from_file(path, duration)
     P = platform
     slide = P.aux.kind == "prismatic"
     off_aux = 2.0 / 3.0 * P.aux.upper
@@ -92,7 +96,7 @@ def make_scenario(name: str, platform: Platform, duration: float | None = None, 
         # the aux-aligned coordinate goes A sin(w t): out to +A, back through 0 to -A and home, A
         # close to the combined reach; lateral, vertical and attitude wobble on top
         A = 0.95 * (P.aux.upper + (1.0 if slide else 1.2))
-        T = 60.0 if slide else 120.0
+        T = 60.0 if slide else 90.0
         w = 2 * math.pi / T
 
         def cmd(t):
@@ -104,10 +108,6 @@ def make_scenario(name: str, platform: Platform, duration: float | None = None, 
             return out
 
         return Scenario(name, duration or T, cmd)
-    if name == "file":
-        if path is None:
-            raise ValueError("the file scenario needs a CSV path")
-        return scenario_from_file(path, duration)
     raise ValueError(f"unknown scenario {name!r}; choose one of {', '.join(SCENARIOS + ('file',))}")
 
 

@@ -24,7 +24,7 @@ import numpy as np
 import proxsuite
 
 N = 8
-_WA, _EPS, _ETA, _WS = 1.0, 1e-6, 1e-9, 1e3
+_WA, _EPS, _ETA, _WS = 1.0, 1e-4, 1.0, 1e3
 
 
 class AllocationQP:
@@ -48,6 +48,10 @@ class AllocationQP:
         qp.settings.eps_rel = 0.0
         qp.settings.verbose = False
         qp.settings.max_iter = 200
+        # z = 0 is always feasible (s = 0 holds still), so infeasibility is never the answer; the
+        # default detection threshold (1e-4) reports it falsely on warm-started saturated ticks
+        qp.settings.eps_primal_inf = 1e-14
+        qp.settings.eps_dual_inf = 1e-14
         # must be set before init(): proxsuite 0.8 crashes if changed between init() and solve()
         qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
         self.qp = qp
@@ -80,9 +84,14 @@ class AllocationQP:
             return None
         return qp.results.x
 
-    def solve_reference(self):
-        """The same problem through ``qpsolvers.solve_qp(..., solver="proxqp")`` (rebuilt; for tests)."""
+    def solve_reference(self, solver: str = "daqp"):
+        """The same problem through ``qpsolvers.solve_qp`` (rebuilt each call; for tests).
+
+        The default is DAQP, a dual active-set method: an independent algorithm, exact on a
+        problem this small.
+        """
         import qpsolvers
 
+        kwargs = {"eps_abs": 1e-10, "eps_rel": 0.0} if solver == "proxqp" else {}
         return qpsolvers.solve_qp(self.H, self.g, None, None, self.A, self.b, self.lb, self.ub,
-                                  solver="proxqp", eps_abs=1e-12, eps_rel=0.0)
+                                  solver=solver, **kwargs)

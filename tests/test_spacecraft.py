@@ -56,9 +56,9 @@ def test_bad_parameters_raise():
 
 
 def test_torque_free_spin_conserves_angular_momentum():
-    I = np.diag([120.0, 150.0, 100.0])
-    sc = RigidBodySpacecraft(1e-3, inertia=I)
-    sc.L = sc.R @ I @ np.array([0.3, 0.05, -0.2])  # an asymmetric tumble
+    inertia = np.diag([120.0, 150.0, 100.0])
+    sc = RigidBodySpacecraft(1e-3, inertia=inertia)
+    sc.L = sc.R @ inertia @ np.array([0.3, 0.05, -0.2])  # an asymmetric tumble
     L0, E0 = sc.L.copy(), sc.energy()
     for _ in range(10_000):
         sc.step(np.zeros(6))

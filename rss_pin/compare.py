@@ -1,0 +1,75 @@
+"""``rss-pin compare``: every scenario x strategy x platform, with figures and a report table."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+from .model import load_platform
+from .plots import run_figure
+from .scenarios import SCENARIOS, make_scenario
+from .sim import run
+from .solvers import STRATEGIES
+
+REPORT_COLUMNS = ("platform", "scenario", "strategy", "reach", "max_abs_e", "settling_time", "drift_position",
+                  "min_leg_margin", "time_saturated")
+
+
+def _fmt(v):
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return "-"
+    return f"{v:.4g}" if isinstance(v, float) else str(v)
+
+
+def _one(task):
+    pname, scen, strat, dt = task
+    log = run(load_platform(pname), scen, strat, dt)
+    step = max(1, len(log.data) // 2000)  # figures need no more than ~2000 points
+    log.data = log.data[::step]
+    return task, log
+
+
+def compare(out_dir, dt: float = 4e-3, platforms=("slide", "rotary"), scenarios=SCENARIOS,
+            strategies=tuple(STRATEGIES), progress: bool = True, workers: int | None = None) -> list[dict]:
+    """Run everything (in ``workers`` processes, default one per core); write
+    ``DIR/<platform>_<scenario>.png``, ``report.md`` and ``report.json``."""
+    import os
+    from concurrent.futures import ProcessPoolExecutor
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    plats = {name: load_platform(name) for name in platforms}
+    tasks = [(p, sc, st, dt) for p in platforms for sc in scenarios for st in strategies]
+    ticks = {t: int(round(make_scenario(t[1], plats[t[0]]).duration / dt)) for t in tasks}
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=sum(ticks.values()), unit="tick", unit_scale=True, desc="compare", mininterval=0.5)
+    logs = {}
+    workers = workers or min(len(tasks), os.cpu_count() or 1)
+    with ProcessPoolExecutor(max_workers=workers) as pool:
+        # longest first, so the pool finishes together
+        for task, log in pool.map(_one, sorted(tasks, key=lambda t: -ticks[t])):
+            logs[task] = log
+            if bar:
+                bar.update(ticks[task])
+    if bar:
+        bar.close()
+    rows = []
+    for pname in platforms:
+        for scen in scenarios:
+            group = [logs[(pname, scen, st, dt)] for st in strategies]
+            rows += [{"platform": pname, "scenario": scen, "strategy": lg.strategy, **lg.metrics} for lg in group]
+            run_figure(group, out / f"{pname}_{scen}.png", f"{pname}: {scen}")
+    (out / "report.json").write_text(json.dumps(rows, indent=1))
+    lines = ["| " + " | ".join(REPORT_COLUMNS) + " |", "|" + "---|" * len(REPORT_COLUMNS)]
+    lines += ["| " + " | ".join(_fmt(r.get(c)) for c in REPORT_COLUMNS) + " |" for r in rows]
+    (out / "report.md").write_text(
+        "# Allocation strategies: every scenario x strategy x platform\n\n"
+        "reach: range of the payload coordinate the scenario moves (x or yaw; y or z for the sweeps) [m or rad]; "
+        "max_abs_e: largest |e|; settling_time: from when |e| <= 0.005 for good [s]; drift_position: "
+        "payload from forward kinematics of the commanded legs vs the applied twists [m]; min_leg_margin: "
+        "closest any leg came to a stroke end [m]; time_saturated [s].\n\n" + "\n".join(lines) + "\n")
+    return rows

@@ -1,0 +1,142 @@
+"""The control tick: velocity conserved, limits never passed, the paper's experiments reproduced."""
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from rss_pin import NonFiniteInputError, UnreachablePoseError, aux_interval
+from rss_pin.controller import Controller
+from rss_pin.sim import run
+from rss_pin.solvers import STRATEGIES
+
+SOFT_AND_HARD = sorted(STRATEGIES)
+
+
+def _smooth_command(k, dt, P):
+    t = k * dt
+    return np.array([0.15 * math.sin(0.7 * t), 0.1 * math.cos(0.5 * t), 0.05 * math.sin(0.9 * t),
+                     0.05 * math.sin(0.4 * t), 0.05 * math.cos(0.3 * t), 0.1 * math.sin(0.6 * t)])
+
+
+@pytest.mark.parametrize("strategy", SOFT_AND_HARD)
+def test_payload_twist_equals_the_command_on_unsaturated_ticks(platform, strategy):
+    dt = 1e-3
+    ctl = Controller(platform, strategy, dt, aux=0.3 * platform.aux.upper)
+    unsat = 0
+    for k in range(1500):
+        p0, R0 = ctl.pw.copy(), ctl.Rw.copy()
+        cmd = _smooth_command(k, dt, platform)
+        res = ctl.step_twist(cmd)
+        if res.saturated:
+            continue
+        unsat += 1
+        assert res.scale == 1.0
+        np.testing.assert_allclose((res.ee_position - p0) / dt, cmd[:3], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(pin.log3(res.ee_rotation @ R0.T) / dt, cmd[3:], rtol=0, atol=1e-9)
+    assert unsat > 1400
+
+
+def test_impulse_workspace_settles_on_the_equal_ratio_split(slide):
+    log = run(slide, "impulse", "workspace", dt=1e-3)
+    m = log.metrics
+    assert m["drift_position"] <= 1e-4 and m["drift_rotation"] <= 1e-6  # payload held through the transient
+    assert m["settling_time"] is not None and m["settling_time"] < 10.0
+    t, e = log.column("t"), np.abs(log.column("e"))
+    assert (e[t >= m["settling_time"]] <= 0.005).all()
+    # analytic split: a + x = 2.0 (payload held) and (x - lo)/(hi - lo) = (a - a_lo)/(a_hi - a_lo),
+    # [lo, hi] the hexapod's exact x interval at neutral y, z, R (independent of x)
+    iv = aux_interval(slide, slide.neutral_position, slide.neutral_rotation)
+    a_lo, a_hi, X = slide.aux.lower, slide.aux.upper, 2.0
+    k = (iv.hi - iv.lo) / (a_hi - a_lo)
+    a_star = (X - iv.lo + k * a_lo) / (1 + k)
+    assert abs(log.column("aux")[-1] - a_star) < 2e-3
+    assert abs(log.column("plat_x")[-1] - (X - a_star)) < 2e-3
+
+
+def test_const_velocity_workspace_reaches_the_combined_range_and_equal_does_not(slide):
+    ws = run(slide, "const-velocity", "workspace", dt=2e-3, check_fk=False).metrics
+    eq = run(slide, "const-velocity", "equal", dt=2e-3, check_fk=False).metrics
+    assert ws["reach_fraction"] >= 0.99
+    assert ws["min_leg_margin"] >= 0.005 - 1e-9
+    # equal split: the hexapod runs out at its x bound with the aux at the same offset:
+    # reach = 2 x_hi of 3.0 + x_hi, i.e. under 60 % of the combined reach
+    iv = aux_interval(slide, slide.neutral_position, slide.neutral_rotation)
+    assert eq["reach"] == pytest.approx(2 * (iv.hi - 0.005 / 1.0), abs=0.03)
+    assert eq["reach_fraction"] < 0.6
+
+
+def test_barrier_cost_beats_joint_cost_on_the_sweeps(slide, rotary):
+    """Fig. 9. With the strategies imposed as in the paper, joint-cost loses reach in y and z and
+    barrier-cost does not. Followed softly, the QP's priority on the command already recovers the
+    y reach for every strategy; z still separates them."""
+    for P in (slide, rotary):
+        for scen in ("sweep-y", "sweep-z"):
+            jc = run(P, scen, "joint-cost", dt=2e-3, check_fk=False, impose=True).metrics["reach"]
+            bc = run(P, scen, "barrier-cost", dt=2e-3, check_fk=False, impose=True).metrics["reach"]
+            assert bc > 1.04 * jc, (P.name, scen, bc, jc)
+    jc = run(slide, "sweep-z", "joint-cost", dt=2e-3, check_fk=False).metrics["reach"]
+    bc = run(slide, "sweep-z", "barrier-cost", dt=2e-3, check_fk=False).metrics["reach"]
+    assert bc > 1.2 * jc
+    jc = run(slide, "sweep-y", "joint-cost", dt=2e-3, check_fk=False).metrics["reach"]
+    bc = run(slide, "sweep-y", "barrier-cost", dt=2e-3, check_fk=False).metrics["reach"]
+    assert bc >= jc - 1e-6
+
+
+def test_non_finite_command_raises_and_nothing_moves(slide):
+    ctl = Controller(slide, "workspace", 1e-3)
+    before = (ctl.aux, ctl.pw.copy())
+    with pytest.raises(NonFiniteInputError):
+        ctl.step_twist([0, np.nan, 0, 0, 0, 0])
+    assert ctl.aux == before[0] and (ctl.pw == before[1]).all()
+
+
+def test_start_out_of_reach_is_refused(slide):
+    with pytest.raises(UnreachablePoseError, match="aux position"):
+        Controller(slide, "equal", 1e-3, aux=3.5)
+    with pytest.raises(UnreachablePoseError):
+        Controller(slide, "equal", 1e-3, offset=[0, 0, 1.5, 0, 0, 0])
+
+
+def test_wrench_drives_the_zero_g_spacecraft(slide):
+    ctl = Controller(slide, "workspace", 1e-3)
+    m = ctl.spacecraft.mass
+    for _ in range(1000):
+        res = ctl.step(operator_input=[10.0, 0, 0, 0, 0, 0])
+    # 1 s of 10 N on the centre of mass: v = F/m t, x = F/(2m) t^2 (exact ZOH)
+    assert res.twist[0] == pytest.approx(10.0 / m, rel=1e-9)
+    assert res.ee_position[0] - ctl.platform.carriage_placement.translation[0] == pytest.approx(
+        0.5 * 10.0 / m * 1.0 ** 2 + 0.0, rel=1e-6, abs=1e-3)
+
+
+_command = st.tuples(*[st.floats(-1e3, 1e3, allow_nan=False) for _ in range(6)])
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(strategy=st.sampled_from(SOFT_AND_HARD), rotary=st.booleans(), seed=st.integers(0, 2**31 - 1),
+       scale=st.sampled_from([1e-3, 0.1, 1.0, 10.0, 1e6]))
+def test_hostile_commands_never_pass_a_limit(slide, rotary_platform, strategy, rotary, seed, scale):
+    """400 ticks per example (10^4 in all) of random, huge and reversing commands."""
+    P = rotary_platform if rotary else slide
+    rng = np.random.default_rng(seed)
+    ctl = Controller(P, strategy, 2e-3, aux=rng.uniform(0.9 * P.aux.lower, 0.9 * P.aux.upper))
+    L_prev = ctl.ctx.lengths.copy()
+    for k in range(400):
+        cmd = rng.normal(size=6) * scale * (1 if (k // 37) % 2 else -1)
+        res = ctl.step_twist(cmd)
+        L = res.legs
+        assert np.isfinite(L).all() and np.isfinite(res.ee_position).all() and math.isfinite(res.aux)
+        assert (L >= P.length_min + 0.005 - 1e-9).all() and (L <= P.length_max - 0.005 + 1e-9).all()
+        assert (np.abs(L - L_prev) <= P.leg_velocity * 2e-3 * (1 + 1e-9)).all()
+        assert P.aux.lower <= res.aux <= P.aux.upper
+        assert abs(res.aux_rate) <= P.aux.velocity
+        assert 0.0 <= res.scale <= 1.0
+        L_prev = L.copy()
+
+
+@pytest.fixture(scope="module")
+def rotary_platform(rotary):
+    return rotary

@@ -1,0 +1,122 @@
+"""The allocation QP and the strategies: closed forms, the qpsolvers path, the paper's formulas."""
+
+import math
+
+import numpy as np
+import pytest
+
+from rss_pin.controller import Controller
+from rss_pin.kinematics import payload_jacobian
+from rss_pin.solvers import STRATEGIES, AllocationQP, PDIntegrator, make_strategy
+from rss_pin.solvers.qp import _EPS, _WA
+
+
+def _ctx(platform, offset, aux, twist, strategy="workspace"):
+    ctl = Controller(platform, strategy, 1e-3, aux=aux, offset=offset)
+    ctl.ctx.twist = np.asarray(twist, float)
+    ctl.ctx.twist_share = ctl.ctx.J_inv @ np.concatenate([ctl._Rc.T @ twist[:3], ctl._Rc.T @ twist[3:]])
+    return ctl
+
+
+def _cases(platform, n=30, seed=0):
+    rng = np.random.default_rng(seed)
+    for _ in range(n):
+        off = rng.uniform(-1, 1, 6) * [0.3, 0.3, 0.2, 0.2, 0.2, 0.3]
+        aux = rng.uniform(0.8 * platform.aux.lower, 0.8 * platform.aux.upper)
+        twist = rng.normal(size=6) * [0.2, 0.2, 0.1, 0.1, 0.1, 0.2]
+        yield off, aux, twist, rng.normal() * 0.3
+
+
+def test_soft_qp_equals_the_closed_form(platform):
+    """With the command feasible, the QP is 1-D along the redundancy: a clamped parabola."""
+    for off, aux, twist, rate in _cases(platform):
+        ctl = _ctx(platform, off, aux, twist)
+        c, qp = ctl.ctx, AllocationQP(hard=False)
+        w, u = c.aux_share, c.twist_share
+        qp.set(w, u, rate, ctl._lb, ctl._ub)
+        z = qp.solve()
+        # feasible interval of a' with s = 1: lb_i <= u_i - a' w_i <= ub_i, and the aux box
+        lo, hi = ctl._lb[0], ctl._ub[0]
+        for wi, ui, lbi, ubi in zip(w, u, ctl._lb[1:], ctl._ub[1:], strict=True):
+            a, b = (ui - ubi) / wi, (ui - lbi) / wi
+            lo, hi = max(lo, min(a, b)), min(hi, max(a, b))
+        if lo > hi:
+            continue  # saturated: covered elsewhere
+        best = (_WA * rate + _EPS * w @ u) / (_WA + _EPS * w @ w)
+        assert math.isclose(z[0], min(hi, max(lo, best)), abs_tol=1e-8)
+        assert abs(z[7] - 1.0) < 1e-8
+        np.testing.assert_allclose(z[1:7], z[7] * u - z[0] * w, atol=1e-9)
+
+
+@pytest.mark.parametrize("hard", [False, True])
+def test_proxsuite_equals_qpsolvers(platform, hard):
+    qp = AllocationQP(hard=hard)
+    for off, aux, twist, rate in _cases(platform, n=20, seed=1):
+        ctl = _ctx(platform, off, aux, 5.0 * twist)  # large enough to saturate some of them
+        qp.set(ctl.ctx.aux_share, ctl.ctx.twist_share, rate, ctl._lb, ctl._ub)
+        np.testing.assert_allclose(qp.solve(), qp.solve_reference(), atol=1e-8)
+
+
+def test_saturated_qp_keeps_the_direction(slide):
+    ctl = _ctx(slide, np.zeros(6), 0.0, np.array([50.0, 20.0, 0, 0, 0, 0]))
+    qp = AllocationQP(hard=False)
+    c = ctl.ctx
+    qp.set(c.aux_share, c.twist_share, 0.0, ctl._lb, ctl._ub)
+    z = qp.solve()
+    assert 0 < z[7] < 1
+    np.testing.assert_allclose(z[1:7] + z[0] * c.aux_share, z[7] * c.twist_share, atol=1e-9)
+    assert (z[1:7] <= ctl._ub[1:] + 1e-9).all() and (z[1:7] >= ctl._lb[1:] - 1e-9).all()
+
+
+def test_pinv_is_eq2(platform):
+    for off, aux, twist, _ in _cases(platform, n=10, seed=2):
+        ctl = _ctx(platform, off, aux, twist, "pinv")
+        J7 = payload_jacobian(platform, aux, ctl.p, ctl.R)
+        expected = (np.linalg.pinv(J7) @ twist)[0]
+        assert math.isclose(ctl.strategy.rate(ctl.ctx), expected, abs_tol=1e-10)
+        # weighted: W^-1 J^T (J W^-1 J^T)^-1 t
+        ctl.strategy.aux_weight = 4.0
+        Winv = np.diag([0.25] + [1.0] * 6)
+        expected_w = (Winv @ J7.T @ np.linalg.solve(J7 @ Winv @ J7.T, twist))[0]
+        assert math.isclose(ctl.strategy.rate(ctl.ctx), expected_w, abs_tol=1e-10)
+
+
+def test_equal_takes_half_the_aux_axis_motion(slide, rotary):
+    ctl = _ctx(slide, np.zeros(6), 0.0, np.array([0.3, 0.1, 0, 0, 0, 0.2]), "equal")
+    assert ctl.strategy.rate(ctl.ctx) == pytest.approx(0.15)
+    ctl = _ctx(rotary, np.zeros(6), 0.0, np.array([0.3, 0.1, 0, 0, 0, 0.2]), "equal")
+    assert ctl.strategy.rate(ctl.ctx) == pytest.approx(0.1)
+
+
+def test_joint_cost_gradient_is_eq7_by_finite_differences(slide):
+    """e = dC/dx with the aux moving opposite to the hexapod (payload held)."""
+    from rss_pin.kinematics import leg_lengths
+
+    ctl = _ctx(slide, [0.2, -0.1, 0.05, 0.05, 0, 0.1], 1.0, np.zeros(6), "joint-cost")
+    strat = ctl.strategy
+    l0 = strat.l0
+
+    def C(dx):
+        L = leg_lengths(slide, ctl.p + [dx, 0, 0], ctl.R)
+        return ((L - l0) ** 2).sum() + 0.30 * (ctl.aux - dx) ** 2
+
+    h = 1e-6
+    assert math.isclose(strat.gradient(ctl.ctx), (C(h) - C(-h)) / (2 * h), rel_tol=1e-6)
+
+
+def test_pd_integrator_is_critically_damped():
+    pd = PDIntegrator(1000.0, 500.0)
+    assert math.isclose(pd.kd, 2 * math.sqrt(1000.0 * 500.0))
+    # closed loop e'' = -(Kd e' + Kp e)/M: critically damped, no overshoot
+    x, dt = 0.0, 1e-3
+    for _ in range(20000):
+        v = pd.update(1.0 - x, dt)
+        x += v * dt
+        assert x < 1.0 + 1e-3
+    assert abs(1.0 - x) < 1e-3
+
+
+def test_strategy_registry():
+    assert set(STRATEGIES) == {"equal", "pinv", "workspace", "workspace-approx", "joint-cost", "barrier-cost"}
+    with pytest.raises(ValueError, match="unknown strategy 'best'"):
+        make_strategy("best")
