@@ -92,6 +92,14 @@ def test_thirty_degree_tilts_are_reachable_at_neutral(platform):
         assert reachable_batch(platform, pos, R).all()
 
 
+def test_paper_identification_grid_is_reachable(platform):
+    """Every roll, pitch, yaw combination in {-30, -15, 0, 15, 30} deg at the neutral position."""
+    a = np.radians([-30, -15, 0, 15, 30])
+    rpy = np.array([[r, p, y] for r in a for p in a for y in a])
+    R = rpy_to_matrix_batch(rpy) @ platform.neutral_rotation
+    assert reachable_batch(platform, np.broadcast_to(platform.neutral_position, (125, 3)), R).all()
+
+
 def test_eq5_reproduced(slide, rotary):
     assert eq5_interval(slide, [0] * 6) == (-0.45, 0.45)
     lo, hi = eq5_interval(slide, [0.3, 0.225, 0.15, 0.2, 0, 0])  # x and orientation ignored

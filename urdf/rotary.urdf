@@ -28,7 +28,7 @@
   <joint name="plate_joint" type="floating">
     <parent link="carriage"/>
     <child link="plate"/>
-    <origin rpy="0 0 0" xyz="0 0 2.0"/>
+    <origin rpy="0 0 0" xyz="0 0 2.4"/>
   </joint>
   <link name="fts">
     <inertial>
@@ -57,16 +57,16 @@
   </link>
   <link name="leg1_cylinder">
     <inertial>
-      <origin rpy="0 0 0" xyz="0 0 0.75"/>
+      <origin rpy="0 0 0" xyz="0 0 0.925"/>
       <mass value="48.0"/>
-      <inertia ixx="9.0972" ixy="0" ixz="0" iyy="9.0972" iyz="0" izz="0.19440000000000002"/>
+      <inertia ixx="13.787200000000004" ixy="0" ixz="0" iyy="13.787200000000004" iyz="0" izz="0.19440000000000002"/>
     </inertial>
   </link>
   <link name="leg1_rod">
     <inertial>
-      <origin rpy="0 0 0" xyz="0 0 -0.765"/>
+      <origin rpy="0 0 0" xyz="0 0 -0.8250000000000001"/>
       <mass value="22.0"/>
-      <inertia ixx="4.3054" ixy="0" ixz="0" iyy="4.3054" iyz="0" izz="0.027500000000000004"/>
+      <inertia ixx="5.005000000000001" ixy="0" ixz="0" iyy="5.005000000000001" iyz="0" izz="0.027500000000000004"/>
     </inertial>
   </link>
   <link name="leg1_ball1">
@@ -94,7 +94,7 @@
   <joint name="leg1_u1" type="revolute">
     <parent link="carriage"/>
     <child link="leg1_cross"/>
-    <origin rpy="0 0.48459405869005817 -2.6594638824966816" xyz="1.5756924048195329 -0.27783708426708853 0"/>
+    <origin rpy="0 0.4224352466959575 -2.7501302496956286" xyz="1.5756924048195329 -0.27783708426708853 0"/>
     <axis xyz="1 0 0"/>
     <limit effort="0" lower="-0.6108652381980153" upper="0.6108652381980153" velocity="10"/>
   </joint>
@@ -109,23 +109,23 @@
     <parent link="leg1_cylinder"/>
     <child link="leg1_rod"/>
     <!-- q = 0 is the fully retracted leg: length = leg_length_min + q -->
-    <origin rpy="0 0 0" xyz="0 0 1.65"/>
+    <origin rpy="0 0 0" xyz="0 0 2.0"/>
     <axis xyz="0 0 1"/>
-    <limit effort="30000.0" lower="0" upper="1.33" velocity="0.8"/>
+    <limit effort="30000.0" lower="0" upper="1.4500000000000002" velocity="0.8"/>
   </joint>
   <joint name="leg1_s1" type="revolute">
     <parent link="leg1_rod"/>
     <child link="leg1_ball1"/>
     <origin rpy="0 0 0" xyz="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit effort="0" lower="-1.1344640137963142" upper="1.1344640137963142" velocity="10"/>
+    <limit effort="0" lower="-1.2217304763960306" upper="1.2217304763960306" velocity="10"/>
   </joint>
   <joint name="leg1_s2" type="revolute">
     <parent link="leg1_ball1"/>
     <child link="leg1_ball2"/>
     <origin rpy="0 0 0" xyz="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit effort="0" lower="-1.1344640137963142" upper="1.1344640137963142" velocity="10"/>
+    <limit effort="0" lower="-1.2217304763960306" upper="1.2217304763960306" velocity="10"/>
   </joint>
   <joint name="leg1_s3" type="revolute">
     <parent link="leg1_ball2"/>
@@ -137,7 +137,7 @@
   <joint name="leg1_socket_joint" type="fixed">
     <parent link="plate"/>
     <child link="leg1_socket"/>
-    <origin rpy="0 0.48459405869005817 -2.6594638824966816" xyz="0.6427876096865394 -0.766044443118978 0"/>
+    <origin rpy="0 0.4224352466959575 -2.7501302496956286" xyz="0.5785088487178854 -0.6894399988070802 0"/>
   </joint>
   <link name="leg2_cross">
     <inertial>
@@ -148,16 +148,16 @@
   </link>
   <link name="leg2_cylinder">
     <inertial>
-      <origin rpy="0 0 0" xyz="0 0 0.75"/>
+      <origin rpy="0 0 0" xyz="0 0 0.925"/>
       <mass value="48.0"/>
-      <inertia ixx="9.0972" ixy="0" ixz="0" iyy="9.0972" iyz="0" izz="0.19440000000000002"/>
+      <inertia ixx="13.787200000000004" ixy="0" ixz="0" iyy="13.787200000000004" iyz="0" izz="0.19440000000000002"/>
     </inertial>
   </link>
   <link name="leg2_rod">
     <inertial>
-      <origin rpy="0 0 0" xyz="0 0 -0.765"/>
+      <origin rpy="0 0 0" xyz="0 0 -0.8250000000000001"/>
       <mass value="22.0"/>
-      <inertia ixx="4.3054" ixy="0" ixz="0" iyy="4.3054" iyz="0" izz="0.027500000000000004"/>
+      <inertia ixx="5.005000000000001" ixy="0" ixz="0" iyy="5.005000000000001" iyz="0" izz="0.027500000000000004"/>
     </inertial>
   </link>
   <link name="leg2_ball1">
@@ -185,7 +185,7 @@
   <joint name="leg2_u1" type="revolute">
     <parent link="carriage"/>
     <child link="leg2_cross"/>
-    <origin rpy="0 0.48459405869005817 2.6594638824966816" xyz="1.5756924048195329 0.27783708426708853 0"/>
+    <origin rpy="0 0.4224352466959575 2.7501302496956286" xyz="1.5756924048195329 0.27783708426708853 0"/>
     <axis xyz="1 0 0"/>
     <limit effort="0" lower="-0.6108652381980153" upper="0.6108652381980153" velocity="10"/>
   </joint>
@@ -200,23 +200,23 @@
     <parent link="leg2_cylinder"/>
     <child link="leg2_rod"/>
     <!-- q = 0 is the fully retracted leg: length = leg_length_min + q -->
-    <origin rpy="0 0 0" xyz="0 0 1.65"/>
+    <origin rpy="0 0 0" xyz="0 0 2.0"/>
     <axis xyz="0 0 1"/>
-    <limit effort="30000.0" lower="0" upper="1.33" velocity="0.8"/>
+    <limit effort="30000.0" lower="0" upper="1.4500000000000002" velocity="0.8"/>
   </joint>
   <joint name="leg2_s1" type="revolute">
     <parent link="leg2_rod"/>
     <child link="leg2_ball1"/>
     <origin rpy="0 0 0" xyz="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit effort="0" lower="-1.1344640137963142" upper="1.1344640137963142" velocity="10"/>
+    <limit effort="0" lower="-1.2217304763960306" upper="1.2217304763960306" velocity="10"/>
   </joint>
   <joint name="leg2_s2" type="revolute">
     <parent link="leg2_ball1"/>
     <child link="leg2_ball2"/>
     <origin rpy="0 0 0" xyz="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit effort="0" lower="-1.1344640137963142" upper="1.1344640137963142" velocity="10"/>
+    <limit effort="0" lower="-1.2217304763960306" upper="1.2217304763960306" velocity="10"/>
   </joint>
   <joint name="leg2_s3" type="revolute">
     <parent link="leg2_ball2"/>
@@ -228,7 +228,7 @@
   <joint name="leg2_socket_joint" type="fixed">
     <parent link="plate"/>
     <child link="leg2_socket"/>
-    <origin rpy="0 0.48459405869005817 2.6594638824966816" xyz="0.6427876096865394 0.766044443118978 0"/>
+    <origin rpy="0 0.4224352466959575 2.7501302496956286" xyz="0.5785088487178854 0.6894399988070802 0"/>
   </joint>
   <link name="leg3_cross">
     <inertial>
@@ -239,16 +239,16 @@
   </link>
   <link name="leg3_cylinder">
     <inertial>
-      <origin rpy="0 0 0" xyz="0 0 0.75"/>
+      <origin rpy="0 0 0" xyz="0 0 0.925"/>
       <mass value="48.0"/>
-      <inertia ixx="9.0972" ixy="0" ixz="0" iyy="9.0972" iyz="0" izz="0.19440000000000002"/>
+      <inertia ixx="13.787200000000004" ixy="0" ixz="0" iyy="13.787200000000004" iyz="0" izz="0.19440000000000002"/>
     </inertial>
   </link>
   <link name="leg3_rod">
     <inertial>
-      <origin rpy="0 0 0" xyz="0 0 -0.765"/>
+      <origin rpy="0 0 0" xyz="0 0 -0.8250000000000001"/>
       <mass value="22.0"/>
-      <inertia ixx="4.3054" ixy="0" ixz="0" iyy="4.3054" iyz="0" izz="0.027500000000000004"/>
+      <inertia ixx="5.005000000000001" ixy="0" ixz="0" iyy="5.005000000000001" iyz="0" izz="0.027500000000000004"/>
     </inertial>
   </link>
   <link name="leg3_ball1">
@@ -276,7 +276,7 @@
   <joint name="leg3_u1" type="revolute">
     <parent link="carriage"/>
     <child link="leg3_cross"/>
-    <origin rpy="0 0.48459405869005817 -0.5650687801034864" xyz="-0.5472322293210696 1.5035081932574537 0"/>
+    <origin rpy="0 0.4224352466959575 -0.6557351473024334" xyz="-0.5472322293210696 1.5035081932574537 0"/>
     <axis xyz="1 0 0"/>
     <limit effort="0" lower="-0.6108652381980153" upper="0.6108652381980153" velocity="10"/>
   </joint>
@@ -291,23 +291,23 @@
     <parent link="leg3_cylinder"/>
     <child link="leg3_rod"/>
     <!-- q = 0 is the fully retracted leg: length = leg_length_min + q -->
-    <origin rpy="0 0 0" xyz="0 0 1.65"/>
+    <origin rpy="0 0 0" xyz="0 0 2.0"/>
     <axis xyz="0 0 1"/>
-    <limit effort="30000.0" lower="0" upper="1.33" velocity="0.8"/>
+    <limit effort="30000.0" lower="0" upper="1.4500000000000002" velocity="0.8"/>
   </joint>
   <joint name="leg3_s1" type="revolute">
     <parent link="leg3_rod"/>
     <child link="leg3_ball1"/>
     <origin rpy="0 0 0" xyz="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit effort="0" lower="-1.1344640137963142" upper="1.1344640137963142" velocity="10"/>
+    <limit effort="0" lower="-1.2217304763960306" upper="1.2217304763960306" velocity="10"/>
   </joint>
   <joint name="leg3_s2" type="revolute">
     <parent link="leg3_ball1"/>
     <child link="leg3_ball2"/>
     <origin rpy="0 0 0" xyz="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit effort="0" lower="-1.1344640137963142" upper="1.1344640137963142" velocity="10"/>
+    <limit effort="0" lower="-1.2217304763960306" upper="1.2217304763960306" velocity="10"/>
   </joint>
   <joint name="leg3_s3" type="revolute">
     <parent link="leg3_ball2"/>
@@ -319,7 +319,7 @@
   <joint name="leg3_socket_joint" type="fixed">
     <parent link="plate"/>
     <child link="leg3_socket"/>
-    <origin rpy="0 0.48459405869005817 -0.5650687801034864" xyz="0.3420201433256688 0.9396926207859083 0"/>
+    <origin rpy="0 0.4224352466959575 -0.6557351473024334" xyz="0.30781812899310196 0.8457233587073175 0"/>
   </joint>
   <link name="leg4_cross">
     <inertial>
@@ -330,16 +330,16 @@
   </link>
   <link name="leg4_cylinder">
     <inertial>
-      <origin rpy="0 0 0" xyz="0 0 0.75"/>
+      <origin rpy="0 0 0" xyz="0 0 0.925"/>
       <mass value="48.0"/>
-      <inertia ixx="9.0972" ixy="0" ixz="0" iyy="9.0972" iyz="0" izz="0.19440000000000002"/>
+      <inertia ixx="13.787200000000004" ixy="0" ixz="0" iyy="13.787200000000004" iyz="0" izz="0.19440000000000002"/>
     </inertial>
   </link>
   <link name="leg4_rod">
     <inertial>
-      <origin rpy="0 0 0" xyz="0 0 -0.765"/>
+      <origin rpy="0 0 0" xyz="0 0 -0.8250000000000001"/>
       <mass value="22.0"/>
-      <inertia ixx="4.3054" ixy="0" ixz="0" iyy="4.3054" iyz="0" izz="0.027500000000000004"/>
+      <inertia ixx="5.005000000000001" ixy="0" ixz="0" iyy="5.005000000000001" iyz="0" izz="0.027500000000000004"/>
     </inertial>
   </link>
   <link name="leg4_ball1">
@@ -367,7 +367,7 @@
   <joint name="leg4_u1" type="revolute">
     <parent link="carriage"/>
     <child link="leg4_cross"/>
-    <origin rpy="0 0.48459405869005817 -1.5293263222897098" xyz="-1.0284601754984626 1.2256711089903654 0"/>
+    <origin rpy="0 0.4224352466959575 -1.4386599550907628" xyz="-1.0284601754984626 1.2256711089903654 0"/>
     <axis xyz="1 0 0"/>
     <limit effort="0" lower="-0.6108652381980153" upper="0.6108652381980153" velocity="10"/>
   </joint>
@@ -382,23 +382,23 @@
     <parent link="leg4_cylinder"/>
     <child link="leg4_rod"/>
     <!-- q = 0 is the fully retracted leg: length = leg_length_min + q -->
-    <origin rpy="0 0 0" xyz="0 0 1.65"/>
+    <origin rpy="0 0 0" xyz="0 0 2.0"/>
     <axis xyz="0 0 1"/>
-    <limit effort="30000.0" lower="0" upper="1.33" velocity="0.8"/>
+    <limit effort="30000.0" lower="0" upper="1.4500000000000002" velocity="0.8"/>
   </joint>
   <joint name="leg4_s1" type="revolute">
     <parent link="leg4_rod"/>
     <child link="leg4_ball1"/>
     <origin rpy="0 0 0" xyz="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit effort="0" lower="-1.1344640137963142" upper="1.1344640137963142" velocity="10"/>
+    <limit effort="0" lower="-1.2217304763960306" upper="1.2217304763960306" velocity="10"/>
   </joint>
   <joint name="leg4_s2" type="revolute">
     <parent link="leg4_ball1"/>
     <child link="leg4_ball2"/>
     <origin rpy="0 0 0" xyz="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit effort="0" lower="-1.1344640137963142" upper="1.1344640137963142" velocity="10"/>
+    <limit effort="0" lower="-1.2217304763960306" upper="1.2217304763960306" velocity="10"/>
   </joint>
   <joint name="leg4_s3" type="revolute">
     <parent link="leg4_ball2"/>
@@ -410,7 +410,7 @@
   <joint name="leg4_socket_joint" type="fixed">
     <parent link="plate"/>
     <child link="leg4_socket"/>
-    <origin rpy="0 0.48459405869005817 -1.5293263222897098" xyz="-0.984807753012208 0.1736481776669307 0"/>
+    <origin rpy="0 0.4224352466959575 -1.4386599550907628" xyz="-0.8863269777109872 0.15628335990023762 0"/>
   </joint>
   <link name="leg5_cross">
     <inertial>
@@ -421,16 +421,16 @@
   </link>
   <link name="leg5_cylinder">
     <inertial>
-      <origin rpy="0 0 0" xyz="0 0 0.75"/>
+      <origin rpy="0 0 0" xyz="0 0 0.925"/>
       <mass value="48.0"/>
-      <inertia ixx="9.0972" ixy="0" ixz="0" iyy="9.0972" iyz="0" izz="0.19440000000000002"/>
+      <inertia ixx="13.787200000000004" ixy="0" ixz="0" iyy="13.787200000000004" iyz="0" izz="0.19440000000000002"/>
     </inertial>
   </link>
   <link name="leg5_rod">
     <inertial>
-      <origin rpy="0 0 0" xyz="0 0 -0.765"/>
+      <origin rpy="0 0 0" xyz="0 0 -0.8250000000000001"/>
       <mass value="22.0"/>
-      <inertia ixx="4.3054" ixy="0" ixz="0" iyy="4.3054" iyz="0" izz="0.027500000000000004"/>
+      <inertia ixx="5.005000000000001" ixy="0" ixz="0" iyy="5.005000000000001" iyz="0" izz="0.027500000000000004"/>
     </inertial>
   </link>
   <link name="leg5_ball1">
@@ -458,7 +458,7 @@
   <joint name="leg5_u1" type="revolute">
     <parent link="carriage"/>
     <child link="leg5_cross"/>
-    <origin rpy="0 0.48459405869005817 1.529326322289709" xyz="-1.0284601754984632 -1.2256711089903647 0"/>
+    <origin rpy="0 0.4224352466959575 1.4386599550907622" xyz="-1.0284601754984632 -1.2256711089903647 0"/>
     <axis xyz="1 0 0"/>
     <limit effort="0" lower="-0.6108652381980153" upper="0.6108652381980153" velocity="10"/>
   </joint>
@@ -473,23 +473,23 @@
     <parent link="leg5_cylinder"/>
     <child link="leg5_rod"/>
     <!-- q = 0 is the fully retracted leg: length = leg_length_min + q -->
-    <origin rpy="0 0 0" xyz="0 0 1.65"/>
+    <origin rpy="0 0 0" xyz="0 0 2.0"/>
     <axis xyz="0 0 1"/>
-    <limit effort="30000.0" lower="0" upper="1.33" velocity="0.8"/>
+    <limit effort="30000.0" lower="0" upper="1.4500000000000002" velocity="0.8"/>
   </joint>
   <joint name="leg5_s1" type="revolute">
     <parent link="leg5_rod"/>
     <child link="leg5_ball1"/>
     <origin rpy="0 0 0" xyz="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit effort="0" lower="-1.1344640137963142" upper="1.1344640137963142" velocity="10"/>
+    <limit effort="0" lower="-1.2217304763960306" upper="1.2217304763960306" velocity="10"/>
   </joint>
   <joint name="leg5_s2" type="revolute">
     <parent link="leg5_ball1"/>
     <child link="leg5_ball2"/>
     <origin rpy="0 0 0" xyz="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit effort="0" lower="-1.1344640137963142" upper="1.1344640137963142" velocity="10"/>
+    <limit effort="0" lower="-1.2217304763960306" upper="1.2217304763960306" velocity="10"/>
   </joint>
   <joint name="leg5_s3" type="revolute">
     <parent link="leg5_ball2"/>
@@ -501,7 +501,7 @@
   <joint name="leg5_socket_joint" type="fixed">
     <parent link="plate"/>
     <child link="leg5_socket"/>
-    <origin rpy="0 0.48459405869005817 1.529326322289709" xyz="-0.9848077530122081 -0.17364817766693003 0"/>
+    <origin rpy="0 0.4224352466959575 1.4386599550907622" xyz="-0.8863269777109873 -0.15628335990023703 0"/>
   </joint>
   <link name="leg6_cross">
     <inertial>
@@ -512,16 +512,16 @@
   </link>
   <link name="leg6_cylinder">
     <inertial>
-      <origin rpy="0 0 0" xyz="0 0 0.75"/>
+      <origin rpy="0 0 0" xyz="0 0 0.925"/>
       <mass value="48.0"/>
-      <inertia ixx="9.0972" ixy="0" ixz="0" iyy="9.0972" iyz="0" izz="0.19440000000000002"/>
+      <inertia ixx="13.787200000000004" ixy="0" ixz="0" iyy="13.787200000000004" iyz="0" izz="0.19440000000000002"/>
     </inertial>
   </link>
   <link name="leg6_rod">
     <inertial>
-      <origin rpy="0 0 0" xyz="0 0 -0.765"/>
+      <origin rpy="0 0 0" xyz="0 0 -0.8250000000000001"/>
       <mass value="22.0"/>
-      <inertia ixx="4.3054" ixy="0" ixz="0" iyy="4.3054" iyz="0" izz="0.027500000000000004"/>
+      <inertia ixx="5.005000000000001" ixy="0" ixz="0" iyy="5.005000000000001" iyz="0" izz="0.027500000000000004"/>
     </inertial>
   </link>
   <link name="leg6_ball1">
@@ -549,7 +549,7 @@
   <joint name="leg6_u1" type="revolute">
     <parent link="carriage"/>
     <child link="leg6_cross"/>
-    <origin rpy="0 0.48459405869005817 0.5650687801034856" xyz="-0.5472322293210711 -1.5035081932574532 0"/>
+    <origin rpy="0 0.4224352466959575 0.6557351473024324" xyz="-0.5472322293210711 -1.5035081932574532 0"/>
     <axis xyz="1 0 0"/>
     <limit effort="0" lower="-0.6108652381980153" upper="0.6108652381980153" velocity="10"/>
   </joint>
@@ -564,23 +564,23 @@
     <parent link="leg6_cylinder"/>
     <child link="leg6_rod"/>
     <!-- q = 0 is the fully retracted leg: length = leg_length_min + q -->
-    <origin rpy="0 0 0" xyz="0 0 1.65"/>
+    <origin rpy="0 0 0" xyz="0 0 2.0"/>
     <axis xyz="0 0 1"/>
-    <limit effort="30000.0" lower="0" upper="1.33" velocity="0.8"/>
+    <limit effort="30000.0" lower="0" upper="1.4500000000000002" velocity="0.8"/>
   </joint>
   <joint name="leg6_s1" type="revolute">
     <parent link="leg6_rod"/>
     <child link="leg6_ball1"/>
     <origin rpy="0 0 0" xyz="0 0 0"/>
     <axis xyz="1 0 0"/>
-    <limit effort="0" lower="-1.1344640137963142" upper="1.1344640137963142" velocity="10"/>
+    <limit effort="0" lower="-1.2217304763960306" upper="1.2217304763960306" velocity="10"/>
   </joint>
   <joint name="leg6_s2" type="revolute">
     <parent link="leg6_ball1"/>
     <child link="leg6_ball2"/>
     <origin rpy="0 0 0" xyz="0 0 0"/>
     <axis xyz="0 1 0"/>
-    <limit effort="0" lower="-1.1344640137963142" upper="1.1344640137963142" velocity="10"/>
+    <limit effort="0" lower="-1.2217304763960306" upper="1.2217304763960306" velocity="10"/>
   </joint>
   <joint name="leg6_s3" type="revolute">
     <parent link="leg6_ball2"/>
@@ -592,9 +592,9 @@
   <joint name="leg6_socket_joint" type="fixed">
     <parent link="plate"/>
     <child link="leg6_socket"/>
-    <origin rpy="0 0.48459405869005817 0.5650687801034856" xyz="0.34202014332566816 -0.9396926207859085 0"/>
+    <origin rpy="0 0.4224352466959575 0.6557351473024324" xyz="0.30781812899310135 -0.8457233587073177 0"/>
   </joint>
-  <rss_pin_platform aux_joint="aux" carriage_link="carriage" mount_frame="payload_mount" name="rotary" plate_joint="plate_joint" plate_link="plate" sensor_frame="fts" spherical_cone="1.1344640137963142" universal_cone="0.6108652381980153">
+  <rss_pin_platform aux_joint="aux" carriage_link="carriage" mount_frame="payload_mount" name="rotary" plate_joint="plate_joint" plate_link="plate" sensor_frame="fts" spherical_cone="1.2217304763960306" universal_cone="0.6108652381980153">
     <closure actuator="leg1_p" leg="1" socket="leg1_socket" spherical="leg1_s1 leg1_s2 leg1_s3" tip="leg1_tip" universal="leg1_u1 leg1_u2"/>
     <closure actuator="leg2_p" leg="2" socket="leg2_socket" spherical="leg2_s1 leg2_s2 leg2_s3" tip="leg2_tip" universal="leg2_u1 leg2_u2"/>
     <closure actuator="leg3_p" leg="3" socket="leg3_socket" spherical="leg3_s1 leg3_s2 leg3_s3" tip="leg3_tip" universal="leg3_u1 leg3_u2"/>

@@ -2,7 +2,8 @@
 # Lengths in metres, masses in kilograms, angles in degrees (keys ending in _deg); the xacro
 # macro converts to radians. The hexapod numbers are a plausible large motion-simulator design
 # chosen so that the exact workspace at neutral orientation contains the paper's reduced volume
-# +-[0.45, 0.45, 0.30] m and roll, pitch and yaw of +-30 deg are reachable at the neutral position
+# +-[0.45, 0.45, 0.30] m and every roll, pitch, yaw combination in {-30, -15, 0, 15, 30} deg (the
+# paper's identification program) is reachable at the neutral position
 # (tests/test_workspace.py holds both).
 name: rotary
 aux:
@@ -19,15 +20,15 @@ carriage:
 hexapod:
   base_radius: 1.60
   base_half_angle_deg: 10.0
-  top_radius: 1.00
+  top_radius: 0.90
   top_half_angle_deg: 10.0
-  neutral_height: 2.00     # top-anchor plane above the base-joint plane at neutral
-  leg_length_min: 1.65     # universal centre to spherical centre, fully retracted
-  leg_length_max: 2.98     # fully extended: stroke 1.33 m, and 1.65 >= 1.33 + 0.25 (buildable)
+  neutral_height: 2.40     # top-anchor plane above the base-joint plane at neutral
+  leg_length_min: 2.00     # universal centre to spherical centre, fully retracted
+  leg_length_max: 3.45     # fully extended: stroke 1.45 m, and 2.00 >= 1.45 + 0.25 (buildable)
   leg_velocity: 0.8        # m/s
   leg_effort: 30000.0      # N
   universal_cone_deg: 35.0 # largest angle of the leg from its neutral direction at the base
-  spherical_cone_deg: 65.0 # ... and at the top plate, measured in the plate frame
+  spherical_cone_deg: 70.0 # ... and at the top plate, measured in the plate frame
   cylinder: {mass: 48.0, radius: 0.09}
   rod: {mass: 22.0, radius: 0.05}
 plate:

@@ -1,0 +1,211 @@
+r"""Velocity and acceleration of the platform from logged poses: offline and causal.
+
+Both fit low-degree polynomials by least squares over a window (Savitzky-Golay), to the position
+and to the unit-quaternion components, and read the derivatives off the fit. With ``q`` the
+orientation of {P} (body to {0}) and ``p`` its position:
+
+.. math:: \omega = 2\,\mathrm{vec}(q^* \otimes \dot q), \quad
+          \dot\omega = 2\,\mathrm{vec}(q^* \otimes \ddot q), \quad
+          v = R^\top \dot p, \quad a = R^\top \ddot p - \omega \times v ,
+
+i.e. the body twist ``[v; w]`` of {P} and its time derivative, the inputs of
+:mod:`rss_pin.payload`. (``2 vec(q* x q'')`` is exact for a unit quaternion: the real part of
+``q'* x q'`` drops out.)
+
+* :func:`offline` -- a centred window: zero lag, for identification. Default 0.2 s, degree 3.
+* :class:`CausalEstimator` -- past samples only, for the control loop: the polynomial fitted to
+  the last ``window`` seconds is evaluated at the newest sample. It is exact (zero lag) on any motion
+  that is a polynomial of degree <= ``degree`` over the window; on smooth motion its error grows with
+  the window -- for a 0.5 Hz sinusoid and the defaults (0.12 s, degree 2) a few per cent of the
+  acceleration amplitude -- while encoder noise is averaged over the window. The tests hold both
+  properties at 250 Hz and 1 kHz.
+* :func:`commanded_body_motion` -- the commanded motion as feed-forward when the controller
+  knows it.
+
+Encoder noise of micrometres and ~1e-5 rad is what the windows are sized for: differentiating it
+twice with an interpolating spline or a raw difference turns it into accelerations of m/s^2.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from scipy.signal import savgol_filter
+
+from .spatial import as_finite
+
+
+def _continuous(q: np.ndarray) -> np.ndarray:
+    """Flip quaternion signs so consecutive samples agree (q and -q are the same rotation)."""
+    q = q.copy()
+    flips = np.cumsum(np.r_[False, (q[1:] * q[:-1]).sum(axis=1) < 0]) % 2 == 1
+    q[flips] *= -1
+    return q
+
+
+def _body(p_d1, p_d2, q, q_d1, q_d2):
+    """Body twist and acceleration from derivatives of p (world) and q = [w, x, y, z]."""
+    w, x = q[:, :1], q[:, 1:]
+    n2 = (q * q).sum(axis=1, keepdims=True)
+
+    def vec(d):
+        return 2.0 * (w * d[:, 1:] - d[:, :1] * x - np.cross(x, d[:, 1:])) / n2
+
+    omega = vec(q_d1)
+    alpha = vec(q_d2)
+    R = quat_to_matrix_batch(q / np.sqrt(n2))
+    v = np.einsum("nji,nj->ni", R, p_d1)
+    a = np.einsum("nji,nj->ni", R, p_d2) - np.cross(omega, v)
+    return np.hstack([v, omega]), np.hstack([a, alpha])
+
+
+def quat_to_matrix_batch(q: np.ndarray) -> np.ndarray:
+    """``(N, 4)`` unit quaternions ``[w, x, y, z]`` to ``(N, 3, 3)`` rotation matrices."""
+    w, x, y, z = q.T
+    R = np.empty((len(q), 3, 3))
+    R[:, 0, 0] = 1 - 2 * (y * y + z * z)
+    R[:, 0, 1] = 2 * (x * y - z * w)
+    R[:, 0, 2] = 2 * (x * z + y * w)
+    R[:, 1, 0] = 2 * (x * y + z * w)
+    R[:, 1, 1] = 1 - 2 * (x * x + z * z)
+    R[:, 1, 2] = 2 * (y * z - x * w)
+    R[:, 2, 0] = 2 * (x * z - y * w)
+    R[:, 2, 1] = 2 * (y * z + x * w)
+    R[:, 2, 2] = 1 - 2 * (x * x + y * y)
+    return R
+
+
+def offline(t, p, q, window: float = 0.2, degree: int = 3):
+    """Zero-lag estimate for a whole log: ``(v, a)``, each ``(N, 6)``, body frame of {P}.
+
+    ``t`` uniform sample times [s]; ``p`` ``(N, 3)`` positions; ``q`` ``(N, 4)`` ``[w, x, y, z]``.
+    """
+    t = as_finite(t, "t", (-1,))
+    p = as_finite(p, "p", (len(t), 3))
+    q = _continuous(as_finite(q, "q", (len(t), 4)))
+    dt = float(np.median(np.diff(t)))
+    n = max(degree + 2, int(round(window / dt)) | 1)
+    n = min(n, len(t) - (1 - len(t) % 2))
+    kw = dict(window_length=n, polyorder=degree, delta=dt, axis=0, mode="interp")
+    pd1, pd2 = savgol_filter(p, deriv=1, **kw), savgol_filter(p, deriv=2, **kw)
+    qs = savgol_filter(q, deriv=0, **kw)
+    qd1, qd2 = savgol_filter(q, deriv=1, **kw), savgol_filter(q, deriv=2, **kw)
+    return _body(pd1, pd2, qs, qd1, qd2)
+
+
+def causal_weights(dt: float, window: float, degree: int) -> np.ndarray:
+    """``(3, N)`` FIR weights giving the value, first and second derivative at the newest of ``N``
+    samples from a least-squares polynomial of ``degree`` (oldest sample first)."""
+    n = max(degree + 2, int(round(window / dt)))
+    tau = (np.arange(n) - (n - 1)) * dt
+    V = np.vander(tau, degree + 1, increasing=True)
+    P = np.linalg.pinv(V)
+    W = np.zeros((3, n))
+    W[0] = P[0]
+    W[1] = P[1]
+    if degree >= 2:
+        W[2] = 2.0 * P[2]
+    return W
+
+
+@njit(cache=True)
+def _causal_step(buf, W, count):
+    n = buf.shape[0]
+    d = np.zeros((3, 7))
+    if count < n:  # warm-up: not enough history, hold the latest sample still
+        d[0] = buf[n - 1]
+        return d
+    for k in range(3):
+        for j in range(7):
+            s = 0.0
+            for i in range(n):
+                s += W[k, i] * buf[i, j]
+            d[k, j] = s
+    return d
+
+
+@njit(cache=True)
+def _body_one(d):
+    p1, p2 = d[1, :3], d[2, :3]
+    q, q1, q2 = d[0, 3:], d[1, 3:], d[2, 3:]
+    w, x = q[0], q[1:]
+    n2 = q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2
+    om = 2.0 * (w * q1[1:] - q1[0] * x - np.cross(x, q1[1:])) / n2
+    al = 2.0 * (w * q2[1:] - q2[0] * x - np.cross(x, q2[1:])) / n2
+    s = 1.0 / math.sqrt(n2)
+    qw, qx, qy, qz = q[0] * s, q[1] * s, q[2] * s, q[3] * s
+    R = np.array([[1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qz * qw), 2 * (qx * qz + qy * qw)],
+                  [2 * (qx * qy + qz * qw), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qx * qw)],
+                  [2 * (qx * qz - qy * qw), 2 * (qy * qz + qx * qw), 1 - 2 * (qx * qx + qy * qy)]])
+    v = R.T @ p1
+    a = R.T @ p2 - np.cross(om, v)
+    out_v = np.empty(6)
+    out_a = np.empty(6)
+    out_v[:3], out_v[3:] = v, om
+    out_a[:3], out_a[3:] = a, al
+    return out_v, out_a, R
+
+
+class CausalEstimator:
+    """Streaming estimate from past samples only (see the module docstring for its lag).
+
+    ``update(p, q)`` with the newest position and quaternion ``[w, x, y, z]`` returns the body
+    twist ``v``, its derivative ``a`` (both ``(6,)``) and the rotation ``R`` of {P}. Until the
+    window has filled, it returns zero motion.
+    """
+
+    def __init__(self, dt: float, window: float = 0.12, degree: int = 2):
+        if not (dt > 0 and window > 0 and degree >= 2):
+            raise ValueError("need dt > 0, window > 0 and degree >= 2")
+        self.W = causal_weights(dt, window, degree)
+        self.buf = np.zeros((self.W.shape[1], 7))
+        self.count = 0
+        self.lag_free_degree = degree
+
+    def update(self, p, q):
+        b = self.buf
+        b[:-1] = b[1:]
+        b[-1, :3] = p
+        qq = np.asarray(q, float)
+        if self.count and qq @ b[-2, 3:] < 0:
+            qq = -qq
+        b[-1, 3:] = qq
+        self.count += 1
+        d = _causal_step(b, self.W, self.count)
+        v, a, R = _body_one(d)
+        if self.count < b.shape[0]:
+            v[:] = 0.0
+            a[:] = 0.0
+        return v, a, R
+
+
+def causal_batch(t, p, q, window: float = 0.12, degree: int = 2):
+    """:class:`CausalEstimator` over a whole log at once (each row sees only its past): ``(v, a)``."""
+    t = as_finite(t, "t", (-1,))
+    p = as_finite(p, "p", (len(t), 3))
+    q = _continuous(as_finite(q, "q", (len(t), 4)))
+    dt = float(np.median(np.diff(t)))
+    W = causal_weights(dt, window, degree)
+    n = W.shape[1]
+    X = np.hstack([p, q])
+    if len(t) < n:
+        return np.zeros((len(t), 6)), np.zeros((len(t), 6))
+    win = np.lib.stride_tricks.sliding_window_view(X, n, axis=0)  # (N - n + 1, 7, n)
+    d = np.einsum("kn,mjn->mkj", W, win)
+    v, a = _body(d[:, 1, :3], d[:, 2, :3], d[:, 0, 3:], d[:, 1, 3:], d[:, 2, 3:])
+    pad = np.zeros((n - 1, 6))
+    return np.vstack([pad, v]), np.vstack([pad, a])
+
+
+def commanded_body_motion(R_0P, twist_world, accel_world):
+    """Feed-forward: the body twist and acceleration of {P} from a commanded twist ``[v; w]`` and
+    its derivative, both in {0} (``v`` of the origin of {P})."""
+    R = np.asarray(R_0P, float)
+    t = as_finite(twist_world, "twist", (6,))
+    dt_ = as_finite(accel_world, "acceleration", (6,))
+    w_b = R.T @ t[3:]
+    v_b = R.T @ t[:3]
+    a_b = R.T @ dt_[:3] - np.cross(w_b, v_b)
+    return np.concatenate([v_b, w_b]), np.concatenate([a_b, R.T @ dt_[3:]])

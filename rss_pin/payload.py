@@ -1,0 +1,182 @@
+r"""Force/torque sensor compensation of the hardware mounted on it (Section III-A, Eqs. 9-14).
+
+The sensor {S} is fixed in the top plate {P}; the mounted hardware is a rigid body with mass
+properties known in {S} (:class:`PayloadInertia`). Its dynamic wrench is the one Pinocchio's RNEA
+needs to move it -- gravity as the acceleration of {0} (Eq. 10), the plate's twist and acceleration
+carried to {S} (Eqs. 11-12), Newton-Euler of the body (Eq. 13) -- and, as the sensor reads the
+*reaction* (Eq. 14),
+
+.. math:: F_{dyn} = -\mathrm{RNEA}(v_S, a_S), \qquad F_{ext} = F_S - F_{dyn} - F_{bias},
+
+with ``F_S`` the wrench the payload exerts on the sensor, in {S}, torque about the origin of {S};
+``F_ext`` the external wrench acting on the payload, at the same point and axes.
+
+Motion inputs are Pinocchio's: the body twist ``v = [v; w]`` of {P} in {P} axes and its time
+derivative ``a = dv/dt`` (the spatial acceleration; the classical acceleration of the origin is
+``a_lin + w x v_lin``). Rigidly attached frames share accelerations through the same adjoint as
+twists (Eq. 12), so ``v_S = X_SP v`` and ``a_S = X_SP a``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from .spatial import as_finite
+
+GRAVITY = np.array([0.0, 0.0, -9.81])
+
+
+@dataclass(frozen=True)
+class PayloadInertia:
+    """Mass [kg], centre of mass ``com`` [m] in {S}, inertia about the centre of mass [kg m^2] in
+    {S} axes. Checked for physical consistency (positive mass, positive-definite inertia obeying the
+    triangle inequalities) unless ``check=False``."""
+
+    mass: float
+    com: np.ndarray
+    inertia: np.ndarray
+    check: bool = True
+
+    def __post_init__(self):
+        object.__setattr__(self, "com", as_finite(self.com, "com", (3,)).copy())
+        object.__setattr__(self, "inertia", as_finite(self.inertia, "inertia", (3, 3)).copy())
+        if not math.isfinite(self.mass):
+            raise ValueError(f"mass must be finite, got {self.mass!r}")
+        if self.check:
+            problem = consistency_problem(self.mass, self.inertia)
+            if problem:
+                raise ValueError(f"physically impossible payload: {problem}")
+
+    @classmethod
+    def from_dynamic_parameters(cls, pi, check: bool = True) -> PayloadInertia:
+        """From ``[m, m cx, m cy, m cz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz]`` about the origin of {S}."""
+        pi = as_finite(pi, "dynamic parameters", (10,))
+        m = float(pi[0])
+        if m <= 0:
+            raise ValueError(f"mass must be positive, got {m}")
+        c = pi[1:4] / m
+        I_o = np.array([[pi[4], pi[5], pi[7]], [pi[5], pi[6], pi[8]], [pi[7], pi[8], pi[9]]])
+        # parallel axis: I_o = I_c + m ([c]^T [c]) = I_c + m (|c|^2 1 - c c^T)
+        I_c = I_o - m * (np.dot(c, c) * np.eye(3) - np.outer(c, c))
+        return cls(m, c, I_c, check=check)
+
+    def to_pinocchio(self) -> pin.Inertia:
+        """``pin.Inertia`` expressed at the origin of {S}."""
+        return pin.Inertia(self.mass, self.com, self.inertia)
+
+    def dynamic_parameters(self) -> np.ndarray:
+        return self.to_pinocchio().toDynamicParameters()
+
+    def to_dict(self) -> dict:
+        return {"mass": self.mass, "com": self.com.tolist(), "inertia": self.inertia.tolist()}
+
+
+def consistency_problem(mass: float, inertia: np.ndarray) -> str | None:
+    """``None`` if ``(mass, inertia about the centre of mass)`` is physically possible, else why."""
+    if not mass > 0:
+        return f"mass {mass} is not positive"
+    sym = 0.5 * (inertia + inertia.T)
+    ev = np.linalg.eigvalsh(sym)
+    if ev.min() <= 0:
+        return f"inertia is not positive definite (eigenvalues {ev})"
+    a, b, c = sorted(ev)
+    if a + b < c * (1 - 1e-12):
+        return f"principal moments {a:.4g}, {b:.4g}, {c:.4g} break the triangle inequality"
+    return None
+
+
+class Compensator:
+    """Streaming compensation: one sample at a time through Pinocchio's RNEA.
+
+    A one-joint Pinocchio model -- a free-flyer whose frame is {S} carrying the payload -- is built
+    once; :meth:`external_wrench` then runs ``pin.rnea`` per sample.
+    """
+
+    def __init__(self, payload: PayloadInertia, sensor_placement: pin.SE3, force_bias=(0, 0, 0),
+                 torque_bias=(0, 0, 0), gravity=GRAVITY):
+        self.payload = payload
+        self.M_PS = sensor_placement
+        self.X_SP = sensor_placement.inverse().action  # motion transform {P} -> {S}
+        self.bias = np.concatenate([as_finite(force_bias, "force_bias", (3,)),
+                                    as_finite(torque_bias, "torque_bias", (3,))])
+        model = pin.Model()
+        jid = model.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "sensor")
+        model.appendBodyToJoint(jid, payload.to_pinocchio(), pin.SE3.Identity())
+        model.gravity = pin.Motion(np.asarray(gravity, float), np.zeros(3))
+        self.model = model
+        self.data = model.createData()
+        self._q = pin.neutral(model)
+
+    def dynamic_wrench(self, R_0P, v_P, a_P) -> np.ndarray:
+        """``F_dyn`` in {S} (Eq. 14) for the orientation ``R_0P`` of {P} and its body motion."""
+        R_0S = R_0P @ self.M_PS.rotation
+        q = self._q
+        q[3:7] = pin.Quaternion(R_0S).coeffs()
+        v_S = self.X_SP @ v_P
+        a_S = self.X_SP @ a_P
+        return -pin.rnea(self.model, self.data, q, v_S, a_S)
+
+    def external_wrench(self, F_S, R_0P, v_P=None, a_P=None) -> np.ndarray:
+        """``F_ext = F_S - F_dyn - bias`` in {S}; zero motion if ``v_P``/``a_P`` are omitted."""
+        z = np.zeros(6)
+        return np.asarray(F_S, float) - self.dynamic_wrench(R_0P, z if v_P is None else v_P,
+                                                             z if a_P is None else a_P) - self.bias
+
+
+def body_regressor_batch(v: np.ndarray, a: np.ndarray) -> np.ndarray:
+    r"""Vectorised ``pin.bodyRegressor``: ``(N, 6)`` body twists and accelerations to ``(N, 6, 10)``.
+
+    With ``abar = a_lin + w x v_lin`` (classical acceleration of the origin, gravity included as
+    ``-g``) and ``h = m c``, ``I_O`` the inertia about the origin:
+    ``f = m abar + alpha x h + w x (w x h)``, ``tau = I_O alpha + w x I_O w + h x abar``.
+    """
+    n = v.shape[0]
+    vl, w = v[:, :3], v[:, 3:]
+    al, al_ang = a[:, :3], a[:, 3:]
+    abar = al + np.cross(w, vl)
+    Y = np.zeros((n, 6, 10))
+    Y[:, :3, 0] = abar
+
+    def skew(x):
+        S = np.zeros((n, 3, 3))
+        S[:, 0, 1], S[:, 0, 2], S[:, 1, 2] = -x[:, 2], x[:, 1], -x[:, 0]
+        S[:, 1, 0], S[:, 2, 0], S[:, 2, 1] = x[:, 2], -x[:, 1], x[:, 0]
+        return S
+
+    Sw = skew(w)
+    Y[:, :3, 1:4] = skew(al_ang) + Sw @ Sw
+    Y[:, 3:, 1:4] = -skew(abar)
+
+    def L(x):
+        M = np.zeros((n, 3, 6))
+        M[:, 0, 0], M[:, 0, 1], M[:, 0, 3] = x[:, 0], x[:, 1], x[:, 2]
+        M[:, 1, 1], M[:, 1, 2], M[:, 1, 4] = x[:, 0], x[:, 1], x[:, 2]
+        M[:, 2, 3], M[:, 2, 4], M[:, 2, 5] = x[:, 0], x[:, 1], x[:, 2]
+        return M
+
+    Y[:, 3:, 4:] = L(al_ang) + Sw @ L(w)
+    return Y
+
+
+def sensor_motion(M_PS: pin.SE3, R_0P: np.ndarray, v_P: np.ndarray, a_P: np.ndarray, gravity=GRAVITY):
+    """Body twist and acceleration of {S} for ``N`` samples, gravity folded into the acceleration
+    (``a_lin - R_0S^T g``) as the regressor wants."""
+    X = M_PS.inverse().action
+    v_S = v_P @ X.T
+    a_S = a_P @ X.T
+    R_0S = R_0P @ M_PS.rotation
+    a_S[:, :3] -= np.einsum("nji,j->ni", R_0S, np.asarray(gravity, float))
+    return v_S, a_S
+
+
+def compensate_batch(payload: PayloadInertia, M_PS: pin.SE3, R_0P, v_P, a_P, F_S, bias=None,
+                     gravity=GRAVITY) -> np.ndarray:
+    """Vectorised ``F_ext = F_S + Y(v_S, a_S - g) pi - bias`` for ``N`` samples (equal to the
+    streaming RNEA path; tests hold them together)."""
+    v_S, a_S = sensor_motion(M_PS, R_0P, v_P, a_P, gravity)
+    Y = body_regressor_batch(v_S, a_S)
+    return F_S + Y @ payload.dynamic_parameters() - (0.0 if bias is None else np.asarray(bias, float))
