@@ -127,6 +127,80 @@ def _compare(args) -> int:
     return 0
 
 
+def _sensor_placement(args):
+    """{S} in {P}: the platform model's unless --sensor-xyz / --sensor-rpy (degrees) say otherwise."""
+    import math
+
+    import pinocchio as pin
+
+    from .model import load_platform
+    from .spatial import rpy_to_matrix
+
+    M = load_platform(args.platform).sensor_placement.copy()
+    if args.sensor_xyz is not None:
+        M.translation = np.array(args.sensor_xyz, float)
+    if args.sensor_rpy is not None:
+        M.rotation = rpy_to_matrix(*(math.radians(v) for v in args.sensor_rpy))
+    return pin.SE3(M.rotation, M.translation)
+
+
+def _identify(args) -> int:
+    from .identification import identify_log
+    from .io import read_sensor_log
+
+    log = read_sensor_log(args.log)
+    res = identify_log(log, _sensor_placement(args), args.method, args.force_limit, args.torque_limit)
+    out = res.to_dict()
+    from pathlib import Path
+
+    Path(args.json).write_text(json.dumps(out, indent=2))
+    pl = res.payload
+    print(f"{args.method}: mass {pl.mass:.4f} kg, com {np.round(pl.com, 5).tolist()} m in {{S}}; "
+          f"unidentifiable: {', '.join(res.diagnostics['unidentifiable']) or 'none'}")
+    return 0
+
+
+def _load_payload(path):
+    import warnings
+
+    from .payload import PayloadInertia
+
+    try:
+        d = json.loads(open(path).read())
+        inertia = d["inertia"]
+        if inertia is None:
+            warnings.warn(f"{path}: inertia not identified: compensating as a point mass", stacklevel=2)
+            inertia = np.zeros((3, 3))
+        pl = PayloadInertia(float(d["mass"]), d["com"], inertia, check=d["inertia"] is not None)
+        return pl, d.get("force_bias", [0, 0, 0]), d.get("torque_bias", [0, 0, 0])
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise InputFileError(path, None, None, f"not a payload JSON from `rss-pin identify`: {exc}") from None
+
+
+def _compensate(args) -> int:
+    from .io import read_sensor_log, write_table
+    from .payload import compensate_log
+
+    log = read_sensor_log(args.log)
+    pl, fb, tb = _load_payload(args.payload)
+    F = compensate_log(log, pl, _sensor_placement(args), fb, tb, offline=args.offline)
+    write_table(args.out, ("t", "fx", "fy", "fz", "tx", "ty", "tz"), np.column_stack([log.t, F]))
+    return 0
+
+
+def _synthetic_log(args) -> int:
+    from .io import write_sensor_log
+    from .model import load_platform
+    from .synthetic import dynamic_program, make_log, paper_program, ur20_payload
+
+    P = load_platform(args.platform)
+    prog = paper_program(P) if args.program == "paper" else dynamic_program(P, duration=args.duration)
+    log = make_log(P, ur20_payload(P), prog, rate=args.rate, pushes=args.pushes, seed=args.seed)
+    write_sensor_log(args.out, log)
+    print(f"{len(log.t)} samples of the {args.program} program at {args.rate:g} Hz written to {args.out}")
+    return 0
+
+
 def _urdf(args) -> int:
     from .urdf import write_all
 
@@ -190,6 +264,38 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", default="report/compare", help="output folder")
     s.add_argument("--dt", type=float, default=4e-3, help="tick [s] (default 0.004, the paper's 250 Hz)")
     s.set_defaults(func=_compare)
+
+    def sensor_flags(s):
+        s.add_argument("--platform", default="slide", help="platform whose sensor frame is the default")
+        s.add_argument("--sensor-xyz", nargs=3, type=float, metavar=("X", "Y", "Z"), help="{S} in {P} [m]")
+        s.add_argument("--sensor-rpy", nargs=3, type=float, metavar=("R", "P", "Y"), help="{S} in {P} [deg]")
+
+    s = sub.add_parser("identify", help="payload mass, centre of mass, inertia and sensor biases from a log")
+    s.add_argument("log", help="CSV/Parquet with t,x,y,z,qw,qx,qy,qz,fx,fy,fz,tx,ty,tz")
+    sensor_flags(s)
+    s.add_argument("--method", choices=("joint", "sequential", "consistent"), default="joint")
+    s.add_argument("--force-limit", type=float, help="sensor force range [N]: samples at it are left out")
+    s.add_argument("--torque-limit", type=float, help="sensor torque range [N m]")
+    s.add_argument("--json", required=True, help="result JSON")
+    s.set_defaults(func=_identify)
+
+    s = sub.add_parser("compensate", help="external wrench F_ext in {S} from a log and an identified payload")
+    s.add_argument("log", help="CSV/Parquet sensor log")
+    s.add_argument("--payload", required=True, help="JSON from `rss-pin identify`")
+    sensor_flags(s)
+    s.add_argument("--offline", action="store_true", help="zero-lag motion estimate instead of the causal one")
+    s.add_argument("--out", required=True, help="CSV with t,fx,fy,fz,tx,ty,tz")
+    s.set_defaults(func=_compensate)
+
+    s = sub.add_parser("synthetic-log", help="a synthetic sensor log: UR20-like payload on the platform")
+    s.add_argument("--platform", default="slide")
+    s.add_argument("--program", choices=("paper", "dynamic"), default="dynamic")
+    s.add_argument("--duration", type=float, default=60.0, help="dynamic program length [s]")
+    s.add_argument("--rate", type=float, default=250.0, help="sample rate [Hz]")
+    s.add_argument("--pushes", type=int, default=0, help="external pushes to add")
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--out", required=True, help="CSV or .parquet")
+    s.set_defaults(func=_synthetic_log)
 
     s = sub.add_parser("urdf", help="regenerate urdf/*.urdf from the xacro and YAML geometry")
     s.set_defaults(func=_urdf)

@@ -12,13 +12,16 @@ i.e. the body twist ``[v; w]`` of {P} and its time derivative, the inputs of
 :mod:`rss_pin.payload`. (``2 vec(q* x q'')`` is exact for a unit quaternion: the real part of
 ``q'* x q'`` drops out.)
 
-* :func:`offline` -- a centred window: zero lag, for identification. Default 0.2 s, degree 3.
+* :func:`offline` -- a centred window: zero lag, for identification. Default 0.3 s, degree 5 (a
+  lower degree or a longer window biases the accelerations of a 0.4 Hz motion enough to show in
+  the identified biases).
 * :class:`CausalEstimator` -- past samples only, for the control loop: the polynomial fitted to
-  the last ``window`` seconds is evaluated at the newest sample. It is exact (zero lag) on any motion
-  that is a polynomial of degree <= ``degree`` over the window; on smooth motion its error grows with
-  the window -- for a 0.5 Hz sinusoid and the defaults (0.12 s, degree 2) a few per cent of the
-  acceleration amplitude -- while encoder noise is averaged over the window. The tests hold both
-  properties at 250 Hz and 1 kHz.
+  the last ``window`` seconds is evaluated at the newest sample. Its lag: none on any motion that is
+  a polynomial of degree <= ``degree`` over the window (the defaults: 0.16 s, degree 3); on other
+  smooth motion the error grows as (window x frequency)^(degree + 1), while encoder noise is averaged
+  over the window. On the dynamic identification program (0.05-0.43 Hz, up to 30 deg and 3.6 rad/s^2)
+  the compensated external wrench is then within about 1 N and 0.8 N m rms of the truth at 250 Hz
+  and at 1 kHz; a degree-2 fit over 0.12 s leaves 3-5 times that. The tests hold both properties.
 * :func:`commanded_body_motion` -- the commanded motion as feed-forward when the controller
   knows it.
 
@@ -77,7 +80,7 @@ def quat_to_matrix_batch(q: np.ndarray) -> np.ndarray:
     return R
 
 
-def offline(t, p, q, window: float = 0.2, degree: int = 3):
+def offline(t, p, q, window: float = 0.3, degree: int = 5):
     """Zero-lag estimate for a whole log: ``(v, a)``, each ``(N, 6)``, body frame of {P}.
 
     ``t`` uniform sample times [s]; ``p`` ``(N, 3)`` positions; ``q`` ``(N, 4)`` ``[w, x, y, z]``.
@@ -148,6 +151,36 @@ def _body_one(d):
     return out_v, out_a, R
 
 
+@njit(cache=True)
+def _stream_step(buf, W, count, p, q, q_ps, X):
+    """Shift in the newest sample, fit, and return the body motion of {S} (through the motion
+    transform ``X``) and the orientation of {S} as Pinocchio's ``[x, y, z, w]``."""
+    n = buf.shape[0]
+    for i in range(n - 1):
+        for j in range(7):
+            buf[i, j] = buf[i + 1, j]
+    s = 1.0
+    if count > 0 and q[0] * buf[n - 2, 3] + q[1] * buf[n - 2, 4] + q[2] * buf[n - 2, 5] + q[3] * buf[n - 2, 6] < 0:
+        s = -1.0
+    for j in range(3):
+        buf[n - 1, j] = p[j]
+    for j in range(4):
+        buf[n - 1, 3 + j] = s * q[j]
+    v = np.zeros(6)
+    a = np.zeros(6)
+    if count + 1 >= n:
+        d = _causal_step(buf, W, n)
+        v, a, _ = _body_one(d)
+    vs = X @ v
+    as_ = X @ a
+    # q_S = q (x) q_ps, both [w, x, y, z]
+    w1, x1, y1, z1 = q[0], q[1], q[2], q[3]
+    w2, x2, y2, z2 = q_ps[0], q_ps[1], q_ps[2], q_ps[3]
+    qs = np.array([w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2, w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+                   w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2, w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2])
+    return vs, as_, qs
+
+
 class CausalEstimator:
     """Streaming estimate from past samples only (see the module docstring for its lag).
 
@@ -156,7 +189,7 @@ class CausalEstimator:
     window has filled, it returns zero motion.
     """
 
-    def __init__(self, dt: float, window: float = 0.12, degree: int = 2):
+    def __init__(self, dt: float, window: float = 0.16, degree: int = 3):
         if not (dt > 0 and window > 0 and degree >= 2):
             raise ValueError("need dt > 0, window > 0 and degree >= 2")
         self.W = causal_weights(dt, window, degree)
@@ -165,23 +198,17 @@ class CausalEstimator:
         self.lag_free_degree = degree
 
     def update(self, p, q):
-        b = self.buf
-        b[:-1] = b[1:]
-        b[-1, :3] = p
-        qq = np.asarray(q, float)
-        if self.count and qq @ b[-2, 3:] < 0:
-            qq = -qq
-        b[-1, 3:] = qq
+        q = np.asarray(q, float)
+        v, a, _ = _stream_step(self.buf, self.W, self.count, np.asarray(p, float), q, _Q_IDENTITY, _X_IDENTITY)
         self.count += 1
-        d = _causal_step(b, self.W, self.count)
-        v, a, R = _body_one(d)
-        if self.count < b.shape[0]:
-            v[:] = 0.0
-            a[:] = 0.0
-        return v, a, R
+        return v, a, quat_to_matrix_batch(q[None] / np.linalg.norm(q))[0]
 
 
-def causal_batch(t, p, q, window: float = 0.12, degree: int = 2):
+_Q_IDENTITY = np.array([1.0, 0.0, 0.0, 0.0])
+_X_IDENTITY = np.eye(6)
+
+
+def causal_batch(t, p, q, window: float = 0.16, degree: int = 3):
     """:class:`CausalEstimator` over a whole log at once (each row sees only its past): ``(v, a)``."""
     t = as_finite(t, "t", (-1,))
     p = as_finite(p, "p", (len(t), 3))

@@ -180,3 +180,51 @@ def compensate_batch(payload: PayloadInertia, M_PS: pin.SE3, R_0P, v_P, a_P, F_S
     v_S, a_S = sensor_motion(M_PS, R_0P, v_P, a_P, gravity)
     Y = body_regressor_batch(v_S, a_S)
     return F_S + Y @ payload.dynamic_parameters() - (0.0 if bias is None else np.asarray(bias, float))
+
+
+class StreamingCompensator:
+    """The control loop's compensation: each sample, the causal motion estimate of the newest
+    pose (:class:`~rss_pin.estimation.CausalEstimator`), then :class:`Compensator`.
+
+    ``update(p, q, F_S) -> F_ext``; ``p`` the position and ``q = [w, x, y, z]`` the orientation of
+    {P} in {0}, ``F_S`` the sensor sample in {S}. Pass ``v``/``a`` to :meth:`update` to use the
+    commanded motion instead (feed-forward, :func:`~rss_pin.estimation.commanded_body_motion`).
+    """
+
+    def __init__(self, payload: PayloadInertia, sensor_placement: pin.SE3, dt: float, force_bias=(0, 0, 0),
+                 torque_bias=(0, 0, 0), window: float = 0.16, gravity=GRAVITY):
+        from .estimation import CausalEstimator
+
+        self.compensator = Compensator(payload, sensor_placement, force_bias, torque_bias, gravity)
+        self.estimator = CausalEstimator(dt, window)
+        q = pin.Quaternion(sensor_placement.rotation)
+        self._q_ps = np.array([q.w, q.x, q.y, q.z])
+        self._X = np.ascontiguousarray(self.compensator.X_SP)
+
+    def update(self, p, q, F_S, v=None, a=None) -> np.ndarray:
+        """``F_ext`` in {S} for the newest sample (gravity from the measured orientation)."""
+        from .estimation import _stream_step
+
+        c, e = self.compensator, self.estimator
+        v_S, a_S, q_S = _stream_step(e.buf, e.W, e.count, np.asarray(p, float), np.asarray(q, float),
+                                     self._q_ps, self._X)
+        e.count += 1
+        if v is not None:
+            v_S = self._X @ v
+        if a is not None:
+            a_S = self._X @ a
+        c._q[3:7] = q_S
+        return np.asarray(F_S, float) + pin.rnea(c.model, c.data, c._q, v_S, a_S) - c.bias
+
+
+def compensate_log(log, payload: PayloadInertia, sensor_placement: pin.SE3, force_bias=(0, 0, 0),
+                   torque_bias=(0, 0, 0), offline: bool = False, gravity=GRAVITY) -> np.ndarray:
+    """``F_ext`` ``(N, 6)`` in {S} for a whole log: by default causal -- each row what the control
+    loop would have computed then (the causal estimator over its past) -- or with the zero-lag
+    offline estimate."""
+    from . import estimation
+
+    est = estimation.offline if offline else estimation.causal_batch
+    v, a = est(log.t, log.position, log.quaternion)
+    bias = np.concatenate([np.asarray(force_bias, float), np.asarray(torque_bias, float)])
+    return compensate_batch(payload, sensor_placement, log.rotations, v, a, log.wrench, bias, gravity)

@@ -49,3 +49,32 @@ def test_short_row_and_empty_file(tmp_path):
 def test_writer_refuses_non_finite(tmp_path):
     with pytest.raises(ValueError, match="column 'b'"):
         write_table(tmp_path / "o.csv", ["a", "b"], np.array([[1.0, np.nan]]))
+
+
+def _log_csv(tmp_path, rows):
+    head = "t,x,y,z,qw,qx,qy,qz,fx,fy,fz,tx,ty,tz\n"
+    path = tmp_path / "log.csv"
+    path.write_text(head + "\n".join(rows) + "\n")
+    return path
+
+
+def test_sensor_log_errors_name_the_line(tmp_path):
+    from rss_pin.io import read_sensor_log
+
+    good = "0,0,0,2,1,0,0,0,0,0,-780,0,0,0"
+    with pytest.raises(InputFileError, match=r"line 3, column 'fx'"):
+        read_sensor_log(_log_csv(tmp_path, [good, "0.004,0,0,2,1,0,0,0,nan,0,0,0,0,0"]))
+    with pytest.raises(InputFileError, match=r"line 3, column 't': time does not increase"):
+        read_sensor_log(_log_csv(tmp_path, [good, "0,0,0,2,1,0,0,0,0,0,0,0,0,0"]))
+    with pytest.raises(InputFileError, match=r"line 3, column 'qw': quaternion norm 1.1"):
+        read_sensor_log(_log_csv(tmp_path, [good, "0.004,0,0,2,1.1,0,0,0,0,0,0,0,0,0"]))
+    (tmp_path / "short.csv").write_text("t,x,y,z\n0,0,0,0\n")
+    with pytest.raises(InputFileError, match="column 'qw': missing"):
+        read_sensor_log(tmp_path / "short.csv")
+
+
+def test_saturation_is_flagged():
+    from rss_pin.io import saturated_samples
+
+    w = np.array([[0, 0, -100.0, 0, 0, 0], [0, 0, -2500.0, 0, 0, 0], [0, 0, 0, 0, 400.0, 0]])
+    np.testing.assert_array_equal(saturated_samples(w, 2500.0, 400.0), [False, True, True])

@@ -1,0 +1,133 @@
+"""Identification on synthetic logs: recovered ground truth, diagnostics, and zero-g compensation."""
+
+import json
+import warnings
+
+import numpy as np
+import pytest
+
+from rss_pin.cli import main
+from rss_pin.identification import IdentifiabilityWarning, IdentificationError, identify, identify_log
+from rss_pin.io import write_sensor_log
+from rss_pin.payload import compensate_log
+from rss_pin.synthetic import dynamic_program, make_log, paper_program, ur20_payload
+
+
+@pytest.fixture(scope="module")
+def truth(slide):
+    return ur20_payload(slide)
+
+
+@pytest.fixture(scope="module")
+def dynamic_log(slide, truth):
+    return make_log(slide, truth, dynamic_program(slide), pushes=0, seed=11)
+
+
+@pytest.fixture(scope="module")
+def paper_log(slide, truth):
+    return make_log(slide, truth, paper_program(slide), seed=12)
+
+
+def _errors(res, log, truth):
+    pl = res.payload
+    b = log.truth["bias"]
+    return (abs(pl.mass - truth.mass) / truth.mass, np.abs(pl.com - truth.com).max(),
+            np.linalg.norm(pl.inertia - truth.inertia) / np.linalg.norm(truth.inertia),
+            np.abs(res.force_bias - b[:3]).max(), np.abs(res.torque_bias - b[3:]).max())
+
+
+def test_payload_is_the_papers_79_5_kg(truth):
+    assert truth.mass == pytest.approx(79.5, abs=1e-9)
+
+
+@pytest.mark.parametrize("method", ["joint", "consistent"])
+def test_dynamic_excitation_recovers_everything(slide, dynamic_log, truth, method):
+    res = identify_log(dynamic_log, slide.sensor_placement, method)
+    dm, dc, dI, dfb, dtb = _errors(res, dynamic_log, truth)
+    assert dm < 1e-3 and dc < 1e-3 and dI < 0.05 and dfb < 0.2 and dtb < 0.02, (dm, dc, dI, dfb, dtb)
+    assert res.diagnostics["physically_consistent"] and res.inertia_identified
+    assert res.diagnostics["rank"] == 16
+    d = res.diagnostics
+    assert d["residual_rms_force"] < 1.0 and d["std"]["m"] < 0.05
+
+
+def test_paper_program_and_the_sequential_method(slide, paper_log, truth):
+    seq = identify_log(paper_log, slide.sensor_placement, "sequential")
+    joint = identify_log(paper_log, slide.sensor_placement, "joint")
+    # the paper's method ignores the motion between poses: close, but the joint fit is far closer
+    assert abs(seq.payload.mass - 79.5) < 1.0
+    assert abs(joint.payload.mass - 79.5) < 0.08 < abs(seq.payload.mass - 79.5) + 0.08
+    assert seq.diagnostics["steps"]["eq16"]["mass"] == pytest.approx(seq.payload.mass)
+
+
+def test_static_poses_leave_inertia_unidentifiable_and_say_so(slide, paper_log):
+    v = paper_log.truth["v"]
+    static = np.linalg.norm(v, axis=1) < 1e-9  # the holds only
+    assert static.sum() > 10_000
+    zeros = np.zeros((static.sum(), 6))
+    with pytest.warns(IdentifiabilityWarning, match="Ixx"):
+        res = identify(paper_log.rotations[static], zeros, zeros, paper_log.wrench[static],
+                       slide.sensor_placement, "joint")
+    assert not res.inertia_identified and res.to_dict()["inertia"] is None
+    assert {"Ixx", "Iyy", "Izz"} <= set(res.diagnostics["unidentifiable"])
+    assert abs(res.payload.mass - 79.5) < 0.05  # mass and centre of mass are still found
+    with pytest.warns(IdentifiabilityWarning):
+        cons = identify(paper_log.rotations[static], zeros, zeros, paper_log.wrench[static],
+                        slide.sensor_placement, "consistent")
+    assert cons.diagnostics["physically_consistent"]
+
+
+def test_too_few_samples(slide):
+    with pytest.raises(IdentificationError, match="at least 4"):
+        identify(np.eye(3)[None], np.zeros((1, 6)), np.zeros((1, 6)), np.zeros((1, 6)), slide.sensor_placement)
+
+
+def test_saturated_samples_are_left_out_and_counted(slide, dynamic_log):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", IdentifiabilityWarning)
+        res = identify_log(dynamic_log, slide.sensor_placement, "joint", force_limit=760.0)
+    assert res.diagnostics["saturated_samples"] > 0
+    assert res.diagnostics["samples"] == len(dynamic_log.t) - res.diagnostics["saturated_samples"]
+
+
+@pytest.mark.parametrize("rate", [250.0, 1000.0])
+def test_causal_compensation_removes_97_percent_with_pushes(slide, truth, rate):
+    log = make_log(slide, truth, dynamic_program(slide, duration=40.0), rate=rate, pushes=8, seed=5)
+    res = identify_log(make_log(slide, truth, dynamic_program(slide), rate=rate, seed=6), slide.sensor_placement)
+    F = compensate_log(log, res.payload, slide.sensor_placement, res.force_bias, res.torque_bias)
+    Ft = log.truth["F_ext"]
+    n0 = int(0.16 * rate) + 1  # the estimator's window filling
+    before = np.sqrt(((log.wrench - Ft)[n0:] ** 2).mean(axis=0))  # uncompensated: F_ext taken as F_S
+    after = np.sqrt(((F - Ft)[n0:] ** 2).mean(axis=0))
+    assert 1 - np.linalg.norm(after[:3]) / np.linalg.norm(before[:3]) >= 0.97
+    assert 1 - np.linalg.norm(after[3:]) / np.linalg.norm(before[3:]) >= 0.97
+    # during the accelerations too: the worst second of the run
+    acc = np.linalg.norm(log.truth["a"][:, :3], axis=1) > 0.5 * np.linalg.norm(log.truth["a"][:, :3], axis=1).max()
+    assert np.sqrt(((F - Ft)[acc, :3] ** 2).mean()) < 0.03 * np.sqrt(((log.wrench - Ft)[acc, :3] ** 2).mean())
+
+
+def test_cli_identify_then_compensate(tmp_path, slide, dynamic_log, truth):
+    path = write_sensor_log(tmp_path / "log.csv", dynamic_log)
+    assert main(["identify", str(path), "--method", "consistent", "--json", str(tmp_path / "p.json")]) == 0
+    out = json.loads((tmp_path / "p.json").read_text())
+    assert set(out) >= {"mass", "com", "inertia", "force_bias", "torque_bias", "diagnostics"}
+    assert out["mass"] == pytest.approx(79.5, rel=1e-3)
+    assert main(["compensate", str(path), "--payload", str(tmp_path / "p.json"), "--out", str(tmp_path / "e.csv")]) == 0
+    ext = np.loadtxt(tmp_path / "e.csv", delimiter=",", skiprows=1)
+    assert ext.shape == (len(dynamic_log.t), 7)
+    assert np.sqrt((ext[100:, 1:4] ** 2).mean()) < 2.0  # no pushes: F_ext ~ 0
+
+
+def test_cli_sensor_pose_flags_are_used(tmp_path, dynamic_log):
+    path = write_sensor_log(tmp_path / "log.csv", dynamic_log)
+    runs = {}
+    explicit = ["--sensor-xyz", "0", "0", "0.10", "--sensor-rpy", "0", "0", "0"]
+    for name, flags in (("default", []), ("explicit", explicit), ("wrong", ["--sensor-rpy", "0", "0", "90"])):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", IdentifiabilityWarning)
+            assert main(["identify", str(path), *flags, "--json", str(tmp_path / f"{name}.json")]) == 0
+        runs[name] = json.loads((tmp_path / f"{name}.json").read_text())
+    assert runs["explicit"]["mass"] == pytest.approx(runs["default"]["mass"], rel=1e-12)
+    # a sensor frame that is not the one the data was taken in cannot explain it
+    rms = {k: r["diagnostics"]["residual_rms_force"] for k, r in runs.items()}
+    assert rms["wrong"] > 20 * rms["default"]
