@@ -136,6 +136,78 @@ def bench_controller_tick(P, strategy="workspace", n=3000):
             "phases_us": phases}
 
 
+def bench_identify():
+    """The paper's program at 250 Hz (the first 62,500 samples): estimation + joint fit, beside a
+    plain per-sample loop building the same regressor with ``pin.bodyRegressor``."""
+    import warnings
+
+    import pinocchio as pin
+
+    from rss_pin.estimation import offline
+    from rss_pin.identification import IdentifiabilityWarning, identify_log
+    from rss_pin.payload import sensor_motion
+    from rss_pin.synthetic import SensorLog, make_log, paper_program, ur20_payload
+
+    P = load_platform("slide")
+    full = make_log(P, ur20_payload(P), paper_program(P))
+    n = 62_500
+    log = SensorLog(full.t[:n], full.position[:n], full.quaternion[:n], full.wrench[:n])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", IdentifiabilityWarning)
+        ours = median_us(lambda: identify_log(log, P.sensor_placement, "joint"), [()], repeat=5)
+
+    def loop():
+        v, a = offline(log.t, log.position, log.quaternion)
+        v_S, a_S = sensor_motion(P.sensor_placement, log.rotations, v, a)
+        A = np.zeros((6 * n, 16))
+        for k in range(n):
+            A[6 * k:6 * k + 6, :10] = -pin.bodyRegressor(pin.Motion(v_S[k]), pin.Motion(a_S[k]))
+            A[6 * k:6 * k + 6, 10:] = np.eye(6)
+        return np.linalg.lstsq(A, log.wrench.reshape(-1), rcond=None)[0]
+
+    base = median_us(loop, [()], repeat=3)
+    return {"median_us": ours, "baseline_us": base, "n": n, "median_s": ours * 1e-6,
+            "baseline": "the same fit with the regressor built sample by sample (pin.bodyRegressor loop)"}
+
+
+def bench_compensate():
+    """Streaming causal compensation per sample, beside a plain per-sample NumPy loop doing the
+    same polynomial fit and ``pin.rnea``."""
+    import pinocchio as pin
+
+    from rss_pin.estimation import causal_weights
+    from rss_pin.payload import Compensator, StreamingCompensator
+    from rss_pin.synthetic import dynamic_program, make_log, ur20_payload
+
+    P = load_platform("slide")
+    pl = ur20_payload(P)
+    log = make_log(P, pl, dynamic_program(P, duration=12.0), rate=1000.0)
+    samples = list(zip(log.position, log.quaternion, log.wrench, strict=True))
+    sc = StreamingCompensator(pl, P.sensor_placement, 1e-3)
+    ours = median_us(sc.update, samples, repeat=5)
+    W = causal_weights(1e-3, 0.16, 3)
+    comp = Compensator(pl, P.sensor_placement)
+    hist = []
+
+    def plain(p, q, F):
+        hist.append(np.concatenate([p, q]))
+        if len(hist) < W.shape[1]:
+            return F
+        d = W @ np.array(hist[-W.shape[1]:])
+        qq, q1, q2 = d[0, 3:], d[1, 3:], d[2, 3:]
+        w, x = qq[0], qq[1:]
+        om = 2 * (w * q1[1:] - q1[0] * x - np.cross(x, q1[1:]))
+        al = 2 * (w * q2[1:] - q2[0] * x - np.cross(x, q2[1:]))
+        R = pin.Quaternion(q[0], q[1], q[2], q[3]).matrix()
+        v = R.T @ d[1, :3]
+        a = R.T @ d[2, :3] - np.cross(om, v)
+        return comp.external_wrench(F, R, np.r_[v, om], np.r_[a, al])
+
+    base = median_us(plain, samples, repeat=3)
+    return {"median_us": ours, "baseline_us": base, "n": len(samples),
+            "baseline": "plain per-sample loop: NumPy polynomial fit over the window + pin.rnea"}
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", default="bench.json", help="file to update with the figures")
@@ -149,6 +221,8 @@ def main(argv=None):
         "ik_batch": bench_ik(slide),
         "controller_tick": bench_controller_tick(slide),
         "controller_tick_rotary": bench_controller_tick(rotary),
+        "identify_62500": bench_identify(),
+        "compensate_sample": bench_compensate(),
     }
     path = Path(args.json)
     merged = json.loads(path.read_text()) if path.exists() else {}

@@ -210,9 +210,10 @@ def _urdf(args) -> int:
 
 
 def _report(args) -> int:
-    from .report import workspace_report
+    from .report import workspace_report, zero_g_report
 
     workspace_report(args.out)
+    zero_g_report(args.out)
     return 0
 
 
@@ -300,7 +301,7 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("urdf", help="regenerate urdf/*.urdf from the xacro and YAML geometry")
     s.set_defaults(func=_urdf)
 
-    s = sub.add_parser("report", help="workspace report: figures and figures of merit")
+    s = sub.add_parser("report", help="workspace and zero-g reports: figures and figures of merit")
     s.add_argument("--out", default="report", help="output folder")
     s.set_defaults(func=_report)
     return ap

@@ -75,3 +75,68 @@ def workspace_report(out_dir) -> dict:
               f"tilt reach (deg) {', '.join(f'{k} {v:.1f}' for k, v in s['tilt_reach_deg'].items())}")
     print(f"report written to {out}/")
     return summary
+
+
+def zero_g_report(out_dir, seed: int = 0) -> dict:
+    """Identification and compensation on synthetic logs (Section III-C, Fig. 11), written to a
+    folder: ``zero_g.png`` (uncompensated vs compensated external wrench) and ``zero_g.json``."""
+    import warnings
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .identification import IdentifiabilityWarning, identify_log
+    from .payload import compensate_log
+    from .synthetic import dynamic_program, make_log, paper_program, ur20_payload
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    P = load_platform("slide")
+    truth = ur20_payload(P)
+    rows = {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", IdentifiabilityWarning)
+        for prog in (paper_program(P), dynamic_program(P)):
+            log = make_log(P, truth, prog, seed=seed)
+            for method in ("sequential", "joint", "consistent"):
+                r = identify_log(log, P.sensor_placement, method)
+                b = log.truth["bias"]
+                rows[f"{prog.name}/{method}"] = {
+                    "mass": r.payload.mass, "com_error_mm": 1e3 * float(np.abs(r.payload.com - truth.com).max()),
+                    "inertia_error": float(np.linalg.norm(r.payload.inertia - truth.inertia)
+                                           / np.linalg.norm(truth.inertia)),
+                    "force_bias_error": float(np.abs(r.force_bias - b[:3]).max()),
+                    "torque_bias_error": float(np.abs(r.torque_bias - b[3:]).max()),
+                    "unidentifiable": r.diagnostics["unidentifiable"]}
+        ident = identify_log(make_log(P, truth, dynamic_program(P), seed=seed + 1), P.sensor_placement, "consistent")
+    run = make_log(P, truth, dynamic_program(P, duration=40.0), pushes=8, seed=seed + 2)
+    F = compensate_log(run, ident.payload, P.sensor_placement, ident.force_bias, ident.torque_bias)
+    Ft = run.truth["F_ext"]
+    n0 = 41
+    rmse = {k: [float(np.sqrt(((X - Ft)[n0:, s] ** 2).sum(axis=1).mean())) for s in (slice(0, 3), slice(3, 6))]
+            for k, X in (("uncompensated", run.wrench), ("compensated", F))}
+    summary = {"truth_mass": truth.mass, "identification": rows,
+               "external_wrench_rmse": {"uncompensated_N_Nm": rmse["uncompensated"],
+                                        "compensated_N_Nm": rmse["compensated"],
+                                        "paper_uncompensated_N_Nm": [282.0, 59.0], "paper_compensated_N_Nm": [16.0, 4.0]}}
+    fig, axes = plt.subplots(2, 1, figsize=(11, 6), sharex=True, constrained_layout=True)
+    for ax, X, title in ((axes[0], run.wrench, "uncompensated (F_ext taken as F_S)"),
+                         (axes[1], F, "compensated (causal, identified payload)")):
+        for k, c in enumerate("xyz"):
+            ax.plot(run.t, X[:, k], lw=0.8, label=f"f{c}")
+        ax.plot(run.t, Ft[:, :3], "k:", lw=0.8)
+        ax.set_title(title)
+        ax.set_ylabel("force [N]")
+        ax.legend(fontsize=8, ncol=3)
+    axes[1].set_xlabel("t [s]  (dotted: the true pushes)")
+    fig.savefig(out / "zero_g.png", dpi=100)
+    plt.close(fig)
+    (out / "zero_g.json").write_text(json.dumps(summary, indent=2))
+    c = rows["dynamic/consistent"]
+    print(f"zero-g: dynamic/consistent mass {c['mass']:.3f} kg (truth 79.5), com error {c['com_error_mm']:.3f} mm, "
+          f"inertia error {100 * c['inertia_error']:.2f} %; external wrench RMSE "
+          f"{rmse['uncompensated'][0]:.0f} N / {rmse['uncompensated'][1]:.0f} N m -> "
+          f"{rmse['compensated'][0]:.2f} N / {rmse['compensated'][1]:.2f} N m (paper: 282/59 -> 16/4)")
+    return summary
