@@ -372,11 +372,6 @@ def rotate_twist_in(Rc, t):
     return out
 
 
-_GEO_LAYOUT = (("axis_local", 3), ("axis", 3), ("Mrot", 9), ("Mtrans", 3), ("base", 18), ("top", 18),
-               ("nu", 18), ("ns", 18), ("lmin", 6), ("lmax", 6), ("neutral_p", 3), ("neutral_R", 9),
-               ("vleg", 6), ("scalars", 11))
-
-
 def pack_geometry(P, margin, speed_margin, dt) -> np.ndarray:
     """The platform's constants as one flat array for :func:`tick` (numba dispatch cost grows
     with the number of arguments)."""
@@ -392,6 +387,7 @@ def pack_geometry(P, margin, speed_margin, dt) -> np.ndarray:
 
 @njit(cache=True)
 def _unpack(geo):
+    """The views of :func:`pack_geometry`'s array, in its order."""
     i = 0
     axis_local = geo[i:i + 3]
     i += 3

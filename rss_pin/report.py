@@ -120,7 +120,8 @@ def zero_g_report(out_dir, seed: int = 0) -> dict:
     summary = {"truth_mass": truth.mass, "identification": rows,
                "external_wrench_rmse": {"uncompensated_N_Nm": rmse["uncompensated"],
                                         "compensated_N_Nm": rmse["compensated"],
-                                        "paper_uncompensated_N_Nm": [282.0, 59.0], "paper_compensated_N_Nm": [16.0, 4.0]}}
+                                        "paper_uncompensated_N_Nm": [282.0, 59.0],
+                                        "paper_compensated_N_Nm": [16.0, 4.0]}}
     fig, axes = plt.subplots(2, 1, figsize=(11, 6), sharex=True, constrained_layout=True)
     for ax, X, title in ((axes[0], run.wrench, "uncompensated (F_ext taken as F_S)"),
                          (axes[1], F, "compensated (causal, identified payload)")):

@@ -15,7 +15,7 @@ split between the aux axis and the hexapod. Each strategy proposes an aux rate; 
 from __future__ import annotations
 
 from .barrier_cost import BarrierCost
-from .base import PDIntegrator, Strategy, TickContext
+from .base import PDIntegrator, PDStrategy, Strategy, TickContext
 from .equal import Equal
 from .joint_cost import JointCost
 from .pinv import Pinv
@@ -34,5 +34,5 @@ def make_strategy(name: str, **params) -> Strategy:
     return cls(**params)
 
 
-__all__ = ["STRATEGIES", "AllocationQP", "BarrierCost", "Equal", "JointCost", "PDIntegrator", "Pinv",
+__all__ = ["STRATEGIES", "AllocationQP", "BarrierCost", "Equal", "JointCost", "PDIntegrator", "PDStrategy", "Pinv",
            "Strategy", "TickContext", "Workspace", "WorkspaceApprox", "make_strategy"]

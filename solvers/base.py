@@ -111,3 +111,31 @@ class PDIntegrator:
         self.e_prev = e
         self.v += (self.kd * de + self.kp * e) / self.mass * dt
         return self.v
+
+
+class PDStrategy(Strategy):
+    """A strategy that drives an error signal to zero through :class:`PDIntegrator` (Eqs. 4, 8).
+
+    Subclasses give ``kp`` and :meth:`error_signal`; the mass is the context's.
+    """
+
+    kp = 1.0
+
+    def reset(self, ctx: TickContext) -> None:
+        self.pd = PDIntegrator(self.kp, ctx.mass)
+        self.pd.v = ctx.aux_rate
+        self._e = 0.0
+
+    def error_signal(self, ctx: TickContext) -> float:
+        raise NotImplementedError
+
+    def rate(self, ctx: TickContext) -> float:
+        self._e = self.error_signal(ctx)
+        return self.pd.update(self._e, ctx.dt)
+
+    def observe(self, ctx: TickContext, applied_rate: float) -> None:
+        self.pd.v = applied_rate
+
+    @property
+    def error(self) -> float:
+        return self._e

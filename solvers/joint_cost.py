@@ -14,35 +14,25 @@ from __future__ import annotations
 
 from rss_pin.kinematics import leg_lengths
 
-from .base import PDIntegrator, Strategy, TickContext
+from .base import PDStrategy, TickContext
 
 
-class JointCost(Strategy):
+class JointCost(PDStrategy):
     name = "joint-cost"
 
     def __init__(self, kp: float = 200.0, alpha_aux: float = 0.30, alpha_legs: float = 1.0):
         self.kp = kp
         self.alpha_aux = alpha_aux
         self.alpha_legs = alpha_legs
-        self._e = 0.0
 
     def reset(self, ctx: TickContext) -> None:
         P = ctx.platform
         self.l0 = leg_lengths(P, P.neutral_position, P.neutral_rotation)
-        self.pd = PDIntegrator(self.kp, ctx.mass)
-        self.pd.v = ctx.aux_rate
+        super().reset(ctx)
 
     def gradient(self, ctx: TickContext) -> float:
+        """Eq. 7."""
         dl = ctx.J_inv[:, ctx.aux_column]
         return float(2.0 * self.alpha_legs * ((ctx.lengths - self.l0) @ dl) - 2.0 * self.alpha_aux * ctx.aux)
 
-    def rate(self, ctx: TickContext) -> float:
-        self._e = self.gradient(ctx)
-        return self.pd.update(self._e, ctx.dt)
-
-    def observe(self, ctx: TickContext, applied_rate: float) -> None:
-        self.pd.v = applied_rate
-
-    @property
-    def error(self) -> float:
-        return self._e
+    error_signal = gradient

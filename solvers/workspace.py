@@ -14,34 +14,20 @@ from __future__ import annotations
 
 from rss_pin.workspace import eq5_interval
 
-from .base import PDIntegrator, Strategy, TickContext
+from .base import PDStrategy, TickContext
 
 
-class Workspace(Strategy):
+class Workspace(PDStrategy):
     name = "workspace"
 
     def __init__(self, kp: float = 1000.0):
         self.kp = kp
-        self.pd = None
-        self._e = 0.0
-
-    def reset(self, ctx: TickContext) -> None:
-        self.pd = PDIntegrator(self.kp, ctx.mass)
-        self.pd.v = ctx.aux_rate
 
     def ws_plat(self, ctx: TickContext) -> float:
         return ctx.ws_plat
 
-    def rate(self, ctx: TickContext) -> float:
-        self._e = self.ws_plat(ctx) - ctx.ws_aux
-        return self.pd.update(self._e, ctx.dt)
-
-    def observe(self, ctx: TickContext, applied_rate: float) -> None:
-        self.pd.v = applied_rate
-
-    @property
-    def error(self) -> float:
-        return self._e
+    def error_signal(self, ctx: TickContext) -> float:
+        return self.ws_plat(ctx) - ctx.ws_aux  # Eq. 3
 
 
 class WorkspaceApprox(Workspace):
