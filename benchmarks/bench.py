@@ -124,12 +124,15 @@ def bench_controller_tick(P, strategy="workspace", n=3000):
             lambda: K.tick_state(ctl.aux, ctl.pw, ctl.p, ctl.R, ctl._geo), [()] * n),
         "strategy": median_us(lambda: ctl.strategy.rate(c), [()] * n),
         "QP update + solve (proxsuite, warm)": median_us(
-            lambda: (ctl.qp.set(c.aux_share, c.twist_share, 0.0, ctl._lb, ctl._ub), ctl.qp.solve()), [()] * n),
+            lambda: (ctl.qp.set(c.aux_share, c.twist_share, 0.0, ctl._lb, ctl._ub, (ctl._yaw[0], 0.0, ctl._yaw[1],
+                                                                                 ctl._yaw[2])), ctl.qp.solve()),
+            [()] * n),
         "exact step + limit check": median_us(
             lambda: K.advance(ctl.aux, ctl.pw, ctl.Rw, cmds[0][0], 1.0, 0.0, c.lengths, ctl._geo), [()] * n),
     }
     qp = ctl.qp
-    base = median_us(lambda: qpsolvers.solve_qp(qp.H, qp.g, None, None, qp.A, qp.b, qp.lb, qp.ub, solver="proxqp",
+    G, h = np.vstack([qp.C, -qp.C]), np.array([qp.u[0], -qp.l[0]])
+    base = median_us(lambda: qpsolvers.solve_qp(qp.H, qp.g, G, h, qp.A, qp.b, qp.lb, qp.ub, solver="proxqp",
                                                 eps_abs=1e-10, eps_rel=0.0), [()] * 300, repeat=5)
     return {"median_us": tick, "baseline_us": base, "n": n, "strategy": strategy,
             "baseline": "one qpsolvers.solve_qp(..., solver='proxqp') on the same QP (no tick around it)",

@@ -3,11 +3,14 @@
 Public entry points::
 
     from rss_pin import load_platform, leg_lengths, ForwardKinematics, aux_interval
+    from rss_pin import Controller, run                       # allocation (rss_pin.solvers)
+    from rss_pin import identify_log, compensate_log, StreamingCompensator   # zero-g
 
 Conventions: SI units, radians; twists and wrenches ordered ``[linear; angular]``; poses of the
 top plate {P} given in the carriage frame {C}. See the README for the frames.
 """
 
+from .controller import Controller, TickResult
 from .errors import (
     ConvergenceError,
     InputFileError,
@@ -17,6 +20,7 @@ from .errors import (
     ShapeError,
     UnreachablePoseError,
 )
+from .identification import IdentifiabilityWarning, Identification, identify, identify_log
 from .kinematics import (
     ForwardKinematics,
     check_pose,
@@ -33,9 +37,13 @@ from .kinematics import (
     reachable_batch,
 )
 from .model import AuxAxis, Platform, load_platform
+from .payload import Compensator, PayloadInertia, StreamingCompensator, compensate_log
+from .sim import RunLog, run
 from .workspace import Interval, aux_interval, eq5_interval, workspace_map, x_interval, yaw_interval
 
 __all__ = [
+    "Compensator", "Controller", "IdentifiabilityWarning", "Identification", "PayloadInertia", "RunLog",
+    "StreamingCompensator", "TickResult", "compensate_log", "identify", "identify_log", "run",
     "AuxAxis", "ConvergenceError", "ForwardKinematics", "InputFileError", "Interval", "ModelError",
     "NonFiniteInputError", "Platform", "RssPinError", "ShapeError", "UnreachablePoseError",
     "aux_interval", "check_pose", "closed_configuration", "condition_number", "eq5_interval",

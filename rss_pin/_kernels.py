@@ -39,10 +39,19 @@ def lengths(p, R, base, top):
 
 
 @njit(cache=True)
-def worst_violation(p, R, base, top, nu, ns, lmin, lmax, cone_u, cone_s):
-    """(excess, kind, leg, value) of the worst limit: kind 0 min length, 1 max, 2/3 cones."""
+def plate_yaw(R, neutral_R):
+    """The rpy yaw of {P} from neutral: atan2 of ``R R0^T``."""
+    Rr = R @ neutral_R.T
+    return math.atan2(Rr[1, 0], Rr[0, 0])
+
+
+@njit(cache=True)
+def worst_violation(p, R, base, top, nu, ns, lmin, lmax, cone_u, cone_s, yaw_limit, neutral_R):
+    """(excess, kind, leg, value) of the worst limit: kind 0 min length, 1 max, 2/3 cones, 4 the
+    plate's yaw (leg -1)."""
     d = leg_vectors(p, R, base, top)
-    best, kind, leg, value = -_INF, -1, -1, 0.0
+    yaw = plate_yaw(R, neutral_R)
+    best, kind, leg, value = abs(yaw) - yaw_limit, 4, -1, yaw
     for i in range(6):
         li = math.sqrt(d[i, 0] ** 2 + d[i, 1] ** 2 + d[i, 2] ** 2)
         cu = (d[i, 0] * nu[i, 0] + d[i, 1] * nu[i, 1] + d[i, 2] * nu[i, 2]) / li
@@ -275,12 +284,15 @@ def quartic_real_roots(c4, c3, c2, c1, c0):
 
 
 @njit(cache=True)
-def yaw_interval(p, R, base, top, e, nu, ns, lmin, lmax, cu, cs):
+def yaw_interval(p, R, base, top, e, nu, ns, lmin, lmax, cu, cs, yaw_limit, neutral_R):
     """Bounds (lo, klo, hi, khi, status) of the rotation angle of {P} about e through its origin.
 
-    cu, cs: cosines of the cone limits.
+    cu, cs: cosines of the cone limits; the plate's yaw limit is constraint 24.
     """
-    lo, klo, hi, khi = -math.pi, -1, math.pi, -1
+    yaw0 = plate_yaw(R, neutral_R)
+    if abs(yaw0) > yaw_limit:
+        return 0.0, -1, 0.0, -1, 1
+    lo, klo, hi, khi = -yaw_limit - yaw0, 24, yaw_limit - yaw0, 24
     K0 = np.empty(6)
     K1 = np.empty(6)
     K2 = np.empty(6)
@@ -378,7 +390,7 @@ def pack_geometry(P, margin, speed_margin, dt) -> np.ndarray:
     M = P.carriage_placement
     scalars = [float(P.aux.kind == "revolute"), math.cos(P.universal_cone), math.cos(P.spherical_cone),
                P.universal_cone, P.spherical_cone, P.aux.lower, P.aux.upper, margin, speed_margin,
-               P.aux.velocity, dt]
+               P.aux.velocity, dt, P.yaw_limit]
     parts = [P.aux.axis_local, P.aux.axis, M.rotation, M.translation, P.base_anchors, P.top_anchors,
              P.universal_axes, P.spherical_axes, P.length_min, P.length_max, P.neutral_position,
              P.neutral_rotation, P.leg_velocity, scalars]
@@ -415,23 +427,24 @@ def _unpack(geo):
     i += 9
     vleg = geo[i:i + 6]
     i += 6
-    sc = geo[i:i + 11]
+    sc = geo[i:i + 12]
     return (axis_local, axis, Mrot, Mtrans, base, top, nu, ns, lmin, lmax, neutral_p, neutral_R, vleg, sc)
 
 
 @njit(cache=True)
 def tick_state(aux, pw, p, R, geo):
     """Everything the next tick needs from the state: J_inv, lengths, the aux share, QP bounds,
-    the exact interval and the workspace ratios. Status 1 if the pose is infeasible."""
+    the exact interval, the workspace ratios and the plate-yaw row of the QP. Status 1 if the pose
+    is infeasible."""
     (axis_local, axis, Mrot, Mtrans, base, top, nu, ns, lmin, lmax, neutral_p, neutral_R, vleg,
      sc) = _unpack(geo)
     revolute = sc[0] > 0.5
     cu, cs, aux_lo, aux_hi, margin, speed_margin, vaux, dt = sc[1], sc[2], sc[5], sc[6], sc[7], sc[8], sc[9], sc[10]
     J, L = inverse_jacobian(p, R, base, top)
     if revolute:
-        lo, klo, hi, khi, status = yaw_interval(p, R, base, top, axis_local, nu, ns, lmin, lmax, cu, cs)
-        Rr = R @ neutral_R.T
-        h = math.atan2(Rr[1, 0], Rr[0, 0])
+        lo, klo, hi, khi, status = yaw_interval(p, R, base, top, axis_local, nu, ns, lmin, lmax, cu, cs,
+                                                sc[11], neutral_R)
+        h = plate_yaw(R, neutral_R)
     else:
         lo, klo, hi, khi, status = x_interval(p, R, base, top, axis_local, nu, ns, lmin, lmax, cu, cs)
         h = _dot(p - neutral_p, axis_local)
@@ -449,7 +462,24 @@ def tick_state(aux, pw, p, R, geo):
         cw[3:] = axis
     else:
         cw[:3] = axis
-    share = J @ rotate_twist_in(Rc, cw)
+    cw_C = rotate_twist_in(Rc, cw)
+    share = J @ cw_C
+    # the plate's yaw rate, linearised: yaw' = g . w_C with g the last row of the rpy-rate map
+    Rr = R @ neutral_R.T
+    cth = math.hypot(Rr[0, 0], Rr[1, 0])
+    sth = -Rr[2, 0]
+    yaw = math.atan2(Rr[1, 0], Rr[0, 0])
+    g = np.zeros(3)
+    if cth > 1e-9:
+        g[0] = math.cos(yaw) * sth / cth
+        g[1] = math.sin(yaw) * sth / cth
+    g[2] = 1.0
+    ylim = sc[11] - 1e-3  # a milliradian kept free: the exact check absorbs the linearisation there
+    yaw_row = np.empty(4)  # [coefficient of the aux rate (per unit), bound lo, bound hi, yaw]
+    yaw_row[0] = -(g[0] * cw_C[3] + g[1] * cw_C[4] + g[2] * cw_C[5])
+    yaw_row[1] = min(0.0, (-ylim - yaw) / dt)
+    yaw_row[2] = max(0.0, (ylim - yaw) / dt)
+    yaw_row[3] = yaw
     lb = np.empty(7)
     ub = np.empty(7)
     va = speed_margin * vaux
@@ -459,7 +489,7 @@ def tick_state(aux, pw, p, R, geo):
         vl = speed_margin * vleg[i]
         lb[1 + i] = max(-vl, min(0.0, (lmin[i] + margin - L[i]) / dt))
         ub[1 + i] = min(vl, max(0.0, (lmax[i] - margin - L[i]) / dt))
-    return J, L, share, lb, ub, lo, hi, h, ws_plat, ws_aux, Rc, status
+    return J, L, share, lb, ub, lo, hi, h, ws_plat, ws_aux, Rc, g, yaw_row, status
 
 
 @njit(cache=True)
@@ -480,7 +510,7 @@ def advance(aux, pw, Rw, t, s, a_rate, L_prev, geo):
     ok = aux_lo <= aux1 <= aux_hi
     L1 = lengths(p1, R1, base, top)
     if ok:
-        excess = worst_violation(p1, R1, base, top, nu, ns, lmin, lmax, cone_u, cone_s)[0]
+        excess = worst_violation(p1, R1, base, top, nu, ns, lmin, lmax, cone_u, cone_s, sc[11], neutral_R)[0]
         ok = excess <= 0.0
     if ok:
         for i in range(6):
@@ -490,15 +520,17 @@ def advance(aux, pw, Rw, t, s, a_rate, L_prev, geo):
 
 
 @njit(cache=True)
-def command_share(J, Rc, t, w, lb, ub):
+def command_share(J, Rc, t, w, lb, ub, g):
     """Leg rates ``u`` of the command with the aux held, its pre-scale ``kappa >= 1`` (no ``s``
-    above ``1/kappa`` is feasible: each leg needs ``s |u_i| <= range_i + |w_i| range_aux``), and
-    whether ``t`` is finite."""
+    above ``1/kappa`` is feasible: each leg needs ``s |u_i| <= range_i + |w_i| range_aux``),
+    whether ``t`` is finite, and the plate's yaw rate per unit command (``g . w_C``)."""
     finite = True
     for k in range(6):
         if not math.isfinite(t[k]):
             finite = False
-    u = J @ rotate_twist_in(Rc, t)
+    tC = rotate_twist_in(Rc, t)
+    u = J @ tC
+    yaw_s = g[0] * tC[3] + g[1] * tC[4] + g[2] * tC[5]
     kappa = 1.0
     ra = ub[0] - lb[0]
     for i in range(6):
@@ -506,7 +538,7 @@ def command_share(J, Rc, t, w, lb, ub):
         need = abs(u[i])
         if need > kappa * cap:
             kappa = need / cap if cap > 0.0 else 1e300
-    return u, kappa, finite
+    return u, kappa, finite, yaw_s
 
 
 @njit(cache=True)

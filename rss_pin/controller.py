@@ -122,7 +122,7 @@ class Controller:
     def _refresh(self):
         """Fill the context from the state: Jacobian, shares, QP bounds, interval, ratios."""
         P, c = self.platform, self.ctx
-        (J, L, share, self._lb, self._ub, lo, hi, h, ws_plat, ws_aux, self._Rc,
+        (J, L, share, self._lb, self._ub, lo, hi, h, ws_plat, ws_aux, self._Rc, self._g, self._yaw,
          status) = _k.tick_state(self.aux, self.pw, self.p, self.R, self._geo)
         if status:
             check_pose(P, self.p, self.R)  # raises, naming the leg
@@ -141,7 +141,7 @@ class Controller:
             t = as_finite(twist, "twist", (6,))
         P, c = self.platform, self.ctx
         lb, ub = self._lb, self._ub
-        u, kappa, finite = _k.command_share(c.J_inv, self._Rc, t, c.aux_share, lb, ub)
+        u, kappa, finite, yaw_s = _k.command_share(c.J_inv, self._Rc, t, c.aux_share, lb, ub, self._g)
         if not finite:
             as_finite(t, "twist", (6,))  # raises, naming the entry
         c.twist, c.twist_share = t, u
@@ -152,7 +152,8 @@ class Controller:
         # tracking term never outweighs meeting the command
         rate = min(max(rate, lb[0]), ub[0]) if not self.hard else min(max(rate, -self._vaux), self._vaux)
         # kappa pre-scales a command far beyond the limits, keeping the QP well conditioned
-        self.qp.set(c.aux_share, c.twist_share / kappa, rate, lb, ub)
+        yaw = (self._yaw[0], yaw_s / kappa, self._yaw[1], self._yaw[2])
+        self.qp.set(c.aux_share, c.twist_share / kappa, rate, lb, ub, yaw)
         z = self.qp.solve()
         ok, s, a_rate = False, 0.0, 0.0
         if z is not None:
@@ -171,7 +172,7 @@ class Controller:
                 ub2[1:] = np.minimum(ub[1:], (np.maximum(hi_band, c.lengths) - c.lengths - delta) / self.dt)
                 lb2[1:] = np.maximum(lb[1:], (np.minimum(lo_band, c.lengths) - c.lengths - delta) / self.dt)
                 ub2[1:] = np.maximum(ub2[1:], lb2[1:])
-                self.qp.set(c.aux_share, c.twist_share / kappa, rate, lb2, ub2)
+                self.qp.set(c.aux_share, c.twist_share / kappa, rate, lb2, ub2, yaw)
                 z2 = self.qp.solve()
                 if z2 is not None:
                     s2, a2 = min(1.0, max(0.0, float(z2[7]))) / kappa, min(ub[0], max(lb[0], float(z2[0])))

@@ -8,7 +8,16 @@ from __future__ import annotations
 
 
 class RssPinError(Exception):
-    """Base class of every error raised by rss_pin."""
+    """Base class of every error raised by rss_pin.
+
+    Subclasses keep their constructor arguments in ``_init_args`` so that they pickle (and so
+    cross process boundaries, e.g. from ``rss-pin compare``'s workers) intact.
+    """
+
+    _init_args: tuple = ()
+
+    def __reduce__(self):
+        return (type(self), self._init_args)
 
 
 class ModelError(RssPinError):
@@ -20,6 +29,7 @@ class ModelError(RssPinError):
     """
 
     def __init__(self, path, element: str, message: str):
+        self._init_args = (path, element, message)
         self.path = str(path)
         self.element = element
         super().__init__(f"{self.path}: {element}: {message}")
@@ -34,6 +44,7 @@ class NonFiniteInputError(RssPinError, ValueError):
     """
 
     def __init__(self, field: str, index: int, value: float):
+        self._init_args = (field, index, value)
         self.field = field
         self.index = index
         self.value = value
@@ -44,6 +55,7 @@ class ShapeError(RssPinError, ValueError):
     """An array argument has the wrong shape."""
 
     def __init__(self, field: str, shape, expected: str):
+        self._init_args = (field, shape, expected)
         self.field = field
         self.shape = tuple(shape)
         super().__init__(f"{field} has shape {self.shape}, expected {expected}")
@@ -61,6 +73,7 @@ class UnreachablePoseError(RssPinError, ValueError):
     """
 
     def __init__(self, joint: str, value: float, lower: float | None, upper: float, unit: str):
+        self._init_args = (joint, value, lower, upper, unit)
         self.joint = joint
         self.value = float(value)
         self.lower = lower
@@ -85,6 +98,7 @@ class ConvergenceError(RssPinError, RuntimeError):
     """
 
     def __init__(self, what: str, iterations: int, residual: float, hint: str = ""):
+        self._init_args = (what, iterations, residual, hint)
         self.iterations = iterations
         self.residual = float(residual)
         msg = f"{what} did not converge in {iterations} iterations (residual {residual:.3g})"
@@ -101,6 +115,7 @@ class InputFileError(RssPinError, ValueError):
     """
 
     def __init__(self, path, line: int | None, column: str | None, message: str):
+        self._init_args = (path, line, column, message)
         self.path = str(path)
         self.line = line
         self.column = column

@@ -45,9 +45,11 @@ def check_pose(platform: Platform, p, R) -> None:
     excess, kind, leg, value = _k.worst_violation(
         np.asarray(p, float), np.asarray(R, float), P.base_anchors, P.top_anchors,
         P.universal_axes, P.spherical_axes, P.length_min, P.length_max,
-        P.universal_cone, P.spherical_cone)
+        P.universal_cone, P.spherical_cone, P.yaw_limit, P.neutral_rotation)
     if excess <= 0.0:
         return
+    if kind == 4:
+        raise UnreachablePoseError("plate yaw", value, -P.yaw_limit, P.yaw_limit, "rad")
     name = f"leg {leg + 1}"
     if kind < 2:
         raise UnreachablePoseError(f"{name} length", value, P.length_min[leg], P.length_max[leg], "m")
@@ -88,7 +90,7 @@ def leg_lengths_batch(platform: Platform, positions, rotations) -> np.ndarray:
 
 
 def reachable_batch(platform: Platform, positions, rotations) -> np.ndarray:
-    """``(N,)`` booleans: pose within every stroke and every cone."""
+    """``(N,)`` booleans: pose within every stroke, every cone and the plate's yaw limit."""
     d, Rs = _batch_leg_vectors(platform, positions, rotations)
     L = np.sqrt(np.einsum("nij,nij->ni", d, d))
     u = d / L[..., None]
@@ -96,7 +98,9 @@ def reachable_batch(platform: Platform, positions, rotations) -> np.ndarray:
     cs = np.einsum("nij,njk,ik->ni", u, Rs, platform.spherical_axes)
     ok = ((L >= platform.length_min) & (L <= platform.length_max)
           & (cu >= math.cos(platform.universal_cone)) & (cs >= math.cos(platform.spherical_cone)))
-    return ok.all(axis=1)
+    Rr = Rs @ platform.neutral_rotation.T
+    yaw = np.arctan2(Rr[:, 1, 0], Rr[:, 0, 0])
+    return ok.all(axis=1) & (np.abs(yaw) <= platform.yaw_limit)
 
 
 def closed_configuration(platform: Platform, p, R, aux: float = 0.0, check: bool = True) -> np.ndarray:
@@ -249,8 +253,11 @@ class ForwardKinematics:
         self.p = self.platform.neutral_position.copy()
         self.R = self.platform.neutral_rotation.copy()
 
-    def solve(self, lengths, guess: tuple | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """Pose ``(p, R)`` of {P} in {C} with the given six leg lengths [m]."""
+    def solve(self, lengths, guess: tuple | None = None, check: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """Pose ``(p, R)`` of {P} in {C} with the given six leg lengths [m].
+
+        With ``check`` the pose must also be within every cone (the strokes are always checked).
+        """
         P = self.platform
         target = as_finite(lengths, "lengths", (6,))
         bad = np.flatnonzero((target < P.length_min) | (target > P.length_max))
@@ -265,7 +272,8 @@ class ForwardKinematics:
         self.iterations = it
         if status == 0:
             self.p, self.R = p, R
-            check_pose(P, p, R)
+            if check:
+                check_pose(P, p, R)
             return p.copy(), R.copy()
         hint = ("singular pose" if status == 2
                 else "the lengths may be unreachable together, or the guess too far")

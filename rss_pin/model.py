@@ -66,6 +66,8 @@ class Platform:
         universal_axes: ``(6, 3)`` neutral leg directions in {C}: the universal cone axes.
         spherical_axes: ``(6, 3)`` the same directions in {P}: the spherical cone axes.
         universal_cone, spherical_cone: Largest angle of a leg from its cone axis [rad].
+        yaw_limit: Largest yaw of {P} from neutral (the rpy yaw of ``R R0^T``) [rad]: a stand-in
+            for leg-leg interference, which is not modelled.
         neutral_position, neutral_rotation: Pose of {P} in {C} at neutral.
         carriage_placement: ``pin.SE3`` of {C} in {0} at aux = 0.
         sensor_placement: ``pin.SE3`` of {S} in {P}.
@@ -86,6 +88,7 @@ class Platform:
     spherical_axes: np.ndarray
     universal_cone: float
     spherical_cone: float
+    yaw_limit: float
     neutral_position: np.ndarray
     neutral_rotation: np.ndarray
     carriage_placement: pin.SE3
@@ -258,6 +261,7 @@ def from_urdf_text(text: str, source="<urdf>") -> Platform:
         universal_axes=urot[:, :, 2].copy(), spherical_axes=srot[:, :, 2].copy(),
         universal_cone=_float_attr(ext, "universal_cone", source),
         spherical_cone=_float_attr(ext, "spherical_cone", source),
+        yaw_limit=_float_attr(ext, "plate_yaw_limit", source),
         neutral_position=plate.translation.copy(), neutral_rotation=plate.rotation.copy(),
         carriage_placement=carriage.copy(), sensor_placement=frames["sensor_frame"],
         mount_placement=frames["mount_frame"], leg_q_index=np.array(qidx), leg_v_index=np.array(vidx),

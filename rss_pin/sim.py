@@ -109,7 +109,7 @@ def run(platform: Platform, scenario, strategy="workspace", dt: float = 1e-3, *,
                res.e, res.ws_plat, res.ws_aux, res.saturated, res.scale, res.command)
         ref_p = ref_p + res.twist[:3] * dt
         if check_fk:
-            p_fk, R_fk = fk.solve(res.legs)
+            p_fk, R_fk = fk.solve(res.legs, check=False)  # a measurement: limits are the controller's job
             pw_fk, Rw_fk = P.world_pose(res.aux, p_fk, R_fk)
             drift_p = max(drift_p, float(np.abs(pw_fk - ref_p).max()))
             drift_r = max(drift_r, float(np.linalg.norm(Rw_fk - res.ee_rotation)))

@@ -142,6 +142,12 @@ class RigidBodySpacecraft:
         """Twist ``[v; w]`` of the centre of mass in {0}."""
         return np.concatenate([self.vc, self.omega()])
 
+    @v.setter
+    def v(self, twist) -> None:
+        t = as_finite(twist, "twist", (6,))
+        self.vc = t[:3].copy()
+        self.L = self.R @ self.inertia @ (self.R.T @ t[3:])
+
     def energy(self) -> float:
         w = self.omega()
         return 0.5 * self.mass * self.vc @ self.vc + 0.5 * w @ self.L

@@ -44,6 +44,7 @@ GEOMETRY_KEYS = {
     "hexapod.leg_effort": _POS,
     "hexapod.universal_cone_deg": _POS,
     "hexapod.spherical_cone_deg": _POS,
+    "hexapod.yaw_limit_deg": _POS,
     "hexapod.cylinder.mass": _POS,
     "hexapod.cylinder.radius": _POS,
     "hexapod.rod.mass": _POS,
@@ -116,7 +117,7 @@ def load_geometry(path) -> dict:
     if stroke <= 0:
         raise ModelError(path, "hexapod.leg_length_max",
                          f"{h['leg_length_max']} must exceed leg_length_min {h['leg_length_min']}")
-    for key in ("universal_cone_deg", "spherical_cone_deg"):
+    for key in ("universal_cone_deg", "spherical_cone_deg", "yaw_limit_deg"):
         if not h[key] < 90:
             raise ModelError(path, f"hexapod.{key}", f"{h[key]} must be below 90 degrees")
     lo_key, hi_key = ("aux.lower", "aux.upper") if doc["aux"]["type"] == "prismatic" else (

@@ -14,8 +14,9 @@ form:
   :math:`t = \tan(\psi/2)`, solved by the eigenvalues of its companion matrix -- only for cones
   that a Lipschitz bound on the cone angle cannot rule out inside the stroke-limited window.
 
-The interval is returned in the offset convention of the CLI (``x`` offset from neutral [m],
-or ``yaw`` [rad]), with the name of the limit met at each end.
+The plate's yaw limit (a stand-in for leg interference) bounds the yaw interval too. The interval
+is returned in the offset convention of the CLI (``x`` offset from neutral [m], or ``yaw``
+[rad]), with the name of the limit met at each end.
 """
 
 from __future__ import annotations
@@ -48,6 +49,8 @@ class Interval(NamedTuple):
 
 
 def _name(k: int) -> str:
+    if k == 24:
+        return "plate yaw limit"
     return f"leg {k % 6 + 1} {_KINDS[k // 6]}" if k >= 0 else "half turn"
 
 
@@ -64,11 +67,17 @@ def _args(platform: Platform, p, R):
             platform.length_max, math.cos(platform.universal_cone), math.cos(platform.spherical_cone))
 
 
+def _yaw_args(platform: Platform, p, R):
+    return _args(platform, p, R) + (platform.yaw_limit, platform.neutral_rotation)
+
+
 def x_interval(platform: Platform, p, R) -> Interval:
     """Exact interval of the x offset of {P} (along the aux axis, in {C}) at pose ``(p, R)``."""
     p = as_finite(p, "p", (3,))
     R = as_finite(R, "R", (3, 3))
     x0 = float((p - platform.neutral_position) @ platform.aux.axis_local)
+    if abs(_k.plate_yaw(R, platform.neutral_rotation)) > platform.yaw_limit:
+        check_pose(platform, p, R)  # raises: the plate's yaw is past its limit, for any x
     return _finish(platform, p, R, _k.x_interval(*_args(platform, p, R)), x0)
 
 
@@ -83,7 +92,7 @@ def yaw_interval(platform: Platform, p, R) -> Interval:
     R = as_finite(R, "R", (3, 3))
     Rr = R @ platform.neutral_rotation.T
     yaw0 = math.atan2(Rr[1, 0], Rr[0, 0])
-    return _finish(platform, p, R, _k.yaw_interval(*_args(platform, p, R)), yaw0)
+    return _finish(platform, p, R, _k.yaw_interval(*_yaw_args(platform, p, R)), yaw0)
 
 
 def aux_interval(platform: Platform, p, R) -> Interval:

@@ -10,7 +10,8 @@ Variables ``z = [a', l'_1..l'_6, s]``: aux rate, leg rates, and the command scal
   with ``J^{-1}`` the hexapod's inverse Jacobian, ``T = blockdiag(R_C, R_C)`` and ``c_aux`` the
   payload twist per unit aux rate. A *hard* strategy adds ``a' - s r = 0``.
 * Bounds: each leg within ``[l_min + margin, l_max - margin]`` after the tick and within its
-  speed limit, the aux within its position and speed limits, ``0 <= s <= 1``.
+  speed limit, the aux within its position and speed limits, ``0 <= s <= 1``; and one inequality,
+  the plate's yaw within its limit after the tick (its rate is linear in ``a'`` and ``s``).
 * Cost: ``w_a (a' - r)^2 + eps |l'|^2 - W_s s`` (``r`` the strategy's rate; a soft strategy only).
   ``W_s`` dominates, so ``s = 1`` -- the command met exactly -- whenever the bounds allow; else the
   command keeps its direction and shrinks to the largest feasible ``s``.
@@ -43,7 +44,10 @@ class AllocationQP:
         self.b = np.zeros(self.n_eq)
         self.lb = np.zeros(N)
         self.ub = np.ones(N)
-        qp = proxsuite.proxqp.dense.QP(N, self.n_eq, 0, True)
+        self.C = np.zeros((1, N))
+        self.l = np.zeros(1)
+        self.u = np.zeros(1)
+        qp = proxsuite.proxqp.dense.QP(N, self.n_eq, 1, True)
         qp.settings.eps_abs = eps_abs
         qp.settings.eps_rel = 0.0
         qp.settings.verbose = False
@@ -58,8 +62,10 @@ class AllocationQP:
         self._initialised = False
         self.status = None
 
-    def set(self, w, u, rate, lb, ub) -> None:
-        """Fill the problem of this tick (see the module docstring)."""
+    def set(self, w, u, rate, lb, ub, yaw=(0.0, 0.0, -1e9, 1e9)) -> None:
+        """Fill the problem of this tick (see the module docstring); ``yaw`` is the plate's yaw
+        rate per unit aux rate and per unit ``s``, and its bounds."""
+        self.C[0, 0], self.C[0, 7], self.l[0], self.u[0] = yaw
         self.A[:6, 0] = w
         self.A[:6, 7] = -u
         if self.hard:
@@ -74,10 +80,10 @@ class AllocationQP:
         """Solve the problem set by :meth:`set`; ``z`` (8,) or ``None`` if proxsuite did not solve it."""
         qp = self.qp
         if not self._initialised:
-            qp.init(self.H, self.g, self.A, self.b, None, None, None, self.lb, self.ub)
+            qp.init(self.H, self.g, self.A, self.b, self.C, self.l, self.u, self.lb, self.ub)
             self._initialised = True
         else:
-            qp.update(g=self.g, A=self.A, l_box=self.lb, u_box=self.ub)
+            qp.update(g=self.g, A=self.A, C=self.C, l=self.l, u=self.u, l_box=self.lb, u_box=self.ub)
         qp.solve()
         self.status = qp.results.info.status
         if self.status != proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED:
@@ -93,5 +99,6 @@ class AllocationQP:
         import qpsolvers
 
         kwargs = {"eps_abs": 1e-10, "eps_rel": 0.0} if solver == "proxqp" else {}
-        return qpsolvers.solve_qp(self.H, self.g, None, None, self.A, self.b, self.lb, self.ub,
-                                  solver=solver, **kwargs)
+        G = np.vstack([self.C, -self.C])
+        h = np.array([self.u[0], -self.l[0]])
+        return qpsolvers.solve_qp(self.H, self.g, G, h, self.A, self.b, self.lb, self.ub, solver=solver, **kwargs)

@@ -113,24 +113,65 @@ def test_wrench_drives_the_zero_g_spacecraft(slide):
         0.5 * 10.0 / m * 1.0 ** 2 + 0.0, rel=1e-6, abs=1e-3)
 
 
-_command = st.tuples(*[st.floats(-1e3, 1e3, allow_nan=False) for _ in range(6)])
+def test_sensor_wrench_is_moved_to_the_centre_of_mass(slide):
+    """A force through the centre of mass pushes without turning; the same force offset turns."""
+    ctl = Controller(slide, "workspace", 1e-3, com=(0.0, 0.0, 0.3))
+    S = slide.sensor_placement
+    # at neutral {S} axes are the world's; the centre of mass is 0.3 - 0.1 = 0.2 m above {S}
+    r_com_S = np.array([0.0, 0.0, 0.3]) - S.translation
+    f = np.array([5.0, 0.0, 0.0])
+    tau_S = np.cross(r_com_S, f)  # the torque about {S} of a force acting through the CoM
+    for _ in range(200):
+        res = ctl.step(wrench=np.concatenate([f, tau_S]))
+    assert np.abs(res.twist[3:]).max() < 1e-12
+    assert res.twist[0] == pytest.approx(5.0 / ctl.spacecraft.mass * 0.2, rel=1e-9)
+    ctl = Controller(slide, "workspace", 1e-3, com=(0.0, 0.0, 0.3))
+    for _ in range(200):
+        res = ctl.step(wrench=np.concatenate([f, np.zeros(3)]))  # through {S}: 0.2 m below the CoM
+    Iyy = ctl.spacecraft.M[4, 4]
+    assert res.twist[4] == pytest.approx(-0.2 * 5.0 / Iyy * 0.2, rel=1e-6)
+
+
+def test_rigid_body_spacecraft_drives_the_controller(rotary):
+    from rss_pin.spacecraft import RigidBodySpacecraft
+
+    sc = RigidBodySpacecraft(1e-3)
+    ctl = Controller(rotary, "barrier-cost", 1e-3, spacecraft=sc)
+    for _ in range(500):
+        res = ctl.step(operator_input=[0, 0, 0, 0, 0, 20.0])  # a yaw torque
+    assert res.twist[5] == pytest.approx(20.0 * 0.5 / sc.inertia[2, 2], rel=1e-9)
+    saturated = 0
+    for _ in range(3000):
+        res = ctl.step(operator_input=[0, 0, 0, 0, 0, 2000.0])  # far past what the platform can follow
+        saturated += res.saturated
+        assert np.isfinite(res.legs).all() and abs(res.plat_offset[5]) <= rotary.yaw_limit + 1e-12
+        if res.saturated:  # an inelastic stop: the spacecraft keeps only what the platform did
+            assert sc.omega()[2] == pytest.approx(res.twist[5], abs=1e-9)
+    assert saturated > 0
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(strategy=st.sampled_from(SOFT_AND_HARD), rotary=st.booleans(), seed=st.integers(0, 2**31 - 1),
-       scale=st.sampled_from([1e-3, 0.1, 1.0, 10.0, 1e6]))
-def test_hostile_commands_never_pass_a_limit(slide, rotary_platform, strategy, rotary, seed, scale):
-    """400 ticks per example (10^4 in all) of random, huge and reversing commands."""
+       scale=st.sampled_from([1e-3, 0.1, 1.0, 10.0, 1e6]), edge=st.booleans())
+def test_hostile_commands_never_pass_a_limit(slide, rotary_platform, strategy, rotary, seed, scale, edge):
+    """400 ticks per example (10^4 in all) of random, huge and reversing commands, from random
+    starts anywhere in the workspace (near its edges too)."""
+    from conftest import random_reachable
+
     P = rotary_platform if rotary else slide
     rng = np.random.default_rng(seed)
-    ctl = Controller(P, strategy, 2e-3, aux=rng.uniform(0.9 * P.aux.lower, 0.9 * P.aux.upper))
+    # from the edge of the workspace (no margin: the strokes themselves), or from neutral keeping 5 mm
+    off = random_reachable(P, 1, seed=seed % 1000, scale=(0.6, 0.6, 0.4, 0.4, 0.4, 0.8))[2][0] if edge else None
+    margin = 0.0 if edge else 0.005
+    ctl = Controller(P, strategy, 2e-3, aux=rng.uniform(0.9 * P.aux.lower, 0.9 * P.aux.upper), offset=off,
+                     margin=margin)
     L_prev = ctl.ctx.lengths.copy()
     for k in range(400):
         cmd = rng.normal(size=6) * scale * (1 if (k // 37) % 2 else -1)
         res = ctl.step_twist(cmd)
         L = res.legs
         assert np.isfinite(L).all() and np.isfinite(res.ee_position).all() and math.isfinite(res.aux)
-        assert (L >= P.length_min + 0.005 - 1e-9).all() and (L <= P.length_max - 0.005 + 1e-9).all()
+        assert (L >= P.length_min + margin - 1e-9).all() and (L <= P.length_max - margin + 1e-9).all()
         assert (np.abs(L - L_prev) <= P.leg_velocity * 2e-3 * (1 + 1e-9)).all()
         assert P.aux.lower <= res.aux <= P.aux.upper
         assert abs(res.aux_rate) <= P.aux.velocity

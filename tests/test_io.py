@@ -78,3 +78,14 @@ def test_saturation_is_flagged():
 
     w = np.array([[0, 0, -100.0, 0, 0, 0], [0, 0, -2500.0, 0, 0, 0], [0, 0, 0, 0, 400.0, 0]])
     np.testing.assert_array_equal(saturated_samples(w, 2500.0, 400.0), [False, True, True])
+
+
+def test_errors_pickle_across_processes():
+    import pickle
+
+    from rss_pin import ConvergenceError, ModelError, UnreachablePoseError
+
+    for e in (UnreachablePoseError("leg 2 length", 3.5, 2.0, 3.45, "m"), InputFileError("a.csv", 3, "t", "bad"),
+              ModelError("g.yaml", "hexapod.top_radius", "missing"), ConvergenceError("fk", 4, 1e-3, "singular")):
+        back = pickle.loads(pickle.dumps(e))
+        assert type(back) is type(e) and str(back) == str(e)

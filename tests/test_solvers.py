@@ -48,13 +48,26 @@ def test_soft_qp_equals_the_closed_form(platform):
         np.testing.assert_allclose(z[1:7], z[7] * u - z[0] * w, atol=1e-9)
 
 
+def _yaw_row(ctl):
+    yaw_s = ctl._g @ (ctl._Rc.T @ ctl.ctx.twist[3:])
+    return (ctl._yaw[0], yaw_s, ctl._yaw[1], ctl._yaw[2])
+
+
 @pytest.mark.parametrize("hard", [False, True])
 def test_proxsuite_equals_qpsolvers(platform, hard):
     qp = AllocationQP(hard=hard)
     for off, aux, twist, rate in _cases(platform, n=20, seed=1):
         ctl = _ctx(platform, off, aux, 5.0 * twist)  # large enough to saturate some of them
-        qp.set(ctl.ctx.aux_share, ctl.ctx.twist_share, rate, ctl._lb, ctl._ub)
+        qp.set(ctl.ctx.aux_share, ctl.ctx.twist_share, rate, ctl._lb, ctl._ub, _yaw_row(ctl))
         np.testing.assert_allclose(qp.solve(), qp.solve_reference(), atol=1e-8)
+
+
+def test_the_plate_yaw_limit_is_a_qp_constraint(rotary):
+    """At the yaw limit, a command to yaw further is refused by the QP itself, not by the check."""
+    ctl = Controller(rotary, "workspace", 1e-3, offset=[0, 0, 0, 0, 0, rotary.yaw_limit - 1e-4])
+    res = ctl.step_twist([0, 0, 0, 0, 0, 0.5])  # the aux can take it: the plate must not
+    assert not res.saturated and abs(res.plat_offset[5]) <= rotary.yaw_limit + 1e-12
+    assert res.aux_rate > 0.4
 
 
 def test_saturated_qp_keeps_the_direction(slide):

@@ -26,8 +26,10 @@ def _slack(P, p, R):
     d = leg_vectors(P, p, R)
     L = np.linalg.norm(d, axis=1)
     au, as_ = cone_angles(P, R, d)
+    Rr = R @ P.neutral_rotation.T
+    yaw = math.atan2(Rr[1, 0], Rr[0, 0])
     return min((L - P.length_min).min(), (P.length_max - L).min(),
-               (P.universal_cone - au).min(), (P.spherical_cone - as_).min())
+               (P.universal_cone - au).min(), (P.spherical_cone - as_).min(), P.yaw_limit - abs(yaw))
 
 
 def test_bounds_sit_on_a_limit_and_inside_is_feasible(platform):
@@ -61,6 +63,15 @@ def test_limit_names_point_to_the_binding_leg(slide):
     ph, Rh = _pose_at(slide, p, R, iv.hi)
     assert "max length" in iv.hi_limit
     assert math.isclose(leg_lengths(slide, ph, Rh, check=False)[leg], slide.length_max[leg], abs_tol=1e-9)
+
+
+def test_the_plate_yaw_limit_bounds_the_yaw_interval(rotary, slide):
+    iv = aux_interval(rotary, rotary.neutral_position, rotary.neutral_rotation)
+    assert (iv.lo, iv.hi) == (pytest.approx(-rotary.yaw_limit), pytest.approx(rotary.yaw_limit))
+    assert iv.lo_limit == iv.hi_limit == "plate yaw limit"
+    p, R = slide.pose_from_offset([0, 0, 0, 0, 0, slide.yaw_limit + 0.01])
+    with pytest.raises(UnreachablePoseError, match="plate yaw .* by 0.01"):
+        aux_interval(slide, p, R)
 
 
 def test_interval_of_unreachable_pose_raises(platform):

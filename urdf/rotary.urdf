@@ -594,7 +594,7 @@
     <child link="leg6_socket"/>
     <origin rpy="0 0.4224352466959575 0.6557351473024324" xyz="0.30781812899310135 -0.8457233587073177 0"/>
   </joint>
-  <rss_pin_platform aux_joint="aux" carriage_link="carriage" mount_frame="payload_mount" name="rotary" plate_joint="plate_joint" plate_link="plate" sensor_frame="fts" spherical_cone="1.2217304763960306" universal_cone="0.6108652381980153">
+  <rss_pin_platform aux_joint="aux" carriage_link="carriage" mount_frame="payload_mount" name="rotary" plate_joint="plate_joint" plate_link="plate" plate_yaw_limit="0.7853981633974483" sensor_frame="fts" spherical_cone="1.2217304763960306" universal_cone="0.6108652381980153">
     <closure actuator="leg1_p" leg="1" socket="leg1_socket" spherical="leg1_s1 leg1_s2 leg1_s3" tip="leg1_tip" universal="leg1_u1 leg1_u2"/>
     <closure actuator="leg2_p" leg="2" socket="leg2_socket" spherical="leg2_s1 leg2_s2 leg2_s3" tip="leg2_tip" universal="leg2_u1 leg2_u2"/>
     <closure actuator="leg3_p" leg="3" socket="leg3_socket" spherical="leg3_s1 leg3_s2 leg3_s3" tip="leg3_tip" universal="leg3_u1 leg3_u2"/>

@@ -7,8 +7,9 @@
   u2 about y of a frame whose z axis is the leg's neutral direction), prismatic actuator along the
   leg, spherical joint (three revolutes s1, s2, s3 about x, y, z) ending in the leg tip. The top
   plate hangs from {C} on its own floating joint. The six loops (leg tip == plate socket, a rigid
-  6D closure) are listed in the <rss_pin_platform> element below; rss_pin/model.py adds them to
-  the Pinocchio model as RigidConstraintModel(CONTACT_6D). URDF parsers ignore that element.
+  6D closure) are listed in the <rss_pin_platform> element below, with the limits URDF cannot
+  express (joint cones, the plate's yaw); rss_pin/model.py adds the loops to the Pinocchio model
+  as RigidConstraintModel(CONTACT_6D). URDF parsers ignore that element.
 
   All numbers come from the YAML geometry file (see slide.yaml); angles there are in degrees.
 -->
@@ -185,7 +186,8 @@
     <rss_pin_platform name="${g.name}" aux_joint="aux" carriage_link="carriage" plate_joint="plate_joint"
                       plate_link="plate" sensor_frame="fts" mount_frame="payload_mount"
                       universal_cone="${radians(h.universal_cone_deg)}"
-                      spherical_cone="${radians(h.spherical_cone_deg)}">
+                      spherical_cone="${radians(h.spherical_cone_deg)}"
+                      plate_yaw_limit="${radians(h.yaw_limit_deg)}">
       <xacro:macro name="rss_closure" params="i">
         <closure leg="${i}" universal="leg${i}_u1 leg${i}_u2" actuator="leg${i}_p"
                  spherical="leg${i}_s1 leg${i}_s2 leg${i}_s3" tip="leg${i}_tip" socket="leg${i}_socket"/>

@@ -29,6 +29,8 @@ hexapod:
   leg_effort: 30000.0      # N
   universal_cone_deg: 35.0 # largest angle of the leg from its neutral direction at the base
   spherical_cone_deg: 70.0 # ... and at the top plate, measured in the plate frame
+  yaw_limit_deg: 45.0      # plate yaw from neutral: stands in for leg-leg interference (not modelled)
+                           # and keeps clear of this hexapod's singularity at 90 deg of yaw
   cylinder: {mass: 48.0, radius: 0.09}
   rod: {mass: 22.0, radius: 0.05}
 plate:
