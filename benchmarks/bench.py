@@ -99,8 +99,9 @@ def bench_ik(P, n=200_000):
             "baseline": "leg_lengths one pose at a time in a Python loop"}
 
 
-def bench_controller_tick(P, strategy="workspace", n=3000):
-    """A full tick on a steady command, phase by phase, beside one qpsolvers call on the same QP."""
+def bench_controller_tick(P, strategy="workspace", n=3000, saturated=False):
+    """A full tick on a smooth command within reach (or, ``saturated``, far beyond it), phase by
+    phase, beside one qpsolvers call on the same QP."""
     import math
 
     import qpsolvers
@@ -112,7 +113,10 @@ def bench_controller_tick(P, strategy="workspace", n=3000):
     ctl = Controller(P, strategy, dt, aux=-1.0)
 
     def cmd(k):
-        return np.array([0.2, 0.05 * math.sin(k * 1e-3), 0.0, 0.0, 0.0, 0.02])
+        t = k * dt
+        if saturated:
+            return np.array([50.0, 20.0 * math.sin(t), 0.0, 0.0, 0.0, 5.0])
+        return np.array([0.2 * math.cos(0.3 * t), 0.05 * math.sin(t), 0.0, 0.0, 0.0, 0.02 * math.cos(0.5 * t)])
 
     for k in range(200):
         ctl.step_twist(cmd(k))
@@ -224,6 +228,7 @@ def main(argv=None):
         "ik_batch": bench_ik(slide),
         "controller_tick": bench_controller_tick(slide),
         "controller_tick_rotary": bench_controller_tick(rotary),
+        "controller_tick_saturated": bench_controller_tick(slide, saturated=True, n=1000),
         "identify_62500": bench_identify(),
         "compensate_sample": bench_compensate(),
     }
