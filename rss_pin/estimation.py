@@ -19,9 +19,10 @@ i.e. the body twist ``[v; w]`` of {P} and its time derivative, the inputs of
   the last ``window`` seconds is evaluated at the newest sample. Its lag: none on any motion that is
   a polynomial of degree <= ``degree`` over the window (the defaults: 0.16 s, degree 3); on other
   smooth motion the error grows as (window x frequency)^(degree + 1), while encoder noise is averaged
-  over the window. On the dynamic identification program (0.05-0.43 Hz, up to 30 deg and 3.6 rad/s^2)
-  the compensated external wrench is then within about 1 N and 0.8 N m rms of the truth at 250 Hz
-  and at 1 kHz; a degree-2 fit over 0.12 s leaves 3-5 times that. The tests hold both properties.
+  over the window. On the dynamic identification program (0.035-0.3 Hz, up to 30 deg and 0.9 rad/s^2)
+  the compensated external wrench is then within about 1 N and 0.6 N m rms of the truth, at 250 Hz
+  and at 1 kHz, sensor noise included; a degree-2 fit over 0.12 s leaves several times that. The
+  tests hold both properties.
 * :func:`commanded_body_motion` -- the commanded motion as feed-forward when the controller
   knows it.
 

@@ -89,14 +89,3 @@ def exp_so3(w) -> np.ndarray:
         return np.eye(3) + K + 0.5 * (K @ K)
     th = math.sqrt(th2)
     return np.eye(3) + (math.sin(th) / th) * K + ((1.0 - math.cos(th)) / th2) * (K @ K)
-
-
-def quat_to_matrix(qw: float, qx: float, qy: float, qz: float) -> np.ndarray:
-    """Rotation matrix of the unit quaternion ``(qw, qx, qy, qz)``."""
-    return np.array(
-        [
-            [1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qz * qw), 2 * (qx * qz + qy * qw)],
-            [2 * (qx * qy + qz * qw), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qx * qw)],
-            [2 * (qx * qz - qy * qw), 2 * (qy * qz + qx * qw), 1 - 2 * (qx * qx + qy * qy)],
-        ]
-    )

@@ -14,7 +14,6 @@
 
 from __future__ import annotations
 
-import itertools
 import math
 import sys
 from dataclasses import dataclass, field
@@ -26,7 +25,7 @@ import pinocchio as pin
 from .kinematics import leg_lengths_batch, reachable_batch
 from .model import Platform
 from .payload import GRAVITY, Compensator, PayloadInertia
-from .spatial import rpy_to_matrix, rpy_to_matrix_batch
+from .spatial import rpy_to_matrix_batch
 
 UR20_ARM_MASS = 64.0  # kg, UR20 data sheet
 MOUNT_MASS = 15.5  # kg: 79.5 kg in all, the paper's figure
@@ -121,9 +120,11 @@ def paper_program(platform: Platform, move: float = 1.5, hold: float = 0.5) -> P
 
 
 def dynamic_program(platform: Platform, duration: float = 60.0, scale: float = 1.0) -> Program:
-    """A multi-sine in all six axes (distinct frequencies 0.05-0.45 Hz), ramped in and out."""
+    """A multi-sine in all six axes (distinct frequencies 0.035-0.3 Hz), ramped in and out, within
+    the leg and speed limits (``Program.check`` says so; the tests hold it)."""
     amp = scale * np.array([0.15, 0.15, 0.10, math.radians(28), math.radians(28), math.radians(30)])
-    freqs = np.array([[0.07, 0.31], [0.11, 0.37], [0.13, 0.41], [0.17, 0.43], [0.19, 0.29], [0.23, 0.05]])
+    # distinct frequencies, scaled so the fastest leg stays within ~90 % of its speed limit
+    freqs = 0.7 * np.array([[0.07, 0.31], [0.11, 0.37], [0.13, 0.41], [0.17, 0.43], [0.19, 0.29], [0.23, 0.05]])
     phase = np.array([[0.0, 1.1], [0.7, 2.3], [1.9, 0.4], [2.8, 1.6], [0.3, 2.9], [1.2, 0.8]])
 
     def offsets(t):
@@ -207,11 +208,4 @@ def make_log(platform: Platform, payload: PayloadInertia, program: Program, rate
     return SensorLog(t, p_log, q_log, F_S, truth)
 
 
-def rpy_grid() -> np.ndarray:
-    """The 125 roll/pitch/yaw combinations of the paper [rad]."""
-    a = np.radians([-30.0, -15.0, 0.0, 15.0, 30.0])
-    return np.array(list(itertools.product(a, a, a)))
-
-
-__all__ = ["Program", "SensorLog", "dynamic_program", "make_log", "paper_program", "rpy_grid", "rpy_to_matrix",
-           "ur10_urdf", "ur20_payload"]
+__all__ = ["Program", "SensorLog", "dynamic_program", "make_log", "paper_program", "ur10_urdf", "ur20_payload"]

@@ -36,6 +36,15 @@ def _errors(res, log, truth):
             np.abs(res.force_bias - b[:3]).max(), np.abs(res.torque_bias - b[3:]).max())
 
 
+@pytest.mark.parametrize("program", [paper_program, dynamic_program])
+def test_excitation_programs_stay_within_reach_and_leg_speed(slide, rotary, program):
+    for P in (slide, rotary):
+        prog = program(P)
+        check = prog.check(rate=250.0)
+        assert check["reachable"] and check["peak_leg_speed"] <= check["leg_speed_limit"], check
+    assert paper_program(slide).duration * 250 == pytest.approx(62_875)  # 125 poses, ~62,500 samples
+
+
 def test_payload_is_the_papers_79_5_kg(truth):
     assert truth.mass == pytest.approx(79.5, abs=1e-9)
 
