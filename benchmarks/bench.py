@@ -116,7 +116,8 @@ def bench_controller_tick(P, strategy="workspace", n=3000, saturated=False):
         t = k * dt
         if saturated:
             return np.array([50.0, 20.0 * math.sin(t), 0.0, 0.0, 0.0, 5.0])
-        return np.array([0.2 * math.cos(0.3 * t), 0.05 * math.sin(t), 0.0, 0.0, 0.0, 0.02 * math.cos(0.5 * t)])
+        w = 2 * math.pi / (n * dt)  # one period per pass: each timed pass starts where the last began
+        return np.array([0.2 * math.cos(w * t), 0.05 * math.sin(w * t), 0.0, 0.0, 0.0, 0.02 * math.cos(w * t)])
 
     for k in range(200):
         ctl.step_twist(cmd(k))

@@ -552,3 +552,20 @@ def band_excess(L1, L0, z_legs, dt, lmin, lmax, margin):
         if (L1[i] > lmax[i] - margin and L1[i] > L0[i]) or (L1[i] < lmin[i] + margin and L1[i] < L0[i]):
             out = True
     return out, delta
+
+
+@njit(cache=True)
+def try_step(aux, pw, Rw, t, s, a_rate, L_prev, z_legs, use_z, geo):
+    """:func:`advance`, the margin-band test, and -- when the step is taken -- :func:`tick_state` of
+    the new state, in one call (each numba call costs microseconds of dispatch).
+
+    Returns ``(code, delta, state, next)``: code 0 taken, 1 refused by a hard limit, 2 leaves the
+    margin band (``delta`` is then the second-order leg error of the prediction ``z_legs``)."""
+    ok, aux1, pw1, Rw1, p1, R1, L1 = advance(aux, pw, Rw, t, s, a_rate, L_prev, geo)
+    (axis_local, axis, Mrot, Mtrans, base, top, nu, ns, lmin, lmax, neutral_p, neutral_R, vleg,
+     sc) = _unpack(geo)
+    zl = z_legs if use_z else np.zeros(6)
+    out, delta = band_excess(L1, L_prev, zl, sc[10], lmin, lmax, sc[7])
+    nxt = tick_state(aux1, pw1, p1, R1, geo)
+    code = 0 if (ok and not out) else (1 if not ok else 2)
+    return code, delta, (aux1, pw1, Rw1, p1, R1), nxt

@@ -114,16 +114,19 @@ class Controller:
         self.qp = AllocationQP(hard=self.hard)
         self._vaux = speed_margin * P.aux.velocity
         self._geo = _k.pack_geometry(P, margin, speed_margin, dt)
+        self._no_legs = np.zeros(6)
+        self._next = None
         self._refresh()
         self.strategy.reset(self.ctx)
         self.t = 0.0
 
     # -- state -> context ---------------------------------------------------------------------
-    def _refresh(self):
-        """Fill the context from the state: Jacobian, shares, QP bounds, interval, ratios."""
+    def _refresh(self, computed=None):
+        """Fill the context from the state: Jacobian, shares, QP bounds, interval, ratios (from
+        ``computed``, :func:`_kernels.tick_state`'s output for this state, when given)."""
         P, c = self.platform, self.ctx
         (J, L, share, self._lb, self._ub, lo, hi, h, ws_plat, ws_aux, self._Rc, self._g, self._yaw,
-         status) = _k.tick_state(self.aux, self.pw, self.p, self.R, self._geo)
+         status) = computed if computed is not None else _k.tick_state(self.aux, self.pw, self.p, self.R, self._geo)
         if status:
             check_pose(P, self.p, self.R)  # raises, naming the leg
         c.aux, c.aux_rate, c.p, c.R, c.lengths, c.J_inv = self.aux, self.aux_rate, self.p, self.R, L, J
@@ -191,7 +194,7 @@ class Controller:
         if ok:
             aux, pw, Rw, p, R = new
             self.aux, self.aux_rate, self.pw, self.Rw, self.p, self.R = aux, a_rate, pw, Rw, p, R
-            self._refresh()
+            self._refresh(self._next)
         else:  # held still: only the aux rate changes
             self.aux_rate = c.aux_rate = 0.0
         self.strategy.observe(c, a_rate)
@@ -205,18 +208,15 @@ class Controller:
 
     def _try(self, t, s, a_rate, z):
         """Exact state after a step; ``(ok, state, delta)`` with ``delta`` the second-order leg
-        error when the step is within every hard limit but leaves the margin band."""
-        P, c = self.platform, self.ctx
-        ok, aux, pw, Rw, p, R, L1 = _k.advance(self.aux, self.pw, self.Rw, t, s, a_rate, c.lengths, self._geo)
-        if not ok:
-            return False, None, None
-        if z is None:  # a backtracked step: only the band matters, not the prediction error
-            out, _ = _k.band_excess(L1, c.lengths, np.zeros(6), self.dt, P.length_min, P.length_max, self.margin)
-            return (False, None, None) if out else (True, (aux, pw, Rw, p, R), None)
-        out, delta = _k.band_excess(L1, c.lengths, z[1:7], self.dt, P.length_min, P.length_max, self.margin)
-        if out:
-            return False, None, delta
-        return True, (aux, pw, Rw, p, R), None
+        error when the step is within every hard limit but leaves the margin band (``z`` the QP's
+        solution, or ``None`` for a backtracked step)."""
+        use_z = z is not None
+        code, delta, state, nxt = _k.try_step(self.aux, self.pw, self.Rw, t, s, a_rate, self.ctx.lengths,
+                                              z[1:7] if use_z else self._no_legs, use_z, self._geo)
+        if code == 0:
+            self._next = nxt
+            return True, state, None
+        return False, None, (delta if code == 2 and use_z else None)
 
     def step(self, wrench=None, operator_input=None) -> TickResult:
         """One tick driven by the spacecraft dynamics.
