@@ -21,7 +21,7 @@ test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
 bench: $(STAMP)
-	$(BIN)/python benchmarks/bench.py --json bench.json
+	$(BIN)/python benchmarks/bench.py --json bench.json --readme README.md
 
 lint: $(STAMP)
 	$(BIN)/ruff check rss_pin solvers tests benchmarks

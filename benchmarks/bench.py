@@ -216,9 +216,53 @@ def bench_compensate():
             "baseline": "plain per-sample loop: NumPy polynomial fit over the window + pin.rnea"}
 
 
+README_ROWS = (
+    ("fk_warm", "`fk_warm`", "`scipy.optimize.root` (hybr) on the same equations, same warm start"),
+    ("workspace_interval", "`workspace_interval` (slide, x)", "march + bisection on the exact feasibility test"),
+    ("workspace_interval_yaw", "`workspace_interval_yaw` (rotary)", "the same for yaw"),
+    ("jacobian", "`jacobian`", "the same 6x6 from Pinocchio's constraint Jacobian"),
+    ("ik_batch", "`ik_batch`", "`leg_lengths` one pose at a time"),
+    ("controller_tick", "`controller_tick` (slide, `workspace`)",
+     'one `qpsolvers.solve_qp(..., solver="proxqp")` on the same QP'),
+    ("controller_tick_rotary", "`controller_tick_rotary`", "the same"),
+    ("controller_tick_saturated", "`controller_tick_saturated` (slide, command far past the limits)", "the same"),
+    ("identify_62500", "`identify_62500`",
+     "the same fit, the regressor built sample by sample with `pin.bodyRegressor`"),
+    ("compensate_sample", "`compensate_sample` (streaming, causal)",
+     "a plain per-sample NumPy loop: the same fit + `pin.rnea`"),
+)
+
+
+def _fmt_us(x: float) -> str:
+    if x >= 1e5:
+        return f"{x / 1e6:.2f} s"
+    return f"{x:.1f} us" if x < 1000 else f"{x:,.0f} us".replace(",", " ")
+
+
+def readme_table(results: dict) -> str:
+    """The README's speed table (between its ``<!-- bench -->`` markers) from the figures."""
+    lines = ["| figure | median | baseline | ratio | baseline is |", "|---|---|---|---|---|"]
+    for key, name, what in README_ROWS:
+        r = results[key]
+        ratio = r["baseline_us"] / r["median_us"]
+        if "poses_per_s" in r:
+            lines.append(f"| {name} | {r['poses_per_s'] / 1e6:.1f}e6 poses/s | {r['baseline_us']:.1f} us/pose | "
+                         f"{ratio:.0f}x | {what} |")
+        else:
+            med, base = _fmt_us(r["median_us"]), _fmt_us(r["baseline_us"])
+            lines.append(f"| {name} | {med} | {base} | {ratio:.1f}x | {what} |")
+    phases = results["controller_tick"]["phases_us"]
+    lines.append("")
+    lines.append("A tick by phase (slide): " + "; ".join(f"{k} {v:.1f} us" for k, v in phases.items())
+                 + "; the rest is the Python around them. A saturated tick may solve the QP twice and shorten "
+                 "the step along its direction, hence its cost.")
+    return "\n".join(lines)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", default="bench.json", help="file to update with the figures")
+    ap.add_argument("--readme", help="README whose table between <!-- bench:start/end --> to rewrite")
     args = ap.parse_args(argv)
     slide, rotary = load_platform("slide"), load_platform("rotary")
     results = {
@@ -237,6 +281,11 @@ def main(argv=None):
     merged = json.loads(path.read_text()) if path.exists() else {}
     merged.update(results)
     path.write_text(json.dumps(merged, indent=2) + "\n")
+    if args.readme:
+        readme = Path(args.readme)
+        text = readme.read_text()
+        start, end = text.index("<!-- bench:start -->"), text.index("<!-- bench:end -->")
+        readme.write_text(text[:start] + "<!-- bench:start -->\n" + readme_table(merged) + "\n" + text[end:])
     print(f"| {'figure':24s} | {'median [us]':>11s} | {'baseline [us]':>13s} | {'ratio':>7s} | baseline |")
     print(f"|{'-' * 26}|{'-' * 13}|{'-' * 15}|{'-' * 9}|----------|")
     for name, r in results.items():
