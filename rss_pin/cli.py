@@ -178,13 +178,20 @@ def _load_payload(path):
 
 
 def _compensate(args) -> int:
-    from .io import read_sensor_log, write_table
+    from .io import read_sensor_log, saturated_samples, write_table
     from .payload import compensate_log
 
     log = read_sensor_log(args.log)
     pl, fb, tb = _load_payload(args.payload)
     F = compensate_log(log, pl, _sensor_placement(args), fb, tb, offline=args.offline)
-    write_table(args.out, ("t", "fx", "fy", "fz", "tx", "ty", "tz"), np.column_stack([log.t, F]))
+    cols, data = ("t", "fx", "fy", "fz", "tx", "ty", "tz"), np.column_stack([log.t, F])
+    if args.force_limit is not None or args.torque_limit is not None:
+        sat = saturated_samples(log.wrench, args.force_limit or np.inf, args.torque_limit or np.inf)
+        cols, data = cols + ("saturated",), np.column_stack([data, sat])
+        if sat.any():
+            print(f"rss-pin: warning: {int(sat.sum())} samples at the sensor's range (first at t = "
+                  f"{log.t[np.argmax(sat)]:g} s): their F_ext is flagged in the 'saturated' column", file=sys.stderr)
+    write_table(args.out, cols, data)
     return 0
 
 
@@ -285,6 +292,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--payload", required=True, help="JSON from `rss-pin identify`")
     sensor_flags(s)
     s.add_argument("--offline", action="store_true", help="zero-lag motion estimate instead of the causal one")
+    s.add_argument("--force-limit", type=float, help="sensor force range [N]: flag samples at it")
+    s.add_argument("--torque-limit", type=float, help="sensor torque range [N m]")
     s.add_argument("--out", required=True, help="CSV with t,fx,fy,fz,tx,ty,tz")
     s.set_defaults(func=_compensate)
 

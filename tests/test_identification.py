@@ -127,6 +127,19 @@ def test_cli_identify_then_compensate(tmp_path, slide, dynamic_log, truth):
     assert np.sqrt((ext[100:, 1:4] ** 2).mean()) < 2.0  # no pushes: F_ext ~ 0
 
 
+def test_cli_compensate_flags_saturated_samples(tmp_path, dynamic_log, capsys):
+    path = write_sensor_log(tmp_path / "log.csv", dynamic_log)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", IdentifiabilityWarning)
+        assert main(["identify", str(path), "--json", str(tmp_path / "p.json")]) == 0
+    assert main(["compensate", str(path), "--payload", str(tmp_path / "p.json"), "--force-limit", "760",
+                 "--out", str(tmp_path / "e.csv")]) == 0
+    assert "samples at the sensor's range" in capsys.readouterr().err
+    ext = np.loadtxt(tmp_path / "e.csv", delimiter=",", skiprows=1)
+    expected = (np.abs(dynamic_log.wrench[:, :3]) >= 760).any(axis=1)
+    np.testing.assert_array_equal(ext[:, 7].astype(bool), expected)
+
+
 def test_cli_sensor_pose_flags_are_used(tmp_path, dynamic_log):
     path = write_sensor_log(tmp_path / "log.csv", dynamic_log)
     runs = {}
