@@ -278,12 +278,15 @@ def build_parser() -> argparse.ArgumentParser:
         s.add_argument("--sensor-xyz", nargs=3, type=float, metavar=("X", "Y", "Z"), help="{S} in {P} [m]")
         s.add_argument("--sensor-rpy", nargs=3, type=float, metavar=("R", "P", "Y"), help="{S} in {P} [deg]")
 
+    def range_flags(s, what):
+        s.add_argument("--force-limit", type=float, help=f"sensor force range [N]: samples at it are {what}")
+        s.add_argument("--torque-limit", type=float, help="sensor torque range [N m]")
+
     s = sub.add_parser("identify", help="payload mass, centre of mass, inertia and sensor biases from a log")
     s.add_argument("log", help="CSV/Parquet with t,x,y,z,qw,qx,qy,qz,fx,fy,fz,tx,ty,tz")
     sensor_flags(s)
     s.add_argument("--method", choices=("joint", "sequential", "consistent"), default="joint")
-    s.add_argument("--force-limit", type=float, help="sensor force range [N]: samples at it are left out")
-    s.add_argument("--torque-limit", type=float, help="sensor torque range [N m]")
+    range_flags(s, "left out")
     s.add_argument("--json", required=True, help="result JSON")
     s.set_defaults(func=_identify)
 
@@ -292,8 +295,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--payload", required=True, help="JSON from `rss-pin identify`")
     sensor_flags(s)
     s.add_argument("--offline", action="store_true", help="zero-lag motion estimate instead of the causal one")
-    s.add_argument("--force-limit", type=float, help="sensor force range [N]: flag samples at it")
-    s.add_argument("--torque-limit", type=float, help="sensor torque range [N m]")
+    range_flags(s, "flagged in a 'saturated' column")
     s.add_argument("--out", required=True, help="CSV with t,fx,fy,fz,tx,ty,tz")
     s.set_defaults(func=_compensate)
 
