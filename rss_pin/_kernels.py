@@ -468,7 +468,7 @@ def tick_state(aux, pw, p, R, geo):
     Rr = R @ neutral_R.T
     cth = math.hypot(Rr[0, 0], Rr[1, 0])
     sth = -Rr[2, 0]
-    yaw = math.atan2(Rr[1, 0], Rr[0, 0])
+    yaw = h if revolute else plate_yaw(R, neutral_R)
     g = np.zeros(3)
     if cth > 1e-9:
         g[0] = math.cos(yaw) * sth / cth

@@ -11,8 +11,8 @@ form:
   :math:`(d_i \cdot n)^2 - \cos^2\theta\,\lVert d_i\rVert^2` are quadratics in ``s``;
 * along yaw, :math:`\lVert d_i(\psi)\rVert^2 = A + B\cos\psi + C\sin\psi` (two roots by
   ``acos``), and the cone function is a trigonometric polynomial of degree 2, a quartic in
-  :math:`t = \tan(\psi/2)`, solved by the eigenvalues of its companion matrix -- only for cones
-  that a Lipschitz bound on the cone angle cannot rule out inside the stroke-limited window.
+  :math:`t = \tan(\psi/2)`, solved by Ferrari's method (each root polished by Newton) -- only for
+  cones that a Lipschitz bound on the cone angle cannot rule out inside the stroke-limited window.
 
 The plate's yaw limit (a stand-in for leg interference) bounds the yaw interval too. The interval
 is returned in the offset convention of the CLI (``x`` offset from neutral [m], or ``yaw``
@@ -90,8 +90,7 @@ def yaw_interval(platform: Platform, p, R) -> Interval:
     """
     p = as_finite(p, "p", (3,))
     R = as_finite(R, "R", (3, 3))
-    Rr = R @ platform.neutral_rotation.T
-    yaw0 = math.atan2(Rr[1, 0], Rr[0, 0])
+    yaw0 = _k.plate_yaw(R, platform.neutral_rotation)
     return _finish(platform, p, R, _k.yaw_interval(*_yaw_args(platform, p, R)), yaw0)
 
 
@@ -152,11 +151,7 @@ def bisection_interval(platform: Platform, p, R, tol: float = 1e-12, span: float
             mid = 0.5 * (a + b)
             a, b = (mid, b) if ok(sign * mid) else (a, mid)
         out.append(sign * a)
-    if prismatic:
-        x0 = float((p - platform.neutral_position) @ e)
-    else:
-        Rr = R @ platform.neutral_rotation.T
-        x0 = math.atan2(Rr[1, 0], Rr[0, 0])
+    x0 = float((p - platform.neutral_position) @ e) if prismatic else _k.plate_yaw(R, platform.neutral_rotation)
     return x0 + out[0], x0 + out[1]
 
 
