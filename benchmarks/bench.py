@@ -17,9 +17,9 @@ import numpy as np
 from scipy.optimize import root
 
 from rss_pin import ForwardKinematics, aux_interval, inverse_jacobian, leg_lengths, leg_lengths_batch, load_platform
-from rss_pin.kinematics import closed_configuration, inverse_jacobian_pinocchio
+from rss_pin.platform.kinematics import closed_configuration, inverse_jacobian_pinocchio
+from rss_pin.platform.workspace import bisection_interval
 from rss_pin.spatial import exp_so3, rpy_to_matrix_batch
-from rss_pin.workspace import bisection_interval
 
 
 def median_us(fn, args_list, repeat: int = 7) -> float:
@@ -107,7 +107,7 @@ def bench_controller_tick(P, strategy="workspace", n=3000, saturated=False):
     import qpsolvers
 
     from rss_pin import _kernels as K
-    from rss_pin.controller import Controller
+    from rss_pin.allocation.controller import Controller
 
     dt = 1e-3
     ctl = Controller(P, strategy, dt, aux=-1.0)
@@ -151,10 +151,10 @@ def bench_identify():
 
     import pinocchio as pin
 
-    from rss_pin.estimation import offline
-    from rss_pin.identification import IdentifiabilityWarning, identify_log
-    from rss_pin.payload import sensor_motion
-    from rss_pin.synthetic import SensorLog, make_log, paper_program, ur20_payload
+    from rss_pin.zerog.estimation import offline
+    from rss_pin.zerog.identification import IdentifiabilityWarning, identify_log
+    from rss_pin.zerog.payload import sensor_motion
+    from rss_pin.zerog.synthetic import SensorLog, make_log, paper_program, ur20_payload
 
     P = load_platform("slide")
     full = make_log(P, ur20_payload(P), paper_program(P))
@@ -183,9 +183,9 @@ def bench_compensate():
     same polynomial fit and ``pin.rnea``."""
     import pinocchio as pin
 
-    from rss_pin.estimation import causal_weights
-    from rss_pin.payload import Compensator, StreamingCompensator
-    from rss_pin.synthetic import dynamic_program, make_log, ur20_payload
+    from rss_pin.zerog.estimation import causal_weights
+    from rss_pin.zerog.payload import Compensator, StreamingCompensator
+    from rss_pin.zerog.synthetic import dynamic_program, make_log, ur20_payload
 
     P = load_platform("slide")
     pl = ur20_payload(P)

@@ -10,7 +10,8 @@ Conventions: SI units, radians; twists and wrenches ordered ``[linear; angular]`
 top plate {P} given in the carriage frame {C}. See the README for the frames.
 """
 
-from .controller import Controller, TickResult
+from .allocation.controller import Controller, TickResult
+from .allocation.sim import RunLog, run
 from .errors import (
     ConvergenceError,
     InputFileError,
@@ -20,8 +21,7 @@ from .errors import (
     ShapeError,
     UnreachablePoseError,
 )
-from .identification import IdentifiabilityWarning, Identification, identify, identify_log
-from .kinematics import (
+from .platform.kinematics import (
     ForwardKinematics,
     check_pose,
     closed_configuration,
@@ -36,10 +36,10 @@ from .kinematics import (
     payload_jacobian,
     reachable_batch,
 )
-from .model import AuxAxis, Platform, load_platform
-from .payload import Compensator, PayloadInertia, StreamingCompensator, compensate_log
-from .sim import RunLog, run
-from .workspace import Interval, aux_interval, eq5_interval, workspace_map, x_interval, yaw_interval
+from .platform.model import AuxAxis, Platform, load_platform
+from .platform.workspace import Interval, aux_interval, eq5_interval, workspace_map, x_interval, yaw_interval
+from .zerog.identification import IdentifiabilityWarning, Identification, identify, identify_log
+from .zerog.payload import Compensator, PayloadInertia, StreamingCompensator, compensate_log
 
 __all__ = [
     "Compensator", "Controller", "IdentifiabilityWarning", "Identification", "PayloadInertia", "RunLog",

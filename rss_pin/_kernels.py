@@ -5,7 +5,7 @@ Why numba: each of these is a few hundred flops on 6x3 arrays. In NumPy the per-
 of ~25 small array operations (~1 us each) dominates; compiled, a call takes ~1-3 us, which is
 what a 1 kHz control tick with a QP inside can afford. ``cache=True`` stores the machine code
 beside this file, so only the first run on a machine compiles. The public, documented functions
-live in :mod:`rss_pin.kinematics` and :mod:`rss_pin.workspace`; this module holds plain-array
+live in :mod:`rss_pin.platform.kinematics` and :mod:`rss_pin.platform.workspace`; this module holds plain-array
 kernels only. Status codes: 0 ok, 1 pose infeasible, 2 singular, 3 not converged.
 """
 

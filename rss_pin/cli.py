@@ -19,7 +19,7 @@ LEG_COLUMNS = tuple(f"l{i}" for i in range(1, 7))
 
 
 def _describe(args) -> int:
-    from .model import load_platform
+    from .platform.model import load_platform
 
     P = load_platform(args.platform)
     S = P.sensor_placement
@@ -46,8 +46,8 @@ def _describe(args) -> int:
 
 def _ik(args) -> int:
     from .io import read_table, write_table
-    from .kinematics import check_pose, leg_lengths_batch, reachable_batch
-    from .model import load_platform
+    from .platform.kinematics import check_pose, leg_lengths_batch, reachable_batch
+    from .platform.model import load_platform
     from .spatial import rpy_to_matrix_batch
 
     P = load_platform(args.platform)
@@ -68,8 +68,8 @@ def _ik(args) -> int:
 
 def _fk(args) -> int:
     from .io import read_table, write_table
-    from .kinematics import ForwardKinematics
-    from .model import load_platform
+    from .platform.kinematics import ForwardKinematics
+    from .platform.model import load_platform
 
     P = load_platform(args.platform)
     t = read_table(args.legs, LEG_COLUMNS)
@@ -87,8 +87,8 @@ def _fk(args) -> int:
 
 
 def _workspace(args) -> int:
-    from .model import load_platform
-    from .workspace import aux_interval, eq5_interval
+    from .platform.model import load_platform
+    from .platform.workspace import aux_interval, eq5_interval
 
     P = load_platform(args.platform)
     p, R = P.pose_from_offset(args.pose)
@@ -104,8 +104,8 @@ def _workspace(args) -> int:
 
 
 def _simulate(args) -> int:
-    from .model import load_platform
-    from .sim import run
+    from .allocation.sim import run
+    from .platform.model import load_platform
 
     P = load_platform(args.platform)
     path = args.twist_file or args.wrench_file
@@ -120,7 +120,7 @@ def _simulate(args) -> int:
 
 
 def _compare(args) -> int:
-    from .compare import compare
+    from .allocation.compare import compare
 
     compare(args.out, dt=args.dt)
     print(f"figures and report.md written to {args.out}/")
@@ -133,7 +133,7 @@ def _sensor_placement(args):
 
     import pinocchio as pin
 
-    from .model import load_platform
+    from .platform.model import load_platform
     from .spatial import rpy_to_matrix
 
     M = load_platform(args.platform).sensor_placement.copy()
@@ -145,8 +145,8 @@ def _sensor_placement(args):
 
 
 def _identify(args) -> int:
-    from .identification import identify_log
     from .io import read_sensor_log
+    from .zerog.identification import identify_log
 
     log = read_sensor_log(args.log)
     res = identify_log(log, _sensor_placement(args), args.method, args.force_limit, args.torque_limit)
@@ -163,7 +163,7 @@ def _identify(args) -> int:
 def _load_payload(path):
     import warnings
 
-    from .payload import PayloadInertia
+    from .zerog.payload import PayloadInertia
 
     try:
         d = json.loads(open(path).read())
@@ -179,7 +179,7 @@ def _load_payload(path):
 
 def _compensate(args) -> int:
     from .io import read_sensor_log, saturated_samples, write_table
-    from .payload import compensate_log
+    from .zerog.payload import compensate_log
 
     log = read_sensor_log(args.log)
     pl, fb, tb = _load_payload(args.payload)
@@ -197,8 +197,8 @@ def _compensate(args) -> int:
 
 def _synthetic_log(args) -> int:
     from .io import write_sensor_log
-    from .model import load_platform
-    from .synthetic import dynamic_program, make_log, paper_program, ur20_payload
+    from .platform.model import load_platform
+    from .zerog.synthetic import dynamic_program, make_log, paper_program, ur20_payload
 
     P = load_platform(args.platform)
     prog = paper_program(P) if args.program == "paper" else dynamic_program(P, duration=args.duration)
@@ -209,7 +209,7 @@ def _synthetic_log(args) -> int:
 
 
 def _urdf(args) -> int:
-    from .urdf import write_all
+    from .platform.urdf import write_all
 
     for path in write_all():
         print(path)
@@ -253,7 +253,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true", help="print JSON")
     s.set_defaults(func=_workspace)
 
-    from .scenarios import SCENARIOS
+    from .allocation.scenarios import SCENARIOS
     from .solvers import STRATEGIES
 
     s = sub.add_parser("simulate", help="closed-loop run of a scenario with a strategy; writes the run log")

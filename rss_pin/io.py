@@ -77,11 +77,11 @@ LOG_COLUMNS = ("t", "x", "y", "z", "qw", "qx", "qy", "qz", "fx", "fy", "fz", "tx
 def read_sensor_log(path, quaternion_tolerance: float = 1e-3):
     """Read a sensor log (CSV, or Parquet by suffix) with columns :data:`LOG_COLUMNS`.
 
-    Returns a :class:`rss_pin.synthetic.SensorLog`. A missing column, a non-number or NaN, time
+    Returns a :class:`rss_pin.zerog.synthetic.SensorLog`. A missing column, a non-number or NaN, time
     not increasing, or a quaternion whose norm is off 1 by more than ``quaternion_tolerance``
     raises :class:`InputFileError` naming the line (header = line 1) and column.
     """
-    from .synthetic import SensorLog
+    from .zerog.synthetic import SensorLog
 
     path = Path(path)
     if path.suffix == ".parquet":
@@ -117,7 +117,7 @@ def read_sensor_log(path, quaternion_tolerance: float = 1e-3):
 
 
 def write_sensor_log(path, log) -> Path:
-    """Write a :class:`~rss_pin.synthetic.SensorLog` as CSV, or Parquet by suffix."""
+    """Write a :class:`~rss_pin.zerog.synthetic.SensorLog` as CSV, or Parquet by suffix."""
     path = Path(path)
     data = np.column_stack([log.t, log.position, log.quaternion, log.wrench])
     if path.suffix == ".parquet":

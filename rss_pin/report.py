@@ -8,13 +8,13 @@ from pathlib import Path
 
 import numpy as np
 
-from .model import load_platform
-from .workspace import PLAT_MAX, box_reachable, eq5_interval, largest_box_scale, workspace_map
+from .platform.model import load_platform
+from .platform.workspace import PLAT_MAX, box_reachable, eq5_interval, largest_box_scale, workspace_map
 
 
 def _tilt_reach(platform, axis: int, step: float = math.radians(0.25)) -> float:
     """Largest angle about one axis (roll 0, pitch 1, yaw 2) reachable at the neutral position, +-."""
-    from .kinematics import reachable_batch
+    from .platform.kinematics import reachable_batch
     from .spatial import rpy_to_matrix_batch
 
     angles = np.arange(0.0, math.pi / 2, step)
@@ -87,9 +87,9 @@ def zero_g_report(out_dir, seed: int = 0) -> dict:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from .identification import IdentifiabilityWarning, identify_log
-    from .payload import compensate_log
-    from .synthetic import dynamic_program, make_log, paper_program, ur20_payload
+    from .zerog.identification import IdentifiabilityWarning, identify_log
+    from .zerog.payload import compensate_log
+    from .zerog.synthetic import dynamic_program, make_log, paper_program, ur20_payload
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

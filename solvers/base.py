@@ -28,7 +28,7 @@ class TickContext:
     """What a strategy may read at a tick (filled by the controller; SI units).
 
     Attributes:
-        platform: The :class:`~rss_pin.model.Platform`.
+        platform: The :class:`~rss_pin.platform.model.Platform`.
         dt: Tick [s].
         aux, aux_rate: Aux position and its last rate.
         p, R: Pose of {P} in {C}; ``h`` the aux-aligned hexapod coordinate (offset).

@@ -12,7 +12,7 @@ r"""``joint-cost``: Section II-B, the joint-based cost function method.
 
 from __future__ import annotations
 
-from rss_pin.kinematics import leg_lengths
+from rss_pin.platform.kinematics import leg_lengths
 
 from .base import PDStrategy, TickContext
 

@@ -1,7 +1,7 @@
 r"""``pinv``: Eq. 2, the (weighted) Moore-Penrose inverse over all seven columns.
 
 The minimum-norm rates ``min a'^2 w_aux + |l'|^2`` subject to ``J7 [a'; l'] = t`` (``J7`` the 6x7
-payload Jacobian, :func:`rss_pin.kinematics.payload_jacobian`). Premultiplying the constraint by
+payload Jacobian, :func:`rss_pin.platform.kinematics.payload_jacobian`). Premultiplying the constraint by
 the invertible ``J^{-1} T^T`` changes neither its solution set nor the minimiser, and turns it into
 ``l' = u - a' w``; the minimiser is then in closed form,
 

@@ -12,7 +12,7 @@ mass (slide) or its inertia about the turntable axis (rotary).
 
 from __future__ import annotations
 
-from rss_pin.workspace import eq5_interval
+from rss_pin.platform.workspace import eq5_interval
 
 from .base import PDStrategy, TickContext
 

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from rss_pin import load_platform
-from rss_pin.kinematics import reachable_batch
+from rss_pin.platform.kinematics import reachable_batch
 from rss_pin.spatial import rpy_to_matrix_batch
 
 

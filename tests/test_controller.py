@@ -9,8 +9,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from rss_pin import NonFiniteInputError, UnreachablePoseError, aux_interval
-from rss_pin.controller import Controller
-from rss_pin.sim import run
+from rss_pin.allocation.controller import Controller
+from rss_pin.allocation.sim import run
 from rss_pin.solvers import STRATEGIES
 
 SOFT_AND_HARD = sorted(STRATEGIES)
@@ -133,7 +133,7 @@ def test_sensor_wrench_is_moved_to_the_centre_of_mass(slide):
 
 
 def test_rigid_body_spacecraft_drives_the_controller(rotary):
-    from rss_pin.spacecraft import RigidBodySpacecraft
+    from rss_pin.allocation.spacecraft import RigidBodySpacecraft
 
     sc = RigidBodySpacecraft(1e-3)
     ctl = Controller(rotary, "barrier-cost", 1e-3, spacecraft=sc)

@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from rss_pin.estimation import CausalEstimator, causal_batch, commanded_body_motion, offline
+from rss_pin.zerog.estimation import CausalEstimator, causal_batch, commanded_body_motion, offline
 
 
 def _motion(t, f=0.3):

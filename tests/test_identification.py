@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from rss_pin.cli import main
-from rss_pin.identification import IdentifiabilityWarning, IdentificationError, identify, identify_log
 from rss_pin.io import write_sensor_log
-from rss_pin.payload import compensate_log
-from rss_pin.synthetic import dynamic_program, make_log, paper_program, ur20_payload
+from rss_pin.zerog.identification import IdentifiabilityWarning, IdentificationError, identify, identify_log
+from rss_pin.zerog.payload import compensate_log
+from rss_pin.zerog.synthetic import dynamic_program, make_log, paper_program, ur20_payload
 
 
 @pytest.fixture(scope="module")

@@ -4,7 +4,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from rss_pin.payload import (
+from rss_pin.zerog.payload import (
     GRAVITY,
     Compensator,
     PayloadInertia,

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from rss_pin import InputFileError
-from rss_pin.scenarios import SCENARIOS, make_scenario
+from rss_pin.allocation.scenarios import SCENARIOS, make_scenario
 
 
 def test_every_scenario_is_defined_for_both_platforms(platform):

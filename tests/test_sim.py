@@ -5,9 +5,9 @@ import json
 import numpy as np
 import pytest
 
+from rss_pin.allocation.sim import COLUMNS, run
 from rss_pin.cli import main
 from rss_pin.io import read_table
-from rss_pin.sim import COLUMNS, run
 
 REQUIRED = (["t", "aux"] + [f"plat_{c}" for c in ("x", "y", "z", "roll", "pitch", "yaw")]
             + [f"ee_{c}" for c in ("x", "y", "z", "roll", "pitch", "yaw")] + [f"l{i}" for i in range(1, 7)]

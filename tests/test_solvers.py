@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from rss_pin.controller import Controller
-from rss_pin.kinematics import payload_jacobian
+from rss_pin.allocation.controller import Controller
+from rss_pin.platform.kinematics import payload_jacobian
 from rss_pin.solvers import STRATEGIES, AllocationQP, PDIntegrator, make_strategy
 from rss_pin.solvers.qp import _EPS, _WA
 
@@ -103,7 +103,7 @@ def test_equal_takes_half_the_aux_axis_motion(slide, rotary):
 
 def test_joint_cost_gradient_is_eq7_by_finite_differences(slide):
     """e = dC/dx with the aux moving opposite to the hexapod (payload held)."""
-    from rss_pin.kinematics import leg_lengths
+    from rss_pin.platform.kinematics import leg_lengths
 
     ctl = _ctx(slide, [0.2, -0.1, 0.05, 0.05, 0, 0.1], 1.0, np.zeros(6), "joint-cost")
     strat = ctl.strategy

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from rss_pin import NonFiniteInputError
-from rss_pin.spacecraft import RigidBodySpacecraft, Spacecraft, mass_matrix
+from rss_pin.allocation.spacecraft import RigidBodySpacecraft, Spacecraft, mass_matrix
 
 
 @pytest.mark.parametrize("dt", [1e-3, 0.05, 0.5])

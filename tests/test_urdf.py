@@ -5,7 +5,7 @@ import pytest
 import yaml
 
 from rss_pin import ModelError, load_platform
-from rss_pin import urdf as U
+from rss_pin.platform import urdf as U
 
 
 @pytest.mark.parametrize("name", U.PLATFORMS)

@@ -7,9 +7,9 @@ import pytest
 from conftest import random_reachable
 
 from rss_pin import UnreachablePoseError, aux_interval, eq5_interval, workspace_map
-from rss_pin.kinematics import cone_angles, leg_lengths, leg_vectors, reachable_batch
+from rss_pin.platform.kinematics import cone_angles, leg_lengths, leg_vectors, reachable_batch
+from rss_pin.platform.workspace import PLAT_MAX, bisection_interval, box_reachable, largest_box_scale
 from rss_pin.spatial import rpy_to_matrix, rpy_to_matrix_batch
-from rss_pin.workspace import PLAT_MAX, bisection_interval, box_reachable, largest_box_scale
 
 
 def _pose_at(P, p, R, s):

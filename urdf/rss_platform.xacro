@@ -8,7 +8,7 @@
   leg, spherical joint (three revolutes s1, s2, s3 about x, y, z) ending in the leg tip. The top
   plate hangs from {C} on its own floating joint. The six loops (leg tip == plate socket, a rigid
   6D closure) are listed in the <rss_pin_platform> element below, with the limits URDF cannot
-  express (joint cones, the plate's yaw); rss_pin/model.py adds the loops to the Pinocchio model
+  express (joint cones, the plate's yaw); rss_pin/platform/model.py adds the loops to the Pinocchio model
   as RigidConstraintModel(CONTACT_6D). URDF parsers ignore that element.
 
   All numbers come from the YAML geometry file (see slide.yaml); angles there are in degrees.

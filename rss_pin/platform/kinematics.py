@@ -20,10 +20,10 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from . import _kernels as _k
-from .errors import ConvergenceError, UnreachablePoseError
+from .. import _kernels as _k
+from ..errors import ConvergenceError, UnreachablePoseError
+from ..spatial import as_finite
 from .model import Platform
-from .spatial import as_finite
 
 
 def leg_vectors(platform: Platform, p, R) -> np.ndarray:

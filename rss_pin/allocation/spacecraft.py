@@ -31,7 +31,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.linalg import expm
 
-from .spatial import as_finite
+from ..spatial import as_finite
 
 DEFAULT_MASS = 500.0
 DEFAULT_INERTIA = (120.0, 150.0, 100.0)

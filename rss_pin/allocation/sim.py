@@ -1,7 +1,7 @@
 """Closed-loop simulation of a scenario with a strategy, run logs and their figures of merit.
 
-:func:`run` drives a :class:`~rss_pin.controller.Controller` through a
-:class:`~rss_pin.scenarios.Scenario` and returns a :class:`RunLog`: one row per tick with the
+:func:`run` drives a :class:`~rss_pin.allocation.controller.Controller` through a
+:class:`~rss_pin.allocation.scenarios.Scenario` and returns a :class:`RunLog`: one row per tick with the
 columns of :data:`COLUMNS` (``plat_*`` is {P} relative to its neutral pose in {C}; ``ee_*`` the
 payload {P} in {0}, aux included; angles in radians) and the run's metrics. Every tick the
 commanded leg lengths are also taken through forward kinematics, independently of the
@@ -18,11 +18,11 @@ from pathlib import Path
 
 import numpy as np
 
+from ..platform.kinematics import ForwardKinematics
+from ..platform.model import Platform
+from ..spatial import matrix_to_rpy_batch
 from .controller import Controller
-from .kinematics import ForwardKinematics
-from .model import Platform
 from .scenarios import Scenario, make_scenario
-from .spatial import matrix_to_rpy_batch
 
 COLUMNS = (["t", "aux", "aux_rate"] + [f"plat_{c}" for c in ("x", "y", "z", "roll", "pitch", "yaw")]
            + [f"ee_{c}" for c in ("x", "y", "z", "roll", "pitch", "yaw")] + [f"l{i}" for i in range(1, 7)]

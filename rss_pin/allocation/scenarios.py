@@ -27,9 +27,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import InputFileError
-from .io import read_table
-from .model import Platform
+from ..errors import InputFileError
+from ..io import read_table
+from ..platform.model import Platform
 
 SCENARIOS = ("impulse", "const-velocity", "const-acceleration", "sweep-y", "sweep-z", "approach")
 TWIST_COLUMNS = ("t", "vx", "vy", "vz", "wx", "wy", "wz")

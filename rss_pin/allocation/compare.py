@@ -6,11 +6,11 @@ import json
 import math
 from pathlib import Path
 
-from .model import load_platform
-from .plots import run_figure
+from ..platform.model import load_platform
+from ..plots import run_figure
+from ..solvers import STRATEGIES
 from .scenarios import SCENARIOS, make_scenario
 from .sim import run
-from .solvers import STRATEGIES
 
 REPORT_COLUMNS = ("platform", "scenario", "strategy", "reach", "max_abs_e", "settling_time", "drift_position",
                   "min_leg_margin", "time_saturated")

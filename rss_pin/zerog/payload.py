@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from .spatial import as_finite
+from ..spatial import as_finite
 
 GRAVITY = np.array([0.0, 0.0, -9.81])
 
@@ -184,11 +184,11 @@ def compensate_batch(payload: PayloadInertia, M_PS: pin.SE3, R_0P, v_P, a_P, F_S
 
 class StreamingCompensator:
     """The control loop's compensation: each sample, the causal motion estimate of the newest
-    pose (:class:`~rss_pin.estimation.CausalEstimator`), then :class:`Compensator`.
+    pose (:class:`~rss_pin.zerog.estimation.CausalEstimator`), then :class:`Compensator`.
 
     ``update(p, q, F_S) -> F_ext``; ``p`` the position and ``q = [w, x, y, z]`` the orientation of
     {P} in {0}, ``F_S`` the sensor sample in {S}. Pass ``v``/``a`` to :meth:`update` to use the
-    commanded motion instead (feed-forward, :func:`~rss_pin.estimation.commanded_body_motion`).
+    commanded motion instead (feed-forward, :func:`~rss_pin.zerog.estimation.commanded_body_motion`).
     """
 
     def __init__(self, payload: PayloadInertia, sensor_placement: pin.SE3, dt: float, force_bias=(0, 0, 0),

@@ -22,10 +22,10 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .kinematics import leg_lengths_batch, reachable_batch
-from .model import Platform
+from ..platform.kinematics import leg_lengths_batch, reachable_batch
+from ..platform.model import Platform
+from ..spatial import rpy_to_matrix_batch
 from .payload import GRAVITY, Compensator, PayloadInertia
-from .spatial import rpy_to_matrix_batch
 
 UR20_ARM_MASS = 64.0  # kg, UR20 data sheet
 MOUNT_MASS = 15.5  # kg: 79.5 kg in all, the paper's figure

@@ -26,10 +26,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-from . import _kernels as _k
+from .. import _kernels as _k
+from ..spatial import as_finite, rpy_to_matrix
 from .kinematics import check_pose, reachable_batch
 from .model import Platform
-from .spatial import as_finite, rpy_to_matrix
 
 #: The paper's reduced platform volume for Eq. 5: +-[0.45, 0.45, 0.30] m.
 PLAT_MAX = (0.45, 0.45, 0.30)

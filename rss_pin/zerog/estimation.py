@@ -9,7 +9,7 @@ orientation of {P} (body to {0}) and ``p`` its position:
           v = R^\top \dot p, \quad a = R^\top \ddot p - \omega \times v ,
 
 i.e. the body twist ``[v; w]`` of {P} and its time derivative, the inputs of
-:mod:`rss_pin.payload`. (``2 vec(q* x q'')`` is exact for a unit quaternion: the real part of
+:mod:`rss_pin.zerog.payload`. (``2 vec(q* x q'')`` is exact for a unit quaternion: the real part of
 ``q'* x q'`` drops out.)
 
 * :func:`offline` -- a centred window: zero lag, for identification. Default 0.3 s, degree 5 (a
@@ -38,7 +38,7 @@ import numpy as np
 from numba import njit
 from scipy.signal import savgol_filter
 
-from .spatial import as_finite
+from ..spatial import as_finite
 
 
 def _continuous(q: np.ndarray) -> np.ndarray:

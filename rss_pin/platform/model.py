@@ -18,9 +18,9 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from ..errors import ModelError
+from ..spatial import as_finite, matrix_to_rpy, rpy_to_matrix
 from . import urdf as _urdf
-from .errors import ModelError
-from .spatial import as_finite, matrix_to_rpy, rpy_to_matrix
 
 LEG_JOINTS = ("u1", "u2", "p", "s1", "s2", "s3")
 

@@ -22,12 +22,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _kernels as _k
-from .errors import UnreachablePoseError
-from .kinematics import check_pose
-from .model import Platform
+from .. import _kernels as _k
+from ..errors import UnreachablePoseError
+from ..platform.kinematics import check_pose
+from ..platform.model import Platform
+from ..spatial import as_finite, matrix_to_rpy
 from .spacecraft import DEFAULT_INERTIA, DEFAULT_MASS, Spacecraft
-from .spatial import as_finite, matrix_to_rpy
 
 
 @dataclass
@@ -87,7 +87,7 @@ class Controller:
     def __init__(self, platform: Platform, strategy="workspace", dt: float = 1e-3, *, aux: float = 0.0,
                  offset=None, margin: float = 0.005, speed_margin: float = 0.98, spacecraft=None,
                  com=(0.0, 0.0, 0.3), impose: bool = False):
-        from .solvers import AllocationQP, Strategy, TickContext, make_strategy
+        from ..solvers import AllocationQP, Strategy, TickContext, make_strategy
 
         if not (math.isfinite(dt) and dt > 0):
             raise ValueError(f"dt must be positive and finite, got {dt!r}")
@@ -222,7 +222,7 @@ class Controller:
         """One tick driven by the spacecraft dynamics.
 
         ``wrench``: the external wrench ``F_ext = [f; tau]`` in {S} (torque about the origin of
-        {S}), e.g. from :mod:`rss_pin.payload`; ``operator_input``: the operator's attitude-control
+        {S}), e.g. from :mod:`rss_pin.zerog.payload`; ``operator_input``: the operator's attitude-control
         wrench at the centre of mass, in {0}. Both are moved to the centre of mass, in {0}, and
         summed; the spacecraft's twist becomes the payload command. When the tick saturates the
         spacecraft's velocity is set to what the platform could do (an inelastic stop).

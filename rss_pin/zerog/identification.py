@@ -1,6 +1,6 @@
 r"""Identification of the mounted hardware's mass properties and the sensor's biases (Sec. III-B).
 
-The sensor reads the payload's reaction, so for every sample (:mod:`rss_pin.payload`)
+The sensor reads the payload's reaction, so for every sample (:mod:`rss_pin.zerog.payload`)
 
 .. math:: F_S = -Y(v_S, a_S - g)\,\pi + b, \qquad
           \pi = [m,\ m c,\ I_{xx}, I_{xy}, I_{yy}, I_{xz}, I_{yz}, I_{zz}] ,\quad b = [f_{bias}; \tau_{bias}]
@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from .errors import RssPinError
+from ..errors import RssPinError
 from .payload import GRAVITY, PayloadInertia, body_regressor_batch, consistency_problem, sensor_motion
 
 PARAMETERS = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz",
@@ -137,7 +137,7 @@ def _finish(method, x, diag) -> Identification:
     diag["physically_consistent"] = pl is not None and consistency_problem(pl.mass, pl.inertia) is None
     if diag["unidentifiable"]:
         warnings.warn(f"{method} identification: the data cannot identify {', '.join(diag['unidentifiable'])}"
-                      " (add dynamic excitation: rss_pin.synthetic.dynamic_program)", IdentifiabilityWarning,
+                      " (add dynamic excitation: rss_pin.zerog.synthetic.dynamic_program)", IdentifiabilityWarning,
                       stacklevel=3)
     return Identification(method, x[:10].copy(), x[10:13].copy(), x[13:].copy(), diag)
 
@@ -145,7 +145,7 @@ def _finish(method, x, diag) -> Identification:
 def identify(R_0P, v_P, a_P, F_S, M_PS: pin.SE3, method: str = "joint", gravity=GRAVITY,
              mask=None) -> Identification:
     """Identify ``[pi; biases]`` from ``N`` samples: orientation of {P}, its body twist and
-    acceleration (:mod:`rss_pin.estimation`), and ``F_S`` in {S}. ``mask`` selects samples."""
+    acceleration (:mod:`rss_pin.zerog.estimation`), and ``F_S`` in {S}. ``mask`` selects samples."""
     if method not in METHODS:
         raise ValueError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
     R_0P, v_P, a_P, F_S = (np.asarray(x, float) for x in (R_0P, v_P, a_P, F_S))
@@ -243,10 +243,10 @@ def _consistent(A, y) -> Identification:
 
 def identify_log(log, sensor_placement: pin.SE3, method: str = "joint", force_limit: float | None = None,
                  torque_limit: float | None = None, window: float = 0.3) -> Identification:
-    """From a :class:`~rss_pin.synthetic.SensorLog`: offline (zero-lag) motion estimates, samples
+    """From a :class:`~rss_pin.zerog.synthetic.SensorLog`: offline (zero-lag) motion estimates, samples
     at the sensor's range left out (and counted), then :func:`identify`."""
+    from ..io import saturated_samples
     from .estimation import offline
-    from .io import saturated_samples
 
     v, a = offline(log.t, log.position, log.quaternion, window=window)
     mask = np.ones(len(log.t), bool)
