@@ -9,8 +9,10 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
 import numpy as np
+import yaml
 
 from .errors import InputFileError, RssPinError
 
@@ -216,6 +218,24 @@ def _urdf(args) -> int:
     return 0
 
 
+def _dock(args) -> int:
+    from .simulator.config import DEFAULTS, dock_config
+    from .simulator.loop import dock
+
+    if args.print_config:
+        print(yaml.safe_dump(DEFAULTS, sort_keys=False, default_flow_style=None), end="")
+        return 0
+    if not args.out:
+        raise InputFileError("--out", None, None, "is required (the run log: .csv or .parquet)")
+    config = dock_config(args.config) if args.config else dock_config()
+    log = dock(config, path=args.out)
+    text = json.dumps(log.summary, indent=2, default=float)
+    if args.json:
+        Path(args.json).write_text(text + "\n")
+    print(text)
+    return 0
+
+
 def _report(args) -> int:
     from .report import workspace_report, zero_g_report
 
@@ -311,6 +331,21 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("urdf", help="regenerate urdf/*.urdf from the xacro and YAML geometry")
     s.set_defaults(func=_urdf)
+
+    from .simulator.config import DEFAULTS, METHODS
+
+    s = sub.add_parser(
+        "dock", help="a docking run: two spacecraft, both platforms, contact, in the emulated lab",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Runs the simulator loop against the emulated lab and writes its log.\n\n"
+        "CONFIG (YAML, SI units) overrides these defaults (--print-config prints them):\n\n"
+        + yaml.safe_dump(DEFAULTS, sort_keys=False, default_flow_style=None)
+        + "\ncompensation methods: " + ", ".join(METHODS) + f" (default {METHODS[0]}; none turns it off)")
+    s.add_argument("config", nargs="?", help="YAML configuration (default: the defaults)")
+    s.add_argument("--out", help="run log: .csv, or .parquet")
+    s.add_argument("--json", help="summary JSON (restitution, its ideal, momentum, energy, ...)")
+    s.add_argument("--print-config", action="store_true", help="print the default configuration and exit")
+    s.set_defaults(func=_dock)
 
     s = sub.add_parser("report", help="workspace and zero-g reports: figures and figures of merit")
     s.add_argument("--out", default="report", help="output folder")

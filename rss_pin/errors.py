@@ -125,3 +125,21 @@ class InputFileError(RssPinError, ValueError):
         if column is not None:
             where += f", column {column!r}"
         super().__init__(f"{where}: {message}")
+
+
+class ConfigError(RssPinError, ValueError):
+    """A configuration (lab layout, docking run) has a bad key or value.
+
+    Attributes:
+        path: The file (or ``"<config>"`` for a mapping given in Python).
+        key: Dotted key at fault, e.g. ``"contact.stiffness"``.
+        value: The value found (``None`` for a missing key).
+    """
+
+    def __init__(self, path, key: str, value, message: str):
+        self._init_args = (path, key, value, message)
+        self.path = str(path)
+        self.key = key
+        self.value = value
+        got = "" if value is None else f" (got {value!r})"
+        super().__init__(f"{self.path}: {key}: {message}{got}")

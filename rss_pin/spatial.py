@@ -89,3 +89,10 @@ def exp_so3(w) -> np.ndarray:
         return np.eye(3) + K + 0.5 * (K @ K)
     th = math.sqrt(th2)
     return np.eye(3) + (math.sin(th) / th) * K + ((1.0 - math.cos(th)) / th2) * (K @ K)
+
+
+def cross(a, b) -> np.ndarray:
+    """``a x b`` for two 3-vectors (``np.cross`` costs ~10 us a call on 3-vectors; this ~1 us)."""
+    a0, a1, a2 = float(a[0]), float(a[1]), float(a[2])
+    b0, b1, b2 = float(b[0]), float(b[1]), float(b[2])
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])

@@ -55,3 +55,11 @@ def test_simulate_cli_rejects_bad_file(tmp_path, capsys):
     tw.write_text("t,vx,vy,vz,wx,wy,wz\n0,nan,0,0,0,0,0\n")
     assert main(["simulate", "slide", "--twist-file", str(tw), "--out", str(tmp_path / "o.csv")]) == 2
     assert "line 2, column 'vx'" in capsys.readouterr().err
+
+
+def test_rotary_yaw_is_continuous_through_pi(rotary):
+    # the turntable carries the payload past +-pi: the log's yaw must not wrap
+    log = run(rotary, "const-velocity", "workspace", dt=8e-3, check_fk=False)
+    yaw = log.column("ee_yaw")
+    assert yaw.max() - yaw.min() > 2 * np.pi
+    assert np.abs(np.diff(yaw)).max() < 0.01

@@ -1,9 +1,10 @@
 """Closed-loop simulation of a scenario with a strategy, run logs and their figures of merit.
 
 :func:`run` drives a :class:`~rss_pin.allocation.controller.Controller` through a
-:class:`~rss_pin.allocation.scenarios.Scenario` and returns a :class:`RunLog`: one row per tick with the
-columns of :data:`COLUMNS` (``plat_*`` is {P} relative to its neutral pose in {C}; ``ee_*`` the
-payload {P} in {0}, aux included; angles in radians) and the run's metrics. Every tick the
+:class:`~rss_pin.allocation.scenarios.Scenario` and returns a :class:`RunLog`: one row per tick with
+the columns of :data:`COLUMNS` (``plat_*`` is {P} relative to its neutral pose in {C}; ``ee_*`` the
+payload {P} in {0}, aux included; angles in radians, yaw continuous through +-pi) and the run's
+metrics. Every tick the
 commanded leg lengths are also taken through forward kinematics, independently of the
 controller's own bookkeeping, to measure how far the payload really is from where the applied
 twists put it (``drift_*``).
@@ -117,6 +118,9 @@ def run(platform: Platform, scenario, strategy="workspace", dt: float = 1e-3, *,
             progress(1000)
     data[:, 6:9] = matrix_to_rpy_batch(rotations[:, 0])
     data[:, 12:15] = matrix_to_rpy_batch(rotations[:, 1])
+    # yaw continuous through +-pi (the rotary platform turns up to two turns each way)
+    data[:, 8] = np.unwrap(data[:, 8])
+    data[:, 14] = np.unwrap(data[:, 14])
     log = RunLog(P.name, scen.name, ctl.strategy.name, dt, data)
     log.metrics = _metrics(log, scen, P, h0, drift_p if check_fk else math.nan, drift_r if check_fk else math.nan)
     return log

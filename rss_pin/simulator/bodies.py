@@ -1,0 +1,106 @@
+r"""The two simulated spacecraft as rigid bodies in {L}, stepped under held wrenches.
+
+A :class:`Body` holds its centre of mass ``c`` and velocity ``v`` in {L}, its orientation ``R``
+(body {B} to {L}) and its angular momentum ``L`` in {L}. A step of length ``h`` under a held wrench
+``[f; tau]`` (about the centre of mass, {L} axes):
+
+* translation exactly, by the :class:`~rss_pin.simulator.orbit.Propagator` (free or
+  Clohessy-Wiltshire, with ``f / m`` held);
+* rotation in momentum form as :class:`~rss_pin.allocation.spacecraft.RigidBodySpacecraft`:
+  ``L`` advances exactly by ``tau h``, ``R`` by the exponential map at the implicit-midpoint
+  angular velocity, so a torque-free body keeps ``L`` (and its energy) to rounding.
+
+:func:`advance_pair` steps both bodies over a tick with a contact force that depends on their
+state, in ``n`` sub-steps by the explicit midpoint rule (the force at the half-step state, held
+over the sub-step): second order, so ``n`` of 10-40 per tick keeps the contact's energy to a
+fraction of a per cent (the tests hold the pair, sub-stepped, to the closed-form restitution).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from .orbit import Propagator
+
+
+@dataclass
+class Body:
+    """A rigid spacecraft: ``mass`` [kg], body ``inertia`` about the centre of mass [kg m^2]."""
+
+    mass: float
+    inertia: np.ndarray
+    c: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    v: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    R: np.ndarray = field(default_factory=lambda: np.eye(3))
+    L: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+    def __post_init__(self):
+        self.inertia = np.asarray(self.inertia, float)
+        self._Iinv = np.linalg.inv(self.inertia)
+
+    def omega(self, R=None, L=None) -> np.ndarray:
+        """Angular velocity in {L}: ``R I^-1 R^T L``."""
+        R = self.R if R is None else R
+        return R @ (self._Iinv @ (R.T @ (self.L if L is None else L)))
+
+    @property
+    def twist(self) -> np.ndarray:
+        """``[v; w]`` of the centre of mass, {L} axes."""
+        return np.concatenate([self.v, self.omega()])
+
+    def set_twist(self, twist) -> None:
+        t = np.asarray(twist, float)
+        self.v = t[:3].copy()
+        self.L = self.R @ self.inertia @ (self.R.T @ t[3:])
+
+    def energy(self) -> float:
+        """Kinetic energy [J]."""
+        return 0.5 * self.mass * float(self.v @ self.v) + 0.5 * float(self.omega() @ self.L)
+
+    def state(self):
+        return self.c.copy(), self.v.copy(), self.R.copy(), self.L.copy()
+
+    def restore(self, s) -> None:
+        self.c, self.v, self.R, self.L = (x.copy() for x in s)
+
+    def step(self, wrench, h: float, prop: Propagator, iterations: int = 3) -> None:
+        """Advance by ``h`` under the held ``wrench`` (see the module docstring)."""
+        self.c, self.v = prop.step(self.c, self.v, wrench[:3] / self.mass, h)
+        tau = wrench[3:]
+        L1 = self.L + tau * h
+        w0 = self.omega()
+        if not (w0.any() or L1.any()):
+            self.L = L1
+            return
+        R1 = self.R
+        for _ in range(iterations):
+            w1 = R1 @ (self._Iinv @ (R1.T @ L1))
+            R1 = pin.exp3(0.5 * (w0 + w1) * h) @ self.R
+        self.R, self.L = R1, L1
+
+
+def advance_pair(a: Body, b: Body, held_a, held_b, h: float, n: int, prop: Propagator, contact=None) -> np.ndarray:
+    """Step ``a`` and ``b`` by ``h`` under held wrenches plus ``contact(a, b) -> (W_a, W_b)``,
+    sub-stepped ``n`` times (explicit midpoint). Returns the contact's mean wrench on ``a`` over
+    the step (its impulse over ``h``), ``[f; tau]``."""
+    if contact is None or n <= 0:
+        a.step(held_a, h, prop)
+        b.step(held_b, h, prop)
+        return np.zeros(6)
+    hs = h / n
+    impulse = np.zeros(6)
+    for _ in range(n):
+        sa, sb = a.state(), b.state()
+        Wa, Wb = contact(a, b)
+        a.step(held_a + Wa, 0.5 * hs, prop)
+        b.step(held_b + Wb, 0.5 * hs, prop)
+        Wa, Wb = contact(a, b)
+        a.restore(sa)
+        b.restore(sb)
+        a.step(held_a + Wa, hs, prop)
+        b.step(held_b + Wb, hs, prop)
+        impulse += Wa * hs
+    return impulse / h

@@ -1,0 +1,134 @@
+"""The docking run's configuration: defaults, and a check of every key before anything runs.
+
+:func:`dock_config` merges a user's mapping (or YAML file) into :data:`DEFAULTS` and raises
+:class:`~rss_pin.errors.ConfigError` naming the key and the value for an unknown key, a wrong type,
+a value out of its range. Units are SI; velocities are twists ``[v; w]`` of the spacecraft's centre
+of mass in {L}; inertias are principal moments about it [kg m^2].
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from pathlib import Path
+
+import yaml
+
+from ..errors import ConfigError
+from ..solvers import STRATEGIES
+
+METHODS = ("model", "damping", "passivity", "none")  # the first is the default
+
+DEFAULTS = {
+    "rate": 250.0,          # Hz, loop rate (sensor sample -> command)
+    "duration": 6.0,        # s
+    "delay": 0.004,         # s, emulated lab: from the state a sensor sample shows to the motion that answers it
+    "compensation": METHODS[0],
+    "noise": False,         # bias, noise, quantisation of the sensors and encoders
+    "payload": "known",     # known: true mass properties, sensors tared; identified: from an excitation run
+    "orbit": None,          # or {mean_motion: n}: Clohessy-Wiltshire, radial = lab z, along-track = lab x
+    "strategy": "workspace",  # allocation strategy of both platforms (rss_pin.solvers)
+    "servo_lag": 0.0,       # s, first-order lag of every axis of the emulated lab
+    "seed": 0,              # of the emulated lab's noise
+    "lab": None,            # a lab layout YAML (default: the shipped urdf/lab.yaml)
+    "chaser": {"mass": 500.0, "inertia": [120.0, 150.0, 100.0], "velocity": [0.05, 0, 0, 0, 0, 0]},
+    "target": {"mass": 800.0, "inertia": [200.0, 220.0, 180.0], "velocity": [0, 0, 0, 0, 0, 0]},
+    "contact": {"stiffness": 1.0e5, "damping": 600.0, "gap": 0.10, "offset": [0.0, 0.0],
+                "law": "linear", "friction": 0.0},
+}
+
+
+def _number(value, key, path, *, positive=False, nonneg=False, integer=False):
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ConfigError(path, key, value, "must be a number")
+    if integer and not float(value).is_integer():
+        raise ConfigError(path, key, value, "must be an integer")
+    if not math.isfinite(value):
+        raise ConfigError(path, key, value, "must be finite")
+    if positive and not value > 0:
+        raise ConfigError(path, key, value, "must be positive")
+    if nonneg and value < 0:
+        raise ConfigError(path, key, value, "must not be negative")
+    return int(value) if integer else float(value)
+
+
+def _vector(value, key, path, n):
+    if not isinstance(value, list | tuple) or len(value) != n:
+        raise ConfigError(path, key, value, f"must be a list of {n} numbers")
+    return [_number(x, f"{key}[{i}]", path) for i, x in enumerate(value)]
+
+
+def _merge(base: dict, user, path, where=""):
+    if not isinstance(user, dict):
+        raise ConfigError(path, where or "(top)", user, "must be a mapping")
+    for key, value in user.items():
+        full = f"{where}.{key}" if where else str(key)
+        if key not in base:
+            raise ConfigError(path, full, value, f"unknown key; expected one of {', '.join(base)}")
+        if isinstance(base[key], dict):
+            _merge(base[key], value, path, full)
+        else:
+            base[key] = value
+
+
+def dock_config(user=None, path="<config>") -> dict:
+    """The checked configuration: ``user`` (a mapping, a YAML path, or ``None``) over the defaults."""
+    if isinstance(user, str | Path):
+        path = Path(user)
+        try:
+            user = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
+        except OSError as exc:
+            raise ConfigError(path, "file", None, str(exc)) from None
+        except (yaml.YAMLError, UnicodeDecodeError) as exc:
+            mark = getattr(exc, "problem_mark", None)
+            raise ConfigError(path, "yaml" if mark is None else f"line {mark.line + 1}", None,
+                              "not valid YAML") from None
+    c = copy.deepcopy(DEFAULTS)
+    if user is not None:
+        _merge(c, user, path)
+    c["rate"] = _number(c["rate"], "rate", path, positive=True)
+    if not 10.0 <= c["rate"] <= 10000.0:
+        raise ConfigError(path, "rate", c["rate"], "must be within 10..10000 Hz")
+    c["duration"] = _number(c["duration"], "duration", path, positive=True)
+    if c["duration"] * c["rate"] > 5e6:
+        raise ConfigError(path, "duration", c["duration"], "more than 5e6 ticks at this rate")
+    c["delay"] = _number(c["delay"], "delay", path, nonneg=True)
+    if c["delay"] > 0.5:
+        raise ConfigError(path, "delay", c["delay"], "must be at most 0.5 s")
+    c["servo_lag"] = _number(c["servo_lag"], "servo_lag", path, nonneg=True)
+    c["seed"] = _number(c["seed"], "seed", path, nonneg=True, integer=True)
+    if c["compensation"] not in METHODS:
+        raise ConfigError(path, "compensation", c["compensation"], f"must be one of {', '.join(METHODS)}")
+    if not isinstance(c["noise"], bool):
+        raise ConfigError(path, "noise", c["noise"], "must be true or false")
+    if c["payload"] not in ("known", "identified"):
+        raise ConfigError(path, "payload", c["payload"], "must be known or identified")
+    if c["strategy"] not in STRATEGIES:
+        raise ConfigError(path, "strategy", c["strategy"], f"must be one of {', '.join(STRATEGIES)}")
+    if c["lab"] is not None and not isinstance(c["lab"], str):
+        raise ConfigError(path, "lab", c["lab"], "must be the path of a lab layout YAML")
+    orbit = c["orbit"]
+    if orbit is not None:
+        if not isinstance(orbit, dict) or set(orbit) != {"mean_motion"}:
+            raise ConfigError(path, "orbit", orbit, "must be null or {mean_motion: n}")
+        orbit["mean_motion"] = _number(orbit["mean_motion"], "orbit.mean_motion", path, positive=True)
+    for side in ("chaser", "target"):
+        s = c[side]
+        s["mass"] = _number(s["mass"], f"{side}.mass", path, positive=True)
+        s["inertia"] = _vector(s["inertia"], f"{side}.inertia", path, 3)
+        a, b, cc = sorted(s["inertia"])
+        if a <= 0 or a + b < cc:
+            raise ConfigError(path, f"{side}.inertia", s["inertia"],
+                              "principal moments must be positive and obey the triangle inequality")
+        s["velocity"] = _vector(s["velocity"], f"{side}.velocity", path, 6)
+    k = c["contact"]
+    k["stiffness"] = _number(k["stiffness"], "contact.stiffness", path, positive=True)
+    k["damping"] = _number(k["damping"], "contact.damping", path, nonneg=True)
+    k["gap"] = _number(k["gap"], "contact.gap", path)
+    if k["gap"] <= 0:
+        raise ConfigError(path, "contact.gap", k["gap"], "the gap is already closed: must be positive")
+    k["offset"] = _vector(k["offset"], "contact.offset", path, 2)
+    if k["law"] not in ("linear", "hunt-crossley"):
+        raise ConfigError(path, "contact.law", k["law"], "must be linear or hunt-crossley")
+    k["friction"] = _number(k["friction"], "contact.friction", path, nonneg=True)
+    return c

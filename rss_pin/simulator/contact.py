@@ -1,0 +1,190 @@
+r"""Contact between the chaser's probe and the target's face: geometry, laws, the 1-DoF ideal.
+
+Geometry: the probe tip ``x`` (a point fixed in the chaser) and the face (a point ``f`` and an
+outward unit normal ``n``, fixed in the target, a square of half side ``h``). The penetration and
+its rate are
+
+.. math:: d = (f - x)\cdot n, \qquad
+          \dot d = (\dot f - \dot x)\cdot n + (f - x)\cdot(\omega_t \times n)
+                 = (v_t(x) - \dot x)\cdot n,
+
+with ``f'`` and ``x'`` the velocities of the material points and ``v_t(x)`` that of the target's
+material point under the tip. The normal force ``f_n(d, d')`` acts
+at the tip: ``+f_n n`` on the chaser, ``-f_n n`` on the target (equal and opposite), only while
+``d > 0`` and the tip is over the face.
+
+Laws (:class:`ContactLaw`):
+
+* ``linear`` (default): :math:`f_n = \max(0, k d + c \dot d)` -- unilateral, it never pulls, so the
+  contact ends when the force reaches zero, before ``d`` does;
+* ``hunt-crossley``: :math:`f_n = \max(0, k d^{3/2} + c\, d^{3/2} \dot d)` (Hunt and Crossley 1975),
+  whose force starts and ends at zero;
+* an optional Coulomb friction ``mu`` on the tangential slip, regularised below ``slip`` [m/s].
+
+:func:`restitution_1dof` is the continuous-time restitution of two bodies colliding centrally
+under the linear law, in closed form: the ideal the loop must meet.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq
+
+from ..spatial import cross
+
+LAWS = ("linear", "hunt-crossley")
+
+
+@dataclass(frozen=True)
+class ContactLaw:
+    """Normal law and friction. ``stiffness`` [N/m, or N/m^1.5], ``damping`` [N s/m, or N s/m^2.5]."""
+
+    stiffness: float
+    damping: float
+    law: str = "linear"
+    friction: float = 0.0
+    slip: float = 1e-3
+
+    def normal_force(self, d: float, dd: float) -> float:
+        """``f_n`` [N] at penetration ``d`` [m] and rate ``dd`` [m/s] (zero out of contact)."""
+        if d <= 0.0:
+            return 0.0
+        if self.law == "linear":
+            return max(0.0, self.stiffness * d + self.damping * dd)
+        d15 = d * math.sqrt(d)
+        return max(0.0, d15 * (self.stiffness + self.damping * dd))
+
+
+@dataclass
+class ContactState:
+    """Penetration ``d`` [m], its rate ``dd`` [m/s], the tip ``x`` and normal ``n`` in {L}, the
+    tangential slip velocity of the tip over the face ``slip`` [m/s], and whether the tip is over
+    the face (``inside``)."""
+
+    d: float
+    dd: float
+    x: np.ndarray
+    n: np.ndarray
+    slip: np.ndarray
+    inside: bool
+
+
+def contact_state(tip_B, face_B, normal_B, half_size, c_c, R_c, v_c, w_c, c_t, R_t, v_t, w_t) -> ContactState:
+    """Contact kinematics from both bodies' states in {L}: ``c`` centre of mass, ``R`` orientation,
+    ``v``, ``w`` velocity of the centre of mass and angular velocity; ``*_B`` points and the normal
+    in each body's frame."""
+    rx = R_c @ tip_B
+    x = c_c + rx
+    rf = R_t @ face_B
+    f = c_t + rf
+    n = R_t @ normal_B
+    d = float((f - x) @ n)
+    vx = v_c + cross(w_c, rx)
+    vf = v_t + cross(w_t, x - c_t)  # the target's material point under the tip
+    rel = vf - vx
+    dd = float(rel @ n)  # with the target's point under the tip, the normal's turning drops out
+    slip = -(rel - (rel @ n) * n)  # the tip's slip over the face
+    # over the face: the tip's offset within the face plane, in the face's axes
+    off = x - f - ((x - f) @ n) * n
+    inside = bool(np.abs(R_t.T @ off).max() <= half_size) if half_size > 0 else True
+    return ContactState(d, dd, x, n, slip, inside)
+
+
+def contact_wrenches(law: ContactLaw, cs: ContactState, c_c, c_t):
+    """``(f_n, W_chaser, W_target)``: the normal force and the wrenches ``[f; tau]`` in {L} about
+    each centre of mass (equal and opposite forces at the tip)."""
+    if not cs.inside:
+        return 0.0, np.zeros(6), np.zeros(6)
+    fn = law.normal_force(cs.d, cs.dd)
+    if fn <= 0.0:
+        return 0.0, np.zeros(6), np.zeros(6)
+    F = fn * cs.n
+    if law.friction > 0.0:
+        s = float(np.linalg.norm(cs.slip))
+        if s > 0.0:
+            F = F - law.friction * fn * cs.slip / max(s, law.slip)
+    Wc = np.concatenate([F, cross(cs.x - c_c, F)])
+    Wt = np.concatenate([-F, cross(cs.x - c_t, -F)])
+    return fn, Wc, Wt
+
+
+def restitution_1dof(stiffness: float, damping: float, m1: float, m2: float) -> float:
+    r"""Restitution of a central impact under :math:`f = \max(0, k d + c\dot d)`, continuous time.
+
+    With the reduced mass :math:`\mu = m_1 m_2/(m_1+m_2)`, :math:`\omega_n = \sqrt{k/\mu}`,
+    :math:`\zeta = c/(2\sqrt{k\mu})`, the compression starts at ``d = 0, d' = v_0`` and, while the
+    force is positive, :math:`d = (v_0/\omega_d) e^{-\zeta\omega_n t}\sin\omega_d t`. The bodies part
+    when ``k d + c d' = 0`` (at :math:`\tan\omega_d t = -c\omega_d/(k - c\zeta\omega_n)`, in the
+    second quarter period); then :math:`e = -\dot d(t_e)/v_0`. This is not
+    :math:`e^{-\zeta\pi/\sqrt{1-\zeta^2}}`, which holds for a force that may pull.
+    """
+    k, c = float(stiffness), float(damping)
+    mu = m1 * m2 / (m1 + m2)
+    wn = math.sqrt(k / mu)
+    z = c / (2.0 * math.sqrt(k * mu))
+    if c == 0.0:
+        return 1.0
+    if z < 1.0:
+        wd = wn * math.sqrt(1.0 - z * z)
+
+        def force(t):  # per unit v0
+            e = math.exp(-z * wn * t)
+            d = e * math.sin(wd * t) / wd
+            dd = e * (math.cos(wd * t) - z * wn / wd * math.sin(wd * t))
+            return k * d + c * dd
+
+        te = brentq(force, 0.5 * math.pi / wd * 1e-6 + 1e-12, math.pi / wd, xtol=1e-15, rtol=1e-15)
+        e = math.exp(-z * wn * te)
+        return -(e * (math.cos(wd * te) - z * wn / wd * math.sin(wd * te)))
+    # over-damped: the force k d + c d' decays to zero only as t -> inf or crosses once; integrate
+    r1 = -wn * (z - math.sqrt(z * z - 1.0))
+    r2 = -wn * (z + math.sqrt(z * z - 1.0))
+
+    def d_and_dd(t):
+        A = 1.0 / (r1 - r2)
+        return A * (math.exp(r1 * t) - math.exp(r2 * t)), A * (r1 * math.exp(r1 * t) - r2 * math.exp(r2 * t))
+
+    def force(t):
+        d, dd = d_and_dd(t)
+        return k * d + c * dd
+
+    hi = 1.0 / wn
+    while force(hi) > 0.0 and hi < 1e6 / wn:
+        hi *= 2.0
+    if force(hi) > 0.0:
+        return 0.0
+    te = brentq(force, 1e-12, hi, xtol=1e-15, rtol=1e-15)
+    return -d_and_dd(te)[1]
+
+
+@dataclass(frozen=True)
+class PairGeometry:
+    """The contact geometry in the two spacecraft's body frames {B}: the probe tip in the chaser's,
+    the face point, its outward normal and half size in the target's."""
+
+    tip: np.ndarray
+    face: np.ndarray
+    normal: np.ndarray
+    half_size: float
+
+    def state(self, chaser, target) -> ContactState:
+        """:func:`contact_state` of two :class:`~rss_pin.simulator.bodies.Body`."""
+        return contact_state(self.tip, self.face, self.normal, self.half_size, chaser.c, chaser.R, chaser.v,
+                             chaser.omega(), target.c, target.R, target.v, target.omega())
+
+    def wrenches(self, force):
+        """``(chaser, target) -> (W_chaser, W_target)`` for a normal force law ``force(d, dd)``:
+        equal and opposite at the tip, about each centre of mass, {L} axes."""
+
+        def contact(a, b):
+            cs = self.state(a, b)
+            f = force(cs.d, cs.dd) if cs.inside else 0.0
+            if f <= 0.0:
+                return np.zeros(6), np.zeros(6)
+            F = f * cs.n
+            return np.concatenate([F, cross(cs.x - a.c, F)]), np.concatenate([-F, cross(cs.x - b.c, -F)])
+
+        return contact

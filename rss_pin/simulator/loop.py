@@ -1,0 +1,622 @@
+r"""The Robotic Space Simulator loop: two spacecraft, both platforms, the sensors in the loop.
+
+One tick at the loop rate (the paper's Fig. 2, for both platforms at once):
+
+1. **sample** both force/torque sensors and both platforms' joint feedback (encoder counts), and
+   take the feedback through forward kinematics to the plates' reached poses;
+2. **compensate** each sensor (:class:`~rss_pin.zerog.payload.Compensator`: Pinocchio's RNEA of the
+   mounted hardware's known or identified mass properties, at the measured orientation), with the
+   commanded motion as feed-forward -- the loop knows it, and its delay;
+3. **contact**: the delay compensation method (:mod:`~rss_pin.simulator.delay`) decides what of
+   the sensed wrenches each spacecraft receives;
+4. **advance** both simulated spacecraft, rigid bodies in {L} (free, or Clohessy-Wiltshire with
+   ``orbit``), exactly over the tick or sub-stepped under the contact model;
+5. **allocate**: each plate's pose that carries its spacecraft, as the twist that reaches it in
+   one tick, through each platform's :class:`~rss_pin.allocation.controller.Controller` (strategy
+   and QP); if a platform cannot follow (``saturated``), its spacecraft is set to what the
+   platform did (an inelastic stop);
+6. **command**: aux and leg targets in encoder counts, to the lab.
+
+The lab is the :class:`~rss_pin.simulator.emulator.EmulatedLab` here; the loop only calls its
+``start``, ``command`` and ``sample``, which a real lab's runtime answers the same way.
+
+Before the run, :class:`Docking` prepares what a real lab would: it tares the sensors at rest (or
+identifies the hardware and the biases from an excitation run, ``payload: identified``) and makes a
+slow calibration touch that gives the contact estimator its prior.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from ..allocation.controller import Controller
+from ..errors import ConfigError
+from ..platform.kinematics import ForwardKinematics, leg_lengths
+from ..spatial import cross
+from ..zerog.payload import Compensator, PayloadInertia
+from .bodies import Body, advance_pair
+from .config import dock_config
+from .contact import ContactLaw, PairGeometry
+from .delay import ContactEstimator, make_method
+from .emulator import EmulatedLab
+from .lab import SIDES, Lab, Side, load_lab
+from .orbit import Propagator
+
+COLUMNS = (["t"] + [f"{s}_{c}" for s in SIDES for c in ("x", "y", "z", "vx", "vy", "vz")]
+           + ["contact_force", "penetration", "chaser_fx", "target_fx", "applied_contact", "energy"]
+           + ["slide_aux"] + [f"slide_l{i}" for i in range(1, 7)]
+           + ["rotary_aux"] + [f"rotary_l{i}" for i in range(1, 7)]
+           + ["saturated", "est_stiffness", "est_damping"])
+# contact sub-steps: enough that omega_n h stays below this (explicit midpoint, second order)
+SUBSTEP_OMEGA_H = 0.02
+HISTORY = 64
+ACTIVE_FORCE = 1.0  # N: what the spacecraft receive above this counts as contact in the summary
+
+
+def _se3_twist(T0: pin.SE3, T1: pin.SE3, h: float) -> np.ndarray:
+    """The constant body twist that carries ``T0`` to ``T1`` in ``h``."""
+    return pin.log6(T0.actInv(T1)).vector / h
+
+
+class _Commanded:
+    """Commanded plate poses ``T_0P`` at tick times, and the body motion they imply at a time."""
+
+    def __init__(self, dt: float):
+        self.dt = dt
+        self.t: list[float] = []
+        self.T: list[pin.SE3] = []
+        self.v: list[np.ndarray] = []
+
+    def push(self, t: float, T: pin.SE3) -> None:
+        v = _se3_twist(self.T[-1], T, t - self.t[-1]) if self.T else np.zeros(6)
+        self.t.append(t)
+        self.T.append(T)
+        self.v.append(v)
+        if len(self.t) > HISTORY:
+            del self.t[: HISTORY // 2], self.T[: HISTORY // 2], self.v[: HISTORY // 2]
+
+    def motion(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """Body twist and acceleration of the commanded motion at ``t``: the twist over the last
+        tick and its change (what the emulated drives' piecewise-linear motion has), interpolated
+        between ticks."""
+        ts = self.t
+        j = len(ts) - 1
+        while j > 2 and ts[j] > t + 1e-12:
+            j -= 1
+        v1, v0 = self.v[j], self.v[j - 1]
+        a1 = (v1 - v0) / self.dt
+        if j + 1 < len(ts) and ts[j] < t:
+            s = (t - ts[j]) / (ts[j + 1] - ts[j])
+            v2 = self.v[j + 1]
+            a2 = (v2 - v1) / self.dt
+            return v1 + s * (v2 - v1), a1 + s * (a2 - a1)
+        return v1, a1
+
+
+@dataclass
+class DockLog:
+    """A docking run: ``data`` (ticks x len(COLUMNS)), its summary and configuration."""
+
+    data: np.ndarray
+    config: dict
+    summary: dict = field(default_factory=dict)
+    calibration: dict = field(default_factory=dict)
+    tick_times: np.ndarray = field(default_factory=lambda: np.zeros(0))  # wall time of each tick [s]
+
+    def column(self, name: str) -> np.ndarray:
+        return self.data[:, COLUMNS.index(name)]
+
+    def save(self, path) -> Path:
+        """CSV, or Parquet when the suffix is ``.parquet`` (the summary in its metadata)."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if path.suffix.lower() == ".parquet":
+            import pyarrow as pa
+            import pyarrow.parquet as pq
+
+            table = pa.table({c: self.data[:, k] for k, c in enumerate(COLUMNS)})
+            meta = {"rss_pin": json.dumps({"kind": "dock", "config": self.config, "summary": self.summary})}
+            pq.write_table(table.replace_schema_metadata(meta), path)
+        else:
+            np.savetxt(path, self.data, delimiter=",", header=",".join(COLUMNS), comments="", fmt="%.10g")
+        return path
+
+
+class _SideRun:
+    """The loop's part for one side: controller, compensator, forward kinematics, history."""
+
+    def __init__(self, side: Side, body: Body, ctl: Controller, comp: Compensator, dt: float):
+        self.side = side
+        self.body = body
+        self.ctl = ctl
+        self.comp = comp
+        self.fk = ForwardKinematics(side.platform)
+        self.cmd = _Commanded(dt)
+        self.T_BP = side.T_PB.inverse()
+        self.T_0L = side.T_L0.inverse()
+        self.com_S = side.com_S
+        self.prev_pose = None
+
+    def reached(self, counts) -> pin.SE3:
+        """``T_0P`` from the joint feedback, by forward kinematics."""
+        q = self.side.joints(counts)
+        p, R = self.fk.solve(q[1:], check=False)
+        pw, Rw = self.side.platform.world_pose(q[0], p, R)
+        return pin.SE3(Rw, pw)
+
+    def plate_target(self) -> pin.SE3:
+        """``T_0P`` that carries the spacecraft where it is."""
+        return self.T_0L * pin.SE3(self.body.R, self.body.c) * self.T_BP
+
+    def wrench_at_com(self, F_S) -> np.ndarray:
+        """The external wrench in {S} (at its origin) moved to the spacecraft's centre of mass, {L}
+        axes (the spacecraft's axes are those of {S})."""
+        f = F_S[:3]
+        tau = F_S[3:] - cross(self.com_S, f)
+        R = self.body.R
+        return np.concatenate([R @ f, R @ tau])
+
+
+class Docking:
+    """A docking run in the emulated lab: configuration (:func:`~rss_pin.simulator.config.dock_config`),
+    preparation (tare or identification, calibration touch) and the loop.
+
+    Args:
+        config: A mapping or a YAML path over the defaults (``None``: the defaults).
+        lab: A layout (default: the config's ``lab``, else the shipped one).
+        calibrate: Make the calibration touch (the estimator starts empty without it).
+    """
+
+    def __init__(self, config=None, *, lab: Lab | None = None, calibrate: bool = True):
+        c = self.config = dock_config(config)
+        self.lab = lab if lab is not None else load_lab(c["lab"])
+        self.dt = 1.0 / c["rate"]
+        self.delay = c["delay"]
+        k = c["contact"]
+        self.law = ContactLaw(k["stiffness"], k["damping"], k["law"], k["friction"])
+        self._place()
+        self.hardware = {s: self.lab.side(s).hardware for s in SIDES}
+        self.bias = {s: np.zeros(6) for s in SIDES}
+        self.identification = {}
+        if c["payload"] == "identified":
+            self.identify()
+        else:
+            self.tare()
+        self.estimator = ContactEstimator()
+        self.calibration = self.calibrate() if calibrate else {}
+
+    # -- where things start ------------------------------------------------------------------------
+    def _place(self):
+        """The chaser's aux position that leaves ``contact.gap`` along the face normal, and the
+        spacecraft's initial body frames {B} in {L}."""
+        c, lab = self.config, self.lab
+        ch, tg = lab.chaser, lab.target
+        oy, oz = c["contact"]["offset"]
+        R_LS_c = (ch.T_L0 * self._neutral_plate(ch, 0.0) * ch.platform.sensor_placement).rotation
+        self.tip_offset = R_LS_c.T @ np.array([0.0, oy, oz])  # in the chaser's {S}
+        if max(abs(oy), abs(oz)) > tg.half_size:
+            raise ConfigError("<config>", "contact.offset", [oy, oz], f"misses the face (half size {tg.half_size} m)")
+
+        def penetration(aux):
+            Tc = ch.T_L0 * self._neutral_plate(ch, aux) * ch.platform.sensor_placement
+            Tt = tg.T_L0 * self._neutral_plate(tg, 0.0) * tg.platform.sensor_placement
+            n = Tt.rotation @ tg.normal_S
+            return float((Tt.act(tg.point_S) - Tc.act(ch.point_S + self.tip_offset)) @ n)
+
+        d0, d1 = penetration(0.0), penetration(1.0)
+        slope = d1 - d0
+        A = ch.platform.aux
+        if abs(slope) < 1e-9:
+            raise ConfigError(lab.source, "chaser.platform", ch.platform.name, "its aux axis does not close the gap")
+        aux = (-c["contact"]["gap"] - d0) / slope
+        if not A.lower <= aux <= A.upper:
+            raise ConfigError("<config>", "contact.gap", c["contact"]["gap"],
+                              f"needs the {ch.platform.name} aux at {aux:.4g}, outside [{A.lower:.4g}, {A.upper:.4g}]")
+        self.aux0 = {"chaser": aux, "target": 0.0}
+        self.B0 = {}
+        for s in SIDES:
+            side = lab.side(s)
+            self.B0[s] = side.T_L0 * self._neutral_plate(side, self.aux0[s]) * side.T_PB
+
+    @staticmethod
+    def _neutral_plate(side: Side, aux: float) -> pin.SE3:
+        P = side.platform
+        pw, Rw = P.world_pose(aux, P.neutral_position, P.neutral_rotation)
+        return pin.SE3(Rw, pw)
+
+    def _new_lab(self, seed_offset: int = 0) -> EmulatedLab:
+        c = self.config
+        return EmulatedLab(self.lab, self.law, self.delay, c["servo_lag"], c["noise"], self.tip_offset,
+                           seed=c["seed"] * 7919 + seed_offset)
+
+    def _joints_at(self, side: Side, aux: float, T_0P: pin.SE3) -> np.ndarray:
+        """``[aux, l1..l6]`` that put the plate at ``T_0P`` with the aux at ``aux``."""
+        P = side.platform
+        o, Rc = P.carriage_pose(aux)
+        p = Rc.T @ (T_0P.translation - o)
+        R = Rc.T @ T_0P.rotation
+        return np.concatenate([[aux], leg_lengths(P, p, R)])
+
+    def _start_at_rest(self, lab: EmulatedLab, runs: dict, t0: float = 0.0) -> None:
+        """Fill the lab's and the loop's command history with the plates at rest where they are."""
+        for s, r in runs.items():
+            T = r.plate_target()
+            q = self._joints_at(r.side, self.aux0[s], T)
+            times = [t0 - j * self.dt for j in range(4, -1, -1)]
+            lab.start(s, times, [q] * len(times))
+            for t in times:
+                r.cmd.push(t, T)
+        self._prime(lab, t0)
+
+    def _prime(self, lab: EmulatedLab, t0: float) -> None:
+        """Two readings before ``t0`` so that the lab's motion and contact rates start from its history."""
+        for j in (2, 1):
+            lab.sample(t0 - j * self.dt)
+
+    def _runs(self, bodies: dict, comps: dict) -> dict:
+        c = self.config
+        runs = {}
+        for s in SIDES:
+            side = self.lab.side(s)
+            ctl = Controller(side.platform, c["strategy"], self.dt, aux=self.aux0[s],
+                             spacecraft=None, com=side.T_PB.translation)
+            runs[s] = _SideRun(side, bodies[s], ctl, comps[s], self.dt)
+        return runs
+
+    def _bodies(self, moving: bool) -> dict:
+        c = self.config
+        out = {}
+        for s in SIDES:
+            B = self.B0[s]
+            b = Body(c[s]["mass"], np.diag(c[s]["inertia"]), B.translation.copy(), np.zeros(3), B.rotation.copy())
+            if moving:
+                b.set_twist(c[s]["velocity"])
+            out[s] = b
+        return out
+
+    def _compensators(self) -> dict:
+        return {s: Compensator(self.hardware[s], self.lab.side(s).platform.sensor_placement,
+                               self.bias[s][:3], self.bias[s][3:]) for s in SIDES}
+
+    # -- preparation -------------------------------------------------------------------------------
+    def tare(self, samples: int = 100) -> dict:
+        """Zero each sensor at rest with nothing in contact: the bias is the mean reading minus the
+        hardware's expected wrench at the measured pose (so the weight is not counted twice, and a
+        tare at a tilted pose is as good as one at level)."""
+        lab = self._new_lab(1)
+        runs = self._runs(self._bodies(False), self._compensators())
+        self._start_at_rest(lab, runs)
+        acc = {s: np.zeros(6) for s in SIDES}
+        for k in range(samples):
+            smp = lab.sample(k * self.dt)
+            for s, r in runs.items():
+                T = r.reached(smp.feedback[s])
+                acc[s] += smp.wrench[s] - Compensator(self.hardware[s], r.side.platform.sensor_placement) \
+                    .dynamic_wrench(T.rotation, np.zeros(6), np.zeros(6))
+        self.bias = {s: acc[s] / samples for s in SIDES}
+        return self.bias
+
+    def identify(self, duration: float = 40.0) -> dict:
+        """Identify each side's hardware and its sensor's biases (consistent fit) from an excitation
+        run of the emulated lab: the dynamic program of :mod:`~rss_pin.zerog.synthetic`, within the
+        platforms' limits, logged from the joint feedback and the sensors."""
+        from ..zerog.identification import identify_log
+        from ..zerog.synthetic import SensorLog, dynamic_program
+
+        lab = self._new_lab(2)
+        out = {}
+        n = int(round(duration / self.dt))
+        t = np.arange(n) * self.dt
+        q, fk = {}, {}
+        for s in SIDES:
+            side = self.lab.side(s)
+            pw, Rw, _ = dynamic_program(side.platform, duration).poses(t)
+            q[s] = np.array([self._joints_at(side, 0.0, pin.SE3(Rw[i], pw[i])) for i in range(n)])
+            fk[s] = ForwardKinematics(side.platform)
+            lab.start(s, [-2 * self.dt, -self.dt], [q[s][0]] * 2)
+        pos, quat, F = ({s: np.empty((n, k)) for s in SIDES} for k in (3, 4, 6))
+        for i in range(n):
+            for s in SIDES:
+                lab.units[s].axes.push(t[i], q[s][i])
+            smp = lab.sample(t[i])
+            for s in SIDES:
+                P = self.lab.side(s).platform
+                qf = self.lab.side(s).joints(smp.feedback[s])
+                p, R = fk[s].solve(qf[1:], check=False)
+                pw_i, Rw_i = P.world_pose(qf[0], p, R)
+                qq = pin.Quaternion(Rw_i)
+                pos[s][i], quat[s][i], F[s][i] = pw_i, (qq.w, qq.x, qq.y, qq.z), smp.wrench[s]
+        for s in SIDES:
+            side = self.lab.side(s)
+            res = identify_log(SensorLog(t, pos[s], quat[s], F[s]), side.platform.sensor_placement, "consistent")
+            self.hardware[s] = res.payload
+            self.bias[s] = np.concatenate([res.force_bias, res.torque_bias])
+            true = side.hardware
+            out[s] = {"mass": res.payload.mass, "mass_true": true.mass,
+                      "com_error": float(np.linalg.norm(res.payload.com - true.com)),
+                      "force_bias": res.force_bias.tolist(), "torque_bias": res.torque_bias.tolist()}
+        self.identification = out
+        return out
+
+    def calibrate(self, approach: float = 0.05, press: float = 0.002, press_force: float = 150.0,
+                  amplitude: float = 0.4, frequency: float = 3.0, cycles: int = 4) -> dict:
+        """A slow calibration touch in the emulated lab, before the run: the chaser's plate, under
+        position control, approaches the face along its normal (``approach`` m/s, then ``press``
+        m/s from 5 mm before the nominal contact) until the sensed normal force reaches
+        ``press_force``, oscillates its penetration by ``amplitude`` of the pressed depth at
+        ``frequency`` for ``cycles`` periods (so that stiffness, damping and the meeting point are
+        all seen), and backs off. Every sample in contact goes to the estimator."""
+        lab = self._new_lab(3)
+        bodies = self._bodies(False)
+        runs = self._runs(bodies, self._compensators())
+        self._start_at_rest(lab, runs)
+        ch = runs["chaser"]
+        dt = self.dt
+        phase, t, d_on, d_press, t_osc, quiet, speed = "approach", 0.0, None, None, 0.0, 0, 0.0
+        n_samples = 0
+        for _ in range(int(120.0 / dt)):
+            smp = lab.sample(t)
+            T = {s: r.reached(smp.feedback[s]) for s, r in runs.items()}
+            d, f_m, n_L = self._measure(runs, smp, T, t)
+            touching = f_m > self.estimator.threshold and d > -0.005
+            if touching:
+                self.estimator.update(d, self._dd, f_m)
+                n_samples += 1
+                if d_on is None:
+                    d_on = d
+            if phase == "approach":
+                want = approach if d < -0.005 else press
+                if touching and f_m >= press_force:
+                    phase, d_press = "oscillate", d
+            if phase == "oscillate":
+                w = 2 * math.pi * frequency
+                want = amplitude * (d_press - d_on) * w * math.cos(w * t_osc)
+                t_osc += dt
+                if t_osc >= cycles / frequency:
+                    phase = "retreat"
+            if phase == "retreat":
+                want = -approach
+                quiet = quiet + 1 if not touching else 0
+                if quiet > 25:
+                    break
+            # a gentle start and stop (0.25 m/s^2) keeps the hardware's inertia out of the readings
+            speed = want if phase == "oscillate" else speed + float(np.clip(want - speed, -0.25 * dt, 0.25 * dt))
+            # the chaser's plate moves along -n (into the face); the target's holds
+            twists = {"chaser": np.concatenate([ch.T_0L.rotation @ (-speed * n_L), np.zeros(3)]), "target": np.zeros(6)}
+            for s, r in runs.items():
+                res = r.ctl.step_twist(twists[s])
+                lab.command(s, t + dt, r.side.counts(np.concatenate([[res.aux], res.legs])))
+                r.cmd.push(t + dt, pin.SE3(r.ctl.Rw, r.ctl.pw))
+            t += dt
+        else:
+            raise RuntimeError("the calibration touch did not end in 120 s")
+        e = self.estimator
+        return {"samples": n_samples, "stiffness": e.stiffness, "damping": e.damping, "meeting": e.meeting,
+                "duration": t}
+
+    # -- contact measurement -------------------------------------------------------------------------
+    def _measure(self, runs, smp, T, t):
+        """Penetration at the reached poses (nominal geometry), its rate over the last tick, and the
+        sensed normal force (mean of both sensors, compensated) -> ``(d, f_m, n_L)``; the rate is
+        left in ``self._dd`` and each side's compensated wrench in ``self._F_ext``."""
+        ch, tg = runs["chaser"], runs["target"]
+        side_c, side_t = ch.side, tg.side
+        Tc = side_c.T_L0 * T["chaser"] * side_c.platform.sensor_placement
+        Tt = side_t.T_L0 * T["target"] * side_t.platform.sensor_placement
+        x = Tc.act(side_c.point_S + self.tip_offset)
+        n_L = Tt.rotation @ side_t.normal_S
+        d = float((Tt.act(side_t.point_S) - x) @ n_L)
+        prev = getattr(self, "_d_prev", None)
+        self._dd = 0.0 if prev is None or prev[0] >= t else (d - prev[1]) / (t - prev[0])
+        self._d_prev = (t, d)
+        F_ext = {}
+        for s, r in runs.items():
+            v, a = r.cmd.motion(t - self.delay)
+            F_ext[s] = r.comp.external_wrench(smp.wrench[s], T[s].rotation, v, a)
+        self._F_ext = F_ext
+        f_c = (Tc.rotation @ F_ext["chaser"][:3]) @ n_L
+        f_t = -(Tt.rotation @ F_ext["target"][:3]) @ n_L
+        return d, 0.5 * (f_c + f_t), n_L
+
+    # -- the run ---------------------------------------------------------------------------------------
+    def run(self, duration: float | None = None, progress=None) -> DockLog:
+        """The docking run; returns its log and summary (:func:`summarise`)."""
+        c = self.config
+        dt = self.dt
+        duration = c["duration"] if duration is None else duration
+        n = int(round(duration / dt))
+        lab = self._new_lab(0)
+        bodies = self._bodies(True)
+        origin = bodies["target"].c.copy()
+        prop = Propagator(c["orbit"]["mean_motion"] if c["orbit"] else None, origin)
+        runs = self._runs(bodies, self._compensators())
+        bc, bt = bodies["chaser"], bodies["target"]
+        mu = bc.mass * bt.mass / (bc.mass + bt.mass)
+        method = make_method(c["compensation"], self.estimator, dt, self.delay, mu)
+        self._d_prev = None
+        self._prefill(lab, runs, prop)
+        geo = pair_geometry(self.lab, self.tip_offset)
+        est = self.estimator
+        data = np.zeros((n + 1, len(COLUMNS)))
+        ticks = np.zeros(n)
+        t = 0.0
+        clock = time.perf_counter
+
+        model_contact = geo.wrenches(est.force)
+
+        for k in range(n + 1):
+            t_start = clock()
+            smp = lab.sample(t)
+            T = {s: r.reached(smp.feedback[s]) for s, r in runs.items()}
+            d_r, f_m, _ = self._measure(runs, smp, T, t)
+            dd_r = self._dd
+            if c["compensation"] in ("model", "damping"):
+                est.update(d_r, dd_r, f_m)
+            W = {s: runs[s].wrench_at_com(self._F_ext[s]) for s in SIDES}
+            cs = geo.state(bc, bt)
+            Uc = np.concatenate([cs.n, cross(cs.x - bc.c, cs.n)])
+            Ut = -np.concatenate([cs.n, cross(cs.x - bt.c, cs.n)])
+            row = data[k]
+            row[0] = t
+            for j, b in enumerate((bc, bt)):
+                row[1 + 6 * j: 4 + 6 * j] = b.c
+                row[4 + 6 * j: 7 + 6 * j] = b.v
+            row[13], row[14] = smp.truth["contact_force"], smp.truth["penetration"]
+            row[18] = bc.energy() + bt.energy()
+            row[34], row[35] = est.stiffness, est.damping
+            if k == n:
+                break
+            if method.substeps:
+                f_model_r = est.force(d_r, dd_r)
+                held_c, held_t = W["chaser"] - f_model_r * Uc, W["target"] - f_model_r * Ut
+                near = est.ready and cs.inside and cs.d + abs(cs.dd) * dt + 0.002 > est.meeting
+                nsub = 0
+                if near:
+                    nsub = max(2, int(math.ceil(math.sqrt(est.stiffness / mu) * dt / SUBSTEP_OMEGA_H)))
+                Fc = advance_pair(bc, bt, held_c, held_t, dt, nsub, prop, model_contact if near else None)
+                applied = float(Fc[:3] @ cs.n) + 0.0
+                row[15], row[16] = held_c[0] + Fc[0], held_t[0] - Fc[0]
+            else:
+                f_new = method.normal_force(f_m, cs.dd) if cs.inside else f_m
+                Wc, Wt = W["chaser"] + (f_new - f_m) * Uc, W["target"] + (f_new - f_m) * Ut
+                advance_pair(bc, bt, Wc, Wt, dt, 0, prop)
+                applied = f_new
+                if cs.inside:
+                    method.observe(f_new, geo.state(bc, bt).d - cs.d)
+                row[15], row[16] = Wc[0], Wt[0]
+            row[17] = applied
+            t += dt
+            sat = False
+            for s, r in runs.items():
+                T_des = r.plate_target()
+                ctl = r.ctl
+                twist = np.concatenate([(T_des.translation - ctl.pw) / dt,
+                                        pin.log3(T_des.rotation @ ctl.Rw.T) / dt])
+                res = ctl.step_twist(twist)
+                if res.saturated:  # the platform could not follow: the spacecraft does what it did
+                    sat = True
+                    T_LP = r.side.T_L0 * pin.SE3(ctl.Rw, ctl.pw)
+                    B = T_LP * r.side.T_PB
+                    r.body.c, r.body.R = B.translation.copy(), B.rotation.copy()
+                    tw = res.twist
+                    w_L = r.side.T_L0.rotation @ tw[3:]
+                    v_L = r.side.T_L0.rotation @ tw[:3] + cross(w_L, B.translation - T_LP.translation)
+                    r.body.set_twist(np.concatenate([v_L, w_L]))
+                joints = np.concatenate([[res.aux], res.legs])
+                lab.command(s, t, r.side.counts(joints))
+                r.cmd.push(t, pin.SE3(ctl.Rw, ctl.pw))
+                base = 19 if s == "chaser" else 26
+                row[base: base + 7] = joints
+            row[33] = float(sat)
+            ticks[k] = clock() - t_start
+            if progress is not None and k % 250 == 0:
+                progress(250)
+        # the commanded joints and flags of the last row are those of the tick before
+        data[n, 19:34] = data[n - 1, 19:34] if n > 0 else data[n, 19:34]
+        log = DockLog(data, self.config, calibration=self.calibration, tick_times=ticks)
+        log.summary = summarise(log, self.law, bc.mass, bt.mass, self.config, self.identification)
+        return log
+
+    def ideal_restitution(self) -> float | None:
+        """The restitution of the same two bodies and contact law without the lab: the simulated
+        spacecraft with the true law applied to their own poses, in continuous time (sub-stepped
+        finely: omega_n h <= 0.002), until they part; ``e = -d'_after / d'_before`` of the normal
+        rate, which for a central impact is the relative x velocity. ``None`` if they never touch
+        within the duration."""
+        dt = self.dt
+        a, b = (bodies := self._bodies(True))["chaser"], bodies["target"]
+        prop = Propagator(self.config["orbit"]["mean_motion"] if self.config["orbit"] else None, b.c.copy())
+        geo = pair_geometry(self.lab, self.tip_offset)
+        mu = a.mass * b.mass / (a.mass + b.mass)
+        wn = math.sqrt(self.law.stiffness / mu) if self.law.law == "linear" else 0.0
+        nsub = max(50, int(math.ceil(wn * dt / 0.002)))
+        contact = geo.wrenches(self.law.normal_force)
+        v_before, touched = None, False
+        for _ in range(int(self.config["duration"] / dt) + 1):
+            cs = geo.state(a, b)
+            near = cs.d + abs(cs.dd) * dt > -1e-9
+            if near and v_before is None:
+                v_before = cs.dd
+            if touched and not near:
+                return -cs.dd / v_before
+            touched = touched or near
+            advance_pair(a, b, np.zeros(6), np.zeros(6), dt, nsub if near else 0, prop, contact if near else None)
+        return None
+
+    def _prefill(self, lab: EmulatedLab, runs: dict, prop: Propagator) -> None:
+        """The command history before ``t = 0``: each plate carrying its spacecraft on its initial
+        free motion (the run starts with the chaser already approaching)."""
+        dt = self.dt
+        m = int(math.ceil(self.delay / dt)) + 4
+        for s, r in runs.items():
+            b = r.body
+            times, joints = [], []
+            for j in range(m, -1, -1):
+                tj = -j * dt
+                c, _ = prop.step(b.c, b.v, np.zeros(3), tj) if j else (b.c, b.v)
+                R = pin.exp3(b.omega() * tj) @ b.R
+                T = r.T_0L * pin.SE3(R, c) * r.T_BP
+                times.append(tj)
+                joints.append(self._joints_at(r.side, self.aux0[s], T))
+                r.cmd.push(tj, T)
+            lab.start(s, times, joints)
+        self._prime(lab, 0.0)
+
+
+def pair_geometry(lab: Lab, tip_offset) -> PairGeometry:
+    """The contact geometry in the spacecraft's body frames {B} (axes of {S}, origin at the centre of mass)."""
+    ch, tg = lab.chaser, lab.target
+    return PairGeometry(ch.point_S + tip_offset - ch.com_S, tg.point_S - tg.com_S, tg.normal_S, tg.half_size)
+
+
+def summarise(log: DockLog, law: ContactLaw, m_c: float, m_t: float, config: dict, identification=None) -> dict:
+    """Figures of the run, measured on the log: restitution ``e = -dv_after/dv_before`` of the
+    relative x velocity of the simulated spacecraft across the contact (the ticks in which the lab's
+    contact or the force the spacecraft received is non-zero), momentum and energy before and
+    after, contact duration and peak force (the lab's true contact), saturated ticks."""
+    cols = {c: log.data[:, k] for k, c in enumerate(COLUMNS)}
+    dt = float(cols["t"][1] - cols["t"][0])
+    # the contact: the lab's, or what the spacecraft received above the sensors' noise
+    active = (cols["contact_force"] > 0) | (np.abs(cols["applied_contact"]) > ACTIVE_FORCE)
+    out = {"restitution": None, "momentum_before": None, "momentum_after": None, "energy_before": None,
+           "energy_after": None}
+    idx = np.flatnonzero(active)
+    vrel = cols["chaser_vx"] - cols["target_vx"]
+    p = m_c * cols["chaser_vx"] + m_t * cols["target_vx"]
+    if idx.size:
+        # two ticks of margin either side: the motion there is free, so the figures do not depend on it
+        i0, i1 = max(0, int(idx[0]) - 2), int(idx[-1]) + 3
+        if i1 < len(vrel):
+            out.update(restitution=float(-vrel[i1] / vrel[i0]) if vrel[i0] != 0 else None,
+                       momentum_before=float(p[i0]), momentum_after=float(p[i1]),
+                       energy_before=float(cols["energy"][i0]), energy_after=float(cols["energy"][i1]))
+    out.update(contact_duration=float((cols["contact_force"] > 0).sum() * dt),
+               peak_force=float(cols["contact_force"].max()),
+               saturated_ticks=int(cols["saturated"].sum()),
+               compensation=config["compensation"], delay=config["delay"], rate=config["rate"],
+               stiffness=config["contact"]["stiffness"], damping=config["contact"]["damping"])
+    if identification:
+        out["identification"] = identification
+    return out
+
+
+def dock(config=None, path=None, progress=None) -> DockLog:
+    """Prepare and run a docking (:class:`Docking`), add the ideal restitution to the summary, and
+    save the log to ``path`` (CSV or Parquet by suffix) when given."""
+    d = Docking(config)
+    log = d.run(progress=progress)
+    log.summary["restitution_ideal"] = d.ideal_restitution()
+    log.summary["calibration"] = d.calibration
+    if path is not None:
+        log.save(path)
+    return log
+
+
+__all__ = ["COLUMNS", "DockLog", "Docking", "PayloadInertia", "dock", "summarise"]

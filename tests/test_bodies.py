@@ -1,0 +1,38 @@
+"""The simulated spacecraft: momentum-form rigid bodies and the sub-stepped contact."""
+
+import numpy as np
+import pytest
+
+from rss_pin.simulator.bodies import Body, advance_pair
+from rss_pin.simulator.contact import restitution_1dof
+from rss_pin.simulator.orbit import Propagator
+
+
+def test_torque_free_spin_keeps_momentum_and_energy():
+    b = Body(500.0, np.diag([120.0, 150.0, 100.0]))
+    b.set_twist([0, 0, 0, 0.3, 0.5, -0.2])
+    L0, E0 = b.L.copy(), b.energy()
+    prop = Propagator(None)
+    for _ in range(2000):
+        b.step(np.zeros(6), 0.004, prop)
+    np.testing.assert_allclose(b.L, L0, atol=1e-12)
+    assert b.energy() == pytest.approx(E0, rel=1e-3)
+    np.testing.assert_allclose(b.R.T @ b.R, np.eye(3), atol=1e-12)
+
+
+@pytest.mark.parametrize("k,c,n", [(1e5, 600.0, 8), (1e6, 3000.0, 30)])
+def test_substepped_pair_meets_the_closed_form(k, c, n):
+    a = Body(500.0, np.eye(3) * 100, np.zeros(3), np.array([0.05, 0, 0]))
+    b = Body(800.0, np.eye(3) * 100, np.zeros(3), np.zeros(3))
+    prop = Propagator(None)
+
+    def contact(x, y):
+        d, dd = x.c[0] - y.c[0], x.v[0] - y.v[0]
+        f = max(0.0, k * d + c * dd) if d > 0 else 0.0
+        return np.array([-f, 0, 0, 0, 0, 0.0]), np.array([f, 0, 0, 0, 0, 0.0])
+
+    for _ in range(200):
+        advance_pair(a, b, np.zeros(6), np.zeros(6), 0.004, n, prop, contact)
+    e = -(a.v[0] - b.v[0]) / 0.05
+    assert e == pytest.approx(restitution_1dof(k, c, 500.0, 800.0), abs=2e-3)
+    assert 500.0 * a.v[0] + 800.0 * b.v[0] == pytest.approx(25.0, rel=1e-12)

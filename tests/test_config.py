@@ -1,0 +1,62 @@
+"""The docking configuration: defaults, and every bad value named before anything runs."""
+
+import pytest
+
+from rss_pin.errors import ConfigError
+from rss_pin.simulator.config import DEFAULTS, METHODS, dock_config
+from rss_pin.simulator.loop import Docking
+
+
+def test_defaults_are_the_issue_s():
+    c = dock_config()
+    assert c == dock_config({})
+    assert (c["rate"], c["duration"], c["delay"], c["compensation"]) == (250.0, 6.0, 0.004, METHODS[0])
+    assert c["contact"] == {**DEFAULTS["contact"]}
+    assert c["chaser"]["mass"] == 500.0 and c["target"]["mass"] == 800.0
+
+
+@pytest.mark.parametrize("user,key", [
+    ({"colour": 1}, "colour"),
+    ({"contact": {"stiffnes": 1.0}}, "contact.stiffnes"),
+    ({"rate": "fast"}, "rate"),
+    ({"rate": True}, "rate"),
+    ({"duration": float("nan")}, "duration"),
+    ({"delay": -0.001}, "delay"),
+    ({"chaser": {"mass": -500.0}}, "chaser.mass"),
+    ({"target": {"inertia": [1.0, 1.0, 5.0]}}, "target.inertia"),
+    ({"chaser": {"velocity": [0.05, 0, 0]}}, "chaser.velocity"),
+    ({"contact": {"gap": 0.0}}, "contact.gap"),
+    ({"contact": {"gap": -0.01}}, "contact.gap"),
+    ({"contact": {"damping": -1.0}}, "contact.damping"),
+    ({"contact": {"law": "glue"}}, "contact.law"),
+    ({"compensation": "magic"}, "compensation"),
+    ({"orbit": {"mean_motion": 0.0}}, "orbit.mean_motion"),
+    ({"orbit": 3}, "orbit"),
+    ({"strategy": "guess"}, "strategy"),
+    ({"chaser": 5}, "chaser"),
+])
+def test_bad_config_names_the_key(user, key):
+    with pytest.raises(ConfigError) as err:
+        dock_config(user)
+    assert err.value.key == key
+
+
+def test_a_pose_out_of_reach_is_refused_before_the_run():
+    # a gap the slide's aux cannot open (its track ends at -3 m)
+    with pytest.raises(ConfigError) as err:
+        Docking({"contact": {"gap": 6.0}}, calibrate=False)
+    assert err.value.key == "contact.gap" and "outside" in str(err.value)
+    with pytest.raises(ConfigError) as err:
+        Docking({"contact": {"offset": [0.0, 0.5]}}, calibrate=False)
+    assert err.value.key == "contact.offset"
+
+
+def test_yaml_file_errors_name_the_file(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("rate: [1, 2\n")
+    with pytest.raises(ConfigError, match="bad.yaml"):
+        dock_config(bad)
+    ok = tmp_path / "ok.yaml"
+    ok.write_text("delay: 0.008\ncontact: {stiffness: 1.0e+6, damping: 3000}\n")
+    c = dock_config(ok)
+    assert c["delay"] == 0.008 and c["contact"]["stiffness"] == 1e6 and c["contact"]["gap"] == 0.10

@@ -1,0 +1,84 @@
+"""Contact laws, kinematics and the closed-form 1-DoF restitution."""
+
+import math
+
+import numpy as np
+import pinocchio as pin
+import pytest
+from scipy.integrate import solve_ivp
+
+from rss_pin.simulator.contact import ContactLaw, contact_state, contact_wrenches, restitution_1dof
+
+
+def _integrated_restitution(k, c, m1, m2):
+    mu = m1 * m2 / (m1 + m2)
+
+    def rhs(t, y):
+        d, dd = y
+        return [dd, -max(0.0, k * d + c * dd) / mu]
+
+    def parted(t, y):
+        return k * y[0] + c * y[1] if t > 1e-9 else 1.0
+
+    parted.terminal, parted.direction = True, -1
+    sol = solve_ivp(rhs, (0, 10.0), [0.0, 0.05], events=parted, rtol=1e-12, atol=1e-15, max_step=1e-3)
+    return -sol.y_events[0][0][1] / 0.05
+
+
+@pytest.mark.parametrize("k,c", [(1e5, 600.0), (1e6, 3000.0), (1e5, 2e4), (2e4, 5e4)])
+def test_closed_form_restitution_equals_integration(k, c):
+    assert restitution_1dof(k, c, 500.0, 800.0) == pytest.approx(_integrated_restitution(k, c, 500.0, 800.0), abs=1e-7)
+
+
+def test_restitution_figures_of_the_issue():
+    # the issue's case: 500 and 800 kg, 1e5 N/m, 600 N s/m -> 0.85 (not the bilateral formula's value)
+    e = restitution_1dof(1e5, 600.0, 500.0, 800.0)
+    assert e == pytest.approx(0.85, abs=0.005)
+    zeta = 600.0 / (2 * math.sqrt(1e5 * 500 * 800 / 1300))
+    assert abs(e - math.exp(-zeta * math.pi / math.sqrt(1 - zeta * zeta))) > 0.003
+    assert restitution_1dof(1e5, 0.0, 500.0, 800.0) == 1.0
+
+
+def test_laws_are_unilateral():
+    lin = ContactLaw(1e5, 600.0)
+    hc = ContactLaw(1e7, 1e7, "hunt-crossley")
+    assert lin.normal_force(-1e-3, 1.0) == 0.0
+    assert lin.normal_force(1e-3, -10.0) == 0.0  # a fast-parting contact never pulls
+    assert lin.normal_force(1e-3, 0.01) == pytest.approx(100.0 + 6.0)
+    assert hc.normal_force(0.0, 1.0) == 0.0
+    assert hc.normal_force(1e-4, 0.0) == pytest.approx(1e7 * 1e-6)
+
+
+def test_penetration_rate_is_the_derivative_of_the_penetration():
+    rng = np.random.default_rng(3)
+    tip, face, normal = np.array([1.0, 0.2, 0.3]), np.array([-0.5, 0.1, 0.0]), np.array([1.0, 0.0, 0.0])
+
+    def state(t, vc, wc, vt, wt, Rc0, Rt0):
+        Rc, Rt = pin.exp3(wc * t) @ Rc0, pin.exp3(wt * t) @ Rt0
+        return (Rc, vc * t, Rt, np.array([2.0, 0, 0]) + vt * t)
+
+    for _ in range(5):
+        vc, wc, vt, wt = (rng.normal(size=3) * 0.3 for _ in range(4))
+        Rc0, Rt0 = pin.exp3(rng.normal(size=3)), pin.exp3(rng.normal(size=3))
+
+        def d_at(t, vc=vc, wc=wc, vt=vt, wt=wt, Rc0=Rc0, Rt0=Rt0):
+            Rc, cc, Rt, ct = state(t, vc, wc, vt, wt, Rc0, Rt0)
+            return contact_state(tip, face, normal, 0.0, cc, Rc, vc, wc, ct, Rt, vt, wt)
+
+        h = 1e-6
+        fd = (d_at(h).d - d_at(-h).d) / (2 * h)
+        assert d_at(0.0).dd == pytest.approx(fd, abs=1e-7)
+
+
+def test_wrenches_are_equal_and_opposite():
+    cs = contact_state(np.array([1.0, 0.1, 0.2]), np.array([-1.0, 0.0, 0.0]), np.array([-1.0, 0.0, 0.0]), 0.5,
+                       np.zeros(3), np.eye(3), np.array([0.05, 0, 0]), np.zeros(3),
+                       np.array([1.999, 0, 0]), np.eye(3), np.zeros(3), np.zeros(3))
+    assert cs.d > 0 and cs.inside
+    fn, Wc, Wt = contact_wrenches(ContactLaw(1e5, 600.0, friction=0.3), cs, np.zeros(3), np.array([1.999, 0, 0]))
+    assert fn > 0
+    np.testing.assert_allclose(Wc[:3], -Wt[:3], atol=1e-12)
+    # both torques are of the same force at the same point: about a common point they cancel
+    tau_c_about_0 = Wc[3:]
+    tau_t_about_0 = Wt[3:] + np.cross(np.array([1.999, 0, 0]), Wt[:3])
+    np.testing.assert_allclose(tau_c_about_0 + tau_t_about_0, 0.0, atol=1e-9)

@@ -1,0 +1,111 @@
+"""The emulated lab against analytic cases: weight, contact law, delay."""
+
+import numpy as np
+import pytest
+
+from rss_pin.platform.kinematics import leg_lengths
+from rss_pin.simulator.contact import ContactLaw
+from rss_pin.simulator.emulator import EmulatedLab
+from rss_pin.simulator.lab import load_lab
+from rss_pin.zerog.payload import GRAVITY
+
+LAW = ContactLaw(1e5, 600.0)
+
+
+@pytest.fixture(scope="module")
+def lab():
+    return load_lab()
+
+
+def _joints(side, aux, dx=0.0, rpy=(0.0, 0.0, 0.0)):
+    P = side.platform
+    p, R = P.pose_from_offset([dx, 0, 0, *rpy])
+    return np.concatenate([[aux], leg_lengths(P, p, R)])
+
+
+def _at_rest(em, lab, aux_chaser, rpy=(0.0, 0.0, 0.0)):
+    for s, aux in (("chaser", aux_chaser), ("target", 0.0)):
+        q = _joints(lab.side(s), aux, rpy=rpy)
+        em.start(s, [-0.008, -0.004, 0.0], [q] * 3)
+    em.sample(-0.004)
+
+
+@pytest.mark.parametrize("rpy", [(0.0, 0.0, 0.0), (0.3, -0.2, 0.4)])
+def test_a_static_payload_reads_its_weight(lab, rpy):
+    em = EmulatedLab(lab, LAW)
+    _at_rest(em, lab, 0.0, rpy)
+    smp = em.sample(0.0)
+    for s in ("chaser", "target"):
+        side = lab.side(s)
+        T_LS = smp.truth["poses"][s] * side.platform.sensor_placement
+        hw = side.hardware
+        f = hw.mass * T_LS.rotation.T @ GRAVITY  # Eq. 15, no bias
+        np.testing.assert_allclose(smp.wrench[s][:3], f, atol=1e-8)
+        np.testing.assert_allclose(smp.wrench[s][3:], np.cross(hw.com, f), atol=1e-8)
+    assert smp.truth["contact_force"] == 0.0
+
+
+def test_contact_force_is_the_law_at_the_reached_poses(lab):
+    em = EmulatedLab(lab, LAW)
+    # the chaser's aux 1 mm past first contact (tip at lab x = aux, face at 1.80), then moving in at 20 mm/s
+    aux0 = 1.8 + 1e-3
+    v = 0.02
+    q0 = _joints(lab.chaser, aux0)
+    em.start("chaser", [-0.008, -0.004, 0.0], [q0 - np.r_[2 * 0.004 * v, np.zeros(6)],
+                                                q0 - np.r_[0.004 * v, np.zeros(6)], q0])
+    em.start("target", [-0.008, -0.004, 0.0], [_joints(lab.target, 0.0)] * 3)
+    em.sample(-0.004)
+    smp = em.sample(0.0)
+    assert smp.truth["penetration"] == pytest.approx(1e-3, abs=1e-9)
+    assert smp.truth["contact_force"] == pytest.approx(1e5 * 1e-3 + 600.0 * v, rel=1e-6)
+    # equal and opposite along lab x, read by both sensors (their {S} axes: slide as {L}, rotary turned 180 deg)
+    em0 = EmulatedLab(lab, LAW)
+    for s in ("chaser", "target"):
+        em0.start(s, [-0.008, -0.004, 0.0], [em.units[s].axes.targets[i] for i in range(3)])
+    em0.sample(-0.004)
+    free = em0.sample(0.0, contact=False)
+    dF_c = smp.wrench["chaser"] - free.wrench["chaser"]
+    dF_t = smp.wrench["target"] - free.wrench["target"]
+    assert dF_c[0] == pytest.approx(-smp.truth["contact_force"], rel=1e-9)
+    assert dF_t[0] == pytest.approx(-smp.truth["contact_force"], rel=1e-9)  # the target's {S} x is lab -x
+
+
+def test_a_delay_shifts_the_reached_motion_by_exactly_itself(lab):
+    dt, delay = 0.004, 0.010  # not a multiple of the tick
+    labs = [EmulatedLab(lab, LAW, delay=0.0), EmulatedLab(lab, LAW, delay=delay)]
+    t = np.arange(-10, 200) * dt
+    q = np.array([_joints(lab.chaser, 0.1 * np.sin(3 * tt), dx=0.05 * np.sin(5 * tt)) for tt in t])
+    for em in labs:
+        em.start("chaser", t, q)
+        em.start("target", [0.0], [_joints(lab.target, 0.0)])
+    for tt in np.linspace(0.02, 0.6, 37):
+        a = labs[0].units["chaser"].axes.reached(tt - delay)
+        b = labs[1].units["chaser"].axes.reached(tt)
+        np.testing.assert_allclose(b, a, atol=1e-12)
+
+
+def test_servo_lag_is_the_exact_first_order_response(lab):
+    em = EmulatedLab(lab, LAW, servo_lag=0.05)
+    ax = em.units["chaser"].axes
+    q0 = _joints(lab.chaser, 0.0)
+    ax.push(-1.0, q0)
+    ax.push(0.0, q0)
+    q1 = q0 + np.r_[0.01, np.zeros(6)]
+    ax.push(1e-9, q1)  # a step
+    ax.push(10.0, q1)
+    ax.reached(0.0)
+    for tt in (0.02, 0.05, 0.2):
+        y = ax.reached(tt)
+        assert y[0] == pytest.approx(0.01 * (1 - np.exp(-tt / 0.05)), abs=1e-9)
+
+
+def test_noise_reads_biased_and_quantised(lab):
+    em = EmulatedLab(lab, LAW, noise=True, seed=4)
+    _at_rest(em, lab, 0.0)
+    F = np.array([em.sample(k * 0.004).wrench["chaser"] for k in range(400)])
+    clean = EmulatedLab(lab, LAW)
+    _at_rest(clean, lab, 0.0)
+    F0 = clean.sample(0.0).wrench["chaser"]
+    np.testing.assert_allclose(F.mean(axis=0) - F0, em.bias["chaser"], atol=0.06)
+    assert np.allclose(F[:, 0] / 0.0625, np.round(F[:, 0] / 0.0625))
+    assert 0.2 < (F[:, 0] - F[:, 0].mean()).std() < 0.45

@@ -1,0 +1,169 @@
+"""The simulator loop: restitution against the continuous ideal, conservation, orbit, logs.
+
+Short runs: a 2 cm gap closes in 0.4 s and the contact is over before 0.7 s.
+"""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from rss_pin.simulator.contact import restitution_1dof
+from rss_pin.simulator.loop import COLUMNS, Docking, dock
+from rss_pin.simulator.orbit import cw_closed_form
+
+SHORT = {"duration": 1.2, "contact": {"gap": 0.02}}
+CASES = {1e5: (600.0, 0.02), 1e6: (3000.0, 0.05)}  # stiffness: (damping, allowed |e - e_ideal|)
+_runs = {}
+
+
+def _run(method, k, delay, **extra):
+    key = (method, k, delay, json.dumps(extra, sort_keys=True))
+    if key not in _runs:
+        c = {**SHORT, **extra, "compensation": method, "delay": delay}
+        c["contact"] = {**SHORT["contact"], "stiffness": k, "damping": CASES[k][0], **extra.get("contact", {})}
+        _runs[key] = dock(c)
+    return _runs[key]
+
+
+def _measured_restitution(log):
+    """e from the log's own columns: relative x velocity before the first and after the last tick of
+    contact (the lab's, or what the spacecraft received)."""
+    vrel = log.column("chaser_vx") - log.column("target_vx")
+    active = np.flatnonzero((log.column("contact_force") > 0) | (np.abs(log.column("applied_contact")) > 1.0))
+    return -vrel[active[-1] + 3] / vrel[max(0, active[0] - 2)]
+
+
+@pytest.mark.parametrize("k", sorted(CASES))
+@pytest.mark.parametrize("delay", [0.0, 0.004, 0.008])
+def test_default_compensation_meets_the_continuous_ideal(k, delay):
+    log = _run("model", k, delay)
+    s = log.summary
+    e_ideal = restitution_1dof(k, CASES[k][0], 500.0, 800.0)
+    assert s["restitution_ideal"] == pytest.approx(e_ideal, abs=1e-3)
+    e = _measured_restitution(log)
+    assert e == pytest.approx(s["restitution"], abs=1e-12)
+    assert abs(e - e_ideal) <= CASES[k][1]
+    assert abs(e - e_ideal) <= 0.01  # the aim, met
+    assert e <= 1.0
+    assert s["momentum_after"] == pytest.approx(s["momentum_before"], rel=0.005)
+    assert s["peak_force"] > 0 and s["contact_duration"] > 0 and s["saturated_ticks"] == 0
+
+
+@pytest.mark.parametrize("k", sorted(CASES))
+def test_without_compensation_the_loop_gains_energy(k):
+    errors = [_run("none", k, d).summary["restitution"] - _run("model", k, d).summary["restitution_ideal"]
+              for d in (0.0, 0.004, 0.008)]
+    # sampling alone already adds energy, the delay more: the bodies part faster than they met
+    assert 0.03 < errors[0] < errors[1] < errors[2]
+    assert _run("none", k, 0.008).summary["restitution"] > 1.0
+
+
+def test_passivity_keeps_restitution_at_most_one():
+    for k in CASES:
+        # the port is held passive; what the sensors read below the contact threshold (2 N at the
+        # contact's first and last tick, and their quantisation) passes untouched: 1e-5 of e
+        assert _run("passivity", k, 0.008).summary["restitution"] <= 1.0 + 1e-4
+
+
+def test_virtual_damping_cancels_the_sampling():
+    s = _run("damping", 1e5, 0.0).summary
+    assert abs(s["restitution"] - s["restitution_ideal"]) < 0.005
+
+
+def test_noisy_lab_with_identified_hardware():
+    log = _run("model", 1e5, 0.004, noise=True, payload="identified")
+    s = log.summary
+    assert abs(s["restitution"] - s["restitution_ideal"]) <= 0.05
+    for side, hw in s["identification"].items():
+        assert hw["mass"] == pytest.approx(hw["mass_true"], rel=0.01), side
+        assert hw["com_error"] < 0.005, side
+    assert s["momentum_after"] == pytest.approx(s["momentum_before"], rel=0.005)
+
+
+def test_calibration_touch_finds_the_contact():
+    d = Docking({"contact": {"stiffness": 3e5, "damping": 1000.0}})
+    cal = d.calibration
+    assert cal["stiffness"] == pytest.approx(3e5, rel=1e-3)
+    assert cal["damping"] == pytest.approx(1000.0, rel=0.02)
+    assert abs(cal["meeting"]) < 1e-5
+
+
+def test_free_drift_in_orbit_is_clohessy_wiltshire():
+    n = 0.5  # a time-scaled orbit
+    v_c = [0.0, 0.01, -0.01, 0.0, 0.0, 0.0]
+    d = Docking({"duration": 3.0, "orbit": {"mean_motion": n}, "chaser": {"velocity": v_c},
+                 "target": {"velocity": [0.004, 0.0, 0.006, 0, 0, 0]}}, calibrate=False)
+    log = d.run()
+    origin = d.B0["target"].translation
+    t = log.column("t")
+    for side, v0 in (("chaser", v_c), ("target", [0.004, 0.0, 0.006])):
+        r0 = d.B0[side].translation - origin
+        pos = np.column_stack([log.column(f"{side}_{a}") for a in "xyz"])
+        vel = np.column_stack([log.column(f"{side}_v{a}") for a in "xyz"])
+        # the sensors' residue (the encoders' 10 nm counts, differenced twice) moves the spacecraft
+        # by micrometres; the orbit bends the paths by centimetres
+        for i in range(0, len(t), 50):
+            r, v = cw_closed_form(r0, np.asarray(v0[:3], float), n, t[i])
+            np.testing.assert_allclose(pos[i] - origin, r, atol=2e-5)
+            np.testing.assert_allclose(vel[i], v, atol=2e-5)
+        r_free = r0 + np.asarray(v0[:3]) * t[-1]
+        assert np.abs(pos[-1] - origin - r_free).max() > 5e-3
+    assert log.summary["restitution"] is None  # no contact
+    assert log.column("saturated").sum() == 0
+
+
+def test_commands_stay_within_limits_when_the_platform_cannot_follow():
+    # a 4 m/s chaser: the aux (1 m/s) and the hexapod together cannot carry it
+    log = dock({"duration": 1.0, "compensation": "none", "chaser": {"velocity": [4.0, 0, 0, 0, 0, 0]},
+                "contact": {"gap": 1.5}})
+    d = Docking({"contact": {"gap": 1.5}}, calibrate=False)
+    for side, name in (("chaser", "slide"), ("target", "rotary")):
+        P = d.lab.side(side).platform
+        L = np.column_stack([log.column(f"{name}_l{i}") for i in range(1, 7)])
+        aux = log.column(f"{name}_aux")
+        assert np.isfinite(L).all() and np.isfinite(aux).all()
+        assert (L >= P.length_min - 1e-12).all() and (L <= P.length_max + 1e-12).all()
+        assert (aux >= P.aux.lower).all() and (aux <= P.aux.upper).all()
+        assert np.abs(np.diff(L, axis=0)).max() <= P.leg_velocity.max() * 0.004 * (1 + 1e-6)
+    # the first tick saturates; the spacecraft then does what the platform did (an inelastic stop)
+    assert log.summary["saturated_ticks"] >= 1
+    assert log.column("chaser_vx")[-1] < 2.0
+
+
+def test_logs_round_trip(tmp_path):
+    log = _run("model", 1e5, 0.004)
+    log.save(tmp_path / "run.csv")
+    log.save(tmp_path / "run.parquet")
+    csv = np.genfromtxt(tmp_path / "run.csv", delimiter=",", names=True)
+    assert list(csv.dtype.names) == COLUMNS
+    np.testing.assert_allclose(csv["contact_force"], log.column("contact_force"), rtol=1e-9)
+    table = pq.read_table(tmp_path / "run.parquet")
+    assert table.column_names == COLUMNS
+    meta = json.loads(table.schema.metadata[b"rss_pin"])
+    assert meta["kind"] == "dock" and meta["summary"]["restitution"] == log.summary["restitution"]
+    # the energy column is the simulated spacecraft's kinetic energy
+    m_c, m_t = 500.0, 800.0
+    E = 0.5 * m_c * sum(log.column(f"chaser_v{a}") ** 2 for a in "xyz") + 0.5 * m_t * sum(
+        log.column(f"target_v{a}") ** 2 for a in "xyz")
+    np.testing.assert_allclose(log.column("energy"), E, rtol=1e-9)
+
+
+def test_cli_dock(tmp_path):
+    cfg = tmp_path / "dock.yaml"
+    cfg.write_text("duration: 1.0\ncontact: {gap: 0.02}\n")
+    out = subprocess.run([sys.executable, "-m", "rss_pin.cli", "dock", str(cfg), "--out", str(tmp_path / "d.parquet"),
+                          "--json", str(tmp_path / "s.json")], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    s = json.loads((tmp_path / "s.json").read_text())
+    assert abs(s["restitution"] - s["restitution_ideal"]) < 0.01
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("chaser: {mass: -5}\n")
+    out = subprocess.run([sys.executable, "-m", "rss_pin.cli", "dock", str(bad), "--out", str(tmp_path / "x.csv")],
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode == 2
+    assert out.stderr.strip().count("\n") == 0 and "chaser.mass" in out.stderr and "-5" in out.stderr
+    assert not (tmp_path / "x.csv").exists()
