@@ -569,3 +569,112 @@ def try_step(aux, pw, Rw, t, s, a_rate, L_prev, z_legs, use_z, geo):
     nxt = tick_state(aux1, pw1, p1, R1, geo)
     code = 0 if (ok and not out) else (1 if not ok else 2)
     return code, delta, (aux1, pw1, Rw1, p1, R1), nxt
+
+
+# --- simulator loop ----------------------------------------------------------------------------------
+
+
+@njit(cache=True)
+def plate_from_joints(q, p, R, geo, tol):
+    """Forward kinematics of ``q = [aux, l1..l6]`` from the guess ``(p, R)`` of {P} in {C}, and the
+    plate's pose in {0}: ``(status, p, R, pw, Rw)`` (status as :func:`fk_newton`)."""
+    (axis_local, axis, Mrot, Mtrans, base, top, nu, ns, lmin, lmax, neutral_p, neutral_R, vleg,
+     sc) = _unpack(geo)
+    p1, R1, it, err, status = fk_newton(q[1:], p, R, base, top, tol, 30)
+    o, Rc = carriage(q[0], sc[0] > 0.5, axis_local, Mrot, Mtrans)
+    return status, p1, R1, o + Rc @ p1, Rc @ R1
+
+
+@njit(cache=True)
+def _skew(x):
+    return np.array([[0.0, -x[2], x[1]], [x[2], 0.0, -x[0]], [-x[1], x[0], 0.0]])
+
+
+@njit(cache=True)
+def body_wrench(pi, R_0S, v, a, g):
+    """Newton-Euler of one rigid body (what Pinocchio's RNEA gives for a one-body tree): the wrench
+    ``[f; tau]`` in {S}, about its origin, that moves the body of dynamic parameters ``pi`` (about
+    the origin of {S}) with the body twist ``v`` and spatial acceleration ``a`` of {S}, gravity ``g``
+    in {0}: ``f = m abar + alpha x h + w x (w x h)``, ``tau = I_O alpha + w x I_O w + h x abar``
+    with ``abar = a_lin + w x v_lin - R^T g`` and ``h = m c``."""
+    m = pi[0]
+    h = pi[1:4]
+    I_O = np.array([[pi[4], pi[5], pi[7]], [pi[5], pi[6], pi[8]], [pi[7], pi[8], pi[9]]])
+    w = v[3:]
+    al = a[3:]
+    abar = a[:3] + np.cross(w, v[:3]) - R_0S.T @ g
+    out = np.empty(6)
+    out[:3] = m * abar + np.cross(al, h) + np.cross(w, np.cross(w, h))
+    out[3:] = I_O @ al + np.cross(w, I_O @ w) + np.cross(h, abar)
+    return out
+
+
+@njit(cache=True)
+def body_step(c, v, R, L, Iinv, mass, W, Phi, Gam, origin, h):
+    """One held-wrench step of a rigid body (:meth:`rss_pin.simulator.bodies.Body.step`)."""
+    s = np.empty(6)
+    s[:3] = c - origin
+    s[3:] = v
+    s = Phi @ s + Gam @ (W[:3] / mass)
+    c1 = s[:3] + origin
+    v1 = s[3:].copy()
+    L1 = L + W[3:] * h
+    w0 = R @ (Iinv @ (R.T @ L))
+    R1 = R.copy()
+    if np.abs(w0).max() > 0.0 or np.abs(L1).max() > 0.0:
+        for _ in range(3):
+            w1 = R1 @ (Iinv @ (R1.T @ L1))
+            R1 = exp_so3_left(0.5 * (w0 + w1) * h, R)
+    return c1, v1, R1, L1
+
+
+@njit(cache=True)
+def _model_contact(ca, va, Ra, La, Iia, cb, vb, Rb, Lb, Iib, tip, face, normal, half, theta):
+    """The contact model's wrenches on both bodies (:meth:`rss_pin.simulator.contact.PairGeometry.wrenches`
+    with ``f = max(0, k d + c d' + b)`` once ``k d + b > 0``)."""
+    Wa = np.zeros(6)
+    Wb = np.zeros(6)
+    rx = Ra @ tip
+    x = ca + rx
+    f0 = cb + Rb @ face
+    n = Rb @ normal
+    d = np.dot(f0 - x, n)
+    k, cc, b = theta[0], theta[1], theta[2]
+    if k * d + b <= 0.0:
+        return Wa, Wb
+    off = x - f0 - np.dot(x - f0, n) * n
+    if np.abs(Rb.T @ off).max() > half:
+        return Wa, Wb
+    wa = Ra @ (Iia @ (Ra.T @ La))
+    wb = Rb @ (Iib @ (Rb.T @ Lb))
+    vx = va + np.cross(wa, rx)
+    vf = vb + np.cross(wb, x - cb)
+    dd = np.dot(vf - vx, n)
+    f = k * d + cc * dd + b
+    if f <= 0.0:
+        return Wa, Wb
+    F = f * n
+    Wa[:3] = F
+    Wa[3:] = np.cross(x - ca, F)
+    Wb[:3] = -F
+    Wb[3:] = np.cross(x - cb, -F)
+    return Wa, Wb
+
+
+@njit(cache=True)
+def substep_pair(ca, va, Ra, La, Iia, ma, cb, vb, Rb, Lb, Iib, mb, held_a, held_b, tip, face, normal, half,
+                 theta, Phi_h, Gam_h, Phi_2, Gam_2, origin, h, n):
+    """``n`` explicit-midpoint sub-steps of length ``h`` of both bodies under held wrenches plus the
+    contact model (:func:`rss_pin.simulator.bodies.advance_pair`); ``Phi_h, Gam_h`` the exact
+    held-acceleration propagator over ``h``, ``Phi_2, Gam_2`` over ``h / 2``. Returns both states
+    and the contact's mean wrench on the first body."""
+    imp = np.zeros(6)
+    for _ in range(n):
+        Wa, Wb = _model_contact(ca, va, Ra, La, Iia, cb, vb, Rb, Lb, Iib, tip, face, normal, half, theta)
+        ca2, va2, Ra2, La2 = body_step(ca, va, Ra, La, Iia, ma, held_a + Wa, Phi_2, Gam_2, origin, 0.5 * h)
+        cb2, vb2, Rb2, Lb2 = body_step(cb, vb, Rb, Lb, Iib, mb, held_b + Wb, Phi_2, Gam_2, origin, 0.5 * h)
+        Wa, Wb = _model_contact(ca2, va2, Ra2, La2, Iia, cb2, vb2, Rb2, Lb2, Iib, tip, face, normal, half, theta)
+        ca, va, Ra, La = body_step(ca, va, Ra, La, Iia, ma, held_a + Wa, Phi_h, Gam_h, origin, h)
+        cb, vb, Rb, Lb = body_step(cb, vb, Rb, Lb, Iib, mb, held_b + Wb, Phi_h, Gam_h, origin, h)
+        imp += Wa * h
+    return ca, va, Ra, La, cb, vb, Rb, Lb, imp / (n * h)

@@ -36,3 +36,36 @@ def test_substepped_pair_meets_the_closed_form(k, c, n):
     e = -(a.v[0] - b.v[0]) / 0.05
     assert e == pytest.approx(restitution_1dof(k, c, 500.0, 800.0), abs=2e-3)
     assert 500.0 * a.v[0] + 800.0 * b.v[0] == pytest.approx(25.0, rel=1e-12)
+
+
+def test_compiled_model_substeps_equal_the_python_pair():
+    from rss_pin.simulator.contact import PairGeometry
+    from rss_pin.simulator.loop import _substep_model
+
+    geo = PairGeometry(np.array([1.0, 0.1, -0.05]), np.array([-1.0, 0.0, 0.0]), np.array([-1.0, 0.0, 0.0]), 0.4)
+    theta = (1e5, 600.0, -1e5 * 0.001)  # meets at d = 1 mm
+    prop = Propagator(0.2, origin=[2.0, 0, 0])
+
+    def pair():
+        a = Body(500.0, np.diag([120.0, 150.0, 100.0]), np.zeros(3), np.array([0.05, 0, 0]))
+        a.set_twist([0.05, 0.0, 0.0, 0.01, -0.02, 0.03])
+        b = Body(800.0, np.diag([200.0, 220.0, 180.0]), np.array([1.9985, 0.0, 0.0]), np.zeros(3))
+        return a, b
+
+    def force(d, dd):
+        k, c, bb = theta
+        return max(0.0, k * d + c * dd + bb) if k * d + bb > 0 else 0.0
+
+    a1, b1 = pair()
+    a2, b2 = pair()
+    held = np.array([1.0, -2.0, 0.5, 0.1, 0.0, -0.1])
+    for _ in range(10):
+        W1 = advance_pair(a1, b1, held, -held, 0.004, 12, prop, geo.wrenches(force))
+        W2 = _substep_model(a2, b2, held, -held, geo, theta, prop, 0.004, 12)
+        np.testing.assert_allclose(W2, W1, atol=1e-9)
+    for x, y in ((a1, a2), (b1, b2)):
+        np.testing.assert_allclose(y.c, x.c, atol=1e-12)
+        np.testing.assert_allclose(y.v, x.v, atol=1e-12)
+        np.testing.assert_allclose(y.R, x.R, atol=1e-12)
+        np.testing.assert_allclose(y.L, x.L, atol=1e-12)
+    assert np.abs(W1).max() > 1.0  # they touched

@@ -122,3 +122,17 @@ def test_physically_impossible_payloads_are_refused():
     back = PayloadInertia.from_dynamic_parameters(pi)
     np.testing.assert_allclose(back.com, [0.1, 0.2, 0.3], atol=1e-14)
     np.testing.assert_allclose(back.inertia, np.diag([1.0, 2.0, 2.5]), atol=1e-13)
+
+
+def test_fast_compensator_equals_the_rnea_path():
+    from rss_pin.zerog.payload import FastCompensator
+
+    rng = np.random.default_rng(11)
+    M_PS = pin.SE3(pin.exp3(rng.normal(size=3)), rng.normal(size=3) * 0.2)
+    payload = PayloadInertia(42.0, np.array([0.1, -0.05, 0.3]), np.diag([2.0, 3.0, 4.0]) + 0.1)
+    slow = Compensator(payload, M_PS, (1.0, 2.0, 3.0), (0.1, 0.2, 0.3))
+    fast = FastCompensator(payload, M_PS, (1.0, 2.0, 3.0), (0.1, 0.2, 0.3))
+    for _ in range(20):
+        R = pin.exp3(rng.normal(size=3))
+        v, a, F = rng.normal(size=6), rng.normal(size=6) * 3, rng.normal(size=6) * 50
+        np.testing.assert_allclose(fast.external_wrench(F, R, v, a), slow.external_wrench(F, R, v, a), atol=1e-9)

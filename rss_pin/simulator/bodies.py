@@ -21,8 +21,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-import pinocchio as pin
 
+from .. import _kernels as _k
 from .orbit import Propagator
 
 
@@ -40,6 +40,8 @@ class Body:
     def __post_init__(self):
         self.inertia = np.asarray(self.inertia, float)
         self._Iinv = np.linalg.inv(self.inertia)
+        self.c, self.v, self.L = (np.asarray(x, float).copy() for x in (self.c, self.v, self.L))
+        self.R = np.ascontiguousarray(self.R, float)
 
     def omega(self, R=None, L=None) -> np.ndarray:
         """Angular velocity in {L}: ``R I^-1 R^T L``."""
@@ -66,20 +68,12 @@ class Body:
     def restore(self, s) -> None:
         self.c, self.v, self.R, self.L = (x.copy() for x in s)
 
-    def step(self, wrench, h: float, prop: Propagator, iterations: int = 3) -> None:
-        """Advance by ``h`` under the held ``wrench`` (see the module docstring)."""
-        self.c, self.v = prop.step(self.c, self.v, wrench[:3] / self.mass, h)
-        tau = wrench[3:]
-        L1 = self.L + tau * h
-        w0 = self.omega()
-        if not (w0.any() or L1.any()):
-            self.L = L1
-            return
-        R1 = self.R
-        for _ in range(iterations):
-            w1 = R1 @ (self._Iinv @ (R1.T @ L1))
-            R1 = pin.exp3(0.5 * (w0 + w1) * h) @ self.R
-        self.R, self.L = R1, L1
+    def step(self, wrench, h: float, prop: Propagator) -> None:
+        """Advance by ``h`` under the held ``wrench`` (see the module docstring; three fixed-point
+        passes of the implicit midpoint, compiled: :func:`rss_pin._kernels.body_step`)."""
+        Phi, Gam = prop.matrices(h)
+        self.c, self.v, self.R, self.L = _k.body_step(self.c, self.v, self.R, self.L, self._Iinv, self.mass,
+                                                      np.asarray(wrench, float), Phi, Gam, prop.origin, h)
 
 
 def advance_pair(a: Body, b: Body, held_a, held_b, h: float, n: int, prop: Propagator, contact=None) -> np.ndarray:

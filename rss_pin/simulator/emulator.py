@@ -10,11 +10,12 @@ as the rest of rss_pin:
   by exactly itself), optionally through a first-order servo lag ``servo_lag`` per axis (solved
   exactly over each tick for the ramp input).
 * **Poses** of the plates come from the joints reached, by forward kinematics of the closed
-  chain (:class:`~rss_pin.platform.kinematics.ForwardKinematics`).
+  chain (:class:`PlateFK`).
 * **Contact** between the chaser's probe and the target's face, from those poses
   (:mod:`~rss_pin.simulator.contact`); the rate of penetration is the reached motion's over the
   last tick (exact for the drives' piecewise-linear motion).
-* **Sensors** read the hardware's gravity and inertia (Pinocchio RNEA of its true mass properties,
+* **Sensors** read the hardware's gravity and inertia (the Newton-Euler equations of its true mass
+  properties, :class:`~rss_pin.zerog.payload.FastCompensator`, equal to Pinocchio's RNEA,
   at the reached motion: the body twist over the last tick and its change) plus the contact wrench
   at {S}, plus -- with ``noise`` -- a bias, white noise and quantisation; the joint feedback carries
   encoder noise and the counts' quantisation.
@@ -28,9 +29,10 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from ..platform.kinematics import ForwardKinematics
+from .. import _kernels as _k
+from ..errors import ConvergenceError
 from ..spatial import cross
-from ..zerog.payload import Compensator
+from ..zerog.payload import FastCompensator
 from .contact import ContactLaw
 from .lab import SIDES, Lab, Side
 
@@ -105,22 +107,33 @@ class _Axes:
         return self.y
 
 
+class PlateFK:
+    """Forward kinematics of the plate in {0} from ``[aux, l1..l6]``, warm-started tick to tick (the
+    closed chain's Newton, :func:`rss_pin._kernels.plate_from_joints`, 1e-10 m in leg space)."""
+
+    def __init__(self, platform):
+        self.platform = platform
+        self.geo = _k.pack_geometry(platform, 0.0, 1.0, 1.0)
+        self.p, self.R = platform.neutral_position.copy(), platform.neutral_rotation.copy()
+
+    def __call__(self, q) -> pin.SE3:
+        status, p, R, pw, Rw = _k.plate_from_joints(np.asarray(q, float), self.p, self.R, self.geo, 1e-10)
+        if status:
+            raise ConvergenceError("forward kinematics of the joint feedback", 30, float("nan"),
+                                   f"{self.platform.name} joints {np.asarray(q).tolist()}")
+        self.p, self.R = p, R
+        return pin.SE3(Rw, pw)
+
+
 class _Unit:
     """One side's hardware: axes, forward kinematics, sensor."""
 
     def __init__(self, side: Side, delay: float, servo_lag: float):
         self.side = side
         self.axes = _Axes(delay, servo_lag)
-        self.fk = ForwardKinematics(side.platform)
-        self.sensor = Compensator(side.hardware, side.platform.sensor_placement)
+        self.pose = PlateFK(side.platform)
+        self.sensor = FastCompensator(side.hardware, side.platform.sensor_placement)
         self.prev = None  # (t, T_0P, body twist)
-
-    def pose(self, q: np.ndarray) -> pin.SE3:
-        """``T_0P`` of the plate from the joints ``[aux, l1..l6]``."""
-        P = self.side.platform
-        p, R = self.fk.solve(q[1:], check=False)
-        pw, Rw = P.world_pose(q[0], p, R)
-        return pin.SE3(Rw, pw)
 
 
 class EmulatedLab:

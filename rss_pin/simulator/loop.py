@@ -4,7 +4,7 @@ One tick at the loop rate (the paper's Fig. 2, for both platforms at once):
 
 1. **sample** both force/torque sensors and both platforms' joint feedback (encoder counts), and
    take the feedback through forward kinematics to the plates' reached poses;
-2. **compensate** each sensor (:class:`~rss_pin.zerog.payload.Compensator`: Pinocchio's RNEA of the
+2. **compensate** each sensor (:class:`~rss_pin.zerog.payload.FastCompensator`: the RNEA of the
    mounted hardware's known or identified mass properties, at the measured orientation), with the
    commanded motion as feed-forward -- the loop knows it, and its delay;
 3. **contact**: the delay compensation method (:mod:`~rss_pin.simulator.delay`) decides what of
@@ -36,16 +36,17 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from .. import _kernels as _k
 from ..allocation.controller import Controller
 from ..errors import ConfigError
 from ..platform.kinematics import ForwardKinematics, leg_lengths
 from ..spatial import cross
-from ..zerog.payload import Compensator, PayloadInertia
+from ..zerog.payload import FastCompensator, PayloadInertia
 from .bodies import Body, advance_pair
 from .config import dock_config
 from .contact import ContactLaw, PairGeometry
 from .delay import ContactEstimator, make_method
-from .emulator import EmulatedLab
+from .emulator import EmulatedLab, PlateFK
 from .lab import SIDES, Lab, Side, load_lab
 from .orbit import Propagator
 
@@ -132,12 +133,12 @@ class DockLog:
 class _SideRun:
     """The loop's part for one side: controller, compensator, forward kinematics, history."""
 
-    def __init__(self, side: Side, body: Body, ctl: Controller, comp: Compensator, dt: float):
+    def __init__(self, side: Side, body: Body, ctl: Controller, comp: FastCompensator, dt: float):
         self.side = side
         self.body = body
         self.ctl = ctl
         self.comp = comp
-        self.fk = ForwardKinematics(side.platform)
+        self.fk = PlateFK(side.platform)
         self.cmd = _Commanded(dt)
         self.T_BP = side.T_PB.inverse()
         self.T_0L = side.T_L0.inverse()
@@ -146,10 +147,7 @@ class _SideRun:
 
     def reached(self, counts) -> pin.SE3:
         """``T_0P`` from the joint feedback, by forward kinematics."""
-        q = self.side.joints(counts)
-        p, R = self.fk.solve(q[1:], check=False)
-        pw, Rw = self.side.platform.world_pose(q[0], p, R)
-        return pin.SE3(Rw, pw)
+        return self.fk(self.side.joints(counts))
 
     def plate_target(self) -> pin.SE3:
         """``T_0P`` that carries the spacecraft where it is."""
@@ -282,8 +280,8 @@ class Docking:
         return out
 
     def _compensators(self) -> dict:
-        return {s: Compensator(self.hardware[s], self.lab.side(s).platform.sensor_placement,
-                               self.bias[s][:3], self.bias[s][3:]) for s in SIDES}
+        return {s: FastCompensator(self.hardware[s], self.lab.side(s).platform.sensor_placement,
+                                   self.bias[s][:3], self.bias[s][3:]) for s in SIDES}
 
     # -- preparation -------------------------------------------------------------------------------
     def tare(self, samples: int = 100) -> dict:
@@ -298,8 +296,7 @@ class Docking:
             smp = lab.sample(k * self.dt)
             for s, r in runs.items():
                 T = r.reached(smp.feedback[s])
-                acc[s] += smp.wrench[s] - Compensator(self.hardware[s], r.side.platform.sensor_placement) \
-                    .dynamic_wrench(T.rotation, np.zeros(6), np.zeros(6))
+                acc[s] += smp.wrench[s] - r.comp.dynamic_wrench(T.rotation, np.zeros(6), np.zeros(6))
         self.bias = {s: acc[s] / samples for s in SIDES}
         return self.bias
 
@@ -449,7 +446,6 @@ class Docking:
         t = 0.0
         clock = time.perf_counter
 
-        model_contact = geo.wrenches(est.force)
 
         for k in range(n + 1):
             t_start = clock()
@@ -480,7 +476,10 @@ class Docking:
                 nsub = 0
                 if near:
                     nsub = max(2, int(math.ceil(math.sqrt(est.stiffness / mu) * dt / SUBSTEP_OMEGA_H)))
-                Fc = advance_pair(bc, bt, held_c, held_t, dt, nsub, prop, model_contact if near else None)
+                if near:  # the model on the simulated poses, sub-stepped (compiled: _kernels.substep_pair)
+                    Fc = _substep_model(bc, bt, held_c, held_t, geo, est.theta, prop, dt, nsub)
+                else:
+                    Fc = advance_pair(bc, bt, held_c, held_t, dt, 0, prop)
                 applied = float(Fc[:3] @ cs.n) + 0.0
                 row[15], row[16] = held_c[0] + Fc[0], held_t[0] - Fc[0]
             else:
@@ -568,6 +567,19 @@ class Docking:
                 r.cmd.push(tj, T)
             lab.start(s, times, joints)
         self._prime(lab, 0.0)
+
+
+def _substep_model(a: Body, b: Body, held_a, held_b, geo: PairGeometry, theta, prop: Propagator, h: float,
+                   n: int) -> np.ndarray:
+    """:func:`~rss_pin.simulator.bodies.advance_pair` under the estimated contact model, compiled."""
+    hs = h / n
+    Phi_h, Gam_h = prop.matrices(hs)
+    Phi_2, Gam_2 = prop.matrices(0.5 * hs)
+    (a.c, a.v, a.R, a.L, b.c, b.v, b.R, b.L, W) = _k.substep_pair(
+        a.c, a.v, a.R, a.L, a._Iinv, a.mass, b.c, b.v, b.R, b.L, b._Iinv, b.mass, held_a, held_b,
+        geo.tip, geo.face, geo.normal, geo.half_size, np.asarray(theta, float), Phi_h, Gam_h, Phi_2, Gam_2,
+        prop.origin, hs, n)
+    return W
 
 
 def pair_geometry(lab: Lab, tip_offset) -> PairGeometry:
