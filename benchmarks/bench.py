@@ -216,6 +216,40 @@ def bench_compensate():
             "baseline": "plain per-sample loop: NumPy polynomial fit over the window + pin.rnea"}
 
 
+def bench_dock_tick():
+    """One simulator-loop tick (two sensors, two compensations, two spacecraft, two allocations, the
+    emulated lab) over a 6 s docking at 250 Hz with the default compensation: median and 99th
+    percentile, beside one qpsolvers call on the chaser's allocation QP in the same run."""
+    import qpsolvers
+
+    from rss_pin.simulator.loop import Docking
+
+    d = Docking()
+    t0 = time.perf_counter()
+    log = d.run()
+    wall = time.perf_counter() - t0
+    ticks = log.tick_times * 1e6
+    contact = (log.column("contact_force") > 0)[:-1]
+    ctl = Docking({"duration": 0.1}, calibrate=False)
+    from rss_pin.allocation.controller import Controller
+
+    c = Controller(ctl.lab.chaser.platform, "workspace", d.dt, aux=ctl.aux0["chaser"])
+    for _ in range(50):
+        c.step_twist(np.array([0.05, 0, 0, 0, 0, 0]))
+    qp = c.qp
+    G, h = np.vstack([qp.C, -qp.C]), np.array([qp.u[0], -qp.l[0]])
+    base = []
+    for _ in range(300):
+        t1 = time.perf_counter()
+        qpsolvers.solve_qp(qp.H, qp.g, G, h, qp.A, qp.b, qp.lb, qp.ub, solver="proxqp", eps_abs=1e-10, eps_rel=0.0)
+        base.append((time.perf_counter() - t1) * 1e6)
+    base_us = statistics.median(base)
+    return {"median_us": float(np.median(ticks)), "p99_us": float(np.percentile(ticks, 99)),
+            "contact_median_us": float(np.median(ticks[contact])), "baseline_us": base_us, "n": len(ticks),
+            "run_6s_wall_s": wall, "restitution": log.summary["restitution"],
+            "baseline": "one qpsolvers.solve_qp(..., solver='proxqp') on the chaser's allocation QP"}
+
+
 README_ROWS = (
     ("fk_warm", "`fk_warm`", "`scipy.optimize.root` (hybr) on the same equations, same warm start"),
     ("workspace_interval", "`workspace_interval` (slide, x)", "march + bisection on the exact feasibility test"),
@@ -230,6 +264,8 @@ README_ROWS = (
      "the same fit, the regressor built sample by sample with `pin.bodyRegressor`"),
     ("compensate_sample", "`compensate_sample` (streaming, causal)",
      "a plain per-sample NumPy loop: the same fit + `pin.rnea`"),
+    ("dock_tick", "`dock_tick` (simulator loop, both platforms, emulated lab)",
+     'one `qpsolvers.solve_qp(..., solver="proxqp")` on the allocation QP'),
 )
 
 
@@ -252,6 +288,12 @@ def readme_table(results: dict) -> str:
             med, base = _fmt_us(r["median_us"]), _fmt_us(r["baseline_us"])
             lines.append(f"| {name} | {med} | {base} | {ratio:.1f}x | {what} |")
     phases = results["controller_tick"]["phases_us"]
+    dk = results["dock_tick"]
+    lines.append("")
+    lines.append(f"`dock_tick`: median {dk['median_us']:.0f} us = {dk['median_us'] / dk['baseline_us']:.1f}x the "
+                 f"qpsolvers call, 99th percentile {dk['p99_us']:.0f} us = {dk['p99_us'] / dk['baseline_us']:.1f}x, "
+                 f"in contact (the model sub-stepped) {dk['contact_median_us']:.0f} us; a 6 s docking (1500 ticks) "
+                 f"runs in {dk['run_6s_wall_s']:.1f} s.")
     lines.append("")
     lines.append("A tick by phase (slide): " + "; ".join(f"{k} {v:.1f} us" for k, v in phases.items())
                  + "; the rest is the Python around them. A saturated tick may solve the QP twice and shorten "
@@ -276,6 +318,7 @@ def main(argv=None):
         "controller_tick_saturated": bench_controller_tick(slide, saturated=True, n=1000),
         "identify_62500": bench_identify(),
         "compensate_sample": bench_compensate(),
+        "dock_tick": bench_dock_tick(),
     }
     path = Path(args.json)
     merged = json.loads(path.read_text()) if path.exists() else {}

@@ -237,10 +237,11 @@ def _dock(args) -> int:
 
 
 def _report(args) -> int:
-    from .report import workspace_report, zero_g_report
+    from .report import docking_report, workspace_report, zero_g_report
 
     workspace_report(args.out)
     zero_g_report(args.out)
+    docking_report(args.out)
     return 0
 
 
@@ -347,7 +348,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--print-config", action="store_true", help="print the default configuration and exit")
     s.set_defaults(func=_dock)
 
-    s = sub.add_parser("report", help="workspace and zero-g reports: figures and figures of merit")
+    s = sub.add_parser("report", help="workspace, zero-g and docking reports: figures and figures of merit")
     s.add_argument("--out", default="report", help="output folder")
     s.set_defaults(func=_report)
     return ap

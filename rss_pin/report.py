@@ -1,4 +1,4 @@
-"""The workspace report of ``make demo``: figures and the reachable box, written to a folder."""
+"""The reports of ``make demo``: workspace, zero-g and docking, figures and figures of merit, written to a folder."""
 
 from __future__ import annotations
 
@@ -140,4 +140,60 @@ def zero_g_report(out_dir, seed: int = 0) -> dict:
           f"inertia error {100 * c['inertia_error']:.2f} %; external wrench RMSE "
           f"{rmse['uncompensated'][0]:.0f} N / {rmse['uncompensated'][1]:.0f} N m -> "
           f"{rmse['compensated'][0]:.2f} N / {rmse['compensated'][1]:.2f} N m (paper: 282/59 -> 16/4)")
+    return summary
+
+
+def docking_report(out_dir) -> dict:
+    """Write ``docking.png`` (a default docking: approach, contact force, energy; and restitution
+    over delay for every compensation method against the ideal), ``docking.json`` and ``docking.md``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from .simulator.config import METHODS
+    from .simulator.loop import dock
+    from .simulator.study import CONTACTS, restitution_table
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    log = dock()
+    rows = restitution_table()
+    t = log.column("t")
+    fig, ax = plt.subplots(2, 3, figsize=(15, 8))
+    ax[0, 0].plot(t, -1e3 * log.column("penetration"))
+    ax[0, 0].set(xlabel="t [s]", ylabel="gap, probe to face [mm]", title="approach and rebound (the lab's poses)")
+    ax[0, 1].plot(t, log.column("chaser_vx"), label="chaser")
+    ax[0, 1].plot(t, log.column("target_vx"), label="target")
+    ax[0, 1].set(xlabel="t [s]", ylabel="lab x velocity [m/s]", title="the simulated spacecraft")
+    ax[0, 1].legend()
+    c = log.column("contact_force") > 0
+    win = slice(max(0, c.argmax() - 15), len(c) - c[::-1].argmax() + 15)
+    ax[0, 2].plot(t[win], log.column("contact_force")[win], label="in the lab (true)")
+    ax[0, 2].plot(t[win], log.column("applied_contact")[win], "--", label="received by the spacecraft")
+    ax[0, 2].set(xlabel="t [s]", ylabel="normal force [N]",
+                 title=f"contact, delay {log.config['delay'] * 1e3:.0f} ms: the model feels it on time")
+    ax[0, 2].legend()
+    ax[1, 0].plot(t, log.column("energy"))
+    ax[1, 0].set(xlabel="t [s]", ylabel="kinetic energy [J]", title="energy of the two spacecraft")
+    for a, k in zip(ax[1, 1:], CONTACTS, strict=True):
+        for m in METHODS:
+            pts = [(r["delay"] * 1e3, r["restitution"]) for r in rows if r["method"] == m and r["stiffness"] == k]
+            a.plot(*zip(*pts, strict=True), marker="o", label=m)
+        ideal = next(r["restitution_ideal"] for r in rows if r["stiffness"] == k)
+        a.axhline(ideal, color="k", lw=1.0, label="ideal (continuous)")
+        a.set(xlabel="delay [ms]", ylabel="restitution",
+              title=f"k = {k:.0e} N/m, c = {CONTACTS[k]:.0f} N s/m, 250 Hz")
+        a.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "docking.png", dpi=110)
+    plt.close(fig)
+    summary = {"default_run": log.summary, "restitution": rows}
+    (out / "docking.json").write_text(json.dumps(summary, indent=2, default=float) + "\n")
+    lines = ["# Docking: restitution through the sampled, delayed loop (250 Hz)", "",
+             "| stiffness [N/m] | delay [ms] | method | e | e ideal | e - ideal |", "|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['stiffness']:.0e} | {r['delay'] * 1e3:.0f} | {r['method']} | {r['restitution']:.4f} | "
+                     f"{r['restitution_ideal']:.4f} | {r['error']:+.4f} |")
+    (out / "docking.md").write_text("\n".join(lines) + "\n")
     return summary
