@@ -7,7 +7,8 @@ import pinocchio as pin
 import pytest
 from scipy.integrate import solve_ivp
 
-from rss_pin.simulator.contact import ContactLaw, contact_state, contact_wrenches, restitution_1dof
+from rss_pin.simulator.bodies import Body
+from rss_pin.simulator.contact import ContactLaw, PairGeometry, contact_state, restitution_1dof
 
 
 def _integrated_restitution(k, c, m1, m2):
@@ -71,14 +72,18 @@ def test_penetration_rate_is_the_derivative_of_the_penetration():
 
 
 def test_wrenches_are_equal_and_opposite():
-    cs = contact_state(np.array([1.0, 0.1, 0.2]), np.array([-1.0, 0.0, 0.0]), np.array([-1.0, 0.0, 0.0]), 0.5,
-                       np.zeros(3), np.eye(3), np.array([0.05, 0, 0]), np.zeros(3),
-                       np.array([1.999, 0, 0]), np.eye(3), np.zeros(3), np.zeros(3))
+    geo = PairGeometry(np.array([1.0, 0.1, 0.2]), np.array([-1.0, 0.0, 0.0]), np.array([-1.0, 0.0, 0.0]), 0.5)
+    a = Body(500.0, np.eye(3) * 100, np.zeros(3), np.array([0.05, 0.02, 0.0]))
+    b = Body(800.0, np.eye(3) * 100, np.array([1.999, 0, 0]), np.zeros(3))
+    cs = geo.state(a, b)
     assert cs.d > 0 and cs.inside
-    fn, Wc, Wt = contact_wrenches(ContactLaw(1e5, 600.0, friction=0.3), cs, np.zeros(3), np.array([1.999, 0, 0]))
-    assert fn > 0
-    np.testing.assert_allclose(Wc[:3], -Wt[:3], atol=1e-12)
+    law = ContactLaw(1e5, 600.0, friction=0.3)
+    Wa, Wb = geo.wrenches(law.normal_force, law.friction)(a, b)
+    fn = law.normal_force(cs.d, cs.dd)
+    assert Wa[0] == pytest.approx(-fn)  # the normal is lab -x: the chaser is pushed back
+    assert Wa[1] < 0  # friction opposes the tip's slip along +y
+    assert np.hypot(Wa[1], Wa[2]) == pytest.approx(0.3 * fn)
+    np.testing.assert_allclose(Wa[:3], -Wb[:3], atol=1e-12)
     # both torques are of the same force at the same point: about a common point they cancel
-    tau_c_about_0 = Wc[3:]
-    tau_t_about_0 = Wt[3:] + np.cross(np.array([1.999, 0, 0]), Wt[:3])
-    np.testing.assert_allclose(tau_c_about_0 + tau_t_about_0, 0.0, atol=1e-9)
+    tau_b_about_a = Wb[3:] + np.cross(b.c - a.c, Wb[:3])
+    np.testing.assert_allclose(Wa[3:] + tau_b_about_a, 0.0, atol=1e-9)

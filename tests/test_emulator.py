@@ -51,9 +51,10 @@ def test_contact_force_is_the_law_at_the_reached_poses(lab):
     aux0 = 1.8 + 1e-3
     v = 0.02
     q0 = _joints(lab.chaser, aux0)
-    em.start("chaser", [-0.008, -0.004, 0.0], [q0 - np.r_[2 * 0.004 * v, np.zeros(6)],
-                                                q0 - np.r_[0.004 * v, np.zeros(6)], q0])
-    em.start("target", [-0.008, -0.004, 0.0], [_joints(lab.target, 0.0)] * 3)
+    history = {"chaser": [q0 - np.r_[2 * 0.004 * v, np.zeros(6)], q0 - np.r_[0.004 * v, np.zeros(6)], q0],
+               "target": [_joints(lab.target, 0.0)] * 3}
+    for s in history:
+        em.start(s, [-0.008, -0.004, 0.0], history[s])
     em.sample(-0.004)
     smp = em.sample(0.0)
     assert smp.truth["penetration"] == pytest.approx(1e-3, abs=1e-9)
@@ -61,7 +62,7 @@ def test_contact_force_is_the_law_at_the_reached_poses(lab):
     # equal and opposite along lab x, read by both sensors (their {S} axes: slide as {L}, rotary turned 180 deg)
     em0 = EmulatedLab(lab, LAW)
     for s in ("chaser", "target"):
-        em0.start(s, [-0.008, -0.004, 0.0], [em.units[s].axes.targets[i] for i in range(3)])
+        em0.start(s, [-0.008, -0.004, 0.0], history[s])
     em0.sample(-0.004)
     free = em0.sample(0.0, contact=False)
     dF_c = smp.wrench["chaser"] - free.wrench["chaser"]

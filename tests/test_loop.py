@@ -167,3 +167,16 @@ def test_cli_dock(tmp_path):
     assert out.returncode == 2
     assert out.stderr.strip().count("\n") == 0 and "chaser.mass" in out.stderr and "-5" in out.stderr
     assert not (tmp_path / "x.csv").exists()
+
+
+@pytest.mark.parametrize("rate,delay", [(250.0, 0.3), (1000.0, 0.1)])
+def test_long_delays_and_fast_loops(rate, delay):
+    # a delay of 75 or 100 ticks: the lab's and the loop's histories must reach that far back
+    log = dock({"rate": rate, "delay": delay, "duration": 1.6, "contact": {"gap": 0.02}})
+    s = log.summary
+    assert abs(s["restitution"] - s["restitution_ideal"]) <= 0.01
+    assert s["momentum_after"] == pytest.approx(s["momentum_before"], rel=0.005)
+    # before the contact the compensated sensors read only the drives' 10 nm target steps, differenced
+    # twice (87.5 kg x 1e-8 m / T^2: 0.06 N a step at 250 Hz, 0.9 N at 1 kHz): 2 % of the contact's peak
+    before = log.column("t") < 0.3
+    assert np.abs(log.column("chaser_fx")[before]).max() < 0.02 * s["peak_force"]

@@ -93,24 +93,6 @@ def contact_state(tip_B, face_B, normal_B, half_size, c_c, R_c, v_c, w_c, c_t, R
     return ContactState(d, dd, x, n, slip, inside)
 
 
-def contact_wrenches(law: ContactLaw, cs: ContactState, c_c, c_t):
-    """``(f_n, W_chaser, W_target)``: the normal force and the wrenches ``[f; tau]`` in {L} about
-    each centre of mass (equal and opposite forces at the tip)."""
-    if not cs.inside:
-        return 0.0, np.zeros(6), np.zeros(6)
-    fn = law.normal_force(cs.d, cs.dd)
-    if fn <= 0.0:
-        return 0.0, np.zeros(6), np.zeros(6)
-    F = fn * cs.n
-    if law.friction > 0.0:
-        s = float(np.linalg.norm(cs.slip))
-        if s > 0.0:
-            F = F - law.friction * fn * cs.slip / max(s, law.slip)
-    Wc = np.concatenate([F, cross(cs.x - c_c, F)])
-    Wt = np.concatenate([-F, cross(cs.x - c_t, -F)])
-    return fn, Wc, Wt
-
-
 def restitution_1dof(stiffness: float, damping: float, m1: float, m2: float) -> float:
     r"""Restitution of a central impact under :math:`f = \max(0, k d + c\dot d)`, continuous time.
 
@@ -175,9 +157,10 @@ class PairGeometry:
         return contact_state(self.tip, self.face, self.normal, self.half_size, chaser.c, chaser.R, chaser.v,
                              chaser.omega(), target.c, target.R, target.v, target.omega())
 
-    def wrenches(self, force):
-        """``(chaser, target) -> (W_chaser, W_target)`` for a normal force law ``force(d, dd)``:
-        equal and opposite at the tip, about each centre of mass, {L} axes."""
+    def wrenches(self, force, friction: float = 0.0, slip: float = 1e-3):
+        """``(chaser, target) -> (W_chaser, W_target)`` for a normal force law ``force(d, dd)`` and
+        a Coulomb friction ``friction`` (regularised below ``slip`` m/s): equal and opposite at the
+        tip, about each centre of mass, {L} axes."""
 
         def contact(a, b):
             cs = self.state(a, b)
@@ -185,6 +168,10 @@ class PairGeometry:
             if f <= 0.0:
                 return np.zeros(6), np.zeros(6)
             F = f * cs.n
+            if friction > 0.0:
+                s = float(np.linalg.norm(cs.slip))
+                if s > 0.0:
+                    F = F - friction * f * cs.slip / max(s, slip)
             return np.concatenate([F, cross(cs.x - a.c, F)]), np.concatenate([-F, cross(cs.x - b.c, -F)])
 
         return contact

@@ -74,19 +74,23 @@ class _Axes:
         """Target ``q`` for time ``t`` (before the delay)."""
         self.times.append(t + self.delay)
         self.targets.append(np.asarray(q, float).copy())
-        if len(self.times) > 64:
-            del self.times[:32], self.targets[:32]
 
     def stream(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """The interpolated command at ``t`` and its slope."""
+        """The interpolated command at ``t`` and its slope. Sample times never go back, so the
+        targets before the segment of ``t`` are dropped."""
         ts = self.times
         if t <= ts[0]:
             return self.targets[0], np.zeros(7)
         if t >= ts[-1]:
+            if len(ts) > 2:
+                del ts[:-2], self.targets[:-2]
             return self.targets[-1], np.zeros(7)
         j = len(ts) - 1
         while ts[j - 1] > t:
             j -= 1
+        if j > 4:
+            del ts[: j - 2], self.targets[: j - 2]
+            j = 2
         t0, t1 = ts[j - 1], ts[j]
         slope = (self.targets[j] - self.targets[j - 1]) / (t1 - t0)
         return self.targets[j - 1] + slope * (t - t0), slope

@@ -41,7 +41,7 @@ from ..allocation.controller import Controller
 from ..errors import ConfigError
 from ..platform.kinematics import ForwardKinematics, leg_lengths
 from ..spatial import cross
-from ..zerog.payload import FastCompensator, PayloadInertia
+from ..zerog.payload import FastCompensator
 from .bodies import Body, advance_pair
 from .config import dock_config
 from .contact import ContactLaw, PairGeometry
@@ -57,7 +57,7 @@ COLUMNS = (["t"] + [f"{s}_{c}" for s in SIDES for c in ("x", "y", "z", "vx", "vy
            + ["saturated", "est_stiffness", "est_damping"])
 # contact sub-steps: enough that omega_n h stays below this (explicit midpoint, second order)
 SUBSTEP_OMEGA_H = 0.02
-HISTORY = 64
+COL = {c: i for i, c in enumerate(COLUMNS)}
 ACTIVE_FORCE = 1.0  # N: what the spacecraft receive above this counts as contact in the summary
 
 
@@ -80,17 +80,18 @@ class _Commanded:
         self.t.append(t)
         self.T.append(T)
         self.v.append(v)
-        if len(self.t) > HISTORY:
-            del self.t[: HISTORY // 2], self.T[: HISTORY // 2], self.v[: HISTORY // 2]
 
     def motion(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """Body twist and acceleration of the commanded motion at ``t``: the twist over the last
         tick and its change (what the emulated drives' piecewise-linear motion has), interpolated
-        between ticks."""
+        between ticks. The times asked for never go back, so what lies before them is dropped."""
         ts = self.t
         j = len(ts) - 1
         while j > 2 and ts[j] > t + 1e-12:
             j -= 1
+        if j > 8:
+            del self.t[: j - 3], self.T[: j - 3], self.v[: j - 3]
+            j = 3
         v1, v0 = self.v[j], self.v[j - 1]
         a1 = (v1 - v0) / self.dt
         if j + 1 < len(ts) and ts[j] < t:
@@ -143,7 +144,6 @@ class _SideRun:
         self.T_BP = side.T_PB.inverse()
         self.T_0L = side.T_L0.inverse()
         self.com_S = side.com_S
-        self.prev_pose = None
 
     def reached(self, counts) -> pin.SE3:
         """``T_0P`` from the joint feedback, by forward kinematics."""
@@ -354,6 +354,7 @@ class Docking:
         bodies = self._bodies(False)
         runs = self._runs(bodies, self._compensators())
         self._start_at_rest(lab, runs)
+        self._d_prev = None
         ch = runs["chaser"]
         dt = self.dt
         phase, t, d_on, d_press, t_osc, quiet, speed = "approach", 0.0, None, None, 0.0, 0, 0.0
@@ -361,10 +362,10 @@ class Docking:
         for _ in range(int(120.0 / dt)):
             smp = lab.sample(t)
             T = {s: r.reached(smp.feedback[s]) for s, r in runs.items()}
-            d, f_m, n_L = self._measure(runs, smp, T, t)
+            d, dd, f_m, n_L, _ = self._measure(runs, smp, T, t)
             touching = f_m > self.estimator.threshold and d > -0.005
             if touching:
-                self.estimator.update(d, self._dd, f_m)
+                self.estimator.update(d, dd, f_m)
                 n_samples += 1
                 if d_on is None:
                     d_on = d
@@ -400,9 +401,9 @@ class Docking:
 
     # -- contact measurement -------------------------------------------------------------------------
     def _measure(self, runs, smp, T, t):
-        """Penetration at the reached poses (nominal geometry), its rate over the last tick, and the
-        sensed normal force (mean of both sensors, compensated) -> ``(d, f_m, n_L)``; the rate is
-        left in ``self._dd`` and each side's compensated wrench in ``self._F_ext``."""
+        """Penetration at the reached poses (nominal geometry), its rate over the last tick, the
+        sensed normal force (mean of both sensors, compensated), the face normal in {L} and each
+        side's compensated wrench -> ``(d, dd, f_m, n_L, F_ext)``."""
         ch, tg = runs["chaser"], runs["target"]
         side_c, side_t = ch.side, tg.side
         Tc = side_c.T_L0 * T["chaser"] * side_c.platform.sensor_placement
@@ -410,17 +411,16 @@ class Docking:
         x = Tc.act(side_c.point_S + self.tip_offset)
         n_L = Tt.rotation @ side_t.normal_S
         d = float((Tt.act(side_t.point_S) - x) @ n_L)
-        prev = getattr(self, "_d_prev", None)
-        self._dd = 0.0 if prev is None or prev[0] >= t else (d - prev[1]) / (t - prev[0])
+        prev = self._d_prev
+        dd = 0.0 if prev is None or prev[0] >= t else (d - prev[1]) / (t - prev[0])
         self._d_prev = (t, d)
         F_ext = {}
         for s, r in runs.items():
             v, a = r.cmd.motion(t - self.delay)
             F_ext[s] = r.comp.external_wrench(smp.wrench[s], T[s].rotation, v, a)
-        self._F_ext = F_ext
         f_c = (Tc.rotation @ F_ext["chaser"][:3]) @ n_L
         f_t = -(Tt.rotation @ F_ext["target"][:3]) @ n_L
-        return d, 0.5 * (f_c + f_t), n_L
+        return d, dd, 0.5 * (f_c + f_t), n_L, F_ext
 
     # -- the run ---------------------------------------------------------------------------------------
     def run(self, duration: float | None = None, progress=None) -> DockLog:
@@ -451,77 +451,86 @@ class Docking:
             t_start = clock()
             smp = lab.sample(t)
             T = {s: r.reached(smp.feedback[s]) for s, r in runs.items()}
-            d_r, f_m, _ = self._measure(runs, smp, T, t)
-            dd_r = self._dd
+            d_r, dd_r, f_m, _, F_ext = self._measure(runs, smp, T, t)
             if c["compensation"] in ("model", "damping"):
                 est.update(d_r, dd_r, f_m)
-            W = {s: runs[s].wrench_at_com(self._F_ext[s]) for s in SIDES}
-            cs = geo.state(bc, bt)
-            Uc = np.concatenate([cs.n, cross(cs.x - bc.c, cs.n)])
-            Ut = -np.concatenate([cs.n, cross(cs.x - bt.c, cs.n)])
             row = data[k]
-            row[0] = t
+            row[COL["t"]] = t
             for j, b in enumerate((bc, bt)):
                 row[1 + 6 * j: 4 + 6 * j] = b.c
                 row[4 + 6 * j: 7 + 6 * j] = b.v
-            row[13], row[14] = smp.truth["contact_force"], smp.truth["penetration"]
-            row[18] = bc.energy() + bt.energy()
-            row[34], row[35] = est.stiffness, est.damping
+            row[COL["contact_force"]], row[COL["penetration"]] = smp.truth["contact_force"], smp.truth["penetration"]
+            row[COL["energy"]] = bc.energy() + bt.energy()
+            row[COL["est_stiffness"]], row[COL["est_damping"]] = est.stiffness, est.damping
             if k == n:
                 break
-            if method.substeps:
-                f_model_r = est.force(d_r, dd_r)
-                held_c, held_t = W["chaser"] - f_model_r * Uc, W["target"] - f_model_r * Ut
-                near = est.ready and cs.inside and cs.d + abs(cs.dd) * dt + 0.002 > est.meeting
-                nsub = 0
-                if near:
-                    nsub = max(2, int(math.ceil(math.sqrt(est.stiffness / mu) * dt / SUBSTEP_OMEGA_H)))
-                if near:  # the model on the simulated poses, sub-stepped (compiled: _kernels.substep_pair)
-                    Fc = _substep_model(bc, bt, held_c, held_t, geo, est.theta, prop, dt, nsub)
-                else:
-                    Fc = advance_pair(bc, bt, held_c, held_t, dt, 0, prop)
-                applied = float(Fc[:3] @ cs.n) + 0.0
-                row[15], row[16] = held_c[0] + Fc[0], held_t[0] - Fc[0]
-            else:
-                f_new = method.normal_force(f_m, cs.dd) if cs.inside else f_m
-                Wc, Wt = W["chaser"] + (f_new - f_m) * Uc, W["target"] + (f_new - f_m) * Ut
-                advance_pair(bc, bt, Wc, Wt, dt, 0, prop)
-                applied = f_new
-                if cs.inside:
-                    method.observe(f_new, geo.state(bc, bt).d - cs.d)
-                row[15], row[16] = Wc[0], Wt[0]
-            row[17] = applied
+            W = {s: runs[s].wrench_at_com(F_ext[s]) for s in SIDES}
+            self._advance(bc, bt, W, f_m, d_r, dd_r, method, geo, prop, mu, row)
             t += dt
             sat = False
             for s, r in runs.items():
-                T_des = r.plate_target()
-                ctl = r.ctl
-                twist = np.concatenate([(T_des.translation - ctl.pw) / dt,
-                                        pin.log3(T_des.rotation @ ctl.Rw.T) / dt])
-                res = ctl.step_twist(twist)
-                if res.saturated:  # the platform could not follow: the spacecraft does what it did
-                    sat = True
-                    T_LP = r.side.T_L0 * pin.SE3(ctl.Rw, ctl.pw)
-                    B = T_LP * r.side.T_PB
-                    r.body.c, r.body.R = B.translation.copy(), B.rotation.copy()
-                    tw = res.twist
-                    w_L = r.side.T_L0.rotation @ tw[3:]
-                    v_L = r.side.T_L0.rotation @ tw[:3] + cross(w_L, B.translation - T_LP.translation)
-                    r.body.set_twist(np.concatenate([v_L, w_L]))
-                joints = np.concatenate([[res.aux], res.legs])
+                joints, saturated = self._allocate(r, t)
+                sat |= saturated
                 lab.command(s, t, r.side.counts(joints))
-                r.cmd.push(t, pin.SE3(ctl.Rw, ctl.pw))
-                base = 19 if s == "chaser" else 26
-                row[base: base + 7] = joints
-            row[33] = float(sat)
+                name = r.side.platform.name
+                row[COL[f"{name}_aux"]: COL[f"{name}_aux"] + 7] = joints
+            row[COL["saturated"]] = float(sat)
             ticks[k] = clock() - t_start
             if progress is not None and k % 250 == 0:
                 progress(250)
         # the commanded joints and flags of the last row are those of the tick before
-        data[n, 19:34] = data[n - 1, 19:34] if n > 0 else data[n, 19:34]
+        cmd = slice(COL["slide_aux"], COL["saturated"] + 1)
+        if n > 0:
+            data[n, cmd] = data[n - 1, cmd]
         log = DockLog(data, self.config, calibration=self.calibration, tick_times=ticks)
-        log.summary = summarise(log, self.law, bc.mass, bt.mass, self.config, self.identification)
+        log.summary = summarise(log, bc.mass, bt.mass, self.config, self.identification)
         return log
+
+    def _advance(self, bc: Body, bt: Body, W: dict, f_m: float, d_r: float, dd_r: float, method, geo, prop, mu,
+                 row) -> None:
+        """Step both spacecraft over the tick under what the method makes of the sensed wrenches
+        ``W`` (at each centre of mass, {L}); log what they received."""
+        dt, est = self.dt, self.estimator
+        cs = geo.state(bc, bt)
+        Uc = np.concatenate([cs.n, cross(cs.x - bc.c, cs.n)])  # unit contact wrench on the chaser
+        Ut = -np.concatenate([cs.n, cross(cs.x - bt.c, cs.n)])
+        if method.substeps:
+            # what the model explains at the reached poses is taken out, and run on the simulated ones
+            f_model_r = est.force(d_r, dd_r)
+            held_c, held_t = W["chaser"] - f_model_r * Uc, W["target"] - f_model_r * Ut
+            if est.ready and cs.inside and cs.d + abs(cs.dd) * dt + 0.002 > est.meeting:
+                nsub = max(2, int(math.ceil(math.sqrt(est.stiffness / mu) * dt / SUBSTEP_OMEGA_H)))
+                Fc = _substep_model(bc, bt, held_c, held_t, geo, est.theta, prop, dt, nsub)
+            else:
+                Fc = advance_pair(bc, bt, held_c, held_t, dt, 0, prop)
+            applied = float(Fc[:3] @ cs.n)
+            fx_c, fx_t = held_c[0] + Fc[0], held_t[0] - Fc[0]
+        else:
+            applied = method.normal_force(f_m, cs.dd) if cs.inside else f_m
+            Wc, Wt = W["chaser"] + (applied - f_m) * Uc, W["target"] + (applied - f_m) * Ut
+            advance_pair(bc, bt, Wc, Wt, dt, 0, prop)
+            if cs.inside:
+                method.observe(applied, geo.state(bc, bt).d - cs.d)
+            fx_c, fx_t = Wc[0], Wt[0]
+        row[COL["chaser_fx"]], row[COL["target_fx"]], row[COL["applied_contact"]] = fx_c, fx_t, applied
+
+    def _allocate(self, r: _SideRun, t: float) -> tuple[np.ndarray, bool]:
+        """The platform's tick that carries its spacecraft to where it is at ``t``: ``([aux,
+        l1..l6], saturated)``. A platform that cannot follow sets its spacecraft to what it did (an
+        inelastic stop)."""
+        ctl, dt = r.ctl, self.dt
+        T_des = r.plate_target()
+        twist = np.concatenate([(T_des.translation - ctl.pw) / dt, pin.log3(T_des.rotation @ ctl.Rw.T) / dt])
+        res = ctl.step_twist(twist)
+        if res.saturated:
+            T_LP = r.side.T_L0 * pin.SE3(ctl.Rw, ctl.pw)
+            B = T_LP * r.side.T_PB
+            r.body.c, r.body.R = B.translation.copy(), B.rotation.copy()
+            w_L = r.side.T_L0.rotation @ res.twist[3:]
+            v_L = r.side.T_L0.rotation @ res.twist[:3] + cross(w_L, B.translation - T_LP.translation)
+            r.body.set_twist(np.concatenate([v_L, w_L]))
+        r.cmd.push(t, pin.SE3(ctl.Rw, ctl.pw))
+        return np.concatenate([[res.aux], res.legs]), res.saturated
 
     def ideal_restitution(self) -> float | None:
         """The restitution of the same two bodies and contact law without the lab: the simulated
@@ -536,7 +545,7 @@ class Docking:
         mu = a.mass * b.mass / (a.mass + b.mass)
         wn = math.sqrt(self.law.stiffness / mu) if self.law.law == "linear" else 0.0
         nsub = max(50, int(math.ceil(wn * dt / 0.002)))
-        contact = geo.wrenches(self.law.normal_force)
+        contact = geo.wrenches(self.law.normal_force, self.law.friction, self.law.slip)
         v_before, touched = None, False
         for _ in range(int(self.config["duration"] / dt) + 1):
             cs = geo.state(a, b)
@@ -588,7 +597,7 @@ def pair_geometry(lab: Lab, tip_offset) -> PairGeometry:
     return PairGeometry(ch.point_S + tip_offset - ch.com_S, tg.point_S - tg.com_S, tg.normal_S, tg.half_size)
 
 
-def summarise(log: DockLog, law: ContactLaw, m_c: float, m_t: float, config: dict, identification=None) -> dict:
+def summarise(log: DockLog, m_c: float, m_t: float, config: dict, identification=None) -> dict:
     """Figures of the run, measured on the log: restitution ``e = -dv_after/dv_before`` of the
     relative x velocity of the simulated spacecraft across the contact (the ticks in which the lab's
     contact or the force the spacecraft received is non-zero), momentum and energy before and
@@ -631,4 +640,4 @@ def dock(config=None, path=None, progress=None) -> DockLog:
     return log
 
 
-__all__ = ["COLUMNS", "DockLog", "Docking", "PayloadInertia", "dock", "summarise"]
+__all__ = ["COLUMNS", "DockLog", "Docking", "dock", "summarise"]
