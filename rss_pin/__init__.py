@@ -10,9 +10,12 @@ Conventions: SI units, radians; twists and wrenches ordered ``[linear; angular]`
 top plate {P} given in the carriage frame {C}. See the README for the frames.
 """
 
+from importlib import metadata as _metadata
+
 from .allocation.controller import Controller, TickResult
 from .allocation.sim import RunLog, run
 from .errors import (
+    ConfigError,
     ConvergenceError,
     InputFileError,
     ModelError,
@@ -44,11 +47,14 @@ from .zerog.payload import Compensator, PayloadInertia, StreamingCompensator, co
 __all__ = [
     "Compensator", "Controller", "IdentifiabilityWarning", "Identification", "PayloadInertia", "RunLog",
     "StreamingCompensator", "TickResult", "compensate_log", "identify", "identify_log", "run",
-    "AuxAxis", "ConvergenceError", "ForwardKinematics", "InputFileError", "Interval", "ModelError",
+    "AuxAxis", "ConfigError", "ConvergenceError", "ForwardKinematics", "InputFileError", "Interval", "ModelError",
     "NonFiniteInputError", "Platform", "RssPinError", "ShapeError", "UnreachablePoseError",
     "aux_interval", "check_pose", "closed_configuration", "condition_number", "eq5_interval",
     "forward_kinematics", "inverse_jacobian", "inverse_jacobian_pinocchio", "jacobian",
     "leg_lengths", "leg_lengths_batch", "load_platform", "loop_closure_residual",
     "payload_jacobian", "reachable_batch", "workspace_map", "x_interval", "yaw_interval",
 ]
-__version__ = "0.1.0"
+try:
+    __version__ = _metadata.version("rss_pin")  # one source: pyproject.toml
+except _metadata.PackageNotFoundError:  # pragma: no cover - imported from a tree that is not installed
+    __version__ = "0+unknown"

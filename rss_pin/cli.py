@@ -246,7 +246,10 @@ def _report(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from . import __version__
+
     ap = argparse.ArgumentParser(prog="rss-pin", description=__doc__.splitlines()[0])
+    ap.add_argument("--version", action="version", version=f"rss-pin {__version__}")
     sub = ap.add_subparsers(dest="command", required=True)
     plat = dict(help="slide, rotary, or a path to a .urdf or .yaml geometry")
 

@@ -61,3 +61,19 @@ def test_workspace_json(capsys, platform):
 def test_workspace_non_finite_pose(capsys, bad):
     assert main(["workspace", "slide", "--pose", bad, "0", "0", "0", "0", "0"]) == 2
     assert "finite" in capsys.readouterr().err
+
+
+def test_unknown_platform_lists_the_shipped_ones(capsys):
+    assert main(["describe", "slyde"]) == 2
+    err = capsys.readouterr().err
+    assert "slyde" in err and "slide, rotary" in err and err.count("\n") == 1
+
+
+def test_version(capsys):
+    import rss_pin
+
+    with pytest.raises(SystemExit) as done:
+        main(["--version"])
+    assert done.value.code == 0
+    assert capsys.readouterr().out.strip() == f"rss-pin {rss_pin.__version__}"
+    assert rss_pin.__version__ == "0.1.0"

@@ -280,6 +280,9 @@ def load_platform(which="slide") -> Platform:
         path = _urdf.URDF_DIR / f"{which}.urdf"
     else:
         path = Path(which)
+        if not path.exists():
+            raise ModelError(path, "platform", "neither a file nor a platform that ships with rss_pin "
+                             f"({', '.join(_urdf.PLATFORMS)})")
     if path.suffix in (".yaml", ".yml"):
         return from_urdf_text(_urdf.expand(path), source=path)
     try:

@@ -8,6 +8,7 @@ returns the URDF text. :func:`validate` parses the result with ``yourdfpy``.
 
 from __future__ import annotations
 
+import importlib.resources
 import math
 import re
 from pathlib import Path
@@ -17,7 +18,8 @@ import yaml
 from ..errors import ModelError
 
 #: Folder holding the xacro macro, the YAML geometries and the generated URDF files.
-URDF_DIR = Path(__file__).resolve().parents[2] / "urdf"
+# the package data rss_pin.data: the checkout's urdf/ in an editable install, site-packages in a wheel
+URDF_DIR = Path(str(importlib.resources.files("rss_pin.data")))
 XACRO_TOP = "platform.urdf.xacro"
 PLATFORMS = ("slide", "rotary")
 

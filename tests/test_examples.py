@@ -1,0 +1,23 @@
+"""Every script in examples/ runs to the end and prints what it promises."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+EXAMPLES = sorted((Path(__file__).resolve().parent.parent / "examples").glob("*.py"))
+EXPECT = {"01_platform_ik.py": "forward kinematics back to the pose", "02_compare_strategies.py": "workspace: reach",
+          "03_identify_payload.py": "mass 79.5", "04_docking.py": "model: restitution 0.84"}
+
+
+def test_every_example_is_checked():
+    assert sorted(p.name for p in EXAMPLES) == sorted(EXPECT)
+
+
+@pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.name)
+def test_example_runs(path, tmp_path):
+    out = subprocess.run([sys.executable, str(path)], cwd=tmp_path, capture_output=True, text=True, timeout=600,
+                         env={"MPLBACKEND": "Agg", "PATH": "/usr/bin:/bin"})
+    assert out.returncode == 0, out.stderr
+    assert EXPECT[path.name] in out.stdout
