@@ -20,8 +20,10 @@ from .errors import (
     InputFileError,
     ModelError,
     NonFiniteInputError,
+    RotationError,
     RssPinError,
     ShapeError,
+    SingularPoseError,
     UnreachablePoseError,
 )
 from .platform.kinematics import (
@@ -48,7 +50,8 @@ __all__ = [
     "Compensator", "Controller", "IdentifiabilityWarning", "Identification", "PayloadInertia", "RunLog",
     "StreamingCompensator", "TickResult", "compensate_log", "identify", "identify_log", "run",
     "AuxAxis", "ConfigError", "ConvergenceError", "ForwardKinematics", "InputFileError", "Interval", "ModelError",
-    "NonFiniteInputError", "Platform", "RssPinError", "ShapeError", "UnreachablePoseError",
+    "NonFiniteInputError", "Platform", "RotationError", "RssPinError", "ShapeError", "SingularPoseError",
+    "UnreachablePoseError",
     "aux_interval", "check_pose", "closed_configuration", "condition_number", "eq5_interval",
     "forward_kinematics", "inverse_jacobian", "inverse_jacobian_pinocchio", "jacobian",
     "leg_lengths", "leg_lengths_batch", "load_platform", "loop_closure_residual",

@@ -143,3 +143,34 @@ class ConfigError(RssPinError, ValueError):
         self.value = value
         got = "" if value is None else f" (got {value!r})"
         super().__init__(f"{self.path}: {key}: {message}{got}")
+
+
+class RotationError(RssPinError, ValueError):
+    """A rotation matrix that is not orthonormal with determinant +1, or a quaternion that is not
+    of unit norm.
+
+    Attributes:
+        field: Name of the argument.
+        deviation: ``max |R^T R - I|`` (or ``| |q| - 1 |``), or ``inf`` for a reflection.
+        tolerance: The largest deviation accepted.
+    """
+
+    def __init__(self, field: str, deviation: float, tolerance: float, what: str = "rotation matrix"):
+        self._init_args = (field, deviation, tolerance, what)
+        self.field = field
+        self.deviation = float(deviation)
+        self.tolerance = float(tolerance)
+        super().__init__(f"{field} is not a {what}: deviation {self.deviation:.3g}, tolerance {self.tolerance:.3g}")
+
+
+class SingularPoseError(RssPinError, ValueError):
+    """The platform's Jacobian is singular (or numerically so) at the pose asked for.
+
+    Attributes:
+        condition: The inverse Jacobian's condition number there (``inf`` if exactly singular).
+    """
+
+    def __init__(self, condition: float):
+        self._init_args = (condition,)
+        self.condition = float(condition)
+        super().__init__(f"the pose is singular (condition number {self.condition:.3g}): no Jacobian there")

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from .errors import NonFiniteInputError, ShapeError
+from .errors import NonFiniteInputError, RotationError, ShapeError
 
 
 def as_finite(x, field: str, shape: tuple | None = None) -> np.ndarray:
@@ -27,6 +27,31 @@ def as_finite(x, field: str, shape: tuple | None = None) -> np.ndarray:
         i = int(np.flatnonzero(~np.isfinite(a.ravel()))[0])
         raise NonFiniteInputError(field, i, float(a.ravel()[i]))
     return a
+
+
+ROTATION_TOLERANCE = 1e-6  # max |R^T R - I| of a rotation matrix accepted
+QUATERNION_TOLERANCE = 1e-3  # max | |q| - 1 | of a unit quaternion accepted (as the sensor logs)
+
+
+def as_rotation(R, field: str, tolerance: float = ROTATION_TOLERANCE) -> np.ndarray:
+    """``R`` as a finite 3x3 rotation matrix, or :class:`~rss_pin.errors.RotationError` (a
+    reflection, a scaled or sheared matrix) / ``ShapeError`` / ``NonFiniteInputError``."""
+    R = as_finite(R, field, (3, 3))
+    dev = float(np.abs(R.T @ R - np.eye(3)).max())
+    if dev > tolerance:
+        raise RotationError(field, dev, tolerance)
+    if np.linalg.det(R) < 0:
+        raise RotationError(field, float("inf"), tolerance, "rotation matrix (it is a reflection)")
+    return R
+
+
+def as_unit_quaternion(q, field: str, tolerance: float = QUATERNION_TOLERANCE) -> np.ndarray:
+    """``q = [w, x, y, z]`` as a finite unit quaternion (normalised), or an error naming ``field``."""
+    q = as_finite(q, field, (4,))
+    n = math.sqrt(float(q @ q))
+    if abs(n - 1.0) > tolerance:
+        raise RotationError(field, abs(n - 1.0), tolerance, "unit quaternion")
+    return q / n
 
 
 def rpy_to_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:

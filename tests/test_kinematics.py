@@ -197,3 +197,44 @@ def test_world_pose_of_rotary_turns_about_z(rotary):
     o, Rw = rotary.world_pose(math.pi / 2, p + [0.3, 0, 0], R)
     np.testing.assert_allclose(o[:2], [0.0, 0.3], atol=1e-12)
     np.testing.assert_allclose(Rw, rpy_to_matrix(0, 0, math.pi / 2), atol=1e-12)
+
+
+# -- bad input (issue 12, group 3): each of these leaked NaN, read out of bounds or passed silently --
+
+def test_bad_poses_raise_instead_of_leaking(platform):
+    from rss_pin.errors import RotationError
+
+    p0, R0 = platform.neutral_position, platform.neutral_rotation
+    with pytest.raises(ShapeError):
+        payload_jacobian(platform, 0.0, p0[:2], R0)  # read past the array: 36 NaNs
+    with pytest.raises(NonFiniteInputError):
+        payload_jacobian(platform, 0.0, np.array([np.nan, 0.0, 2.4]), R0)
+    with pytest.raises(NonFiniteInputError):
+        check_pose(platform, np.array([np.nan, 0.0, 2.4]), R0)  # was "reachable"
+    with pytest.raises(RotationError):
+        leg_lengths(platform, p0, 2.0 * R0)
+    with pytest.raises(RotationError):
+        leg_lengths(platform, p0, np.diag([1.0, 1.0, -1.0]))  # a reflection
+    fk = ForwardKinematics(platform)
+    with pytest.raises(RotationError):
+        fk.solve(leg_lengths(platform, p0, R0), guess=(p0, 2.0 * R0))
+
+
+def test_singular_pose_is_named(platform):
+    from rss_pin import jacobian
+    from rss_pin.errors import SingularPoseError
+
+    p, R = platform.pose_from_offset([0, 0, 0, 0, 0, np.pi / 2])  # this hexapod's singularity: 90 deg yaw
+    with pytest.raises(SingularPoseError):
+        jacobian(platform, p, R)
+
+
+def test_fk_accepts_legs_exactly_at_their_limits(platform):
+    fk = ForwardKinematics(platform)
+    for L in (platform.length_min.copy(), platform.length_max.copy()):
+        try:
+            p, R = fk.solve(L)
+        except UnreachablePoseError as exc:  # another limit (a cone) may bind there, never the stroke
+            assert "length" not in exc.joint
+        else:
+            np.testing.assert_allclose(leg_lengths(platform, p, R, check=False), L, atol=1e-9)

@@ -136,3 +136,30 @@ def test_fast_compensator_equals_the_rnea_path():
         R = pin.exp3(rng.normal(size=3))
         v, a, F = rng.normal(size=6), rng.normal(size=6) * 3, rng.normal(size=6) * 50
         np.testing.assert_allclose(fast.external_wrench(F, R, v, a), slow.external_wrench(F, R, v, a), atol=1e-9)
+
+
+# -- bad input (issue 12, group 2): the streaming compensator checked nothing --
+
+@pytest.mark.parametrize("p,q,F", [
+    (np.zeros(2), [1.0, 0, 0, 0], np.zeros(6)),            # read past the array: 5601 N out
+    (np.zeros(3), [0.0, 0, 0, 0], np.zeros(6)),            # a zero quaternion
+    (np.zeros(3), [2.0, 0, 0, 0], np.zeros(6)),            # a scaled one: a plausible wrong wrench
+    (np.zeros(3), [np.nan, 0, 0, 0], np.zeros(6)),
+    (np.zeros(3), [1.0, 0, 0, 0], np.r_[np.nan, np.zeros(5)]),
+])
+def test_streaming_refuses_a_bad_sample_and_keeps_its_state(p, q, F):
+    from rss_pin import load_platform
+    from rss_pin.errors import RssPinError
+
+    P = load_platform("slide")
+    payload = PayloadInertia(80.0, np.array([0.0, 0.05, 0.4]), np.diag([3.0, 3.0, 2.0]))
+    good, bad = (StreamingCompensator(payload, P.sensor_placement, 0.004) for _ in range(2))
+    q0 = np.array([1.0, 0, 0, 0])
+    for k in range(30):
+        for sc in (good, bad):
+            sc.update(np.array([0.001 * k, 0, 2.9]), q0, np.zeros(6))
+    with pytest.raises(RssPinError):
+        bad.update(p, q, F)
+    for k in range(30, 60):  # the refused sample left nothing behind: both agree to the last bit
+        sample = (np.array([0.001 * k, 0, 2.9]), q0, np.zeros(6))
+        np.testing.assert_array_equal(bad.update(*sample), good.update(*sample))

@@ -21,8 +21,8 @@ import numpy as np
 import pinocchio as pin
 
 from .. import _kernels as _k
-from ..errors import ConvergenceError, UnreachablePoseError
-from ..spatial import as_finite
+from ..errors import ConvergenceError, SingularPoseError, UnreachablePoseError
+from ..spatial import as_finite, as_rotation
 from .model import Platform
 
 
@@ -39,14 +39,18 @@ def cone_angles(platform: Platform, R, d) -> tuple[np.ndarray, np.ndarray]:
     return np.arccos(np.clip(cu, -1.0, 1.0)), np.arccos(np.clip(cs, -1.0, 1.0))
 
 
-def check_pose(platform: Platform, p, R) -> None:
-    """Raise :class:`UnreachablePoseError` for the worst violated limit of the pose, if any."""
+def check_pose(platform: Platform, p, R, tolerance: float = 0.0) -> None:
+    """Raise :class:`UnreachablePoseError` for the worst limit the pose passes by more than
+    ``tolerance`` [m or rad], if any; a position that is not a finite 3-vector or a matrix that is
+    not a rotation raises too (a NaN pose is never "reachable")."""
     P = platform
+    p = as_finite(p, "p", (3,))
+    R = as_rotation(R, "R")
     excess, kind, leg, value = _k.worst_violation(
-        np.asarray(p, float), np.asarray(R, float), P.base_anchors, P.top_anchors,
+        p, R, P.base_anchors, P.top_anchors,
         P.universal_axes, P.spherical_axes, P.length_min, P.length_max,
         P.universal_cone, P.spherical_cone, P.yaw_limit, P.neutral_rotation)
-    if excess <= 0.0:
+    if excess <= tolerance:
         return
     if kind == 4:
         raise UnreachablePoseError("plate yaw", value, -P.yaw_limit, P.yaw_limit, "rad")
@@ -65,7 +69,7 @@ def leg_lengths(platform: Platform, p, R, check: bool = True) -> np.ndarray:
     """
     if check:
         p = as_finite(p, "p", (3,))
-        R = as_finite(R, "R", (3, 3))
+        R = as_rotation(R, "R")
         check_pose(platform, p, R)
     d = leg_vectors(platform, p, R)
     return np.sqrt((d * d).sum(axis=1))
@@ -193,8 +197,15 @@ def inverse_jacobian_pinocchio(platform: Platform, q) -> np.ndarray:
 
 
 def jacobian(platform: Platform, p, R) -> np.ndarray:
-    """Forward ``(6, 6)`` Jacobian: twist ``[v; w]`` of {P} in {C} per unit leg rate."""
-    return np.linalg.inv(inverse_jacobian(platform, p, R))
+    """Forward ``(6, 6)`` Jacobian: twist ``[v; w]`` of {P} in {C} per unit leg rate; at a singular
+    pose :class:`~rss_pin.errors.SingularPoseError`."""
+    p = as_finite(p, "p", (3,))
+    R = as_rotation(R, "R")
+    Ji = inverse_jacobian(platform, p, R)
+    cond = condition_number(platform, p, R)
+    if not cond < 1e12:
+        raise SingularPoseError(cond)
+    return np.linalg.inv(Ji)
 
 
 def condition_number(platform: Platform, p, R) -> float:
@@ -216,6 +227,9 @@ def payload_jacobian(platform: Platform, aux: float, p, R) -> np.ndarray:
     axes. Column 0 is the aux axis (a translation along its axis, or a rotation about it through
     the carriage origin); columns 1..6 are the hexapod's Jacobian rotated into {0}.
     """
+    aux = float(as_finite(aux, "aux", ()))
+    p = as_finite(p, "p", (3,))
+    R = as_rotation(R, "R")
     o, Rc = platform.carriage_pose(aux)
     J = np.empty((6, 7))
     a = platform.aux.axis  # in {0}; a rotation about it leaves it fixed
@@ -260,20 +274,21 @@ class ForwardKinematics:
         """
         P = self.platform
         target = as_finite(lengths, "lengths", (6,))
-        bad = np.flatnonzero((target < P.length_min) | (target > P.length_max))
+        # a length within the solver's tolerance of its limit is at the limit, not past it
+        bad = np.flatnonzero((target < P.length_min - self.tol) | (target > P.length_max + self.tol))
         if bad.size:
             i = int(bad[0])
             raise UnreachablePoseError(f"leg {i + 1} length", target[i], P.length_min[i],
                                        P.length_max[i], "m")
         p, R = (self.p, self.R) if guess is None else (
-            as_finite(guess[0], "guess position", (3,)), as_finite(guess[1], "guess rotation", (3, 3)))
+            as_finite(guess[0], "guess position", (3,)), as_rotation(guess[1], "guess rotation"))
         p, R, it, err, status = _k.fk_newton(target, p, R, P.base_anchors, P.top_anchors,
                                              self.tol, self.max_iter)
         self.iterations = it
         if status == 0:
             self.p, self.R = p, R
             if check:
-                check_pose(P, p, R)
+                check_pose(P, p, R, tolerance=self.tol)
             return p.copy(), R.copy()
         hint = ("singular pose" if status == 2
                 else "the lengths may be unreachable together, or the guess too far")

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ..spatial import as_finite
+from ..spatial import as_finite, as_unit_quaternion
 
 GRAVITY = np.array([0.0, 0.0, -9.81])
 
@@ -202,19 +202,31 @@ class StreamingCompensator:
         self._X = np.ascontiguousarray(self.compensator.X_SP)
 
     def update(self, p, q, F_S, v=None, a=None) -> np.ndarray:
-        """``F_ext`` in {S} for the newest sample (gravity from the measured orientation)."""
+        """``F_ext`` in {S} for the newest sample (gravity from the measured orientation).
+
+        A sample that is not a finite position (3,), a unit quaternion (4,) and a finite wrench (6,)
+        -- or a ``v``/``a`` that is not a finite (6,) -- raises before the estimator sees it, so one
+        bad sample never poisons the samples after it.
+        """
         from .estimation import _stream_step
 
+        p = as_finite(p, "p", (3,))
+        q = as_finite(q, "q", (4,))
+        as_unit_quaternion(q, "q")  # checked, used as given (as the batch path does)
+        F_S = as_finite(F_S, "F_S", (6,))
+        if v is not None:
+            v = as_finite(v, "v", (6,))
+        if a is not None:
+            a = as_finite(a, "a", (6,))
         c, e = self.compensator, self.estimator
-        v_S, a_S, q_S = _stream_step(e.buf, e.W, e.count, np.asarray(p, float), np.asarray(q, float),
-                                     self._q_ps, self._X)
+        v_S, a_S, q_S = _stream_step(e.buf, e.W, e.count, p, q, self._q_ps, self._X)
         e.count += 1
         if v is not None:
             v_S = self._X @ v
         if a is not None:
             a_S = self._X @ a
         c._q[3:7] = q_S
-        return np.asarray(F_S, float) + pin.rnea(c.model, c.data, c._q, v_S, a_S) - c.bias
+        return F_S + pin.rnea(c.model, c.data, c._q, v_S, a_S) - c.bias
 
 
 def compensate_log(log, payload: PayloadInertia, sensor_placement: pin.SE3, force_bias=(0, 0, 0),
