@@ -188,7 +188,8 @@ def _compensate(args) -> int:
     F = compensate_log(log, pl, _sensor_placement(args), fb, tb, offline=args.offline)
     cols, data = ("t", "fx", "fy", "fz", "tx", "ty", "tz"), np.column_stack([log.t, F])
     if args.force_limit is not None or args.torque_limit is not None:
-        sat = saturated_samples(log.wrench, args.force_limit or np.inf, args.torque_limit or np.inf)
+        sat = saturated_samples(log.wrench, np.inf if args.force_limit is None else args.force_limit,
+                                np.inf if args.torque_limit is None else args.torque_limit)
         cols, data = cols + ("saturated",), np.column_stack([data, sat])
         if sat.any():
             print(f"rss-pin: warning: {int(sat.sum())} samples at the sensor's range (first at t = "
@@ -245,6 +246,28 @@ def _report(args) -> int:
     return 0
 
 
+def _positive(text: str) -> float:
+    """An argparse type: a positive, finite number (argparse names the flag and exits 2)."""
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not (np.isfinite(x) and x > 0):
+        raise argparse.ArgumentTypeError(f"{text!r} must be positive and finite")
+    return x
+
+
+def _count(text: str) -> int:
+    """An argparse type: a whole number >= 0."""
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if n < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must not be negative")
+    return n
+
+
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
 
@@ -284,8 +307,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("platform", **plat)
     s.add_argument("--scenario", choices=SCENARIOS + ("file",), default="impulse")
     s.add_argument("--strategy", choices=tuple(STRATEGIES), default="workspace")
-    s.add_argument("--duration", type=float, help="seconds (default: the scenario's)")
-    s.add_argument("--dt", type=float, default=1e-3, help="tick [s] (default 0.001)")
+    s.add_argument("--duration", type=_positive, help="seconds (default: the scenario's)")
+    s.add_argument("--dt", type=_positive, default=1e-3, help="tick [s] (default 0.001)")
     s.add_argument("--twist-file", help="CSV t,vx,vy,vz,wx,wy,wz (m/s, rad/s, world frame)")
     s.add_argument("--wrench-file", help="CSV t,fx,fy,fz,tx,ty,tz (N, N m, world frame, at the spacecraft CoM)")
     s.add_argument("--impose", action="store_true", help="impose the strategy's aux rate, as in the paper")
@@ -303,8 +326,8 @@ def build_parser() -> argparse.ArgumentParser:
         s.add_argument("--sensor-rpy", nargs=3, type=float, metavar=("R", "P", "Y"), help="{S} in {P} [deg]")
 
     def range_flags(s, what):
-        s.add_argument("--force-limit", type=float, help=f"sensor force range [N]: samples at it are {what}")
-        s.add_argument("--torque-limit", type=float, help="sensor torque range [N m]")
+        s.add_argument("--force-limit", type=_positive, help=f"sensor force range [N]: samples at it are {what}")
+        s.add_argument("--torque-limit", type=_positive, help="sensor torque range [N m]")
 
     s = sub.add_parser("identify", help="payload mass, centre of mass, inertia and sensor biases from a log")
     s.add_argument("log", help="CSV/Parquet with t,x,y,z,qw,qx,qy,qz,fx,fy,fz,tx,ty,tz")
@@ -326,9 +349,9 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("synthetic-log", help="a synthetic sensor log: UR20-like payload on the platform")
     s.add_argument("--platform", default="slide")
     s.add_argument("--program", choices=("paper", "dynamic"), default="dynamic")
-    s.add_argument("--duration", type=float, default=60.0, help="dynamic program length [s]")
-    s.add_argument("--rate", type=float, default=250.0, help="sample rate [Hz]")
-    s.add_argument("--pushes", type=int, default=0, help="external pushes to add")
+    s.add_argument("--duration", type=_positive, default=60.0, help="dynamic program length [s]")
+    s.add_argument("--rate", type=_positive, default=250.0, help="sample rate [Hz]")
+    s.add_argument("--pushes", type=_count, default=0, help="external pushes to add")
     s.add_argument("--seed", type=int, default=0)
     s.add_argument("--out", required=True, help="CSV or .parquet")
     s.set_defaults(func=_synthetic_log)

@@ -174,3 +174,22 @@ class SingularPoseError(RssPinError, ValueError):
         self._init_args = (condition,)
         self.condition = float(condition)
         super().__init__(f"the pose is singular (condition number {self.condition:.3g}): no Jacobian there")
+
+
+class OutOfRangeError(RssPinError, ValueError):
+    """A numeric argument outside the range it must lie in.
+
+    Attributes:
+        field: Name of the argument.
+        value: The value given.
+        lower, upper: The range (``None``: unbounded on that side); ``open_lower`` whether
+            ``lower`` itself is excluded.
+    """
+
+    def __init__(self, field: str, value, lower=None, upper=None, open_lower: bool = False):
+        self._init_args = (field, value, lower, upper, open_lower)
+        self.field, self.value, self.lower, self.upper = field, value, lower, upper
+        lo = "-inf" if lower is None else f"{lower:g}"
+        hi = "inf" if upper is None else f"{upper:g}"
+        span = f"{'(' if open_lower or lower is None else '['}{lo}, {hi}{')' if upper is None else ']'}"
+        super().__init__(f"{field} is {value!r}, outside {span}")

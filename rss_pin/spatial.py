@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from .errors import NonFiniteInputError, RotationError, ShapeError
+from .errors import NonFiniteInputError, OutOfRangeError, RotationError, ShapeError
 
 
 def as_finite(x, field: str, shape: tuple | None = None) -> np.ndarray:
@@ -27,6 +27,21 @@ def as_finite(x, field: str, shape: tuple | None = None) -> np.ndarray:
         i = int(np.flatnonzero(~np.isfinite(a.ravel()))[0])
         raise NonFiniteInputError(field, i, float(a.ravel()[i]))
     return a
+
+
+def in_range(value, field: str, lower: float | None = None, upper: float | None = None, *,
+             open_lower: bool = False) -> float:
+    """``value`` as a finite float within ``[lower, upper]`` (``(lower, upper]`` with ``open_lower``),
+    else :class:`~rss_pin.errors.OutOfRangeError` naming the field, the value and the range."""
+    try:
+        x = float(value)
+    except (TypeError, ValueError):
+        raise OutOfRangeError(field, value, lower, upper, open_lower) from None
+    below = lower is not None and (x < lower or (open_lower and x == lower))
+    above = upper is not None and x > upper
+    if isinstance(value, bool) or not math.isfinite(x) or below or above:
+        raise OutOfRangeError(field, value, lower, upper, open_lower)
+    return x
 
 
 ROTATION_TOLERANCE = 1e-6  # max |R^T R - I| of a rotation matrix accepted

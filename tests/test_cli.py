@@ -77,3 +77,20 @@ def test_version(capsys):
     assert done.value.code == 0
     assert capsys.readouterr().out.strip() == f"rss-pin {rss_pin.__version__}"
     assert rss_pin.__version__ == "0.1.0"
+
+
+@pytest.mark.parametrize("argv,flag", [
+    (["simulate", "slide", "--duration", "0", "--out", "x.csv"], "--duration"),
+    (["simulate", "slide", "--duration", "nan", "--out", "x.csv"], "--duration"),
+    (["simulate", "slide", "--dt", "0", "--out", "x.csv"], "--dt"),
+    (["synthetic-log", "--rate", "0", "--out", "l.csv"], "--rate"),
+    (["synthetic-log", "--pushes", "-3", "--out", "l.csv"], "--pushes"),
+    (["compensate", "l.csv", "--payload", "p.json", "--force-limit", "0", "--out", "e.csv"], "--force-limit"),
+])
+def test_nonsense_flags_exit_2_naming_the_flag(argv, flag, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as done:
+        main(argv)
+    assert done.value.code == 2
+    assert f"argument {flag}" in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())

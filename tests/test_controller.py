@@ -182,3 +182,19 @@ def test_hostile_commands_never_pass_a_limit(slide, rotary_platform, strategy, r
 @pytest.fixture(scope="module")
 def rotary_platform(rotary):
     return rotary
+
+
+@pytest.mark.parametrize("kw,field", [
+    ({"speed_margin": float("nan")}, "speed_margin"), ({"speed_margin": -1.0}, "speed_margin"),
+    ({"speed_margin": 10.0}, "speed_margin"), ({"margin": float("nan")}, "margin"),
+    ({"margin": 5.0}, "margin"), ({"dt": 0.0}, "dt")])
+def test_nonsense_settings_are_refused(kw, field):
+    # each of these used to build a controller that silently never moved
+    from rss_pin import load_platform
+    from rss_pin.errors import OutOfRangeError
+
+    args = {"dt": 1e-3, **kw}
+    dt = args.pop("dt")
+    with pytest.raises(OutOfRangeError) as err:
+        Controller(load_platform("slide"), "workspace", dt, **args)
+    assert err.value.field == field

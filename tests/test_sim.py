@@ -63,3 +63,15 @@ def test_rotary_yaw_is_continuous_through_pi(rotary):
     yaw = log.column("ee_yaw")
     assert yaw.max() - yaw.min() > 2 * np.pi
     assert np.abs(np.diff(yaw)).max() < 0.01
+
+
+@pytest.mark.parametrize("kw,field", [({"duration": 0.0}, "duration"), ({"duration": -1.0}, "duration"),
+                                      ({"duration": float("nan")}, "duration"), ({"dt": 0.0}, "dt"),
+                                      ({"dt": 100.0}, "dt"), ({"dt": 1e-7, "duration": 10.0}, "duration / dt (ticks)")])
+def test_run_refuses_nonsense_durations_and_ticks(rotary, kw, field):
+    # a zero duration used to run the default one, dt = 100 zero ticks, dt = 1e-7 a MemoryError
+    from rss_pin.errors import OutOfRangeError
+
+    with pytest.raises(OutOfRangeError) as err:
+        run(rotary, "impulse", "workspace", **{"dt": 4e-3, **kw})
+    assert err.value.field == field

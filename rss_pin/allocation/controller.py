@@ -26,7 +26,7 @@ from .. import _kernels as _k
 from ..errors import UnreachablePoseError
 from ..platform.kinematics import check_pose
 from ..platform.model import Platform
-from ..spatial import as_finite, matrix_to_rpy
+from ..spatial import as_finite, in_range, matrix_to_rpy
 from .spacecraft import DEFAULT_INERTIA, DEFAULT_MASS, Spacecraft
 
 
@@ -89,8 +89,10 @@ class Controller:
                  com=(0.0, 0.0, 0.3), impose: bool = False):
         from ..solvers import AllocationQP, Strategy, TickContext, make_strategy
 
-        if not (math.isfinite(dt) and dt > 0):
-            raise ValueError(f"dt must be positive and finite, got {dt!r}")
+        dt = in_range(dt, "dt", 0.0, 1.0, open_lower=True)
+        # a margin of half the stroke or a zero speed would leave no motion at all
+        margin = in_range(margin, "margin", 0.0, 0.49 * float(platform.stroke.min()))
+        speed_margin = in_range(speed_margin, "speed_margin", 0.0, 1.0, open_lower=True)
         self.platform = P = platform
         self.dt = dt
         self.margin = margin

@@ -30,6 +30,7 @@ import numpy as np
 from ..errors import InputFileError
 from ..io import read_table
 from ..platform.model import Platform
+from ..spatial import in_range
 
 SCENARIOS = ("impulse", "const-velocity", "const-acceleration", "sweep-y", "sweep-z", "approach")
 TWIST_COLUMNS = ("t", "vx", "vy", "vz", "wx", "wy", "wz")
@@ -64,6 +65,12 @@ def _triangle(t: float, period: float, speed: float) -> float:
     return speed if ph < 0.25 or ph >= 0.75 else -speed
 
 
+def _given(duration) -> float | None:
+    """The duration asked for [s], checked positive and finite (``None``: the scenario's own; a zero
+    is an error, not the default)."""
+    return None if duration is None else in_range(duration, "duration", 0.0, None, open_lower=True)
+
+
 def make_scenario(name: str, platform: Platform, duration: float | None = None, path=None) -> Scenario:
     """The named scenario for ``platform`` (``file`` needs ``path``, not the platform)."""
     if name == "file":
@@ -74,13 +81,13 @@ def make_scenario(name: str, platform: Platform, duration: float | None = None, 
     slide = P.aux.kind == "prismatic"
     off_aux = 2.0 / 3.0 * P.aux.upper
     if name == "impulse":
-        return Scenario(name, duration or 15.0, lambda t: np.zeros(6), aux0=off_aux)
+        return Scenario(name, _given(duration) or 15.0, lambda t: np.zeros(6), aux0=off_aux)
     if name == "const-velocity":
         v = 0.2 if slide else 0.25
-        return Scenario(name, duration or (27.0 if slide else 34.0), lambda t: _axis_twist(P, v))
+        return Scenario(name, _given(duration) or (27.0 if slide else 34.0), lambda t: _axis_twist(P, v))
     if name == "const-acceleration":
         a = 0.04 if slide else 0.015
-        return Scenario(name, duration or (17.0 if slide else 34.0), lambda t: _axis_twist(P, a * t))
+        return Scenario(name, _given(duration) or (17.0 if slide else 34.0), lambda t: _axis_twist(P, a * t))
     if name in ("sweep-y", "sweep-z"):
         # amplitudes beyond the hexapod's reach: the run saturates at both ends
         k, v, amp = (1, 0.2, 1.6) if name == "sweep-y" else (2, 0.1, 0.8)
@@ -91,7 +98,7 @@ def make_scenario(name: str, platform: Platform, duration: float | None = None, 
             out[k] = _triangle(t, period, v)
             return out
 
-        return Scenario(name, duration or period, cmd, aux0=off_aux, reach=name[-1])
+        return Scenario(name, _given(duration) or period, cmd, aux0=off_aux, reach=name[-1])
     if name == "approach":
         # the aux-aligned coordinate goes A sin(w t): out to +A, back through 0 to -A and home, A
         # close to the combined reach; lateral, vertical and attitude wobble on top
@@ -107,7 +114,7 @@ def make_scenario(name: str, platform: Platform, duration: float | None = None, 
             out[4] += math.radians(8) * 0.3 * math.cos(0.3 * t)
             return out
 
-        return Scenario(name, duration or T, cmd)
+        return Scenario(name, _given(duration) or T, cmd)
     raise ValueError(f"unknown scenario {name!r}; choose one of {', '.join(SCENARIOS + ('file',))}")
 
 
@@ -132,4 +139,4 @@ def scenario_from_file(path, duration: float | None = None) -> Scenario:
         k = int(np.searchsorted(t, time, side="right")) - 1
         return values[k].copy() if k >= 0 else np.zeros(6)
 
-    return Scenario("file", duration or float(t[-1]), cmd, kind=kind)
+    return Scenario("file", _given(duration) or float(t[-1]), cmd, kind=kind)

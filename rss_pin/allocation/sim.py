@@ -21,7 +21,7 @@ import numpy as np
 
 from ..platform.kinematics import ForwardKinematics
 from ..platform.model import Platform
-from ..spatial import matrix_to_rpy_batch
+from ..spatial import in_range, matrix_to_rpy_batch
 from .controller import Controller
 from .scenarios import Scenario, make_scenario
 
@@ -30,6 +30,7 @@ COLUMNS = (["t", "aux", "aux_rate"] + [f"plat_{c}" for c in ("x", "y", "z", "rol
            + ["e", "ws_plat", "ws_aux", "saturated", "scale"]
            + [f"cmd_{c}" for c in ("vx", "vy", "vz", "wx", "wy", "wz")])
 SETTLE_E = 0.005
+MAX_TICKS = 5e6  # a run longer than this is a mistake (its log alone would take gigabytes)
 
 
 @dataclass
@@ -78,7 +79,10 @@ def run(platform: Platform, scenario, strategy="workspace", dt: float = 1e-3, *,
         path=None, check_fk: bool = True, progress=None, **controller_args) -> RunLog:
     """Simulate ``scenario`` (a name or a :class:`Scenario`) with ``strategy``; return the log."""
     P = platform
+    dt = in_range(dt, "dt", 0.0, 1.0, open_lower=True)
     scen = scenario if isinstance(scenario, Scenario) else make_scenario(scenario, P, duration, path)
+    in_range(dt, "dt", 0.0, scen.duration, open_lower=True)  # at least one tick
+    in_range(scen.duration / dt, "duration / dt (ticks)", 1.0, MAX_TICKS)
     ctl = Controller(P, strategy, dt, aux=scen.aux0, offset=scen.offset0, **controller_args)
     n = int(round(scen.duration / dt))
     data = np.empty((n + 1, len(COLUMNS)))

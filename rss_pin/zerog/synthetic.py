@@ -22,9 +22,10 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from ..errors import OutOfRangeError
 from ..platform.kinematics import leg_lengths_batch, reachable_batch
 from ..platform.model import Platform
-from ..spatial import rpy_to_matrix_batch
+from ..spatial import in_range, rpy_to_matrix_batch
 from .payload import GRAVITY, Compensator, PayloadInertia
 
 UR20_ARM_MASS = 64.0  # kg, UR20 data sheet
@@ -122,6 +123,8 @@ def paper_program(platform: Platform, move: float = 1.5, hold: float = 0.5) -> P
 def dynamic_program(platform: Platform, duration: float = 60.0, scale: float = 1.0) -> Program:
     """A multi-sine in all six axes (distinct frequencies 0.035-0.3 Hz), ramped in and out, within
     the leg and speed limits (``Program.check`` says so; the tests hold it)."""
+    duration = in_range(duration, "duration", 0.0, 1e6, open_lower=True)
+    scale = in_range(scale, "scale", 0.0, 1.0)
     amp = scale * np.array([0.15, 0.15, 0.10, math.radians(28), math.radians(28), math.radians(30)])
     # distinct frequencies, scaled so the fastest leg stays within ~90 % of its speed limit
     freqs = 0.7 * np.array([[0.07, 0.31], [0.11, 0.37], [0.13, 0.41], [0.17, 0.43], [0.19, 0.29], [0.23, 0.05]])
@@ -182,6 +185,12 @@ def make_log(platform: Platform, payload: PayloadInertia, program: Program, rate
     ``pushes`` external pushes (half-sine, 0.6 s, random direction, ``push_force`` N at a point
     0.3 m from the sensor origin) are added, their true wrench in ``truth["F_ext"]``.
     """
+    rate = in_range(rate, "rate", 0.0, 1e5, open_lower=True)
+    if isinstance(pushes, bool) or not isinstance(pushes, int | np.integer) or pushes < 0:
+        raise OutOfRangeError("pushes", pushes, 0, None)
+    if pushes and program.duration <= 4.6:  # each push lies within [2 s, duration - 2 s] and lasts 0.6 s
+        raise OutOfRangeError("duration (with pushes)", program.duration, 4.6, None, open_lower=True)
+    in_range(program.duration * rate, "duration x rate (samples)", 2.0, 5e7)
     rng = np.random.default_rng(seed)
     t = np.arange(0.0, program.duration, 1.0 / rate)
     pw, Rw, v, a = _true_motion(program, t)
