@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -53,7 +54,7 @@ def _ik(args) -> int:
     from .spatial import rpy_to_matrix_batch
 
     P = load_platform(args.platform)
-    t = read_table(args.poses, POSE_COLUMNS)
+    t, lines = read_table(args.poses, POSE_COLUMNS, lines=True)
     off = np.column_stack([t[c] for c in POSE_COLUMNS])
     pos = P.neutral_position + off[:, :3]
     rot = rpy_to_matrix_batch(off[:, 3:]) @ P.neutral_rotation
@@ -63,7 +64,7 @@ def _ik(args) -> int:
         try:
             check_pose(P, pos[k], rot[k])
         except RssPinError as exc:
-            raise InputFileError(args.poses, k + 2, None, f"pose out of reach: {exc}") from None
+            raise InputFileError(args.poses, int(lines[k]), None, f"pose out of reach: {exc}") from None
     write_table(args.out, LEG_COLUMNS, leg_lengths_batch(P, pos, rot))
     return 0
 
@@ -74,7 +75,7 @@ def _fk(args) -> int:
     from .platform.model import load_platform
 
     P = load_platform(args.platform)
-    t = read_table(args.legs, LEG_COLUMNS)
+    t, lines = read_table(args.legs, LEG_COLUMNS, lines=True)
     L = np.column_stack([t[c] for c in LEG_COLUMNS])
     fk = ForwardKinematics(P)
     out = np.empty((len(L), 6))
@@ -82,7 +83,7 @@ def _fk(args) -> int:
         try:
             p, R = fk.solve(lengths)
         except RssPinError as exc:
-            raise InputFileError(args.legs, k + 2, None, str(exc)) from None
+            raise InputFileError(args.legs, int(lines[k]), None, str(exc)) from None
         out[k] = P.offset_from_pose(p, R)
     write_table(args.out, POSE_COLUMNS, out)
     return 0
@@ -162,29 +163,12 @@ def _identify(args) -> int:
     return 0
 
 
-def _load_payload(path):
-    import warnings
-
-    from .zerog.payload import PayloadInertia
-
-    try:
-        d = json.loads(open(path).read())
-        inertia = d["inertia"]
-        if inertia is None:
-            warnings.warn(f"{path}: inertia not identified: compensating as a point mass", stacklevel=2)
-            inertia = np.zeros((3, 3))
-        pl = PayloadInertia(float(d["mass"]), d["com"], inertia, check=d["inertia"] is not None)
-        return pl, d.get("force_bias", [0, 0, 0]), d.get("torque_bias", [0, 0, 0])
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise InputFileError(path, None, None, f"not a payload JSON from `rss-pin identify`: {exc}") from None
-
-
 def _compensate(args) -> int:
     from .io import read_sensor_log, saturated_samples, write_table
-    from .zerog.payload import compensate_log
+    from .zerog.payload import compensate_log, load_payload
 
+    pl, fb, tb = load_payload(args.payload)  # (checked before the log is read)
     log = read_sensor_log(args.log)
-    pl, fb, tb = _load_payload(args.payload)
     F = compensate_log(log, pl, _sensor_placement(args), fb, tb, offline=args.offline)
     cols, data = ("t", "fx", "fy", "fz", "tx", "ty", "tz"), np.column_stack([log.t, F])
     if args.force_limit is not None or args.torque_limit is not None:
@@ -257,6 +241,17 @@ def _positive(text: str) -> float:
     return x
 
 
+def _finite(text: str) -> float:
+    """An argparse type: a finite number."""
+    try:
+        x = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not np.isfinite(x):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return x
+
+
 def _count(text: str) -> int:
     """An argparse type: a whole number >= 0."""
     try:
@@ -268,10 +263,17 @@ def _count(text: str) -> int:
     return n
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse, its errors in one line (the flag, the value, where to read more) and exit 2."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
 
-    ap = argparse.ArgumentParser(prog="rss-pin", description=__doc__.splitlines()[0])
+    ap = _Parser(prog="rss-pin", description=__doc__.splitlines()[0])
     ap.add_argument("--version", action="version", version=f"rss-pin {__version__}")
     sub = ap.add_subparsers(dest="command", required=True)
     plat = dict(help="slide, rotary, or a path to a .urdf or .yaml geometry")
@@ -295,7 +297,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("workspace", help="exact and Eq. 5 interval of the aux-aligned coordinate")
     s.add_argument("platform", **plat)
-    s.add_argument("--pose", nargs=6, type=float, default=[0.0] * 6,
+    s.add_argument("--pose", nargs=6, type=_finite, default=[0.0] * 6,
                    metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"), help="pose offset (m, rad)")
     s.add_argument("--json", action="store_true", help="print JSON")
     s.set_defaults(func=_workspace)
@@ -317,13 +319,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("compare", help="every scenario x strategy x platform: figures and a report table")
     s.add_argument("--out", default="report/compare", help="output folder")
-    s.add_argument("--dt", type=float, default=4e-3, help="tick [s] (default 0.004, the paper's 250 Hz)")
+    s.add_argument("--dt", type=_positive, default=4e-3, help="tick [s] (default 0.004, the paper's 250 Hz)")
     s.set_defaults(func=_compare)
 
     def sensor_flags(s):
         s.add_argument("--platform", default="slide", help="platform whose sensor frame is the default")
-        s.add_argument("--sensor-xyz", nargs=3, type=float, metavar=("X", "Y", "Z"), help="{S} in {P} [m]")
-        s.add_argument("--sensor-rpy", nargs=3, type=float, metavar=("R", "P", "Y"), help="{S} in {P} [deg]")
+        s.add_argument("--sensor-xyz", nargs=3, type=_finite, metavar=("X", "Y", "Z"), help="{S} in {P} [m]")
+        s.add_argument("--sensor-rpy", nargs=3, type=_finite, metavar=("R", "P", "Y"), help="{S} in {P} [deg]")
 
     def range_flags(s, what):
         s.add_argument("--force-limit", type=_positive, help=f"sensor force range [N]: samples at it are {what}")
@@ -380,12 +382,33 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+def _warning_line(message, category, filename, lineno, line=None) -> str:
+    """Warnings as one line for the user, without the library's source line."""
+    return f"rss-pin: warning: {message}\n"
+
+
 def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
+    """The command line: returns the exit status (0, or 2 for bad input, with one line on stderr)."""
     try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as done:  # --help, --version, or a flag argparse refused
+        return done.code if isinstance(done.code, int) else 2
+    warnings.formatwarning = _warning_line
+    try:
+        from .io import writable
+
+        # the files a command writes are checked before its work, so that no result is lost
+        if args.command not in ("compare", "report"):  # (their --out is a folder)
+            for flag in ("out", "json"):
+                value = getattr(args, flag, None)
+                if isinstance(value, str):
+                    writable(value)
         return args.func(args)
     except RssPinError as exc:
         print(f"rss-pin: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # the file system's refusals are the user's input too: one line, no traceback
+        print(f"rss-pin: error: {exc.filename or ''}: {exc.strerror or exc}", file=sys.stderr)
         return 2
 
 

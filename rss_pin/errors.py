@@ -193,3 +193,46 @@ class OutOfRangeError(RssPinError, ValueError):
         hi = "inf" if upper is None else f"{upper:g}"
         span = f"{'(' if open_lower or lower is None else '['}{lo}, {hi}{')' if upper is None else ']'}"
         super().__init__(f"{field} is {value!r}, outside {span}")
+
+
+class OutputFileError(RssPinError, OSError):
+    """A file cannot be written (a directory, no permission, no such folder).
+
+    Attributes:
+        path: The file.
+    """
+
+    def __init__(self, path, message: str):
+        self._init_args = (path, message)
+        self.path = str(path)
+        super().__init__(f"{self.path}: {message}")
+
+
+class ChoiceError(RssPinError, ValueError):
+    """A name that is not one of the choices (a method, a scenario, a compensation).
+
+    Attributes:
+        field: What was being chosen.
+        value: The name given.
+        choices: The names accepted.
+    """
+
+    def __init__(self, field: str, value, choices):
+        self._init_args = (field, value, tuple(choices))
+        self.field, self.value, self.choices = field, value, tuple(choices)
+        super().__init__(f"unknown {field} {value!r}; choose one of {', '.join(map(str, self.choices))}")
+
+
+class InertiaError(RssPinError, ValueError):
+    """A mass matrix or inertia that no body has: not symmetric, not positive definite, or breaking
+    the triangle inequality of its principal moments.
+
+    Attributes:
+        field: Name of the argument.
+        problem: What is wrong, with the numbers.
+    """
+
+    def __init__(self, field: str, problem: str):
+        self._init_args = (field, problem)
+        self.field, self.problem = field, problem
+        super().__init__(f"{field}: {problem}")

@@ -9,66 +9,122 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputFileError
+from .errors import InputFileError, NonFiniteInputError, OutputFileError, ShapeError
 
 
-def read_table(path, required: Sequence[str]) -> dict[str, np.ndarray]:
-    """Read a CSV with a header row; return the ``required`` columns as float arrays.
-
-    Extra columns are ignored. A missing file or column, a short row, or a value that is not a
-    finite number raises :class:`InputFileError` naming the line (header = line 1) and column.
-    """
-    path = Path(path)
+def _open_text(path: Path):
+    """Open a text file for reading: UTF-8, a byte-order mark (Excel's default) dropped."""
     try:
-        handle = path.open(newline="")
+        return path.open(newline="", encoding="utf-8-sig")
     except OSError as exc:
         raise InputFileError(path, None, None, f"cannot open: {exc.strerror}") from None
-    with handle:
-        reader = csv.reader(handle)
-        header = next(reader, None)
-        if header is None:
-            raise InputFileError(path, 1, None, "empty file: expected a header row")
-        header = [h.strip() for h in header]
-        missing = [c for c in required if c not in header]
-        if missing:
-            raise InputFileError(path, 1, missing[0],
-                                 f"missing column (header has {', '.join(header)})")
-        idx = [header.index(c) for c in required]
-        rows = []
-        for line, row in enumerate(reader, start=2):
-            if not row or all(not cell.strip() for cell in row):
-                continue
-            if len(row) < len(header):
-                raise InputFileError(path, line, header[len(row)] if len(row) < len(header) else None,
-                                     f"row has {len(row)} fields, header has {len(header)}")
-            values = []
-            for c, i in zip(required, idx, strict=False):
-                text = row[i].strip()
-                try:
-                    v = float(text)
-                except ValueError:
-                    raise InputFileError(path, line, c, f"{text!r} is not a number") from None
-                if not math.isfinite(v):
-                    raise InputFileError(path, line, c, f"{text!r} is not a finite number")
-                values.append(v)
-            rows.append(values)
+
+
+def _decode_error(path: Path, exc: UnicodeDecodeError) -> InputFileError:
+    line = path.read_bytes()[: exc.start].count(b"\n") + 1
+    return InputFileError(path, line, None, f"not UTF-8 text (byte 0x{exc.object[exc.start]:02x})")
+
+
+def read_header(path) -> list[str]:
+    """The header row of a CSV, stripped (:class:`InputFileError` for a missing, empty or
+    undecodable file)."""
+    path = Path(path)
+    with _open_text(path) as handle:
+        try:
+            header = next(csv.reader(handle), None)
+        except UnicodeDecodeError as exc:
+            raise _decode_error(path, exc) from None
+    if header is None:
+        raise InputFileError(path, 1, None, "empty file: expected a header row")
+    return [h.strip() for h in header]
+
+
+def read_table(path, required: Sequence[str], *, lines: bool = False):
+    """Read a CSV with a header row; return the ``required`` columns as float arrays (and, with
+    ``lines``, the file's line number of each row: blank lines are skipped, not renumbered).
+
+    Extra columns are ignored. A missing file or column, a short row, a value that is not a
+    finite number or text that is not UTF-8 raises :class:`InputFileError` naming the line
+    (header = line 1) and column.
+    """
+    path = Path(path)
+    with _open_text(path) as handle:
+        try:
+            return _read_rows(path, handle, required, lines)
+        except UnicodeDecodeError as exc:
+            raise _decode_error(path, exc) from None
+
+
+def _read_rows(path: Path, handle, required, with_lines: bool):
+    reader = csv.reader(handle)
+    header = next(reader, None)
+    if header is None:
+        raise InputFileError(path, 1, None, "empty file: expected a header row")
+    header = [h.strip() for h in header]
+    missing = [c for c in required if c not in header]
+    if missing:
+        raise InputFileError(path, 1, missing[0], f"missing column (header has {', '.join(header)})")
+    idx = [header.index(c) for c in required]
+    rows, numbers = [], []
+    for row in reader:
+        line = reader.line_num
+        if not row or all(not cell.strip() for cell in row):
+            continue
+        if len(row) < len(header):
+            raise InputFileError(path, line, header[len(row)], f"row has {len(row)} fields, header has {len(header)}")
+        values = []
+        for c, i in zip(required, idx, strict=False):
+            text = row[i].strip()
+            try:
+                v = float(text)
+            except ValueError:
+                raise InputFileError(path, line, c, f"{text!r} is not a number") from None
+            if not math.isfinite(v):
+                raise InputFileError(path, line, c, f"{text!r} is not a finite number")
+            values.append(v)
+        rows.append(values)
+        numbers.append(line)
     if not rows:
         raise InputFileError(path, None, None, "no data rows")
     data = np.array(rows)
-    return {c: data[:, k] for k, c in enumerate(required)}
+    cols = {c: data[:, k] for k, c in enumerate(required)}
+    return (cols, np.array(numbers)) if with_lines else cols
+
+
+def writable(path) -> Path:
+    """``path`` if a file can be written there (its folder is made), else :class:`OutputFileError`
+    -- checked before the work that would fill it, so that nothing is lost."""
+    path = Path(path)
+    if path.is_dir():
+        raise OutputFileError(path, "is a directory")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputFileError(path, f"cannot make its folder: {exc.strerror}") from None
+    existed = path.exists()
+    try:  # the only sure test (permissions, read-only or special file systems): open it
+        with path.open("a"):
+            pass
+    except OSError as exc:
+        raise OutputFileError(path, f"not writable: {exc.strerror}") from None
+    if not existed:
+        path.unlink()
+    return path
 
 
 def write_table(path, columns: Sequence[str], data: np.ndarray, fmt: str = "%.12g") -> None:
     """Write ``data`` (rows x len(columns)) as CSV with a header row; refuses non-finite values."""
     data = np.asarray(data, dtype=float)
     if data.ndim != 2 or data.shape[1] != len(columns):
-        raise ValueError(f"data has shape {data.shape}, expected (N, {len(columns)})")
+        raise ShapeError("data", data.shape, f"(N, {len(columns)})")
     if not np.isfinite(data).all():
         r, c = np.argwhere(~np.isfinite(data))[0]
-        raise ValueError(f"refusing to write non-finite value in row {r}, column {columns[c]!r}")
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    np.savetxt(path, data, delimiter=",", header=",".join(columns), comments="", fmt=fmt)
+        raise NonFiniteInputError(f"{columns[c]} (row {r}) of the table for {path}", int(r), float(data[r, c]))
+    path = writable(path)
+    try:
+        np.savetxt(path, data, delimiter=",", header=",".join(columns), comments="", fmt=fmt)
+    except OSError as exc:
+        raise OutputFileError(path, exc.strerror or str(exc)) from None
 
 
 LOG_COLUMNS = ("t", "x", "y", "z", "qw", "qx", "qy", "qz", "fx", "fy", "fz", "tx", "ty", "tz")
@@ -84,47 +140,82 @@ def read_sensor_log(path, quaternion_tolerance: float = 1e-3):
     from .zerog.synthetic import SensorLog
 
     path = Path(path)
-    if path.suffix == ".parquet":
-        import pyarrow.parquet as pq
+    if path.suffix.lower() == ".parquet":
+        cols = _read_parquet_columns(path, LOG_COLUMNS)
 
-        try:
-            table = pq.read_table(path)
-        except Exception as exc:
-            raise InputFileError(path, None, None, f"cannot read Parquet: {exc}") from None
-        missing = [c for c in LOG_COLUMNS if c not in table.column_names]
-        if missing:
-            raise InputFileError(path, None, missing[0], "missing column")
-        cols = {c: table.column(c).to_numpy().astype(float) for c in LOG_COLUMNS}
-        for c, v in cols.items():
-            bad = np.flatnonzero(~np.isfinite(v))
-            if bad.size:
-                raise InputFileError(path, int(bad[0]) + 2, c, f"{v[bad[0]]!r} is not a finite number")
+        def at(k):  # a Parquet file has rows (0 the first), not lines
+            return None, f"row {k}: "
     else:
-        cols = read_table(path, LOG_COLUMNS)
+        cols, lines = read_table(path, LOG_COLUMNS, lines=True)
+
+        def at(k):
+            return int(lines[k]), ""
     t = cols["t"]
+    if len(t) < 2:
+        line, row = at(len(t) - 1)
+        raise InputFileError(path, line, "t", f"{row}a log needs at least 2 samples, this one has {len(t)}")
     back = np.flatnonzero(np.diff(t) <= 0)
     if back.size:
         k = int(back[0])
-        raise InputFileError(path, k + 3, "t", f"time does not increase ({t[k]!r} then {t[k + 1]!r})")
+        line, row = at(k + 1)
+        raise InputFileError(path, line, "t", f"{row}time does not increase ({float(t[k])!r} then {float(t[k + 1])!r})")
     q = np.column_stack([cols[c] for c in ("qw", "qx", "qy", "qz")])
     norm = np.linalg.norm(q, axis=1)
     off = np.flatnonzero(np.abs(norm - 1.0) > quaternion_tolerance)
     if off.size:
         k = int(off[0])
-        raise InputFileError(path, k + 2, "qw", f"quaternion norm {norm[k]:.6g} is not 1")
+        line, row = at(k)
+        raise InputFileError(path, line, "qw", f"{row}quaternion norm {norm[k]:.6g} is not 1")
     return SensorLog(t, np.column_stack([cols[c] for c in ("x", "y", "z")]), q / norm[:, None],
                      np.column_stack([cols[c] for c in ("fx", "fy", "fz", "tx", "ty", "tz")]))
 
 
+def _read_parquet_columns(path: Path, names) -> dict[str, np.ndarray]:
+    """Numeric columns of a Parquet file as float arrays; a time column stored as a timestamp or
+    a duration is turned into seconds (from the first sample, for a timestamp). Booleans, text and
+    other types, a missing column, no rows, NaN: :class:`InputFileError` naming the column (and the
+    row: 0 is the first)."""
+    import pyarrow as pa
+    import pyarrow.compute as pc
+    import pyarrow.parquet as pq
+
+    try:
+        table = pq.read_table(path)
+    except Exception as exc:
+        raise InputFileError(path, None, None, f"cannot read Parquet: {exc}") from None
+    missing = [c for c in names if c not in table.column_names]
+    if missing:
+        raise InputFileError(path, None, missing[0], f"missing column (the file has {', '.join(table.column_names)})")
+    if table.num_rows == 0:
+        raise InputFileError(path, None, None, "no rows")
+    cols = {}
+    for c in names:
+        col = table.column(c)
+        typ = col.type
+        if pa.types.is_timestamp(typ):
+            ns = pc.cast(col, pa.timestamp("ns")).cast(pa.int64()).to_numpy(zero_copy_only=False)
+            v = (ns - ns[0]) * 1e-9
+        elif pa.types.is_duration(typ):
+            v = pc.cast(col, pa.duration("ns")).cast(pa.int64()).to_numpy(zero_copy_only=False) * 1e-9
+        elif pa.types.is_integer(typ) or pa.types.is_floating(typ):
+            v = col.to_numpy(zero_copy_only=False).astype(float)
+        else:
+            raise InputFileError(path, None, c, f"column of type {typ}, expected numbers")
+        bad = np.flatnonzero(~np.isfinite(v))
+        if bad.size:
+            raise InputFileError(path, None, c, f"row {int(bad[0])}: {float(v[bad[0]])!r} is not a finite number")
+        cols[c] = v
+    return cols
+
+
 def write_sensor_log(path, log) -> Path:
     """Write a :class:`~rss_pin.zerog.synthetic.SensorLog` as CSV, or Parquet by suffix."""
-    path = Path(path)
+    path = writable(path)
     data = np.column_stack([log.t, log.position, log.quaternion, log.wrench])
-    if path.suffix == ".parquet":
+    if path.suffix.lower() == ".parquet":
         import pyarrow as pa
         import pyarrow.parquet as pq
 
-        path.parent.mkdir(parents=True, exist_ok=True)
         pq.write_table(pa.table({c: data[:, k] for k, c in enumerate(LOG_COLUMNS)}), path)
     else:
         write_table(path, LOG_COLUMNS, data, fmt="%.12g")

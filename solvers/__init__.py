@@ -14,6 +14,8 @@ split between the aux axis and the hexapod. Each strategy proposes an aux rate; 
 
 from __future__ import annotations
 
+from rss_pin.errors import ChoiceError
+
 from .barrier_cost import BarrierCost
 from .base import PDIntegrator, PDStrategy, Strategy, TickContext
 from .equal import Equal
@@ -26,11 +28,12 @@ STRATEGIES = {cls.name: cls for cls in (Equal, Pinv, Workspace, WorkspaceApprox,
 
 
 def make_strategy(name: str, **params) -> Strategy:
-    """A new strategy by name (see the table above); unknown names raise ``ValueError``."""
+    """A new strategy by name (see the table above); an unknown name raises
+    :class:`~rss_pin.errors.ChoiceError` (a ``ValueError``) listing the strategies."""
     try:
         cls = STRATEGIES[name]
-    except KeyError:
-        raise ValueError(f"unknown strategy {name!r}; choose one of {', '.join(STRATEGIES)}") from None
+    except (KeyError, TypeError):
+        raise ChoiceError("strategy", name, STRATEGIES) from None
     return cls(**params)
 
 

@@ -42,6 +42,15 @@ def test_ik_unreachable_row_names_the_line(tmp_path, capsys):
     assert not (tmp_path / "o.csv").exists()
 
 
+def test_ik_and_fk_name_the_file_line_past_blank_lines(tmp_path, capsys):
+    (tmp_path / "p.csv").write_text("x,y,z,roll,pitch,yaw\n\n0,0,0,0,0,0\n\n\n0,0,1.5,0,0,0\n")
+    assert main(["ik", "slide", "--poses", str(tmp_path / "p.csv"), "--out", str(tmp_path / "o.csv")]) == 2
+    assert "line 6" in capsys.readouterr().err
+    (tmp_path / "l.csv").write_text("l1,l2,l3,l4,l5,l6\n\n2.6,2.6,2.6,2.6,2.6,2.6\n\n9,9,9,9,9,9\n")
+    assert main(["fk", "slide", "--legs", str(tmp_path / "l.csv"), "--out", str(tmp_path / "o.csv")]) == 2
+    assert "line 5" in capsys.readouterr().err
+
+
 def test_ik_missing_column(tmp_path, capsys):
     (tmp_path / "p.csv").write_text("x,y,z,roll,pitch\n0,0,0,0,0\n")
     assert main(["ik", "slide", "--poses", str(tmp_path / "p.csv"), "--out", str(tmp_path / "o.csv")]) == 2
@@ -72,9 +81,7 @@ def test_unknown_platform_lists_the_shipped_ones(capsys):
 def test_version(capsys):
     import rss_pin
 
-    with pytest.raises(SystemExit) as done:
-        main(["--version"])
-    assert done.value.code == 0
+    assert main(["--version"]) == 0
     assert capsys.readouterr().out.strip() == f"rss-pin {rss_pin.__version__}"
     assert rss_pin.__version__ == "0.1.0"
 
@@ -89,8 +96,7 @@ def test_version(capsys):
 ])
 def test_nonsense_flags_exit_2_naming_the_flag(argv, flag, capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    with pytest.raises(SystemExit) as done:
-        main(argv)
-    assert done.value.code == 2
-    assert f"argument {flag}" in capsys.readouterr().err
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert f"argument {flag}" in err and err.count("\n") == 1
     assert not list(tmp_path.iterdir())

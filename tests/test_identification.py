@@ -140,16 +140,106 @@ def test_cli_compensate_flags_saturated_samples(tmp_path, dynamic_log, capsys):
     np.testing.assert_array_equal(ext[:, 7].astype(bool), expected)
 
 
-def test_cli_sensor_pose_flags_are_used(tmp_path, dynamic_log):
+def test_cli_sensor_pose_flags_are_used(tmp_path, dynamic_log, capsys):
     path = write_sensor_log(tmp_path / "log.csv", dynamic_log)
     runs = {}
     explicit = ["--sensor-xyz", "0", "0", "0.10", "--sensor-rpy", "0", "0", "0"]
-    for name, flags in (("default", []), ("explicit", explicit), ("wrong", ["--sensor-rpy", "0", "0", "90"])):
+    for name, flags in (("default", []), ("explicit", explicit)):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", IdentifiabilityWarning)
             assert main(["identify", str(path), *flags, "--json", str(tmp_path / f"{name}.json")]) == 0
         runs[name] = json.loads((tmp_path / f"{name}.json").read_text())
     assert runs["explicit"]["mass"] == pytest.approx(runs["default"]["mass"], rel=1e-12)
-    # a sensor frame that is not the one the data was taken in cannot explain it
-    rms = {k: r["diagnostics"]["residual_rms_force"] for k, r in runs.items()}
-    assert rms["wrong"] > 20 * rms["default"]
+    capsys.readouterr()
+    # a sensor frame that is not the one the data was taken in cannot explain it: the residual is so
+    # large that the mass is not determined, and identify says so instead of writing a wrong payload
+    wrong = tmp_path / "wrong.json"
+    assert main(["identify", str(path), "--sensor-rpy", "0", "0", "90", "--json", str(wrong)]) == 2
+    assert "cannot identify the mass" in capsys.readouterr().err and not wrong.exists()
+
+
+# --- bad logs (issue 12, groups 1 and 9): each raises IdentificationError naming why, never a bare crash
+
+
+def _cli_identify(tmp_path, log, *extra):
+    path = tmp_path / "log.csv"
+    write_sensor_log(path, log)
+    return main(["identify", str(path), "--json", str(tmp_path / "id.json"), *extra])
+
+
+def _with(log, wrench=None, position=None, n=None):
+    from rss_pin.zerog.synthetic import SensorLog
+
+    k = slice(None, n)
+    return SensorLog(log.t[k], (log.position if position is None else position)[k], log.quaternion[k],
+                     (log.wrench if wrench is None else wrench)[k])
+
+
+@pytest.mark.parametrize("method", ["joint", "sequential", "consistent"])
+def test_forces_of_the_wrong_sign_are_refused_by_every_method(dynamic_log, slide, method):
+    flipped = _with(dynamic_log, wrench=-dynamic_log.wrench)
+    with pytest.raises(IdentificationError, match=r"mass of -\d.*wrong sign"):
+        identify_log(flipped, slide.sensor_placement, method)  # consistent no longer returns 0 kg
+
+
+@pytest.mark.parametrize("method", ["joint", "sequential", "consistent"])
+def test_all_zero_forces_are_no_payload(dynamic_log, slide, method):
+    with pytest.raises(IdentificationError, match="mass of 0 kg"):
+        identify_log(_with(dynamic_log, wrench=np.zeros_like(dynamic_log.wrench)), slide.sensor_placement, method)
+
+
+def test_eight_samples_cannot_identify_the_mass(dynamic_log, slide):
+    with pytest.raises(IdentificationError, match=r"cannot identify the mass .*std"):
+        identify_log(_with(dynamic_log, n=8), slide.sensor_placement, "joint")
+
+
+def test_one_huge_force_is_named_as_a_corrupt_sample(dynamic_log, slide, tmp_path, capsys):
+    w = dynamic_log.wrench.copy()
+    w[10, 0] = 1e308
+    with pytest.raises(IdentificationError, match=r"sample 10: fx = 1e\+308 N"):
+        identify_log(_with(dynamic_log, wrench=w), slide.sensor_placement)
+    assert _cli_identify(tmp_path, _with(dynamic_log, wrench=w)) == 2
+    assert not (tmp_path / "id.json").exists()  # nothing half-written
+    # the sensor's range leaves it out instead, and the rest identifies the payload
+    res = identify_log(_with(dynamic_log, wrench=w), slide.sensor_placement, force_limit=2000.0)
+    assert res.diagnostics["saturated_samples"] == 1 and abs(res.payload.mass - 79.5) < 0.1
+
+
+def test_one_huge_position_is_named_not_an_svd_failure(dynamic_log, slide):
+    p = dynamic_log.position.copy()
+    p[10, 0] = 1e308
+    with pytest.raises(IdentificationError, match=r"samples 9 and 10 .* m/s"):
+        identify_log(_with(dynamic_log, position=p), slide.sensor_placement)
+
+
+def test_a_nan_sensor_placement_is_refused_by_the_cli_and_the_api(dynamic_log, slide, tmp_path, capsys):
+    import pinocchio as pin
+
+    from rss_pin.errors import NonFiniteInputError
+
+    M = pin.SE3(np.eye(3), np.array([np.nan, 0.0, 0.0]))
+    with pytest.raises(NonFiniteInputError, match="sensor placement translation"):
+        identify_log(dynamic_log, M)
+    assert _cli_identify(tmp_path, _with(dynamic_log, n=400), "--sensor-xyz", "nan", "0", "0") == 2
+    assert "--sensor-xyz" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("n", [2, 6])
+def test_a_log_too_short_to_smooth_says_so(dynamic_log, slide, tmp_path, capsys, n):
+    from rss_pin.errors import OutOfRangeError
+
+    with pytest.raises(OutOfRangeError, match=f"samples in the log .* is {n}, outside \\[7"):
+        identify_log(_with(dynamic_log, n=n), slide.sensor_placement)
+    assert _cli_identify(tmp_path, _with(dynamic_log, n=n)) == 2
+    assert capsys.readouterr().err.count("\n") == 1
+
+
+@pytest.mark.parametrize("method", ["joint", "sequential", "consistent"])
+def test_a_single_noise_free_pose_flags_the_mass_as_unidentifiable(slide, truth, method):
+    """Issue 12 group 9: one orientation gave 0.0, 1.7 and 78.7 kg, none flagged."""
+    from rss_pin.zerog.synthetic import Program
+
+    still = Program("still", 4.0, lambda t: np.zeros((len(t), 6)) + [0.01, 0.02, 0.0, 0.05, -0.04, 0.1], slide)
+    log = make_log(slide, truth, still, force_noise=0.0, torque_noise=0.0, position_noise=0.0, rotation_noise=0.0)
+    with pytest.raises(IdentificationError, match="cannot identify the mass .*rank .*null space"):
+        identify_log(log, slide.sensor_placement, method)

@@ -180,3 +180,53 @@ def test_long_delays_and_fast_loops(rate, delay):
     # twice (87.5 kg x 1e-8 m / T^2: 0.06 N a step at 250 Hz, 0.9 N at 1 kHz): 2 % of the contact's peak
     before = log.column("t") < 0.3
     assert np.abs(log.column("chaser_fx")[before]).max() < 0.02 * s["peak_force"]
+
+
+class _FaultyLab:
+    """Wraps an emulated lab: at the given ticks (250 Hz, t >= 0) one reading is corrupted (NaN
+    wrench, inf counts, counts off the axes' range)."""
+
+    def __init__(self, lab, faults):
+        self.lab, self.faults = lab, faults
+
+    def sample(self, t):
+        smp = self.lab.sample(t)
+        fault = self.faults.get(round(t * 250)) if t >= 0 else None
+        if fault == "nan wrench":
+            smp.wrench["chaser"] = np.full(6, np.nan)
+        elif fault == "inf counts":
+            smp.feedback["target"] = np.where(np.arange(7) == 3, np.inf, smp.feedback["target"])
+        elif fault == "counts off range":
+            fb = np.array(smp.feedback["chaser"], float)
+            fb[0] += 1e10  # 100 m of aux at 1e8 counts/m
+            smp.feedback["chaser"] = fb
+        return smp
+
+    def __getattr__(self, name):
+        return getattr(self.lab, name)
+
+
+def test_corrupt_samples_are_dropped_held_and_counted_never_commanded():
+    """Issue 12: in the loop a bad sample is dropped with the previous reading held and a flag
+    raised; the run goes on, its commands finite and within the limits, its physics unchanged."""
+    faults = {120: "nan wrench", 121: "nan wrench", 160: "inf counts", 170: "counts off range"}  # in contact
+
+    class Faulty(Docking):
+        def _new_lab(self, seed_offset=0):
+            return _FaultyLab(super()._new_lab(seed_offset), faults if seed_offset == 0 else {})
+
+    c = {**SHORT, "compensation": "model", "delay": 0.004}
+    clean = dock(c)
+    log = Faulty(c).run()
+    assert log.summary["dropped_samples"] == 4
+    np.testing.assert_array_equal(np.flatnonzero(log.column("dropped")), sorted(faults))
+    assert np.isfinite(log.data).all()
+    for name in ("slide", "rotary"):
+        from rss_pin import load_platform
+
+        P = load_platform(name)
+        legs = np.column_stack([log.column(f"{name}_l{i}") for i in range(1, 7)])
+        assert (legs >= P.length_min - 1e-9).all() and (legs <= P.length_max + 1e-9).all()
+    # one held reading in the contact changes the restitution by little
+    assert log.summary["restitution"] == pytest.approx(clean.summary["restitution"], abs=0.02)
+    assert clean.summary["dropped_samples"] == 0

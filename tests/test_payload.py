@@ -163,3 +163,64 @@ def test_streaming_refuses_a_bad_sample_and_keeps_its_state(p, q, F):
     for k in range(30, 60):  # the refused sample left nothing behind: both agree to the last bit
         sample = (np.array([0.001 * k, 0, 2.9]), q0, np.zeros(6))
         np.testing.assert_array_equal(bad.update(*sample), good.update(*sample))
+
+
+def test_a_non_symmetric_inertia_is_refused_naming_the_entries():
+    from rss_pin.errors import InertiaError
+
+    with pytest.raises(InertiaError, match=r"not symmetric: \[0\]\[1\] = 0.5, \[1\]\[0\] = 0"):
+        PayloadInertia(1.0, [0, 0, 0], [[1.0, 0.5, 0], [0, 1.0, 0], [0, 0, 1.0]])
+
+
+def test_payload_json_round_trips(body, tmp_path):
+    import json
+
+    from rss_pin.zerog.payload import load_payload
+
+    path = tmp_path / "p.json"
+    path.write_text(json.dumps({**body.to_dict(), "force_bias": [1, 2, 3], "torque_bias": [0.1, 0.2, 0.3]}))
+    pl, fb, tb = load_payload(path)
+    assert pl.mass == body.mass
+    np.testing.assert_array_equal(pl.com, body.com)
+    np.testing.assert_array_equal(pl.inertia, body.inertia)
+    np.testing.assert_array_equal(np.r_[fb, tb], [1, 2, 3, 0.1, 0.2, 0.3])
+
+
+@pytest.mark.parametrize("edit, field, says", [
+    ({"force_bias": [1, 2]}, "force_bias", "expected 3 numbers"),
+    ({"torque_bias": None}, "torque_bias", "is null, expected 3 numbers"),
+    ({"force_bias": [1, "2", 3]}, "force_bias", "expected 3 numbers"),
+    ({"force_bias": [True, 0, 0]}, "force_bias", "expected 3 numbers"),
+    ({"inertia": [[1, 0.5, 0], [0, 1, 0], [0, 0, 1]]}, "inertia", "not symmetric"),
+    ({"inertia": [[1, 0, 0], [0, 1, 0], [0, 0, 3]]}, "inertia", "triangle"),
+    ({"inertia": [[1, 0], [0, 1]]}, "inertia", "expected 3x3 numbers"),
+    ({"mass": -3.0, "inertia": None}, "mass", "is -3 kg, must be positive"),
+    ({"mass": "heavy"}, "mass", "expected a number"),
+    ({"mass": 1e400}, "mass", "not finite"),
+    ({"com": [0, 0]}, "com", "expected 3 numbers"),
+])
+def test_bad_payload_json_names_the_field(tmp_path, body, edit, field, says):
+    import json
+
+    from rss_pin.errors import InputFileError
+    from rss_pin.zerog.payload import load_payload
+
+    path = tmp_path / "p.json"
+    path.write_text(json.dumps({**body.to_dict(), **edit}).replace("Infinity", "1e400"))
+    with pytest.raises(InputFileError) as exc:
+        load_payload(path)
+    assert exc.value.column == field and says in str(exc.value)
+
+
+@pytest.mark.parametrize("text, says", [("", "not JSON"), ("[1, 2]", "expected a JSON object"),
+                                        ('{"mass": 1,\n "com": [0, 0, 0],,}', "line 2")])
+def test_payload_files_that_are_not_payload_json(tmp_path, text, says):
+    from rss_pin.errors import InputFileError
+    from rss_pin.zerog.payload import load_payload
+
+    path = tmp_path / "p.json"
+    path.write_text(text)
+    with pytest.raises(InputFileError, match=says):
+        load_payload(path)
+    with pytest.raises(InputFileError, match="cannot open"):
+        load_payload(tmp_path / "none.json")

@@ -100,3 +100,31 @@ def test_broken_xml_names_the_line(tmp_path):
 def test_missing_file_is_named(tmp_path):
     with pytest.raises(ModelError, match="nothere.urdf"):
         load_platform(tmp_path / "nothere.urdf")
+
+
+@pytest.mark.parametrize("old, new, says", [
+    ('lower="-3.0" upper="3.0" velocity="1.0"', 'lower="3.0" upper="-3.0" velocity="1.0"',
+     r"joint 'aux' <limit>: lower 3 m must be below upper -3 m"),
+    ('lower="-3.0" upper="3.0" velocity="1.0"', 'lower="-3.0" upper="3.0" velocity="0"',
+     r"joint 'aux' <limit velocity>: 0 must be positive"),
+    ('universal_cone="0.6108652381980153"', 'universal_cone="-0.6"', r"universal_cone>: -0.6 rad is not an angle"),
+    ('plate_yaw_limit="0.7853981633974483"', 'plate_yaw_limit="7"', r"plate_yaw_limit>: 7 rad is not an angle"),
+])
+def test_hand_edited_limits_that_no_machine_has_are_refused(tmp_path, old, new, says):
+    text = (U.URDF_DIR / "slide.urdf").read_text()
+    assert old in text
+    path = tmp_path / "edited.urdf"
+    path.write_text(text.replace(old, new, 1))
+    with pytest.raises(ModelError, match=says):
+        load_platform(path)
+
+
+def test_a_leg_whose_upper_limit_is_below_its_lower_is_named(tmp_path):
+    text = (U.URDF_DIR / "slide.urdf").read_text()
+    start = text.index('<joint name="leg3_p"')
+    end = text.index("</joint>", start)
+    leg = text[start:end].replace('lower="0"', 'lower="2.0"')
+    path = tmp_path / "edited.urdf"
+    path.write_text(text[:start] + leg + text[end:])
+    with pytest.raises(ModelError, match=r"leg 3 \('leg3_p'\) <limit>: the leg's length range \[4, 3.45\] m"):
+        load_platform(path)

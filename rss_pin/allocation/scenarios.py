@@ -27,8 +27,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InputFileError
-from ..io import read_table
+from ..errors import ChoiceError, InputFileError
+from ..io import read_header, read_table
 from ..platform.model import Platform
 from ..spatial import in_range
 
@@ -75,7 +75,7 @@ def make_scenario(name: str, platform: Platform, duration: float | None = None, 
     """The named scenario for ``platform`` (``file`` needs ``path``, not the platform)."""
     if name == "file":
         if path is None:
-            raise ValueError("the file scenario needs a CSV path")
+            raise ChoiceError("scenario", "file (without a CSV path)", SCENARIOS + ("file PATH",))
         return scenario_from_file(path, duration)
     P = platform
     slide = P.aux.kind == "prismatic"
@@ -115,24 +115,24 @@ def make_scenario(name: str, platform: Platform, duration: float | None = None, 
             return out
 
         return Scenario(name, _given(duration) or T, cmd)
-    raise ValueError(f"unknown scenario {name!r}; choose one of {', '.join(SCENARIOS + ('file',))}")
+    raise ChoiceError("scenario", name, SCENARIOS + ("file",))
 
 
 def scenario_from_file(path, duration: float | None = None) -> Scenario:
     """A twist or wrench CSV (header decides), held constant from each row's ``t`` to the next."""
-    with open(path) as f:
-        header = {h.strip() for h in f.readline().split(",")}
+    header = set(read_header(path))
     if {"vx", "wx"} <= header:
         cols, kind = TWIST_COLUMNS, "twist"
     elif {"fx", "tx"} <= header:
         cols, kind = WRENCH_COLUMNS, "wrench"
     else:
         raise InputFileError(path, 1, None, "need columns t,vx,vy,vz,wx,wy,wz or t,fx,fy,fz,tx,ty,tz")
-    tab = read_table(path, cols)
+    tab, lines = read_table(path, cols, lines=True)
     t = tab["t"]
     bad = np.flatnonzero(np.diff(t) <= 0)
     if bad.size:
-        raise InputFileError(path, int(bad[0]) + 3, "t", f"time must increase ({t[bad[0]]} then {t[bad[0] + 1]})")
+        k = int(bad[0])
+        raise InputFileError(path, int(lines[k + 1]), "t", f"time must increase ({float(t[k])} then {float(t[k + 1])})")
     values = np.column_stack([tab[c] for c in cols[1:]])
 
     def cmd(time):

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..io import writable
 from ..platform.kinematics import ForwardKinematics
 from ..platform.model import Platform
 from ..spatial import in_range, matrix_to_rpy_batch
@@ -49,9 +50,8 @@ class RunLog:
 
     def save(self, path) -> Path:
         """CSV, or Parquet when the path ends in ``.parquet`` (needs pyarrow)."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        if path.suffix == ".parquet":
+        path = writable(path)
+        if path.suffix.lower() == ".parquet":
             import pyarrow as pa
             import pyarrow.parquet as pq
 

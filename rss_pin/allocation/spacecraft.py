@@ -24,14 +24,14 @@ Defaults: a 500 kg spacecraft with principal inertia diag(120, 150, 100) kg m^2.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
 from scipy.linalg import expm
 
-from ..spatial import as_finite
+from ..errors import InertiaError
+from ..spatial import as_finite, in_range
 
 DEFAULT_MASS = 500.0
 DEFAULT_INERTIA = (120.0, 150.0, 100.0)
@@ -40,16 +40,15 @@ DEFAULT_INERTIA = (120.0, 150.0, 100.0)
 def _spd(matrix, name: str, n: int) -> np.ndarray:
     M = as_finite(matrix, name, (n, n))
     if not np.allclose(M, M.T, atol=1e-12 * max(1.0, np.abs(M).max())):
-        raise ValueError(f"{name} must be symmetric")
+        raise InertiaError(name, "not symmetric")
     if np.linalg.eigvalsh(M).min() <= 0:
-        raise ValueError(f"{name} must be positive definite, eigenvalues {np.linalg.eigvalsh(M)}")
+        raise InertiaError(name, f"not positive definite (eigenvalues {np.linalg.eigvalsh(M).tolist()})")
     return M
 
 
 def mass_matrix(mass: float = DEFAULT_MASS, inertia=DEFAULT_INERTIA) -> np.ndarray:
     """The 6x6 ``M = blockdiag(m I3, I)``; ``inertia`` a 3-vector (principal) or a 3x3 matrix."""
-    if not (math.isfinite(mass) and mass > 0):
-        raise ValueError(f"mass must be positive and finite, got {mass!r}")
+    mass = in_range(mass, "mass", 0.0, None, open_lower=True)
     In = np.diag(as_finite(inertia, "inertia", (3,))) if np.ndim(inertia) == 1 else as_finite(
         inertia, "inertia", (3, 3))
     M = np.zeros((6, 6))
@@ -77,8 +76,7 @@ class Spacecraft:
     v: np.ndarray = field(default_factory=lambda: np.zeros(6))
 
     def __post_init__(self):
-        if not (math.isfinite(self.dt) and self.dt > 0):
-            raise ValueError(f"dt must be positive and finite, got {self.dt!r}")
+        self.dt = in_range(self.dt, "dt", 0.0, None, open_lower=True)
         self.M = _spd(self.M, "M", 6)
         self.B = as_finite(self.B, "B", (6, 6))
         self.K = as_finite(self.K, "K", (6, 6))

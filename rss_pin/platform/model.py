@@ -11,6 +11,7 @@ plate (``plate``); {S} the force/torque sensor (``fts``), fixed in {P}; the payl
 
 from __future__ import annotations
 
+import math
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -162,6 +163,24 @@ def _float_attr(el: ET.Element, name: str, where) -> float:
         raise ModelError(where, f"<{el.tag}> attribute {name!r}", f"{text!r} is not a number") from None
 
 
+def _check_limits(source, aux: AuxAxis, closures, lmin, lmax, vel) -> None:
+    """A hand-edited URDF's limits must describe a machine that can move: lower < upper, finite,
+    positive speeds and leg lengths."""
+    unit = "m" if aux.kind == "prismatic" else "rad"
+    if not (math.isfinite(aux.lower) and math.isfinite(aux.upper) and aux.lower < aux.upper):
+        raise ModelError(source, "joint 'aux' <limit>",
+                         f"lower {aux.lower:g} {unit} must be below upper {aux.upper:g} {unit}, both finite")
+    if not (math.isfinite(aux.velocity) and aux.velocity > 0):
+        raise ModelError(source, "joint 'aux' <limit velocity>", f"{aux.velocity:g} must be positive and finite")
+    for k, el in enumerate(closures):
+        where = f"leg {el.get('leg', k + 1)} ({_attr(el, 'actuator', source)!r}) <limit>"
+        if not (math.isfinite(lmin[k]) and math.isfinite(lmax[k]) and 0 < lmin[k] < lmax[k]):
+            raise ModelError(source, where, f"the leg's length range [{lmin[k]:g}, {lmax[k]:g}] m must be finite, "
+                                            "positive and lower < upper")
+        if not (math.isfinite(vel[k]) and vel[k] > 0):
+            raise ModelError(source, where, f"velocity {vel[k]:g} m/s must be positive and finite")
+
+
 def from_urdf_text(text: str, source="<urdf>") -> Platform:
     """Build a :class:`Platform` from URDF text (see :func:`load_platform`)."""
     try:
@@ -245,6 +264,11 @@ def from_urdf_text(text: str, source="<urdf>") -> Platform:
         cm.name = f"leg{k + 1}_closure"
         cmodels.append(cm)
 
+    _check_limits(source, aux, closures, np.array(lmin), np.array(lmax), np.array(vel))
+    cones = {key: _float_attr(ext, key, source) for key in ("universal_cone", "spherical_cone", "plate_yaw_limit")}
+    for key, value in cones.items():
+        if not 0 < value <= math.pi:
+            raise ModelError(source, f"<rss_pin_platform {key}>", f"{value:g} rad is not an angle in (0, pi]")
     plate = model.jointPlacements[plate_id]
     frames = {}
     for key in ("sensor_frame", "mount_frame"):
@@ -259,9 +283,8 @@ def from_urdf_text(text: str, source="<urdf>") -> Platform:
         constraint_models=cmodels, aux=aux, base_anchors=np.array(base), top_anchors=np.array(top),
         length_min=np.array(lmin), length_max=np.array(lmax), leg_velocity=np.array(vel),
         universal_axes=urot[:, :, 2].copy(), spherical_axes=srot[:, :, 2].copy(),
-        universal_cone=_float_attr(ext, "universal_cone", source),
-        spherical_cone=_float_attr(ext, "spherical_cone", source),
-        yaw_limit=_float_attr(ext, "plate_yaw_limit", source),
+        universal_cone=cones["universal_cone"], spherical_cone=cones["spherical_cone"],
+        yaw_limit=cones["plate_yaw_limit"],
         neutral_position=plate.translation.copy(), neutral_rotation=plate.rotation.copy(),
         carriage_placement=carriage.copy(), sensor_placement=frames["sensor_frame"],
         mount_placement=frames["mount_frame"], leg_q_index=np.array(qidx), leg_v_index=np.array(vidx),

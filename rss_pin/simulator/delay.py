@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import ChoiceError
 from .config import METHODS
 
 # below this the sensed normal force is not taken as contact by the estimator [N]
@@ -162,5 +163,5 @@ _CLASSES = {cls.name: cls for cls in (ModelBased, VirtualDamping, Passivity, Met
 def make_method(name: str, estimator: ContactEstimator, dt: float, delay: float, mu: float) -> Method:
     """A method by name (:data:`~rss_pin.simulator.config.METHODS`)."""
     if name not in METHODS:
-        raise ValueError(f"unknown compensation {name!r}; choose one of {', '.join(METHODS)}")
+        raise ChoiceError("compensation", name, METHODS)
     return _CLASSES[name](estimator, dt, delay, mu)

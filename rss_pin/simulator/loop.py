@@ -38,7 +38,8 @@ import pinocchio as pin
 
 from .. import _kernels as _k
 from ..allocation.controller import Controller
-from ..errors import ConfigError
+from ..errors import ConfigError, NonFiniteInputError, OutOfRangeError
+from ..io import writable
 from ..platform.kinematics import ForwardKinematics, leg_lengths
 from ..spatial import cross
 from ..zerog.payload import FastCompensator
@@ -54,7 +55,7 @@ COLUMNS = (["t"] + [f"{s}_{c}" for s in SIDES for c in ("x", "y", "z", "vx", "vy
            + ["contact_force", "penetration", "chaser_fx", "target_fx", "applied_contact", "energy"]
            + ["slide_aux"] + [f"slide_l{i}" for i in range(1, 7)]
            + ["rotary_aux"] + [f"rotary_l{i}" for i in range(1, 7)]
-           + ["saturated", "est_stiffness", "est_damping"])
+           + ["saturated", "est_stiffness", "est_damping", "dropped"])
 # contact sub-steps: enough that omega_n h stays below this (explicit midpoint, second order)
 SUBSTEP_OMEGA_H = 0.02
 COL = {c: i for i, c in enumerate(COLUMNS)}
@@ -117,8 +118,7 @@ class DockLog:
 
     def save(self, path) -> Path:
         """CSV, or Parquet when the suffix is ``.parquet`` (the summary in its metadata)."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
+        path = writable(path)
         if path.suffix.lower() == ".parquet":
             import pyarrow as pa
             import pyarrow.parquet as pq
@@ -447,14 +447,16 @@ class Docking:
         clock = time.perf_counter
 
 
+        screen = _SampleScreen(self.lab)
         for k in range(n + 1):
             t_start = clock()
             smp = lab.sample(t)
+            row = data[k]
+            row[COL["dropped"]] = screen(smp)
             T = {s: r.reached(smp.feedback[s]) for s, r in runs.items()}
             d_r, dd_r, f_m, _, F_ext = self._measure(runs, smp, T, t)
             if c["compensation"] in ("model", "damping"):
                 est.update(d_r, dd_r, f_m)
-            row = data[k]
             row[COL["t"]] = t
             for j, b in enumerate((bc, bt)):
                 row[1 + 6 * j: 4 + 6 * j] = b.c
@@ -471,6 +473,7 @@ class Docking:
             for s, r in runs.items():
                 joints, saturated = self._allocate(r, t)
                 sat |= saturated
+                _check_command(r.side, joints)
                 lab.command(s, t, r.side.counts(joints))
                 name = r.side.platform.name
                 row[COL[f"{name}_aux"]: COL[f"{name}_aux"] + 7] = joints
@@ -578,6 +581,53 @@ class Docking:
         self._prime(lab, 0.0)
 
 
+class _SampleScreen:
+    """The loop's guard on what the lab reads: a sample whose wrench or encoder counts are not finite,
+    or whose counts lie outside the axes' range (by more than 1 % of it), is dropped -- the side's
+    previous reading is held and the tick flagged -- so that it never reaches a compensator, an
+    estimator or a command. With no previous reading (the first), it raises."""
+
+    def __init__(self, lab: Lab):
+        self.bounds = {}
+        for s in SIDES:
+            side = lab.side(s)
+            P = side.platform
+            lo, hi = np.r_[P.aux.lower, P.length_min], np.r_[P.aux.upper, P.length_max]
+            pad = 0.01 * (hi - lo)
+            self.bounds[s] = np.sort(np.array([side.counts(lo - pad), side.counts(hi + pad)]), axis=0)
+        self.last = None
+        self.dropped = 0
+
+    def __call__(self, smp) -> float:
+        bad = []
+        for s in SIDES:
+            w, fb = np.asarray(smp.wrench[s], float), np.asarray(smp.feedback[s])
+            lo, hi = self.bounds[s]
+            if not (w.shape == (6,) and np.isfinite(w).all() and fb.shape == (7,) and np.isfinite(fb).all()
+                    and (fb >= lo).all() and (fb <= hi).all()):
+                bad.append(s)
+        if bad and self.last is None:
+            raise NonFiniteInputError(f"the lab's first sample ({', '.join(bad)}: wrench {smp.wrench[bad[0]]}, "
+                                      f"counts {smp.feedback[bad[0]]}): nothing to hold in its place", 0, math.nan)
+        for s in bad:
+            smp.wrench[s], smp.feedback[s] = self.last.wrench[s], self.last.feedback[s]
+        self.last = smp
+        self.dropped += bool(bad)
+        return float(bool(bad))
+
+
+def _check_command(side, joints) -> None:
+    """The last gate before the lab: a command that is not finite or not within the axes' limits is
+    a defect upstream, never sent."""
+    P = side.platform
+    lo = np.r_[P.aux.lower, P.length_min]
+    hi = np.r_[P.aux.upper, P.length_max]
+    tol = 1e-9
+    if not (np.isfinite(joints).all() and (joints >= lo - tol).all() and (joints <= hi + tol).all()):
+        k = int(np.flatnonzero(~((joints >= lo - tol) & (joints <= hi + tol)))[0])
+        raise OutOfRangeError(f"{side.name} command [aux, l1..l6][{k}]", float(joints[k]), float(lo[k]), float(hi[k]))
+
+
 def _substep_model(a: Body, b: Body, held_a, held_b, geo: PairGeometry, theta, prop: Propagator, h: float,
                    n: int) -> np.ndarray:
     """:func:`~rss_pin.simulator.bodies.advance_pair` under the estimated contact model, compiled."""
@@ -620,7 +670,7 @@ def summarise(log: DockLog, m_c: float, m_t: float, config: dict, identification
                        energy_before=float(cols["energy"][i0]), energy_after=float(cols["energy"][i1]))
     out.update(contact_duration=float((cols["contact_force"] > 0).sum() * dt),
                peak_force=float(cols["contact_force"].max()),
-               saturated_ticks=int(cols["saturated"].sum()),
+               saturated_ticks=int(cols["saturated"].sum()), dropped_samples=int(cols["dropped"].sum()),
                compensation=config["compensation"], delay=config["delay"], rate=config["rate"],
                stiffness=config["contact"]["stiffness"], damping=config["contact"]["damping"])
     if identification:

@@ -38,7 +38,8 @@ import numpy as np
 from numba import njit
 from scipy.signal import savgol_filter
 
-from ..spatial import as_finite
+from ..errors import OutOfRangeError
+from ..spatial import as_finite, in_range
 
 
 def _continuous(q: np.ndarray) -> np.ndarray:
@@ -89,7 +90,15 @@ def offline(t, p, q, window: float = 0.3, degree: int = 5):
     t = as_finite(t, "t", (-1,))
     p = as_finite(p, "p", (len(t), 3))
     q = _continuous(as_finite(q, "q", (len(t), 4)))
-    dt = float(np.median(np.diff(t)))
+    shortest = (degree + 2) | 1  # the smallest odd window that fits a polynomial of this degree
+    if len(t) < shortest:
+        raise OutOfRangeError(f"samples in the log (a degree-{degree} smoothing window needs {shortest})",
+                              len(t), shortest)
+    steps = np.diff(t)
+    if not (steps > 0).all():
+        k = int(np.flatnonzero(~(steps > 0))[0])
+        raise OutOfRangeError(f"t[{k + 1}] - t[{k}] (time must increase)", float(steps[k]), 0.0, open_lower=True)
+    dt = float(np.median(steps))
     n = max(degree + 2, int(round(window / dt)) | 1)
     n = min(n, len(t) - (1 - len(t) % 2))
     kw = dict(window_length=n, polyorder=degree, delta=dt, axis=0, mode="interp")
@@ -191,8 +200,12 @@ class CausalEstimator:
     """
 
     def __init__(self, dt: float, window: float = 0.16, degree: int = 3):
-        if not (dt > 0 and window > 0 and degree >= 2):
-            raise ValueError("need dt > 0, window > 0 and degree >= 2")
+        dt = in_range(dt, "dt", 0.0, None, open_lower=True)
+        window = in_range(window, "window", 0.0, None, open_lower=True)
+        if isinstance(degree, bool) or not isinstance(degree, int | np.integer) or not 2 <= degree <= 8:
+            raise OutOfRangeError("degree", degree, 2, 8)
+        if window / dt > 1e5:
+            raise OutOfRangeError("window / dt (samples in the window)", window / dt, None, 1e5)
         self.W = causal_weights(dt, window, degree)
         self.buf = np.zeros((self.W.shape[1], 7))
         self.count = 0

@@ -33,7 +33,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from ..errors import RssPinError
+from ..errors import ChoiceError, RssPinError
+from ..spatial import as_finite
 from .payload import GRAVITY, PayloadInertia, body_regressor_batch, consistency_problem, sensor_motion
 
 PARAMETERS = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz",
@@ -99,23 +100,30 @@ def _scales(x: np.ndarray) -> np.ndarray:
     return s
 
 
+NOISE_FLOOR = 0.01  # N (N m): the least noise assumed, below any six-axis sensor's resolution
+
+
 def _diagnose(A: np.ndarray, y: np.ndarray, x: np.ndarray, fixed: np.ndarray | None = None) -> dict:
-    """Rank, condition, parameter std, residual RMS and the unidentifiable parameters."""
+    """Rank, condition, parameter std, residual RMS and the unidentifiable parameters.
+
+    The standard deviations come from the scaled regressor's SVD, every direction above the rank
+    tolerance kept (a pseudo-inverse with a looser cut would drop weak directions and understate
+    them), with the residual's noise but at least :data:`NOISE_FLOOR`: noise-free data cannot claim
+    to identify what only its round-off distinguishes (one orientation, a motion of 1e-7 m/s^2).
+    """
     norms = np.linalg.norm(A, axis=0)
     norms[norms == 0] = 1.0
     As = A / norms
-    s = np.linalg.svd(As, compute_uv=False)
+    _, s, Vt = np.linalg.svd(As, full_matrices=False)
     tol = s[0] * max(A.shape) * np.finfo(float).eps * 1e3
     rank = int((s > tol).sum())
     r = A @ x - y
     dof = max(1, A.shape[0] - rank)
-    sigma2 = float(r @ r) / dof
-    AtA = As.T @ As
-    cov = sigma2 * np.linalg.pinv(AtA, rcond=1e-12) / np.outer(norms, norms)
-    std = np.sqrt(np.clip(np.diag(cov), 0, None))
+    sigma2 = max(float(r @ r) / dof, NOISE_FLOOR**2)
+    V = Vt[:rank].T
+    std = np.sqrt(sigma2 * ((V / s[:rank]) ** 2).sum(axis=1)) / norms
     null = np.zeros(16, bool)
     if rank < 16:
-        _, _, Vt = np.linalg.svd(As, full_matrices=False)
         null = (np.abs(Vt[rank:]) > 1e-6).any(axis=0)
     bad = null | (std > 0.05 * _scales(x))
     if fixed is not None:
@@ -132,9 +140,34 @@ def _diagnose(A: np.ndarray, y: np.ndarray, x: np.ndarray, fixed: np.ndarray | N
     }
 
 
+_WRONG_SIGN = ("forces of the wrong sign (the sensor reads the payload's weight: f_z is about -m g with the "
+               "sensor upright), no payload, or the log's gravity is wrong")
+
+
+def _check_mass(method, x, diag, start: bool = False) -> None:
+    """:class:`IdentificationError` when the data cannot give a mass: a fit whose mass is not
+    positive, or a log that cannot tell the mass apart (one orientation, too few samples)."""
+    std_m = diag["std"]["m"]
+    lead = f"{method} identification" + (": the unconstrained fit it starts from" if start else "")
+    weak = "m" in diag["unidentifiable"]
+    if weak and diag["rank"] < 16:
+        raise IdentificationError(
+            f"{lead} cannot identify the mass (estimate {x[0]:.4g} kg): the regressor has rank {diag['rank']} of 16 "
+            f"over {diag['samples']} samples, and the mass is in its null space: the payload needs several "
+            "orientations -- at least two gravity directions")
+    if not x[0] > 0:
+        raise IdentificationError(f"{lead} gives a mass of {x[0]:.4g} kg (std {std_m:.3g} kg): " + _WRONG_SIGN)
+    if weak:
+        raise IdentificationError(
+            f"{lead} cannot identify the mass (estimate {x[0]:.4g} kg): its std {std_m:.3g} kg is over 5 % of it "
+            f"over {diag['samples']} samples: a longer log, or more orientations and accelerations "
+            "(rss_pin.zerog.synthetic.dynamic_program)")
+
+
 def _finish(method, x, diag) -> Identification:
-    pl = PayloadInertia.from_dynamic_parameters(x[:10], check=False) if x[0] > 0 else None
-    diag["physically_consistent"] = pl is not None and consistency_problem(pl.mass, pl.inertia) is None
+    _check_mass(method, x, diag)
+    pl = PayloadInertia.from_dynamic_parameters(x[:10], check=False)
+    diag["physically_consistent"] = consistency_problem(pl.mass, pl.inertia) is None
     if diag["unidentifiable"]:
         warnings.warn(f"{method} identification: the data cannot identify {', '.join(diag['unidentifiable'])}"
                       " (add dynamic excitation: rss_pin.zerog.synthetic.dynamic_program)", IdentifiabilityWarning,
@@ -147,20 +180,56 @@ def identify(R_0P, v_P, a_P, F_S, M_PS: pin.SE3, method: str = "joint", gravity=
     """Identify ``[pi; biases]`` from ``N`` samples: orientation of {P}, its body twist and
     acceleration (:mod:`rss_pin.zerog.estimation`), and ``F_S`` in {S}. ``mask`` selects samples."""
     if method not in METHODS:
-        raise ValueError(f"unknown method {method!r}; choose one of {', '.join(METHODS)}")
-    R_0P, v_P, a_P, F_S = (np.asarray(x, float) for x in (R_0P, v_P, a_P, F_S))
+        raise ChoiceError("identification method", method, METHODS)
+    F_S = as_finite(F_S, "F_S", (-1, 6))
+    n = len(F_S)
+    R_0P = as_finite(R_0P, "R_0P", (n, 3, 3))
+    v_P, a_P = as_finite(v_P, "v_P", (n, 6)), as_finite(a_P, "a_P", (n, 6))
+    gravity = as_finite(gravity, "gravity", (3,))
+    M_PS = pin.SE3(as_finite(M_PS.rotation, "sensor placement rotation", (3, 3)),
+                   as_finite(M_PS.translation, "sensor placement translation", (3,)))
     if mask is not None:
+        mask = np.asarray(mask)
+        if mask.shape != (n,) or mask.dtype != bool:
+            raise IdentificationError(f"mask must be {n} booleans, got shape {mask.shape} of {mask.dtype}")
         R_0P, v_P, a_P, F_S = R_0P[mask], v_P[mask], a_P[mask], F_S[mask]
     if len(F_S) < 4:
         raise IdentificationError(f"need at least 4 samples, got {len(F_S)}")
+    _refuse_outliers(F_S, mask)
     A = regressor(R_0P, v_P, a_P, M_PS, gravity)
     y = F_S.reshape(-1)
+    if not np.isfinite(A).all():
+        k = int(np.flatnonzero(~np.isfinite(A).all(axis=1))[0]) // 6
+        raise IdentificationError(f"sample {_original(k, mask)}: the motion is too large to form the regressor "
+                                  f"(|v| {np.abs(v_P[k]).max():.3g}, |a| {np.abs(a_P[k]).max():.3g}): a corrupt pose?")
     if method == "joint":
         x = np.linalg.lstsq(A, y, rcond=None)[0]
         return _finish(method, x, _diagnose(A, y, x))
     if method == "sequential":
         return _sequential(A, y, R_0P, F_S, M_PS, gravity)
     return _consistent(A, y)
+
+
+OUTLIER_RATIO = 1e3  # a wrench this many times the log's median (and 1 N / 1 N m) is a corrupt sample
+
+
+def _original(k: int, mask) -> int:
+    """The index in the caller's arrays of the ``k``-th selected sample."""
+    return k if mask is None else int(np.flatnonzero(mask)[k])
+
+
+def _refuse_outliers(F_S: np.ndarray, mask) -> None:
+    for part, unit, first in (("force", "N", 0), ("torque", "N m", 3)):
+        mag = np.abs(F_S[:, first:first + 3]).max(axis=1)  # (a norm could overflow)
+        limit = OUTLIER_RATIO * max(float(np.median(mag)), 1.0)
+        big = np.flatnonzero(mag > limit)
+        if big.size:
+            k = int(big[0])
+            c = int(np.argmax(np.abs(F_S[k, first:first + 3])))
+            raise IdentificationError(
+                f"sample {_original(k, mask)}: {'ft'[first // 3]}{'xyz'[c]} = {F_S[k, first + c]:.4g} {unit}, over "
+                f"{OUTLIER_RATIO:g}x the log's median {part} ({limit / OUTLIER_RATIO:.4g} {unit}): a corrupt sample "
+                "(give the sensor's range as force_limit/torque_limit to leave such samples out)")
 
 
 def _sequential(A, y, R_0P, F_S, M_PS, gravity) -> Identification:
@@ -173,7 +242,7 @@ def _sequential(A, y, R_0P, F_S, M_PS, gravity) -> Identification:
     sol16 = np.linalg.lstsq(A16.reshape(-1, 4), F_S[:, :3].reshape(-1), rcond=None)[0]
     fb, m = sol16[:3], sol16[3]
     if not m > 0:
-        raise IdentificationError(f"Eq. 16 gives a mass of {m:.4g} kg: no payload, or the log's gravity is wrong")
+        raise IdentificationError(f"Eq. 16 gives a mass of {m:.4g} kg: " + _WRONG_SIGN)
     # Eqs. 17-18: tau_S = tau_bias + r x (m R^T g) = tau_bias - [m R^T g] r
     w = m * g_S
     A18 = np.zeros((n, 3, 6))
@@ -215,6 +284,8 @@ def _consistent(A, y) -> Identification:
     U = np.linalg.cholesky(AtA + 1e-12 * np.trace(AtA) / 16 * np.eye(16)).T
     d = np.linalg.solve(U.T, Aty)
     x_ls = np.linalg.lstsq(A, y, rcond=None)[0]
+    # the unconstrained fit must find a body: else the consistent one only finds the boundary (0 kg)
+    _check_mass("consistent", x_ls, _diagnose(A, y, x_ls), start=True)
     pi0 = x_ls[:10].copy()
     pl = PayloadInertia.from_dynamic_parameters(pi0, check=False) if pi0[0] > 0 else None
     if pl is None or consistency_problem(pl.mass, pl.inertia):
@@ -241,13 +312,26 @@ def _consistent(A, y) -> Identification:
     return _finish("consistent", x, diag)
 
 
+MAX_SPEED = 10.0  # m/s: no RSS axis moves its payload this fast; a log that does holds a corrupt pose
+
+
 def identify_log(log, sensor_placement: pin.SE3, method: str = "joint", force_limit: float | None = None,
-                 torque_limit: float | None = None, window: float = 0.3) -> Identification:
+                 torque_limit: float | None = None, window: float = 0.3,
+                 max_speed: float = MAX_SPEED) -> Identification:
     """From a :class:`~rss_pin.zerog.synthetic.SensorLog`: offline (zero-lag) motion estimates, samples
-    at the sensor's range left out (and counted), then :func:`identify`."""
+    at the sensor's range left out (and counted), then :func:`identify`. A position that jumps
+    faster than ``max_speed`` between samples is refused, naming the samples."""
     from ..io import saturated_samples
     from .estimation import offline
 
+    with np.errstate(over="ignore", invalid="ignore"):  # a corrupt pose overflows: it is named below
+        speed = np.abs(np.diff(log.position, axis=0)).max(axis=1) / np.diff(log.t)
+    fast = np.flatnonzero(~(speed <= max_speed))
+    if fast.size:
+        k = int(fast[0])
+        raise IdentificationError(
+            f"samples {k} and {k + 1} (t = {log.t[k]:g} s): the position moves {speed[k]:.3g} m/s along an axis, "
+            f"over the {max_speed:g} m/s no platform reaches: a corrupt pose?")
     v, a = offline(log.t, log.position, log.quaternion, window=window)
     mask = np.ones(len(log.t), bool)
     if force_limit is not None or torque_limit is not None:

@@ -19,13 +19,13 @@ twists (Eq. 12), so ``v_S = X_SP v`` and ``a_S = X_SP a``.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
-from ..spatial import as_finite, as_unit_quaternion
+from ..errors import InertiaError
+from ..spatial import as_finite, as_unit_quaternion, in_range
 
 GRAVITY = np.array([0.0, 0.0, -9.81])
 
@@ -44,20 +44,21 @@ class PayloadInertia:
     def __post_init__(self):
         object.__setattr__(self, "com", as_finite(self.com, "com", (3,)).copy())
         object.__setattr__(self, "inertia", as_finite(self.inertia, "inertia", (3, 3)).copy())
-        if not math.isfinite(self.mass):
-            raise ValueError(f"mass must be finite, got {self.mass!r}")
+        object.__setattr__(self, "mass", in_range(self.mass, "mass", None, None))
+        J = self.inertia
+        if np.abs(J - J.T).max() > 1e-9 * max(np.abs(J).max(), 1e-300):
+            i, j = np.unravel_index(int(np.argmax(np.abs(J - J.T))), (3, 3))
+            raise InertiaError("inertia", f"not symmetric: [{i}][{j}] = {J[i, j]:.6g}, [{j}][{i}] = {J[j, i]:.6g}")
         if self.check:
             problem = consistency_problem(self.mass, self.inertia)
             if problem:
-                raise ValueError(f"physically impossible payload: {problem}")
+                raise InertiaError("payload", f"physically impossible: {problem}")
 
     @classmethod
     def from_dynamic_parameters(cls, pi, check: bool = True) -> PayloadInertia:
         """From ``[m, m cx, m cy, m cz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz]`` about the origin of {S}."""
         pi = as_finite(pi, "dynamic parameters", (10,))
-        m = float(pi[0])
-        if m <= 0:
-            raise ValueError(f"mass must be positive, got {m}")
+        m = in_range(pi[0], "mass (dynamic parameters[0])", 0.0, None, open_lower=True)
         c = pi[1:4] / m
         I_o = np.array([[pi[4], pi[5], pi[7]], [pi[5], pi[6], pi[8]], [pi[7], pi[8], pi[9]]])
         # parallel axis: I_o = I_c + m ([c]^T [c]) = I_c + m (|c|^2 1 - c c^T)
@@ -73,6 +74,65 @@ class PayloadInertia:
 
     def to_dict(self) -> dict:
         return {"mass": self.mass, "com": self.com.tolist(), "inertia": self.inertia.tolist()}
+
+
+def load_payload(path):
+    """``(payload, force_bias, torque_bias)`` from the JSON ``rss-pin identify`` writes.
+
+    ``mass`` (> 0) and ``com`` (3 numbers) are required; ``inertia`` is a symmetric, physically
+    consistent 3x3 or ``null`` (not identified: the payload is then a point mass, with a warning);
+    ``force_bias`` and ``torque_bias`` are 3 numbers each, zero when the key is left out. Anything
+    else raises :class:`~rss_pin.errors.InputFileError` naming the field and what it holds.
+    """
+    import json
+    import warnings
+    from pathlib import Path
+
+    from ..errors import InputFileError
+
+    path = Path(path)
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8-sig"))
+    except OSError as exc:
+        raise InputFileError(path, None, None, f"cannot open: {exc.strerror}") from None
+    except UnicodeDecodeError:
+        raise InputFileError(path, None, None, "not UTF-8 text") from None
+    except json.JSONDecodeError as exc:
+        raise InputFileError(path, exc.lineno, None, f"not JSON: {exc.msg} (column {exc.colno})") from None
+    if not isinstance(doc, dict):
+        raise InputFileError(path, None, None,
+                             f"expected a JSON object from `rss-pin identify`, got {type(doc).__name__}")
+
+    def numbers(key, shape, default=None):
+        if key not in doc:
+            if default is None:
+                raise InputFileError(path, None, key, "missing (a payload JSON from `rss-pin identify` has it)")
+            return np.array(default, float)
+        value = doc[key]
+        a = np.asarray(value, dtype=object)
+        flat = a.reshape(-1) if a.shape == shape else []
+        if a.shape != shape or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in flat):
+            want = "a number" if shape == () else f"{'x'.join(map(str, shape))} numbers"
+            raise InputFileError(path, None, key, f"is {json.dumps(value)[:80]}, expected {want}")
+        a = a.astype(float)
+        if not np.isfinite(a).all():
+            raise InputFileError(path, None, key, f"is {json.dumps(value)[:80]}: not finite")
+        return a
+
+    mass = float(numbers("mass", ()))
+    if not mass > 0:
+        raise InputFileError(path, None, "mass", f"is {mass:g} kg, must be positive")
+    com = numbers("com", (3,))
+    fb, tb = numbers("force_bias", (3,), (0, 0, 0)), numbers("torque_bias", (3,), (0, 0, 0))
+    if doc.get("inertia", 0) is None:
+        warnings.warn(f"{path}: inertia not identified: compensating as a point mass", stacklevel=2)
+        return PayloadInertia(mass, com, np.zeros((3, 3)), check=False), fb, tb
+    inertia = numbers("inertia", (3, 3))
+    try:
+        payload = PayloadInertia(mass, com, inertia)
+    except InertiaError as exc:
+        raise InputFileError(path, None, "inertia", exc.problem) from None
+    return payload, fb, tb
 
 
 def consistency_problem(mass: float, inertia: np.ndarray) -> str | None:
