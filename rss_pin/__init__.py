@@ -15,12 +15,15 @@ from importlib import metadata as _metadata
 from .allocation.controller import Controller, TickResult
 from .allocation.sim import RunLog, run
 from .errors import (
+    ChoiceError,
     ConfigError,
     ConvergenceError,
+    InertiaError,
     InputFileError,
     ModelError,
     NonFiniteInputError,
     OutOfRangeError,
+    OutputFileError,
     RotationError,
     RssPinError,
     ShapeError,
@@ -44,14 +47,21 @@ from .platform.kinematics import (
 )
 from .platform.model import AuxAxis, Platform, load_platform
 from .platform.workspace import Interval, aux_interval, eq5_interval, workspace_map, x_interval, yaw_interval
-from .zerog.identification import IdentifiabilityWarning, Identification, identify, identify_log
+from .zerog.identification import (
+    IdentifiabilityWarning,
+    Identification,
+    IdentificationError,
+    identify,
+    identify_log,
+)
 from .zerog.payload import Compensator, PayloadInertia, StreamingCompensator, compensate_log
 
 __all__ = [
     "Compensator", "Controller", "IdentifiabilityWarning", "Identification", "PayloadInertia", "RunLog",
     "StreamingCompensator", "TickResult", "compensate_log", "identify", "identify_log", "run",
-    "AuxAxis", "ConfigError", "ConvergenceError", "ForwardKinematics", "InputFileError", "Interval", "ModelError",
-    "NonFiniteInputError", "OutOfRangeError", "Platform", "RotationError", "RssPinError", "ShapeError",
+    "AuxAxis", "ChoiceError", "ConfigError", "ConvergenceError", "ForwardKinematics", "IdentificationError",
+    "InertiaError", "InputFileError", "Interval", "ModelError", "NonFiniteInputError", "OutOfRangeError",
+    "OutputFileError", "Platform", "RotationError", "RssPinError", "ShapeError",
     "SingularPoseError", "UnreachablePoseError",
     "aux_interval", "check_pose", "closed_configuration", "condition_number", "eq5_interval",
     "forward_kinematics", "inverse_jacobian", "inverse_jacobian_pinocchio", "jacobian",

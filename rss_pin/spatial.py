@@ -52,8 +52,9 @@ def as_rotation(R, field: str, tolerance: float = ROTATION_TOLERANCE) -> np.ndar
     """``R`` as a finite 3x3 rotation matrix, or :class:`~rss_pin.errors.RotationError` (a
     reflection, a scaled or sheared matrix) / ``ShapeError`` / ``NonFiniteInputError``."""
     R = as_finite(R, field, (3, 3))
-    dev = float(np.abs(R.T @ R - np.eye(3)).max())
-    if dev > tolerance:
+    with np.errstate(over="ignore", invalid="ignore"):  # huge entries overflow: refused below
+        dev = float(np.abs(R.T @ R - np.eye(3)).max())
+    if not dev <= tolerance:
         raise RotationError(field, dev, tolerance)
     if np.linalg.det(R) < 0:
         raise RotationError(field, float("inf"), tolerance, "rotation matrix (it is a reflection)")
@@ -63,8 +64,9 @@ def as_rotation(R, field: str, tolerance: float = ROTATION_TOLERANCE) -> np.ndar
 def as_unit_quaternion(q, field: str, tolerance: float = QUATERNION_TOLERANCE) -> np.ndarray:
     """``q = [w, x, y, z]`` as a finite unit quaternion (normalised), or an error naming ``field``."""
     q = as_finite(q, field, (4,))
-    n = math.sqrt(float(q @ q))
-    if abs(n - 1.0) > tolerance:
+    with np.errstate(over="ignore"):  # huge entries overflow to inf: refused below
+        n = float(np.linalg.norm(q))
+    if not abs(n - 1.0) <= tolerance:
         raise RotationError(field, abs(n - 1.0), tolerance, "unit quaternion")
     return q / n
 

@@ -309,7 +309,10 @@ def load_platform(which="slide") -> Platform:
     if path.suffix in (".yaml", ".yml"):
         return from_urdf_text(_urdf.expand(path), source=path)
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except OSError as exc:
-        raise ModelError(path, "file", str(exc)) from exc
+        raise ModelError(path, "file", exc.strerror or str(exc)) from None
+    except UnicodeDecodeError as exc:
+        line = path.read_bytes()[: exc.start].count(b"\n") + 1
+        raise ModelError(path, f"line {line}", "not UTF-8 text: not a URDF") from None
     return from_urdf_text(text, source=path)

@@ -94,9 +94,11 @@ def load_geometry(path) -> dict:
     """Read and check a YAML geometry file; errors name the file, the line or the key."""
     path = Path(path)
     try:
-        doc = yaml.safe_load(path.read_text())
+        doc = yaml.safe_load(path.read_text(encoding="utf-8"))
     except OSError as exc:
-        raise ModelError(path, "file", str(exc)) from exc
+        raise ModelError(path, "file", exc.strerror or str(exc)) from None
+    except UnicodeDecodeError:
+        raise ModelError(path, "file", "not UTF-8 text") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f"line {mark.line + 1}" if mark is not None else "yaml"

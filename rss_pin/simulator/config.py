@@ -52,6 +52,31 @@ def _number(value, key, path, *, positive=False, nonneg=False, integer=False):
     return int(value) if integer else float(value)
 
 
+# what the lab can emulate: beyond these the platforms cannot follow or the figures mean nothing
+LIMITS = {
+    "servo_lag": (1.0, "s"),
+    "orbit.mean_motion": (0.01, "rad/s (a 10-minute orbit; low Earth orbit is 1.1e-3)"),
+    "velocity": (1.0, "m/s or rad/s (the aux axes' speed)"),
+    "contact.stiffness": (1e10, "N/m"),
+    "contact.damping": (1e8, "N s/m"),
+    "contact.friction": (5.0, ""),
+}
+
+
+def _at_most(value, key, path, limit_key=None):
+    limit, unit = LIMITS[limit_key or key]
+    if abs(value) > limit:
+        bound = f"within +-{limit:g}" if limit_key else f"at most {limit:g}"
+        raise ConfigError(path, key, value, f"must be {bound} {unit}".rstrip())
+    return value
+
+
+def _choice(value, key, path, choices) -> str:
+    if not isinstance(value, str) or value not in choices:
+        raise ConfigError(path, key, value, f"must be one of {', '.join(choices)}")
+    return value
+
+
 def _vector(value, key, path, n):
     if not isinstance(value, list | tuple) or len(value) != n:
         raise ConfigError(path, key, value, f"must be a list of {n} numbers")
@@ -95,23 +120,21 @@ def dock_config(user=None, path="<config>") -> dict:
     c["delay"] = _number(c["delay"], "delay", path, nonneg=True)
     if c["delay"] > 0.5:
         raise ConfigError(path, "delay", c["delay"], "must be at most 0.5 s")
-    c["servo_lag"] = _number(c["servo_lag"], "servo_lag", path, nonneg=True)
+    c["servo_lag"] = _at_most(_number(c["servo_lag"], "servo_lag", path, nonneg=True), "servo_lag", path)
     c["seed"] = _number(c["seed"], "seed", path, nonneg=True, integer=True)
-    if c["compensation"] not in METHODS:
-        raise ConfigError(path, "compensation", c["compensation"], f"must be one of {', '.join(METHODS)}")
+    _choice(c["compensation"], "compensation", path, METHODS)
     if not isinstance(c["noise"], bool):
         raise ConfigError(path, "noise", c["noise"], "must be true or false")
-    if c["payload"] not in ("known", "identified"):
-        raise ConfigError(path, "payload", c["payload"], "must be known or identified")
-    if c["strategy"] not in STRATEGIES:
-        raise ConfigError(path, "strategy", c["strategy"], f"must be one of {', '.join(STRATEGIES)}")
+    _choice(c["payload"], "payload", path, ("known", "identified"))
+    _choice(c["strategy"], "strategy", path, tuple(STRATEGIES))
     if c["lab"] is not None and not isinstance(c["lab"], str):
         raise ConfigError(path, "lab", c["lab"], "must be the path of a lab layout YAML")
     orbit = c["orbit"]
     if orbit is not None:
         if not isinstance(orbit, dict) or set(orbit) != {"mean_motion"}:
             raise ConfigError(path, "orbit", orbit, "must be null or {mean_motion: n}")
-        orbit["mean_motion"] = _number(orbit["mean_motion"], "orbit.mean_motion", path, positive=True)
+        orbit["mean_motion"] = _at_most(_number(orbit["mean_motion"], "orbit.mean_motion", path, positive=True),
+                                        "orbit.mean_motion", path)
     for side in ("chaser", "target"):
         s = c[side]
         s["mass"] = _number(s["mass"], f"{side}.mass", path, positive=True)
@@ -121,14 +144,16 @@ def dock_config(user=None, path="<config>") -> dict:
             raise ConfigError(path, f"{side}.inertia", s["inertia"],
                               "principal moments must be positive and obey the triangle inequality")
         s["velocity"] = _vector(s["velocity"], f"{side}.velocity", path, 6)
+        for i, v in enumerate(s["velocity"]):
+            _at_most(v, f"{side}.velocity[{i}]", path, "velocity")
     k = c["contact"]
-    k["stiffness"] = _number(k["stiffness"], "contact.stiffness", path, positive=True)
-    k["damping"] = _number(k["damping"], "contact.damping", path, nonneg=True)
+    k["stiffness"] = _at_most(_number(k["stiffness"], "contact.stiffness", path, positive=True), "contact.stiffness",
+                              path)
+    k["damping"] = _at_most(_number(k["damping"], "contact.damping", path, nonneg=True), "contact.damping", path)
     k["gap"] = _number(k["gap"], "contact.gap", path)
     if k["gap"] <= 0:
         raise ConfigError(path, "contact.gap", k["gap"], "the gap is already closed: must be positive")
     k["offset"] = _vector(k["offset"], "contact.offset", path, 2)
-    if k["law"] not in ("linear", "hunt-crossley"):
-        raise ConfigError(path, "contact.law", k["law"], "must be linear or hunt-crossley")
-    k["friction"] = _number(k["friction"], "contact.friction", path, nonneg=True)
+    _choice(k["law"], "contact.law", path, ("linear", "hunt-crossley"))
+    k["friction"] = _at_most(_number(k["friction"], "contact.friction", path, nonneg=True), "contact.friction", path)
     return c

@@ -170,6 +170,8 @@ def load_lab(path=None) -> Lab:
         doc = yaml.safe_load(path.read_text(encoding="utf-8"))
     except OSError as exc:
         raise ConfigError(path, "file", None, str(exc)) from None
+    except UnicodeDecodeError:
+        raise ConfigError(path, "file", None, "not UTF-8 text") from None
     except yaml.YAMLError as exc:
         line = getattr(getattr(exc, "problem_mark", None), "line", None)
         raise ConfigError(path, "yaml" if line is None else f"line {line + 1}", None, "not valid YAML") from None
