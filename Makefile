@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench lint urdf clean
+.PHONY: demo test bench lint docs urdf clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -17,18 +17,24 @@ demo: $(STAMP)
 	$(BIN)/rss-pin compare --out report/compare
 
 test: $(STAMP)
-	$(BIN)/ruff check rss_pin solvers tests benchmarks
+	$(BIN)/ruff check rss_pin solvers tests benchmarks docs
+	$(MAKE) docs
 	$(BIN)/python -m pytest -q
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench.py --json bench.json --readme README.md
 
 lint: $(STAMP)
-	$(BIN)/ruff check rss_pin solvers tests benchmarks
+	$(BIN)/ruff check rss_pin solvers tests benchmarks docs
+
+# the documentation in docs/_build/html (Sphinx; every warning is an error). The figures page shows
+# make demo's figures when report/ holds them: run make demo first for the full set.
+docs: $(STAMP)
+	$(BIN)/sphinx-build -E -W --keep-going -q -b html docs docs/_build/html
 
 # regenerate the committed URDF from the xacro + YAML geometry
 urdf: $(STAMP)
 	$(BIN)/rss-pin urdf
 
 clean:
-	rm -rf $(VENV) report .pytest_cache
+	rm -rf $(VENV) report .pytest_cache docs/_build docs/_generated

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import textwrap
 import warnings
 from pathlib import Path
 
@@ -358,7 +359,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", required=True, help="CSV or .parquet")
     s.set_defaults(func=_synthetic_log)
 
-    s = sub.add_parser("urdf", help="regenerate urdf/*.urdf from the xacro and YAML geometry")
+    s = sub.add_parser("urdf", help="regenerate the URDF files in urdf/ from the xacro and YAML geometry")
     s.set_defaults(func=_urdf)
 
     from .simulator.config import DEFAULTS, METHODS
@@ -367,8 +368,8 @@ def build_parser() -> argparse.ArgumentParser:
         "dock", help="a docking run: two spacecraft, both platforms, contact, in the emulated lab",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         description="Runs the simulator loop against the emulated lab and writes its log.\n\n"
-        "CONFIG (YAML, SI units) overrides these defaults (--print-config prints them):\n\n"
-        + yaml.safe_dump(DEFAULTS, sort_keys=False, default_flow_style=None)
+        "CONFIG (YAML, SI units) overrides these defaults (--print-config prints them)::\n\n"
+        + textwrap.indent(yaml.safe_dump(DEFAULTS, sort_keys=False, default_flow_style=None), "  ")
         + "\ncompensation methods: " + ", ".join(METHODS) + f" (default {METHODS[0]}; none turns it off)")
     s.add_argument("config", nargs="?", help="YAML configuration (default: the defaults)")
     s.add_argument("--out", help="run log: .csv, or .parquet")

@@ -2,14 +2,14 @@
 split between the aux axis and the hexapod. Each strategy proposes an aux rate; the one QP of
 :mod:`rss_pin.solvers.qp` turns it into aux and leg rates within every limit.
 
-=================== ==================================================================
-``equal``           prior work: half the aux-axis motion to the aux (hard split)
-``pinv``            Eq. 2, the (weighted) pseudo-inverse over all seven columns (hard)
-``workspace``       Sec. II-A, Eqs. 3-4, exact workspace interval
-``workspace-approx`` Sec. II-A with the paper's Eq. 5 approximation
-``joint-cost``      Sec. II-B, Eqs. 6-8
-``barrier-cost``    new: mid-stroke parabola + barrier, Newton flow along the redundancy
-=================== ==================================================================
+===================== ==================================================================
+``equal``             prior work: half the aux-axis motion to the aux (hard split)
+``pinv``              Eq. 2, the (weighted) pseudo-inverse over all seven columns (hard)
+``workspace``         Sec. II-A, Eqs. 3-4, exact workspace interval
+``workspace-approx``    Sec. II-A with the paper's Eq. 5 approximation
+``joint-cost``        Sec. II-B, Eqs. 6-8
+``barrier-cost``      new: mid-stroke parabola + barrier, Newton flow along the redundancy
+===================== ==================================================================
 """
 
 from __future__ import annotations

@@ -6,17 +6,17 @@ external wrench on the spacecraft (``kind="wrench"``: ``[f; tau]`` at its centre
 On the rotary platform the aux-aligned coordinate is yaw: what moves along x on the slide turns
 about z on the rotary.
 
-==================== ============================================================================
-``impulse``          aux moved away from neutral (2/3 of its range: +2.0 m on the slide), hexapod
-                     neutral, zero command; the strategy takes over at t = 0 (Figs. 3, 7)
-``const-velocity``   constant payload velocity along the aux axis, to the end of the range (Figs. 4, 8)
-``const-acceleration`` constant acceleration from rest, to the end of the range (Fig. 4)
-``sweep-y``          aux offset, payload swept in y beyond the upper and lower limits (Figs. 5, 9)
-``sweep-z``          the same in z
-``approach``         a scripted, reproducible spacecraft approach through the full range, with
-                     lateral, vertical and attitude motion (Figs. 6, 10)
-``file``             a twist (``t,vx,vy,vz,wx,wy,wz``) or wrench (``t,fx,fy,fz,tx,ty,tz``) CSV, {0}
-==================== ============================================================================
+====================== ============================================================================
+``impulse``            aux moved away from neutral (2/3 of its range: +2.0 m on the slide), hexapod
+                       neutral, zero command; the strategy takes over at t = 0 (Figs. 3, 7)
+``const-velocity``     constant payload velocity along the aux axis, to the end of the range (Figs. 4, 8)
+``const-acceleration``   constant acceleration from rest, to the end of the range (Fig. 4)
+``sweep-y``            aux offset, payload swept in y beyond the upper and lower limits (Figs. 5, 9)
+``sweep-z``            the same in z
+``approach``           a scripted, reproducible spacecraft approach through the full range, with
+                       lateral, vertical and attitude motion (Figs. 6, 10)
+``file``               a twist (``t,vx,vy,vz,wx,wy,wz``) or wrench (``t,fx,fy,fz,tx,ty,tz``) CSV, {0}
+====================== ============================================================================
 """
 
 from __future__ import annotations

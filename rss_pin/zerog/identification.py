@@ -8,9 +8,9 @@ The sensor reads the payload's reaction, so for every sample (:mod:`rss_pin.zero
 with ``Y`` Pinocchio's body regressor at {S} (``pin.bodyRegressor``; :func:`body_regressor_batch`
 is its vectorised twin), ``pi`` about the origin of {S}. Three methods:
 
-* ``sequential`` -- the paper's: Eq. 16 (``f_S = f_bias + m R^T g``: mass and force bias), Eqs.
-  17-18 (``tau_S = tau_bias - [m R^T g] r``: centre of mass and torque bias), then Eq. 19 (the
-  inertia from the full model with those held).
+* ``sequential`` -- the paper's: Eq. 16 (the static reading of Eq. 15, ``f_S = f_bias + m R^T g``,
+  for the mass and the force bias), Eqs. 17-18 (``tau_S = tau_bias - [m R^T g] r``: centre of
+  mass and torque bias), then Eq. 19 (the inertia from the full model with those held).
 * ``joint`` -- one least squares of all 16 unknowns over every sample.
 * ``consistent`` -- the same fit over physically consistent bodies only: ``pi`` from log-Cholesky
   parameters (``pin.LogCholeskyParameters``, with its Jacobian), so the mass is positive and the
