@@ -7,6 +7,13 @@ caller can act on it without parsing the message.
 from __future__ import annotations
 
 
+def _plain(value):
+    """A NumPy scalar as the Python number it holds, so that messages read ``0.5``, not
+    ``np.float64(0.5)``; anything else as it is."""
+    item = getattr(value, "item", None)
+    return item() if callable(item) and getattr(value, "shape", None) == () else value
+
+
 class RssPinError(Exception):
     """Base class of every error raised by rss_pin.
 
@@ -16,8 +23,8 @@ class RssPinError(Exception):
 
     _init_args: tuple = ()
 
-    def __reduce__(self):
-        return (type(self), self._init_args)
+    def __reduce__(self):  # (an error with one message, like IdentificationError, keeps it)
+        return (type(self), self._init_args or self.args)
 
 
 class ModelError(RssPinError):
@@ -48,7 +55,7 @@ class NonFiniteInputError(RssPinError, ValueError):
         self.field = field
         self.index = index
         self.value = value
-        super().__init__(f"{field}[{index}] is {value!r}: inputs must be finite")
+        super().__init__(f"{field}[{index}] is {_plain(value)!r}: inputs must be finite")
 
 
 class ShapeError(RssPinError, ValueError):
@@ -141,7 +148,7 @@ class ConfigError(RssPinError, ValueError):
         self.path = str(path)
         self.key = key
         self.value = value
-        got = "" if value is None else f" (got {value!r})"
+        got = "" if value is None else f" (got {_plain(value)!r})"
         super().__init__(f"{self.path}: {key}: {message}{got}")
 
 
@@ -192,7 +199,7 @@ class OutOfRangeError(RssPinError, ValueError):
         lo = "-inf" if lower is None else f"{lower:g}"
         hi = "inf" if upper is None else f"{upper:g}"
         span = f"{'(' if open_lower or lower is None else '['}{lo}, {hi}{')' if upper is None else ']'}"
-        super().__init__(f"{field} is {value!r}, outside {span}")
+        super().__init__(f"{field} is {_plain(value)!r}, outside {span}")
 
 
 class OutputFileError(RssPinError, OSError):
@@ -220,7 +227,7 @@ class ChoiceError(RssPinError, ValueError):
     def __init__(self, field: str, value, choices):
         self._init_args = (field, value, tuple(choices))
         self.field, self.value, self.choices = field, value, tuple(choices)
-        super().__init__(f"unknown {field} {value!r}; choose one of {', '.join(map(str, self.choices))}")
+        super().__init__(f"unknown {field} {_plain(value)!r}; choose one of {', '.join(map(str, self.choices))}")
 
 
 class InertiaError(RssPinError, ValueError):

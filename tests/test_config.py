@@ -36,9 +36,10 @@ def test_defaults_are_the_issue_s():
     ({"chaser": 5}, "chaser"),
     # values no lab emulates: refused here, not deep in the run (issue 12)
     ({"chaser": {"velocity": [1e20, 0, 0, 0, 0, 0]}}, "chaser.velocity[0]"),
-    ({"target": {"velocity": [0, 0, 0, 0, 0, -3.0]}}, "target.velocity[5]"),
+    ({"target": {"velocity": [0, 0, 0, 0, 0, -300.0]}}, "target.velocity[5]"),
     ({"servo_lag": 1e20}, "servo_lag"),
     ({"orbit": {"mean_motion": 1e20}}, "orbit.mean_motion"),
+    ({"orbit": {"mean_motion": 200.0}}, "orbit.mean_motion"),  # 31 ms: under 8 ticks at 250 Hz
     ({"contact": {"stiffness": 1e20}}, "contact.stiffness"),
     ({"contact": {"damping": 1e20}}, "contact.damping"),
     ({"contact": {"friction": 1e20}}, "contact.friction"),

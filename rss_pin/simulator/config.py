@@ -52,11 +52,11 @@ def _number(value, key, path, *, positive=False, nonneg=False, integer=False):
     return int(value) if integer else float(value)
 
 
-# what the lab can emulate: beyond these the platforms cannot follow or the figures mean nothing
+# beyond these a run means nothing (a platform far slower than its spacecraft stops it inelastically,
+# which the loop models; these bounds only keep the numbers meaningful)
 LIMITS = {
     "servo_lag": (1.0, "s"),
-    "orbit.mean_motion": (0.01, "rad/s (a 10-minute orbit; low Earth orbit is 1.1e-3)"),
-    "velocity": (1.0, "m/s or rad/s (the aux axes' speed)"),
+    "velocity": (50.0, "m/s or rad/s (50 times the aux axes' speed)"),
     "contact.stiffness": (1e10, "N/m"),
     "contact.damping": (1e8, "N s/m"),
     "contact.friction": (5.0, ""),
@@ -133,8 +133,12 @@ def dock_config(user=None, path="<config>") -> dict:
     if orbit is not None:
         if not isinstance(orbit, dict) or set(orbit) != {"mean_motion"}:
             raise ConfigError(path, "orbit", orbit, "must be null or {mean_motion: n}")
-        orbit["mean_motion"] = _at_most(_number(orbit["mean_motion"], "orbit.mean_motion", path, positive=True),
-                                        "orbit.mean_motion", path)
+        n = orbit["mean_motion"] = _number(orbit["mean_motion"], "orbit.mean_motion", path, positive=True)
+        # time-scaled orbits are a normal ground-test choice; one shorter than 8 ticks cannot be sampled
+        n_max = 2 * math.pi * c["rate"] / 8
+        if n > n_max:
+            raise ConfigError(path, "orbit.mean_motion", n, f"an orbit of {2 * math.pi / n:.3g} s is shorter than "
+                                                            f"8 ticks at {c['rate']:g} Hz (at most {n_max:.4g} rad/s)")
     for side in ("chaser", "target"):
         s = c[side]
         s["mass"] = _number(s["mass"], f"{side}.mass", path, positive=True)
