@@ -15,6 +15,7 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(BIN)/rss-pin report --out report
 	$(BIN)/rss-pin compare --out report/compare
+	$(BIN)/rss-pin sweep examples/sweep_stability.yaml --out report/sweep/stability.parquet --figures report/sweep
 
 test: $(STAMP)
 	$(BIN)/ruff check rss_pin solvers tests benchmarks docs

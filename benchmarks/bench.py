@@ -269,6 +269,45 @@ README_ROWS = (
 )
 
 
+def _warm_worker():
+    """A worker's first docking loads the compiled kernels and the models: done before timing."""
+    from rss_pin.sweep import run_point
+
+    run_point("dock", {"duration": 0.1, "contact": {"gap": 0.02}}, {})
+
+
+def bench_sweep_scaling(points: int = 12):
+    """Sweep throughput: ``points`` dockings (each >= 1 s of work) on warm local clusters of 1 and 2
+    workers against the serial loop (warm too), all in this run; the clusters' start-up is timed apart."""
+    import tempfile
+
+    from rss_pin.sweep import dask_client, run_sweep
+
+    doc = {"job": "dock", "base": {"duration": 1.2, "contact": {"gap": 0.02}},
+           "grid": {"delay": [0.001 * k for k in range(points)]}}
+    wall, startup = {}, {}
+    _warm_worker()
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        assert run_sweep(doc, Path(tmp) / "serial.parquet", workers=0)["computed"] == points
+        wall["serial"] = time.perf_counter() - t0
+        for workers in (1, 2):
+            t0 = time.perf_counter()
+            with dask_client(workers=workers) as client:
+                client.run(_warm_worker)
+                startup[workers] = time.perf_counter() - t0
+                t1 = time.perf_counter()
+                stats = run_sweep(doc, Path(tmp) / f"{workers}.parquet", scheduler=client.scheduler.address)
+                wall[workers] = time.perf_counter() - t1
+            assert stats["computed"] == points
+    task_s = wall["serial"] / points
+    return {"median_us": wall[2] / points * 1e6, "baseline_us": task_s * 1e6, "n": points, "task_s": task_s,
+            "wall_s": {"serial": wall["serial"], "1 worker": wall[1], "2 workers": wall[2]},
+            "startup_s": {"1 worker": startup[1], "2 workers": startup[2]},
+            "speedup_1": wall["serial"] / wall[1], "speedup_2": wall["serial"] / wall[2],
+            "baseline": f"the same {points} dockings run serially in one process (per point)"}
+
+
 def _fmt_us(x: float) -> str:
     if x >= 1e5:
         return f"{x / 1e6:.2f} s"
@@ -294,6 +333,14 @@ def readme_table(results: dict) -> str:
                  f"qpsolvers call, 99th percentile {dk['p99_us']:.0f} us = {dk['p99_us'] / dk['baseline_us']:.1f}x, "
                  f"in contact (the model sub-stepped) {dk['contact_median_us']:.0f} us; a 6 s docking (1500 ticks) "
                  f"runs in {dk['run_6s_wall_s']:.1f} s.")
+    sw = results.get("sweep_scaling")
+    if sw:
+        lines.append("")
+        lines.append(f"`sweep_scaling`: {sw['n']} dockings of {sw['task_s']:.1f} s each: serial "
+                     f"{sw['wall_s']['serial']:.1f} s; on a warm local Dask cluster of 1 worker "
+                     f"{sw['wall_s']['1 worker']:.1f} s ({sw['speedup_1']:.2f}x), of 2 workers "
+                     f"{sw['wall_s']['2 workers']:.1f} s ({sw['speedup_2']:.2f}x); starting and warming the "
+                     f"cluster took {sw['startup_s']['2 workers']:.1f} s more.")
     lines.append("")
     lines.append("A tick by phase (slide): " + "; ".join(f"{k} {v:.1f} us" for k, v in phases.items())
                  + "; the rest is the Python around them. A saturated tick may solve the QP twice and shorten "
@@ -319,6 +366,7 @@ def main(argv=None):
         "identify_62500": bench_identify(),
         "compensate_sample": bench_compensate(),
         "dock_tick": bench_dock_tick(),
+        "sweep_scaling": bench_sweep_scaling(),
     }
     path = Path(args.json)
     merged = json.loads(path.read_text()) if path.exists() else {}

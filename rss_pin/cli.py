@@ -126,8 +126,28 @@ def _simulate(args) -> int:
 def _compare(args) -> int:
     from .allocation.compare import compare
 
-    compare(args.out, dt=args.dt)
+    compare(args.out, dt=args.dt, workers=args.workers, scheduler=args.scheduler)
     print(f"figures and report.md written to {args.out}/")
+    return 0
+
+
+def _sweep(args) -> int:
+    from .sweep import load_sweep, run_sweep, sweep_maps
+
+    sweep = load_sweep(args.sweep)  # every point checked before any task runs
+    out = Path(args.out)
+    figures = Path(args.figures) if args.figures else out.with_name(out.stem + "_figures")
+    try:
+        stats = run_sweep(sweep, out, scheduler=args.scheduler, workers=args.workers, progress=not args.quiet)
+    except KeyboardInterrupt:
+        print(f"rss-pin: interrupted: every finished point is kept in {out}; run the same command to finish",
+              file=sys.stderr)
+        return 130
+    import pyarrow.parquet as pq
+
+    files = sweep_maps(pq.read_table(out).to_pylist(), sweep, figures)
+    print(f"{stats['points']} points: {stats['computed']} computed, {stats['found']} found already done; "
+          f"results in {out}, figures in {figures}/ ({len(files)} files)")
     return 0
 
 
@@ -306,6 +326,11 @@ def build_parser() -> argparse.ArgumentParser:
     from .allocation.scenarios import SCENARIOS
     from .solvers import STRATEGIES
 
+    def engine_flags(s):
+        s.add_argument("--scheduler", help="a Dask scheduler's address (tcp://host:8786); default: a local cluster")
+        s.add_argument("--workers", type=_count, help="worker processes of the local cluster (default: one per "
+                                                      "core; 0: serial, in this process)")
+
     s = sub.add_parser("simulate", help="closed-loop run of a scenario with a strategy; writes the run log")
     s.add_argument("platform", **plat)
     s.add_argument("--scenario", choices=SCENARIOS + ("file",), default="impulse")
@@ -321,7 +346,25 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("compare", help="every scenario x strategy x platform: figures and a report table")
     s.add_argument("--out", default="report/compare", help="output folder")
     s.add_argument("--dt", type=_positive, default=4e-3, help="tick [s] (default 0.004, the paper's 250 Hz)")
+    engine_flags(s)
     s.set_defaults(func=_compare)
+
+    s = sub.add_parser("sweep", help="a grid of dockings, allocation runs or identifications on Dask, resumable",
+                       formatter_class=argparse.RawDescriptionHelpFormatter,
+                       description="Runs every point of SWEEP (YAML) as one Dask task and streams the rows to "
+                                   "--out;\na rerun computes only the points not yet there. SWEEP::\n\n"
+                                   "  job: dock                  # dock | compare | identify\n"
+                                   "  base: {duration: 4.0}      # the job's configuration\n"
+                                   "  grid:                      # every combination; dotted keys reach into base\n"
+                                   "    delay: [0.0, 0.004, 0.008]\n"
+                                   "    contact.stiffness: {logspace: [4, 6, 3]}  # or {linspace|range: [a, b, n]}\n"
+                                   "  random: {samples: 0, seed: 1, axes: {}}    # Monte Carlo in every grid point\n")
+    s.add_argument("sweep", help="the sweep file (YAML)")
+    s.add_argument("--out", required=True, help="results (Parquet); its journal is kept beside it")
+    s.add_argument("--figures", help="folder for the heat maps and best.md (default: OUT's name + _figures)")
+    engine_flags(s)
+    s.add_argument("--quiet", action="store_true", help="no progress bar")
+    s.set_defaults(func=_sweep)
 
     def sensor_flags(s):
         s.add_argument("--platform", default="slide", help="platform whose sensor frame is the default")

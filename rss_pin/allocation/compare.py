@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 import math
+import os
+from contextlib import ExitStack
 from pathlib import Path
 
 from ..platform.model import load_platform
@@ -31,12 +33,11 @@ def _one(task):
 
 
 def compare(out_dir, dt: float = 4e-3, platforms=("slide", "rotary"), scenarios=SCENARIOS,
-            strategies=tuple(STRATEGIES), progress: bool = True, workers: int | None = None) -> list[dict]:
-    """Run everything (in ``workers`` processes, default one per core); write
+            strategies=tuple(STRATEGIES), progress: bool = True, workers: int | None = None,
+            scheduler: str | None = None) -> list[dict]:
+    """Run everything as Dask tasks -- on a local cluster of ``workers`` processes (default one
+    per core, ``0``: serially here) or the cluster at ``scheduler`` -- and write
     ``DIR/<platform>_<scenario>.png``, ``report.md`` and ``report.json``."""
-    import os
-    from concurrent.futures import ProcessPoolExecutor
-
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     plats = {name: load_platform(name) for name in platforms}
@@ -48,10 +49,19 @@ def compare(out_dir, dt: float = 4e-3, platforms=("slide", "rotary"), scenarios=
 
         bar = tqdm(total=sum(ticks.values()), unit="tick", unit_scale=True, desc="compare", mininterval=0.5)
     logs = {}
-    workers = workers or min(len(tasks), os.cpu_count() or 1)
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        # longest first, so the pool finishes together
-        for task, log in pool.map(_one, sorted(tasks, key=lambda t: -ticks[t])):
+    order = sorted(tasks, key=lambda t: -ticks[t])  # longest first, so the workers finish together
+    with ExitStack() as stack:
+        if workers == 0:
+            results = map(_one, order)
+        else:
+            from distributed import as_completed
+
+            from ..sweep.runner import dask_client
+
+            client = stack.enter_context(dask_client(scheduler, workers or min(len(tasks), os.cpu_count() or 1)))
+            futures = [client.submit(_one, t, pure=False, retries=2) for t in order]
+            results = (f.result() for f in as_completed(futures))
+        for task, log in results:
             logs[task] = log
             if bar:
                 bar.update(ticks[task])

@@ -1,0 +1,238 @@
+"""What one point of a sweep runs: a docking, an allocation run, or an identification.
+
+Each job checks a sweep's keys and points before anything runs (:meth:`Job.check`), runs one point
+as a pure function of its configuration (:meth:`Job.run`, in a Dask worker), and names its main
+figure of merit (``figure``: the heat maps and the table of best points use it; lower is better).
+Heavy shared inputs -- the platform models, the lab -- are built once per worker process
+(:func:`platform`), not shipped with each task. A point whose configuration the library refuses at
+run time (an :class:`~rss_pin.errors.RssPinError`, e.g. a docking whose pose is out of reach)
+gives a row with its ``error`` and no figures: a result of the sweep, not a failure of it.
+"""
+
+from __future__ import annotations
+
+import copy
+import functools
+import inspect
+import math
+import warnings
+
+import numpy as np
+
+from ..errors import ConfigError, RssPinError
+
+
+@functools.cache
+def platform(name: str):
+    """The platform model, loaded once per process."""
+    from ..platform.model import load_platform
+
+    return load_platform(name)
+
+
+@functools.cache
+def lab(path: str | None):
+    """The lab layout (with both platforms' models), loaded once per process."""
+    from ..simulator.lab import load_lab
+
+    return load_lab(path)
+
+
+def _number(value, key, path, lo=None, hi=None, integer=False):
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+        raise ConfigError(path, key, value, "must be a finite number")
+    if integer and not float(value).is_integer():
+        raise ConfigError(path, key, value, "must be a whole number")
+    if (lo is not None and value < lo) or (hi is not None and value > hi):
+        raise ConfigError(path, key, value, f"must be within [{lo}, {hi}]")
+    return int(value) if integer else float(value)
+
+
+def _over(defaults: dict, c: dict, path) -> dict:
+    """``c`` over a copy of ``defaults``; a key the job does not have is named."""
+    extra = set(c) - set(defaults)
+    if extra:
+        k = sorted(extra)[0]
+        raise ConfigError(path, k, c[k], f"unknown key; expected one of {', '.join(defaults)}")
+    return {**copy.deepcopy(defaults), **c}
+
+
+def _choice(value, key, path, choices):
+    if not isinstance(value, str) or value not in choices:
+        raise ConfigError(path, key, value, f"must be one of {', '.join(choices)}")
+    return value
+
+
+class Job:
+    name = ""
+    figure = ""
+    figures: tuple = ()
+
+    @classmethod
+    def check(cls, sweep) -> None:
+        from .spec import with_point
+
+        for point in sweep.points():
+            cls.config(with_point(sweep.base, point), sweep.source)
+
+    @classmethod
+    def config(cls, c: dict, path) -> dict:  # pragma: no cover - every job has its own
+        raise NotImplementedError
+
+    @classmethod
+    def run(cls, config: dict) -> dict:  # pragma: no cover
+        raise NotImplementedError
+
+
+class DockJob(Job):
+    """A docking run (:func:`~rss_pin.simulator.loop.dock`); figures: its summary, and
+    ``restitution_error`` = restitution - restitution_ideal."""
+
+    name = "dock"
+    figure = "abs_restitution_error"
+    figures = ("restitution", "restitution_ideal", "restitution_error", "abs_restitution_error", "momentum_before",
+               "momentum_after", "energy_before", "energy_after", "contact_duration", "peak_force",
+               "saturated_ticks", "dropped_samples")
+
+    @classmethod
+    def config(cls, c, path):
+        from ..simulator.config import dock_config
+
+        return dock_config(c, path)
+
+    @classmethod
+    def run(cls, config):
+        from ..simulator.loop import Docking
+
+        d = Docking(config, lab=lab(config["lab"]))
+        s = d.run().summary
+        s["restitution_ideal"] = d.ideal_restitution()
+        out = {k: s.get(k) for k in cls.figures}
+        e, ideal = s.get("restitution"), s.get("restitution_ideal")
+        out["restitution_error"] = None if e is None or ideal is None else e - ideal
+        out["abs_restitution_error"] = None if out["restitution_error"] is None else abs(out["restitution_error"])
+        return out
+
+
+COMPARE_DEFAULTS = {"platform": "slide", "scenario": "impulse", "strategy": "workspace", "dt": 4e-3,
+                    "duration": None, "impose": False, "margin": 0.005, "speed_margin": 0.98, "params": {}}
+
+
+class CompareJob(Job):
+    """An allocation run (:func:`~rss_pin.allocation.sim.run`): a platform, a scenario, a strategy
+    and its parameters (``params.kp``, ``params.alpha_aux``, ...); figures: the run's metrics."""
+
+    name = "compare"
+    figure = "settling_time"
+    figures = ("reach", "max_abs_e", "settling_time", "drift_position", "min_leg_margin", "time_saturated")
+
+    @classmethod
+    def config(cls, c, path):
+        from ..allocation.scenarios import SCENARIOS
+        from ..solvers import STRATEGIES
+
+        out = _over(COMPARE_DEFAULTS, c, path)
+        _choice(out["platform"], "platform", path, ("slide", "rotary"))
+        _choice(out["scenario"], "scenario", path, SCENARIOS)
+        _choice(out["strategy"], "strategy", path, tuple(STRATEGIES))
+        out["dt"] = _number(out["dt"], "dt", path, 1e-5, 0.1)
+        if out["duration"] is not None:
+            out["duration"] = _number(out["duration"], "duration", path, 1e-3, 3600.0)
+        if not isinstance(out["impose"], bool):
+            raise ConfigError(path, "impose", out["impose"], "must be true or false")
+        out["margin"] = _number(out["margin"], "margin", path, 0.0, 0.5)
+        out["speed_margin"] = _number(out["speed_margin"], "speed_margin", path, 1e-3, 1.0)
+        params = out["params"]
+        if not isinstance(params, dict):
+            raise ConfigError(path, "params", params, "must be a mapping of the strategy's parameters")
+        accepted = [p for p in inspect.signature(STRATEGIES[out["strategy"]].__init__).parameters if p != "self"]
+        for k, v in params.items():
+            if k not in accepted:
+                raise ConfigError(path, f"params.{k}", v, f"not a parameter of {out['strategy']} "
+                                                          f"(it takes {', '.join(accepted) or 'none'})")
+            params[k] = _number(v, f"params.{k}", path)
+        return out
+
+    @classmethod
+    def run(cls, config):
+        from ..allocation.sim import run
+        from ..solvers import make_strategy
+
+        c = config
+        log = run(platform(c["platform"]), c["scenario"], make_strategy(c["strategy"], **c["params"]), c["dt"],
+                  duration=c["duration"], impose=c["impose"], margin=c["margin"], speed_margin=c["speed_margin"])
+        return {k: log.metrics.get(k) for k in cls.figures}
+
+
+IDENTIFY_DEFAULTS = {"platform": "slide", "program": "dynamic", "duration": 60.0, "rate": 250.0, "pushes": 0,
+                     "seed": 0, "method": "joint", "force_noise": 0.3, "torque_noise": 0.03, "position_noise": 2e-6,
+                     "rotation_noise": 1e-5}
+
+
+class IdentifyJob(Job):
+    """A synthetic log (:func:`~rss_pin.zerog.synthetic.make_log`) identified by one method;
+    figures: the errors against the truth."""
+
+    name = "identify"
+    figure = "mass_error"
+    figures = ("mass_error", "com_error", "inertia_error", "force_bias_error", "torque_bias_error", "unidentifiable")
+
+    @classmethod
+    def config(cls, c, path):
+        from ..zerog.identification import METHODS
+
+        out = _over(IDENTIFY_DEFAULTS, c, path)
+        _choice(out["platform"], "platform", path, ("slide", "rotary"))
+        _choice(out["program"], "program", path, ("dynamic", "paper"))
+        _choice(out["method"], "method", path, METHODS)
+        out["duration"] = _number(out["duration"], "duration", path, 5.0, 3600.0)
+        out["rate"] = _number(out["rate"], "rate", path, 10.0, 1e4)
+        out["pushes"] = _number(out["pushes"], "pushes", path, 0, 1000, integer=True)
+        out["seed"] = _number(out["seed"], "seed", path, 0, 2**32 - 1, integer=True)
+        for k in ("force_noise", "torque_noise", "position_noise", "rotation_noise"):
+            out[k] = _number(out[k], k, path, 0.0, 1e3)
+        return out
+
+    @classmethod
+    def run(cls, c):
+        from ..zerog.identification import IdentifiabilityWarning, identify_log
+        from ..zerog.synthetic import dynamic_program, make_log, paper_program, ur20_payload
+
+        P = platform(c["platform"])
+        truth = ur20_payload(P)
+        prog = dynamic_program(P, c["duration"]) if c["program"] == "dynamic" else paper_program(P)
+        log = make_log(P, truth, prog, c["rate"], pushes=c["pushes"], seed=c["seed"], force_noise=c["force_noise"],
+                       torque_noise=c["torque_noise"], position_noise=c["position_noise"],
+                       rotation_noise=c["rotation_noise"])
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", IdentifiabilityWarning)
+            res = identify_log(log, P.sensor_placement, c["method"])
+        pl, b = res.payload, log.truth["bias"]
+        return {"mass_error": abs(pl.mass - truth.mass) / truth.mass,
+                "com_error": float(np.abs(pl.com - truth.com).max()),
+                "inertia_error": (float(np.linalg.norm(pl.inertia - truth.inertia) / np.linalg.norm(truth.inertia))
+                                  if res.inertia_identified else None),
+                "force_bias_error": float(np.abs(res.force_bias - b[:3]).max()),
+                "torque_bias_error": float(np.abs(res.torque_bias - b[3:]).max()),
+                "unidentifiable": ",".join(res.diagnostics["unidentifiable"])}
+
+
+JOBS = {cls.name: cls for cls in (DockJob, CompareJob, IdentifyJob)}
+
+
+def run_point(job: str, base: dict, point: dict, path: str = "<sweep>") -> dict:
+    """One task: the job's figures for ``base`` with ``point`` set, plus ``error`` (``None``, or
+    the message of the :class:`~rss_pin.errors.RssPinError` that refused the point) and
+    ``seconds``, the task's wall time."""
+    import time
+
+    from .spec import with_point
+
+    cls = JOBS[job]
+    t0 = time.perf_counter()
+    try:
+        out = {**cls.run(cls.config(with_point(base, point), path)), "error": None}
+    except RssPinError as exc:
+        out = {**dict.fromkeys(cls.figures), "error": str(exc)}
+    out["seconds"] = time.perf_counter() - t0
+    return out

@@ -1,0 +1,163 @@
+"""Running a sweep on ``dask.distributed``: resumable, every finished point kept.
+
+Each point is one task (:func:`~rss_pin.sweep.jobs.run_point`), submitted to a Dask cluster -- a
+:class:`distributed.LocalCluster` of worker processes on this machine (bound to 127.0.0.1), or any
+cluster at ``scheduler`` -- and collected as it finishes. A finished point is appended at once to
+the journal beside the results (``RESULTS.parquet.journal``: one JSON line a point, flushed and
+synced), keyed by the job, its base, the point and rss_pin's version; the Parquet file is rewritten
+from it (atomically) every few seconds and at the end, rows in the sweep's point order. A rerun of
+the same sweep reads what is kept and computes only what is missing; an interrupted sweep (Ctrl-C)
+writes what has finished before it stops; a worker that dies takes its running task with it and
+Dask runs that task again on another worker (a point is kept once, whatever ran twice).
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import time
+from contextlib import contextmanager
+
+from .. import __version__
+from ..io import writable
+from .jobs import JOBS, run_point
+from .spec import Sweep, load_sweep, point_key
+
+REWRITE_SECONDS = 5.0
+
+
+class Store:
+    """The results of one output path: the journal (the truth) and the Parquet file made from it."""
+
+    def __init__(self, out):
+        self.out = writable(out)
+        self.journal = self.out.with_name(self.out.name + ".journal")
+        writable(self.journal)
+
+    def load(self) -> dict[str, dict]:
+        """Every kept row by key: the Parquet file's, then the journal's (a torn last line, from a
+        crash mid-write, is ignored)."""
+        rows = {}
+        if self.out.exists():
+            import pyarrow.parquet as pq
+
+            try:
+                for row in pq.read_table(self.out).to_pylist():
+                    rows[row["key"]] = row
+            except Exception:  # noqa: BLE001 - a torn or foreign file: the journal still holds the rows
+                pass
+        if self.journal.exists():
+            for line in self.journal.read_text(encoding="utf-8").splitlines():
+                try:
+                    row = json.loads(line)
+                except json.JSONDecodeError:
+                    continue
+                rows[row["key"]] = row
+        return rows
+
+    def add(self, row: dict, handle) -> None:
+        handle.write(json.dumps(row) + "\n")
+        handle.flush()
+        os.fsync(handle.fileno())
+
+    def write(self, rows: list[dict]) -> None:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        tmp = self.out.with_name(self.out.name + ".tmp")
+        pq.write_table(pa.Table.from_pylist(rows), tmp)
+        os.replace(tmp, self.out)
+
+
+@contextmanager
+def dask_client(scheduler: str | None = None, workers: int | None = None):
+    """A ``distributed.Client``: to the cluster at ``scheduler``, or to a new
+    ``LocalCluster`` of ``workers`` single-threaded processes (default: one per core) on
+    127.0.0.1 without a dashboard, closed on exit."""
+    import dask
+    from distributed import Client, LocalCluster
+
+    if scheduler:
+        client = Client(scheduler, timeout="20s")
+        try:
+            yield client
+        finally:
+            client.close()
+        return
+    # Python-heavy tasks of many small arrays (a docking's ticks) ran 20-40 % slower in a worker than
+    # in this process: the workers' statistical profiler (every thread's stack every 10 ms, under the
+    # GIL) and glibc returning freed memory at 64 KiB (Dask's MALLOC_TRIM_THRESHOLD_) cost that; a
+    # local cluster runs without the profiler and trims at 128 MiB.
+    with dask.config.set({"distributed.worker.profile.enabled": False,
+                          "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": 128 * 2**20}):
+        cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
+                               host="127.0.0.1", dashboard_address=None, silence_logs=logging.ERROR)
+    client = Client(cluster)
+    try:
+        yield client
+    finally:
+        client.close()
+        cluster.close()
+
+
+def run_sweep(sweep, out, *, scheduler: str | None = None, workers: int | None = None, progress: bool = False,
+              on_result=None) -> dict:
+    """Run ``sweep`` (a :class:`~rss_pin.sweep.spec.Sweep`, a mapping or a YAML path) into the
+    Parquet file ``out``. ``workers=0`` runs serially in this process (no Dask); ``on_result(row)``
+    is called as each point finishes. Returns ``{"points", "computed", "found", "out"}``."""
+    sweep = sweep if isinstance(sweep, Sweep) else load_sweep(sweep)
+    store = Store(out)
+    points = sweep.points()
+    keys = [point_key(sweep.job, sweep.base, p, __version__) for p in points]
+    kept = store.load()
+    found = sum(k in kept for k in set(keys))
+    todo = {k: p for k, p in zip(keys, points, strict=True) if k not in kept}
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(set(keys)), initial=found, unit="point", desc=f"sweep {sweep.job}", mininterval=0.5)
+
+    def finish(key, point, figures, handle):
+        row = {**point, **figures, "job": sweep.job, "key": key, "version": __version__}
+        store.add(row, handle)
+        kept[key] = row
+        if bar:
+            bar.update(1)
+        if on_result is not None:
+            on_result(row)
+
+    def rows():
+        return [kept[k] for k in dict.fromkeys(keys) if k in kept]
+
+    last = time.monotonic()
+    computed = 0
+    try:
+        with store.journal.open("a", encoding="utf-8") as handle:
+            if workers == 0:
+                for key, point in todo.items():
+                    finish(key, point, run_point(sweep.job, sweep.base, point, sweep.source), handle)
+                    computed += 1
+            elif todo:
+                from distributed import as_completed
+
+                with dask_client(scheduler, workers) as client:
+                    futures = {client.submit(run_point, sweep.job, sweep.base, p, sweep.source, key=f"{sweep.job}-{k}",
+                                             pure=False, retries=2): k for k, p in todo.items()}
+                    for fut in as_completed(futures):
+                        key = futures[fut]
+                        finish(key, todo[key], fut.result(), handle)
+                        computed += 1
+                        if time.monotonic() - last > REWRITE_SECONDS:
+                            store.write(rows())
+                            last = time.monotonic()
+    finally:  # interrupted or not, what has finished is written
+        if bar:
+            bar.close()
+        if kept:
+            store.write(rows())
+    return {"points": len(set(keys)), "computed": computed, "found": found, "out": str(store.out)}
+
+
+__all__ = ["JOBS", "Store", "dask_client", "run_sweep"]

@@ -1,0 +1,177 @@
+"""Sweeps: the file's forms and its errors, Dask against the serial loop row for row, a worker
+killed mid-sweep, an interrupted sweep resumed, the CLI and its figures."""
+
+import os
+import signal
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from rss_pin.cli import main
+from rss_pin.errors import ConfigError
+from rss_pin.sweep import load_sweep, run_sweep
+
+# allocation runs of ~0.1-0.5 s: fast enough for many points
+FAST = {"job": "compare", "base": {"scenario": "impulse", "duration": 0.4},
+        "grid": {"params.kp": [300.0, 1000.0, 3000.0], "strategy": ["workspace", "workspace-approx"]}}
+
+
+def _rows(path):
+    rows = pq.read_table(path).to_pylist()
+    for r in rows:
+        r.pop("seconds")  # the wall time is the one column that differs between runs
+    return rows
+
+
+def test_axis_forms_and_points():
+    s = load_sweep({"job": "dock", "base": {"duration": 1.0},
+                    "grid": {"delay": {"range": [0.0, 0.008, 0.004]}, "contact.stiffness": {"logspace": [4, 6, 3]},
+                             "contact.damping": {"linspace": [100, 300, 3]}, "compensation": ["none", "model"]}})
+    assert s.grid[0].values == pytest.approx([0.0, 0.004, 0.008])  # stop included: the steps land on it
+    assert s.grid[1].values == pytest.approx([1e4, 1e5, 1e6])
+    assert s.grid[2].values == pytest.approx([100.0, 200.0, 300.0])
+    points = s.points()
+    assert len(points) == 3 * 3 * 3 * 2 and len({tuple(sorted(p.items())) for p in points}) == len(points)
+
+
+def test_random_samples_are_reproducible_and_within_their_axes():
+    doc = {"job": "identify", "base": {"duration": 10.0}, "grid": {"method": ["joint", "consistent"]},
+           "random": {"samples": 5, "seed": 3, "axes": {"force_noise": {"logspace": [-2, 0, 2]},
+                                                        "seed": [1, 2, 3], "torque_noise": {"range": [0.0, 0.1, 0.05]}}}}
+    a, b = load_sweep(doc).points(), load_sweep(doc).points()
+    assert a == b and len(a) == 10
+    assert all(0.01 <= p["force_noise"] <= 1.0 and p["seed"] in (1, 2, 3) and 0 <= p["torque_noise"] <= 0.1 for p in a)
+    assert len({p["force_noise"] for p in a}) == 10
+
+
+@pytest.mark.parametrize("doc, key", [
+    ({"job": "fly", "grid": {}}, "job"),
+    ({"job": "dock", "grid": {"delay": []}}, "grid.delay"),
+    ({"job": "dock", "grid": {"contact.stiffnes": [1e5]}}, "contact.stiffnes"),
+    ({"job": "dock", "grid": {"delay": ["soon"]}}, "delay"),
+    ({"job": "dock", "grid": {"delay": {"logspace": [1, 2]}}}, "grid.delay"),
+    ({"job": "dock", "grid": {"delay": {"range": [0, 1, -0.1]}}}, "grid.delay"),
+    ({"job": "dock", "grid": {"delay": [{"a": 1}]}}, "grid.delay"),
+    ({"job": "dock", "gird": {}}, "gird"),
+    ({"job": "compare", "grid": {"params.kq": [1.0]}}, "params.kq"),
+    ({"job": "compare", "grid": {"strategy": ["best"]}}, "strategy"),
+    ({"job": "identify", "grid": {"duration": [1.0]}}, "duration"),
+    ({"job": "identify", "random": {"samples": 3, "axes": {"seed": []}}}, "grid.seed"),
+    ({"job": "identify", "random": {"samples": 0, "axes": {"seed": [1]}}}, "random.samples"),
+])
+def test_a_bad_sweep_is_named_before_any_task_runs(tmp_path, doc, key):
+    with pytest.raises(ConfigError) as err:
+        run_sweep(doc, tmp_path / "r.parquet", workers=0)
+    assert err.value.key == key
+    assert not (tmp_path / "r.parquet").exists()
+
+
+def test_dask_with_two_workers_equals_the_serial_loop_row_for_row(tmp_path):
+    serial = run_sweep(FAST, tmp_path / "serial.parquet", workers=0)
+    dask = run_sweep(FAST, tmp_path / "dask.parquet", workers=2)
+    assert serial["computed"] == dask["computed"] == 6
+    a, b = _rows(tmp_path / "serial.parquet"), _rows(tmp_path / "dask.parquet")
+    assert a == b
+    assert [(r["params.kp"], r["strategy"]) for r in a] == [(kp, s) for kp in (300.0, 1000.0, 3000.0)
+                                                            for s in ("workspace", "workspace-approx")]
+    assert all(r["error"] is None and np.isfinite(r["max_abs_e"]) for r in a)
+    # a stiffer gain moves the legs further: the rows are the runs, not copies of one
+    margins = [r["min_leg_margin"] for r in a if r["strategy"] == "workspace"]
+    assert margins == sorted(margins, reverse=True) and len(set(margins)) == 3
+
+
+def test_a_worker_killed_mid_sweep_loses_no_row_and_keeps_none_twice(tmp_path):
+    from distributed import Client, LocalCluster
+
+    doc = {**FAST, "base": {"scenario": "impulse", "duration": 1.5},
+           "grid": {"params.kp": [200.0, 400.0, 800.0, 1600.0, 3200.0, 6400.0]}}
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        pids = list(client.run(os.getpid).values())
+        killed = []
+
+        def kill_one(row):
+            if not killed:
+                os.kill(pids[0], signal.SIGKILL)  # a worker dies with its running task
+                killed.append(row)
+
+        stats = run_sweep(doc, tmp_path / "r.parquet", scheduler=cluster.scheduler_address, on_result=kill_one)
+    assert killed and stats["computed"] == 6
+    rows = _rows(tmp_path / "r.parquet")
+    assert sorted(r["params.kp"] for r in rows) == [200.0, 400.0, 800.0, 1600.0, 3200.0, 6400.0]
+    assert len({r["key"] for r in rows}) == 6
+    serial = run_sweep(doc, tmp_path / "serial.parquet", workers=0)
+    assert serial["computed"] == 6 and _rows(tmp_path / "serial.parquet") == rows
+
+
+def test_an_interrupted_sweep_keeps_its_rows_and_a_rerun_computes_only_the_rest(tmp_path):
+    out = tmp_path / "r.parquet"
+    seen = []
+
+    def interrupt(row):
+        seen.append(row)
+        if len(seen) == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(FAST, out, workers=0, on_result=interrupt)
+    assert len(_rows(out)) == 2  # written on the way out
+    again = run_sweep(FAST, out, workers=0)
+    assert again == {"points": 6, "computed": 4, "found": 2, "out": str(out)}
+    assert run_sweep(FAST, out, workers=2)["computed"] == 0  # nothing left, not even a cluster's worth
+    full = run_sweep(FAST, tmp_path / "full.parquet", workers=0)
+    assert full["computed"] == 6 and _rows(out) == _rows(tmp_path / "full.parquet")
+
+
+def test_a_torn_journal_line_is_ignored_and_that_point_computed_again(tmp_path):
+    out = tmp_path / "r.parquet"
+    run_sweep(FAST, out, workers=0)
+    journal = tmp_path / "r.parquet.journal"
+    lines = journal.read_text().splitlines()
+    journal.write_text("\n".join(lines[:-1]) + "\n" + lines[-1][: len(lines[-1]) // 2])
+    out.unlink()
+    assert run_sweep(FAST, out, workers=0)["computed"] == 1
+
+
+def test_a_point_the_library_refuses_is_a_row_with_its_error(tmp_path):
+    doc = {"job": "compare", "base": {"scenario": "impulse"}, "grid": {"duration": [0.2, 3600.0], "dt": [0.1]}}
+    run_sweep(doc, tmp_path / "r.parquet", workers=0)
+    rows = _rows(tmp_path / "r.parquet")
+    assert rows[0]["error"] is None
+    assert rows[1]["error"] is None or "duration" in rows[1]["error"]
+
+
+def test_cli_sweep_writes_results_and_figures(tmp_path, capsys):
+    import yaml
+
+    sweep = tmp_path / "s.yaml"
+    sweep.write_text(yaml.safe_dump({**FAST, "grid": {**FAST["grid"], "params.kp": [300.0, 3000.0],
+                                                      "speed_margin": [0.5, 0.98]}}))
+    out = tmp_path / "r.parquet"
+    assert main(["sweep", str(sweep), "--out", str(out), "--workers", "0", "--quiet"]) == 0
+    said = capsys.readouterr().out
+    assert "8 points: 8 computed, 0 found already done" in said
+    figures = tmp_path / "r_figures"
+    maps = sorted(p.name for p in figures.glob("*.png"))
+    assert maps == ["settling_time_speed_margin_over_params_kp.png"]
+    best = (figures / "best.md").read_text()
+    assert best.count("\n| ") == 9  # header + 8 points
+    assert main(["sweep", str(sweep), "--out", str(out), "--workers", "0", "--quiet"]) == 0
+    assert "8 points: 0 computed, 8 found already done" in capsys.readouterr().out
+    sweep.write_text("job: dock\ngrid: {delay: []}\n")
+    assert main(["sweep", str(sweep), "--out", str(out), "--workers", "0"]) == 2
+    assert "grid.delay" in capsys.readouterr().err
+
+
+def test_identify_and_dock_jobs_give_their_figures(tmp_path):
+    doc = {"job": "identify", "base": {"duration": 20.0}, "grid": {"method": ["joint", "consistent"]}}
+    run_sweep(doc, tmp_path / "id.parquet", workers=0)
+    rows = _rows(tmp_path / "id.parquet")
+    assert [r["method"] for r in rows] == ["joint", "consistent"]
+    assert all(r["error"] is None and r["mass_error"] < 1e-3 and r["com_error"] < 1e-3 for r in rows)
+    dock = {"job": "dock", "base": {"duration": 1.2, "contact": {"gap": 0.02}}, "grid": {"compensation": ["model"]}}
+    run_sweep(dock, tmp_path / "dock.parquet", workers=0)
+    (row,) = _rows(tmp_path / "dock.parquet")
+    assert row["abs_restitution_error"] < 0.01
+    assert row["restitution_error"] == pytest.approx(row["restitution"] - row["restitution_ideal"], abs=1e-15)
