@@ -37,8 +37,9 @@ def test_axis_forms_and_points():
 
 def test_random_samples_are_reproducible_and_within_their_axes():
     doc = {"job": "identify", "base": {"duration": 10.0}, "grid": {"method": ["joint", "consistent"]},
-           "random": {"samples": 5, "seed": 3, "axes": {"force_noise": {"logspace": [-2, 0, 2]},
-                                                        "seed": [1, 2, 3], "torque_noise": {"range": [0.0, 0.1, 0.05]}}}}
+           "random": {"samples": 5, "seed": 3,
+                      "axes": {"force_noise": {"logspace": [-2, 0, 2]}, "seed": [1, 2, 3],
+                               "torque_noise": {"range": [0.0, 0.1, 0.05]}}}}
     a, b = load_sweep(doc).points(), load_sweep(doc).points()
     assert a == b and len(a) == 10
     assert all(0.01 <= p["force_noise"] <= 1.0 and p["seed"] in (1, 2, 3) and 0 <= p["torque_noise"] <= 0.1 for p in a)
