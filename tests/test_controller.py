@@ -71,19 +71,19 @@ def test_const_velocity_workspace_reaches_the_combined_range_and_equal_does_not(
 
 
 def test_barrier_cost_beats_joint_cost_on_the_sweeps(slide, rotary):
-    """Fig. 9. With the strategies imposed as in the paper, joint-cost loses reach in y and z and
-    barrier-cost does not. Followed softly, the QP's priority on the command already recovers the
-    y reach for every strategy; z still separates them."""
+    """Fig. 9, at the paper's 250 Hz. With the strategies imposed as in the paper, joint-cost loses
+    reach in y and z and barrier-cost does not. Followed softly, the QP's priority on the command
+    already recovers the y reach for every strategy; z still separates them."""
     for P in (slide, rotary):
         for scen in ("sweep-y", "sweep-z"):
-            jc = run(P, scen, "joint-cost", dt=2e-3, check_fk=False, impose=True).metrics["reach"]
-            bc = run(P, scen, "barrier-cost", dt=2e-3, check_fk=False, impose=True).metrics["reach"]
+            jc = run(P, scen, "joint-cost", dt=4e-3, check_fk=False, impose=True).metrics["reach"]
+            bc = run(P, scen, "barrier-cost", dt=4e-3, check_fk=False, impose=True).metrics["reach"]
             assert bc > 1.04 * jc, (P.name, scen, bc, jc)
-    jc = run(slide, "sweep-z", "joint-cost", dt=2e-3, check_fk=False).metrics["reach"]
-    bc = run(slide, "sweep-z", "barrier-cost", dt=2e-3, check_fk=False).metrics["reach"]
+    jc = run(slide, "sweep-z", "joint-cost", dt=4e-3, check_fk=False).metrics["reach"]
+    bc = run(slide, "sweep-z", "barrier-cost", dt=4e-3, check_fk=False).metrics["reach"]
     assert bc > 1.1 * jc
-    jc = run(slide, "sweep-y", "joint-cost", dt=2e-3, check_fk=False).metrics["reach"]
-    bc = run(slide, "sweep-y", "barrier-cost", dt=2e-3, check_fk=False).metrics["reach"]
+    jc = run(slide, "sweep-y", "joint-cost", dt=4e-3, check_fk=False).metrics["reach"]
+    bc = run(slide, "sweep-y", "barrier-cost", dt=4e-3, check_fk=False).metrics["reach"]
     assert bc >= jc - 1e-6
 
 
