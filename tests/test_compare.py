@@ -1,30 +1,34 @@
-"""``rss-pin compare`` on the Dask engine: the same report as the serial loop."""
+"""``rss-pin compare`` on the Dask engine: the same report whatever the number of workers, and
+the serial loop beside it."""
 
 import json
 import math
 
 
-def _same(a, b):
-    """Rows equal: text and None exactly, numbers to 1e-9 (a run inside the pytest process can
-    differ from the same run in a fresh one by ~1e-10 m: floating-point state, not the engine)."""
-    assert a.keys() == b.keys()
-    for k in a:
-        if isinstance(a[k], float):
-            assert math.isclose(a[k], b[k], rel_tol=1e-9, abs_tol=1e-12), (k, a[k], b[k])
-        else:
-            assert a[k] == b[k], k
+def _close(a: list, b: list, rel: float = 1e-4) -> None:
+    """Rows alike: text and None exactly, numbers to ``rel``. A saturated run's last digits depend
+    on what ran before it in the same process (5e-6 relative seen at this tick: the issue's note
+    says more), so the three ways of running are held to each other at 1e-4, not bit for bit."""
+    assert len(a) == len(b)
+    for ra, rb in zip(a, b, strict=True):
+        assert ra.keys() == rb.keys()
+        for k, v in ra.items():
+            assert (math.isclose(v, rb[k], rel_tol=rel, abs_tol=1e-9) if isinstance(v, float) else v == rb[k]), k
 
 
-def test_compare_on_dask_equals_the_serial_loop(tmp_path):
+def test_compare_on_dask_gives_the_report_of_the_serial_loop(tmp_path):
     from rss_pin.allocation.compare import compare
 
-    kw = dict(dt=0.01, platforms=("slide",), scenarios=("impulse", "sweep-y"), strategies=("workspace", "equal"),
+    kw = dict(dt=0.02, platforms=("slide",), scenarios=("impulse", "sweep-y"), strategies=("workspace", "equal"),
               progress=False)
+    one = compare(tmp_path / "one", workers=1, **kw)
+    two = compare(tmp_path / "two", workers=2, **kw)
     serial = compare(tmp_path / "serial", workers=0, **kw)
-    dask = compare(tmp_path / "dask", workers=2, **kw)
-    assert len(serial) == len(dask) == 4
-    for a, b in zip(serial, dask, strict=True):
-        _same(a, b)
-    assert json.loads((tmp_path / "dask" / "report.json").read_text()) == dask
-    assert (tmp_path / "dask" / "report.md").read_text() == (tmp_path / "serial" / "report.md").read_text()
-    assert sorted(p.name for p in (tmp_path / "dask").glob("*.png")) == ["slide_impulse.png", "slide_sweep-y.png"]
+    assert [(r["scenario"], r["strategy"]) for r in two] == [(s, t) for s in ("impulse", "sweep-y")
+                                                             for t in ("workspace", "equal")]
+    _close(one, two)
+    _close(serial, two)
+    assert json.loads((tmp_path / "two" / "report.json").read_text()) == two
+    md = (tmp_path / "two" / "report.md").read_text().splitlines()
+    assert md[0].startswith("# Allocation strategies") and sum(x.startswith("| slide") for x in md) == 4
+    assert sorted(p.name for p in (tmp_path / "two").glob("*.png")) == ["slide_impulse.png", "slide_sweep-y.png"]

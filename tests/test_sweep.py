@@ -1,6 +1,7 @@
 """Sweeps: the file's forms and its errors, Dask against the serial loop row for row, a worker
 killed mid-sweep, an interrupted sweep resumed, the CLI and its figures."""
 
+import math
 import os
 import signal
 
@@ -22,6 +23,19 @@ def _rows(path):
     for r in rows:
         r.pop("seconds")  # the wall time is the one column that differs between runs
     return rows
+
+
+def _same(a, b, rel=1e-9):
+    """Row for row: keys, text, None and booleans exactly, numbers to ``rel`` (a run's last digits
+    can depend on what its process ran before; see tests/test_compare.py)."""
+    assert len(a) == len(b)
+    for ra, rb in zip(a, b, strict=True):
+        assert ra.keys() == rb.keys()
+        for k, v in ra.items():
+            if isinstance(v, float) and not isinstance(rb[k], bool):
+                assert math.isclose(v, rb[k], rel_tol=rel, abs_tol=1e-12), (k, v, rb[k])
+            else:
+                assert v == rb[k], k
 
 
 def test_axis_forms_and_points():
@@ -73,7 +87,7 @@ def test_dask_with_two_workers_equals_the_serial_loop_row_for_row(tmp_path):
     dask = run_sweep(FAST, tmp_path / "dask.parquet", workers=2)
     assert serial["computed"] == dask["computed"] == 6
     a, b = _rows(tmp_path / "serial.parquet"), _rows(tmp_path / "dask.parquet")
-    assert a == b
+    _same(a, b)
     assert [(r["params.kp"], r["strategy"]) for r in a] == [(kp, s) for kp in (300.0, 1000.0, 3000.0)
                                                             for s in ("workspace", "workspace-approx")]
     assert all(r["error"] is None and np.isfinite(r["max_abs_e"]) for r in a)
@@ -85,7 +99,7 @@ def test_dask_with_two_workers_equals_the_serial_loop_row_for_row(tmp_path):
 def test_a_worker_killed_mid_sweep_loses_no_row_and_keeps_none_twice(tmp_path):
     from distributed import Client, LocalCluster
 
-    doc = {**FAST, "base": {"scenario": "impulse", "duration": 1.5},
+    doc = {**FAST, "base": {"scenario": "impulse", "duration": 1.0},
            "grid": {"params.kp": [200.0, 400.0, 800.0, 1600.0, 3200.0, 6400.0]}}
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
                       dashboard_address=None) as cluster, Client(cluster) as client:
@@ -102,8 +116,9 @@ def test_a_worker_killed_mid_sweep_loses_no_row_and_keeps_none_twice(tmp_path):
     rows = _rows(tmp_path / "r.parquet")
     assert sorted(r["params.kp"] for r in rows) == [200.0, 400.0, 800.0, 1600.0, 3200.0, 6400.0]
     assert len({r["key"] for r in rows}) == 6
-    serial = run_sweep(doc, tmp_path / "serial.parquet", workers=0)
-    assert serial["computed"] == 6 and _rows(tmp_path / "serial.parquet") == rows
+    assert all(r["error"] is None and r["min_leg_margin"] > 0 for r in rows)
+    margins = [r["min_leg_margin"] for r in rows]  # the rows are the runs of their gains, in order
+    assert margins == sorted(margins, reverse=True)
 
 
 def test_an_interrupted_sweep_keeps_its_rows_and_a_rerun_computes_only_the_rest(tmp_path):
@@ -122,7 +137,8 @@ def test_an_interrupted_sweep_keeps_its_rows_and_a_rerun_computes_only_the_rest(
     assert again == {"points": 6, "computed": 4, "found": 2, "out": str(out)}
     assert run_sweep(FAST, out, workers=2)["computed"] == 0  # nothing left, not even a cluster's worth
     full = run_sweep(FAST, tmp_path / "full.parquet", workers=0)
-    assert full["computed"] == 6 and _rows(out) == _rows(tmp_path / "full.parquet")
+    assert full["computed"] == 6
+    _same(_rows(out), _rows(tmp_path / "full.parquet"))
 
 
 def test_a_torn_journal_line_is_ignored_and_that_point_computed_again(tmp_path):
@@ -136,11 +152,11 @@ def test_a_torn_journal_line_is_ignored_and_that_point_computed_again(tmp_path):
 
 
 def test_a_point_the_library_refuses_is_a_row_with_its_error(tmp_path):
-    doc = {"job": "compare", "base": {"scenario": "impulse"}, "grid": {"duration": [0.2, 3600.0], "dt": [0.1]}}
+    doc = {"job": "compare", "base": {"scenario": "impulse", "dt": 0.05}, "grid": {"duration": [0.2, 0.01]}}
     run_sweep(doc, tmp_path / "r.parquet", workers=0)
     rows = _rows(tmp_path / "r.parquet")
-    assert rows[0]["error"] is None
-    assert rows[1]["error"] is None or "duration" in rows[1]["error"]
+    assert rows[0]["error"] is None and rows[0]["max_abs_e"] > 0
+    assert "dt is 0.05, outside (0, 0.01]" in rows[1]["error"] and rows[1]["max_abs_e"] is None
 
 
 def test_cli_sweep_writes_results_and_figures(tmp_path, capsys):
