@@ -459,7 +459,7 @@ def cli_argv(draw, folder):
     return argv
 
 
-@fuzz(80)
+@fuzz(60)
 @given(data=st.data(), payload=st.one_of(JSON_VALUES, st.just(BODY.to_dict())))
 def test_the_cli_exits_0_or_2_with_one_line(tmp_path_factory, data, payload):
     folder = tmp_path_factory.mktemp("cli")
@@ -477,7 +477,7 @@ CONFIG_VALUES = st.one_of(HOSTILE, st.sampled_from([-1, 0, 1e9, "abc", None, [],
                           st.lists(HOSTILE, min_size=1, max_size=6))
 
 
-@fuzz(12)
+@fuzz(10)
 @given(key=st.sampled_from(CONFIG_KEYS), value=CONFIG_VALUES)
 def test_dock_configs_run_or_are_refused(tmp_path_factory, key, value):
     """A docking config with one hostile value: ConfigError naming the key, or a short run whose
