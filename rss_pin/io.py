@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputFileError, NonFiniteInputError, OutputFileError, ShapeError
+from .errors import ConfigError, InputFileError, NonFiniteInputError, OutputFileError, ShapeError
 
 
 def _open_text(path: Path):
@@ -89,6 +89,23 @@ def _read_rows(path: Path, handle, required, with_lines: bool):
     data = np.array(rows)
     cols = {c: data[:, k] for k, c in enumerate(required)}
     return (cols, np.array(numbers)) if with_lines else cols
+
+
+def read_yaml(path):
+    """A YAML file's document (``None`` if empty); a file that cannot be read, is not UTF-8 or is
+    not YAML raises :class:`~rss_pin.errors.ConfigError` naming the file (and the line)."""
+    import yaml
+
+    path = Path(path)
+    try:
+        return yaml.safe_load(path.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise ConfigError(path, "file", None, str(exc)) from None
+    except UnicodeDecodeError:
+        raise ConfigError(path, "file", None, "not UTF-8 text") from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        raise ConfigError(path, "yaml" if mark is None else f"line {mark.line + 1}", None, "not valid YAML") from None
 
 
 def writable(path) -> Path:

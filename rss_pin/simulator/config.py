@@ -12,9 +12,8 @@ import copy
 import math
 from pathlib import Path
 
-import yaml
-
 from ..errors import ConfigError
+from ..io import read_yaml
 from ..solvers import STRATEGIES
 
 METHODS = ("model", "damping", "passivity", "none")  # the first is the default
@@ -100,14 +99,7 @@ def dock_config(user=None, path="<config>") -> dict:
     """The checked configuration: ``user`` (a mapping, a YAML path, or ``None``) over the defaults."""
     if isinstance(user, str | Path):
         path = Path(user)
-        try:
-            user = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
-        except OSError as exc:
-            raise ConfigError(path, "file", None, str(exc)) from None
-        except (yaml.YAMLError, UnicodeDecodeError) as exc:
-            mark = getattr(exc, "problem_mark", None)
-            raise ConfigError(path, "yaml" if mark is None else f"line {mark.line + 1}", None,
-                              "not valid YAML") from None
+        user = read_yaml(path) or {}
     c = copy.deepcopy(DEFAULTS)
     if user is not None:
         _merge(c, user, path)

@@ -21,9 +21,9 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
-import yaml
 
 from ..errors import ConfigError
+from ..io import read_yaml
 from ..platform.model import Platform, load_platform
 from ..platform.urdf import URDF_DIR
 from ..spatial import cross, rpy_to_matrix
@@ -166,15 +166,7 @@ def _hardware(items, platform: Platform, path, where) -> PayloadInertia:
 def load_lab(path=None) -> Lab:
     """Read and check a lab layout (default: the shipped ``urdf/lab.yaml``)."""
     path = Path(path) if path is not None else LAB_YAML
-    try:
-        doc = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ConfigError(path, "file", None, str(exc)) from None
-    except UnicodeDecodeError:
-        raise ConfigError(path, "file", None, "not UTF-8 text") from None
-    except yaml.YAMLError as exc:
-        line = getattr(getattr(exc, "problem_mark", None), "line", None)
-        raise ConfigError(path, "yaml" if line is None else f"line {line + 1}", None, "not valid YAML") from None
+    doc = read_yaml(path)
     if not isinstance(doc, dict):
         raise ConfigError(path, "(top)", doc, "must be a mapping")
     _no_extra(doc, ("platforms", "chaser", "target"), path, "")

@@ -20,6 +20,7 @@ import warnings
 import numpy as np
 
 from ..errors import ConfigError, RssPinError
+from ..simulator.config import _choice  # (the docking config's check of a name among choices)
 
 
 @functools.cache
@@ -55,12 +56,6 @@ def _over(defaults: dict, c: dict, path) -> dict:
         k = sorted(extra)[0]
         raise ConfigError(path, k, c[k], f"unknown key; expected one of {', '.join(defaults)}")
     return {**copy.deepcopy(defaults), **c}
-
-
-def _choice(value, key, path, choices):
-    if not isinstance(value, str) or value not in choices:
-        raise ConfigError(path, key, value, f"must be one of {', '.join(choices)}")
-    return value
 
 
 class Job:

@@ -28,9 +28,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from ..errors import ConfigError
+from ..io import read_yaml
 
 FORMS = ("logspace", "linspace", "range")
 MAX_POINTS = 1_000_000
@@ -148,16 +148,7 @@ def load_sweep(source, path="<sweep>") -> Sweep:
 
     if isinstance(source, str | Path):
         path = str(source)
-        try:
-            doc = yaml.safe_load(Path(source).read_text(encoding="utf-8"))
-        except OSError as exc:
-            raise ConfigError(path, "file", None, exc.strerror or str(exc)) from None
-        except UnicodeDecodeError:
-            raise ConfigError(path, "file", None, "not UTF-8 text") from None
-        except yaml.YAMLError as exc:
-            mark = getattr(exc, "problem_mark", None)
-            where = "yaml" if mark is None else f"line {mark.line + 1}"
-            raise ConfigError(path, where, None, "not valid YAML") from None
+        doc = read_yaml(source)
     else:
         doc = source
     if not isinstance(doc, dict):
