@@ -103,20 +103,26 @@ def _scales(x: np.ndarray) -> np.ndarray:
 NOISE_FLOOR = 0.01  # N (N m): the least noise assumed, below any six-axis sensor's resolution
 
 
-def _diagnose(A: np.ndarray, y: np.ndarray, x: np.ndarray, fixed: np.ndarray | None = None) -> dict:
-    """Rank, condition, parameter std, residual RMS and the unidentifiable parameters.
+def _scaled_svd(A: np.ndarray):
+    """``(norms, s, Vt, rank)`` of ``A`` with its columns scaled to unit norm: what the diagnostics
+    need of the regressor alone, whatever the fit (computed once when a method diagnoses two fits)."""
+    norms = np.linalg.norm(A, axis=0)
+    norms[norms == 0] = 1.0
+    _, s, Vt = np.linalg.svd(A / norms, full_matrices=False)
+    tol = s[0] * max(A.shape) * np.finfo(float).eps * 1e3
+    return norms, s, Vt, int((s > tol).sum())
+
+
+def _diagnose(A: np.ndarray, y: np.ndarray, x: np.ndarray, fixed: np.ndarray | None = None, svd=None) -> dict:
+    """Rank, condition, parameter std, residual RMS and the unidentifiable parameters (``svd``:
+    :func:`_scaled_svd` of ``A``, if already computed).
 
     The standard deviations come from the scaled regressor's SVD, every direction above the rank
     tolerance kept (a pseudo-inverse with a looser cut would drop weak directions and understate
     them), with the residual's noise but at least :data:`NOISE_FLOOR`: noise-free data cannot claim
     to identify what only its round-off distinguishes (one orientation, a motion of 1e-7 m/s^2).
     """
-    norms = np.linalg.norm(A, axis=0)
-    norms[norms == 0] = 1.0
-    As = A / norms
-    _, s, Vt = np.linalg.svd(As, full_matrices=False)
-    tol = s[0] * max(A.shape) * np.finfo(float).eps * 1e3
-    rank = int((s > tol).sum())
+    norms, s, Vt, rank = _scaled_svd(A) if svd is None else svd
     r = A @ x - y
     dof = max(1, A.shape[0] - rank)
     sigma2 = max(float(r @ r) / dof, NOISE_FLOOR**2)
@@ -285,10 +291,11 @@ def _consistent(A, y) -> Identification:
     d = np.linalg.solve(U.T, Aty)
     x_ls = np.linalg.lstsq(A, y, rcond=None)[0]
     # the unconstrained fit must find a body: else the consistent one only finds the boundary (0 kg)
-    _check_mass("consistent", x_ls, _diagnose(A, y, x_ls), start=True)
+    svd = _scaled_svd(A)
+    _check_mass("consistent", x_ls, _diagnose(A, y, x_ls, svd=svd), start=True)
     pi0 = x_ls[:10].copy()
-    pl = PayloadInertia.from_dynamic_parameters(pi0, check=False) if pi0[0] > 0 else None
-    if pl is None or consistency_problem(pl.mass, pl.inertia):
+    pl = PayloadInertia.from_dynamic_parameters(pi0, check=False)  # (its mass is positive: checked above)
+    if consistency_problem(pl.mass, pl.inertia):
         m = max(pi0[0], 1.0)
         c = pi0[1:4] / m
         pi0 = PayloadInertia(m, c, np.eye(3) * m * 0.05).dynamic_parameters()  # a small, plausible body
@@ -307,7 +314,7 @@ def _consistent(A, y) -> Identification:
     z0 = np.concatenate([theta0, x_ls[10:]])
     sol = least_squares(fun, z0, jac=jac, method="lm", xtol=1e-14, ftol=1e-14, gtol=1e-14, max_nfev=2000)
     x = np.concatenate([pin.LogCholeskyParameters(sol.x[:10]).toDynamicParameters(), sol.x[10:]])
-    diag = _diagnose(A, y, x)
+    diag = _diagnose(A, y, x, svd=svd)
     diag["optimizer"] = {"iterations": int(sol.nfev), "status": int(sol.status)}
     return _finish("consistent", x, diag)
 
