@@ -447,12 +447,12 @@ class Docking:
         clock = time.perf_counter
 
 
-        screen = _SampleScreen(self.lab)
+        gate = _LabGate(self.lab)
         for k in range(n + 1):
             t_start = clock()
             smp = lab.sample(t)
             row = data[k]
-            row[COL["dropped"]] = screen(smp)
+            row[COL["dropped"]] = gate.screen(smp)
             T = {s: r.reached(smp.feedback[s]) for s, r in runs.items()}
             d_r, dd_r, f_m, _, F_ext = self._measure(runs, smp, T, t)
             if c["compensation"] in ("model", "damping"):
@@ -473,7 +473,7 @@ class Docking:
             for s, r in runs.items():
                 joints, saturated = self._allocate(r, t)
                 sat |= saturated
-                _check_command(r.side, joints)
+                gate.command(s, joints)
                 lab.command(s, t, r.side.counts(joints))
                 name = r.side.platform.name
                 row[COL[f"{name}_aux"]: COL[f"{name}_aux"] + 7] = joints
@@ -581,28 +581,36 @@ class Docking:
         self._prime(lab, 0.0)
 
 
-class _SampleScreen:
-    """The loop's guard on what the lab reads: a sample whose wrench or encoder counts are not finite,
-    or whose counts lie outside the axes' range (by more than 1 % of it), is dropped -- the side's
-    previous reading is held and the tick flagged -- so that it never reaches a compensator, an
-    estimator or a command. With no previous reading (the first), it raises."""
+class _LabGate:
+    """The loop's guard on what passes between it and the lab, from each side's axis limits
+    (derived once).
+
+    :meth:`screen`: a sample whose wrench or encoder counts are not finite, or whose counts lie
+    outside the axes' range (by more than 1 % of it), is dropped -- the side's previous reading is
+    held and the tick flagged -- so that it never reaches a compensator, an estimator or a command.
+    With no previous reading (the first), it raises. :meth:`command`: the last gate before the lab;
+    a command that is not finite or not within the axes' limits is a defect upstream, never sent.
+    """
+
+    TOLERANCE = 1e-9  # of a command past its limit [m, rad]
 
     def __init__(self, lab: Lab):
-        self.bounds = {}
+        self.limits, self.counts = {}, {}
         for s in SIDES:
             side = lab.side(s)
             P = side.platform
             lo, hi = np.r_[P.aux.lower, P.length_min], np.r_[P.aux.upper, P.length_max]
+            self.limits[s] = (lo, hi)
             pad = 0.01 * (hi - lo)
-            self.bounds[s] = np.sort(np.array([side.counts(lo - pad), side.counts(hi + pad)]), axis=0)
+            self.counts[s] = np.sort(np.array([side.counts(lo - pad), side.counts(hi + pad)]), axis=0)
         self.last = None
-        self.dropped = 0
 
-    def __call__(self, smp) -> float:
+    def screen(self, smp) -> float:
+        """Drop (and replace) what is bad in ``smp``; 1.0 if anything was, else 0.0."""
         bad = []
         for s in SIDES:
             w, fb = np.asarray(smp.wrench[s], float), np.asarray(smp.feedback[s])
-            lo, hi = self.bounds[s]
+            lo, hi = self.counts[s]
             if not (w.shape == (6,) and np.isfinite(w).all() and fb.shape == (7,) and np.isfinite(fb).all()
                     and (fb >= lo).all() and (fb <= hi).all()):
                 bad.append(s)
@@ -612,20 +620,15 @@ class _SampleScreen:
         for s in bad:
             smp.wrench[s], smp.feedback[s] = self.last.wrench[s], self.last.feedback[s]
         self.last = smp
-        self.dropped += bool(bad)
         return float(bool(bad))
 
-
-def _check_command(side, joints) -> None:
-    """The last gate before the lab: a command that is not finite or not within the axes' limits is
-    a defect upstream, never sent."""
-    P = side.platform
-    lo = np.r_[P.aux.lower, P.length_min]
-    hi = np.r_[P.aux.upper, P.length_max]
-    tol = 1e-9
-    if not (np.isfinite(joints).all() and (joints >= lo - tol).all() and (joints <= hi + tol).all()):
-        k = int(np.flatnonzero(~((joints >= lo - tol) & (joints <= hi + tol)))[0])
-        raise OutOfRangeError(f"{side.name} command [aux, l1..l6][{k}]", float(joints[k]), float(lo[k]), float(hi[k]))
+    def command(self, s: str, joints) -> None:
+        """``joints`` ``[aux, l1..l6]`` of side ``s``, or :class:`~rss_pin.errors.OutOfRangeError`."""
+        lo, hi = self.limits[s]
+        ok = (joints >= lo - self.TOLERANCE) & (joints <= hi + self.TOLERANCE)  # (False for NaN)
+        if not ok.all():
+            k = int(np.flatnonzero(~ok)[0])
+            raise OutOfRangeError(f"{s} command [aux, l1..l6][{k}]", float(joints[k]), float(lo[k]), float(hi[k]))
 
 
 def _substep_model(a: Body, b: Body, held_a, held_b, geo: PairGeometry, theta, prop: Propagator, h: float,
