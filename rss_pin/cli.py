@@ -251,12 +251,16 @@ def _report(args) -> int:
     return 0
 
 
-def _positive(text: str) -> float:
-    """An argparse type: a positive, finite number (argparse names the flag and exits 2)."""
+def _number(text: str) -> float:
     try:
-        x = float(text)
+        return float(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+
+
+def _positive(text: str) -> float:
+    """An argparse type: a positive, finite number (argparse names the flag and exits 2)."""
+    x = _number(text)
     if not (np.isfinite(x) and x > 0):
         raise argparse.ArgumentTypeError(f"{text!r} must be positive and finite")
     return x
@@ -264,10 +268,7 @@ def _positive(text: str) -> float:
 
 def _finite(text: str) -> float:
     """An argparse type: a finite number."""
-    try:
-        x = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    x = _number(text)
     if not np.isfinite(x):
         raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
     return x

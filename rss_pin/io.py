@@ -31,9 +31,14 @@ def read_header(path) -> list[str]:
     path = Path(path)
     with _open_text(path) as handle:
         try:
-            header = next(csv.reader(handle), None)
+            return _header(path, csv.reader(handle))
         except UnicodeDecodeError as exc:
             raise _decode_error(path, exc) from None
+
+
+def _header(path: Path, reader) -> list[str]:
+    """The next row of ``reader`` as a stripped header, or the error of an empty file."""
+    header = next(reader, None)
     if header is None:
         raise InputFileError(path, 1, None, "empty file: expected a header row")
     return [h.strip() for h in header]
@@ -57,10 +62,7 @@ def read_table(path, required: Sequence[str], *, lines: bool = False):
 
 def _read_rows(path: Path, handle, required, with_lines: bool):
     reader = csv.reader(handle)
-    header = next(reader, None)
-    if header is None:
-        raise InputFileError(path, 1, None, "empty file: expected a header row")
-    header = [h.strip() for h in header]
+    header = _header(path, reader)
     missing = [c for c in required if c not in header]
     if missing:
         raise InputFileError(path, 1, missing[0], f"missing column (header has {', '.join(header)})")

@@ -10,7 +10,7 @@ about z on the rotary.
 ``impulse``            aux moved away from neutral (2/3 of its range: +2.0 m on the slide), hexapod
                        neutral, zero command; the strategy takes over at t = 0 (Figs. 3, 7)
 ``const-velocity``     constant payload velocity along the aux axis, to the end of the range (Figs. 4, 8)
-``const-acceleration``   constant acceleration from rest, to the end of the range (Fig. 4)
+``const-acceleration`` constant acceleration from rest, to the end of the range (Fig. 4)
 ``sweep-y``            aux offset, payload swept in y beyond the upper and lower limits (Figs. 5, 9)
 ``sweep-z``            the same in z
 ``approach``           a scripted, reproducible spacecraft approach through the full range, with
