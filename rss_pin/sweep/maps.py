@@ -81,7 +81,7 @@ def sweep_maps(rows: list[dict], sweep, out_dir) -> list[Path]:
         fig.savefig(path, dpi=110)
         plt.close(fig)
         written.append(path)
-    keys = [a.key for a in sweep.grid] + [a.key for a in sweep.random]
+    keys = sweep.keys
     ranked = sorted(rows, key=lambda r: (math.isnan(_value(r, figure)), _value(r, figure)))
     lines = [f"# Best points of the {sweep.job} sweep by {figure} (lowest first)", "",
              "| " + " | ".join([*keys, figure, "error"]) + " |", "|" + "---|" * (len(keys) + 2)]

@@ -178,9 +178,6 @@ def load_sweep(source, path="<sweep>") -> Sweep:
     if not isinstance(raxes_doc, dict):
         raise ConfigError(path, "random.axes", raxes_doc, "must be a mapping of key: values")
     raxes = [_axis(str(k), v, path) for k, v in raxes_doc.items()]
-    for a in raxes:
-        if a.form != "list" and not a.values:
-            raise ConfigError(path, f"random.axes.{a.key}", a.values, "an empty axis")
     dup = {a.key for a in axes} & {a.key for a in raxes}
     if dup:
         k = sorted(dup)[0]
