@@ -34,3 +34,19 @@ def random_reachable(platform, n, seed=0, scale=(0.5, 0.5, 0.35, 0.45, 0.45, 0.6
         out_R.append(R[ok])
         out_o.append(off[ok])
     return (np.concatenate(out_p)[:n], np.concatenate(out_R)[:n], np.concatenate(out_o)[:n])
+
+
+def assert_rows_close(a: list, b: list, rel: float, abs_tol: float) -> None:
+    """Two lists of result rows alike: the same keys; text, None and booleans exactly; numbers to
+    ``rel`` (and ``abs_tol``). A run's last digits can depend on what its process ran before (see
+    tests/test_compare.py), so results of different processes are held to a tolerance."""
+    import math
+
+    assert len(a) == len(b)
+    for ra, rb in zip(a, b, strict=True):
+        assert ra.keys() == rb.keys()
+        for k, v in ra.items():
+            if isinstance(v, float) and not isinstance(rb[k], bool):
+                assert math.isclose(v, rb[k], rel_tol=rel, abs_tol=abs_tol), (k, v, rb[k])
+            else:
+                assert v == rb[k], k

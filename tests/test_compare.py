@@ -2,18 +2,15 @@
 the serial loop beside it."""
 
 import json
-import math
+
+from conftest import assert_rows_close
 
 
-def _close(a: list, b: list, rel: float = 1e-4) -> None:
-    """Rows alike: text and None exactly, numbers to ``rel``. A saturated run's last digits depend
-    on what ran before it in the same process (5e-6 relative seen at this tick: the issue's note
-    says more), so the three ways of running are held to each other at 1e-4, not bit for bit."""
-    assert len(a) == len(b)
-    for ra, rb in zip(a, b, strict=True):
-        assert ra.keys() == rb.keys()
-        for k, v in ra.items():
-            assert (math.isclose(v, rb[k], rel_tol=rel, abs_tol=1e-9) if isinstance(v, float) else v == rb[k]), k
+def _close(a: list, b: list) -> None:
+    """Rows alike, numbers to 1e-4. A saturated run's last digits depend on what ran before it in
+    the same process (5e-6 relative seen at this tick: the issue's note says more), so the three
+    ways of running are held to each other at 1e-4, not bit for bit."""
+    assert_rows_close(a, b, rel=1e-4, abs_tol=1e-9)
 
 
 def test_compare_on_dask_gives_the_report_of_the_serial_loop(tmp_path):

@@ -1,13 +1,13 @@
 """Sweeps: the file's forms and its errors, Dask against the serial loop row for row, a worker
 killed mid-sweep, an interrupted sweep resumed, the CLI and its figures."""
 
-import math
 import os
 import signal
 
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
+from conftest import assert_rows_close
 
 from rss_pin.cli import main
 from rss_pin.errors import ConfigError
@@ -25,17 +25,9 @@ def _rows(path):
     return rows
 
 
-def _same(a, b, rel=1e-9):
-    """Row for row: keys, text, None and booleans exactly, numbers to ``rel`` (a run's last digits
-    can depend on what its process ran before; see tests/test_compare.py)."""
-    assert len(a) == len(b)
-    for ra, rb in zip(a, b, strict=True):
-        assert ra.keys() == rb.keys()
-        for k, v in ra.items():
-            if isinstance(v, float) and not isinstance(rb[k], bool):
-                assert math.isclose(v, rb[k], rel_tol=rel, abs_tol=1e-12), (k, v, rb[k])
-            else:
-                assert v == rb[k], k
+def _same(a, b):
+    """Row for row, numbers to 1e-9 (tests/test_compare.py says why not bit for bit)."""
+    assert_rows_close(a, b, rel=1e-9, abs_tol=1e-12)
 
 
 def test_axis_forms_and_points():
