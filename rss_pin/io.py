@@ -229,12 +229,13 @@ def _read_parquet_columns(path: Path, names) -> dict[str, np.ndarray]:
 
 def write_sensor_log(path, log) -> Path:
     """Write a :class:`~rss_pin.zerog.synthetic.SensorLog` as CSV, or Parquet by suffix."""
-    path = writable(path)
+    path = Path(path)
     data = np.column_stack([log.t, log.position, log.quaternion, log.wrench])
     if path.suffix.lower() == ".parquet":
         import pyarrow as pa
         import pyarrow.parquet as pq
 
+        path = writable(path)  # (write_table checks a CSV's path itself)
         pq.write_table(pa.table({c: data[:, k] for k, c in enumerate(LOG_COLUMNS)}), path)
     else:
         write_table(path, LOG_COLUMNS, data, fmt="%.12g")
