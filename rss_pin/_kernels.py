@@ -522,7 +522,8 @@ def advance(aux, pw, Rw, t, s, a_rate, L_prev, geo):
 @njit(cache=True)
 def command_share(J, Rc, t, w, lb, ub, g):
     """Leg rates ``u`` of the command with the aux held, its pre-scale ``kappa >= 1`` (no ``s``
-    above ``1/kappa`` is feasible: each leg needs ``s |u_i| <= range_i + |w_i| range_aux``),
+    above ``1/kappa`` is feasible: each leg needs ``s |u_i| <= range_i + |w_i| range_aux``, a
+    range the larger of a box's width and its farther end),
     whether ``t`` is finite, and the plate's yaw rate per unit command (``g . w_C``)."""
     finite = True
     for k in range(6):
@@ -532,9 +533,11 @@ def command_share(J, Rc, t, w, lb, ub, g):
     u = J @ tC
     yaw_s = g[0] * tC[3] + g[1] * tC[4] + g[2] * tC[5]
     kappa = 1.0
-    ra = ub[0] - lb[0]
+    # a box that holds zero bounds |rate| by its width; one away from zero (acceleration limits)
+    # by its farther end
+    ra = max(ub[0] - lb[0], abs(lb[0]), abs(ub[0]))
     for i in range(6):
-        cap = ub[1 + i] - lb[1 + i] + abs(w[i]) * ra
+        cap = max(ub[1 + i] - lb[1 + i], abs(lb[1 + i]), abs(ub[1 + i])) + abs(w[i]) * ra
         need = abs(u[i])
         if need > kappa * cap:
             kappa = need / cap if cap > 0.0 else 1e300

@@ -28,6 +28,9 @@ N = 8
 _WA, _EPS, _ETA, _WS = 1.0, 1e-4, 1.0, 1e3
 
 
+ACCEPT_RESIDUAL = 1e-6
+
+
 class AllocationQP:
     """One warm-started proxsuite QP for a run; :meth:`solve` returns ``z`` or ``None`` on failure."""
 
@@ -85,10 +88,17 @@ class AllocationQP:
         else:
             qp.update(g=self.g, A=self.A, C=self.C, l=self.l, u=self.u, l_box=self.lb, u_box=self.ub)
         qp.solve()
-        self.status = qp.results.info.status
-        if self.status != proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED:
-            return None
-        return qp.results.x
+        info = qp.results.info
+        self.status = info.status
+        if self.status == proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED:
+            return qp.results.x
+        # at the iteration cap with the constraints met (to ACCEPT_RESIDUAL, in m/s): the point is
+        # feasible and near-optimal -- on a tick whose rate bounds all lie away from zero (the
+        # acceleration limits), proxsuite's last digits of s converge slowly. The caller's exact
+        # step checks every limit again.
+        if self.status == proxsuite.proxqp.QPSolverOutput.PROXQP_MAX_ITER_REACHED and info.pri_res <= ACCEPT_RESIDUAL:
+            return qp.results.x
+        return None
 
     def solve_reference(self, solver: str = "daqp"):
         """The same problem through ``qpsolvers.solve_qp`` (rebuilt each call; for tests).

@@ -198,3 +198,69 @@ def test_nonsense_settings_are_refused(kw, field):
     with pytest.raises(OutOfRangeError) as err:
         Controller(load_platform("slide"), "workspace", dt, **args)
     assert err.value.field == field
+
+
+ACCEL = np.r_[1.0, [4.0] * 6]
+JERK = np.r_[10.0, [40.0] * 6]
+
+
+def _rates(ctl, prev):
+    return (np.r_[ctl.aux, ctl.ctx.lengths] - prev) / ctl.dt
+
+
+def test_acceleration_limits_hold_and_the_command_is_met_once_reachable(slide):
+    """A step in the command: the payload's twist ramps (scaled, flagged saturated) no faster than
+    every axis may accelerate, then equals the command exactly; each tick's rates within a dt of
+    the last."""
+    dt = 4e-3
+    ctl = Controller(slide, "workspace", dt, acceleration=ACCEL, jerk=JERK)
+    cmd = np.array([0.1, 0.2, 0.1, 0.0, 0.0, 0.05])
+    q = np.r_[ctl.aux, ctl.ctx.lengths]
+    v = np.zeros(7)
+    scales = []
+    for _ in range(150):
+        res = ctl.step_twist(cmd)
+        v_new = _rates(ctl, q)
+        assert (np.abs(v_new - v) <= ACCEL * dt * (1 + 1e-6) + 1e-12).all()
+        q, v = np.r_[ctl.aux, ctl.ctx.lengths], v_new
+        scales.append(res.scale)
+    scales = np.asarray(scales)
+    full = int(np.argmax(scales == 1.0))
+    assert scales[0] < 0.2 and 5 < full < 60 and (np.diff(scales[: full + 1]) > 0).all()  # a ramp, no jump
+    assert (scales[full:] == 1.0).all()
+    np.testing.assert_allclose(res.twist, cmd, atol=1e-12)
+
+
+def test_acceleration_limits_brake_a_leg_before_its_band(slide):
+    """Driven up hard, the platform's legs slow down in time: none passes its margin band, none
+    decelerates faster than its limit, and they come to rest at the band."""
+    dt = 4e-3
+    ctl = Controller(slide, "workspace", dt, acceleration=ACCEL, jerk=JERK, aux=-2.9)
+    q = np.r_[ctl.aux, ctl.ctx.lengths]
+    v = np.zeros(7)
+    band = slide.length_max - ctl.margin
+    for _ in range(1500):
+        ctl.step_twist(np.array([0.0, 0.0, 0.6, 0.0, 0.0, 0.0]))
+        v_new = _rates(ctl, q)
+        assert (np.abs(v_new - v) <= ACCEL * dt * (1 + 1e-6) + 1e-12).all()
+        q, v = np.r_[ctl.aux, ctl.ctx.lengths], v_new
+        assert (ctl.ctx.lengths <= band + 1e-9).all()
+    assert np.abs(v).max() < 1e-3 and (band - ctl.ctx.lengths).min() < 0.01  # at rest, at the band
+
+
+def test_acceleration_limits_off_change_nothing(slide):
+    a, b = Controller(slide, "workspace", 4e-3), Controller(slide, "workspace", 4e-3, acceleration=ACCEL * 1e9)
+    for k in range(200):
+        cmd = np.array([0.05 * math.sin(0.02 * k), 0.02, 0.0, 0.0, 0.0, 0.01])
+        ra, rb = a.step_twist(cmd), b.step_twist(cmd)
+        np.testing.assert_allclose(rb.legs, ra.legs, atol=1e-12)
+        assert ra.aux == pytest.approx(rb.aux, abs=1e-12)
+
+
+@pytest.mark.parametrize("kw", [{"acceleration": [1.0] * 6}, {"acceleration": [0.0] + [1.0] * 6},
+                                {"acceleration": [float("nan")] * 7}, {"jerk": [-1.0] * 7}])
+def test_bad_acceleration_limits_are_refused(slide, kw):
+    from rss_pin.errors import RssPinError
+
+    with pytest.raises(RssPinError):
+        Controller(slide, "workspace", 4e-3, **kw)

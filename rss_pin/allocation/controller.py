@@ -23,11 +23,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _kernels as _k
-from ..errors import UnreachablePoseError
+from ..errors import OutOfRangeError, UnreachablePoseError
 from ..platform.kinematics import check_pose
 from ..platform.model import Platform
 from ..spatial import as_finite, in_range, matrix_to_rpy
 from .spacecraft import DEFAULT_INERTIA, DEFAULT_MASS, Spacecraft
+
+ACCEL_MARGIN = 0.995  # of the acceleration limits the QP may use
 
 
 @dataclass
@@ -82,11 +84,18 @@ class Controller:
         impose: Impose the strategy's aux rate (scaled with the command) instead of following it
             softly -- how the paper ran its strategies (its step 2: the aux rate is taken out of
             the platform's velocity); the QP then cannot move the aux to rescue the command.
+        acceleration: ``(7,)`` acceleration limits of the aux and the legs [m/s^2 or rad/s^2]
+            (``None``: none). Each tick's rates then lie within ``a dt`` of the last tick's, and a
+            leg or the aux never moves faster towards the end of its band than it can stop in
+            (``sqrt(2 a d)``); a command that needs more is scaled down (``saturated``). The QP
+            uses ``ACCEL_MARGIN`` of them (its rates are the exact step's to first order).
+        jerk: ``(7,)`` jerk limits [m/s^3 or rad/s^3] that the stopping distance allows for
+            (``v^2 / 2a + v a / 2j``), with ``acceleration``.
     """
 
     def __init__(self, platform: Platform, strategy="workspace", dt: float = 1e-3, *, aux: float = 0.0,
                  offset=None, margin: float = 0.005, speed_margin: float = 0.98, spacecraft=None,
-                 com=(0.0, 0.0, 0.3), impose: bool = False):
+                 com=(0.0, 0.0, 0.3), impose: bool = False, acceleration=None, jerk=None):
         from ..solvers import AllocationQP, Strategy, TickContext, make_strategy
 
         dt = in_range(dt, "dt", 0.0, 1.0, open_lower=True)
@@ -117,6 +126,17 @@ class Controller:
         self._vaux = speed_margin * P.aux.velocity
         self._geo = _k.pack_geometry(P, margin, speed_margin, dt)
         self._no_legs = np.zeros(6)
+        self._accel = None if acceleration is None else as_finite(acceleration, "acceleration", (7,))
+        if self._accel is not None and not (self._accel > 0).all():
+            k = int(np.flatnonzero(~(self._accel > 0))[0])
+            raise OutOfRangeError(f"acceleration[{k}]", float(self._accel[k]), 0.0, None, open_lower=True)
+        if self._accel is not None:  # the QP's rates are linear, the exact step's differ at second order
+            self._accel = ACCEL_MARGIN * self._accel
+        self._jerk = None if jerk is None else as_finite(jerk, "jerk", (7,))
+        if self._jerk is not None and not (self._jerk > 0).all():
+            k = int(np.flatnonzero(~(self._jerk > 0))[0])
+            raise OutOfRangeError(f"jerk[{k}]", float(self._jerk[k]), 0.0, None, open_lower=True)
+        self._rates = np.zeros(7)  # the last tick's aux and leg rates (exact, from the positions)
         self._next = None
         self._refresh()
         self.strategy.reset(self.ctx)
@@ -144,8 +164,11 @@ class Controller:
         t = np.asarray(twist, dtype=float)
         if t.shape != (6,):
             t = as_finite(twist, "twist", (6,))
+        command = t
         P, c = self.platform, self.ctx
         lb, ub = self._lb, self._ub
+        if self._accel is not None:
+            lb, ub = self._accel_bounds(lb, ub)
         u, kappa, finite, yaw_s = _k.command_share(c.J_inv, self._Rc, t, c.aux_share, lb, ub, self._g)
         if not finite:
             as_finite(t, "twist", (6,))  # raises, naming the entry
@@ -190,23 +213,72 @@ class Controller:
                     if ok:
                         s, a_rate = lam * s, lam * a_rate
                     lam *= 0.5
-        if not ok:  # solver failure, or no step passes the exact checks: hold still
+        braked = None
+        if not ok and self._accel is not None and self._rates.any():
+            braked = self._brake()
+        if braked is not None:  # with acceleration limits: brake, never stop dead
+            ok, new, t, s, a_rate = True, braked[0], braked[1], 1.0, braked[2]
+        elif not ok:  # solver failure, or no step passes the exact checks: hold still
             s, a_rate = 0.0, 0.0
         e_strategy = self.strategy.error
         if ok:
             aux, pw, Rw, p, R = new
+            before = np.r_[self.aux, c.lengths] if self._accel is not None else None
             self.aux, self.aux_rate, self.pw, self.Rw, self.p, self.R = aux, a_rate, pw, Rw, p, R
             self._refresh(self._next)
+            if before is not None:
+                self._rates = (np.r_[self.aux, c.lengths] - before) / self.dt
         else:  # held still: only the aux rate changes
             self.aux_rate = c.aux_rate = 0.0
+            self._rates = np.zeros(7)
         self.strategy.observe(c, a_rate)
         self.t += self.dt
         return TickResult(
             legs=c.lengths, aux=self.aux, aux_rate=a_rate, p=self.p, R=self.R, ee_position=self.pw,
             ee_rotation=self.Rw,
-            twist=s * t, command=t, scale=s,
+            twist=s * t, command=command, scale=0.0 if braked is not None else s,
             e=c.ws_plat - c.ws_aux if e_strategy is None else e_strategy,
-            ws_plat=c.ws_plat, ws_aux=c.ws_aux, saturated=s < 1.0 - 1e-9, platform=P)
+            ws_plat=c.ws_plat, ws_aux=c.ws_aux, saturated=braked is not None or s < 1.0 - 1e-9, platform=P)
+
+    def _brake(self):
+        """A tick no step of the command can serve, with acceleration limits: every rate goes
+        towards zero by as much as its limit allows (a dead stop would break them), and the payload
+        moves with the twist those rates give. ``(state, twist, aux rate)``, or ``None`` if even
+        that step would pass a hard limit."""
+        c, dt, a = self.ctx, self.dt, self._accel
+        r = self._rates - np.clip(self._rates, -a * dt, a * dt)
+        u = r[1:] + r[0] * c.aux_share  # l' + a' w = J t_C
+        tC = np.linalg.solve(c.J_inv, u)
+        Rc = self._Rc
+        t = np.concatenate([Rc @ tC[:3], Rc @ tC[3:]])
+        code, _, state, nxt = _k.try_step(self.aux, self.pw, self.Rw, t, 1.0, float(r[0]), c.lengths, r[1:], True,
+                                          self._geo)
+        if code == 1:
+            return None
+        self._next = nxt
+        return state, t, float(r[0])
+
+    def _accel_bounds(self, lb, ub):
+        """The QP's rate bounds within the acceleration limits: within ``a dt`` of the last rates,
+        and no faster towards the end of a band than stops in it. Where that leaves nothing (the
+        last tick already could not stop in time), the position and speed bounds win."""
+        P, c, dt, a = self.platform, self.ctx, self.dt, self._accel
+        pos = np.r_[self.aux, c.lengths]
+        lo = np.r_[P.aux.lower, P.length_min + self.margin]
+        hi = np.r_[P.aux.upper, P.length_max - self.margin]
+        # the stopping distance v^2 / 2a + v (a / 2j + dt) (the ramp of the acceleration, and this
+        # tick's own step) within the distance d left: v <= a (sqrt(b^2 + 2 d / a) - b)
+        b = dt + (0.0 if self._jerk is None else a / (2.0 * self._jerk))
+        up = a * (np.sqrt(b * b + 2.0 * np.maximum(hi - pos, 0.0) / a) - b)
+        down = a * (np.sqrt(b * b + 2.0 * np.maximum(pos - lo, 0.0) / a) - b)
+        w_lo, w_hi = self._rates - a * dt, self._rates + a * dt
+        lb2 = np.maximum(lb, np.maximum(w_lo, -down))
+        ub2 = np.minimum(ub, np.minimum(w_hi, up))
+        empty = lb2 > ub2
+        if empty.any():  # the window nearest the position and speed box, within it
+            lb2[empty] = np.clip(w_lo, lb, ub)[empty]
+            ub2[empty] = np.clip(w_hi, lb, ub)[empty]
+        return lb2, ub2
 
     def _try(self, t, s, a_rate, z):
         """Exact state after a step; ``(ok, state, delta)`` with ``delta`` the second-order leg
