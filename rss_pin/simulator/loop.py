@@ -170,9 +170,11 @@ class Docking:
         config: A mapping or a YAML path over the defaults (``None``: the defaults).
         lab: A layout (default: the config's ``lab``, else the shipped one).
         calibrate: Make the calibration touch (the estimator starts empty without it).
+        prepare: Tare (or identify) and calibrate in the emulated lab; ``False`` leaves the biases
+            zero and the estimator empty, for a caller that prepares another lab (the network's).
     """
 
-    def __init__(self, config=None, *, lab: Lab | None = None, calibrate: bool = True):
+    def __init__(self, config=None, *, lab: Lab | None = None, calibrate: bool = True, prepare: bool = True):
         c = self.config = dock_config(config)
         self.lab = lab if lab is not None else load_lab(c["lab"])
         self.dt = 1.0 / c["rate"]
@@ -183,12 +185,12 @@ class Docking:
         self.hardware = {s: self.lab.side(s).hardware for s in SIDES}
         self.bias = {s: np.zeros(6) for s in SIDES}
         self.identification = {}
-        if c["payload"] == "identified":
+        if prepare and c["payload"] == "identified":
             self.identify()
-        else:
+        elif prepare:
             self.tare()
         self.estimator = ContactEstimator()
-        self.calibration = self.calibrate() if calibrate else {}
+        self.calibration = self.calibrate() if calibrate and prepare else {}
 
     # -- where things start ------------------------------------------------------------------------
     def _place(self):
@@ -218,6 +220,9 @@ class Docking:
             raise ConfigError("<config>", "contact.gap", c["contact"]["gap"],
                               f"needs the {ch.platform.name} aux at {aux:.4g}, outside [{A.lower:.4g}, {A.upper:.4g}]")
         self.aux0 = {"chaser": aux, "target": 0.0}
+        # where a caller starts the platforms instead (offsets of {P} in {C} from neutral), and the
+        # drives' acceleration and jerk limits the allocation keeps to: none in the emulated run
+        self.offset0, self.acceleration, self.jerk = {}, {}, {}
         self.B0 = {}
         for s in SIDES:
             side = lab.side(s)
@@ -263,8 +268,9 @@ class Docking:
         runs = {}
         for s in SIDES:
             side = self.lab.side(s)
-            ctl = Controller(side.platform, c["strategy"], self.dt, aux=self.aux0[s],
-                             spacecraft=None, com=side.T_PB.translation)
+            ctl = Controller(side.platform, c["strategy"], self.dt, aux=self.aux0[s], offset=self.offset0.get(s),
+                             spacecraft=None, com=side.T_PB.translation, acceleration=self.acceleration.get(s),
+                             jerk=self.jerk.get(s))
             runs[s] = _SideRun(side, bodies[s], ctl, comps[s], self.dt)
         return runs
 
@@ -425,59 +431,27 @@ class Docking:
     # -- the run ---------------------------------------------------------------------------------------
     def run(self, duration: float | None = None, progress=None) -> DockLog:
         """The docking run; returns its log and summary (:func:`summarise`)."""
-        c = self.config
         dt = self.dt
-        duration = c["duration"] if duration is None else duration
+        duration = self.config["duration"] if duration is None else duration
         n = int(round(duration / dt))
         lab = self._new_lab(0)
-        bodies = self._bodies(True)
-        origin = bodies["target"].c.copy()
-        prop = Propagator(c["orbit"]["mean_motion"] if c["orbit"] else None, origin)
-        runs = self._runs(bodies, self._compensators())
-        bc, bt = bodies["chaser"], bodies["target"]
-        mu = bc.mass * bt.mass / (bc.mass + bt.mass)
-        method = make_method(c["compensation"], self.estimator, dt, self.delay, mu)
-        self._d_prev = None
-        self._prefill(lab, runs, prop)
-        geo = pair_geometry(self.lab, self.tip_offset)
-        est = self.estimator
+        loop = RunLoop(self, self._bodies(True))
+        self._prefill(lab, loop.runs, loop.prop)
         data = np.zeros((n + 1, len(COLUMNS)))
         ticks = np.zeros(n)
         t = 0.0
         clock = time.perf_counter
-
-
-        gate = _LabGate(self.lab)
         for k in range(n + 1):
             t_start = clock()
             smp = lab.sample(t)
             row = data[k]
-            row[COL["dropped"]] = gate.screen(smp)
-            T = {s: r.reached(smp.feedback[s]) for s, r in runs.items()}
-            d_r, dd_r, f_m, _, F_ext = self._measure(runs, smp, T, t)
-            if c["compensation"] in ("model", "damping"):
-                est.update(d_r, dd_r, f_m)
-            row[COL["t"]] = t
-            for j, b in enumerate((bc, bt)):
-                row[1 + 6 * j: 4 + 6 * j] = b.c
-                row[4 + 6 * j: 7 + 6 * j] = b.v
-            row[COL["contact_force"]], row[COL["penetration"]] = smp.truth["contact_force"], smp.truth["penetration"]
-            row[COL["energy"]] = bc.energy() + bt.energy()
-            row[COL["est_stiffness"]], row[COL["est_damping"]] = est.stiffness, est.damping
+            W = loop.sense(smp, t, row)
             if k == n:
                 break
-            W = {s: runs[s].wrench_at_com(F_ext[s]) for s in SIDES}
-            self._advance(bc, bt, W, f_m, d_r, dd_r, method, geo, prop, mu, row)
+            loop.advance(W, row)
             t += dt
-            sat = False
-            for s, r in runs.items():
-                joints, saturated = self._allocate(r, t)
-                sat |= saturated
-                gate.command(s, joints)
-                lab.command(s, t, r.side.counts(joints))
-                name = r.side.platform.name
-                row[COL[f"{name}_aux"]: COL[f"{name}_aux"] + 7] = joints
-            row[COL["saturated"]] = float(sat)
+            for s, joints in loop.allocate(t, row).items():
+                lab.command(s, t, loop.runs[s].side.counts(joints))
             ticks[k] = clock() - t_start
             if progress is not None and k % 250 == 0:
                 progress(250)
@@ -486,7 +460,7 @@ class Docking:
         if n > 0:
             data[n, cmd] = data[n - 1, cmd]
         log = DockLog(data, self.config, calibration=self.calibration, tick_times=ticks)
-        log.summary = summarise(log, bc.mass, bt.mass, self.config, self.identification)
+        log.summary = summarise(log, loop.bc.mass, loop.bt.mass, self.config, self.identification)
         return log
 
     def _advance(self, bc: Body, bt: Body, W: dict, f_m: float, d_r: float, dd_r: float, method, geo, prop, mu,
@@ -579,6 +553,79 @@ class Docking:
                 r.cmd.push(tj, T)
             lab.start(s, times, joints)
         self._prime(lab, 0.0)
+
+
+class RunLoop:
+    """One run's tick, in three calls, for any lab that answers ``sample``/``command`` (the
+    emulated one in :meth:`Docking.run`, the network in :mod:`rss_pin.hardware`):
+
+    * :meth:`sense` -- screen the sample, reach the plates' poses, compensate, update the contact
+      estimator, log the state; returns the sensed wrenches at the centres of mass;
+    * :meth:`advance` -- both spacecraft over the tick (plus any ``extra`` wrenches, e.g. the
+      operator's);
+    * :meth:`allocate` -- each platform's joints for the next tick, through the command gate.
+
+    Args:
+        docking: The prepared :class:`Docking` (configuration, layout, biases, estimator).
+        bodies: The two spacecraft (:meth:`Docking._bodies`).
+    """
+
+    def __init__(self, docking: Docking, bodies: dict):
+        d = self.docking = docking
+        c = d.config
+        self.bodies = bodies
+        self.bc, self.bt = bodies["chaser"], bodies["target"]
+        self.prop = Propagator(c["orbit"]["mean_motion"] if c["orbit"] else None, self.bt.c.copy())
+        self.runs = d._runs(bodies, d._compensators())
+        self.mu = self.bc.mass * self.bt.mass / (self.bc.mass + self.bt.mass)
+        self.method = make_method(c["compensation"], d.estimator, d.dt, d.delay, self.mu)
+        self.learn = c["compensation"] in ("model", "damping")
+        d._d_prev = None
+        self.geo = pair_geometry(d.lab, d.tip_offset)
+        self.gate = _LabGate(d.lab)
+        self._meas = None
+
+    def sense(self, smp, t: float, row) -> dict:
+        """Measure the tick's sample ``smp`` at ``t`` and log the state in ``row``."""
+        d, est = self.docking, self.docking.estimator
+        row[COL["dropped"]] = self.gate.screen(smp)
+        T = {s: r.reached(smp.feedback[s]) for s, r in self.runs.items()}
+        d_r, dd_r, f_m, _, F_ext = d._measure(self.runs, smp, T, t)
+        if self.learn:
+            est.update(d_r, dd_r, f_m)
+        row[COL["t"]] = t
+        for j, b in enumerate((self.bc, self.bt)):
+            row[1 + 6 * j: 4 + 6 * j] = b.c
+            row[4 + 6 * j: 7 + 6 * j] = b.v
+        truth = smp.truth
+        row[COL["contact_force"]] = truth.get("contact_force", math.nan)
+        row[COL["penetration"]] = truth.get("penetration", math.nan)
+        row[COL["energy"]] = self.bc.energy() + self.bt.energy()
+        row[COL["est_stiffness"]], row[COL["est_damping"]] = est.stiffness, est.damping
+        self._meas = (f_m, d_r, dd_r)
+        return {s: self.runs[s].wrench_at_com(F_ext[s]) for s in SIDES}
+
+    def advance(self, W: dict, row, extra: dict | None = None) -> None:
+        """Both spacecraft over the tick under the sensed wrenches ``W`` (and ``extra``, each
+        ``[f; tau]`` at the centre of mass in {L})."""
+        if extra is not None:
+            W = {s: W[s] + extra[s] for s in SIDES}
+        f_m, d_r, dd_r = self._meas
+        self.docking._advance(self.bc, self.bt, W, f_m, d_r, dd_r, self.method, self.geo, self.prop, self.mu, row)
+
+    def allocate(self, t: float, row) -> dict:
+        """Each side's joints ``[aux, l1..l6]`` for time ``t``, checked by the command gate."""
+        out = {}
+        sat = False
+        for s, r in self.runs.items():
+            joints, saturated = self.docking._allocate(r, t)
+            sat |= saturated
+            self.gate.command(s, joints)
+            name = r.side.platform.name
+            row[COL[f"{name}_aux"]: COL[f"{name}_aux"] + 7] = joints
+            out[s] = joints
+        row[COL["saturated"]] = float(sat)
+        return out
 
 
 class _LabGate:
@@ -693,4 +740,4 @@ def dock(config=None, path=None, progress=None) -> DockLog:
     return log
 
 
-__all__ = ["COLUMNS", "DockLog", "Docking", "dock", "summarise"]
+__all__ = ["COLUMNS", "DockLog", "Docking", "RunLoop", "dock", "summarise"]
