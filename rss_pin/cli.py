@@ -292,6 +292,49 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
+def _lab(args) -> int:
+    from .hardware import config as labcfg
+
+    if args.lab_command == "config":
+        text = labcfg.dump(labcfg.defaults(args.layout))
+        if args.out:
+            Path(args.out).write_text(text, encoding="utf-8")
+        else:
+            print(text, end="")
+        return 0
+    c = labcfg.lab_config(args.config)
+    if args.lab_command == "emulate":
+        from .hardware.emulator import emulate
+
+        counters = emulate(c, args.duration, stop=_stop_on_signal())
+        print(f"emulator stopped: {json.dumps(counters)}", flush=True)
+        return 0
+    if args.lab_command == "run":
+        from .hardware.runtime import run_lab
+
+        summary = run_lab(c, args.log, args.duration)
+        if args.json:
+            Path(args.json).write_text(json.dumps(summary, indent=1, default=float), encoding="utf-8")
+        return 3 if summary["fault"] else 0
+    import socket
+
+    k = c["control"]
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+        sock.sendto(args.lab_command.encode(), (k["host"], k["port"]))
+    print(f"sent {args.lab_command} to {k['host']}:{k['port']}")
+    return 0
+
+
+def _stop_on_signal():
+    """A ``stop()`` that turns true on SIGINT or SIGTERM (the emulator's clean exit)."""
+    import signal
+
+    flag = []
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda signum, frame: flag.append(signum))
+    return lambda: bool(flag)
+
+
 def build_parser() -> argparse.ArgumentParser:
     from . import __version__
 
@@ -421,6 +464,31 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--print-config", action="store_true", help="print the default configuration and exit")
     s.set_defaults(func=_dock)
 
+    s = sub.add_parser("lab", help="the real lab: run the loop over the network, or emulate the lab's hardware",
+                       formatter_class=argparse.RawDescriptionHelpFormatter,
+                       description="The lab runtime and its emulated lab (rss_pin.hardware).\n\n"
+                       "  rss-pin lab config > LAB.yaml      a complete configuration for the emulated lab\n"
+                       "  rss-pin lab emulate LAB.yaml       serve the emulated sensors and drives on its ports\n"
+                       "  rss-pin lab run LAB.yaml --log RUN.parquet [--duration S]\n"
+                       "  rss-pin lab resume LAB.yaml        leave a hold (the control socket)\n"
+                       "  rss-pin lab stop LAB.yaml          a controlled stop, then the run ends")
+    lab = s.add_subparsers(dest="lab_command", required=True, parser_class=_Parser)
+    t = lab.add_parser("config", help="print a complete lab configuration, every key at its default")
+    t.add_argument("--layout", help="a lab layout YAML (default: the shipped one)")
+    t.add_argument("--out", help="write it here instead of printing it")
+    t = lab.add_parser("emulate", help="serve the emulated lab (RDT sensors, drive endpoints) on 127.0.0.1")
+    t.add_argument("config", help="lab configuration YAML (rss-pin lab config)")
+    t.add_argument("--duration", type=_positive, help="stop after this many seconds (default: on SIGINT/SIGTERM)")
+    t = lab.add_parser("run", help="the simulator loop against the lab over the network, failing safe")
+    t.add_argument("config", help="lab configuration YAML (rss-pin lab config)")
+    t.add_argument("--log", required=True, help="the run log: a Parquet dataset folder, written as it runs")
+    t.add_argument("--duration", type=_positive, help="of the run, after the move and the tare [s]")
+    t.add_argument("--json", help="write the summary here too")
+    for word, what in (("resume", "leave a hold (when no watchdog fires)"), ("stop", "stop the run, controlled")):
+        t = lab.add_parser(word, help=what)
+        t.add_argument("config", help="lab configuration YAML (its control socket)")
+    s.set_defaults(func=_lab)
+
     s = sub.add_parser("report", help="workspace, zero-g and docking reports: figures and figures of merit")
     s.add_argument("--out", default="report", help="output folder")
     s.set_defaults(func=_report)
@@ -443,7 +511,7 @@ def main(argv=None) -> int:
         from .io import writable
 
         # the files a command writes are checked before its work, so that no result is lost
-        if args.command not in ("compare", "report"):  # (their --out is a folder)
+        if args.command not in ("compare", "report", "lab"):  # (their --out is a folder; lab checks its own)
             for flag in ("out", "json"):
                 value = getattr(args, flag, None)
                 if isinstance(value, str):

@@ -141,6 +141,7 @@ class ConfigError(RssPinError, ValueError):
         path: The file (or ``"<config>"`` for a mapping given in Python).
         key: Dotted key at fault, e.g. ``"contact.stiffness"``.
         value: The value found (``None`` for a missing key).
+        message: What is wrong with it.
     """
 
     def __init__(self, path, key: str, value, message: str):
@@ -148,6 +149,7 @@ class ConfigError(RssPinError, ValueError):
         self.path = str(path)
         self.key = key
         self.value = value
+        self.message = message
         got = "" if value is None else f" (got {_plain(value)!r})"
         super().__init__(f"{self.path}: {key}: {message}{got}")
 
@@ -243,3 +245,32 @@ class InertiaError(RssPinError, ValueError):
         self._init_args = (field, problem)
         self.field, self.problem = field, problem
         super().__init__(f"{field}: {problem}")
+
+
+class ProtocolError(RssPinError, ValueError):
+    """A datagram that does not follow its protocol (size, header, CRC, magic, version), or a
+    value that does not fit its field.
+
+    Attributes:
+        what: The message kind, e.g. ``"drive feedback"``.
+        problem: What is wrong, with the numbers.
+    """
+
+    def __init__(self, what: str, problem: str):
+        self._init_args = (what, problem)
+        self.what, self.problem = what, problem
+        super().__init__(f"{what}: {problem}")
+
+
+class LabFault(RssPinError, RuntimeError):
+    """The lab runtime could not start or went on holding: a sensor or drive that never answered,
+    a hold that was not cleared.
+
+    Attributes:
+        reason: What happened, as logged.
+    """
+
+    def __init__(self, reason: str):
+        self._init_args = (reason,)
+        self.reason = reason
+        super().__init__(reason)

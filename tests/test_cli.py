@@ -100,3 +100,23 @@ def test_nonsense_flags_exit_2_naming_the_flag(argv, flag, capsys, tmp_path, mon
     err = capsys.readouterr().err
     assert f"argument {flag}" in err and err.count("\n") == 1
     assert not list(tmp_path.iterdir())
+
+
+def test_lab_config_prints_a_configuration_that_reads_back(tmp_path, capsys):
+    from rss_pin.hardware.config import lab_config
+
+    assert main(["lab", "config"]) == 0
+    path = tmp_path / "lab.yaml"
+    path.write_text(capsys.readouterr().out)
+    assert lab_config(path) == lab_config()
+
+
+def test_lab_commands_name_a_bad_configuration(tmp_path, capsys):
+    bad = tmp_path / "lab.yaml"
+    bad.write_text("rate: -5\n")
+    for args in (["lab", "run", str(bad), "--log", str(tmp_path / "r.parquet")], ["lab", "emulate", str(bad)],
+                 ["lab", "resume", str(bad)]):
+        assert main(args) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and f"{bad}: rate: must be positive" in err, err
+    assert not (tmp_path / "r.parquet").exists()

@@ -110,3 +110,19 @@ def test_noise_reads_biased_and_quantised(lab):
     np.testing.assert_allclose(F.mean(axis=0) - F0, em.bias["chaser"], atol=0.06)
     assert np.allclose(F[:, 0] / 0.0625, np.round(F[:, 0] / 0.0625))
     assert 0.2 < (F[:, 0] - F[:, 0].mean()).std() < 0.45
+
+
+def test_a_starved_drive_extrapolates_its_last_segment_for_a_bounded_time():
+    """(the network lab's drives) Past the last target the stream goes on along the last segment
+    for ``extrapolate`` seconds, then holds; without it, it holds at once."""
+    from rss_pin.simulator.emulator import _Axes
+
+    ax = _Axes(0.0, 0.0)
+    ax.push(0.0, np.zeros(7))
+    ax.push(1.0, np.ones(7))
+    assert ax.stream(1.5)[0][0] == 1.0
+    ax.extrapolate = 0.25
+    np.testing.assert_allclose(ax.stream(1.1)[0], 1.1)
+    np.testing.assert_allclose(ax.stream(2.0)[0], 1.25)
+    ax.push(2.0, 2 * np.ones(7))
+    np.testing.assert_allclose(ax.stream(1.5)[0], 1.5)  # interpolating again

@@ -23,6 +23,8 @@ ARGS = {
     errors.OutputFileError: ("/x/y.csv", "is a directory"),
     errors.ChoiceError: ("strategy", np.str_("best"), ("workspace", "joint-cost")),
     errors.InertiaError: ("inertia", "not symmetric"),
+    errors.ProtocolError: ("drive feedback", "51 bytes, expected 52"),
+    errors.LabFault: ("the slide drives at 127.0.0.1:50152 did not answer within 2 s",),
 }
 
 

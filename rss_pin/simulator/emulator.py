@@ -69,6 +69,9 @@ class _Axes:
         self.targets: list[np.ndarray] = []
         self.y = None  # servo output
         self.t_last = None
+        # past the last target: hold it (False), or go on along the last segment for up to this
+        # many seconds, then hold -- a drive that misses a setpoint extrapolates (the network lab)
+        self.extrapolate = 0.0
 
     def push(self, t: float, q: np.ndarray) -> None:
         """Target ``q`` for time ``t`` (before the delay)."""
@@ -84,6 +87,9 @@ class _Axes:
         if t >= ts[-1]:
             if len(ts) > 2:
                 del ts[:-2], self.targets[:-2]
+            if self.extrapolate > 0.0 and t > ts[-1] and len(ts) > 1:
+                slope = (self.targets[-1] - self.targets[-2]) / (ts[-1] - ts[-2])
+                return self.targets[-1] + slope * min(t - ts[-1], self.extrapolate), slope
             return self.targets[-1], np.zeros(7)
         j = len(ts) - 1
         while ts[j - 1] > t:

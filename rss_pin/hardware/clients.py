@@ -1,0 +1,195 @@
+"""The runtime's ends of the lab's streams (:mod:`.protocol`), each polled once a tick without
+blocking: every datagram waiting is read, checked and counted, and the newest valid one kept.
+
+* :class:`RDTClient`: one force/torque sensor. Sequence gaps (lost datagrams) and datagrams older
+  than the newest (reordered or duplicated) are counted; a datagram of the wrong size is refused
+  (counted, never parsed); a non-zero status is kept for the watchdog.
+* :class:`DriveClient`: one platform's drives. Commands are numbered; feedback that fails its size,
+  CRC, magic or version is refused and counted, feedback older than the newest is counted and
+  dropped.
+* :class:`DatagramInput`: a socket the runtime listens on (operator wrenches, control words).
+
+Every socket is non-blocking; the waits at start-up (:func:`wait_for`) have timeouts.
+"""
+
+from __future__ import annotations
+
+import socket
+import time
+
+import numpy as np
+
+from ..errors import LabFault, ProtocolError
+from .protocol import (
+    COMMAND_MAGIC,
+    FEEDBACK_MAGIC,
+    RDT_RESPONSE,
+    RDT_START,
+    RDT_STOP,
+    pack_drive,
+    pack_rdt_request,
+    unpack_drive,
+    unpack_rdt,
+)
+
+
+def _udp(host: str, port: int, connect: bool) -> socket.socket:
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        if connect:
+            sock.connect((host, port))  # only the peer's datagrams arrive
+        else:
+            sock.bind((host, port))
+    except OSError as exc:
+        sock.close()
+        verb = "reach" if connect else "listen on"
+        raise LabFault(f"cannot {verb} {host}:{port}: {exc.strerror or exc}") from None
+    sock.setblocking(False)
+    return sock
+
+
+def _drain(sock: socket.socket):
+    """Every datagram waiting on ``sock``."""
+    while True:
+        try:
+            yield sock.recv(2048)
+        except (BlockingIOError, InterruptedError):
+            return
+        except ConnectionRefusedError:  # ICMP: nobody at the peer's port (yet)
+            continue
+
+
+class RDTClient:
+    """One Net F/T sensor's RDT stream (forces in N, torques in N m via the counts per unit)."""
+
+    def __init__(self, name: str, cfg: dict):
+        self.name = name
+        self.address = (cfg["host"], cfg["port"])
+        self.scale = 1.0 / np.repeat([cfg["counts_per_force"], cfg["counts_per_torque"]], 3)
+        self.range = np.asarray(cfg["range"], float)
+        self.sock = _udp(cfg["host"], cfg["port"], connect=True)
+        # a few seconds of the stream at 1 kHz, should the reader stall (the kernel drops the rest)
+        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
+        self.last_seq = None
+        self.wrench = None  # newest reading [N, N m]
+        self.status = 0
+        self.ft_sequence = 0
+        self.received = self.lost = self.stale = self.bad_size = 0
+
+    def start(self) -> None:
+        self.sock.send(pack_rdt_request(RDT_START, 0))
+
+    def stop(self) -> None:
+        try:
+            self.sock.send(pack_rdt_request(RDT_STOP, 0))
+        except OSError:
+            pass
+
+    def poll(self) -> bool:
+        """Read what is waiting; ``True`` if a newer sample arrived."""
+        new = False
+        for data in _drain(self.sock):
+            if len(data) != RDT_RESPONSE.size:
+                self.bad_size += 1
+                continue
+            r = unpack_rdt(data)
+            self.received += 1
+            if self.last_seq is not None:
+                step = (r.rdt_sequence - self.last_seq) % 2**32
+                if step == 0 or step > 2**31:  # a duplicate, or older than the newest
+                    self.stale += 1
+                    continue
+                self.lost += step - 1
+            self.last_seq = r.rdt_sequence
+            self.status, self.ft_sequence = r.status, r.ft_sequence
+            self.wrench = np.asarray(r.counts, float) * self.scale
+            new = True
+        return new
+
+    def reset_counts(self) -> None:
+        self.received = self.lost = self.stale = self.bad_size = 0
+
+    def at_range(self) -> int:
+        """Index of the first reading at or beyond the sensor's range, or -1."""
+        hit = np.flatnonzero(np.abs(self.wrench) >= self.range * (1 - 1e-9))
+        return int(hit[0]) if hit.size else -1
+
+    def close(self) -> None:
+        self.stop()
+        self.sock.close()
+
+
+class DriveClient:
+    """One platform's drive endpoint."""
+
+    def __init__(self, name: str, cfg: dict):
+        self.name = name
+        self.address = (cfg["host"], cfg["port"])
+        self.sock = _udp(cfg["host"], cfg["port"], connect=True)
+        self.sequence = 0
+        self.sent: dict[int, tuple] = {}  # sequence -> (due time ns, counts), the last few
+        self.feedback = None  # newest DriveMessage
+        self.bad = self.stale = self.received = 0
+
+    def send(self, flags: int, counts, due_ns: int) -> int:
+        self.sequence += 1
+        data = pack_drive(COMMAND_MAGIC, flags, self.sequence, due_ns, counts)
+        try:
+            self.sock.send(data)
+        except OSError:  # the peer unreachable: the feedback watchdog sees it
+            pass
+        self.sent[self.sequence] = (due_ns, counts)
+        self.sent.pop(self.sequence - 64, None)
+        return self.sequence
+
+    def poll(self) -> bool:
+        """Read what is waiting; ``True`` if newer feedback arrived."""
+        new = False
+        for data in _drain(self.sock):
+            try:
+                msg = unpack_drive(data, FEEDBACK_MAGIC)
+            except ProtocolError:
+                self.bad += 1
+                continue
+            self.received += 1
+            if self.feedback is not None:
+                step = (msg.sequence - self.feedback.sequence) % 2**32
+                if step == 0 or step > 2**31:  # a duplicate, or answers an older command
+                    self.stale += 1
+                    continue
+            self.feedback = msg
+            new = True
+        return new
+
+    def reset_counts(self) -> None:
+        self.bad = self.stale = self.received = 0
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+class DatagramInput:
+    """A socket the runtime listens on; :meth:`poll` returns the datagrams waiting."""
+
+    def __init__(self, host: str, port: int):
+        self.sock = _udp(host, port, connect=False)
+
+    def poll(self) -> list[bytes]:
+        return list(_drain(self.sock))
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+def wait_for(what: str, ready, timeout: float, poke=None, every: float = 0.02) -> None:
+    """Call ``poke()`` every ``every`` s until ``ready()``; :class:`~rss_pin.errors.LabFault`
+    naming ``what`` after ``timeout`` s."""
+    t_end = time.monotonic() + timeout
+    while True:
+        if poke is not None:
+            poke()
+        time.sleep(every)
+        if ready():
+            return
+        if time.monotonic() > t_end:
+            raise LabFault(f"{what} did not answer within {timeout:g} s")

@@ -1,0 +1,235 @@
+"""The lab configuration of ``rss-pin lab run`` and ``rss-pin lab emulate``: where the sensors,
+drives and operator streams are, their scales and limits, the watchdogs' thresholds, the docking
+run's physics and the emulated lab's faults.
+
+:func:`lab_config` merges a user's mapping (or YAML file) into :func:`defaults` and checks every
+key; a bad one raises :class:`~rss_pin.errors.ConfigError` naming it. ``rss-pin lab config`` prints
+:func:`defaults` as YAML for a user to edit. Positions and limits of the drives are per axis, aux
+first then legs 1..6, in m (legs, the slide's aux) or rad (the rotary's aux).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..io import read_yaml
+from ..simulator.config import DEFAULTS as DOCK_DEFAULTS
+from ..simulator.config import _choice, _merge, _number, dock_config
+from ..simulator.lab import load_lab
+from .protocol import INT32, RDT_PORT
+
+PLATFORMS = ("slide", "rotary")
+FAULT_KINDS = ("sensor_silent", "sensor_status", "sensor_garbage", "drive_silent", "drive_garbage",
+               "operator_nan")
+# the docking run's keys that the lab configuration sets itself
+_DOCK_OWN = ("rate", "duration", "lab")
+
+# limits of the drives beyond the URDF's speeds: accelerations and jerks [m/s^2, m/s^3 or rad/...],
+# the following error at which a drive counts as lost [m or rad]
+ACCELERATION = {"slide": [1.0] + [4.0] * 6, "rotary": [1.0] + [4.0] * 6}
+JERK = {"slide": [10.0] + [40.0] * 6, "rotary": [10.0] + [40.0] * 6}
+FOLLOWING_ERROR = [0.005] * 7
+
+
+def defaults(layout=None) -> dict:
+    """The complete configuration for the emulated lab on 127.0.0.1, every key at its default
+    (scales from the lab layout ``layout``, default the shipped one; speeds from the URDF)."""
+    lab = load_lab(layout)
+    dock = {k: copy.deepcopy(v) for k, v in DOCK_DEFAULTS.items() if k not in _DOCK_OWN}
+    dock["compensation"] = "passivity"  # needs no calibration touch
+    sensors, drives = {}, {}
+    for k, name in enumerate(PLATFORMS):
+        side = lab.chaser if lab.chaser.platform.name == name else lab.target
+        P = side.platform
+        sensors[name] = {"host": "127.0.0.1", "port": RDT_PORT + k, "counts_per_force": 1.0e6,
+                         "counts_per_torque": 1.0e6, "range": [2000.0, 2000.0, 2000.0, 1500.0, 1500.0, 1500.0]}
+        drives[name] = {"host": "127.0.0.1", "port": 50152 + k,
+                        "counts_per_unit": side.counts_per_unit.tolist(), "zero_offset": side.zero_offset.tolist(),
+                        "max_velocity": [float(P.aux.velocity)] + [float(v) for v in P.leg_velocity],
+                        "max_acceleration": list(ACCELERATION[name]), "max_jerk": list(JERK[name]),
+                        "max_following_error": list(FOLLOWING_ERROR)}
+    return {
+        "rate": 250.0,            # Hz: the loop (sample -> command)
+        "duration": None,         # s: the run's length (null: until stopped; --duration overrides)
+        "layout": None,           # a lab layout YAML (null: the shipped one)
+        "start": "docking",       # docking: move to the docking run's start pose first; current: start where they are
+        "tare_samples": 100,      # readings averaged by the tare
+        "watchdog_ticks": 3,      # ticks without a sensor sample or drive feedback before a hold
+        "wait": "sleep",          # between ticks: sleep (shares the core) or spin (a core of its own; steadier)
+        "docking": dock,          # the simulated physics (the keys of rss-pin dock's config)
+        "sensors": sensors,       # ATI Net F/T RDT over UDP
+        "drives": drives,         # the rss_pin drive protocol over UDP
+        "operator": {"host": "127.0.0.1", "chaser": 50160, "target": 50161, "max_force": 500.0, "max_torque": 200.0},
+        "control": {"host": "127.0.0.1", "port": 50170},  # resume / stop datagrams
+        "log": {"flush": 1.0},    # s between the log's parts
+        "emulator": {             # rss-pin lab emulate: the emulated lab's own settings
+            "sensor_rate": 1000.0,  # Hz of the RDT streams
+            "start_aux": {"slide": 0.0, "rotary": 0.0},
+            "faults": {"loss": 0.0, "duplicate": 0.0, "reorder": 0.0, "seed": 0, "events": []},
+        },
+    }
+
+
+def _host(value, key, path) -> str:
+    if not isinstance(value, str) or not value:
+        raise ConfigError(path, key, value, "must be a host name or address")
+    return value
+
+
+def _port(value, key, path) -> int:
+    p = _number(value, key, path, integer=True)
+    if not 1 <= p <= 65535:
+        raise ConfigError(path, key, value, "must be a port within 1..65535")
+    return p
+
+
+def _seven(value, key, path, *, positive=False) -> list:
+    if not isinstance(value, list | tuple) or len(value) != 7:
+        raise ConfigError(path, key, value, "must be a list of 7 numbers, aux first")
+    out = [_number(x, f"{key}[{i}]", path, positive=positive) for i, x in enumerate(value)]
+    return out
+
+
+def _fraction(value, key, path) -> float:
+    x = _number(value, key, path, nonneg=True)
+    if x >= 1.0:
+        raise ConfigError(path, key, value, "must be a fraction below 1")
+    return x
+
+
+def _check_event(ev, k, path) -> dict:
+    w = f"emulator.faults.events[{k}]"
+    if not isinstance(ev, dict):
+        raise ConfigError(path, w, ev, "must be a mapping {kind, target, at, duration}")
+    for key in ev:
+        if key not in ("kind", "target", "at", "duration"):
+            raise ConfigError(path, f"{w}.{key}", ev[key], "unknown key; expected one of kind, target, at, duration")
+    _choice(ev.get("kind"), f"{w}.kind", path, FAULT_KINDS)
+    targets = ("chaser", "target") if ev["kind"] == "operator_nan" else PLATFORMS
+    _choice(ev.get("target"), f"{w}.target", path, targets)
+    at = _number(ev.get("at"), f"{w}.at", path, nonneg=True)
+    dur = _number(ev.get("duration", 0.0), f"{w}.duration", path, nonneg=True)
+    return {"kind": ev["kind"], "target": ev["target"], "at": at, "duration": dur}
+
+
+def lab_config(user=None, path="<config>") -> dict:
+    """The checked configuration: ``user`` (a mapping, a YAML path, or ``None``) over :func:`defaults`."""
+    if isinstance(user, str | Path):
+        path = Path(user)
+        user = read_yaml(path) or {}
+    layout = user.get("layout") if isinstance(user, dict) else None
+    if layout is not None and not isinstance(layout, str):
+        raise ConfigError(path, "layout", layout, "must be the path of a lab layout YAML")
+    if layout is not None and path != "<config>" and not Path(layout).is_absolute():
+        layout = str(Path(path).parent / layout)  # relative to the configuration's folder
+    c = defaults(layout)
+    # docking keys default to null in places (orbit, lab): merge them through the docking checker
+    user = copy.deepcopy(user) if user is not None else {}
+    if not isinstance(user, dict):
+        raise ConfigError(path, "(top)", user, "must be a mapping")
+    dock_user = user.pop("docking", None) or {}
+    _merge(c, user, path)
+    c["layout"] = layout
+    if not isinstance(dock_user, dict):
+        raise ConfigError(path, "docking", dock_user, "must be a mapping of rss-pin dock's keys")
+    for key in _DOCK_OWN:
+        if key in dock_user:
+            raise ConfigError(path, f"docking.{key}", dock_user[key], f"set by the lab configuration's own {key!r}")
+    c["rate"] = _number(c["rate"], "rate", path, positive=True)
+    if not 10.0 <= c["rate"] <= 2000.0:
+        raise ConfigError(path, "rate", c["rate"], "must be within 10..2000 Hz")
+    merged = {**c["docking"], **dock_user}
+    try:
+        full = dock_config({**merged, "rate": c["rate"]}, path)
+    except ConfigError as exc:  # name the key as the lab configuration spells it
+        raise ConfigError(path, f"docking.{exc.key}", exc.value, exc.message) from None
+    c["docking"] = {k: v for k, v in full.items() if k not in _DOCK_OWN}
+    if c["duration"] is not None:
+        c["duration"] = _number(c["duration"], "duration", path, positive=True)
+    _choice(c["start"], "start", path, ("docking", "current"))
+    _choice(c["wait"], "wait", path, ("sleep", "spin"))
+    c["tare_samples"] = _number(c["tare_samples"], "tare_samples", path, integer=True, positive=True)
+    c["watchdog_ticks"] = _number(c["watchdog_ticks"], "watchdog_ticks", path, integer=True, positive=True)
+    ports = {}
+
+    def port(value, key):
+        p = _port(value, key, path)
+        if p in ports:
+            raise ConfigError(path, key, value, f"also the port of {ports[p]}")
+        ports[p] = key
+        return p
+
+    lab = load_lab(layout)
+    for name in PLATFORMS:
+        s, w = c["sensors"][name], f"sensors.{name}"
+        s["host"] = _host(s["host"], f"{w}.host", path)
+        s["port"] = port(s["port"], f"{w}.port")
+        s["counts_per_force"] = _number(s["counts_per_force"], f"{w}.counts_per_force", path, positive=True)
+        s["counts_per_torque"] = _number(s["counts_per_torque"], f"{w}.counts_per_torque", path, positive=True)
+        rng = s["range"]
+        if not isinstance(rng, list | tuple) or len(rng) != 6:
+            raise ConfigError(path, f"{w}.range", rng, "must be a list of 6 numbers [N, N m]")
+        s["range"] = [_number(x, f"{w}.range[{i}]", path, positive=True) for i, x in enumerate(rng)]
+        scale = np.repeat([s["counts_per_force"], s["counts_per_torque"]], 3)
+        if (np.asarray(s["range"]) * scale).max() > INT32[1]:
+            raise ConfigError(path, f"{w}.range", s["range"], "times the counts per unit does not fit int32 counts")
+        d, w = c["drives"][name], f"drives.{name}"
+        d["host"] = _host(d["host"], f"{w}.host", path)
+        d["port"] = port(d["port"], f"{w}.port")
+        for key in ("counts_per_unit", "max_velocity", "max_acceleration", "max_jerk", "max_following_error"):
+            d[key] = _seven(d[key], f"{w}.{key}", path, positive=True)
+        d["zero_offset"] = _seven(d["zero_offset"], f"{w}.zero_offset", path)
+        side = lab.chaser if lab.chaser.platform.name == name else lab.target
+        P = side.platform
+        lo, hi = np.r_[P.aux.lower, P.length_min], np.r_[P.aux.upper, P.length_max]
+        cpu, zero = np.asarray(d["counts_per_unit"]), np.asarray(d["zero_offset"])
+        ends = np.concatenate([zero + cpu * lo, zero + cpu * hi])
+        if ends.min() < INT32[0] or ends.max() > INT32[1]:
+            raise ConfigError(path, f"{w}.counts_per_unit", d["counts_per_unit"],
+                              "puts an axis' range outside int32 counts (with zero_offset)")
+        vmax = np.r_[P.aux.velocity, P.leg_velocity]
+        if (np.asarray(d["max_velocity"]) > vmax * (1 + 1e-12)).any():
+            raise ConfigError(path, f"{w}.max_velocity", d["max_velocity"],
+                              f"must not exceed the URDF's speeds {vmax.tolist()}")
+    o = c["operator"]
+    o["host"] = _host(o["host"], "operator.host", path)
+    o["chaser"], o["target"] = port(o["chaser"], "operator.chaser"), port(o["target"], "operator.target")
+    o["max_force"] = _number(o["max_force"], "operator.max_force", path, positive=True)
+    o["max_torque"] = _number(o["max_torque"], "operator.max_torque", path, positive=True)
+    k = c["control"]
+    k["host"] = _host(k["host"], "control.host", path)
+    k["port"] = port(k["port"], "control.port")
+    c["log"]["flush"] = _number(c["log"]["flush"], "log.flush", path, positive=True)
+    if c["log"]["flush"] > 1.0:
+        raise ConfigError(path, "log.flush", c["log"]["flush"], "must be at most 1 s (a kill -9 loses at most that)")
+    e = c["emulator"]
+    e["sensor_rate"] = _number(e["sensor_rate"], "emulator.sensor_rate", path, positive=True)
+    if not 10.0 <= e["sensor_rate"] <= 5000.0:
+        raise ConfigError(path, "emulator.sensor_rate", e["sensor_rate"], "must be within 10..5000 Hz")
+    for name in PLATFORMS:
+        e["start_aux"][name] = _number(e["start_aux"][name], f"emulator.start_aux.{name}", path)
+    f = e["faults"]
+    for key in ("loss", "duplicate", "reorder"):
+        f[key] = _fraction(f[key], f"emulator.faults.{key}", path)
+    f["seed"] = _number(f["seed"], "emulator.faults.seed", path, integer=True, nonneg=True)
+    if not isinstance(f["events"], list):
+        raise ConfigError(path, "emulator.faults.events", f["events"], "must be a list")
+    f["events"] = [_check_event(ev, i, path) for i, ev in enumerate(f["events"])]
+    if not math.isfinite(c["rate"]):
+        raise ConfigError(path, "rate", c["rate"], "must be finite")
+    return c
+
+
+def dump(config: dict) -> str:
+    """``config`` as the YAML ``rss-pin lab config`` prints."""
+    import yaml
+
+    head = ("# rss-pin lab configuration: the emulated lab on 127.0.0.1, every key at its default.\n"
+            "# Run `rss-pin lab emulate LAB.yaml` and `rss-pin lab run LAB.yaml --log RUN.parquet`.\n"
+            "# Units SI; the drives' lists are per axis, aux first then legs 1..6 (m, or rad for the rotary aux).\n")
+    return head + yaml.safe_dump(config, sort_keys=False, default_flow_style=None, width=110)

@@ -1,0 +1,366 @@
+r"""``rss-pin lab emulate``: the emulated lab (:class:`~rss_pin.simulator.emulator.EmulatedLab`)
+served on the lab's protocols, so that ``rss-pin lab run`` can be tried and tested without hardware.
+
+One thread serves everything, in time order (the emulated physics is sampled at increasing times):
+
+* **RDT servers**, one per sensor (:mod:`.protocol`): a start request subscribes its sender, a stop
+  request unsubscribes it; every ``1 / sensor_rate`` the lab is sampled and each subscriber is sent
+  the sensor's reading in counts, clipped at the sensor's range. The reading is the mean over time of
+  the samples of the last loop period (the sensor's low-pass filter set to the loop's rate, as a lab
+  sets a Net F/T's): the drives move piecewise linearly between the loop's targets, so an
+  unfiltered sample sees each change of speed as one spike of acceleration in one sensor period,
+  while the mean over a loop period holds exactly one -- the acceleration the loop commanded.
+* **Drive endpoints**, one per platform: every valid command is answered with the positions the
+  axes hold now; an enabled command's targets are due at its time stamp (the sender's
+  ``CLOCK_MONOTONIC``: the emulated drives share the clock, as EtherCAT or PTP-synchronised drives
+  share theirs), reached after the lab's transport delay. A command that is stale (its time not
+  after the last one's), beyond an axis' range or faster than its speed limit is not followed; the
+  last two latch the drive's fault bit until a disabled command clears it.
+* **Faults**, for tests (``emulator.faults``): a fraction of the datagrams the lab sends lost,
+  duplicated or held back behind the next one; timed events from the first enabled command on --
+  a silent sensor, a sensor status fault, wrong-size RDT datagrams, a drive that stops answering,
+  drive feedback with a wrong size and a bad CRC.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import selectors
+import socket
+import time
+
+import numpy as np
+
+from ..errors import LabFault, ProtocolError
+from ..simulator.lab import SIDES, Lab
+from ..simulator.loop import Docking
+from .config import PLATFORMS, lab_config
+from .protocol import (
+    COMMAND_MAGIC,
+    ENABLE,
+    ENABLED,
+    FAULT,
+    FEEDBACK_MAGIC,
+    HOLD,
+    HOLDING,
+    RDT_START,
+    RDT_STOP,
+    pack_drive,
+    pack_rdt,
+    unpack_drive,
+    unpack_rdt_request,
+)
+
+SENSOR_FAULT_STATUS = 0x00010000  # an RDT status bit: "excessive strain" class faults set bits like it
+
+
+def layout(config: dict) -> Lab:
+    """The configuration's lab layout with each platform's encoder scales those of its drives."""
+    from ..simulator.lab import load_lab
+
+    lab = load_lab(config["layout"])
+    sides = {}
+    for s in SIDES:
+        side = lab.side(s)
+        d = config["drives"][side.platform.name]
+        sides[s] = dataclasses.replace(side, counts_per_unit=np.asarray(d["counts_per_unit"], float),
+                                       zero_offset=np.asarray(d["zero_offset"], float))
+    return dataclasses.replace(lab, chaser=sides["chaser"], target=sides["target"])
+
+
+class _Link:
+    """What the lab sends, through the configured loss, duplication and reordering."""
+
+    def __init__(self, faults: dict):
+        self.loss, self.dup, self.reorder = faults["loss"], faults["duplicate"], faults["reorder"]
+        self.rng = np.random.default_rng(faults["seed"])
+        self.held: dict = {}  # socket -> (data, addr) held back behind the next datagram
+        self.sent = self.lost = 0
+
+    def send(self, sock: socket.socket, data: bytes, addr) -> None:
+        r = self.rng.random(3) if (self.loss or self.dup or self.reorder) else (1.0, 1.0, 1.0)
+        if r[0] < self.loss:
+            self.lost += 1
+            return
+        if r[2] < self.reorder and sock not in self.held:
+            self.held[sock] = (data, addr)
+            return
+        self._out(sock, data, addr)
+        if r[1] < self.dup:
+            self._out(sock, data, addr)
+        if sock in self.held:
+            self._out(sock, *self.held.pop(sock))
+
+    def _out(self, sock, data, addr):
+        try:
+            sock.sendto(data, addr)
+            self.sent += 1
+        except OSError:  # a client gone: UDP has nobody to tell
+            pass
+
+
+class _Drive:
+    def __init__(self, name: str, cfg: dict, side):
+        self.name, self.side = name, side
+        P = side.platform
+        self.vmax = np.asarray(cfg["max_velocity"])
+        lo, hi = np.r_[P.aux.lower, P.length_min], np.r_[P.aux.upper, P.length_max]
+        self.lo, self.hi = lo, hi
+        self.enabled = self.fault = False
+        self.last = None  # (due time, joints) of the last target followed
+        self.answered = 0
+
+
+class LabEmulator:
+    """The emulated lab on the network (see the module docstring).
+
+    Args:
+        config: A checked lab configuration (:func:`~rss_pin.hardware.config.lab_config`).
+    """
+
+    def __init__(self, config: dict):
+        self.config = c = config
+        self.layout = layout(c)
+        self.docking = Docking({**c["docking"], "rate": c["rate"], "duration": 1.0}, lab=self.layout, prepare=False)
+        d = self.docking
+        e = c["emulator"]
+        self.lab = d._new_lab(0)
+        self.period = 1.0 / e["sensor_rate"]
+        self.link = _Link(e["faults"])
+        self.events = e["faults"]["events"]
+        self.t_run0 = None  # time of the first enabled command: the fault events' origin
+        self.sel = selectors.DefaultSelector()
+        self.rdt, self.subscribers, self.seq, self.ft_seq = {}, {}, {}, 0
+        self.drives, self.drive_socks = {}, {}
+        self.bad = {"rdt_requests": 0, "commands": 0}
+        for s in SIDES:
+            side = self.layout.side(s)
+            name = side.platform.name
+            sc, dc = c["sensors"][name], c["drives"][name]
+            self.rdt[name] = self._bind(sc["host"], sc["port"], ("rdt", name))
+            self.subscribers[name], self.seq[name] = {}, 0
+            self.drives[name] = _Drive(name, dc, side)
+            self.drive_socks[name] = self._bind(dc["host"], dc["port"], ("drive", name))
+        self.scale = {n: np.repeat([c["sensors"][n]["counts_per_force"], c["sensors"][n]["counts_per_torque"]], 3)
+                      for n in PLATFORMS}
+        self.range = {n: np.asarray(c["sensors"][n]["range"]) for n in PLATFORMS}
+        self.samples = 0
+        self.longest_gap = 0.0
+        n = max(1, int(round(e["sensor_rate"] / c["rate"])))
+        self._window = {name: np.zeros((n, 6)) for name in PLATFORMS}  # each sample times its interval
+        self._spans = np.zeros(n)
+        for s in SIDES:  # a drive that misses a setpoint goes on along its last segment for a period
+            self.lab.units[s].axes.extrapolate = 1.0 / c["rate"]
+        self._start_at(time.monotonic())
+
+    def _bind(self, host, port, tag) -> socket.socket:
+        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            sock.bind((host, port))
+        except OSError as exc:
+            sock.close()
+            self.close()
+            raise LabFault(f"cannot serve the emulated {tag[0]} {tag[1]} on {host}:{port}: {exc.strerror}") from None
+        sock.setblocking(False)
+        self.sel.register(sock, selectors.EVENT_READ, tag)
+        return sock
+
+    def _start_at(self, t0: float) -> None:
+        """The axes at the neutral pose, aux at ``emulator.start_aux``, at rest before ``t0``."""
+        d = self.docking
+        dt = self.period
+        for s in SIDES:
+            side = self.layout.side(s)
+            aux = self.config["emulator"]["start_aux"][side.platform.name]
+            P = side.platform
+            if not P.aux.lower <= aux <= P.aux.upper:
+                raise ProtocolError("emulator.start_aux", f"{side.platform.name} {aux} outside the aux range")
+            q = d._joints_at(side, aux, d._neutral_plate(side, aux))
+            self.lab.start(s, [t0 - 2 * dt, t0 - dt], [q, q])
+            self.drives[side.platform.name].last = (t0, q)
+        for j in (2, 1):
+            smp = self.lab.sample(t0 - j * dt)
+        self._t_last = t0 - dt
+        for s in SIDES:  # the filter starts full, of the hardware at rest
+            self._window[self.layout.side(s).platform.name][:] = smp.wrench[s] * dt
+        self._spans[:] = dt
+        self._feedback = {n: self.layout.side(self._side_of(n)).counts(self.drives[n].last[1]) for n in PLATFORMS}
+
+    def _side_of(self, name: str) -> str:
+        return "chaser" if self.layout.chaser.platform.name == name else "target"
+
+    # -- faults ------------------------------------------------------------------------------------
+    def _event(self, kind: str, target: str, now: float) -> bool:
+        if self.t_run0 is None:
+            return False
+        t = now - self.t_run0
+        for ev in self.events:
+            if ev["kind"] == kind and ev["target"] == target and ev["at"] <= t and (
+                    ev["duration"] == 0.0 or t < ev["at"] + ev["duration"]):
+                return True
+        return False
+
+    def _once(self, kind: str, target: str, now: float) -> bool:
+        """A one-shot event (garbage datagrams): true once, when its time has come."""
+        if self.t_run0 is None:
+            return False
+        for ev in self.events:
+            if ev["kind"] == kind and ev["target"] == target and not ev.get("done") and now - self.t_run0 >= ev["at"]:
+                ev["done"] = True
+                return True
+        return False
+
+    # -- serving -----------------------------------------------------------------------------------
+    def serve(self, duration: float | None = None, stop=None) -> dict:
+        """Serve until ``duration`` s have passed or ``stop()`` is true; returns counters."""
+        import gc
+
+        gc.collect()
+        gc.freeze()  # as the runtime: no collection pauses the emulated hardware
+        gc.disable()
+        t_end = None if duration is None else time.monotonic() + duration
+        next_sample = time.monotonic()
+        last = next_sample
+        while True:
+            now = time.monotonic()
+            if now - last > self.longest_gap:
+                self.longest_gap = now - last  # the longest the loop went without looking
+            last = now
+            if (t_end is not None and now >= t_end) or (stop is not None and stop()):
+                break
+            if now >= next_sample:
+                self._sample(now)
+                next_sample += self.period
+                if next_sample < now:  # fell behind: keep the rate, skip what is past
+                    next_sample = now + self.period
+                continue
+            for key, _ in self.sel.select(min(next_sample - now, 0.05)):
+                self._read(key.fileobj, key.data)
+        gc.enable()
+        gc.unfreeze()
+        return self.counters()
+
+    def counters(self) -> dict:
+        return {"samples": self.samples, "longest_gap": self.longest_gap, "sent": self.link.sent,
+                "lost": self.link.lost, **self.bad,
+                "answered": {n: d.answered for n, d in self.drives.items()},
+                "faults": {n: d.fault for n, d in self.drives.items()}}
+
+    def _read(self, sock, tag) -> None:
+        while True:
+            try:
+                data, addr = sock.recvfrom(2048)
+            except (BlockingIOError, InterruptedError):
+                return
+            except OSError:  # e.g. ICMP port unreachable of an earlier send
+                continue
+            if tag[0] == "rdt":
+                self._rdt_request(tag[1], data, addr)
+            else:
+                self._command(tag[1], data, addr, time.monotonic())
+
+    def _rdt_request(self, name, data, addr) -> None:
+        try:
+            command, count = unpack_rdt_request(data)
+        except ProtocolError:
+            self.bad["rdt_requests"] += 1
+            return
+        if command == RDT_START:
+            self.subscribers[name][addr] = count if count else math.inf
+        elif command == RDT_STOP:
+            self.subscribers[name].pop(addr, None)
+        else:
+            self.bad["rdt_requests"] += 1
+
+    def _command(self, name, data, addr, now) -> None:
+        try:
+            msg = unpack_drive(data, COMMAND_MAGIC)
+        except ProtocolError:
+            self.bad["commands"] += 1
+            return
+        d = self.drives[name]
+        side_name = self._side_of(name)
+        side = self.layout.side(side_name)
+        if msg.flags & ENABLE:
+            if self.t_run0 is None:
+                self.t_run0 = now
+            d.enabled = True
+            due = msg.time_ns * 1e-9
+            q = side.joints(msg.positions)
+            t_last, q_last = d.last
+            if not d.fault and due > t_last:
+                reach = np.abs(q - q_last) / max(due - t_last, 1e-6)
+                if ((q < d.lo - 1e-6) | (q > d.hi + 1e-6)).any() or (reach > d.vmax * 1.05 + 1e-3).any():
+                    d.fault = True  # not followed; latched
+                else:
+                    self.lab.units[side_name].axes.push(due, q)
+                    d.last = (due, q)
+        else:
+            d.enabled, d.fault = False, False
+        if self._event("drive_silent", name, now):
+            return
+        status = (ENABLED if d.enabled else 0) | (HOLDING if msg.flags & HOLD else 0) | (FAULT if d.fault else 0)
+        fb = pack_drive(FEEDBACK_MAGIC, status, msg.sequence, time.monotonic_ns(), self._feedback[name])
+        sock = self.drive_socks[name]
+        if self._once("drive_garbage", name, now):
+            self.link.send(sock, fb[:-5], addr)  # wrong size
+            self.link.send(sock, fb[:-1] + bytes([fb[-1] ^ 0xFF]), addr)  # bad CRC
+        self.link.send(sock, fb, addr)
+        d.answered += 1
+
+    def _sample(self, now: float) -> None:
+        if now <= self._t_last:
+            return
+        smp = self.lab.sample(now)
+        span = now - self._t_last
+        self._t_last = now
+        self.samples += 1
+        self.ft_seq += 1
+        slot = self.samples % len(self._spans)
+        self._spans[slot] = span
+        for s in SIDES:
+            name = self.layout.side(s).platform.name
+            self._feedback[name] = smp.feedback[s]
+            win = self._window[name]
+            win[slot] = smp.wrench[s] * span
+            subs = self.subscribers[name]
+            if not subs or self._event("sensor_silent", name, now):
+                continue
+            scale, rng = self.scale[name], self.range[name]
+            # the mean over time, not over samples: an acceleration sample is a change of speed over
+            # its interval, so this sums to the change over the window whatever the sampling jitter
+            reading = win.sum(axis=0) / self._spans.sum()
+            counts = np.rint(np.clip(reading, -rng, rng) * scale)
+            status = SENSOR_FAULT_STATUS if self._event("sensor_status", name, now) else 0
+            garbage = self._once("sensor_garbage", name, now)
+            for addr in list(subs):
+                self.seq[name] += 1
+                data = pack_rdt(self.seq[name], self.ft_seq, status, counts)
+                if garbage:
+                    self.link.send(self.rdt[name], data[:-2], addr)
+                    self.link.send(self.rdt[name], data + b"\0\0", addr)
+                self.link.send(self.rdt[name], data, addr)
+                subs[addr] -= 1
+                if subs[addr] <= 0:
+                    del subs[addr]
+
+    def close(self) -> None:
+        for key in list(self.sel.get_map().values()):
+            self.sel.unregister(key.fileobj)
+            key.fileobj.close()
+        self.sel.close()
+
+
+def emulate(config=None, duration: float | None = None, stop=None, announce=print) -> dict:
+    """Serve the emulated lab until ``duration`` or ``stop()``; returns its counters."""
+    em = LabEmulator(config if isinstance(config, dict) and "emulator" in config else lab_config(config))
+    c = em.config
+    try:
+        if announce is not None:
+            parts = [f"sensor {n} {c['sensors'][n]['host']}:{c['sensors'][n]['port']}, "
+                     f"drive {n} {c['drives'][n]['host']}:{c['drives'][n]['port']}" for n in PLATFORMS]
+            announce("emulating the lab: " + "; ".join(parts), flush=True)
+        return em.serve(duration, stop)
+    finally:
+        em.close()

@@ -1,0 +1,142 @@
+r"""The lab's wire formats, byte by byte: force/torque sensors (ATI Net F/T RDT), drives (the
+rss_pin drive protocol) and operator input. Every decoder checks the size first and refuses what it
+cannot read with :class:`~rss_pin.errors.ProtocolError` (it never parses a datagram of the wrong
+size); the encoders refuse a value that does not fit its field.
+
+**RDT** (ATI Net F/T "Raw Data Transfer", UDP, port 49152 by default, big-endian). Request, 8 bytes
+``!HHI``: header ``0x1234``, command (``2`` start real-time streaming, ``0`` stop), sample count (``0``:
+endless). Response, 36 bytes ``!IIIiiiiii``: rdt_sequence (one per datagram sent), ft_sequence (one
+per internal sample), status (``0``: healthy), then Fx, Fy, Fz, Tx, Ty, Tz in counts; a force in N is
+``counts / counts_per_force``, a torque in N m ``counts / counts_per_torque``.
+
+**Drives** (one UDP endpoint per platform, little-endian, 52 bytes ``<4sHHIQ7iI``). Command:
+magic ``b"RSSD"``, version ``1``, flags (bit 0 enable, bit 1 hold), sequence, time [ns] at which the
+targets are due (the sender's monotonic clock), seven targets in encoder counts (aux, then legs
+1..6), CRC32 (:func:`zlib.crc32`) of the 48 bytes before it. Feedback: the same layout with magic
+``b"RSSF"``, status flags (bit 0 enabled, bit 1 holding, bit 2 fault), the command sequence it
+answers, the drive's time [ns], the seven positions the drives hold. An axis' count is
+``zero_offset + counts_per_unit * position`` (m or rad; a leg's position is its length).
+
+**Operator input** (UDP, little-endian, 48 bytes ``<6d``): the attitude-control wrench
+``[fx, fy, fz, tx, ty, tz]`` at the spacecraft's centre of mass, {L} axes [N, N m].
+"""
+
+from __future__ import annotations
+
+import struct
+import zlib
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ProtocolError
+
+RDT_PORT = 49152
+RDT_HEADER = 0x1234
+RDT_START, RDT_STOP = 2, 0
+RDT_REQUEST = struct.Struct("!HHI")
+RDT_RESPONSE = struct.Struct("!IIIiiiiii")
+
+DRIVE = struct.Struct("<4sHHIQ7iI")
+DRIVE_VERSION = 1
+COMMAND_MAGIC, FEEDBACK_MAGIC = b"RSSD", b"RSSF"
+ENABLE, HOLD = 1, 2  # command flags
+ENABLED, HOLDING, FAULT = 1, 2, 4  # feedback status
+_CRC = DRIVE.size - 4
+
+OPERATOR = struct.Struct("<6d")
+
+INT32 = (-(2**31), 2**31 - 1)
+UINT32 = 2**32
+
+
+@dataclass(frozen=True)
+class RDTRecord:
+    """One RDT response: sequences, status and the six readings in counts."""
+
+    rdt_sequence: int
+    ft_sequence: int
+    status: int
+    counts: tuple
+
+
+@dataclass(frozen=True)
+class DriveMessage:
+    """One drive datagram: ``flags`` (command flags or feedback status), ``sequence``, ``time_ns``
+    and the seven ``positions`` in counts."""
+
+    magic: bytes
+    version: int
+    flags: int
+    sequence: int
+    time_ns: int
+    positions: tuple
+
+
+def pack_rdt_request(command: int, count: int = 0) -> bytes:
+    return RDT_REQUEST.pack(RDT_HEADER, command, count)
+
+
+def unpack_rdt_request(data: bytes) -> tuple[int, int]:
+    """``(command, count)`` of an RDT request."""
+    if len(data) != RDT_REQUEST.size:
+        raise ProtocolError("RDT request", f"{len(data)} bytes, expected {RDT_REQUEST.size}")
+    header, command, count = RDT_REQUEST.unpack(data)
+    if header != RDT_HEADER:
+        raise ProtocolError("RDT request", f"header 0x{header:04x}, expected 0x{RDT_HEADER:04x}")
+    return command, count
+
+
+def pack_rdt(rdt_sequence: int, ft_sequence: int, status: int, counts) -> bytes:
+    c = [int(x) for x in counts]
+    if len(c) != 6 or min(c) < INT32[0] or max(c) > INT32[1]:
+        raise ProtocolError("RDT response", f"six int32 counts needed, got {c}")
+    return RDT_RESPONSE.pack(rdt_sequence % UINT32, ft_sequence % UINT32, status, *c)
+
+
+def unpack_rdt(data: bytes) -> RDTRecord:
+    if len(data) != RDT_RESPONSE.size:
+        raise ProtocolError("RDT response", f"{len(data)} bytes, expected {RDT_RESPONSE.size}")
+    v = RDT_RESPONSE.unpack(data)
+    return RDTRecord(v[0], v[1], v[2], v[3:])
+
+
+def pack_drive(magic: bytes, flags: int, sequence: int, time_ns: int, positions) -> bytes:
+    """A command (``COMMAND_MAGIC``) or feedback (``FEEDBACK_MAGIC``) datagram, CRC appended."""
+    p = positions.tolist() if isinstance(positions, np.ndarray) else list(positions)
+    if len(p) != 7 or not all(isinstance(x, int) or (isinstance(x, float) and x.is_integer()) for x in p) \
+            or min(p) < INT32[0] or max(p) > INT32[1]:
+        raise ProtocolError("drive datagram", f"seven int32 positions needed, got {p}")
+    body = DRIVE.pack(magic, DRIVE_VERSION, flags, sequence % UINT32, int(time_ns), *map(int, p), 0)
+    return body[:_CRC] + struct.pack("<I", zlib.crc32(body[:_CRC]))
+
+
+def unpack_drive(data: bytes, magic: bytes) -> DriveMessage:
+    """Check size, CRC, magic and version, in that order; the message, or :class:`ProtocolError`."""
+    what = "drive command" if magic == COMMAND_MAGIC else "drive feedback"
+    if len(data) != DRIVE.size:
+        raise ProtocolError(what, f"{len(data)} bytes, expected {DRIVE.size}")
+    v = DRIVE.unpack(data)
+    crc = zlib.crc32(data[:_CRC])
+    if v[-1] != crc:
+        raise ProtocolError(what, f"CRC32 0x{v[-1]:08x}, computed 0x{crc:08x}")
+    if v[0] != magic:
+        raise ProtocolError(what, f"magic {v[0]!r}, expected {magic!r}")
+    if v[1] != DRIVE_VERSION:
+        raise ProtocolError(what, f"version {v[1]}, expected {DRIVE_VERSION}")
+    return DriveMessage(v[0], v[1], v[2], v[3], v[4], v[5:12])
+
+
+def pack_operator(wrench) -> bytes:
+    w = np.asarray(wrench, float)
+    if w.shape != (6,):
+        raise ProtocolError("operator input", f"six numbers needed, got shape {w.shape}")
+    return OPERATOR.pack(*w)
+
+
+def unpack_operator(data: bytes) -> np.ndarray:
+    """The six float64 of an operator datagram (not checked for finiteness: the runtime's watchdog
+    decides what a NaN does)."""
+    if len(data) != OPERATOR.size:
+        raise ProtocolError("operator input", f"{len(data)} bytes, expected {OPERATOR.size}")
+    return np.array(OPERATOR.unpack(data))

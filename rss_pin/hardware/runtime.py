@@ -1,0 +1,644 @@
+r"""``rss-pin lab run``: the simulator loop against a lab on the network, in real time, failing safe.
+
+Each tick, at the configured rate on ``CLOCK_MONOTONIC``:
+
+1. read every datagram waiting -- both sensors (:class:`~.clients.RDTClient`), both drives'
+   feedback (:class:`~.clients.DriveClient`), the operator streams, the control socket;
+2. the watchdogs: a sensor with no new sample for ``watchdog_ticks`` ticks, a non-zero RDT status, a
+   reading at the sensor's range, drive feedback missing for ``watchdog_ticks`` ticks, a drive's
+   fault bit, a following error above its limit, an operator input that is not finite or beyond
+   ``operator.max_force``/``max_torque`` -- each starts a **hold**, its reason logged and printed;
+3. running: the simulator loop's tick (:class:`~rss_pin.simulator.loop.RunLoop`: compensate, both
+   spacecraft under the sensed and the operator's wrenches, allocate within the drives' speed,
+   acceleration and jerk-aware braking limits); every command then passes the **command gate**
+   (position, velocity and acceleration of the stream it continues): one that would break a limit
+   is never sent, it starts a hold instead;
+4. holding: the spacecraft are frozen, and each platform is brought to rest from the state it was
+   commanded in by a jerk-limited ramp (`ruckig <https://ruckig.com>`_, within the drives'
+   velocity, acceleration and jerk limits), then held. A hold ends only by a ``resume`` datagram on
+   the control socket (``rss-pin lab resume``), and only when no watchdog still fires; the run
+   then continues from where the platforms stand, the spacecraft at rest there;
+5. the commands (targets due at the next tick) to both drives, and the tick's row to the log
+   (:mod:`.runlog`, written as it runs).
+
+Before the run: the drives' feedback gives where the axes stand; with ``start: docking`` the
+platforms move (jerk-limited) to the docking run's start -- neutral pose, the chaser's aux at the
+configured gap -- and the sensors are **tared** at rest: the bias is the mean reading minus the
+mounted hardware's expected wrench at the pose it is taken in (so the hardware's weight is not
+counted twice, and a tilted tare is as good as a level one). The spacecraft then start at rest and
+a launch of ``launch`` seconds gives them their configured velocities (no platform can jump to a
+speed). SIGINT, SIGTERM, a ``stop`` datagram or the end of ``--duration`` make the same controlled
+stop, then the log is closed and the run ends.
+"""
+
+from __future__ import annotations
+
+import gc
+import math
+import signal
+import threading
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import LabFault, RssPinError
+from ..simulator.emulator import PlateFK, Sample
+from ..simulator.lab import SIDES
+from ..simulator.loop import COL, COLUMNS, Docking, RunLoop
+from .clients import DatagramInput, DriveClient, RDTClient, wait_for
+from .config import PLATFORMS
+from .emulator import layout
+from .protocol import ENABLE, FAULT, HOLD, OPERATOR
+from .runlog import RunLogWriter
+
+MOVE, TARE, RUN, STOPPING, HELD = range(5)
+MODES = ("move", "tare", "run", "stopping", "held")
+_AXES = ("aux", "l1", "l2", "l3", "l4", "l5", "l6")
+_WRENCH = ("fx", "fy", "fz", "tx", "ty", "tz")
+EXTRA = (["mode", "reason", "compute", "lateness", "missed"]
+         + [f"{p}_raw_{c}" for p in PLATFORMS for c in _WRENCH]
+         + [f"{p}_fb_{a}" for p in PLATFORMS for a in _AXES]
+         + [f"{p}_{k}" for p in PLATFORMS for k in ("rdt_age", "fb_age", "rdt_lost", "rdt_stale", "rdt_bad",
+                                                   "fb_bad", "fb_stale", "drive_status", "following_error")]
+         + [f"op_{s}_{c}" for s in SIDES for c in _WRENCH])
+LAB_COLUMNS = list(COLUMNS) + EXTRA
+LCOL = {c: i for i, c in enumerate(LAB_COLUMNS)}
+LAUNCH = 1.0  # s: the spacecraft reach their configured velocities over this
+MOTION_TOLERANCE = 1e-6  # of a limit, relative (the gate's and the ramp's rounding)
+
+
+@dataclass
+class _Axis7:
+    """One platform's limits and commanded stream (joints [m, rad], aux first)."""
+
+    name: str
+    side: object
+    lo: np.ndarray
+    hi: np.ndarray
+    vmax: np.ndarray
+    amax: np.ndarray
+    jmax: np.ndarray
+    ferr: np.ndarray
+    q: np.ndarray = None  # last sent
+    v: np.ndarray = field(default_factory=lambda: np.zeros(7))
+    a: np.ndarray = field(default_factory=lambda: np.zeros(7))
+    history: list = field(default_factory=list)  # (due [s], joints) of the commands sent, the last 64
+
+    def __post_init__(self):
+        self.vlim = self.vmax * (1 + MOTION_TOLERANCE) + 1e-9
+        self.alim = self.amax * (1 + MOTION_TOLERANCE) + 1e-9
+        self.lo_t, self.hi_t = self.lo - 1e-9, self.hi + 1e-9
+
+    def check(self, q, dt) -> str | None:
+        """Why ``q`` cannot follow the sent stream within the limits, or ``None``."""
+        v = (q - self.q) / dt
+        a = (v - self.v) / dt
+        if ((np.abs(v) <= self.vlim).all() and (np.abs(a) <= self.alim).all() and (q >= self.lo_t).all()
+                and (q <= self.hi_t).all()):  # (False for NaN)
+            return None
+        for name, x, lim in (("velocity", v, self.vmax), ("acceleration", a, self.amax)):
+            over = np.abs(x) > lim * (1 + MOTION_TOLERANCE) + 1e-9
+            if over.any() or not np.isfinite(x).all():
+                k = int(np.flatnonzero(over | ~np.isfinite(x))[0])
+                return f"{self.name} {_AXES[k]} {name} {x[k]:.4g} beyond its limit {lim[k]:.4g}"
+        out = (q < self.lo - 1e-9) | (q > self.hi + 1e-9)
+        if out.any():
+            k = int(np.flatnonzero(out)[0])
+            return f"{self.name} {_AXES[k]} position {q[k]:.6g} outside [{self.lo[k]:.6g}, {self.hi[k]:.6g}]"
+        return None
+
+    def accept(self, q, due: float, dt: float) -> None:
+        v = (q - self.q) / dt
+        self.a = (v - self.v) / dt
+        self.v, self.q = v, q.copy()
+        self.history.append((due, self.q))
+        if len(self.history) > 64:
+            del self.history[:-64]
+
+    def expected(self, t: float) -> np.ndarray | None:
+        """The commanded stream at ``t`` (linear between commands), or ``None`` before it."""
+        h = self.history
+        if not h or t < h[0][0]:
+            return None
+        for j in range(len(h) - 1, -1, -1):
+            if h[j][0] <= t:
+                if j == len(h) - 1:
+                    return h[j][1]
+                (t0, q0), (t1, q1) = h[j], h[j + 1]
+                return q0 + (q1 - q0) * (t - t0) / (t1 - t0)
+        return None
+
+
+class _Ramp:
+    """A jerk-limited stop (ruckig, velocity interface) of one platform from its commanded state."""
+
+    def __init__(self, ax: _Axis7, dt: float):
+        from ruckig import ControlInterface, InputParameter, OutputParameter, Ruckig
+
+        self.r, self.inp, self.out = Ruckig(7, dt), InputParameter(7), OutputParameter(7)
+        i = self.inp
+        i.control_interface = ControlInterface.Velocity
+        i.current_position = ax.q.tolist()
+        i.current_velocity = np.clip(ax.v, -ax.vmax, ax.vmax).tolist()
+        i.current_acceleration = np.clip(ax.a, -0.999 * ax.amax, 0.999 * ax.amax).tolist()
+        i.target_velocity = [0.0] * 7
+        i.target_acceleration = [0.0] * 7
+        i.max_velocity, i.max_acceleration, i.max_jerk = ax.vmax.tolist(), (0.999 * ax.amax).tolist(), ax.jmax.tolist()
+        self.done = False
+
+    def step(self, ax: _Axis7) -> np.ndarray:
+        from ruckig import Result
+
+        if self.done:
+            return ax.q.copy()
+        res = self.r.update(self.inp, self.out)
+        if res not in (Result.Working, Result.Finished):
+            self.done = True  # ruckig refused the state: hold where the stream is (logged by the gate)
+            return ax.q.copy()
+        q = np.asarray(self.out.new_position)
+        self.out.pass_to_input(self.inp)
+        if res == Result.Finished:
+            self.done = True
+        return np.clip(q, ax.lo, ax.hi)
+
+
+class LabRuntime:
+    """The lab run (see the module docstring).
+
+    Args:
+        config: A checked lab configuration (:func:`~rss_pin.hardware.config.lab_config`).
+        log: The log folder (``RUN.parquet``; never overwritten).
+        duration: Of the run phase [s] (``None``: the configuration's, else until stopped).
+        out: Where lines for the operator go (``print``-like; ``None``: nowhere).
+    """
+
+    def __init__(self, config: dict, log, duration: float | None = None, out=print):
+        self.c = c = config
+        self.dt = 1.0 / c["rate"]
+        self.dt_ns = int(round(1e9 / c["rate"]))
+        self.duration = duration if duration is not None else c["duration"]
+        self.out = out or (lambda *a, **k: None)
+        self.layout = layout(c)
+        self.docking = Docking({**c["docking"], "rate": c["rate"], "duration": 1.0}, lab=self.layout,
+                               prepare=False)
+        self.axes = {}
+        for s in SIDES:
+            side = self.layout.side(s)
+            P, d = side.platform, c["drives"][side.platform.name]
+            self.axes[s] = _Axis7(P.name, side, np.r_[P.aux.lower, P.length_min], np.r_[P.aux.upper, P.length_max],
+                                  np.asarray(d["max_velocity"]), np.asarray(d["max_acceleration"]),
+                                  np.asarray(d["max_jerk"]), np.asarray(d["max_following_error"]))
+            self.docking.acceleration[s] = np.asarray(d["max_acceleration"])
+            self.docking.jerk[s] = np.asarray(d["max_jerk"])
+        self.fk = {s: PlateFK(self.layout.side(s).platform) for s in SIDES}
+        self.log_path = log
+        self.holds: list[dict] = []
+        self.reason = ""
+        self._stop = None  # why the run is to end (a signal, a stop datagram, its duration)
+        self._resume = False
+
+    # -- set-up ----------------------------------------------------------------------------------
+    def _open(self) -> None:
+        c = self.c
+        self.sensors = {s: RDTClient(self.axes[s].name, c["sensors"][self.axes[s].name]) for s in SIDES}
+        self.drives = {s: DriveClient(self.axes[s].name, c["drives"][self.axes[s].name]) for s in SIDES}
+        o = c["operator"]
+        self.operator = {s: DatagramInput(o["host"], o[s]) for s in SIDES}
+        self.control = DatagramInput(c["control"]["host"], c["control"]["port"])
+        self.op_wrench = {s: np.zeros(6) for s in SIDES}
+
+    def _close(self) -> None:
+        for group in ("sensors", "drives", "operator"):
+            for x in getattr(self, group, {}).values():
+                x.close()
+        if hasattr(self, "control"):
+            self.control.close()
+
+    def _connect(self) -> None:
+        """Where the axes stand (drive feedback to disabled commands) and the sensors streaming."""
+        for s, d in self.drives.items():
+            ax = self.axes[s]
+            zero = ax.side.counts((ax.lo + ax.hi) / 2)  # a disabled command's targets are not followed
+            wait_for(f"the {ax.name} drives at {d.address[0]}:{d.address[1]}",
+                     lambda d=d: d.poll() or d.feedback is not None, 2.0,
+                     lambda d=d, z=zero: d.send(0, z, time.monotonic_ns()))
+            ax.q = ax.side.joints(d.feedback.positions)
+            bad = ax.check(ax.q, self.dt)
+            if bad and "position" in bad:
+                raise LabFault(f"the {ax.name} drives report {bad}")
+            ax.v, ax.a = np.zeros(7), np.zeros(7)
+        for r in self.sensors.values():
+            wait_for(f"the {r.name} sensor at {r.address[0]}:{r.address[1]}",
+                     lambda r=r: r.poll() or r.wrench is not None, 2.0, r.start, every=0.1)
+
+    # -- signals and control ---------------------------------------------------------------------
+    def _signal(self, signum, frame) -> None:
+        self._stop = signal.Signals(signum).name
+
+    def _control(self) -> None:
+        for data in self.control.poll():
+            word = data.strip().lower()
+            if word == b"resume":
+                self._resume = True
+            elif word == b"stop":
+                self._stop = self._stop or "a stop datagram"
+
+    def _operator(self) -> str | None:
+        o = self.c["operator"]
+        for s in SIDES:
+            for data in self.operator[s].poll():
+                if len(data) != OPERATOR.size:
+                    return f"operator input {s}: a datagram of {len(data)} bytes, expected {OPERATOR.size}"
+                w = np.frombuffer(data, "<f8")
+                if not np.isfinite(w).all():
+                    return f"operator input {s}: not finite {w.tolist()}"
+                if np.linalg.norm(w[:3]) > o["max_force"] or np.linalg.norm(w[3:]) > o["max_torque"]:
+                    return (f"operator input {s}: |f| {np.linalg.norm(w[:3]):.4g} N, |tau| {np.linalg.norm(w[3:]):.4g}"
+                            f" N m beyond {o['max_force']:g} N, {o['max_torque']:g} N m")
+                self.op_wrench[s] = w.copy()
+        return None
+
+    # -- watchdogs -------------------------------------------------------------------------------
+    def _watchdog(self, now_s: float) -> str | None:
+        n = self.c["watchdog_ticks"]
+        delay = self.docking.delay
+        for s in SIDES:
+            r, d, ax = self.sensors[s], self.drives[s], self.axes[s]
+            if self.age_rdt[s] >= n:
+                return f"sensor {r.name}: no sample for {self.age_rdt[s]} ticks"
+            if r.status:
+                return f"sensor {r.name}: RDT status 0x{r.status:08x}"
+            k = r.at_range()
+            if k >= 0:
+                return f"sensor {r.name}: {_WRENCH[k]} {r.wrench[k]:.6g} at its range {r.range[k]:g}"
+            if self.age_fb[s] >= n:
+                return f"drive {ax.name}: no feedback for {self.age_fb[s]} ticks"
+            fb = d.feedback
+            if fb.flags & FAULT:
+                return f"drive {ax.name}: reports a fault (status 0x{fb.flags:x})"
+            want = ax.expected(fb.time_ns * 1e-9 - delay)
+            if want is not None:
+                err = np.abs(ax.side.joints(fb.positions) - want)
+                self.ferr[s] = float(err.max())
+                over = err > ax.ferr
+                if over.any():
+                    k = int(np.flatnonzero(over)[0])
+                    return f"drive {ax.name}: following error {err[k]:.4g} on {_AXES[k]} beyond {ax.ferr[k]:g}"
+        return None
+
+    def _hold(self, reason: str, t: float, log: RunLogWriter) -> None:
+        if self.mode in (STOPPING, HELD):
+            return
+        self.reason = reason
+        self.mode = STOPPING
+        self.ramps = {s: _Ramp(self.axes[s], self.dt) for s in SIDES}
+        self.holds.append({"t": t, "reason": reason})
+        log.event(t=t, event="hold", reason=reason)
+        self.out(f"[{t:8.3f} s] hold: {reason}", flush=True)
+
+    # -- the run's phases ------------------------------------------------------------------------
+    def _start_move(self) -> None:
+        """A jerk-limited move of both platforms to the docking run's start pose (or none)."""
+        from ruckig import InputParameter, OutputParameter, Ruckig
+
+        d = self.docking
+        self.moves = {}
+        for s in SIDES:
+            ax = self.axes[s]
+            if self.c["start"] == "docking":
+                target = d._joints_at(ax.side, d.aux0[s], d._neutral_plate(ax.side, d.aux0[s]))
+            else:
+                target = ax.q.copy()
+            r, i, o = Ruckig(7, self.dt), InputParameter(7), OutputParameter(7)
+            i.current_position, i.current_velocity, i.current_acceleration = ax.q.tolist(), [0.0] * 7, [0.0] * 7
+            i.target_position, i.target_velocity, i.target_acceleration = target.tolist(), [0.0] * 7, [0.0] * 7
+            # a gentle move: half the limits
+            i.max_velocity = (0.5 * ax.vmax).tolist()
+            i.max_acceleration, i.max_jerk = (0.5 * ax.amax).tolist(), (0.5 * ax.jmax).tolist()
+            self.moves[s] = [r, i, o, False, target]
+        self.mode = MOVE
+
+    def _move_step(self, s: str) -> np.ndarray:
+        from ruckig import Result
+
+        m = self.moves[s]
+        r, i, o, done, target = m
+        if done:
+            return target.copy()
+        res = r.update(i, o)
+        if res == Result.Finished:
+            m[3] = True
+            return target.copy()
+        if res != Result.Working:
+            raise LabFault(f"the move to the start pose: ruckig {res}")
+        o.pass_to_input(i)
+        return np.asarray(o.new_position)
+
+    def _start_tare(self) -> None:
+        from ..zerog.payload import FastCompensator
+
+        self.mode = TARE
+        self.tare_acc = {s: np.zeros(6) for s in SIDES}
+        self.tare_n = 0
+        self.tare_comps = {s: FastCompensator(self.docking.hardware[s], self.layout.side(s).platform.sensor_placement)
+                           for s in SIDES}
+
+    def _tare_step(self) -> None:
+        d, comps = self.docking, self.tare_comps
+        for s in SIDES:
+            T = self.fk[s](self.axes[s].side.joints(self.drives[s].feedback.positions))
+            self.tare_acc[s] += self.sensors[s].wrench - comps[s].dynamic_wrench(T.rotation, np.zeros(6), np.zeros(6))
+        self.tare_n += 1
+        if self.tare_n >= self.c["tare_samples"]:
+            d.bias = {s: self.tare_acc[s] / self.tare_n for s in SIDES}
+            self.tared = True
+
+    def _start_run(self, t: float) -> None:
+        """The spacecraft at rest where the platforms were commanded to, controllers from there."""
+        d = self.docking
+        for s in SIDES:
+            ax = self.axes[s]
+            P = ax.side.platform
+            T = PlateFK(P)(ax.q)
+            o, Rc = P.carriage_pose(ax.q[0])
+            d.aux0[s] = float(ax.q[0])
+            d.offset0[s] = P.offset_from_pose(Rc.T @ (T.translation - o), Rc.T @ T.rotation)
+            d.B0[s] = ax.side.T_L0 * T * ax.side.T_PB
+        bodies = d._bodies(False)
+        self.v0 = {s: np.asarray(d.config[s]["velocity"], float) for s in SIDES}
+        self.loop = RunLoop(d, bodies)
+        for r in self.loop.runs.values():  # the commanded history: at rest here
+            Tp = pin.SE3(r.ctl.Rw, r.ctl.pw)
+            for j in range(8, -1, -1):
+                r.cmd.push(t - j * self.dt, Tp)
+        self.t_run0 = t
+        if self.t_first_run is None:
+            self.t_first_run = t
+        self.mode = RUN
+
+    def _launch(self, t: float) -> dict:
+        """The launch's wrench on each spacecraft at ``t``: their configured twists over LAUNCH s."""
+        out = {}
+        run_t = t - self.t_run0
+        for s, b in self.loop.bodies.items():
+            w = np.zeros(6)
+            if run_t < LAUNCH:
+                v0 = self.v0[s]
+                w[:3] = b.mass * v0[:3] / LAUNCH
+                w[3:] = b.R @ (b.inertia @ (b.R.T @ v0[3:])) / LAUNCH
+            out[s] = w + self.op_wrench[s]
+        return out
+
+    def _warm(self) -> None:
+        """Each compiled path once, on a throwaway copy of the loop: numba loads a cached kernel on
+        its first call (0.1-0.3 s), which inside the loop would starve the drives."""
+        from ..zerog.payload import FastCompensator
+
+        c, dt = self.c, self.dt
+        d = Docking({**c["docking"], "rate": c["rate"], "duration": 1.0}, lab=self.layout, prepare=False)
+        d.acceleration, d.jerk = self.docking.acceleration, self.docking.jerk
+        loop = RunLoop(d, d._bodies(False))
+        counts = {}
+        for s, r in loop.runs.items():
+            side = self.layout.side(s)
+            counts[s] = side.counts(d._joints_at(side, d.aux0[s], d._neutral_plate(side, d.aux0[s])))
+            for j in range(8, -1, -1):
+                r.cmd.push(-j * dt, pin.SE3(r.ctl.Rw, r.ctl.pw))
+            FastCompensator(d.hardware[s], side.platform.sensor_placement).dynamic_wrench(
+                np.eye(3), np.zeros(6), np.zeros(6))
+        row = np.zeros(len(COLUMNS))
+        for k in range(3):
+            W = loop.sense(Sample(k * dt, {s: np.zeros(6) for s in SIDES}, counts), k * dt, row)
+            loop.advance(W, row, {s: np.zeros(6) for s in SIDES})
+            loop.allocate((k + 1) * dt, row)
+        ax = self.axes["chaser"]
+        q0 = ax.q
+        ax.q = np.asarray(d._joints_at(ax.side, d.aux0["chaser"], d._neutral_plate(ax.side, d.aux0["chaser"])))
+        _Ramp(ax, dt).step(ax)
+        ax.q = q0
+
+    # -- the loop --------------------------------------------------------------------------------
+    def run(self) -> dict:
+        """Set up, move, tare, run, stop; returns the summary (also in the log)."""
+        c = self.c
+        main = threading.current_thread() is threading.main_thread()
+        old = {}
+        if main:
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                old[sig] = signal.signal(sig, self._signal)
+        log = None
+        try:
+            self._open()
+            self._connect()
+            self._warm()
+            for x in (*self.sensors.values(), *self.drives.values()):
+                x.poll()
+                x.reset_counts()  # what queued while warming up is not the loop's
+            meta = {"config": c, "columns": LAB_COLUMNS, "modes": MODES, "rate": c["rate"]}
+            log = RunLogWriter(self.log_path, LAB_COLUMNS, meta, max(1, int(c["log"]["flush"] * c["rate"])))
+            self.out(f"lab run: {c['rate']:g} Hz, log {self.log_path}", flush=True)
+            summary = self._loop(log)
+        finally:
+            try:
+                self._final_hold()
+            finally:
+                self._close()
+                if main:
+                    for sig, h in old.items():
+                        signal.signal(sig, h)
+        log.close(summary)
+        return summary
+
+    def _final_hold(self) -> None:
+        for s, d in getattr(self, "drives", {}).items():
+            ax = self.axes[s]
+            if ax.q is not None:
+                d.send(ENABLE | HOLD, ax.side.counts(ax.q), time.monotonic_ns() + self.dt_ns)
+
+    def _loop(self, log: RunLogWriter) -> dict:
+        dt, dt_ns = self.dt, self.dt_ns
+        spin = self.c["wait"] == "spin"
+        self.age_rdt = {s: 0 for s in SIDES}
+        self.age_fb = {s: 0 for s in SIDES}
+        self.ferr = {s: 0.0 for s in SIDES}
+        self.tared = False
+        self.loop = None
+        self._start_move()
+        gc.collect()
+        gc.freeze()  # what exists now is never scanned again,
+        gc.disable()  # and no collection pauses a tick (the loop makes no reference cycles)
+        t0 = time.monotonic_ns()
+        new_rdt = {s: t0 for s in SIDES}
+        k = 0
+        compute, lateness, missed = [], [], 0
+        ended = None
+        self.t_first_run = None
+        while True:
+            deadline = t0 + k * dt_ns
+            now = time.monotonic_ns()
+            if spin:
+                while time.monotonic_ns() < deadline:
+                    pass
+            elif deadline > now:
+                time.sleep((deadline - now) * 1e-9)
+            wake = time.monotonic_ns()
+            t = (deadline - t0) * 1e-9
+            # a sensor's age: periods of wall time since its newest sample (a tick run late, back
+            # to back with the next, does not age it); a drive's: the commands sent since the one
+            # its newest feedback answers, less the last (which may be on its way) -- a loop that
+            # stalls sends nothing, so it does not age its drives either
+            for s in SIDES:
+                if self.sensors[s].poll():
+                    new_rdt[s] = wake
+                self.age_rdt[s] = (wake - new_rdt[s]) // dt_ns
+                d = self.drives[s]
+                d.poll()
+                self.age_fb[s] = max(0, (d.sequence - d.feedback.sequence) % 2**32 - 1)
+            self._control()
+            row = log.row()
+            why = self._operator() or self._watchdog(t)
+            if why:
+                self._hold(why, t, log)
+            if self._stop and self.mode not in (STOPPING, HELD):
+                self._hold(f"stop: {self._stop}", t, log)
+            if self._resume:
+                self._resume = False
+                if self.mode == HELD and not why and not self._stop:
+                    log.event(t=t, event="resume", after=self.reason)
+                    self.out(f"[{t:8.3f} s] resume (after: {self.reason})", flush=True)
+                    self.reason = ""
+                    if self.tared:
+                        self._start_run(t)
+                    else:
+                        self._start_move()
+                elif self.mode == HELD:
+                    self.out(f"[{t:8.3f} s] resume refused: {why or self._stop}", flush=True)
+                elif self.mode == STOPPING:
+                    self.out(f"[{t:8.3f} s] resume refused: the platforms are still stopping", flush=True)
+            commands = self._tick(t, row, log)
+            due = deadline + dt_ns
+            for s in SIDES:
+                ax = self.axes[s]
+                flags = ENABLE | (HOLD if self.mode == HELD else 0)
+                self.drives[s].send(flags, ax.side.counts(commands[s]), due)
+                ax.accept(commands[s], due * 1e-9, dt)
+            done = time.monotonic_ns()
+            self._fill(row, t, commands)
+            row[LCOL["compute"]] = (done - wake) * 1e-9
+            row[LCOL["lateness"]] = (wake - deadline) * 1e-9
+            late = done > deadline + dt_ns
+            row[LCOL["missed"]] = float(late)
+            compute.append(done - wake)
+            lateness.append(wake - deadline)
+            missed += late
+            # the duration counts from the run's start, in any mode (a hold does not extend it)
+            if self.t_first_run is not None and self.duration is not None and not self._stop \
+                    and t - self.t_first_run >= self.duration - 1e-9:
+                self._stop = "end of run"
+            if self.mode == HELD and self._stop:
+                ended = self._stop
+                break
+            # a tick late by a period or more is not skipped: the next runs at once, and its targets
+            # keep their due times (the drives' transport delay is the slack; skipping a tick would
+            # stretch a segment of the command stream and break its acceleration limit)
+            k += 1
+        gc.enable()
+        gc.unfreeze()
+        comp = np.asarray(compute) * 1e-3
+        late = np.asarray(lateness) * 1e-3
+        fault = None if self.reason.startswith("stop:") else self.reason  # the hold it ended in
+        summary = {"ticks": len(compute), "ended": ended, "fault": fault, "holds": self.holds, "rate": self.c["rate"],
+                   "compute_median_us": float(np.median(comp)), "compute_p99_us": float(np.percentile(comp, 99)),
+                   "lateness_median_us": float(np.median(late)), "lateness_p99_us": float(np.percentile(late, 99)),
+                   "missed_deadlines": int(missed),
+                   "bias": {s: self.docking.bias[s].tolist() for s in SIDES},
+                   "streams": {self.axes[s].name: {
+                       "rdt_received": self.sensors[s].received, "rdt_lost": self.sensors[s].lost,
+                       "rdt_stale": self.sensors[s].stale, "rdt_bad_size": self.sensors[s].bad_size,
+                       "feedback_received": self.drives[s].received, "feedback_bad": self.drives[s].bad,
+                       "feedback_stale": self.drives[s].stale} for s in SIDES}}
+        log.event(t=t, event="end", reason=ended)
+        self.out(f"lab run ended ({ended}): {summary['ticks']} ticks, compute median "
+                 f"{summary['compute_median_us']:.0f} us p99 {summary['compute_p99_us']:.0f} us, "
+                 f"{missed} missed deadlines, {len(self.holds)} holds", flush=True)
+        return summary
+
+    def _tick(self, t: float, row, log) -> dict:
+        """This tick's joints for each side, by mode (see the module docstring)."""
+        dt = self.dt
+        if self.mode == MOVE:
+            q = {s: self._move_step(s) for s in SIDES}
+            if all(m[3] for m in self.moves.values()):
+                self._start_tare()
+            return self._gated(q, t, log)
+        if self.mode == TARE:
+            self._tare_step()
+            if self.tared:
+                log.event(t=t, event="tare", bias={s: self.docking.bias[s].tolist() for s in SIDES})
+                self.out(f"[{t:8.3f} s] tared: " + "; ".join(
+                    f"{self.axes[s].name} {np.round(self.docking.bias[s], 3).tolist()}" for s in SIDES), flush=True)
+                self._start_run(t)
+            return {s: self.axes[s].q.copy() for s in SIDES}
+        if self.mode == RUN:
+            smp = Sample(t, {s: self.sensors[s].wrench.copy() for s in SIDES},
+                         {s: np.asarray(self.drives[s].feedback.positions) for s in SIDES})
+            try:
+                W = self.loop.sense(smp, t, row)
+                self.loop.advance(W, row, self._launch(t))
+                q = self.loop.allocate(t + dt, row)
+            except RssPinError as exc:
+                self._hold(f"allocation: {exc}", t, log)
+            else:
+                return self._gated(q, t, log)
+        # stopping or held
+        q = {s: self.ramps[s].step(self.axes[s]) for s in SIDES}
+        if self.mode == STOPPING and all(r.done for r in self.ramps.values()):
+            self.mode = HELD
+            log.event(t=t, event="held", reason=self.reason)
+            self.out(f"[{t:8.3f} s] held, the platforms at rest ({self.reason})", flush=True)
+        for s in SIDES:
+            if self.axes[s].check(q[s], dt):  # the ramp's last rounding: keep the stream where it is
+                q[s] = self.axes[s].q.copy()
+        return q
+
+    def _gated(self, q: dict, t: float, log) -> dict:
+        for s in SIDES:
+            why = self.axes[s].check(q[s], self.dt)
+            if why:
+                self._hold(f"command gate: {why}", t, log)
+                return {s: self.ramps[s].step(self.axes[s]) for s in SIDES}
+        return q
+
+    def _fill(self, row, t: float, commands: dict) -> None:
+        row[COL["t"]] = t
+        if self.loop is not None:
+            for j, b in enumerate((self.loop.bc, self.loop.bt)):
+                row[1 + 6 * j: 4 + 6 * j] = b.c
+                row[4 + 6 * j: 7 + 6 * j] = b.v
+        for s in SIDES:
+            name = self.axes[s].name
+            row[COL[f"{name}_aux"]: COL[f"{name}_aux"] + 7] = commands[s]
+            r, d = self.sensors[s], self.drives[s]
+            row[LCOL[f"{name}_raw_fx"]: LCOL[f"{name}_raw_fx"] + 6] = r.wrench
+            row[LCOL[f"{name}_fb_aux"]: LCOL[f"{name}_fb_aux"] + 7] = self.axes[s].side.joints(d.feedback.positions)
+            for key, value in (("rdt_age", self.age_rdt[s]), ("fb_age", self.age_fb[s]), ("rdt_lost", r.lost),
+                               ("rdt_stale", r.stale), ("rdt_bad", r.bad_size), ("fb_bad", d.bad),
+                               ("fb_stale", d.stale), ("drive_status", d.feedback.flags),
+                               ("following_error", self.ferr[s])):
+                row[LCOL[f"{name}_{key}"]] = value
+            row[LCOL[f"op_{s}_fx"]: LCOL[f"op_{s}_fx"] + 6] = self.op_wrench[s]
+        row[LCOL["mode"]] = self.mode
+        row[LCOL["reason"]] = float(bool(self.reason))
+        for c in ("contact_force", "penetration"):
+            if self.mode != RUN:
+                row[COL[c]] = math.nan
+
+
+def run_lab(config, log, duration: float | None = None, out=print) -> dict:
+    """``rss-pin lab run``: :class:`LabRuntime` of the checked ``config`` (a mapping or path)."""
+    from .config import lab_config
+
+    c = config if isinstance(config, dict) and "emulator" in config else lab_config(config)
+    return LabRuntime(c, log, duration, out).run()

@@ -1,0 +1,65 @@
+"""The run log: parts whole or absent, events as they happen, a crash's log readable."""
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from rss_pin.errors import InputFileError, OutputFileError
+from rss_pin.hardware.runlog import RunLogWriter, read_run_log
+
+
+def test_rows_parts_events_and_summary_round_trip(tmp_path):
+    path = tmp_path / "run.parquet"
+    w = RunLogWriter(path, ["t", "x"], {"config": {"rate": 10}}, rows_per_part=4)
+    for k in range(10):
+        r = w.row()
+        r[:] = (0.1 * k, k * k)
+    w.event(t=0.3, event="hold", reason="test")
+    w.close({"ticks": 10})
+    assert sorted(p.name for p in path.glob("part-*.parquet")) == [f"part-{k:06d}.parquet" for k in range(3)]
+    cols, meta, events, summary = read_run_log(path)
+    np.testing.assert_array_equal(cols["x"], np.arange(10.0) ** 2)
+    assert meta["config"] == {"rate": 10} and events == [{"t": 0.3, "event": "hold", "reason": "test"}]
+    assert summary == {"ticks": 10}
+    # any Parquet reader takes the folder as one table (it skips the _-files)
+    assert pq.read_table(path).num_rows == 10
+
+
+def test_a_crash_leaves_every_finished_part_readable(tmp_path):
+    """A writer never closed (the process killed): the parts queued are whole, a half-written
+    part (a dot-file) and a cut event line are skipped."""
+    path = tmp_path / "run.parquet"
+    w = RunLogWriter(path, ["t"], {}, rows_per_part=5)
+    for k in range(12):
+        w.row()[0] = k
+    w.event(event="hold", reason="x")
+    w._queue.put(None)  # the writer thread finishes what it has and stops: no close(), no summary
+    w._thread.join()
+    (path / ".part-000002.parquet.tmp").write_bytes(b"PAR1 half")
+    with open(path / "_events.jsonl", "a") as f:
+        f.write('{"event": "he')
+    cols, meta, events, summary = read_run_log(path)
+    np.testing.assert_array_equal(cols["t"], np.arange(10.0))  # two parts of five
+    assert summary is None and events == [{"event": "hold", "reason": "x"}]
+
+
+def test_an_existing_log_is_never_overwritten(tmp_path):
+    path = tmp_path / "run.parquet"
+    path.mkdir()
+    (path / "part-000000.parquet").write_bytes(b"")
+    with pytest.raises(OutputFileError, match="never overwritten"):
+        RunLogWriter(path, ["t"], {}, 5)
+    f = tmp_path / "file.parquet"
+    f.write_text("x")
+    with pytest.raises(OutputFileError):
+        RunLogWriter(f, ["t"], {}, 5)
+
+
+def test_not_a_run_log(tmp_path):
+    with pytest.raises(InputFileError, match="not a lab run log"):
+        read_run_log(tmp_path)
+    bad = tmp_path / "bad.parquet"
+    bad.mkdir()
+    (bad / "part-000000.parquet").write_bytes(b"not parquet")
+    with pytest.raises(InputFileError, match="unreadable part"):
+        read_run_log(bad)

@@ -1,0 +1,297 @@
+"""The lab runtime against the emulated lab, each its own process on 127.0.0.1 (free ports): a
+contact run, packet loss with duplicates and reordering, a sequence of faults with their holds and
+resumes, SIGTERM and kill -9. In each: no command beyond a position, speed or acceleration limit,
+the right hold at the right tick, and a log readable to its last part."""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from rss_pin.hardware.config import PLATFORMS, defaults, lab_config
+from rss_pin.hardware.protocol import pack_operator
+from rss_pin.hardware.runlog import read_run_log
+from rss_pin.simulator.lab import load_lab
+from rss_pin.simulator.loop import Docking
+
+PY = [sys.executable, "-m", "rss_pin.cli"]
+TIMEOUT = 90  # s: no process of a test lives longer
+WATCHDOG = 10
+
+
+def free_ports(n: int) -> list[int]:
+    socks = []
+    for _ in range(n):
+        s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        s.bind(("127.0.0.1", 0))
+        socks.append(s)
+    ports = [s.getsockname()[1] for s in socks]
+    for s in socks:
+        s.close()
+    return ports
+
+
+def write_config(tmp_path: Path, **over) -> Path:
+    """A lab configuration on free ports whose emulated chaser already stands at the docking
+    start (no long move), with a short tare."""
+    c = defaults()
+    ports = iter(free_ports(7))
+    for p in PLATFORMS:
+        c["sensors"][p]["port"] = next(ports)
+        c["drives"][p]["port"] = next(ports)
+    c["operator"]["chaser"], c["operator"]["target"] = next(ports), next(ports)
+    c["control"]["port"] = next(ports)
+    d = Docking({**c["docking"], "rate": c["rate"]}, lab=load_lab(), prepare=False)
+    c["emulator"]["start_aux"]["slide"] = float(d.aux0["chaser"])
+    c["tare_samples"] = 25
+    # this shared 2-core machine stalls a process for up to ~30 ms now and then (seen in both the
+    # runtime and the emulator): the watchdogs wait 10 ticks (40 ms) here, 3 by default
+    c["watchdog_ticks"] = WATCHDOG
+    for key, value in over.items():
+        node = c
+        *path, last = key.split(".")
+        for k in path:
+            node = node[k]
+        node[last] = value
+    path = tmp_path / "lab.yaml"
+    path.write_text(yaml.safe_dump(c, sort_keys=False))
+    lab_config(path)  # a bad test configuration fails here, not in a subprocess
+    return path
+
+
+class Proc:
+    """A subprocess whose output lines are collected by a thread; killed at exit whatever happens."""
+
+    def __init__(self, args, cwd):
+        self.p = subprocess.Popen(args, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                                  env={**os.environ, "PYTHONUNBUFFERED": "1"})
+        self.lines: list[str] = []
+        self.t = threading.Thread(target=self._read, daemon=True)
+        self.t.start()
+
+    def _read(self):
+        for line in self.p.stdout:
+            self.lines.append(line.rstrip("\n"))
+
+    def wait_line(self, text: str, timeout: float = 30.0, start: int = 0) -> int:
+        """Index of the first line from ``start`` on holding ``text``; fails after ``timeout`` s."""
+        t_end = time.monotonic() + timeout
+        while time.monotonic() < t_end:
+            for i in range(start, len(self.lines)):
+                if text in self.lines[i]:
+                    return i
+            if self.p.poll() is not None and not self.t.is_alive():
+                break
+            time.sleep(0.01)
+        pytest.fail(f"no line with {text!r} within {timeout} s; output:\n" + "\n".join(self.lines))
+
+    def wait(self, timeout: float = TIMEOUT) -> int:
+        rc = self.p.wait(timeout)
+        self.t.join(5)
+        return rc
+
+    def signal(self, sig):
+        self.p.send_signal(sig)
+
+    def close(self):
+        if self.p.poll() is None:
+            self.p.kill()
+            self.p.wait(10)
+
+
+@pytest.fixture
+def lab(tmp_path):
+    """``start(config)`` -> the emulator serving it; every process is gone at the test's end."""
+    procs = []
+
+    def start(cfg: Path, *args) -> Proc:
+        em = Proc([*PY, "lab", "emulate", str(cfg), "--duration", str(TIMEOUT), *args], tmp_path)
+        procs.append(em)
+        em.wait_line("emulating the lab")
+        return em
+
+    def runtime(cfg: Path, log: Path, duration: float, *args) -> Proc:
+        rt = Proc([*PY, "lab", "run", str(cfg), "--log", str(log), "--duration", str(duration),
+                   "--json", str(log.with_suffix(".json")), *args], tmp_path)
+        procs.append(rt)
+        return rt
+
+    yield start, runtime
+    for p in procs:
+        p.close()
+
+
+def assert_within_limits(cols: dict, config: dict) -> None:
+    """Every command of the log within its axis' range, speed and acceleration (the stream's
+    differences at the loop's period, as the drives interpolate it)."""
+    dt = 1.0 / config["rate"]
+    lab = load_lab(config["layout"])
+    for side in (lab.chaser, lab.target):
+        P, d = side.platform, config["drives"][side.platform.name]
+        q = np.column_stack([cols[f"{P.name}_aux"]] + [cols[f"{P.name}_l{i}"] for i in range(1, 7)])
+        lo, hi = np.r_[P.aux.lower, P.length_min], np.r_[P.aux.upper, P.length_max]
+        assert (q >= lo - 1e-9).all() and (q <= hi + 1e-9).all(), P.name
+        v = np.diff(q, axis=0) / dt
+        a = np.diff(v, axis=0) / dt
+        assert (np.abs(v) <= np.asarray(d["max_velocity"]) * (1 + 1e-6) + 1e-9).all(), (P.name, np.abs(v).max(0))
+        assert (np.abs(a) <= np.asarray(d["max_acceleration"]) * (1 + 1e-6) + 1e-9).all(), (P.name, np.abs(a).max(0))
+
+
+def control(cfg: Path, word: str) -> None:
+    c = lab_config(cfg)["control"]
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.sendto(word.encode(), (c["host"], c["port"]))
+
+
+def test_contact_run_then_sigterm(lab, tmp_path):
+    """A docking over the network: the spacecraft launch, touch and part; SIGTERM while they move
+    stops both platforms within their limits and closes the log."""
+    start, runtime = lab
+    cfg = write_config(tmp_path)
+    start(cfg)
+    log = tmp_path / "run.parquet"
+    rt = runtime(cfg, log, 30.0)
+    i = rt.wait_line("tared")
+    time.sleep(4.0)
+    rt.signal(signal.SIGTERM)
+    assert rt.wait() == 0, "\n".join(rt.lines)
+    cols, meta, events, summary = read_run_log(log)
+    assert summary["ended"] == "SIGTERM" and summary["fault"] is None
+    assert [e["event"] for e in events][-3:] == ["hold", "held", "end"]
+    assert_within_limits(cols, meta["config"])
+    run = cols["mode"] == 2
+    # the contact: the target was pushed along +x, the chaser slowed, momentum kept to a few percent
+    m_c, m_t = meta["config"]["docking"]["chaser"]["mass"], meta["config"]["docking"]["target"]["mass"]
+    vc, vt = cols["chaser_vx"][run], cols["target_vx"][run]
+    assert vt[-1] > 0.02 and vc[-1] < 0.03, (vc[-1], vt[-1])
+    p = m_c * vc + m_t * vt
+    assert abs(p[-1] - m_c * 0.05) < 0.05 * m_c * 0.05, p[-1]
+    held = cols["mode"] == 4
+    assert held.any() and np.ptp(cols["chaser_x"][held]) == 0.0  # the spacecraft frozen in the hold
+    assert i >= 0
+
+
+def test_packet_loss_duplicates_reordering(lab, tmp_path):
+    """10 % of the lab's datagrams lost, 5 % duplicated, 5 % held back: every loss, duplicate and
+    reordering is counted, and a hold comes exactly on the first tick a stream has been silent for
+    the watchdog's ticks -- never before."""
+    start, runtime = lab
+    cfg = write_config(tmp_path, **{"emulator.faults.loss": 0.1, "emulator.faults.duplicate": 0.05,
+                                    "emulator.faults.reorder": 0.05, "emulator.faults.seed": 3})
+    start(cfg)
+    log = tmp_path / "run.parquet"
+    rt = runtime(cfg, log, 2.0)
+    assert rt.wait() in (0, 3), "\n".join(rt.lines)
+    cols, meta, events, summary = read_run_log(log)
+    assert_within_limits(cols, meta["config"])
+    for name, st in summary["streams"].items():
+        assert st["rdt_lost"] > 0.05 * st["rdt_received"], (name, st)
+        assert st["rdt_stale"] > 0 and st["feedback_stale"] > 0, (name, st)
+    age = np.max([cols[f"{p}_{k}"] for p in PLATFORMS for k in ("rdt_age", "fb_age")], axis=0)
+    silent = np.flatnonzero(age >= WATCHDOG)
+    holds = [e for e in events if e["event"] == "hold" and not e["reason"].startswith("stop")]
+    if silent.size == 0:
+        assert not holds
+    else:
+        assert holds and ("no sample for" in holds[0]["reason"] or "no feedback for" in holds[0]["reason"])
+        assert cols["t"][silent[0]] == pytest.approx(holds[0]["t"], abs=1e-9)
+        assert summary["fault"] == holds[0]["reason"]
+
+
+def test_faults_holds_and_resumes(lab, tmp_path):
+    """One run through every fault: a sensor silent for 50 ms, an RDT status fault, wrong-size and
+    bad-CRC datagrams, a NaN operator input, a drive that stops answering. Each is held for its own
+    reason; a resume while the fault lasts is refused; one after it continues the run."""
+    start, runtime = lab
+    events = [{"kind": "sensor_silent", "target": "slide", "at": 0.5, "duration": 0.05},
+              {"kind": "sensor_status", "target": "rotary", "at": 1.3, "duration": 0.4},
+              {"kind": "sensor_garbage", "target": "slide", "at": 2.4},
+              {"kind": "drive_garbage", "target": "rotary", "at": 2.4},
+              {"kind": "drive_silent", "target": "slide", "at": 4.0}]
+    cfg = write_config(tmp_path, **{"emulator.faults.events": events})
+    start(cfg)
+    log = tmp_path / "run.parquet"
+    rt = runtime(cfg, log, 30.0)
+    i = rt.wait_line("hold: sensor slide: no sample for ")
+    i = rt.wait_line("held, the platforms at rest", start=i + 1)
+    control(cfg, "resume")
+    i = rt.wait_line("] resume", start=i + 1)
+    i = rt.wait_line("hold: sensor rotary: RDT status 0x00010000", start=i + 1)
+    control(cfg, "resume")  # while the platforms stop
+    i = rt.wait_line("resume refused: the platforms are still stopping", start=i + 1)
+    i = rt.wait_line("held, the platforms at rest", start=i + 1)
+    control(cfg, "resume")  # while the status lasts
+    i = rt.wait_line("resume refused: sensor rotary: RDT status", start=i + 1)
+    time.sleep(0.5)
+    control(cfg, "resume")
+    i = rt.wait_line("] resume", start=i + 1)
+    time.sleep(1.0)  # past the garbage datagrams: no hold
+    c = lab_config(cfg)["operator"]
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.sendto(pack_operator([float("nan"), 0, 0, 0, 0, 0]), (c["host"], c["chaser"]))
+    i = rt.wait_line("hold: operator input chaser: not finite", start=i + 1)
+    i = rt.wait_line("held, the platforms at rest", start=i + 1)
+    control(cfg, "resume")
+    i = rt.wait_line("] resume", start=i + 1)
+    i = rt.wait_line("hold: drive slide: no feedback for ", start=i + 1, timeout=10)
+    time.sleep(0.2)
+    rt.signal(signal.SIGTERM)
+    assert rt.wait() == 3, "\n".join(rt.lines)  # it ended in a fault's hold
+    cols, meta, evs, summary = read_run_log(log)
+    reasons = [e["reason"] for e in evs if e["event"] == "hold"]
+    assert len(reasons) == 4, reasons  # (the garbage datagrams make none)
+    assert summary["streams"]["slide"]["rdt_bad_size"] >= 2  # one short, one long
+    assert summary["streams"]["rotary"]["feedback_bad"] >= 2  # one short, one with a bad CRC
+    assert summary["fault"].startswith("drive slide: no feedback")
+    assert_within_limits(cols, meta["config"])
+    # a hold is never left by itself: every change from held to running follows a resume
+    mode = cols["mode"]
+    resumed = np.flatnonzero((mode[1:] == 2) & (mode[:-1] == 4)) + 1
+    assert len(resumed) == 3 == sum(e["event"] == "resume" for e in evs)
+
+
+def test_kill_9_loses_at_most_the_last_second(lab, tmp_path):
+    start, runtime = lab
+    cfg = write_config(tmp_path)
+    start(cfg)
+    log = tmp_path / "run.parquet"
+    rt = runtime(cfg, log, 30.0)
+    rt.wait_line("lab run: ")
+    t0 = time.monotonic()
+    time.sleep(3.0)
+    rt.p.kill()
+    alive = time.monotonic() - t0
+    rt.wait()
+    cols, meta, events, summary = read_run_log(log)
+    assert summary is None  # no clean end
+    rate = meta["config"]["rate"]
+    assert len(cols["t"]) >= (alive - 1.0 - 0.3) * rate, (len(cols["t"]), alive)
+    assert np.all(np.diff(cols["t"]) > 0)
+    assert_within_limits(cols, meta["config"])
+
+
+def test_netft_client_reads_the_emulated_sensor(lab, tmp_path):
+    """The PyPI netft client (a client nobody here wrote) reads the emulated RDT server: one
+    sample on request, in counts, of the hardware's weight."""
+    import NetFT
+    start, _ = lab
+    cfg = write_config(tmp_path)
+    start(cfg)
+    c = lab_config(cfg)["sensors"]["slide"]
+    sensor = NetFT.Sensor(c["host"])
+    sensor.sock.connect((c["host"], c["port"]))  # the client hard-codes 49152
+    sensor.sock.settimeout(5.0)
+    reading = np.asarray(sensor.getMeasurement(), float) / c["counts_per_force"]
+    sensor.sock.close()
+    weight = load_lab().chaser.hardware.mass * 9.81
+    assert reading[2] == pytest.approx(-weight, rel=1e-3)
