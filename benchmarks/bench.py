@@ -308,6 +308,76 @@ def bench_sweep_scaling(points: int = 12):
             "baseline": f"the same {points} dockings run serially in one process (per point)"}
 
 
+def _lab_config(tmp: Path, rate: float, watchdog: int) -> Path:
+    """A lab configuration on free ports whose emulated chaser stands at the docking start."""
+    import socket
+
+    import yaml
+
+    from rss_pin.hardware.config import PLATFORMS, defaults
+    from rss_pin.simulator.lab import load_lab
+    from rss_pin.simulator.loop import Docking
+
+    c = defaults()
+    socks = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(7)]
+    for sk in socks:
+        sk.bind(("127.0.0.1", 0))
+    ports = iter([sk.getsockname()[1] for sk in socks])
+    for sk in socks:
+        sk.close()
+    for p in PLATFORMS:
+        c["sensors"][p]["port"], c["drives"][p]["port"] = next(ports), next(ports)
+    c["operator"]["chaser"], c["operator"]["target"], c["control"]["port"] = next(ports), next(ports), next(ports)
+    c["rate"], c["watchdog_ticks"], c["tare_samples"] = rate, watchdog, 50
+    c["emulator"]["start_aux"]["slide"] = float(Docking({**c["docking"], "rate": rate}, lab=load_lab(),
+                                                        prepare=False).aux0["chaser"])
+    path = tmp / f"lab_{int(rate)}.yaml"
+    path.write_text(yaml.safe_dump(c, sort_keys=False))
+    return path
+
+
+def bench_lab_loop(duration: float = 20.0, watchdog: int = 10):
+    """``rss-pin lab run`` against ``rss-pin lab emulate`` (two processes, UDP on 127.0.0.1) at
+    250 Hz and 1 kHz for ``duration`` s of docking each: the tick's compute time and the period's
+    error (wake-up against the schedule), median and 99th percentile, over the run's ticks, and
+    the deadlines missed (a tick that ended after the next one was due). The watchdogs wait
+    ``watchdog`` ticks: this shared machine stalls a process for tens of ms now and then."""
+    import subprocess
+    import sys
+    import tempfile
+
+    from rss_pin.hardware.runlog import read_run_log
+
+    out = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for rate in (250.0, 1000.0):
+            cfg = _lab_config(Path(tmp), rate, watchdog)
+            em = subprocess.Popen([sys.executable, "-m", "rss_pin.cli", "lab", "emulate", str(cfg), "--duration",
+                                   str(duration + 40)], stdout=subprocess.PIPE, text=True)
+            try:
+                em.stdout.readline()  # "emulating the lab: ..."
+                log = Path(tmp) / f"run_{int(rate)}.parquet"
+                subprocess.run([sys.executable, "-m", "rss_pin.cli", "lab", "run", str(cfg), "--log", str(log),
+                                "--duration", str(duration)], check=False, timeout=duration + 60,
+                               stdout=subprocess.DEVNULL)
+            finally:
+                em.terminate()
+                em.wait(10)
+            cols, meta, events, summary = read_run_log(log)
+            run = cols["mode"] == 2
+            comp, late = cols["compute"][run] * 1e6, cols["lateness"][run] * 1e6
+            out[f"{int(rate)}_hz"] = {
+                "ticks": int(run.sum()), "compute_median_us": float(np.median(comp)),
+                "compute_p99_us": float(np.percentile(comp, 99)), "period_error_median_us": float(np.median(late)),
+                "period_error_p99_us": float(np.percentile(late, 99)),
+                "missed_deadlines": int(cols["missed"][run].sum()),
+                "holds": [h["reason"] for h in summary["holds"]], "period_us": 1e6 / rate}
+    k = out["1000_hz"]
+    return {"median_us": k["compute_median_us"], "baseline_us": k["period_us"], "n": k["ticks"], **out,
+            "watchdog_ticks": watchdog, "duration_s": duration,
+            "baseline": "the 1 kHz period (compute in it)"}
+
+
 def _fmt_us(x: float) -> str:
     if x >= 1e5:
         return f"{x / 1e6:.2f} s"
@@ -341,6 +411,17 @@ def readme_table(results: dict) -> str:
                      f"{sw['wall_s']['1 worker']:.1f} s ({sw['speedup_1']:.2f}x), of 2 workers "
                      f"{sw['wall_s']['2 workers']:.1f} s ({sw['speedup_2']:.2f}x); starting and warming the "
                      f"cluster took {sw['startup_s']['2 workers']:.1f} s more.")
+    lab = results.get("lab_loop")
+    if lab:
+        for key, name in (("250_hz", "250 Hz"), ("1000_hz", "1 kHz")):
+            r = lab[key]
+            lines.append("")
+            lines.append(f"`lab_loop` at {name} ({r['ticks']} ticks of docking, runtime and emulator as two "
+                         f"processes): compute median {r['compute_median_us']:.0f} us, 99th percentile "
+                         f"{r['compute_p99_us']:.0f} us "
+                         f"({r['compute_p99_us'] / r['period_us']:.0%} of the period); period error median "
+                         f"{r['period_error_median_us']:.0f} us, 99th percentile {r['period_error_p99_us']:.0f} us; "
+                         f"{r['missed_deadlines']} missed deadlines; holds: {', '.join(r['holds']) or 'none'}.")
     lines.append("")
     lines.append("A tick by phase (slide): " + "; ".join(f"{k} {v:.1f} us" for k, v in phases.items())
                  + "; the rest is the Python around them. A saturated tick may solve the QP twice and shorten "
@@ -367,6 +448,7 @@ def main(argv=None):
         "compensate_sample": bench_compensate(),
         "dock_tick": bench_dock_tick(),
         "sweep_scaling": bench_sweep_scaling(),
+        "lab_loop": bench_lab_loop(),
     }
     path = Path(args.json)
     merged = json.loads(path.read_text()) if path.exists() else {}

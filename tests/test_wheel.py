@@ -75,3 +75,5 @@ def test_installed_command_runs_from_elsewhere(installed):
     (work / "dock.yaml").write_text("duration: 1.0\ncontact: {gap: 0.02}\n")
     s = json.loads(_run([cli, "dock", "dock.yaml", "--out", "dock.parquet", "--json", "s.json"], work))
     assert abs(s["restitution"] - s["restitution_ideal"]) < 0.01
+    # the lab runtime's subpackage and its defaults (from the shipped layout)
+    assert "sensors:" in _run([cli, "lab", "config"], work)
