@@ -469,6 +469,8 @@ class LabRuntime:
         gc.collect()
         gc.freeze()  # what exists now is never scanned again,
         gc.disable()  # and no collection pauses a tick (the loop makes no reference cycles)
+        for x in (*self.sensors.values(), *self.drives.values()):
+            x.poll()  # what queued during the set-up
         t0 = time.monotonic_ns()
         new_rdt = {s: t0 for s in SIDES}
         k = 0
