@@ -545,6 +545,29 @@ def command_share(J, Rc, t, w, lb, ub, g):
 
 
 @njit(cache=True)
+def accel_bounds(lb, ub, rates, a, pos, lo, hi, dt, b):
+    """The allocation QP's rate bounds ``lb, ub`` (aux, legs) within the acceleration limits
+    ``a``: within ``a dt`` of the last ``rates``, and no faster towards the end of the band
+    ``[lo, hi]`` than stops in it -- ``v <= a (sqrt(b^2 + 2 d / a) - b)`` for the distance ``d`` left
+    from ``pos``, ``b`` holding the tick and the jerk's ramp. Where that leaves nothing, the window
+    nearest the position and speed box, within it."""
+    lb2 = np.empty(7)
+    ub2 = np.empty(7)
+    for i in range(7):
+        w_lo, w_hi = rates[i] - a[i] * dt, rates[i] + a[i] * dt
+        d_up, d_down = max(hi[i] - pos[i], 0.0), max(pos[i] - lo[i], 0.0)
+        up = a[i] * (math.sqrt(b[i] * b[i] + 2.0 * d_up / a[i]) - b[i])
+        down = a[i] * (math.sqrt(b[i] * b[i] + 2.0 * d_down / a[i]) - b[i])
+        lo2 = max(lb[i], max(w_lo, -down))
+        hi2 = min(ub[i], min(w_hi, up))
+        if lo2 > hi2:
+            lo2 = min(max(w_lo, lb[i]), ub[i])
+            hi2 = min(max(w_hi, lb[i]), ub[i])
+        lb2[i], ub2[i] = lo2, hi2
+    return lb2, ub2
+
+
+@njit(cache=True)
 def band_excess(L1, L0, z_legs, dt, lmin, lmax, margin):
     """Whether a leg leaves the margin band (or goes further out than it was), and the
     second-order error ``L1 - (L0 + z dt)`` of the linear prediction."""

@@ -137,6 +137,11 @@ class Controller:
             k = int(np.flatnonzero(~(self._jerk > 0))[0])
             raise OutOfRangeError(f"jerk[{k}]", float(self._jerk[k]), 0.0, None, open_lower=True)
         self._rates = np.zeros(7)  # the last tick's aux and leg rates (exact, from the positions)
+        self._pos = np.zeros(7)
+        self._band_lo = np.r_[P.aux.lower, P.length_min + margin]
+        self._band_hi = np.r_[P.aux.upper, P.length_max - margin]
+        if self._accel is not None:
+            self._brake_b = dt + (np.zeros(7) if self._jerk is None else self._accel / (2.0 * self._jerk))
         self._next = None
         self._refresh()
         self.strategy.reset(self.ctx)
@@ -223,11 +228,14 @@ class Controller:
         e_strategy = self.strategy.error
         if ok:
             aux, pw, Rw, p, R = new
-            before = np.r_[self.aux, c.lengths] if self._accel is not None else None
+            if self._accel is not None:
+                aux0, L0 = self.aux, c.lengths
             self.aux, self.aux_rate, self.pw, self.Rw, self.p, self.R = aux, a_rate, pw, Rw, p, R
             self._refresh(self._next)
-            if before is not None:
-                self._rates = (np.r_[self.aux, c.lengths] - before) / self.dt
+            if self._accel is not None:
+                r = self._rates = np.empty(7)
+                r[0] = (self.aux - aux0) / self.dt
+                r[1:] = (c.lengths - L0) / self.dt
         else:  # held still: only the aux rate changes
             self.aux_rate = c.aux_rate = 0.0
             self._rates = np.zeros(7)
@@ -259,26 +267,16 @@ class Controller:
         return state, t, float(r[0])
 
     def _accel_bounds(self, lb, ub):
-        """The QP's rate bounds within the acceleration limits: within ``a dt`` of the last rates,
-        and no faster towards the end of a band than stops in it. Where that leaves nothing (the
-        last tick already could not stop in time), the position and speed bounds win."""
-        P, c, dt, a = self.platform, self.ctx, self.dt, self._accel
-        pos = np.r_[self.aux, c.lengths]
-        lo = np.r_[P.aux.lower, P.length_min + self.margin]
-        hi = np.r_[P.aux.upper, P.length_max - self.margin]
-        # the stopping distance v^2 / 2a + v (a / 2j + dt) (the ramp of the acceleration, and this
-        # tick's own step) within the distance d left: v <= a (sqrt(b^2 + 2 d / a) - b)
-        b = dt + (0.0 if self._jerk is None else a / (2.0 * self._jerk))
-        up = a * (np.sqrt(b * b + 2.0 * np.maximum(hi - pos, 0.0) / a) - b)
-        down = a * (np.sqrt(b * b + 2.0 * np.maximum(pos - lo, 0.0) / a) - b)
-        w_lo, w_hi = self._rates - a * dt, self._rates + a * dt
-        lb2 = np.maximum(lb, np.maximum(w_lo, -down))
-        ub2 = np.minimum(ub, np.minimum(w_hi, up))
-        empty = lb2 > ub2
-        if empty.any():  # the window nearest the position and speed box, within it
-            lb2[empty] = np.clip(w_lo, lb, ub)[empty]
-            ub2[empty] = np.clip(w_hi, lb, ub)[empty]
-        return lb2, ub2
+        """The QP's rate bounds within the acceleration limits (:func:`rss_pin._kernels.accel_bounds`):
+        within ``a dt`` of the last rates, and no faster towards the end of a band than stops in it,
+        the stopping distance ``v^2 / 2a + v (a / 2j + dt)`` (the acceleration's ramp, and this
+        tick's own step). Where that leaves nothing (the last tick already could not stop in time),
+        the position and speed bounds win."""
+        pos = self._pos
+        pos[0] = self.aux
+        pos[1:] = self.ctx.lengths
+        return _k.accel_bounds(lb, ub, self._rates, self._accel, pos, self._band_lo, self._band_hi, self.dt,
+                               self._brake_b)
 
     def _try(self, t, s, a_rate, z):
         """Exact state after a step; ``(ok, state, delta)`` with ``delta`` the second-order leg

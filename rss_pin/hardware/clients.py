@@ -15,6 +15,7 @@ Every socket is non-blocking; the waits at start-up (:func:`wait_for`) have time
 from __future__ import annotations
 
 import socket
+import struct
 import time
 
 import numpy as np
@@ -32,6 +33,7 @@ from .protocol import (
     unpack_rdt,
 )
 
+_SEQ = struct.Struct("!I")  # an RDT response's rdt_sequence, read first
 
 def _udp(host: str, port: int, connect: bool) -> socket.socket:
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -67,6 +69,8 @@ class RDTClient:
         self.address = (cfg["host"], cfg["port"])
         self.scale = 1.0 / np.repeat([cfg["counts_per_force"], cfg["counts_per_torque"]], 3)
         self.range = np.asarray(cfg["range"], float)
+        self.range_tol = self.range * (1 - 1e-9)
+        self._at_range = -1
         self.sock = _udp(cfg["host"], cfg["port"], connect=True)
         # a few seconds of the stream at 1 kHz, should the reader stall (the kernel drops the rest)
         self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 20)
@@ -87,32 +91,37 @@ class RDTClient:
 
     def poll(self) -> bool:
         """Read what is waiting; ``True`` if a newer sample arrived."""
-        new = False
+        newest = None
         for data in _drain(self.sock):
             if len(data) != RDT_RESPONSE.size:
                 self.bad_size += 1
                 continue
-            r = unpack_rdt(data)
+            seq = _SEQ.unpack_from(data)[0]
             self.received += 1
             if self.last_seq is not None:
-                step = (r.rdt_sequence - self.last_seq) % 2**32
+                step = (seq - self.last_seq) % 2**32
                 if step == 0 or step > 2**31:  # a duplicate, or older than the newest
                     self.stale += 1
                     continue
                 self.lost += step - 1
-            self.last_seq = r.rdt_sequence
-            self.status, self.ft_sequence = r.status, r.ft_sequence
-            self.wrench = np.asarray(r.counts, float) * self.scale
-            new = True
-        return new
+            self.last_seq = seq
+            newest = data
+        if newest is None:
+            return False
+        r = unpack_rdt(newest)  # only the newest is read in full
+        self.status, self.ft_sequence = r.status, r.ft_sequence
+        self.wrench = np.array(r.counts, float) * self.scale
+        self._at_range = -1 if (np.abs(self.wrench) < self.range_tol).all() else None
+        return True
 
     def reset_counts(self) -> None:
         self.received = self.lost = self.stale = self.bad_size = 0
 
     def at_range(self) -> int:
         """Index of the first reading at or beyond the sensor's range, or -1."""
-        hit = np.flatnonzero(np.abs(self.wrench) >= self.range * (1 - 1e-9))
-        return int(hit[0]) if hit.size else -1
+        if self._at_range is None:
+            self._at_range = int(np.flatnonzero(np.abs(self.wrench) >= self.range_tol)[0])
+        return self._at_range
 
     def close(self) -> None:
         self.stop()

@@ -43,6 +43,7 @@ COMMAND_MAGIC, FEEDBACK_MAGIC = b"RSSD", b"RSSF"
 ENABLE, HOLD = 1, 2  # command flags
 ENABLED, HOLDING, FAULT = 1, 2, 4  # feedback status
 _CRC = DRIVE.size - 4
+_BODY, _U32 = struct.Struct("<4sHHIQ7i"), struct.Struct("<I")  # the 48 bytes the CRC covers; the CRC
 
 OPERATOR = struct.Struct("<6d")
 
@@ -104,11 +105,11 @@ def unpack_rdt(data: bytes) -> RDTRecord:
 def pack_drive(magic: bytes, flags: int, sequence: int, time_ns: int, positions) -> bytes:
     """A command (``COMMAND_MAGIC``) or feedback (``FEEDBACK_MAGIC``) datagram, CRC appended."""
     p = positions.tolist() if isinstance(positions, np.ndarray) else list(positions)
-    if len(p) != 7 or not all(isinstance(x, int) or (isinstance(x, float) and x.is_integer()) for x in p) \
-            or min(p) < INT32[0] or max(p) > INT32[1]:
+    if len(p) != 7 or min(p) < INT32[0] or max(p) > INT32[1] or not all(
+            type(x) is int or (isinstance(x, float | int) and float(x).is_integer()) for x in p):
         raise ProtocolError("drive datagram", f"seven int32 positions needed, got {p}")
-    body = DRIVE.pack(magic, DRIVE_VERSION, flags, sequence % UINT32, int(time_ns), *map(int, p), 0)
-    return body[:_CRC] + struct.pack("<I", zlib.crc32(body[:_CRC]))
+    body = _BODY.pack(magic, DRIVE_VERSION, flags, sequence % UINT32, int(time_ns), *map(int, p))
+    return body + _U32.pack(zlib.crc32(body))
 
 
 def unpack_drive(data: bytes, magic: bytes) -> DriveMessage:

@@ -90,6 +90,7 @@ class _Axis7:
         self.vlim = self.vmax * (1 + MOTION_TOLERANCE) + 1e-9
         self.alim = self.amax * (1 + MOTION_TOLERANCE) + 1e-9
         self.lo_t, self.hi_t = self.lo - 1e-9, self.hi + 1e-9
+        self.ferr_min = float(self.ferr.min())
 
     def check(self, q, dt) -> str | None:
         """Why ``q`` cannot follow the sent stream within the limits, or ``None``."""
@@ -278,14 +279,15 @@ class LabRuntime:
             fb = d.feedback
             if fb.flags & FAULT:
                 return f"drive {ax.name}: reports a fault (status 0x{fb.flags:x})"
-            want = ax.expected(fb.time_ns * 1e-9 - delay)
-            if want is not None:
+            want = ax.expected(fb.time_ns * 1e-9 - delay) if self.fb_new[s] else None
+            if want is not None:  # (each feedback once)
                 err = np.abs(ax.side.joints(fb.positions) - want)
                 self.ferr[s] = float(err.max())
-                over = err > ax.ferr
-                if over.any():
-                    k = int(np.flatnonzero(over)[0])
-                    return f"drive {ax.name}: following error {err[k]:.4g} on {_AXES[k]} beyond {ax.ferr[k]:g}"
+                if self.ferr[s] > ax.ferr_min:
+                    over = err > ax.ferr
+                    if over.any():
+                        k = int(np.flatnonzero(over)[0])
+                        return f"drive {ax.name}: following error {err[k]:.4g} on {_AXES[k]} beyond {ax.ferr[k]:g}"
         return None
 
     def _hold(self, reason: str, t: float, log: RunLogWriter) -> None:
@@ -463,6 +465,7 @@ class LabRuntime:
         self.age_rdt = {s: 0 for s in SIDES}
         self.age_fb = {s: 0 for s in SIDES}
         self.ferr = {s: 0.0 for s in SIDES}
+        self.fb_new = {s: False for s in SIDES}
         self.tared = False
         self.loop = None
         self._start_move()
@@ -496,7 +499,7 @@ class LabRuntime:
                     new_rdt[s] = wake
                 self.age_rdt[s] = (wake - new_rdt[s]) // dt_ns
                 d = self.drives[s]
-                d.poll()
+                self.fb_new[s] = d.poll()
                 self.age_fb[s] = max(0, (d.sequence - d.feedback.sequence) % 2**32 - 1)
             self._control()
             row = log.row()
