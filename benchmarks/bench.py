@@ -358,8 +358,8 @@ def bench_lab_loop(duration: float = 20.0, watchdog: int = 10):
                 em.stdout.readline()  # "emulating the lab: ..."
                 log = Path(tmp) / f"run_{int(rate)}.parquet"
                 subprocess.run([sys.executable, "-m", "rss_pin.cli", "lab", "run", str(cfg), "--log", str(log),
-                                "--duration", str(duration)], check=False, timeout=duration + 60,
-                               stdout=subprocess.DEVNULL)
+                                "--duration", str(duration)], check=False, timeout=duration + 90,
+                               stdout=subprocess.DEVNULL)  # (a hold does not extend the duration)
             finally:
                 em.terminate()
                 em.wait(10)

@@ -150,8 +150,10 @@ class LabEmulator:
         n = max(1, int(round(e["sensor_rate"] / c["rate"])))
         self._window = {name: np.zeros((n, 6)) for name in PLATFORMS}  # each sample times its interval
         self._spans = np.zeros(n)
-        for s in SIDES:  # a drive that misses a setpoint goes on along its last segment for a period
-            self.lab.units[s].axes.extrapolate = 1.0 / c["rate"]
+        # a drive that misses its setpoints goes on along its last segment for up to 5 periods (no
+        # less than 4 ms) before it holds: a late setpoint is a small correction, not a jump
+        for s in SIDES:
+            self.lab.units[s].axes.extrapolate = max(5.0 / c["rate"], 0.004)
         self._start_at(time.monotonic())
 
     def _bind(self, host, port, tag) -> socket.socket:

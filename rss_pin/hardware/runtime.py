@@ -297,6 +297,8 @@ class LabRuntime:
         self.mode = STOPPING
         self.ramps = {s: _Ramp(self.axes[s], self.dt) for s in SIDES}
         self.holds.append({"t": t, "reason": reason})
+        if self.t_first_run is None:  # held before the run began: its duration counts from here
+            self.t_first_run = t
         log.event(t=t, event="hold", reason=reason)
         self.out(f"[{t:8.3f} s] hold: {reason}", flush=True)
 
@@ -538,7 +540,8 @@ class LabRuntime:
             compute.append(done - wake)
             lateness.append(wake - deadline)
             missed += late
-            # the duration counts from the run's start, in any mode (a hold does not extend it)
+            # the duration counts from the run's start (or a hold before it), in any mode: a hold does
+            # not extend it
             if self.t_first_run is not None and self.duration is not None and not self._stop \
                     and t - self.t_first_run >= self.duration - 1e-9:
                 self._stop = "end of run"
