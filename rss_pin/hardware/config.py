@@ -59,6 +59,7 @@ def defaults(layout=None) -> dict:
         "layout": None,           # a lab layout YAML (null: the shipped one)
         "start": "docking",       # docking: move to the docking run's start pose first; current: start where they are
         "tare_samples": 100,      # readings averaged by the tare
+        "identify_duration": 40.0,  # s of excitation when docking.payload is identified (instead of the tare)
         "watchdog_ticks": 3,      # ticks without a sensor sample or drive feedback before a hold
         "wait": "sleep",          # between ticks: sleep (shares the core) or spin (a core of its own; steadier)
         "docking": dock,          # the simulated physics (the keys of rss-pin dock's config)
@@ -154,6 +155,9 @@ def lab_config(user=None, path="<config>") -> dict:
     _choice(c["start"], "start", path, ("docking", "current"))
     _choice(c["wait"], "wait", path, ("sleep", "spin"))
     c["tare_samples"] = _number(c["tare_samples"], "tare_samples", path, integer=True, positive=True)
+    c["identify_duration"] = _number(c["identify_duration"], "identify_duration", path, positive=True)
+    if not 8.0 <= c["identify_duration"] <= 600.0:  # its ramps in and out take 3 s each
+        raise ConfigError(path, "identify_duration", c["identify_duration"], "must be within 8..600 s")
     c["watchdog_ticks"] = _number(c["watchdog_ticks"], "watchdog_ticks", path, integer=True, positive=True)
     ports = {}
 

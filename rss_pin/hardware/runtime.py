@@ -21,9 +21,11 @@ Each tick, at the configured rate on ``CLOCK_MONOTONIC``:
 5. the commands (targets due at the next tick) to both drives, and the tick's row to the log
    (:mod:`.runlog`, written as it runs).
 
-Before the run: the drives' feedback gives where the axes stand; with ``start: docking`` the
+Before the run: the drives' feedback gives where the axes stand; with ``docking.payload:
+identified`` an excitation program runs there and the hardware and the sensors' biases are fitted
+from it (replacing the layout's hardware and the tare); with ``start: docking`` the
 platforms move (jerk-limited) to the docking run's start -- neutral pose, the chaser's aux at the
-configured gap -- and the sensors are **tared** at rest: the bias is the mean reading minus the
+configured gap -- and, unless identified, the sensors are **tared** at rest: the bias is the mean reading minus the
 mounted hardware's expected wrench at the pose it is taken in (so the hardware's weight is not
 counted twice, and a tilted tare is as good as a level one). The spacecraft then start at rest and
 a launch of ``launch`` seconds gives them their configured velocities (no platform can jump to a
@@ -53,8 +55,8 @@ from .emulator import layout
 from .protocol import ENABLE, FAULT, HOLD, OPERATOR
 from .runlog import RunLogWriter
 
-MOVE, TARE, RUN, STOPPING, HELD = range(5)
-MODES = ("move", "tare", "run", "stopping", "held")
+MOVE, TARE, RUN, STOPPING, HELD, IDENTIFY = range(6)
+MODES = ("move", "tare", "run", "stopping", "held", "identify")
 _AXES = ("aux", "l1", "l2", "l3", "l4", "l5", "l6")
 _WRENCH = ("fx", "fy", "fz", "tx", "ty", "tz")
 EXTRA = (["mode", "reason", "compute", "lateness", "missed"]
@@ -340,6 +342,82 @@ class LabRuntime:
         o.pass_to_input(i)
         return np.asarray(o.new_position)
 
+    def _begin(self, t: float) -> None:
+        """The set-up's first phase: the identification program where the platforms stand (far
+        from each other: the program swings the hardware by tens of centimetres), or the move."""
+        if self.docking.config["payload"] == "identified" and not self.identified:
+            self._start_identify(t)
+        else:
+            self._start_move()
+
+    def _start_identify(self, t: float) -> None:
+        """The excitation program of :func:`~rss_pin.zerog.synthetic.dynamic_program` on both
+        platforms at once (a multi-sine in all six axes, ramped in and out, within the legs' speed
+        limits; the aux axes stay), its joints computed ahead; every tick's feedback pose and
+        reading kept for the fit."""
+        from ..platform.kinematics import leg_lengths_batch
+        from ..zerog.synthetic import dynamic_program
+
+        t_plan = time.monotonic()
+        dur = self.c["identify_duration"]
+        n = int(round(dur / self.dt))
+        times = (np.arange(n) + 1) * self.dt
+        self.id_plan, self.id_t0, self.id_k = {}, t, 0
+        self.id_rows = {s: [] for s in SIDES}
+        for s in SIDES:
+            ax = self.axes[s]
+            _, _, (pc, Rc) = dynamic_program(ax.side.platform, dur).poses(times)
+            legs = leg_lengths_batch(ax.side.platform, pc, Rc)
+            self.id_plan[s] = np.column_stack([np.full(n, ax.q[0]), legs])
+        self.mode = IDENTIFY
+        self.pause_s = time.monotonic() - t_plan  # (planning compiles the batch kernels once)
+        self.out(f"[{t:8.3f} s] identifying the mounted hardware: a {dur:g} s excitation program", flush=True)
+
+    def _identify_step(self, t: float, log) -> dict:
+        k = self.id_k
+        for s in SIDES:  # this tick's reading at the pose the feedback gives
+            T = self.fk[s](self.axes[s].side.joints(self.drives[s].feedback.positions))
+            self.id_rows[s].append((t, T.translation.copy(), T.rotation.copy(), self.sensors[s].wrench.copy()))
+        if k >= len(self.id_plan["chaser"]):
+            try:
+                self._finish_identify(t, log)
+            except RssPinError as exc:  # the data cannot support a fit: hold, say why
+                self._hold(f"identification: {exc}", t, log)
+            return {s: self.axes[s].q.copy() for s in SIDES}
+        self.id_k += 1
+        return {s: self.id_plan[s][k] for s in SIDES}
+
+    def _finish_identify(self, t: float, log) -> None:
+        """The consistent fit of each side's log: its hardware and its sensor's biases replace
+        the layout's and the tare (a fit the data cannot support raises, and the run holds)."""
+        from ..zerog.identification import identify_log
+        from ..zerog.synthetic import SensorLog
+
+        t_fit = time.monotonic()
+        out = {}
+        for s in SIDES:
+            rows = self.id_rows[s]
+            tt = np.array([r[0] for r in rows])
+            pos = np.array([r[1] for r in rows])
+            quat = np.array([[q.w, q.x, q.y, q.z] for q in (pin.Quaternion(r[2]) for r in rows)])
+            F = np.array([r[3] for r in rows])
+            side = self.layout.side(s)
+            res = identify_log(SensorLog(tt, pos, quat, F), side.platform.sensor_placement, "consistent")
+            self.docking.hardware[s] = res.payload
+            self.docking.bias[s] = np.concatenate([res.force_bias, res.torque_bias])
+            true = side.hardware
+            out[s] = {"mass": float(res.payload.mass), "mass_layout": float(true.mass),
+                      "com": res.payload.com.tolist(), "com_layout": np.asarray(true.com).tolist(),
+                      "force_bias": res.force_bias.tolist(), "torque_bias": res.torque_bias.tolist()}
+        self.identification = out
+        self.identified = self.tared = True
+        self.pause_s = time.monotonic() - t_fit  # the fit's time is taken out of the schedule
+        log.event(t=t, event="identified", **out)
+        self.out(f"[{t:8.3f} s] identified: " + "; ".join(
+            f"{self.axes[s].name} {out[s]['mass']:.2f} kg (layout {out[s]['mass_layout']:.2f})" for s in SIDES)
+            + f" ({self.pause_s:.1f} s)", flush=True)
+        self._start_move()  # then to the docking start: nothing within reach of the program moved there
+
     def _start_tare(self) -> None:
         from ..zerog.payload import FastCompensator
 
@@ -468,9 +546,11 @@ class LabRuntime:
         self.age_fb = {s: 0 for s in SIDES}
         self.ferr = {s: 0.0 for s in SIDES}
         self.fb_new = {s: False for s in SIDES}
-        self.tared = False
+        self.tared = self.identified = False
+        self.identification = {}
+        self.pause_s = 0.0
         self.loop = None
-        self._start_move()
+        self._begin(0.0)
         gc.collect()
         gc.freeze()  # what exists now is never scanned again,
         gc.disable()  # and no collection pauses a tick (the loop makes no reference cycles)
@@ -519,7 +599,7 @@ class LabRuntime:
                     if self.tared:
                         self._start_run(t)
                     else:
-                        self._start_move()
+                        self._begin(t)
                 elif self.mode == HELD:
                     self.out(f"[{t:8.3f} s] resume refused: {why or self._stop}", flush=True)
                 elif self.mode == STOPPING:
@@ -548,6 +628,10 @@ class LabRuntime:
             if self.mode == HELD and self._stop:
                 ended = self._stop
                 break
+            if self.pause_s:  # a deliberate pause (the fit): the schedule and the streams' ages start again
+                t0 += int(math.ceil(self.pause_s / dt)) * dt_ns
+                new_rdt = {s: time.monotonic_ns() for s in SIDES}
+                self.pause_s = 0.0
             # a tick late by a period or more is not skipped: the next runs at once, and its targets
             # keep their due times (the drives' transport delay is the slack; skipping a tick would
             # stretch a segment of the command stream and break its acceleration limit)
@@ -562,6 +646,7 @@ class LabRuntime:
                    "lateness_median_us": float(np.median(late)), "lateness_p99_us": float(np.percentile(late, 99)),
                    "missed_deadlines": int(missed),
                    "bias": {s: self.docking.bias[s].tolist() for s in SIDES},
+                   "identification": self.identification,
                    "streams": {self.axes[s].name: {
                        "rdt_received": self.sensors[s].received, "rdt_lost": self.sensors[s].lost,
                        "rdt_stale": self.sensors[s].stale, "rdt_bad_size": self.sensors[s].bad_size,
@@ -579,8 +664,13 @@ class LabRuntime:
         if self.mode == MOVE:
             q = {s: self._move_step(s) for s in SIDES}
             if all(m[3] for m in self.moves.values()):
-                self._start_tare()
+                if self.identified:
+                    self._start_run(t)
+                else:
+                    self._start_tare()
             return self._gated(q, t, log)
+        if self.mode == IDENTIFY:
+            return self._gated(self._identify_step(t, log), t, log)
         if self.mode == TARE:
             self._tare_step()
             if self.tared:
