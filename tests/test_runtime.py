@@ -300,11 +300,12 @@ def test_netft_client_reads_the_emulated_sensor(lab, tmp_path):
 def test_identification_over_the_network(lab, tmp_path):
     """``docking.payload: identified``: the excitation program runs where the platforms stand (the
     chaser 1.8 m from the target), each side's hardware and sensor biases are fitted from the
-    readings and the feedback, and the run uses them -- mass to 2 %, centre of mass to 5 mm of the
-    layout's, through a sensor with noise and biases."""
+    readings and the feedback, and the run uses them -- mass to 2 %, centre of mass to 1 cm of the
+    layout's (the target's lies 1.4 m out on its boom), from 16 s through a sensor with noise and
+    biases."""
     start, runtime = lab
     cfg = write_config(tmp_path, **{"docking.payload": "identified", "docking.noise": True,
-                                    "identify_duration": 12.0, "emulator.start_aux.slide": 0.0})
+                                    "identify_duration": 16.0, "emulator.start_aux.slide": 0.0})
     start(cfg)
     log = tmp_path / "run.parquet"
     rt = runtime(cfg, log, 1.0)
@@ -315,7 +316,7 @@ def test_identification_over_the_network(lab, tmp_path):
     for s in ("chaser", "target"):
         true = layout.side(s).hardware
         assert ident[s]["mass"] == pytest.approx(true.mass, rel=0.02), (s, ident[s])
-        assert np.linalg.norm(np.subtract(ident[s]["com"], true.com)) < 5e-3, (s, ident[s])
+        assert np.linalg.norm(np.subtract(ident[s]["com"], true.com)) < 0.01, (s, ident[s])
     assert [e["event"] for e in events][:1] == ["identified"]
     assert_within_limits(cols, meta["config"])
-    assert (cols["mode"] == 5).sum() >= 12.0 * meta["config"]["rate"]
+    assert (cols["mode"] == 5).sum() >= 16.0 * meta["config"]["rate"]

@@ -212,12 +212,12 @@ class Controller:
                     ok, new2, _ = self._try(t, s2, a2, z2)
                     if ok:
                         s, a_rate, new = s2, a2, new2
-                lam = 0.5
-                while not ok and lam > 1e-3:  # backtrack along the first solution: same direction
-                    ok, new, _ = self._try(t, lam * s, lam * a_rate, None)
-                    if ok:
+                if not ok:  # backtrack along the first solution: same direction (compiled, one call)
+                    lam, state, nxt = _k.backtrack(self.aux, self.pw, self.Rw, t, s, a_rate, self.ctx.lengths,
+                                                   self._geo)
+                    if lam > 0.0:
+                        ok, new, self._next = True, state, nxt
                         s, a_rate = lam * s, lam * a_rate
-                    lam *= 0.5
         braked = None
         if not ok and self._accel is not None and self._rates.any():
             braked = self._brake()
@@ -283,10 +283,10 @@ class Controller:
         error when the step is within every hard limit but leaves the margin band (``z`` the QP's
         solution, or ``None`` for a backtracked step)."""
         use_z = z is not None
-        code, delta, state, nxt = _k.try_step(self.aux, self.pw, self.Rw, t, s, a_rate, self.ctx.lengths,
-                                              z[1:7] if use_z else self._no_legs, use_z, self._geo)
-        if code == 0:
-            self._next = nxt
+        code, delta, state = _k.check_step(self.aux, self.pw, self.Rw, t, s, a_rate, self.ctx.lengths,
+                                           z[1:7] if use_z else self._no_legs, use_z, self._geo)
+        if code == 0:  # the new state's context, for the next tick (only for the step taken)
+            self._next = _k.tick_state(state[0], state[1], state[3], state[4], self._geo)
             return True, state, None
         return False, None, (delta if code == 2 and use_z else None)
 
