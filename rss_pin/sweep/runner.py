@@ -88,9 +88,14 @@ def dask_client(scheduler: str | None = None, workers: int | None = None):
     # Python-heavy tasks of many small arrays (a docking's ticks) ran 20-40 % slower in a worker than
     # in this process: the workers' statistical profiler (every thread's stack every 10 ms, under the
     # GIL) and glibc returning freed memory at 64 KiB (Dask's MALLOC_TRIM_THRESHOLD_) cost that; a
-    # local cluster runs without the profiler and trims at 128 MiB.
+    # local cluster runs without the profiler and trims at 128 MiB. Its monitors (the system's every
+    # 0.5 s, the workers' memory every 0.1 s, the event loop's tick every 20 ms) wake under the GIL
+    # too: on 2 cores a task ran another 10-20 % slower with them; here they look every few seconds.
     with dask.config.set({"distributed.worker.profile.enabled": False,
-                          "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": 128 * 2**20}):
+                          "distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": 128 * 2**20,
+                          "distributed.admin.system-monitor.interval": "10s",
+                          "distributed.worker.memory.monitor-interval": "10s",
+                          "distributed.admin.tick.interval": "2s"}):
         cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
                                host="127.0.0.1", dashboard_address=None, silence_logs=logging.ERROR)
     client = Client(cluster)
