@@ -94,8 +94,9 @@ def test_a_worker_killed_mid_sweep_loses_no_row_and_keeps_none_twice(tmp_path):
     doc = {**FAST, "base": {"scenario": "impulse", "duration": 1.0},
            "grid": {"params.kp": [200.0, 400.0, 800.0, 1600.0, 3200.0, 6400.0]}}
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                      dashboard_address=None) as cluster, Client(cluster) as client:
-        pids = list(client.run(os.getpid).values())
+                      dashboard_address=None) as cluster:
+        with Client(cluster) as client:  # closed before the sweep's own: two clients in one process
+            pids = list(client.run(os.getpid).values())  # raced on one asyncio event (1 run in 5)
         killed = []
 
         def kill_one(row):

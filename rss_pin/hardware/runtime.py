@@ -336,7 +336,7 @@ class LabRuntime:
         res = r.update(i, o)
         if res == Result.Finished:
             m[3] = True
-            return target.copy()
+            return np.asarray(o.new_position)  # (the target, to ruckig's precision: no last jump)
         if res != Result.Working:
             raise LabFault(f"the move to the start pose: ruckig {res}")
         o.pass_to_input(i)
@@ -429,6 +429,10 @@ class LabRuntime:
 
     def _tare_step(self) -> None:
         d, comps = self.docking, self.tare_comps
+        if self.identified:  # the fit gave the biases: rest for as long, then run
+            self.tare_n += 1
+            self.tared = self.tare_n >= self.c["tare_samples"]
+            return
         for s in SIDES:
             T = self.fk[s](self.axes[s].side.joints(self.drives[s].feedback.positions))
             self.tare_acc[s] += self.sensors[s].wrench - comps[s].dynamic_wrench(T.rotation, np.zeros(6), np.zeros(6))
@@ -664,16 +668,15 @@ class LabRuntime:
         if self.mode == MOVE:
             q = {s: self._move_step(s) for s in SIDES}
             if all(m[3] for m in self.moves.values()):
-                if self.identified:
-                    self._start_run(t)
-                else:
-                    self._start_tare()
+                self._start_tare()  # (identified: only a settling at rest, the fit's biases kept)
             return self._gated(q, t, log)
         if self.mode == IDENTIFY:
             return self._gated(self._identify_step(t, log), t, log)
         if self.mode == TARE:
             self._tare_step()
-            if self.tared:
+            if self.tared and self.identified:
+                self._start_run(t)
+            elif self.tared:
                 log.event(t=t, event="tare", bias={s: self.docking.bias[s].tolist() for s in SIDES})
                 self.out(f"[{t:8.3f} s] tared: " + "; ".join(
                     f"{self.axes[s].name} {np.round(self.docking.bias[s], 3).tolist()}" for s in SIDES), flush=True)
