@@ -11,6 +11,7 @@ first then legs 1..6, in m (legs, the slide's aux) or rad (the rotary's aux).
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 from pathlib import Path
 
@@ -20,7 +21,7 @@ from ..errors import ConfigError
 from ..io import read_yaml
 from ..simulator.config import DEFAULTS as DOCK_DEFAULTS
 from ..simulator.config import _choice, _merge, _number, dock_config
-from ..simulator.lab import load_lab
+from ..simulator.lab import SIDES, Lab, load_lab
 from .protocol import INT32, RDT_PORT
 
 PLATFORMS = ("slide", "rotary")
@@ -237,3 +238,15 @@ def dump(config: dict) -> str:
             "# Run `rss-pin lab emulate LAB.yaml` and `rss-pin lab run LAB.yaml --log RUN.parquet`.\n"
             "# Units SI; the drives' lists are per axis, aux first then legs 1..6 (m, or rad for the rotary aux).\n")
     return head + yaml.safe_dump(config, sort_keys=False, default_flow_style=None, width=110)
+
+
+def layout(config: dict) -> Lab:
+    """The configuration's lab layout with each platform's encoder scales those of its drives."""
+    lab = load_lab(config["layout"])
+    sides = {}
+    for s in SIDES:
+        side = lab.side(s)
+        d = config["drives"][side.platform.name]
+        sides[s] = dataclasses.replace(side, counts_per_unit=np.asarray(d["counts_per_unit"], float),
+                                       zero_offset=np.asarray(d["zero_offset"], float))
+    return dataclasses.replace(lab, chaser=sides["chaser"], target=sides["target"])

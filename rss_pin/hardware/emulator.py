@@ -24,7 +24,6 @@ One thread serves everything, in time order (the emulated physics is sampled at 
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import selectors
 import socket
@@ -33,9 +32,9 @@ import time
 import numpy as np
 
 from ..errors import LabFault, ProtocolError
-from ..simulator.lab import SIDES, Lab
+from ..simulator.lab import SIDES
 from ..simulator.loop import Docking
-from .config import PLATFORMS, lab_config
+from .config import PLATFORMS, lab_config, layout
 from .protocol import (
     COMMAND_MAGIC,
     ENABLE,
@@ -53,20 +52,6 @@ from .protocol import (
 )
 
 SENSOR_FAULT_STATUS = 0x00010000  # an RDT status bit: "excessive strain" class faults set bits like it
-
-
-def layout(config: dict) -> Lab:
-    """The configuration's lab layout with each platform's encoder scales those of its drives."""
-    from ..simulator.lab import load_lab
-
-    lab = load_lab(config["layout"])
-    sides = {}
-    for s in SIDES:
-        side = lab.side(s)
-        d = config["drives"][side.platform.name]
-        sides[s] = dataclasses.replace(side, counts_per_unit=np.asarray(d["counts_per_unit"], float),
-                                       zero_offset=np.asarray(d["zero_offset"], float))
-    return dataclasses.replace(lab, chaser=sides["chaser"], target=sides["target"])
 
 
 class _Link:

@@ -50,8 +50,7 @@ from ..simulator.emulator import PlateFK, Sample
 from ..simulator.lab import SIDES
 from ..simulator.loop import COL, COLUMNS, Docking, RunLoop
 from .clients import DatagramInput, DriveClient, RDTClient, wait_for
-from .config import PLATFORMS
-from .emulator import layout
+from .config import PLATFORMS, layout
 from .protocol import ENABLE, FAULT, HOLD, OPERATOR
 from .runlog import RunLogWriter
 
