@@ -182,18 +182,26 @@ def test_contact_run_then_sigterm(lab, tmp_path):
 
 
 def test_packet_loss_duplicates_reordering(lab, tmp_path):
-    """10 % of the lab's datagrams lost, 5 % duplicated, 5 % held back: every loss, duplicate and
-    reordering is counted, and a hold comes exactly on the first tick a stream has been silent for
-    the watchdog's ticks -- never before."""
+    """10 % of the lab's datagrams lost, 5 % duplicated, 5 % held back, the sensors noisy and biased:
+    the tare finds each bias, every loss, duplicate and reordering is counted, and a hold comes
+    exactly on the first tick a stream has been silent for the watchdog's ticks -- never before."""
     start, runtime = lab
     cfg = write_config(tmp_path, **{"emulator.faults.loss": 0.1, "emulator.faults.duplicate": 0.05,
-                                    "emulator.faults.reorder": 0.05, "emulator.faults.seed": 3})
+                                    "emulator.faults.reorder": 0.05, "emulator.faults.seed": 3,
+                                    "docking.noise": True, "tare_samples": 100})
     start(cfg)
     log = tmp_path / "run.parquet"
     rt = runtime(cfg, log, 2.0)
     assert rt.wait() in (0, 3), "\n".join(rt.lines)
     cols, meta, events, summary = read_run_log(log)
     assert_within_limits(cols, meta["config"])
+    # the tare through lost datagrams and sensor noise: each sensor's bias, the hardware's weight
+    # not counted in it (the reading minus the hardware's expected wrench at the pose)
+    from rss_pin.simulator.emulator import BIASES
+
+    for s in ("chaser", "target"):
+        np.testing.assert_allclose(summary["bias"][s][:3], BIASES[s][:3], atol=0.15)
+        np.testing.assert_allclose(summary["bias"][s][3:], BIASES[s][3:], atol=0.05)
     for name, st in summary["streams"].items():
         assert st["rdt_lost"] > 0.05 * st["rdt_received"], (name, st)
         assert st["rdt_stale"] > 0 and st["feedback_stale"] > 0, (name, st)
