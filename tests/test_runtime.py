@@ -57,6 +57,7 @@ def write_config(tmp_path: Path, **over) -> Path:
     # this shared 2-core machine stalls a process for up to ~30 ms now and then (seen in both the
     # runtime and the emulator): the watchdogs wait 10 ticks (40 ms) here, 3 by default
     c["watchdog_ticks"] = WATCHDOG
+    c["realtime"] = 10  # SCHED_FIFO where the system allows it (CI runs as root), else a line and on
     for key, value in over.items():
         node = c
         *path, last = key.split(".")
@@ -222,10 +223,10 @@ def test_faults_holds_and_resumes(lab, tmp_path):
     reason; a resume while the fault lasts is refused; one after it continues the run."""
     start, runtime = lab
     events = [{"kind": "sensor_silent", "target": "slide", "at": 0.5, "duration": 0.05},
-              {"kind": "sensor_status", "target": "rotary", "at": 1.3, "duration": 0.4},
-              {"kind": "sensor_garbage", "target": "slide", "at": 2.4},
-              {"kind": "drive_garbage", "target": "rotary", "at": 2.4},
-              {"kind": "drive_silent", "target": "slide", "at": 4.0}]
+              {"kind": "sensor_status", "target": "rotary", "at": 1.4, "duration": 0.8},
+              {"kind": "sensor_garbage", "target": "slide", "at": 3.0},
+              {"kind": "drive_garbage", "target": "rotary", "at": 3.0},
+              {"kind": "drive_silent", "target": "slide", "at": 5.5}]
     cfg = write_config(tmp_path, **{"emulator.faults.events": events})
     start(cfg)
     log = tmp_path / "run.parquet"
@@ -233,24 +234,24 @@ def test_faults_holds_and_resumes(lab, tmp_path):
     i = rt.wait_line("hold: sensor slide: no sample for ")
     i = rt.wait_line("held, the platforms at rest", start=i + 1)
     control(cfg, "resume")
-    i = rt.wait_line("] resume", start=i + 1)
+    i = rt.wait_line("] resume (after", start=i + 1)
     i = rt.wait_line("hold: sensor rotary: RDT status 0x00010000", start=i + 1)
     control(cfg, "resume")  # while the platforms stop
     i = rt.wait_line("resume refused: the platforms are still stopping", start=i + 1)
     i = rt.wait_line("held, the platforms at rest", start=i + 1)
     control(cfg, "resume")  # while the status lasts
     i = rt.wait_line("resume refused: sensor rotary: RDT status", start=i + 1)
-    time.sleep(0.5)
+    time.sleep(0.8)  # the status is over
     control(cfg, "resume")
-    i = rt.wait_line("] resume", start=i + 1)
-    time.sleep(1.0)  # past the garbage datagrams: no hold
+    i = rt.wait_line("] resume (after", start=i + 1)
+    time.sleep(1.2)  # past the garbage datagrams: no hold
     c = lab_config(cfg)["operator"]
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         s.sendto(pack_operator([float("nan"), 0, 0, 0, 0, 0]), (c["host"], c["chaser"]))
     i = rt.wait_line("hold: operator input chaser: not finite", start=i + 1)
     i = rt.wait_line("held, the platforms at rest", start=i + 1)
     control(cfg, "resume")
-    i = rt.wait_line("] resume", start=i + 1)
+    i = rt.wait_line("] resume (after", start=i + 1)
     i = rt.wait_line("hold: drive slide: no feedback for ", start=i + 1, timeout=10)
     time.sleep(0.2)
     rt.signal(signal.SIGTERM)

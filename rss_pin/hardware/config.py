@@ -63,6 +63,7 @@ def defaults(layout=None) -> dict:
         "identify_duration": 40.0,  # s of excitation when docking.payload is identified (instead of the tare)
         "watchdog_ticks": 3,      # ticks without a sensor sample or drive feedback before a hold
         "wait": "sleep",          # between ticks: sleep (shares the core) or spin (a core of its own; steadier)
+        "realtime": 0,            # SCHED_FIFO priority of the runtime and the emulator (1..99; 0: none)
         "docking": dock,          # the simulated physics (the keys of rss-pin dock's config)
         "sensors": sensors,       # ATI Net F/T RDT over UDP
         "drives": drives,         # the rss_pin drive protocol over UDP
@@ -155,6 +156,9 @@ def lab_config(user=None, path="<config>") -> dict:
         c["duration"] = _number(c["duration"], "duration", path, positive=True)
     _choice(c["start"], "start", path, ("docking", "current"))
     _choice(c["wait"], "wait", path, ("sleep", "spin"))
+    c["realtime"] = _number(c["realtime"], "realtime", path, integer=True, nonneg=True)
+    if c["realtime"] > 99:
+        raise ConfigError(path, "realtime", c["realtime"], "a SCHED_FIFO priority is within 1..99 (0: none)")
     c["tare_samples"] = _number(c["tare_samples"], "tare_samples", path, integer=True, positive=True)
     c["identify_duration"] = _number(c["identify_duration"], "identify_duration", path, positive=True)
     if not 8.0 <= c["identify_duration"] <= 600.0:  # its ramps in and out take 3 s each
@@ -250,3 +254,19 @@ def layout(config: dict) -> Lab:
         sides[s] = dataclasses.replace(side, counts_per_unit=np.asarray(d["counts_per_unit"], float),
                                        zero_offset=np.asarray(d["zero_offset"], float))
     return dataclasses.replace(lab, chaser=sides["chaser"], target=sides["target"])
+
+
+def set_realtime(priority: int, out=None) -> bool:
+    """Run this process under ``SCHED_FIFO`` at ``priority`` (0: leave it); ``False``, with a line
+    to ``out``, where the system refuses it (no CAP_SYS_NICE, no ``ulimit -r``)."""
+    import os
+
+    if not priority:
+        return False
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        return True
+    except (PermissionError, OSError, AttributeError) as exc:
+        if out is not None:
+            out(f"realtime priority {priority} refused ({exc}); running at normal priority", flush=True)
+        return False

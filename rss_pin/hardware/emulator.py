@@ -34,7 +34,7 @@ import numpy as np
 from ..errors import LabFault, ProtocolError
 from ..simulator.lab import SIDES
 from ..simulator.loop import Docking
-from .config import PLATFORMS, lab_config, layout
+from .config import PLATFORMS, lab_config, layout, set_realtime
 from .protocol import (
     COMMAND_MAGIC,
     ENABLE,
@@ -343,6 +343,7 @@ def emulate(config=None, duration: float | None = None, stop=None, announce=prin
     """Serve the emulated lab until ``duration`` or ``stop()``; returns its counters."""
     em = LabEmulator(config if isinstance(config, dict) and "emulator" in config else lab_config(config))
     c = em.config
+    set_realtime(c["realtime"], announce)
     try:
         if announce is not None:
             parts = [f"sensor {n} {c['sensors'][n]['host']}:{c['sensors'][n]['port']}, "

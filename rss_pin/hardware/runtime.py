@@ -50,7 +50,7 @@ from ..simulator.emulator import PlateFK, Sample
 from ..simulator.lab import SIDES
 from ..simulator.loop import COL, COLUMNS, Docking, RunLoop
 from .clients import DatagramInput, DriveClient, RDTClient, wait_for
-from .config import PLATFORMS, layout
+from .config import PLATFORMS, layout, set_realtime
 from .protocol import ENABLE, FAULT, HOLD, OPERATOR
 from .runlog import RunLogWriter
 
@@ -67,6 +67,7 @@ EXTRA = (["mode", "reason", "compute", "lateness", "missed"]
 LAB_COLUMNS = list(COLUMNS) + EXTRA
 LCOL = {c: i for i, c in enumerate(LAB_COLUMNS)}
 LAUNCH = 1.0  # s: the spacecraft reach their configured velocities over this
+TARE_SETTLE = 0.2  # s at rest before the tare's readings count
 MOTION_TOLERANCE = 1e-6  # of a limit, relative (the gate's and the ramp's rounding)
 
 
@@ -432,12 +433,15 @@ class LabRuntime:
             self.tare_n += 1
             self.tared = self.tare_n >= self.c["tare_samples"]
             return
+        self.tare_n += 1
+        settle = int(round(TARE_SETTLE * self.c["rate"]))
+        if self.tare_n <= settle:  # the platforms come to rest first: the drives' last transients out
+            return
         for s in SIDES:
             T = self.fk[s](self.axes[s].side.joints(self.drives[s].feedback.positions))
             self.tare_acc[s] += self.sensors[s].wrench - comps[s].dynamic_wrench(T.rotation, np.zeros(6), np.zeros(6))
-        self.tare_n += 1
-        if self.tare_n >= self.c["tare_samples"]:
-            d.bias = {s: self.tare_acc[s] / self.tare_n for s in SIDES}
+        if self.tare_n - settle >= self.c["tare_samples"]:
+            d.bias = {s: self.tare_acc[s] / self.c["tare_samples"] for s in SIDES}
             self.tared = True
 
     def _start_run(self, t: float) -> None:
@@ -514,6 +518,7 @@ class LabRuntime:
             for sig in (signal.SIGINT, signal.SIGTERM):
                 old[sig] = signal.signal(sig, self._signal)
         log = None
+        set_realtime(c["realtime"], self.out)
         try:
             self._open()
             self._connect()
