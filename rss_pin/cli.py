@@ -311,7 +311,10 @@ def _lab(args) -> int:
         return 0
     if args.lab_command == "run":
         from .hardware.runtime import run_lab
+        from .io import writable
 
+        if args.json:
+            writable(args.json)  # before the run, so that its summary has somewhere to go
         summary = run_lab(c, args.log, args.duration)
         if args.json:
             Path(args.json).write_text(json.dumps(summary, indent=1, default=float), encoding="utf-8")

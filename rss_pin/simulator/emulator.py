@@ -69,7 +69,7 @@ class _Axes:
         self.targets: list[np.ndarray] = []
         self.y = None  # servo output
         self.t_last = None
-        # past the last target: hold it (False), or go on along the last segment for up to this
+        # past the last target: hold it (0), or go on along the last segment for up to this
         # many seconds, then hold -- a drive that misses a setpoint extrapolates (the network lab)
         self.extrapolate = 0.0
 
