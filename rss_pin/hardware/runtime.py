@@ -112,6 +112,12 @@ class _Axis7:
             return f"{self.name} {_AXES[k]} position {q[k]:.6g} outside [{self.lo[k]:.6g}, {self.hi[k]:.6g}]"
         return None
 
+    def brake(self, dt: float) -> np.ndarray:
+        """The next target of the stream slowing every axis at (just under) its acceleration limit:
+        the fallback of a ramp whose step the gate would refuse (a dead stop would break the limit)."""
+        v = self.v - np.clip(self.v, -0.999 * self.amax * dt, 0.999 * self.amax * dt)
+        return np.clip(self.q + v * dt, self.lo, self.hi)
+
     def accept(self, q, due: float, dt: float) -> None:
         v = (q - self.q) / dt
         self.a = (v - self.v) / dt
@@ -149,17 +155,24 @@ class _Ramp:
         i.target_velocity = [0.0] * 7
         i.target_acceleration = [0.0] * 7
         i.max_velocity, i.max_acceleration, i.max_jerk = ax.vmax.tolist(), (0.999 * ax.amax).tolist(), ax.jmax.tolist()
-        self.done = False
+        self.done = self.failed = False
+        self.dt = dt
 
     def step(self, ax: _Axis7) -> np.ndarray:
         from ruckig import Result
 
+        if self.failed:
+            q = ax.brake(self.dt)
+            self.done = not np.any(np.abs(q - ax.q) > 0.0)
+            return q
         if self.done:
             return ax.q.copy()
         res = self.r.update(self.inp, self.out)
         if res not in (Result.Working, Result.Finished):
-            self.done = True  # ruckig refused the state: hold where the stream is (logged by the gate)
-            return ax.q.copy()
+            self.failed = True  # ruckig refused the state: the axis' own braking (_Axis7.brake) instead
+            q = ax.brake(self.dt)
+            self.done = not np.any(np.abs(q - ax.q) > 0.0)
+            return q
         q = np.asarray(self.out.new_position)
         self.out.pass_to_input(self.inp)
         if res == Result.Finished:
@@ -704,8 +717,8 @@ class LabRuntime:
             log.event(t=t, event="held", reason=self.reason)
             self.out(f"[{t:8.3f} s] held, the platforms at rest ({self.reason})", flush=True)
         for s in SIDES:
-            if self.axes[s].check(q[s], dt):  # the ramp's last rounding: keep the stream where it is
-                q[s] = self.axes[s].q.copy()
+            if self.axes[s].check(q[s], dt):  # a ramp's step the gate refuses: brake at the limit instead
+                q[s] = self.axes[s].brake(dt)
         return q
 
     def _gated(self, q: dict, t: float, log) -> dict:
