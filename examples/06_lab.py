@@ -44,7 +44,11 @@ if __name__ == "__main__":
     t = cols["t"][run]
     # the contact: what the spacecraft received along the face normal, after their 1 s launch
     touched = np.flatnonzero((np.abs(cols["applied_contact"][run]) > 1.0) & (t > t[0] + 1.2))
-    print(f"{int(run.sum())} ticks at {meta['rate']:g} Hz; contact from {t[touched[0]] - t[0]:.2f} s; "
-          f"chaser {vc[touched[0] - 5]:.4f} -> {vc[-1]:.4f} m/s, target {vt[touched[0] - 5]:.4f} -> {vt[-1]:.4f} m/s")
+    if touched.size:
+        k = touched[0]
+        print(f"{int(run.sum())} ticks at {meta['rate']:g} Hz; contact from {t[k] - t[0]:.2f} s; "
+              f"chaser {vc[k - 5]:.4f} -> {vc[-1]:.4f} m/s, target {vt[k - 5]:.4f} -> {vt[-1]:.4f} m/s")
+    else:
+        print(f"{int(run.sum())} ticks at {meta['rate']:g} Hz; no contact")
     faults = [h["reason"] for h in summary["holds"] if not h["reason"].startswith("stop")]
     print("holds: " + (", ".join(faults) or "none"))

@@ -138,7 +138,11 @@ class LabEmulator:
         # a drive that misses its setpoints goes on along its last segment for up to 5 periods (no
         # less than 4 ms) before it holds: a late setpoint is a small correction, not a jump
         for s in SIDES:
-            self.lab.units[s].axes.extrapolate = max(5.0 / c["rate"], 0.004)
+            axes = self.lab.units[s].axes
+            axes.extrapolate = max(5.0 / c["rate"], 0.004)
+            # and their own profile accelerates no harder than twice the runtime's limit: a late
+            # setpoint's catch-up cannot jump (a jump reads as a spike of inertia at the sensor)
+            axes.accel_limit = 2.0 * np.asarray(c["drives"][self.layout.side(s).platform.name]["max_acceleration"])
         self._start_at(time.monotonic())
 
     def _bind(self, host, port, tag) -> socket.socket:

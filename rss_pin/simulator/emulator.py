@@ -72,6 +72,8 @@ class _Axes:
         # past the last target: hold it (0), or go on along the last segment for up to this
         # many seconds, then hold -- a drive that misses a setpoint extrapolates (the network lab)
         self.extrapolate = 0.0
+        self.accel_limit = None  # (7,) [m/s^2, rad/s^2]: the drive's own acceleration limit, or none
+        self.q_lim = self.v_lim = self.t_lim = None
 
     def push(self, t: float, q: np.ndarray) -> None:
         """Target ``q`` for time ``t`` (before the delay)."""
@@ -102,6 +104,22 @@ class _Axes:
         return self.targets[j - 1] + slope * (t - t0), slope
 
     def reached(self, t: float) -> np.ndarray:
+        q = self._servo(t)
+        if self.accel_limit is None:
+            return q
+        # the drive's own profile (the network lab): it follows the stream, never faster in
+        # acceleration than ``accel_limit`` -- a late or missing setpoint is a bounded correction
+        if self.q_lim is None or t <= self.t_lim:
+            self.q_lim, self.v_lim, self.t_lim = q.copy(), np.zeros(7), t
+            return self.q_lim
+        h = t - self.t_lim
+        dv = np.clip((q - self.q_lim) / h - self.v_lim, -self.accel_limit * h, self.accel_limit * h)
+        self.v_lim = self.v_lim + dv
+        self.q_lim = self.q_lim + self.v_lim * h
+        self.t_lim = t
+        return self.q_lim
+
+    def _servo(self, t: float) -> np.ndarray:
         u, r = self.stream(t)
         if self.lag <= 0.0:
             return u
