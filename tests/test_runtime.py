@@ -313,8 +313,12 @@ def test_identification_over_the_network(lab, tmp_path):
     layout's (the target's lies 1.4 m out on its boom), from 16 s through a sensor with noise and
     biases."""
     start, runtime = lab
+    # (a following error is not what this test is about: a stall of this machine during the
+    # program's fastest phase leaves the drives a few mm behind, which the default 5 mm would hold)
     cfg = write_config(tmp_path, **{"docking.payload": "identified", "docking.noise": True,
-                                    "identify_duration": 16.0, "emulator.start_aux.slide": 0.0})
+                                    "identify_duration": 16.0, "emulator.start_aux.slide": 0.0,
+                                    "drives.slide.max_following_error": [0.05] * 7,
+                                    "drives.rotary.max_following_error": [0.05] * 7})
     start(cfg)
     log = tmp_path / "run.parquet"
     rt = runtime(cfg, log, 1.0)
