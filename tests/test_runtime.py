@@ -58,6 +58,12 @@ def write_config(tmp_path: Path, **over) -> Path:
     # runtime and the emulator): the watchdogs wait 10 ticks (40 ms) here, 3 by default
     c["watchdog_ticks"] = WATCHDOG
     c["realtime"] = 10  # SCHED_FIFO where the system allows it (CI runs as root), else a line and on
+    # and such a stall, late setpoints and their catch-up, must not pass for a lost drive or a
+    # sensor at its range where a test is about something else: wider than the defaults
+    for p in PLATFORMS:
+        c["drives"][p]["max_following_error"] = [0.05] * 7
+        c["sensors"][p]["counts_per_force"] = c["sensors"][p]["counts_per_torque"] = 1e5
+        c["sensors"][p]["range"] = [2e4] * 3 + [5e3] * 3
     for key, value in over.items():
         node = c
         *path, last = key.split(".")
@@ -313,12 +319,8 @@ def test_identification_over_the_network(lab, tmp_path):
     layout's (the target's lies 1.4 m out on its boom), from 16 s through a sensor with noise and
     biases."""
     start, runtime = lab
-    # (a following error is not what this test is about: a stall of this machine during the
-    # program's fastest phase leaves the drives a few mm behind, which the default 5 mm would hold)
     cfg = write_config(tmp_path, **{"docking.payload": "identified", "docking.noise": True,
-                                    "identify_duration": 16.0, "emulator.start_aux.slide": 0.0,
-                                    "drives.slide.max_following_error": [0.05] * 7,
-                                    "drives.rotary.max_following_error": [0.05] * 7})
+                                    "identify_duration": 16.0, "emulator.start_aux.slide": 0.0})
     start(cfg)
     log = tmp_path / "run.parquet"
     rt = runtime(cfg, log, 1.0)
