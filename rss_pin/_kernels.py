@@ -581,26 +581,11 @@ def band_excess(L1, L0, z_legs, dt, lmin, lmax, margin):
 
 
 @njit(cache=True)
-def try_step(aux, pw, Rw, t, s, a_rate, L_prev, z_legs, use_z, geo):
-    """:func:`advance`, the margin-band test, and -- when the step is taken -- :func:`tick_state` of
-    the new state, in one call (each numba call costs microseconds of dispatch).
-
-    Returns ``(code, delta, state, next)``: code 0 taken, 1 refused by a hard limit, 2 leaves the
-    margin band (``delta`` is then the second-order leg error of the prediction ``z_legs``)."""
-    ok, aux1, pw1, Rw1, p1, R1, L1 = advance(aux, pw, Rw, t, s, a_rate, L_prev, geo)
-    (axis_local, axis, Mrot, Mtrans, base, top, nu, ns, lmin, lmax, neutral_p, neutral_R, vleg,
-     sc) = _unpack(geo)
-    zl = z_legs if use_z else np.zeros(6)
-    out, delta = band_excess(L1, L_prev, zl, sc[10], lmin, lmax, sc[7])
-    nxt = tick_state(aux1, pw1, p1, R1, geo)
-    code = 0 if (ok and not out) else (1 if not ok else 2)
-    return code, delta, (aux1, pw1, Rw1, p1, R1), nxt
-
-
-@njit(cache=True)
 def check_step(aux, pw, Rw, t, s, a_rate, L_prev, z_legs, use_z, geo):
-    """:func:`try_step` without the new state's :func:`tick_state` (the caller asks for it when the
-    step is taken): ``(code, delta, state)``."""
+    """:func:`advance` and the margin-band test in one call (each numba call costs microseconds of
+    dispatch): ``(code, delta, state)``, code 0 taken, 1 refused by a hard limit, 2 leaves the
+    margin band (``delta`` is then the second-order leg error of the prediction ``z_legs``). The
+    new state's :func:`tick_state` is the caller's to ask for, for the step it takes."""
     ok, aux1, pw1, Rw1, p1, R1, L1 = advance(aux, pw, Rw, t, s, a_rate, L_prev, geo)
     (axis_local, axis, Mrot, Mtrans, base, top, nu, ns, lmin, lmax, neutral_p, neutral_R, vleg,
      sc) = _unpack(geo)
@@ -614,20 +599,17 @@ def check_step(aux, pw, Rw, t, s, a_rate, L_prev, z_legs, use_z, geo):
 def backtrack(aux, pw, Rw, t, s, a_rate, L_prev, geo):
     """The controller's backtracking along a refused step, in one call: ``lam = 1/2, 1/4, ...``
     while ``lam > 1e-3``, the first ``lam`` whose step ``(lam s, lam a_rate)`` passes every check of
-    :func:`try_step` (without a QP prediction). Returns ``(lam, state, next)``, ``lam = 0`` if none
+    :func:`check_step` (without a QP prediction). Returns ``(lam, state, next)``, ``lam = 0`` if none
     passes (``state`` and ``next`` are then those of the last try)."""
-    (axis_local, axis, Mrot, Mtrans, base, top, nu, ns, lmin, lmax, neutral_p, neutral_R, vleg,
-     sc) = _unpack(geo)
     zl = np.zeros(6)
     lam = 0.5
     while True:  # (the next state's tick_state only for the step taken: it costs most of a try)
-        ok, aux1, pw1, Rw1, p1, R1, L1 = advance(aux, pw, Rw, t, lam * s, lam * a_rate, L_prev, geo)
-        out, delta = band_excess(L1, L_prev, zl, sc[10], lmin, lmax, sc[7])
-        if ok and not out:
-            return lam, (aux1, pw1, Rw1, p1, R1), tick_state(aux1, pw1, p1, R1, geo)
+        code, delta, state = check_step(aux, pw, Rw, t, lam * s, lam * a_rate, L_prev, zl, False, geo)
+        if code == 0:
+            return lam, state, tick_state(state[0], state[1], state[3], state[4], geo)
         lam *= 0.5
         if not lam > 1e-3:
-            return 0.0, (aux1, pw1, Rw1, p1, R1), tick_state(aux1, pw1, p1, R1, geo)
+            return 0.0, state, tick_state(state[0], state[1], state[3], state[4], geo)
 
 
 # --- simulator loop ----------------------------------------------------------------------------------

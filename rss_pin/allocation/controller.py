@@ -32,6 +32,17 @@ from .spacecraft import DEFAULT_INERTIA, DEFAULT_MASS, Spacecraft
 ACCEL_MARGIN = 0.995  # of the acceleration limits the QP may use
 
 
+def _limits(value, field: str):
+    """``(7,)`` positive finite limits, or ``None``."""
+    if value is None:
+        return None
+    x = as_finite(value, field, (7,))
+    if not (x > 0).all():
+        k = int(np.flatnonzero(~(x > 0))[0])
+        raise OutOfRangeError(f"{field}[{k}]", float(x[k]), 0.0, None, open_lower=True)
+    return x
+
+
 @dataclass
 class TickResult:
     """The outcome of a tick (SI units, twists ``[v; w]``).
@@ -126,16 +137,9 @@ class Controller:
         self._vaux = speed_margin * P.aux.velocity
         self._geo = _k.pack_geometry(P, margin, speed_margin, dt)
         self._no_legs = np.zeros(6)
-        self._accel = None if acceleration is None else as_finite(acceleration, "acceleration", (7,))
-        if self._accel is not None and not (self._accel > 0).all():
-            k = int(np.flatnonzero(~(self._accel > 0))[0])
-            raise OutOfRangeError(f"acceleration[{k}]", float(self._accel[k]), 0.0, None, open_lower=True)
+        self._accel, self._jerk = _limits(acceleration, "acceleration"), _limits(jerk, "jerk")
         if self._accel is not None:  # the QP's rates are linear, the exact step's differ at second order
             self._accel = ACCEL_MARGIN * self._accel
-        self._jerk = None if jerk is None else as_finite(jerk, "jerk", (7,))
-        if self._jerk is not None and not (self._jerk > 0).all():
-            k = int(np.flatnonzero(~(self._jerk > 0))[0])
-            raise OutOfRangeError(f"jerk[{k}]", float(self._jerk[k]), 0.0, None, open_lower=True)
         self._rates = np.zeros(7)  # the last tick's aux and leg rates (exact, from the positions)
         self._pos = np.zeros(7)
         self._band_lo = np.r_[P.aux.lower, P.length_min + margin]
@@ -259,11 +263,11 @@ class Controller:
         tC = np.linalg.solve(c.J_inv, u)
         Rc = self._Rc
         t = np.concatenate([Rc @ tC[:3], Rc @ tC[3:]])
-        code, _, state, nxt = _k.try_step(self.aux, self.pw, self.Rw, t, 1.0, float(r[0]), c.lengths, r[1:], True,
-                                          self._geo)
+        code, _, state = _k.check_step(self.aux, self.pw, self.Rw, t, 1.0, float(r[0]), c.lengths, r[1:], True,
+                                       self._geo)
         if code == 1:
             return None
-        self._next = nxt
+        self._next = _k.tick_state(state[0], state[1], state[3], state[4], self._geo)
         return state, t, float(r[0])
 
     def _accel_bounds(self, lb, ub):

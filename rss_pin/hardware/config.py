@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import copy
 import dataclasses
-import math
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +19,7 @@ import numpy as np
 from ..errors import ConfigError
 from ..io import read_yaml
 from ..simulator.config import DEFAULTS as DOCK_DEFAULTS
-from ..simulator.config import _choice, _merge, _number, dock_config
+from ..simulator.config import _choice, _merge, _number, _vector, dock_config
 from ..simulator.lab import SIDES, Lab, load_lab
 from .protocol import INT32, RDT_PORT
 
@@ -92,10 +91,7 @@ def _port(value, key, path) -> int:
 
 
 def _seven(value, key, path, *, positive=False) -> list:
-    if not isinstance(value, list | tuple) or len(value) != 7:
-        raise ConfigError(path, key, value, "must be a list of 7 numbers, aux first")
-    out = [_number(x, f"{key}[{i}]", path, positive=positive) for i, x in enumerate(value)]
-    return out
+    return _vector(value, key, path, 7, ", aux first", positive=positive)
 
 
 def _fraction(value, key, path) -> float:
@@ -180,10 +176,7 @@ def lab_config(user=None, path="<config>") -> dict:
         s["port"] = port(s["port"], f"{w}.port")
         s["counts_per_force"] = _number(s["counts_per_force"], f"{w}.counts_per_force", path, positive=True)
         s["counts_per_torque"] = _number(s["counts_per_torque"], f"{w}.counts_per_torque", path, positive=True)
-        rng = s["range"]
-        if not isinstance(rng, list | tuple) or len(rng) != 6:
-            raise ConfigError(path, f"{w}.range", rng, "must be a list of 6 numbers [N, N m]")
-        s["range"] = [_number(x, f"{w}.range[{i}]", path, positive=True) for i, x in enumerate(rng)]
+        s["range"] = _vector(s["range"], f"{w}.range", path, 6, " [N, N m]", positive=True)
         scale = np.repeat([s["counts_per_force"], s["counts_per_torque"]], 3)
         if (np.asarray(s["range"]) * scale).max() > INT32[1]:
             raise ConfigError(path, f"{w}.range", s["range"], "times the counts per unit does not fit int32 counts")
@@ -229,8 +222,6 @@ def lab_config(user=None, path="<config>") -> dict:
     if not isinstance(f["events"], list):
         raise ConfigError(path, "emulator.faults.events", f["events"], "must be a list")
     f["events"] = [_check_event(ev, i, path) for i, ev in enumerate(f["events"])]
-    if not math.isfinite(c["rate"]):
-        raise ConfigError(path, "rate", c["rate"], "must be finite")
     return c
 
 

@@ -101,12 +101,12 @@ class _Axis7:
         if ((np.abs(v) <= self.vlim).all() and (np.abs(a) <= self.alim).all() and (q >= self.lo_t).all()
                 and (q <= self.hi_t).all()):  # (False for NaN)
             return None
-        for name, x, lim in (("velocity", v, self.vmax), ("acceleration", a, self.amax)):
-            over = np.abs(x) > lim * (1 + MOTION_TOLERANCE) + 1e-9
-            if over.any() or not np.isfinite(x).all():
-                k = int(np.flatnonzero(over | ~np.isfinite(x))[0])
+        for name, x, lim, tol in (("velocity", v, self.vmax, self.vlim), ("acceleration", a, self.amax, self.alim)):
+            bad = ~(np.abs(x) <= tol)  # (True for NaN)
+            if bad.any():
+                k = int(np.flatnonzero(bad)[0])
                 return f"{self.name} {_AXES[k]} {name} {x[k]:.4g} beyond its limit {lim[k]:.4g}"
-        out = (q < self.lo - 1e-9) | (q > self.hi + 1e-9)
+        out = (q < self.lo_t) | (q > self.hi_t)
         if out.any():
             k = int(np.flatnonzero(out)[0])
             return f"{self.name} {_AXES[k]} position {q[k]:.6g} outside [{self.lo[k]:.6g}, {self.hi[k]:.6g}]"
@@ -161,23 +161,19 @@ class _Ramp:
     def step(self, ax: _Axis7) -> np.ndarray:
         from ruckig import Result
 
+        if not (self.done or self.failed):
+            res = self.r.update(self.inp, self.out)
+            if res in (Result.Working, Result.Finished):
+                q = np.asarray(self.out.new_position)
+                self.out.pass_to_input(self.inp)
+                self.done = res == Result.Finished
+                return np.clip(q, ax.lo, ax.hi)
+            self.failed = True  # ruckig refused the state: the axis' own braking (_Axis7.brake) instead
         if self.failed:
             q = ax.brake(self.dt)
-            self.done = not np.any(np.abs(q - ax.q) > 0.0)
+            self.done = not np.any(q != ax.q)
             return q
-        if self.done:
-            return ax.q.copy()
-        res = self.r.update(self.inp, self.out)
-        if res not in (Result.Working, Result.Finished):
-            self.failed = True  # ruckig refused the state: the axis' own braking (_Axis7.brake) instead
-            q = ax.brake(self.dt)
-            self.done = not np.any(np.abs(q - ax.q) > 0.0)
-            return q
-        q = np.asarray(self.out.new_position)
-        self.out.pass_to_input(self.inp)
-        if res == Result.Finished:
-            self.done = True
-        return np.clip(q, ax.lo, ax.hi)
+        return ax.q.copy()
 
 
 class LabRuntime:
@@ -277,7 +273,7 @@ class LabRuntime:
         return None
 
     # -- watchdogs -------------------------------------------------------------------------------
-    def _watchdog(self, now_s: float) -> str | None:
+    def _watchdog(self) -> str | None:
         n = self.c["watchdog_ticks"]
         delay = self.docking.delay
         for s in SIDES:
@@ -606,7 +602,7 @@ class LabRuntime:
                 self.age_fb[s] = max(0, (d.sequence - d.feedback.sequence) % 2**32 - 1)
             self._control()
             row = log.row()
-            why = self._operator() or self._watchdog(t)
+            why = self._operator() or self._watchdog()
             if why:
                 self._hold(why, t, log)
             if self._stop and self.mode not in (STOPPING, HELD):

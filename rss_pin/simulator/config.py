@@ -76,10 +76,11 @@ def _choice(value, key, path, choices) -> str:
     return value
 
 
-def _vector(value, key, path, n):
+def _vector(value, key, path, n, what: str = "", **checks):
+    """A list of ``n`` numbers, each :func:`_number` with ``checks``."""
     if not isinstance(value, list | tuple) or len(value) != n:
-        raise ConfigError(path, key, value, f"must be a list of {n} numbers")
-    return [_number(x, f"{key}[{i}]", path) for i, x in enumerate(value)]
+        raise ConfigError(path, key, value, f"must be a list of {n} numbers{what}")
+    return [_number(x, f"{key}[{i}]", path, **checks) for i, x in enumerate(value)]
 
 
 def _merge(base: dict, user, path, where=""):
