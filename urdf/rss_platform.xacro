@@ -43,6 +43,23 @@
     </inertial>
   </xacro:macro>
 
+  <!-- Visual geometry (rss-pin view draws it; kinematics and dynamics ignore it): simple solids
+       in the colours of rss_pin/viz, the legs' cylinders and rods at their own radii -->
+  <xacro:macro name="rss_visual_box" params="xyz rpy size rgba">
+    <visual>
+      <origin xyz="${xyz}" rpy="${rpy}"/>
+      <geometry><box size="${size}"/></geometry>
+      <material name="rgba ${rgba}"><color rgba="${rgba}"/></material>
+    </visual>
+  </xacro:macro>
+  <xacro:macro name="rss_visual_cylinder" params="xyz rpy radius length rgba">
+    <visual>
+      <origin xyz="${xyz}" rpy="${rpy}"/>
+      <geometry><cylinder radius="${radius}" length="${length}"/></geometry>
+      <material name="rgba ${rgba}"><color rgba="${rgba}"/></material>
+    </visual>
+  </xacro:macro>
+
   <xacro:macro name="rss_revolute" params="name parent child axis cone effort velocity">
     <joint name="${name}" type="revolute">
       <parent link="${parent}"/>
@@ -75,10 +92,14 @@
     <link name="leg${i}_cylinder">
       <xacro:rss_cylinder_inertial mass="${h.cylinder.mass}" radius="${h.cylinder.radius}"
                                    length="${cyl_len}" cz="${cyl_len/2}"/>
+      <xacro:rss_visual_cylinder xyz="0 0 ${cyl_len/2}" rpy="0 0 0" radius="${h.cylinder.radius}"
+                                 length="${cyl_len}" rgba="0.55 0.57 0.60 1"/>
     </link>
     <link name="leg${i}_rod">
       <xacro:rss_cylinder_inertial mass="${h.rod.mass}" radius="${h.rod.radius}"
                                    length="${rod_len}" cz="${-rod_len/2}"/>
+      <xacro:rss_visual_cylinder xyz="0 0 ${-rod_len/2}" rpy="0 0 0" radius="${h.rod.radius}"
+                                 length="${rod_len}" rgba="0.85 0.86 0.88 1"/>
     </link>
     <link name="leg${i}_ball1"><xacro:rss_small_inertial/></link>
     <link name="leg${i}_ball2"><xacro:rss_small_inertial/></link>
@@ -121,10 +142,28 @@
     <xacro:property name="hb" value="${radians(h.base_half_angle_deg)}"/>
     <xacro:property name="ht" value="${radians(60.0-h.top_half_angle_deg)}"/>
 
-    <link name="world"/>
+    <!-- the floor under the carriage: the track along the aux axis (prismatic), or the turntable's
+         pedestal (revolute), up to the carriage's underside -->
+    <xacro:property name="c" value="${g.carriage}"/>
+    <xacro:property name="under" value="${c.height-c.size[2]}"/>
+    <link name="world">
+      <xacro:if value="${g.aux.type == 'prismatic'}">
+        <xacro:property name="a" value="${g.aux.axis}"/>
+        <xacro:property name="track_rpy"
+                        value="0 ${-asin(a[2]/sqrt(a[0]**2+a[1]**2+a[2]**2))} ${atan2(a[1], a[0])}"/>
+        <xacro:rss_visual_box xyz="${0.5*(g.aux.lower+g.aux.upper)*a[0]} ${0.5*(g.aux.lower+g.aux.upper)*a[1]} ${under/2}"
+                              rpy="${track_rpy}" size="${g.aux.upper-g.aux.lower+c.size[0]} ${0.5*c.size[1]} ${under}"
+                              rgba="0.30 0.32 0.36 1"/>
+      </xacro:if>
+      <xacro:if value="${g.aux.type == 'revolute'}">
+        <xacro:rss_visual_cylinder xyz="0 0 ${under/2}" rpy="0 0 0" radius="${0.45*c.size[0]}" length="${under}"
+                                   rgba="0.30 0.32 0.36 1"/>
+      </xacro:if>
+    </link>
     <link name="carriage">
-      <xacro:rss_box_inertial mass="${g.carriage.mass}" sx="${g.carriage.size[0]}"
-                              sy="${g.carriage.size[1]}" sz="${g.carriage.size[2]}"/>
+      <xacro:rss_box_inertial mass="${c.mass}" sx="${c.size[0]}" sy="${c.size[1]}" sz="${c.size[2]}"/>
+      <xacro:rss_visual_box xyz="0 0 ${-c.size[2]/2}" rpy="0 0 0" size="${c.size[0]} ${c.size[1]} ${c.size[2]}"
+                            rgba="0.20 0.36 0.62 1"/>
     </link>
     <xacro:if value="${g.aux.type == 'prismatic'}">
       <joint name="aux" type="prismatic">
@@ -150,6 +189,8 @@
     <link name="plate">
       <xacro:rss_box_inertial mass="${g.plate.mass}" sx="${g.plate.size[0]}"
                               sy="${g.plate.size[1]}" sz="${g.plate.size[2]}"/>
+      <xacro:rss_visual_box xyz="0 0 0" rpy="0 0 0" size="${g.plate.size[0]} ${g.plate.size[1]} ${g.plate.size[2]}"
+                            rgba="0.85 0.55 0.15 1"/>
     </link>
     <!-- the top plate {P} at its neutral pose; the floating joint's q is its offset from there -->
     <joint name="plate_joint" type="floating">
@@ -160,6 +201,9 @@
 
     <link name="fts">
       <xacro:rss_small_inertial/>
+      <!-- the sensor's body: up to the payload's mount flange -->
+      <xacro:rss_visual_cylinder xyz="0 0 ${g.mount.xyz[2]/2}" rpy="0 0 0" radius="0.10"
+                                 length="${g.mount.xyz[2]}" rgba="0.15 0.15 0.15 1"/>
     </link>
     <joint name="fts_joint" type="fixed">
       <parent link="plate"/>

@@ -103,6 +103,7 @@ class Platform:
     universal_rotations: np.ndarray = field(repr=False)  # (6, 3, 3) u-joint frames in {C}
     socket_rotations: np.ndarray = field(repr=False)  # (6, 3, 3) socket frames in {P}
     retracted_offset: np.ndarray = field(repr=False)  # (6,) prismatic joint offset
+    urdf: str = field(default="", repr=False)  # the URDF text it was built from (visual geometry: rss_pin.viz)
 
     @property
     def stroke(self) -> np.ndarray:
@@ -289,7 +290,7 @@ def from_urdf_text(text: str, source="<urdf>") -> Platform:
         carriage_placement=carriage.copy(), sensor_placement=frames["sensor_frame"],
         mount_placement=frames["mount_frame"], leg_q_index=np.array(qidx), leg_v_index=np.array(vidx),
         plate_q_index=model.joints[plate_id].idx_q, plate_v_index=model.joints[plate_id].idx_v,
-        universal_rotations=urot, socket_rotations=srot, retracted_offset=np.array(off),
+        universal_rotations=urot, socket_rotations=srot, retracted_offset=np.array(off), urdf=text,
     )
 
 

@@ -33,6 +33,18 @@ LAB_YAML = URDF_DIR / "lab.yaml"
 SIDES = ("chaser", "target")
 
 
+@dataclass(frozen=True, eq=False)
+class Solid:
+    """A piece of mounted hardware as drawn (:mod:`rss_pin.viz`): ``kind`` ``"box"`` (``size``: its
+    three sides) or ``"cylinder"`` (``size``: radius and length, along the placement's z axis),
+    centred on ``placement`` in {S}."""
+
+    name: str
+    kind: str
+    placement: pin.SE3
+    size: tuple
+
+
 @dataclass(eq=False)
 class Side:
     """One side of the lab: a platform, its place in {L}, its hardware and contact geometry.
@@ -47,6 +59,7 @@ class Side:
         normal_S: Outward face normal in {S} (target; zero for the chaser).
         half_size: Half side of the face [m] (target).
         counts_per_unit, zero_offset: ``(7,)`` encoder scale [counts/m or counts/rad] and zero, aux first.
+        solids: The hardware's shapes, as drawn (:class:`Solid`, in {S}).
     """
 
     name: str
@@ -59,6 +72,7 @@ class Side:
     half_size: float
     counts_per_unit: np.ndarray
     zero_offset: np.ndarray
+    solids: tuple = ()
 
     @property
     def T_PB(self) -> pin.SE3:
@@ -119,38 +133,49 @@ def _no_extra(doc, allowed, path, where):
             raise ConfigError(path, f"{where}.{key}", doc[key], f"unknown key; expected one of {', '.join(allowed)}")
 
 
-def _rod(m, a, b, r) -> pin.Inertia:
-    """A solid rod of mass ``m`` from ``a`` to ``b`` (radius ``r``), about its own centre."""
+def _rod_frame(a, b) -> pin.SE3:
+    """The rod from ``a`` to ``b``: its centre, z along it."""
     axis = b - a
-    L = float(np.linalg.norm(axis))
-    z = axis / L
+    z = axis / float(np.linalg.norm(axis))
     x = cross(z, [1.0, 0.0, 0.0] if abs(z[0]) < 0.9 else [0.0, 1.0, 0.0])
     x /= np.linalg.norm(x)
-    Rr = np.column_stack([x, cross(z, x), z])
+    return pin.SE3(np.column_stack([x, cross(z, x), z]), 0.5 * (a + b))
+
+
+def _rod(m, a, b, r) -> pin.Inertia:
+    """A solid rod of mass ``m`` from ``a`` to ``b`` (radius ``r``), about its own centre."""
+    L = float(np.linalg.norm(b - a))
+    Rr = _rod_frame(a, b).rotation
     It = m * (3 * r * r + L * L) / 12.0
     I_local = np.diag([It, It, m * r * r / 2.0])
     return pin.Inertia(m, 0.5 * (a + b), Rr @ I_local @ Rr.T)
 
 
-def _hardware(items, platform: Platform, path, where) -> PayloadInertia:
-    from ..zerog.synthetic import ur20_payload
+def _hardware(items, platform: Platform, path, where) -> tuple[PayloadInertia, tuple]:
+    """The hardware's mass properties in {S}, and its shapes (:class:`Solid`)."""
+    from ..zerog.synthetic import ur20_payload, ur20_solids
 
     if not isinstance(items, list) or not items:
         raise ConfigError(path, where, items, "must be a non-empty list of bodies")
     total = pin.Inertia.Zero()
+    solids = []
     for k, it in enumerate(items):
         w = f"{where}[{k}]"
         shape = _get(it, "shape", path, w, str)
+        name = str(it.get("name", f"{shape}{k}")) if isinstance(it, dict) else f"{shape}{k}"
         if shape == "ur20":
             _no_extra(it, ("name", "shape"), path, w)
             arm = ur20_payload(platform)
             total += pin.Inertia(arm.mass, arm.com, arm.inertia)
+            solids += [Solid(f"{name}_{part}", "cylinder", M, (r, L)) for part, M, r, L in ur20_solids(platform)]
         elif shape == "rod":
             _no_extra(it, ("name", "shape", "mass", "from", "to", "radius"), path, w)
             a, b = _vector(it, "from", path, w, 3), _vector(it, "to", path, w, 3)
             if np.linalg.norm(b - a) <= 0:
                 raise ConfigError(path, f"{w}.to", it["to"], "must differ from 'from'")
-            total += _rod(_positive(it, "mass", path, w), a, b, _positive(it, "radius", path, w))
+            r = _positive(it, "radius", path, w)
+            total += _rod(_positive(it, "mass", path, w), a, b, r)
+            solids.append(Solid(name, "cylinder", _rod_frame(a, b), (r, float(np.linalg.norm(b - a)))))
         elif shape == "box":
             _no_extra(it, ("name", "shape", "mass", "centre", "size"), path, w)
             m, c, s = _positive(it, "mass", path, w), _vector(it, "centre", path, w, 3), _vector(it, "size", path, w, 3)
@@ -158,9 +183,10 @@ def _hardware(items, platform: Platform, path, where) -> PayloadInertia:
                 raise ConfigError(path, f"{w}.size", it["size"], "every side must be positive")
             I_box = m / 12.0 * np.diag([s[1] ** 2 + s[2] ** 2, s[0] ** 2 + s[2] ** 2, s[0] ** 2 + s[1] ** 2])
             total += pin.Inertia(m, c, I_box)
+            solids.append(Solid(name, "box", pin.SE3(np.eye(3), c), tuple(float(x) for x in s)))
         else:
             raise ConfigError(path, f"{w}.shape", shape, "must be one of ur20, rod, box")
-    return PayloadInertia(total.mass, total.lever, total.inertia)
+    return PayloadInertia(total.mass, total.lever, total.inertia), tuple(solids)
 
 
 def load_lab(path=None) -> Lab:
@@ -195,7 +221,7 @@ def load_lab(path=None) -> Lab:
             platform = load_platform(pname)
         except Exception as exc:
             raise ConfigError(path, f"{name}.platform", pname, str(exc)) from None
-        hw = _hardware(_get(s, "hardware", path, name), platform, path, f"{name}.hardware")
+        hw, solids = _hardware(_get(s, "hardware", path, name), platform, path, f"{name}.hardware")
         com = _vector(s, "spacecraft_com", path, name, 3)
         if name == "chaser":
             point, normal, half = _vector(s, "probe_tip", path, name, 3), np.zeros(3), 0.0
@@ -208,7 +234,8 @@ def load_lab(path=None) -> Lab:
                 raise ConfigError(path, f"{name}.face.normal", face["normal"], "must not be zero")
             normal = normal / np.linalg.norm(normal)
             half = _positive(face, "half_size", path, f"{name}.face")
-        sides[name] = Side(name, platform, pin.SE3(rpy_to_matrix(*rpy), xyz), hw, com, point, normal, half, cpu, zero)
+        sides[name] = Side(name, platform, pin.SE3(rpy_to_matrix(*rpy), xyz), hw, com, point, normal, half, cpu, zero,
+                           solids)
     if sides["chaser"].platform.name == sides["target"].platform.name:
         raise ConfigError(path, "target.platform", sides["target"].platform.name, "both sides on one platform")
     return Lab(sides["chaser"], sides["target"], path)

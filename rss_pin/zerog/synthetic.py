@@ -61,6 +61,33 @@ def ur20_payload(platform: Platform, q_arm=UR10_POSE, mount_radius=0.18, mount_h
     return PayloadInertia(total.mass, total.lever, total.inertia)
 
 
+def ur20_solids(platform: Platform, q_arm=UR10_POSE, mount_radius=0.18, mount_height=0.12, radius=0.075):
+    """The shape of :func:`ur20_payload`'s hardware, for drawing: its mount, and a cylinder between
+    each pair of successive joint origins of the posed arm. ``[(name, placement in {S}, radius,
+    length)]``, each cylinder along its placement's z axis, centred on its origin."""
+    model = pin.buildModelFromUrdf(str(ur10_urdf()))
+    data = model.createData()
+    pin.forwardKinematics(model, data, np.asarray(q_arm, float))
+    pin.updateFramePlacements(model, data)
+    M_S_flange = platform.sensor_placement.actInv(platform.mount_placement)
+    base = M_S_flange * pin.SE3(np.eye(3), np.array([0.0, 0.0, mount_height]))
+    out = [("mount", M_S_flange * pin.SE3(np.eye(3), np.array([0.0, 0.0, mount_height / 2])), mount_radius,
+            mount_height)]
+    points = [np.zeros(3)] + [data.oMi[i].translation for i in range(1, model.njoints)]
+    if model.existFrame("tool0"):
+        points.append(data.oMf[model.getFrameId("tool0")].translation)
+    for k, (a, b) in enumerate(zip(points[:-1], points[1:], strict=True)):
+        L = float(np.linalg.norm(b - a))
+        if L < 1e-6:
+            continue
+        z = (b - a) / L
+        x = np.cross(z, [1.0, 0.0, 0.0] if abs(z[0]) < 0.9 else [0.0, 1.0, 0.0])
+        x /= np.linalg.norm(x)
+        R = np.column_stack([x, np.cross(z, x), z])
+        out.append((f"link{k}", base * pin.SE3(R, 0.5 * (a + b)), radius, L))
+    return out
+
+
 @dataclass
 class Program:
     """An excitation program: ``pose(t) -> (p, R)`` of {P} in {0} over ``[0, duration]``."""
