@@ -250,6 +250,54 @@ def bench_dock_tick():
             "baseline": "one qpsolvers.solve_qp(..., solver='proxqp') on the chaser's allocation QP"}
 
 
+def bench_view():
+    """The live view's cost to the loop: 6 s dockings at 250 Hz with and without ``--view``'s
+    LiveView (not paced: the ticks back to back, as in dock_tick), alternated three times each,
+    every tick's time pooled; ``push`` alone; and what the view's process spends on a frame
+    (forward kinematics and the scene's updates of both platforms)."""
+    from rss_pin.simulator.loop import COLUMNS, Docking
+    from rss_pin.viz.live import LiveView
+    from rss_pin.viz.replay import Frames, open_server, read_run, stop_server
+    from rss_pin.viz.scene import LabScene
+
+    ticks = {"without": [], "with": []}
+    with LiveView("dock", COLUMNS, port=0) as view:
+        for _ in range(3):
+            for key, v in (("without", None), ("with", view)):
+                log = Docking().run(view=v)
+                ticks[key].append(log.tick_times * 1e6)
+        row = log.data[100].copy()
+        push = []
+        for _ in range(20000):
+            t1 = time.perf_counter()
+            view.push(row)
+            push.append(time.perf_counter() - t1)
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "d.parquet"
+        log.save(path)
+        frames = Frames(read_run(path))
+    server = open_server(port=0)
+    try:
+        scene = LabScene(server, frames.run.lab)
+        draw = []
+        for k in range(len(frames)):
+            t1 = time.perf_counter()
+            scene.show(frames.configurations(k), frames.arrow(k))
+            draw.append(time.perf_counter() - t1)
+    finally:
+        stop_server(server)
+    out = {}
+    for key, v in ticks.items():
+        a = np.concatenate(v)
+        out[key] = {"median_us": float(np.median(a)), "p99_us": float(np.percentile(a, 99)), "n": len(a)}
+    return {"median_us": out["with"]["median_us"], "baseline_us": out["without"]["median_us"],
+            "p99_us": out["with"]["p99_us"], "baseline_p99_us": out["without"]["p99_us"], "n": out["with"]["n"],
+            "push_median_us": float(np.median(push) * 1e6), "frame_draw_median_ms": float(np.median(draw) * 1e3),
+            "baseline": "the same dockings' ticks without the view, alternated in the same run"}
+
+
 README_ROWS = (
     ("fk_warm", "`fk_warm`", "`scipy.optimize.root` (hybr) on the same equations, same warm start"),
     ("workspace_interval", "`workspace_interval` (slide, x)", "march + bisection on the exact feasibility test"),
@@ -406,6 +454,14 @@ def readme_table(results: dict) -> str:
                  f"qpsolvers call, 99th percentile {dk['p99_us']:.0f} us = {dk['p99_us'] / dk['baseline_us']:.1f}x, "
                  f"in contact (the model sub-stepped) {dk['contact_median_us']:.0f} us; a 6 s docking (1500 ticks) "
                  f"runs in {dk['run_6s_wall_s']:.1f} s.")
+    vw = results.get("view")
+    if vw:
+        lines.append("")
+        lines.append(f"`view` (`--view` beside a docking, ticks back to back): tick median {vw['median_us']:.0f} us "
+                     f"with the live view, {vw['baseline_us']:.0f} us without "
+                     f"({vw['median_us'] / vw['baseline_us']:.2f}x); 99th percentile {vw['p99_us']:.0f} us and "
+                     f"{vw['baseline_p99_us']:.0f} us; `push` {vw['push_median_us']:.1f} us; the view's process "
+                     f"draws a frame of both platforms in {vw['frame_draw_median_ms']:.1f} ms.")
     sw = results.get("sweep_scaling")
     if sw:
         lines.append("")
@@ -451,6 +507,7 @@ def main(argv=None):
         "identify_62500": bench_identify(),
         "compensate_sample": bench_compensate(),
         "dock_tick": bench_dock_tick(),
+        "view": bench_view(),
         "sweep_scaling": bench_sweep_scaling(),
         "lab_loop": bench_lab_loop(),
     }

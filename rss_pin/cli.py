@@ -116,7 +116,11 @@ def _simulate(args) -> int:
     scenario = "file" if path else args.scenario
     if scenario == "file" and not path:
         raise InputFileError("--scenario file", None, None, "needs --twist-file or --wrench-file")
-    log = run(P, scenario, args.strategy, args.dt, duration=args.duration, path=path, impose=args.impose)
+    from .allocation.sim import COLUMNS
+
+    with _live_view(args, "simulate", COLUMNS, platform=P.name) as view:
+        log = run(P, scenario, args.strategy, args.dt, duration=args.duration, path=path, impose=args.impose,
+                  view=view)
     log.save(args.out)
     print(json.dumps({"platform": P.name, "scenario": log.scenario, "strategy": log.strategy,
                       "ticks": len(log.data), **log.metrics}))
@@ -233,12 +237,29 @@ def _dock(args) -> int:
         return 0
     if not args.out:
         raise InputFileError("--out", None, None, "is required (the run log: .csv or .parquet)")
+    from .simulator.loop import COLUMNS
+
     config = dock_config(args.config) if args.config else dock_config()
-    log = dock(config, path=args.out)
+    with _live_view(args, "dock", COLUMNS, layout=config["lab"]) as view:
+        log = dock(config, path=args.out, view=view)
     text = json.dumps(log.summary, indent=2, default=float)
     if args.json:
         Path(args.json).write_text(text + "\n")
     print(text)
+    return 0
+
+
+def _view(args) -> int:
+    from .viz.replay import export_html, read_run, serve
+
+    run = read_run(args.log, platform=args.platform, layout=args.layout)
+    if args.html:
+        out = export_html(run, args.html)
+        print(f"{out}: {run.kind} run, {run.t[-1] - run.t[0]:.2f} s, a self-contained page")
+        return 0
+    serve(run, host=args.host, port=args.port, duration=args.duration,
+          ready=lambda url: print(f"rss-pin view: {run.kind} run of {run.t[-1] - run.t[0]:.2f} s at {url} "
+                                  "(Ctrl-C stops)", flush=True))
     return 0
 
 
@@ -315,7 +336,10 @@ def _lab(args) -> int:
 
         if args.json:
             writable(args.json)  # before the run, so that its summary has somewhere to go
-        summary = run_lab(c, args.log, args.duration)
+        from .hardware.runtime import LAB_COLUMNS
+
+        with _live_view(args, "lab", LAB_COLUMNS, layout=c["layout"]) as view:
+            summary = run_lab(c, args.log, args.duration, view=view)
         if args.json:
             Path(args.json).write_text(json.dumps(summary, indent=1, default=float), encoding="utf-8")
         return 3 if summary["fault"] else 0
@@ -326,6 +350,29 @@ def _lab(args) -> int:
         sock.sendto(args.lab_command.encode(), (k["host"], k["port"]))
     print(f"sent {args.lab_command} to {k['host']}:{k['port']}")
     return 0
+
+
+def _live_view(args, kind: str, columns, **where):
+    """The run's live view when ``--view`` asks for one (a context: it closes with the run)."""
+    import contextlib
+
+    port = getattr(args, "view", None)
+    if port is None:
+        return contextlib.nullcontext()
+    from .viz.live import LiveView
+
+    view = LiveView(kind, columns, host=args.view_host, port=port, pace=kind != "lab", **where)
+    paced = "; the run is paced to real time" if kind != "lab" else ""
+    print(f"rss-pin: live view at {view.url} (it closes with the run{paced}; rss-pin view LOG replays it)",
+          file=sys.stderr, flush=True)
+    return view
+
+
+def _view_flags(s) -> None:
+    s.add_argument("--view", type=_count, nargs="?", const=8080, metavar="PORT",
+                   help="show the run live in the browser on this port (default 8080; 0: any free port); a "
+                        "simulated run is then paced to real time")
+    s.add_argument("--view-host", default="127.0.0.1", help="address of the live view (default 127.0.0.1)")
 
 
 def _stop_on_signal():
@@ -388,6 +435,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--wrench-file", help="CSV t,fx,fy,fz,tx,ty,tz (N, N m, world frame, at the spacecraft CoM)")
     s.add_argument("--impose", action="store_true", help="impose the strategy's aux rate, as in the paper")
     s.add_argument("--out", required=True, help="run log: .csv, or .parquet")
+    _view_flags(s)
     s.set_defaults(func=_simulate)
 
     s = sub.add_parser("compare", help="every scenario x strategy x platform: figures and a report table")
@@ -465,6 +513,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", help="run log: .csv, or .parquet")
     s.add_argument("--json", help="summary JSON (restitution, its ideal, momentum, energy, ...)")
     s.add_argument("--print-config", action="store_true", help="print the default configuration and exit")
+    _view_flags(s)
     s.set_defaults(func=_dock)
 
     s = sub.add_parser("lab", help="the real lab: run the loop over the network, or emulate the lab's hardware",
@@ -487,10 +536,24 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--log", required=True, help="the run log: a Parquet dataset folder, written as it runs")
     t.add_argument("--duration", type=_positive, help="of the run, after the move and the tare [s]")
     t.add_argument("--json", help="write the summary here too")
+    _view_flags(t)
     for word, what in (("resume", "leave a hold (when no watchdog fires)"), ("stop", "stop the run, controlled")):
         t = lab.add_parser(word, help=what)
         t.add_argument("config", help="lab configuration YAML (its control socket)")
     s.set_defaults(func=_lab)
+
+    s = sub.add_parser("view", help="a run log in 3-D in the browser (simulate, dock, lab run), or as one HTML page",
+                       description="Serves the run on http://HOST:PORT (viser): both platforms, the payloads, the "
+                       "contact force as an arrow, a timeline with play/pause and speed, and plots of the log's key "
+                       "columns. With --html it writes a self-contained replay page instead.")
+    s.add_argument("log", help="a run log: simulate's or dock's CSV/Parquet, or a lab run's folder")
+    s.add_argument("--html", help="write a self-contained replay page here (no server)")
+    s.add_argument("--host", default="127.0.0.1", help="address to serve on (default 127.0.0.1: this machine only)")
+    s.add_argument("--port", type=_count, default=8080, help="port (default 8080; 0: any free port)")
+    s.add_argument("--platform", choices=("slide", "rotary"), help="the platform of a simulate log in CSV")
+    s.add_argument("--layout", help="a lab layout YAML (default: the log's own, else the shipped one)")
+    s.add_argument("--duration", type=_positive, help="stop serving after this many seconds (default: on Ctrl-C)")
+    s.set_defaults(func=_view)
 
     s = sub.add_parser("report", help="workspace, zero-g and docking reports: figures and figures of merit")
     s.add_argument("--out", default="report", help="output folder")

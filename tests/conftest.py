@@ -1,3 +1,8 @@
+import io
+import os
+import shutil
+import time
+
 import numpy as np
 import pytest
 
@@ -50,3 +55,49 @@ def assert_rows_close(a: list, b: list, rel: float, abs_tol: float) -> None:
                 assert math.isclose(v, rb[k], rel_tol=rel, abs_tol=abs_tol), (k, v, rb[k])
             else:
                 assert v == rb[k], k
+
+
+# -- a real browser (tests/test_replay.py, tests/test_live.py) ----------------------------------------
+
+@pytest.fixture(scope="session")
+def browser():
+    exe = shutil.which("chromium")
+    if exe is None:
+        if os.environ.get("CI"):
+            pytest.fail("chromium is not installed: .ci/run installs it (apt-get install chromium)")
+        pytest.skip("no chromium here (apt-get install chromium); under CI this fails instead")
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as p:
+        # the flags: no sandbox (root), and no background connections (this machine's network is closed)
+        b = p.chromium.launch(executable_path=exe, timeout=60_000,
+                              args=["--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                                    "--disable-component-update", "--disable-sync", "--no-first-run"])
+        yield b
+        b.close()
+
+
+def screen_region(page) -> np.ndarray:
+    """The screenshot's platforms region (the middle of the canvas, left of the control panel)."""
+    from PIL import Image
+
+    img = np.asarray(Image.open(io.BytesIO(page.screenshot())).convert("L"), float)
+    h, w = img.shape
+    return img[int(0.3 * h): int(0.8 * h), int(0.2 * w): int(0.7 * w)]
+
+
+def poll(fn, timeout: float, what: str):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        value = fn()
+        if value is not None:
+            return value
+        time.sleep(0.5)
+    pytest.fail(f"timed out after {timeout:g} s waiting for {what}")
+
+
+def open_page(browser, url):
+    page = browser.new_page(viewport={"width": 1280, "height": 800})
+    page.goto(url, timeout=90_000)
+    page.get_by_text("Connected").wait_for(timeout=90_000)
+    return page

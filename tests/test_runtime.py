@@ -188,6 +188,26 @@ def test_contact_run_then_sigterm(lab, tmp_path):
     assert i >= 0
 
 
+def test_live_view_beside_a_lab_run(lab, tmp_path):
+    """``lab run --view``: the view answers while the loop runs, and the run ends as it would
+    without it (no hold: the view's process takes nothing from the loop's)."""
+    import re
+    import urllib.request
+
+    start, runtime = lab
+    cfg = write_config(tmp_path)
+    start(cfg)
+    log = tmp_path / "run.parquet"
+    rt = runtime(cfg, log, 3.0, "--view", "0")
+    url = re.search(r"live view at (http://127\.0\.0\.1:\d+)", rt.lines[rt.wait_line("live view at", 60)]).group(1)
+    with urllib.request.urlopen(url, timeout=10) as r:
+        assert r.status == 200 and "<title>Viser</title>" in r.read().decode()
+    assert rt.wait() == 0, "\n".join(rt.lines)
+    _, _, _, summary = read_run_log(log)
+    assert summary["ended"] == "end of run" and summary["fault"] is None
+    assert [h["reason"] for h in summary["holds"]] == ["stop: end of run"]  # the end's own stop, no other
+
+
 def test_packet_loss_duplicates_reordering(lab, tmp_path):
     """10 % of the lab's datagrams lost, 5 % duplicated, 5 % held back, the sensors noisy and biased:
     the tare finds each bias, every loss, duplicate and reordering is counted, and a hold comes

@@ -76,8 +76,10 @@ def _reach_coordinate(log_cols, scen: Scenario, revolute: bool) -> np.ndarray:
 
 
 def run(platform: Platform, scenario, strategy="workspace", dt: float = 1e-3, *, duration: float | None = None,
-        path=None, check_fk: bool = True, progress=None, **controller_args) -> RunLog:
-    """Simulate ``scenario`` (a name or a :class:`Scenario`) with ``strategy``; return the log."""
+        path=None, check_fk: bool = True, progress=None, view=None, **controller_args) -> RunLog:
+    """Simulate ``scenario`` (a name or a :class:`Scenario`) with ``strategy``; return the log.
+
+    ``view``: a :class:`~rss_pin.viz.live.LiveView` given each tick's row as it is logged."""
     P = platform
     dt = in_range(dt, "dt", 0.0, 1.0, open_lower=True)
     scen = scenario if isinstance(scenario, Scenario) else make_scenario(scenario, P, duration, path)
@@ -102,6 +104,8 @@ def run(platform: Platform, scenario, strategy="workspace", dt: float = 1e-3, *,
         row[26:32] = cmd
         rotations[k, 0] = R @ P.neutral_rotation.T
         rotations[k, 1] = Rw
+        if view is not None:
+            view.push(row)
 
     c = ctl.ctx
     record(0, 0.0, c.lengths, ctl.aux, 0.0, ctl.p, ctl.R, ctl.pw, ctl.Rw, c.ws_plat - c.ws_aux, c.ws_plat,

@@ -186,8 +186,9 @@ class LabRuntime:
         out: Where lines for the operator go (``print``-like; ``None``: nowhere).
     """
 
-    def __init__(self, config: dict, log, duration: float | None = None, out=print):
+    def __init__(self, config: dict, log, duration: float | None = None, out=print, view=None):
         self.c = c = config
+        self.view = view
         self.dt = 1.0 / c["rate"]
         self.dt_ns = int(round(1e9 / c["rate"]))
         self.duration = duration if duration is not None else c["duration"]
@@ -634,6 +635,8 @@ class LabRuntime:
             row[LCOL["lateness"]] = (wake - deadline) * 1e-9
             late = done > deadline + dt_ns
             row[LCOL["missed"]] = float(late)
+            if self.view is not None:
+                self.view.push(row)
             compute.append(done - wake)
             lateness.append(wake - deadline)
             missed += late
@@ -750,9 +753,10 @@ class LabRuntime:
                 row[COL[c]] = math.nan
 
 
-def run_lab(config, log, duration: float | None = None, out=print) -> dict:
-    """``rss-pin lab run``: :class:`LabRuntime` of the checked ``config`` (a mapping or path)."""
+def run_lab(config, log, duration: float | None = None, out=print, view=None) -> dict:
+    """``rss-pin lab run``: :class:`LabRuntime` of the checked ``config`` (a mapping or path);
+    ``view``: a :class:`~rss_pin.viz.live.LiveView` given each tick's row."""
     from .config import lab_config
 
     c = config if isinstance(config, dict) and "emulator" in config else lab_config(config)
-    return LabRuntime(c, log, duration, out).run()
+    return LabRuntime(c, log, duration, out, view).run()

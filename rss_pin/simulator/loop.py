@@ -429,8 +429,9 @@ class Docking:
         return d, dd, 0.5 * (f_c + f_t), n_L, F_ext
 
     # -- the run ---------------------------------------------------------------------------------------
-    def run(self, duration: float | None = None, progress=None) -> DockLog:
-        """The docking run; returns its log and summary (:func:`summarise`)."""
+    def run(self, duration: float | None = None, progress=None, view=None) -> DockLog:
+        """The docking run; returns its log and summary (:func:`summarise`). ``view``: a
+        :class:`~rss_pin.viz.live.LiveView` given each tick's row when it is complete."""
         dt = self.dt
         duration = self.config["duration"] if duration is None else duration
         n = int(round(duration / dt))
@@ -453,6 +454,8 @@ class Docking:
             for s, joints in loop.allocate(t, row).items():
                 lab.command(s, t, loop.runs[s].side.counts(joints))
             ticks[k] = clock() - t_start
+            if view is not None:
+                view.push(row)
             if progress is not None and k % 250 == 0:
                 progress(250)
         # the commanded joints and flags of the last row are those of the tick before
@@ -728,11 +731,11 @@ def summarise(log: DockLog, m_c: float, m_t: float, config: dict, identification
     return out
 
 
-def dock(config=None, path=None, progress=None) -> DockLog:
+def dock(config=None, path=None, progress=None, view=None) -> DockLog:
     """Prepare and run a docking (:class:`Docking`), add the ideal restitution to the summary, and
     save the log to ``path`` (CSV or Parquet by suffix) when given."""
     d = Docking(config)
-    log = d.run(progress=progress)
+    log = d.run(progress=progress, view=view)
     log.summary["restitution_ideal"] = d.ideal_restitution()
     log.summary["calibration"] = d.calibration
     if path is not None:
