@@ -11,7 +11,8 @@ import pytest
 EXAMPLES = sorted((Path(__file__).resolve().parent.parent / "examples").glob("*.py"))
 EXPECT = {"01_platform_ik.py": "forward kinematics back to the pose", "02_compare_strategies.py": "workspace: reach",
           "03_identify_payload.py": "mass 79.5", "04_docking.py": "model: restitution 0.84",
-          "05_sweep.py": "again: 0 computed, 6 found already done", "06_lab.py": "holds: "}
+          "05_sweep.py": "again: 0 computed, 6 found already done", "06_lab.py": "holds: ",
+          "07_view.py": "replay page: docking.html"}
 
 
 def test_every_example_is_checked():
