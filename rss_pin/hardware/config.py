@@ -66,7 +66,10 @@ def defaults(layout=None) -> dict:
         "docking": dock,          # the simulated physics (the keys of rss-pin dock's config)
         "sensors": sensors,       # ATI Net F/T RDT over UDP
         "drives": drives,         # the rss_pin drive protocol over UDP
-        "operator": {"host": "127.0.0.1", "chaser": 50160, "target": 50161, "max_force": 500.0, "max_torque": 200.0},
+        "operator": {"host": "127.0.0.1", "chaser": 50160, "target": 50161, "max_force": 500.0, "max_torque": 200.0,
+                     # a 3Dconnexion SpaceMouse (pyspacemouse) for one side's spacecraft; side null: none
+                     "spacemouse": {"side": None, "max_force": 100.0, "max_torque": 30.0, "deadband": 0.05,
+                                    "timeout": 0.5, "deadman": False}},
         "control": {"host": "127.0.0.1", "port": 50170},  # resume / stop datagrams
         "log": {"flush": 1.0},    # s between the log's parts
         "emulator": {             # rss-pin lab emulate: the emulated lab's own settings
@@ -203,6 +206,19 @@ def lab_config(user=None, path="<config>") -> dict:
     o["chaser"], o["target"] = port(o["chaser"], "operator.chaser"), port(o["target"], "operator.target")
     o["max_force"] = _number(o["max_force"], "operator.max_force", path, positive=True)
     o["max_torque"] = _number(o["max_torque"], "operator.max_torque", path, positive=True)
+    m = o["spacemouse"]
+    if m["side"] not in (None, "chaser", "target"):
+        raise ConfigError(path, "operator.spacemouse.side", m["side"], "must be chaser, target or null (none)")
+    for key, limit in (("max_force", o["max_force"]), ("max_torque", o["max_torque"])):
+        m[key] = _number(m[key], f"operator.spacemouse.{key}", path, positive=True)
+        if m[key] > limit:
+            raise ConfigError(path, f"operator.spacemouse.{key}", m[key], f"must not exceed operator.{key} ({limit:g})")
+    m["deadband"] = _number(m["deadband"], "operator.spacemouse.deadband", path, nonneg=True)
+    if m["deadband"] >= 1.0:
+        raise ConfigError(path, "operator.spacemouse.deadband", m["deadband"], "must be below 1 (full deflection)")
+    m["timeout"] = _number(m["timeout"], "operator.spacemouse.timeout", path, positive=True)
+    if not isinstance(m["deadman"], bool):
+        raise ConfigError(path, "operator.spacemouse.deadman", m["deadman"], "must be true or false")
     k = c["control"]
     k["host"] = _host(k["host"], "control.host", path)
     k["port"] = port(k["port"], "control.port")

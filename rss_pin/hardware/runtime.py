@@ -3,11 +3,13 @@ r"""``rss-pin lab run``: the simulator loop against a lab on the network, in rea
 Each tick, at the configured rate on ``CLOCK_MONOTONIC``:
 
 1. read every datagram waiting -- both sensors (:class:`~.clients.RDTClient`), both drives'
-   feedback (:class:`~.clients.DriveClient`), the operator streams, the control socket;
+   feedback (:class:`~.clients.DriveClient`), the operator streams (and a SpaceMouse's latest
+   state, :mod:`.spacemouse`, added to its side's stream), the control socket;
 2. the watchdogs: a sensor with no new sample for ``watchdog_ticks`` ticks, a non-zero RDT status, a
    reading at the sensor's range, drive feedback missing for ``watchdog_ticks`` ticks, a drive's
    fault bit, a following error above its limit, an operator input that is not finite or beyond
-   ``operator.max_force``/``max_torque`` -- each starts a **hold**, its reason logged and printed;
+   ``operator.max_force``/``max_torque``, a SpaceMouse that fails to read or goes silent for its
+   ``timeout`` -- each starts a **hold**, its reason logged and printed;
 3. running: the simulator loop's tick (:class:`~rss_pin.simulator.loop.RunLoop`: compensate, both
    spacecraft under the sensed and the operator's wrenches, allocate within the drives' speed,
    acceleration and jerk-aware braking limits); every command then passes the **command gate**
@@ -186,6 +188,9 @@ class LabRuntime:
         out: Where lines for the operator go (``print``-like; ``None``: nowhere).
     """
 
+    #: the ``pyspacemouse`` module, when ``operator.spacemouse`` names a side (``None``: imported then)
+    spacemouse_module = None
+
     def __init__(self, config: dict, log, duration: float | None = None, out=print, view=None):
         self.c = c = config
         self.view = view
@@ -221,8 +226,17 @@ class LabRuntime:
         self.operator = {s: DatagramInput(o["host"], o[s]) for s in SIDES}
         self.control = DatagramInput(c["control"]["host"], c["control"]["port"])
         self.op_wrench = {s: np.zeros(6) for s in SIDES}
+        self.op_stream = {s: np.zeros(6) for s in SIDES}  # the latest of each side's UDP stream
+        self.spacemouse = None
+        if o["spacemouse"]["side"] is not None:
+            from .spacemouse import SpaceMouseInput
+
+            self.spacemouse = SpaceMouseInput(o["spacemouse"], self.spacemouse_module)
+            self.out(f"operator input {o['spacemouse']['side']}: SpaceMouse", flush=True)
 
     def _close(self) -> None:
+        if getattr(self, "spacemouse", None) is not None:
+            self.spacemouse.close()
         for group in ("sensors", "drives", "operator"):
             for x in getattr(self, group, {}).values():
                 x.close()
@@ -270,7 +284,18 @@ class LabRuntime:
                 if np.linalg.norm(w[:3]) > o["max_force"] or np.linalg.norm(w[3:]) > o["max_torque"]:
                     return (f"operator input {s}: |f| {np.linalg.norm(w[:3]):.4g} N, |tau| {np.linalg.norm(w[3:]):.4g}"
                             f" N m beyond {o['max_force']:g} N, {o['max_torque']:g} N m")
-                self.op_wrench[s] = w.copy()
+                self.op_stream[s] = w.copy()
+            self.op_wrench[s] = self.op_stream[s]
+        if self.spacemouse is not None:
+            s = o["spacemouse"]["side"]
+            w, why = self.spacemouse.wrench()
+            if why:
+                return f"operator input {s}: {why}"
+            total = self.op_stream[s] + w  # the stream and the device together, within the same limits
+            if np.linalg.norm(total[:3]) > o["max_force"] or np.linalg.norm(total[3:]) > o["max_torque"]:
+                return (f"operator input {s}: stream + SpaceMouse |f| {np.linalg.norm(total[:3]):.4g} N, |tau| "
+                        f"{np.linalg.norm(total[3:]):.4g} N m beyond {o['max_force']:g} N, {o['max_torque']:g} N m")
+            self.op_wrench[s] = total
         return None
 
     # -- watchdogs -------------------------------------------------------------------------------
