@@ -719,3 +719,54 @@ def substep_pair(ca, va, Ra, La, Iia, ma, cb, vb, Rb, Lb, Iib, mb, held_a, held_
         cb, vb, Rb, Lb = body_step(cb, vb, Rb, Lb, Iib, mb, held_b + Wb, Phi_h, Gam_h, origin, h)
         imp += Wa * h
     return ca, va, Ra, La, cb, vb, Rb, Lb, imp / (n * h)
+
+
+# --- the allocation QP's feasibility ---------------------------------------------------------------
+
+
+@njit(cache=True)
+def qp_feasible(A, lb, ub, C, yl, yu, hard, tol):
+    """Whether the allocation QP (:mod:`rss_pin.solvers.qp`) has a point within ``tol`` of every
+    constraint. Its legs' rates are fixed by the equality, ``l' = -A[:6, 0] a' - A[:6, 7] s``, so the
+    feasible set is a polygon in ``(a', s)``: the aux and ``s`` boxes, each leg's rate bounds, the yaw
+    row, and (hard) ``a' = rate s``. Bounded by the boxes, it is empty exactly when none of the
+    pairwise intersections of its edges' lines satisfies every row: about 200 candidate points
+    checked against 20 rows, a few microseconds -- against the thousands of iterations an
+    interior method spends before it gives up on an empty set."""
+    n = 6
+    m = 2 + 2 * n + 2 + 2 + (2 if hard else 0)
+    G = np.empty((m, 2))  # rows G [a', s] <= h
+    h = np.empty(m)
+    k = 0
+    G[k, 0], G[k, 1], h[k] = 1.0, 0.0, ub[0]
+    G[k + 1, 0], G[k + 1, 1], h[k + 1] = -1.0, 0.0, -lb[0]
+    k += 2
+    for i in range(n):
+        a0, a7 = -A[i, 0], -A[i, 7]  # l'_i = a0 a' + a7 s
+        G[k, 0], G[k, 1], h[k] = a0, a7, ub[1 + i]
+        G[k + 1, 0], G[k + 1, 1], h[k + 1] = -a0, -a7, -lb[1 + i]
+        k += 2
+    G[k, 0], G[k, 1], h[k] = 0.0, 1.0, ub[7]
+    G[k + 1, 0], G[k + 1, 1], h[k + 1] = 0.0, -1.0, -lb[7]
+    k += 2
+    G[k, 0], G[k, 1], h[k] = C[0, 0], C[0, 7], yu
+    G[k + 1, 0], G[k + 1, 1], h[k + 1] = -C[0, 0], -C[0, 7], -yl
+    k += 2
+    if hard:  # a' - rate s = 0 (A[6, 0] = 1, A[6, 7] = -rate)
+        G[k, 0], G[k, 1], h[k] = A[6, 0], A[6, 7], 0.0
+        G[k + 1, 0], G[k + 1, 1], h[k + 1] = -A[6, 0], -A[6, 7], 0.0
+    for i in range(m):
+        for j in range(i + 1, m):
+            det = G[i, 0] * G[j, 1] - G[i, 1] * G[j, 0]
+            if abs(det) < 1e-300:
+                continue
+            x0 = (h[i] * G[j, 1] - G[i, 1] * h[j]) / det
+            x1 = (G[i, 0] * h[j] - h[i] * G[j, 0]) / det
+            ok = True
+            for r in range(m):
+                if G[r, 0] * x0 + G[r, 1] * x1 > h[r] + tol * (1.0 + abs(h[r])):
+                    ok = False
+                    break
+            if ok:
+                return True
+    return False

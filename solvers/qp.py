@@ -24,11 +24,17 @@ from __future__ import annotations
 import numpy as np
 import proxsuite
 
+from rss_pin import _kernels as _k
+
 N = 8
 _WA, _EPS, _ETA, _WS = 1.0, 1e-4, 1.0, 1e3
 
 
 ACCEPT_RESIDUAL = 1e-6
+# proxsuite's inner iterations per outer one (its default, 1500, let one degenerate tick run for
+# 200 x 1500 iterations, a second); a warm-started tick needs a handful
+MAX_ITER_IN = 100
+INFEASIBLE = "infeasible (checked before the solve)"
 
 
 class AllocationQP:
@@ -55,6 +61,7 @@ class AllocationQP:
         qp.settings.eps_rel = 0.0
         qp.settings.verbose = False
         qp.settings.max_iter = 200
+        qp.settings.max_iter_in = MAX_ITER_IN
         # z = 0 is always feasible (s = 0 holds still), so infeasibility is never the answer; the
         # default detection threshold (1e-4) reports it falsely on warm-started saturated ticks
         qp.settings.eps_primal_inf = 1e-14
@@ -82,6 +89,11 @@ class AllocationQP:
     def solve(self):
         """Solve the problem set by :meth:`set`; ``z`` (8,) or ``None`` if proxsuite did not solve it."""
         qp = self.qp
+        # with the acceleration limits the box may exclude every point of the equality (no
+        # s >= 0 is then reachable): said at once, where proxsuite would iterate to its cap
+        if not _k.qp_feasible(self.A, self.lb, self.ub, self.C, self.l[0], self.u[0], self.hard, ACCEPT_RESIDUAL):
+            self.status = INFEASIBLE
+            return None
         if not self._initialised:
             qp.init(self.H, self.g, self.A, self.b, self.C, self.l, self.u, self.lb, self.ub)
             self._initialised = True

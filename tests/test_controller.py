@@ -8,7 +8,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from rss_pin import NonFiniteInputError, UnreachablePoseError, aux_interval
+from rss_pin import NonFiniteInputError, UnreachablePoseError, aux_interval, load_platform
 from rss_pin.allocation.controller import Controller
 from rss_pin.allocation.sim import run
 from rss_pin.solvers import STRATEGIES
@@ -264,3 +264,76 @@ def test_bad_acceleration_limits_are_refused(slide, kw):
 
     with pytest.raises(RssPinError):
         Controller(slide, "workspace", 4e-3, **kw)
+
+
+@pytest.mark.parametrize("name", ["slide", "rotary"])
+@pytest.mark.parametrize("dt", [1e-3, 4e-3])
+def test_acceleration_limits_hold_under_violent_commands(name, dt):
+    """Random commands far beyond the limits, changed abruptly every 150 ticks: every tick's exact
+    rates (from the positions) within a dt of the last at the true limits -- the QP's linear rates
+    and the exact step's differ at second order, which the bounds and the brake take into account.
+    The one exception allowed is a dead stop where even braking would pass a joint's cone or the
+    plate's yaw limit (not in the QP, checked exactly): the runtime's gate then holds the lab."""
+    P = load_platform(name)
+    stops = 0
+    for seed in range(2):
+        rng = np.random.default_rng(seed)
+        ctl = Controller(P, "workspace", dt, acceleration=ACCEL, jerk=JERK)
+        q, v = np.r_[ctl.aux, ctl.ctx.lengths], np.zeros(7)
+        for k in range(1500):
+            if k % 150 == 0:
+                cmd = rng.normal(size=6) * np.r_[0.4, 0.4, 0.3, 0.3, 0.3, 0.3]
+            ctl.step_twist(cmd)
+            r = _rates(ctl, q)
+            if not r.any() and v.any():
+                stops += 1
+            else:
+                assert (np.abs(r - v) <= ACCEL * dt * (1 + 1e-9)).all(), (seed, k, np.abs(r - v) / (ACCEL * dt))
+            q, v = np.r_[ctl.aux, ctl.ctx.lengths], r
+    assert stops <= 1
+
+
+def test_qp_feasibility_check_agrees_with_an_lp():
+    """The allocation QP's feasibility, decided before proxsuite runs, against scipy's HiGHS on
+    the same rows (the least uniform violation ``t`` of ``G x <= h + t``): random problems, half
+    with rate bounds away from zero as the acceleration limits make them."""
+    from scipy.optimize import linprog
+
+    from rss_pin import _kernels as _k
+    from rss_pin.solvers.qp import AllocationQP
+
+    rng = np.random.default_rng(5)
+    agree = 0
+    for trial in range(400):
+        hard = trial % 4 == 0
+        qp = AllocationQP(hard)
+        w, u = rng.normal(size=6) * 0.3, rng.normal(size=6) * 0.5
+        centre = rng.normal(size=7) * (0.3 if trial % 2 else 0.0)
+        half = rng.uniform(0.002, 0.5, 7)
+        qp.set(w, u, rng.normal() * 0.3, centre - half, centre + half, (0.1, 0.2, -0.3, 0.3))
+        G, h = [], []
+        G += [[1, 0], [-1, 0]]
+        h += [qp.ub[0], -qp.lb[0]]
+        for i in range(6):
+            row = [-qp.A[i, 0], -qp.A[i, 7]]
+            G += [row, [-row[0], -row[1]]]
+            h += [qp.ub[1 + i], -qp.lb[1 + i]]
+        G += [[0, 1], [0, -1], [qp.C[0, 0], qp.C[0, 7]], [-qp.C[0, 0], -qp.C[0, 7]]]
+        h += [1.0, 0.0, qp.u[0], -qp.l[0]]
+        eq = dict(A_eq=[[qp.A[6, 0], qp.A[6, 7], 0.0]], b_eq=[0.0]) if hard else {}  # a' = rate s, exactly
+        G, h = np.array(G, float), np.array(h, float)
+        lp = linprog([0, 0, 1], A_ub=np.c_[G, -np.ones(len(h))], b_ub=h, bounds=[(None, None)] * 3, method="highs",
+                     **eq)
+        t = lp.x[2]
+        ours = _k.qp_feasible(qp.A, qp.lb, qp.ub, qp.C, qp.l[0], qp.u[0], hard, 1e-9)
+        if t <= -1e-7 or t >= 1e-5:  # clear either way (the check's tolerance is relative)
+            assert ours == (t < 0), (trial, t)
+            agree += 1
+        # and the QP itself: refused at once when infeasible, solved (DAQP agreeing) when not
+        z = qp.solve()
+        if t >= 1e-5:
+            assert z is None
+        elif t <= -1e-4:
+            zr = qp.solve_reference()
+            assert z is not None and zr is not None and abs(z[7] - zr[7]) < 1e-6
+    assert agree > 300

@@ -249,10 +249,12 @@ def test_faults_holds_and_resumes(lab, tmp_path):
     reason; a resume while the fault lasts is refused; one after it continues the run."""
     start, runtime = lab
     events = [{"kind": "sensor_silent", "target": "slide", "at": 0.5, "duration": 0.05},
-              {"kind": "sensor_status", "target": "rotary", "at": 1.4, "duration": 0.8},
+              # (its 1.3 s outlast the platforms' stop -- ~0.5 s, 0.8 s when this machine stalls -- so
+              # that a resume after the stop still meets the status)
+              {"kind": "sensor_status", "target": "rotary", "at": 1.4, "duration": 1.3},
               {"kind": "sensor_garbage", "target": "slide", "at": 3.0},
               {"kind": "drive_garbage", "target": "rotary", "at": 3.0},
-              {"kind": "drive_silent", "target": "slide", "at": 5.5}]
+              {"kind": "drive_silent", "target": "slide", "at": 6.5}]
     cfg = write_config(tmp_path, **{"emulator.faults.events": events})
     start(cfg)
     log = tmp_path / "run.parquet"
@@ -267,7 +269,7 @@ def test_faults_holds_and_resumes(lab, tmp_path):
     i = rt.wait_line("held, the platforms at rest", start=i + 1)
     control(cfg, "resume")  # while the status lasts
     i = rt.wait_line("resume refused: sensor rotary: RDT status", start=i + 1)
-    time.sleep(0.8)  # the status is over
+    time.sleep(1.3)  # the status is over
     control(cfg, "resume")
     i = rt.wait_line("] resume (after", start=i + 1)
     time.sleep(1.2)  # past the garbage datagrams: no hold

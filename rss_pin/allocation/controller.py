@@ -30,6 +30,7 @@ from ..spatial import as_finite, in_range, matrix_to_rpy
 from .spacecraft import DEFAULT_INERTIA, DEFAULT_MASS, Spacecraft
 
 ACCEL_MARGIN = 0.995  # of the acceleration limits the QP may use
+BRAKE_MARGIN = 0.99  # ... and a braking tick (its first step's second-order difference is the least known)
 
 
 def _limits(value, field: str):
@@ -141,6 +142,8 @@ class Controller:
         if self._accel is not None:  # the QP's rates are linear, the exact step's differ at second order
             self._accel = ACCEL_MARGIN * self._accel
         self._rates = np.zeros(7)  # the last tick's aux and leg rates (exact, from the positions)
+        self._lin_err = np.zeros(6)  # the next step's exact leg rates minus its linear ones, predicted
+        self._err_last, self._err_valid = np.zeros(6), False  # the last step's, measured
         self._pos = np.zeros(7)
         self._band_lo = np.r_[P.aux.lower, P.length_min + margin]
         self._band_hi = np.r_[P.aux.upper, P.length_max - margin]
@@ -227,6 +230,9 @@ class Controller:
             braked = self._brake()
         if braked is not None:  # with acceleration limits: brake, never stop dead
             ok, new, t, s, a_rate = True, braked[0], braked[1], 1.0, braked[2]
+            linear = braked[3]
+        elif ok and self._accel is not None:  # the legs' rates the QP's linear model gave this step
+            linear = s * c.twist_share - a_rate * c.aux_share
         elif not ok:  # solver failure, or no step passes the exact checks: hold still
             s, a_rate = 0.0, 0.0
         e_strategy = self.strategy.error
@@ -240,9 +246,18 @@ class Controller:
                 r = self._rates = np.empty(7)
                 r[0] = (self.aux - aux0) / self.dt
                 r[1:] = (c.lengths - L0) / self.dt
+                # the exact step's legs differ from the linear model's at second order: the next
+                # tick's bounds are shifted by that difference, extrapolated from this tick's and
+                # the last's (it changes smoothly with the twist), so that the exact rates, not
+                # only the linear ones, keep the limits
+                err = r[1:] - linear
+                self._lin_err = 2.0 * err - self._err_last if self._err_valid else err
+                self._err_last, self._err_valid = err, True
         else:  # held still: only the aux rate changes
             self.aux_rate = c.aux_rate = 0.0
             self._rates = np.zeros(7)
+            self._lin_err = np.zeros(6)
+            self._err_valid = False
         self.strategy.observe(c, a_rate)
         self.t += self.dt
         return TickResult(
@@ -255,10 +270,12 @@ class Controller:
     def _brake(self):
         """A tick no step of the command can serve, with acceleration limits: every rate goes
         towards zero by as much as its limit allows (a dead stop would break them), and the payload
-        moves with the twist those rates give. ``(state, twist, aux rate)``, or ``None`` if even
-        that step would pass a hard limit."""
-        c, dt, a = self.ctx, self.dt, self._accel
+        moves with the twist those rates give (the legs' planned less the last step's second-order
+        difference, so that the exact ones brake as planned). ``(state, twist, aux rate, the legs'
+        linear rates)``, or ``None`` if even that step would pass a hard limit."""
+        c, dt, a = self.ctx, self.dt, self._accel * (BRAKE_MARGIN / ACCEL_MARGIN)
         r = self._rates - np.clip(self._rates, -a * dt, a * dt)
+        r[1:] -= self._lin_err
         u = r[1:] + r[0] * c.aux_share  # l' + a' w = J t_C
         tC = np.linalg.solve(c.J_inv, u)
         Rc = self._Rc
@@ -268,7 +285,7 @@ class Controller:
         if code == 1:
             return None
         self._next = _k.tick_state(state[0], state[1], state[3], state[4], self._geo)
-        return state, t, float(r[0])
+        return state, t, float(r[0]), r[1:]
 
     def _accel_bounds(self, lb, ub):
         """The QP's rate bounds within the acceleration limits (:func:`rss_pin._kernels.accel_bounds`):
@@ -279,8 +296,11 @@ class Controller:
         pos = self._pos
         pos[0] = self.aux
         pos[1:] = self.ctx.lengths
-        return _k.accel_bounds(lb, ub, self._rates, self._accel, pos, self._band_lo, self._band_hi, self.dt,
-                               self._brake_b)
+        lb, ub = _k.accel_bounds(lb, ub, self._rates, self._accel, pos, self._band_lo, self._band_hi, self.dt,
+                                 self._brake_b)
+        lb[1:] -= self._lin_err
+        ub[1:] -= self._lin_err
+        return lb, ub
 
     def _try(self, t, s, a_rate, z):
         """Exact state after a step; ``(ok, state, delta)`` with ``delta`` the second-order leg

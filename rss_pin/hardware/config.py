@@ -154,7 +154,7 @@ def lab_config(user=None, path="<config>") -> dict:
     if c["duration"] is not None:
         c["duration"] = _number(c["duration"], "duration", path, positive=True)
     _choice(c["start"], "start", path, ("docking", "current"))
-    _choice(c["wait"], "wait", path, ("sleep", "spin"))
+    _choice(c["wait"], "wait", path, ("sleep", "hybrid", "spin"))
     c["realtime"] = _number(c["realtime"], "realtime", path, integer=True, nonneg=True)
     if c["realtime"] > 99:
         raise ConfigError(path, "realtime", c["realtime"], "a SCHED_FIFO priority is within 1..99 (0: none)")

@@ -69,6 +69,7 @@ EXTRA = (["mode", "reason", "compute", "lateness", "missed"]
 LAB_COLUMNS = list(COLUMNS) + EXTRA
 LCOL = {c: i for i, c in enumerate(LAB_COLUMNS)}
 LAUNCH = 1.0  # s: the spacecraft reach their configured velocities over this
+HYBRID_SPIN = 0.0005  # s before a deadline that wait: hybrid stops sleeping and spins
 TARE_SETTLE = 0.2  # s at rest before the tare's readings count
 MOTION_TOLERANCE = 1e-6  # of a limit, relative (the gate's and the ramp's rounding)
 
@@ -585,6 +586,9 @@ class LabRuntime:
     def _loop(self, log: RunLogWriter) -> dict:
         dt, dt_ns = self.dt, self.dt_ns
         spin = self.c["wait"] == "spin"
+        # hybrid: sleep until this close to the deadline, then spin (a vCPU woken only at the deadline
+        # runs the tick's first hundreds of us slower)
+        wake_early = int(HYBRID_SPIN * 1e9) if self.c["wait"] == "hybrid" else 0
         self.age_rdt = {s: 0 for s in SIDES}
         self.age_fb = {s: 0 for s in SIDES}
         self.ferr = {s: 0.0 for s in SIDES}
@@ -612,7 +616,10 @@ class LabRuntime:
                 while time.monotonic_ns() < deadline:
                     pass
             elif deadline > now:
-                time.sleep((deadline - now) * 1e-9)
+                if deadline - now > wake_early:
+                    time.sleep((deadline - now - wake_early) * 1e-9)
+                while time.monotonic_ns() < deadline:
+                    pass
             wake = time.monotonic_ns()
             t = (deadline - t0) * 1e-9
             # a sensor's age: periods of wall time since its newest sample (a tick run late, back
