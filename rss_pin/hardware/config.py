@@ -61,7 +61,8 @@ def defaults(layout=None) -> dict:
         "tare_samples": 100,      # readings averaged by the tare
         "identify_duration": 40.0,  # s of excitation when docking.payload is identified (instead of the tare)
         "watchdog_ticks": 3,      # ticks without a sensor sample or drive feedback before a hold
-        "wait": "sleep",          # between ticks: sleep (shares the core) or spin (a core of its own; steadier)
+        "wait": "sleep",          # between ticks: sleep (shares the core), hybrid (sleep, then spin the last
+                                  # 0.5 ms: a punctual wake-up) or spin (a core of its own; steadier)
         "realtime": 0,            # SCHED_FIFO priority of the runtime and the emulator (1..99; 0: none)
         "docking": dock,          # the simulated physics (the keys of rss-pin dock's config)
         "sensors": sensors,       # ATI Net F/T RDT over UDP
