@@ -128,3 +128,17 @@ def test_a_leg_whose_upper_limit_is_below_its_lower_is_named(tmp_path):
     path.write_text(text[:start] + leg + text[end:])
     with pytest.raises(ModelError, match=r"leg 3 \('leg3_p'\) <limit>: the leg's length range \[4, 3.45\] m"):
         load_platform(path)
+
+
+def test_joint_limits_are_the_yaml_geometry():
+    """``Platform.joint_limits``: aux then legs, in the YAML's own numbers (the slide's 6 m track and
+    its legs' 2.00-3.45 m; the rotary's two turns end to end)."""
+    import math
+
+    import numpy as np
+
+    lo, hi = load_platform("slide").joint_limits
+    np.testing.assert_allclose(lo, [-3.0] + [2.0] * 6)
+    np.testing.assert_allclose(hi, [3.0] + [3.45] * 6)
+    lo, hi = load_platform("rotary").joint_limits
+    assert lo[0] == pytest.approx(-2 * math.pi) and hi[0] == pytest.approx(2 * math.pi)

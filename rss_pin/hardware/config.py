@@ -192,7 +192,7 @@ def lab_config(user=None, path="<config>") -> dict:
         d["zero_offset"] = _seven(d["zero_offset"], f"{w}.zero_offset", path)
         side = lab.chaser if lab.chaser.platform.name == name else lab.target
         P = side.platform
-        lo, hi = np.r_[P.aux.lower, P.length_min], np.r_[P.aux.upper, P.length_max]
+        lo, hi = P.joint_limits
         cpu, zero = np.asarray(d["counts_per_unit"]), np.asarray(d["zero_offset"])
         ends = np.concatenate([zero + cpu * lo, zero + cpu * hi])
         if ends.min() < INT32[0] or ends.max() > INT32[1]:

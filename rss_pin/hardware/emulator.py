@@ -90,7 +90,7 @@ class _Drive:
         self.name, self.side = name, side
         P = side.platform
         self.vmax = np.asarray(cfg["max_velocity"])
-        lo, hi = np.r_[P.aux.lower, P.length_min], np.r_[P.aux.upper, P.length_max]
+        lo, hi = P.joint_limits
         self.lo, self.hi = lo, hi
         self.enabled = self.fault = False
         self.last = None  # (due time, joints) of the last target followed

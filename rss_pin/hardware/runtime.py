@@ -206,7 +206,7 @@ class LabRuntime:
         for s in SIDES:
             side = self.layout.side(s)
             P, d = side.platform, c["drives"][side.platform.name]
-            self.axes[s] = _Axis7(P.name, side, np.r_[P.aux.lower, P.length_min], np.r_[P.aux.upper, P.length_max],
+            self.axes[s] = _Axis7(P.name, side, *P.joint_limits,
                                   np.asarray(d["max_velocity"]), np.asarray(d["max_acceleration"]),
                                   np.asarray(d["max_jerk"]), np.asarray(d["max_following_error"]))
             self.docking.acceleration[s] = np.asarray(d["max_acceleration"])

@@ -106,6 +106,12 @@ class Platform:
     urdf: str = field(default="", repr=False)  # the URDF text it was built from (visual geometry: rss_pin.viz)
 
     @property
+    def joint_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(lower, upper)``, each ``(7,)``: the aux axis' position limits [m or rad], then the
+        legs' length limits [m] -- the range of ``[aux, l1..l6]``."""
+        return np.r_[self.aux.lower, self.length_min], np.r_[self.aux.upper, self.length_max]
+
+    @property
     def stroke(self) -> np.ndarray:
         """Leg strokes ``length_max - length_min`` [m]."""
         return self.length_max - self.length_min

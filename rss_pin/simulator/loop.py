@@ -649,7 +649,7 @@ class _LabGate:
         for s in SIDES:
             side = lab.side(s)
             P = side.platform
-            lo, hi = np.r_[P.aux.lower, P.length_min], np.r_[P.aux.upper, P.length_max]
+            lo, hi = P.joint_limits
             self.limits[s] = (lo, hi)
             pad = 0.01 * (hi - lo)
             self.counts[s] = np.sort(np.array([side.counts(lo - pad), side.counts(hi + pad)]), axis=0)
