@@ -2,6 +2,7 @@
 sequence-locked slot; seen in a real browser; a run with ``--view`` logs what a run without it does.
 """
 
+import os
 import threading
 import urllib.request
 
@@ -48,6 +49,42 @@ def test_a_push_under_a_racing_reader_is_never_torn():
     done.set()
     th.join()
     assert seen and all(np.all(r == r[0]) for r in seen)
+
+
+def test_the_view_ends_with_its_loop_process(tmp_path):
+    """A loop killed with -9 leaves no view behind: its process sees its parent gone and stops,
+    its port closed."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    script = tmp_path / "loop.py"
+    script.write_text(
+        "import time\n"
+        "from rss_pin.simulator.loop import COLUMNS\n"
+        "from rss_pin.viz.live import LiveView\n"
+        "v = LiveView('dock', COLUMNS, port=0)\n"
+        "print(v.url, v._proc.pid, flush=True)\n"
+        "time.sleep(60)\n")
+    p = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE, text=True)
+    try:
+        url, pid = p.stdout.readline().split()
+        with urllib.request.urlopen(url, timeout=10) as r:
+            assert r.status == 200
+        p.send_signal(signal.SIGKILL)
+        p.wait(10)
+        end = time.monotonic() + 20
+        while time.monotonic() < end:
+            try:
+                os.kill(int(pid), 0)
+            except ProcessLookupError:
+                break
+            time.sleep(0.1)
+        else:
+            pytest.fail("the view's process outlived its loop's")
+    finally:
+        p.kill()
 
 
 def test_columns_are_checked():

@@ -10,7 +10,9 @@ the loop's interpreter lock, and its work would land in the loop's ticks.
 
 from __future__ import annotations
 
-import multiprocessing as mp
+import json
+import subprocess
+import sys
 import time
 from multiprocessing import shared_memory
 
@@ -62,22 +64,19 @@ class LiveView:
         self._slot = np.ndarray((1 + len(names),), np.float64, self._shm.buf)
         self._slot[:] = np.nan
         self._slot[0] = 0.0
-        ctx = mp.get_context("spawn")
-        self._stop = ctx.Event()
-        ready = ctx.Queue()
-        self._proc = ctx.Process(target=_serve, name="rss-pin-view", daemon=True,
-                                 args=(self._shm.name, kind, len(names), platform, layout, host, port, ready,
-                                       self._stop))
-        self._proc.start()
-        try:
-            msg = ready.get(timeout=timeout)
-        except Exception:
+        # a program of its own (not multiprocessing's spawn, which would import the caller's main
+        # module again: a script without the __main__ guard would start its run twice); it stops
+        # when its stdin closes -- at close(), or when this process dies, however it dies
+        spec = {"shm": self._shm.name, "kind": kind, "n": len(names), "platform": platform,
+                "layout": None if layout is None else str(layout), "host": host, "port": port}
+        self._proc = subprocess.Popen([sys.executable, "-m", "rss_pin.viz._view_process", json.dumps(spec)],
+                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+        line = _first_line(self._proc.stdout, timeout)
+        if not line.startswith("ready "):
             self.close()
-            raise RssPinError(f"live view: no server on {host}:{port} after {timeout:g} s") from None
-        if isinstance(msg, BaseException):
-            self.close()
-            raise msg
-        self.url = msg
+            why = line[len("error "):] if line.startswith("error ") else f"no server after {timeout:g} s"
+            raise RssPinError(f"live view on {host}:{port}: {why.strip()}")
+        self.url = line.split()[1]
 
     def push(self, row) -> None:
         """The tick's log row (the newest wins; the view draws what it finds)."""
@@ -97,11 +96,13 @@ class LiveView:
     def close(self) -> None:
         """Stop the view's process and free the slot."""
         if getattr(self, "_proc", None) is not None:
-            self._stop.set()
-            self._proc.join(timeout=10.0)
-            if self._proc.is_alive():
+            try:
+                self._proc.stdin.close()  # its signal to stop
+                self._proc.wait(timeout=10.0)
+            except (OSError, subprocess.TimeoutExpired):
                 self._proc.kill()
-                self._proc.join(timeout=5.0)
+                self._proc.wait(timeout=5.0)
+            self._proc.stdout.close()
             self._proc = None
         if getattr(self, "_shm", None) is not None:
             self._slot = None
@@ -118,13 +119,20 @@ class LiveView:
 
 def _read(slot) -> np.ndarray | None:
     """A consistent copy of the slot's row, or ``None`` while it is being written."""
+    got = _read_seq(slot)
+    return None if got is None else got[1]
+
+
+def _read_seq(slot) -> tuple[float, np.ndarray] | None:
+    """``(sequence, row)``: a consistent copy of the slot, or ``None`` (nothing pushed yet, or a
+    push in progress each time it looked)."""
     for _ in range(100):
         s1 = slot[0]
         if s1 % 2.0 == 1.0:
             continue
         row = slot[1:].copy()
         if slot[0] == s1:
-            return row if s1 > 0 else None
+            return (s1, row) if s1 > 0 else None
     return None
 
 
@@ -195,27 +203,49 @@ class _Viewer:
                 handle.data = (h[:, 0], y)
 
 
+def _first_line(stream, timeout: float) -> str:
+    """The first line the view's process writes, or ``""`` after ``timeout`` s."""
+    import selectors
+
+    with selectors.DefaultSelector() as sel:
+        sel.register(stream, selectors.EVENT_READ)
+        if not sel.select(timeout):
+            return ""
+    return stream.readline()
+
+
 def _serve(shm_name, kind, n, platform, layout, host, port, ready, stop) -> None:
-    """The view process: a viser server drawing the slot's newest row."""
+    """The view process: a viser server drawing the slot's newest row until ``stop`` is set;
+    ``ready(line)`` says ``ready URL`` once it listens, or ``error WHY``."""
     try:
+        from multiprocessing import resource_tracker
+
         shm = shared_memory.SharedMemory(name=shm_name)
+        # the loop's process owns the segment and unlinks it; this one's tracker must not
+        resource_tracker.unregister(shm._name, "shared_memory")
         slot = np.ndarray((1 + n,), np.float64, shm.buf)
         from .replay import open_server, stop_server
 
         server = open_server(host, port)
         viewer = _Viewer(server, kind, platform, layout)
-    except BaseException as exc:  # to the loop's process, which raises it
-        ready.put(exc)
+    except Exception as exc:  # to the loop's process, which raises it
+        ready(f"error {exc}")
         return
-    ready.put(f"http://{host}:{server.get_port()}")
+    ready(f"ready http://{host}:{server.get_port()}")
     seen = 0.0
+    failed = False
     try:
         while not stop.wait(1.0 / MAX_FPS):
             if slot[0] != seen:
-                row = _read(slot)
-                if row is not None:
-                    seen = slot[0]
-                    viewer.draw(row)
+                got = _read_seq(slot)
+                if got is not None:
+                    seen, row = got
+                    try:
+                        viewer.draw(row)
+                    except Exception as exc:  # a row the view cannot draw: say so once, draw the next
+                        if not failed:
+                            print(f"rss-pin view: cannot draw t = {row[0]:g} s: {exc}", file=sys.stderr, flush=True)
+                        failed = True
     finally:
         stop_server(server)
         del slot
