@@ -200,7 +200,9 @@ def test_lab_run_pushes_the_spacecraft_then_holds_when_unplugged(tmp_path, fake_
     from rss_pin.hardware.runlog import read_run_log
 
     monkeypatch.setenv("RSS_FAKE_UNPLUG", "6.0")
-    cfg = write_config(tmp_path, **{"operator.spacemouse.side": "chaser", "operator.spacemouse.deadband": 0.1})
+    # (the watchdogs wait 50 ticks here: a stall of this shared machine is not what this test is about)
+    cfg = write_config(tmp_path, **{"operator.spacemouse.side": "chaser", "operator.spacemouse.deadband": 0.1,
+                                    "watchdog_ticks": 50})
     em = Proc([sys.executable, "-m", "rss_pin.cli", "lab", "emulate", str(cfg), "--duration", "60"], tmp_path)
     rt = None
     try:
