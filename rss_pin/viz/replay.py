@@ -300,7 +300,6 @@ class ReplayApp:
             self.plots.append((gui.add_uplot(data, specs, title=title, aspect=1.6,
                                              scales={"x": {"time": False}}), series))
         self.k = -1
-        self._last_plot = 0.0
         self.slider.on_update(lambda _: self.show_time(self.slider.value))
         self.play.on_click(lambda _: self.toggle())
         self.show(0)

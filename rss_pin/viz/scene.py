@@ -122,9 +122,9 @@ class LabScene:
         self.arrow = server.scene.add_arrows("/contact", np.array([[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]]]),
                                              ARROW_RGB, shaft_radius=0.03, head_radius=0.07, head_length=0.15,
                                              visible=False)
-        self._span = self._frame_camera()
+        self._frame_camera()
 
-    def _frame_camera(self) -> tuple[np.ndarray, float]:
+    def _frame_camera(self) -> None:
         """Point the initial camera at the platforms from the side and above."""
         centres = np.array([d.T_L0.translation for d in self.drawn.values()])
         c = centres.mean(axis=0) + np.array([0.0, 0.0, 2.0])
@@ -133,7 +133,6 @@ class LabScene:
         cam.look_at = tuple(c)
         cam.position = tuple(c + np.array([0.25 * span, -0.8 * span, 0.3 * span]))
         cam.up = (0.0, 0.0, 1.0)
-        return c, span
 
     def show(self, configurations: dict, contact: tuple | None = None) -> None:
         """Place every platform at its full configuration ``q`` (``{name: q}``; a name left out
