@@ -14,16 +14,17 @@ from conftest import open_page, poll, screen_region
 from rss_pin.cli import main
 from rss_pin.errors import RssPinError
 from rss_pin.simulator.loop import COLUMNS, dock
-from rss_pin.viz.live import LiveView, _read
+from rss_pin.viz.live import LiveView, _read_seq
 
 
 def test_slot_reads_only_whole_rows():
     slot = np.array([0.0, 1.0, 2.0])
-    assert _read(slot) is None  # nothing pushed yet
+    assert _read_seq(slot) is None  # nothing pushed yet
     slot[0] = 3.0  # odd: a write in progress
-    assert _read(slot) is None
+    assert _read_seq(slot) is None
     slot[0] = 4.0
-    assert _read(slot).tolist() == [1.0, 2.0]
+    seq, row = _read_seq(slot)
+    assert seq == 4.0 and row.tolist() == [1.0, 2.0]
 
 
 def test_a_push_under_a_racing_reader_is_never_torn():
@@ -38,9 +39,9 @@ def test_a_push_under_a_racing_reader_is_never_torn():
 
     def reader():
         while not done.is_set():
-            r = _read(view._slot)
-            if r is not None:
-                seen.append(r)
+            got = _read_seq(view._slot)
+            if got is not None:
+                seen.append(got[1])
 
     th = threading.Thread(target=reader)
     th.start()

@@ -117,12 +117,6 @@ class LiveView:
         self.close()
 
 
-def _read(slot) -> np.ndarray | None:
-    """A consistent copy of the slot's row, or ``None`` while it is being written."""
-    got = _read_seq(slot)
-    return None if got is None else got[1]
-
-
 def _read_seq(slot) -> tuple[float, np.ndarray] | None:
     """``(sequence, row)``: a consistent copy of the slot, or ``None`` (nothing pushed yet, or a
     push in progress each time it looked)."""
@@ -146,7 +140,7 @@ class _Viewer:
 
         from ..platform.kinematics import ForwardKinematics, closed_configuration
         from ..simulator.lab import load_lab
-        from .replay import sensor_in_lab
+        from .replay import contact_arrow
         from .scene import LabScene
 
         self.kind = kind
@@ -158,11 +152,13 @@ class _Viewer:
         self.names = names
         self.fk = {n: ForwardKinematics(self.sides[n].platform) for n in names}
         self._closed = closed_configuration
-        self._sensor = sensor_in_lab
+        self._arrow = contact_arrow
+        col = {c: i for i, c in enumerate(_columns(kind))}  # the slot's row: the kind's columns, in order
+        self._truth, self._applied = col.get("contact_force"), col.get("applied_contact")
         gui = server.gui
         self.status = gui.add_markdown(f"**live {kind}** · waiting for the first tick")
-        self.series = [("e", 8), ("ws_plat", 9)] if kind == "simulate" else [("contact force [N]", 16),
-                                                                             ("energy [J]", 17)]
+        self.series = ([("e", col["e"]), ("ws_plat", col["ws_plat"])] if kind == "simulate"
+                       else [("contact force [N]", col["applied_contact"]), ("energy [J]", col["energy"])])
         self.history: list = []
         self.plots = []
         for label, _ in self.series:
@@ -181,12 +177,9 @@ class _Viewer:
             p, R = self.fk[n].solve(j[1:], check=False)
             qs[n] = self._closed(self.sides[n].platform, p, R, float(j[0]), check=False)
         arrow = None
-        if self.kind != "simulate":
-            f = row[15] if np.isfinite(row[15]) else row[16]
-            ch, tg = self.lab.chaser, self.lab.target
-            Tc = self._sensor(ch, qs[ch.platform.name])
-            Tt = self._sensor(tg, qs[tg.platform.name])
-            arrow = (Tc.act(ch.point_S), -(Tt.rotation @ tg.normal_S) * f)
+        if self.kind != "simulate":  # the contact: the emulated lab's truth where there is one
+            f = row[self._truth] if np.isfinite(row[self._truth]) else row[self._applied]
+            arrow = self._arrow(self.lab, qs, f)
         self.scene.show(qs, arrow)
         self.history.append(row.copy())
         while self.history and self.history[0][0] < t - self.WINDOW:
@@ -198,8 +191,8 @@ class _Viewer:
             self.status.content = f"**live {self.kind}** · t = {t:.2f} s"
             for handle, (_, col) in zip(self.plots, self.series, strict=True):
                 y = h[:, col]
-                if self.kind != "simulate" and col == 16:
-                    y = np.where(np.isfinite(h[:, 15]), h[:, 15], y)
+                if col == self._applied:
+                    y = np.where(np.isfinite(h[:, self._truth]), h[:, self._truth], y)
                 handle.data = (h[:, 0], y)
 
 

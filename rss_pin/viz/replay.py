@@ -71,6 +71,8 @@ class Run:
 
 def _finite_columns(path, cols: dict, names) -> dict:
     """The named columns, each required present and finite (the error names column and row)."""
+    if isinstance(cols, _LazyCsv):
+        cols.load([c for c in names if c in cols])
     out = {}
     for c in names:
         if c not in cols:
@@ -115,18 +117,21 @@ def _columns_of(path: Path) -> tuple[dict, dict, str]:
 
 
 class _LazyCsv(dict):
-    """A CSV's columns, read (and checked: every value a finite number) only for the names asked."""
+    """A CSV's columns, read (and checked: every value a finite number) only for the names asked:
+    :meth:`load` reads a batch of them in one pass over the file."""
 
     def __init__(self, path, header, read_table):
         super().__init__({h: None for h in header})
         self._path, self._read = path, read_table
 
+    def load(self, names) -> None:
+        missing = [c for c in names if dict.__getitem__(self, c) is None]
+        if missing:
+            self.update(self._read(self._path, missing))
+
     def __getitem__(self, key):
-        value = super().__getitem__(key)
-        if value is None:
-            value = self._read(self._path, [key])[key]
-            super().__setitem__(key, value)
-        return value
+        self.load([key])
+        return super().__getitem__(key)
 
 
 def read_run(path, platform: str | None = None, layout=None) -> Run:
@@ -151,6 +156,8 @@ def read_run(path, platform: str | None = None, layout=None) -> Run:
         src = "{p}_fb_{a}" if kind == "lab" else "{p}_{a}"
         plats = [lab.chaser.platform.name, lab.target.platform.name]
         need = ["t"] + [src.format(p=p, a=a) for p in plats for a in _AXES]
+        if isinstance(cols, _LazyCsv):  # a dock log in CSV: everything drawn, in one pass
+            cols.load([x for x in (*need, "applied_contact", "energy", "contact_force") if x in cols])
         c = _finite_columns(path, cols, need)
         t = c["t"]
         joints = {p: np.column_stack([c[src.format(p=p, a=a)] for a in _AXES]) for p in plats}
@@ -227,19 +234,10 @@ class Frames:
                     p, R = fk.solve(j[1:], check=False)  # warm-started frame to frame
                     qs[k] = closed_configuration(P, p, R, j[0], check=False)
             self.q[name] = qs
-        self.contact = self._contact(sides) if run.force is not None else None
-
-    def _contact(self, sides) -> np.ndarray:
-        lab = self.run.lab
-        ch, tg = lab.chaser, lab.target
-        out = np.zeros((len(self.index), 2, 3))
-        for k, i in enumerate(self.index):
-            Tc = sensor_in_lab(ch, self.q[ch.platform.name][k])
-            Tt = sensor_in_lab(tg, self.q[tg.platform.name][k])
-            n_L = Tt.rotation @ tg.normal_S  # the face's outward normal: towards the chaser
-            out[k, 0] = Tc.act(ch.point_S)
-            out[k, 1] = -n_L * self.run.force[i]  # the push on the target
-        return out
+        self.contact = None
+        if run.force is not None:
+            self.contact = np.array([contact_arrow(run.lab, self.configurations(k), run.force[i])
+                                     for k, i in enumerate(self.index)])
 
     def __len__(self) -> int:
         return len(self.index)
@@ -249,6 +247,15 @@ class Frames:
 
     def arrow(self, k: int):
         return None if self.contact is None else (self.contact[k, 0], self.contact[k, 1])
+
+
+def contact_arrow(lab: Lab, configurations: dict, force: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(point, force)`` in {L}: the chaser's probe tip, and ``force`` [N] as the push on the
+    target (against the face's outward normal), at the platforms' full configurations."""
+    ch, tg = lab.chaser, lab.target
+    Tc = sensor_in_lab(ch, configurations[ch.platform.name])
+    Tt = sensor_in_lab(tg, configurations[tg.platform.name])
+    return Tc.act(ch.point_S), -(Tt.rotation @ tg.normal_S) * force
 
 
 def sensor_in_lab(side, q) -> pin.SE3:

@@ -162,10 +162,3 @@ class LabScene:
                     M = pin.SE3(pin.Quaternion(*handle.wxyz).matrix(), np.asarray(handle.position, float))
                     out[f"{name}/{node[len(prefix):]}"] = root * M
         return out
-
-
-def frame_in_lab(platform: Platform, T_L0: pin.SE3, q, frame: str) -> pin.SE3:
-    """A frame's pose in {L} from the platform's full configuration ``q`` (a fresh Pinocchio data)."""
-    data = platform.model.createData()
-    pin.framesForwardKinematics(platform.model, data, np.asarray(q, float))
-    return T_L0 * data.oMf[platform.model.getFrameId(frame)]
