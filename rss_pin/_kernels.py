@@ -755,6 +755,15 @@ def qp_feasible(A, lb, ub, C, yl, yu, hard, tol):
     if hard:  # a' - rate s = 0 (A[6, 0] = 1, A[6, 7] = -rate)
         G[k, 0], G[k, 1], h[k] = A[6, 0], A[6, 7], 0.0
         G[k + 1, 0], G[k + 1, 1], h[k + 1] = -A[6, 0], -A[6, 7], 0.0
+    # (a', s) = (0, 0), holding still, is feasible whenever every bound admits zero rates -- always
+    # without acceleration limits: then the one point decides, not the ~200 intersections
+    zero = True
+    for r in range(m):
+        if 0.0 > h[r] + tol * (1.0 + abs(h[r])):
+            zero = False
+            break
+    if zero:
+        return True
     for i in range(m):
         for j in range(i + 1, m):
             det = G[i, 0] * G[j, 1] - G[i, 1] * G[j, 0]
