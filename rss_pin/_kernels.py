@@ -567,15 +567,19 @@ def accel_bounds(lb, ub, rates, a, pos, lo, hi, dt, b):
     return lb2, ub2
 
 
+BAND_TOL = 1e-10  # m: a leg this far past its margin band is in it (the QP's own tolerance, 1e-10 m/s, times dt)
+
+
 @njit(cache=True)
 def band_excess(L1, L0, z_legs, dt, lmin, lmax, margin):
-    """Whether a leg leaves the margin band (or goes further out than it was), and the
-    second-order error ``L1 - (L0 + z dt)`` of the linear prediction."""
+    """Whether a leg leaves the margin band by more than ``BAND_TOL`` (or goes further out than it
+    was), and the second-order error ``L1 - (L0 + z dt)`` of the linear prediction."""
     out = False
     delta = np.empty(6)
+    inner = margin - BAND_TOL
     for i in range(6):
         delta[i] = L1[i] - (L0[i] + z_legs[i] * dt)
-        if (L1[i] > lmax[i] - margin and L1[i] > L0[i]) or (L1[i] < lmin[i] + margin and L1[i] < L0[i]):
+        if (L1[i] > lmax[i] - inner and L1[i] > L0[i]) or (L1[i] < lmin[i] + inner and L1[i] < L0[i]):
             out = True
     return out, delta
 

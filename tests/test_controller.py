@@ -179,6 +179,32 @@ def test_hostile_commands_never_pass_a_limit(slide, rotary_platform, strategy, r
         L_prev = L.copy()
 
 
+def test_saturated_ticks_at_the_band_take_one_qp_and_the_whole_step(slide):
+    """Far beyond reach (the aux at its speed, a leg at its margin band), each tick is one QP whose
+    step the exact check takes: the second-order difference of the exact legs from the QP's linear
+    ones is predicted from the last ticks, so no tick re-solves or backtracks -- a backtrack would
+    halve the scale -- and no leg leaves the band by more than the QP's tolerance."""
+    dt = 1e-3
+    ctl = Controller(slide, "workspace", dt, aux=-1.0)
+    solves = []
+    solve = ctl.qp.solve
+    ctl.qp.solve = lambda: (solves.append(1), solve())[1]
+    band = slide.length_max - ctl.margin
+    scales = []
+    for k in range(1200):
+        t = k * dt
+        res = ctl.step_twist(np.array([50.0, 20.0 * math.sin(t), 0.0, 0.0, 0.0, 5.0]))
+        assert res.saturated and (res.legs <= band + 1e-9).all()
+        if k >= 100:
+            scales.append(res.scale)
+    # one QP a tick, but for the first (no difference measured yet) and the few where another leg
+    # reaches its band (the scale then drops at once: a wall, not a halving)
+    jumps = int((np.abs(np.diff(scales)) > 0.01 * np.asarray(scales[1:])).sum())
+    assert len(solves) <= 1200 + 3 and jumps <= 3
+    assert (band - res.legs).min() < 1e-6  # at the band
+    assert min(scales) > 0.01
+
+
 @pytest.fixture(scope="module")
 def rotary_platform(rotary):
     return rotary

@@ -10,9 +10,10 @@ r"""One control tick: (sensor ->) spacecraft -> strategy -> QP -> legs.
    limit, the payload twist exactly ``s t``;
 4. the new state, exactly: the aux advances by its rate, the payload pose by ``s t`` (constant
    twist over the tick), the hexapod pose is what joins the two, and its leg lengths come from
-   closed-form IK. The QP is linear; the margin on the strokes absorbs its second-order error,
-   and a final exact check of every stroke, cone and speed holds the platform still
-   (``saturated``) rather than ever let an out-of-limit command out.
+   closed-form IK. The QP is linear; its leg bounds are shifted by the exact step's second-order
+   difference from it, predicted from the last ticks, and a final exact check of every stroke,
+   cone and speed holds the platform still (``saturated``) rather than ever let an out-of-limit
+   command out.
 """
 
 from __future__ import annotations
@@ -181,6 +182,10 @@ class Controller:
         lb, ub = self._lb, self._ub
         if self._accel is not None:
             lb, ub = self._accel_bounds(lb, ub)
+        elif self._err_valid:  # the exact legs' second-order difference, predicted (as _accel_bounds)
+            lb, ub = lb.copy(), ub.copy()
+            lb[1:] -= self._lin_err
+            ub[1:] -= self._lin_err
         u, kappa, finite, yaw_s = _k.command_share(c.J_inv, self._Rc, t, c.aux_share, lb, ub, self._g)
         if not finite:
             as_finite(t, "twist", (6,))  # raises, naming the entry
@@ -231,28 +236,26 @@ class Controller:
         if braked is not None:  # with acceleration limits: brake, never stop dead
             ok, new, t, s, a_rate = True, braked[0], braked[1], 1.0, braked[2]
             linear = braked[3]
-        elif ok and self._accel is not None:  # the legs' rates the QP's linear model gave this step
+        elif ok:  # the legs' rates the QP's linear model gave this step
             linear = s * c.twist_share - a_rate * c.aux_share
         elif not ok:  # solver failure, or no step passes the exact checks: hold still
             s, a_rate = 0.0, 0.0
         e_strategy = self.strategy.error
         if ok:
             aux, pw, Rw, p, R = new
-            if self._accel is not None:
-                aux0, L0 = self.aux, c.lengths
+            aux0, L0 = self.aux, c.lengths
             self.aux, self.aux_rate, self.pw, self.Rw, self.p, self.R = aux, a_rate, pw, Rw, p, R
             self._refresh(self._next)
-            if self._accel is not None:
-                r = self._rates = np.empty(7)
-                r[0] = (self.aux - aux0) / self.dt
-                r[1:] = (c.lengths - L0) / self.dt
-                # the exact step's legs differ from the linear model's at second order: the next
-                # tick's bounds are shifted by that difference, extrapolated from this tick's and
-                # the last's (it changes smoothly with the twist), so that the exact rates, not
-                # only the linear ones, keep the limits
-                err = r[1:] - linear
-                self._lin_err = 2.0 * err - self._err_last if self._err_valid else err
-                self._err_last, self._err_valid = err, True
+            r = self._rates = np.empty(7)
+            r[0] = (self.aux - aux0) / self.dt
+            r[1:] = (c.lengths - L0) / self.dt
+            # the exact step's legs differ from the linear model's at second order: the next
+            # tick's bounds are shifted by that difference, extrapolated from this tick's and the
+            # last's (it changes smoothly with the twist), so that the exact rates, not only the
+            # linear ones, keep the limits -- and a tick at a band's edge needs one QP, not two
+            err = r[1:] - linear
+            self._lin_err = 2.0 * err - self._err_last if self._err_valid else err
+            self._err_last, self._err_valid = err, True
         else:  # held still: only the aux rate changes
             self.aux_rate = c.aux_rate = 0.0
             self._rates = np.zeros(7)
