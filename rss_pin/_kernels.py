@@ -104,6 +104,43 @@ def exp_so3_left(w, R):
 
 
 @njit(cache=True)
+def solve6(J, r):
+    """``J x = r`` for a 6x6 ``J`` by Gaussian elimination with partial pivoting, and ``det J``
+    (LAPACK's call costs more than its arithmetic at this size). ``x`` is meaningless when the
+    determinant is zero."""
+    A = J.copy()
+    x = r.copy()
+    det = 1.0
+    for c in range(6):
+        piv = c
+        big = abs(A[c, c])
+        for i in range(c + 1, 6):
+            if abs(A[i, c]) > big:
+                big, piv = abs(A[i, c]), i
+        if piv != c:
+            det = -det
+            for k in range(6):
+                A[c, k], A[piv, k] = A[piv, k], A[c, k]
+            x[c], x[piv] = x[piv], x[c]
+        d = A[c, c]
+        det *= d
+        if d == 0.0:
+            return x, 0.0
+        for i in range(c + 1, 6):
+            f = A[i, c] / d
+            if f != 0.0:
+                for k in range(c + 1, 6):
+                    A[i, k] -= f * A[c, k]
+                x[i] -= f * x[c]
+    for c in range(5, -1, -1):
+        acc = x[c]
+        for k in range(c + 1, 6):
+            acc -= A[c, k] * x[k]
+        x[c] = acc / A[c, c]
+    return x, det
+
+
+@njit(cache=True)
 def fk_newton(target, p, R, base, top, tol, max_iter):
     """Newton on l(p, R) = target. Returns (p, R, iterations, residual, status)."""
     err = _INF
@@ -115,9 +152,9 @@ def fk_newton(target, p, R, base, top, tol, max_iter):
             return p, R, it, err, 0
         if it == max_iter or not math.isfinite(err):
             break
-        if abs(np.linalg.det(J)) < 1e-12:
+        delta, det = solve6(J, r)
+        if abs(det) < 1e-12:
             return p, R, it, err, 2
-        delta = np.linalg.solve(J, r)
         p = p + delta[:3]
         R = exp_so3_left(delta[3:], R)
     return p, R, max_iter, err, 3
@@ -723,6 +760,225 @@ def substep_pair(ca, va, Ra, La, Iia, ma, cb, vb, Rb, Lb, Iib, mb, held_a, held_
         cb, vb, Rb, Lb = body_step(cb, vb, Rb, Lb, Iib, mb, held_b + Wb, Phi_h, Gam_h, origin, h)
         imp += Wa * h
     return ca, va, Ra, La, cb, vb, Rb, Lb, imp / (n * h)
+
+
+@njit(cache=True)
+def log3(R):
+    """The rotation vector of ``R`` (``exp([w]) = R``, ``|w| <= pi``), accurate at small angles
+    (the angle from ``atan2``, not ``acos``) and near ``pi`` (from the symmetric part)."""
+    vx, vy, vz = R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]
+    s2 = math.sqrt(vx * vx + vy * vy + vz * vz)  # 2 sin(th)
+    c = 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)
+    th = math.atan2(0.5 * s2, c)
+    w = np.empty(3)
+    if th < 1e-4:
+        f = 0.5 * (1.0 + th * th / 6.0)  # th / (2 sin th)
+        w[0], w[1], w[2] = f * vx, f * vy, f * vz
+    elif th < math.pi - 1e-3:
+        f = th / s2
+        w[0], w[1], w[2] = f * vx, f * vy, f * vz
+    else:  # R + R^T = 2 c I + 2 (1 - c) k k^T: the axis from the largest diagonal, its sign from v
+        oc = 1.0 - c
+        i = 0
+        if R[1, 1] > R[i, i]:
+            i = 1
+        if R[2, 2] > R[i, i]:
+            i = 2
+        k = np.empty(3)
+        k[i] = math.sqrt(max(0.0, (R[i, i] - c) / oc))
+        for j in range(3):
+            if j != i:
+                k[j] = 0.5 * (R[i, j] + R[j, i]) / (oc * k[i])
+        n = math.sqrt(k[0] * k[0] + k[1] * k[1] + k[2] * k[2])
+        if k[0] * vx + k[1] * vy + k[2] * vz < 0.0:
+            n = -n
+        w[0], w[1], w[2] = th * k[0] / n, th * k[1] / n, th * k[2] / n
+    return w
+
+
+@njit(cache=True)
+def log6(R, p):
+    """``[v; w]`` of the SE(3) logarithm of ``(R, p)`` (as ``pinocchio.log6``)."""
+    w = log3(R)
+    th2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2]
+    if th2 < 1e-8:
+        alpha = 1.0 / 12.0 + th2 / 720.0
+    else:
+        th = math.sqrt(th2)
+        alpha = (1.0 - th * math.sin(th) / (2.0 * (1.0 - math.cos(th)))) / th2
+    # V^-1 p = p - [w] p / 2 + alpha [w]^2 p
+    wp0 = w[1] * p[2] - w[2] * p[1]
+    wp1 = w[2] * p[0] - w[0] * p[2]
+    wp2 = w[0] * p[1] - w[1] * p[0]
+    ww0 = w[1] * wp2 - w[2] * wp1
+    ww1 = w[2] * wp0 - w[0] * wp2
+    ww2 = w[0] * wp1 - w[1] * wp0
+    out = np.empty(6)
+    out[0] = p[0] - 0.5 * wp0 + alpha * ww0
+    out[1] = p[1] - 0.5 * wp1 + alpha * ww1
+    out[2] = p[2] - 0.5 * wp2 + alpha * ww2
+    out[3:] = w
+    return out
+
+
+@njit(cache=True)
+def body_twist(R0, p0, R1, p1, h):
+    """The constant body twist that carries ``(R0, p0)`` to ``(R1, p1)`` in ``h``:
+    ``log6(T0^-1 T1) / h``."""
+    return log6(R0.T @ R1, R0.T @ (p1 - p0)) / h
+
+
+# the emulated lab's state of one platform, one flat array updated in place (no per-tick boxing):
+U_P, U_R, U_T, U_PW, U_RW, U_V, U_A, U_RL, U_PL, U_F = 0, 3, 12, 13, 16, 25, 31, 37, 46, 49
+U_SIZE = 55
+# ... and its constants: T_L0, the sensor's placement in {P}, its 6x6 motion map, the hardware's
+# dynamic parameters, gravity
+C_RL0, C_PL0, C_RPS, C_XSP, C_PI, C_G = 0, 9, 12, 21, 57, 67
+C_SIZE = 70
+
+
+@njit(cache=True)
+def emulate_unit(q, t, st, geo, cst):
+    """One platform of the emulated lab at ``t`` from its reached joints ``q``: the plate by
+    forward kinematics (warm-started from ``st``), its body twist over the last sample and the
+    twist's change, its pose in {L}, and the wrench its hardware's gravity and inertia put on the
+    sensor (:class:`~rss_pin.zerog.payload.FastCompensator`'s ``dynamic_wrench``) -- all into ``st``
+    (layout ``U_*``). Returns the forward kinematics' status."""
+    status, p1, R1, pw, Rw = plate_from_joints(q, st[U_P:U_P + 3], st[U_R:U_R + 9].reshape(3, 3), geo, 1e-10)
+    if status:
+        return status
+    st[U_P:U_P + 3] = p1
+    st[U_R:U_R + 9] = R1.ravel()
+    v = np.zeros(6)
+    a = np.zeros(6)
+    t0 = st[U_T]
+    if math.isfinite(t0):
+        h = t - t0
+        v = body_twist(st[U_RW:U_RW + 9].reshape(3, 3), st[U_PW:U_PW + 3], Rw, pw, h)
+        a = (v - st[U_V:U_V + 6]) / h
+    st[U_T] = t
+    st[U_PW:U_PW + 3] = pw
+    st[U_RW:U_RW + 9] = Rw.ravel()
+    st[U_V:U_V + 6] = v
+    st[U_A:U_A + 6] = a
+    RL0 = cst[C_RL0:C_RL0 + 9].reshape(3, 3)
+    st[U_RL:U_RL + 9] = (RL0 @ Rw).ravel()
+    st[U_PL:U_PL + 3] = RL0 @ pw + cst[C_PL0:C_PL0 + 3]
+    X = cst[C_XSP:C_XSP + 36].reshape(6, 6)
+    st[U_F:U_F + 6] = -body_wrench(cst[C_PI:C_PI + 10], Rw @ cst[C_RPS:C_RPS + 9].reshape(3, 3), X @ v, X @ a,
+                                   cst[C_G:C_G + 3])
+    return 0
+
+
+# the emulated contact's constants: each sensor's placement in {P}, the tip (chaser's {S}), the face
+# point, normal, half size (target's {S}), the law (0 linear, 1 Hunt-Crossley), k, c, friction, slip
+K_RC, K_PC, K_RT, K_PT, K_TIP, K_FACE, K_N, K_HALF, K_LAW, K_K, K_C, K_MU, K_SLIP = (
+    0, 9, 12, 21, 24, 27, 30, 33, 34, 35, 36, 37, 38)
+K_SIZE = 39
+
+
+@njit(cache=True)
+def emulate_contact(t, stc, stt, k, prev, out):
+    """The emulated contact between the probe and the face at the plates' poses in ``stc``, ``stt``
+    (:func:`emulate_unit`), the penetration's rate and the slip over the last sample from ``prev``
+    (``[has, t, d, tip in the face's axes (3)]``, updated): ``out = [f_n, d, W_chaser (6), W_target
+    (6)]``, each wrench on its hardware at its {S}, in {S} axes (equal and opposite at the tip)."""
+    Rc = stc[U_RL:U_RL + 9].reshape(3, 3) @ k[K_RC:K_RC + 9].reshape(3, 3)
+    pc = stc[U_RL:U_RL + 9].reshape(3, 3) @ k[K_PC:K_PC + 3] + stc[U_PL:U_PL + 3]
+    Rt = stt[U_RL:U_RL + 9].reshape(3, 3) @ k[K_RT:K_RT + 9].reshape(3, 3)
+    pt = stt[U_RL:U_RL + 9].reshape(3, 3) @ k[K_PT:K_PT + 3] + stt[U_PL:U_PL + 3]
+    x = Rc @ k[K_TIP:K_TIP + 3] + pc
+    f = Rt @ k[K_FACE:K_FACE + 3] + pt
+    nS = k[K_N:K_N + 3]
+    n = Rt @ nS
+    d = np.dot(f - x, n)
+    local = Rt.T @ (x - f)
+    dd = 0.0
+    slip = np.zeros(3)
+    if prev[0] > 0.5:
+        dd = (d - prev[2]) / (t - prev[1])
+        slip = (local - prev[3:6]) / (t - prev[1])
+    prev[0], prev[1], prev[2] = 1.0, t, d
+    prev[3:6] = local
+    out[:] = 0.0
+    out[1] = d
+    ln = np.dot(local, nS)
+    worst = 0.0
+    for i in range(3):
+        worst = max(worst, abs(local[i] - ln * nS[i]))
+    if worst > k[K_HALF] or d <= 0.0:
+        return
+    if k[K_LAW] < 0.5:
+        fn = max(0.0, k[K_K] * d + k[K_C] * dd)
+    else:
+        d15 = d * math.sqrt(d)
+        fn = max(0.0, d15 * (k[K_K] + k[K_C] * dd))
+    if fn <= 0.0:
+        return
+    F = fn * n
+    mu = k[K_MU]
+    if mu > 0.0:
+        sn = np.dot(slip, nS)
+        s_t = Rt @ (slip - sn * nS)
+        sl = math.sqrt(np.dot(s_t, s_t))
+        if sl > 0.0:
+            F = F - mu * fn * s_t / max(sl, k[K_SLIP])
+    out[0] = fn
+    fS = Rc.T @ F
+    out[2:5] = fS
+    out[5:8] = np.cross(Rc.T @ (x - pc), fS)
+    fS = -(Rt.T @ F)
+    out[8:11] = fS
+    out[11:14] = np.cross(Rt.T @ (x - pt), fS)
+
+
+@njit(cache=True)
+def sense_unit(q, st, geo, cst, F_S, v, a, bias, com_S, R_B, out):
+    """The loop's reading of one side: the plate's pose from the joint feedback ``q`` (forward
+    kinematics warm-started from ``st``, into ``st`` as :func:`emulate_unit`), the external wrench
+    ``F_ext = F_S - F_dyn - bias`` in {S} with the hardware's dynamic wrench at that orientation and
+    the body motion ``v``, ``a`` (:class:`~rss_pin.zerog.payload.FastCompensator`; ``cst`` holds the
+    compensator's parameters), and that wrench moved to the spacecraft's centre of mass ``com_S``,
+    in {L} axes by the spacecraft's orientation ``R_B``: ``out = [F_ext (6), W (6)]``. Returns
+    the forward kinematics' status."""
+    status, p1, R1, pw, Rw = plate_from_joints(q, st[U_P:U_P + 3], st[U_R:U_R + 9].reshape(3, 3), geo, 1e-10)
+    if status:
+        return status
+    st[U_P:U_P + 3] = p1
+    st[U_R:U_R + 9] = R1.ravel()
+    st[U_PW:U_PW + 3] = pw
+    st[U_RW:U_RW + 9] = Rw.ravel()
+    RL0 = cst[C_RL0:C_RL0 + 9].reshape(3, 3)
+    st[U_RL:U_RL + 9] = (RL0 @ Rw).ravel()
+    st[U_PL:U_PL + 3] = RL0 @ pw + cst[C_PL0:C_PL0 + 3]
+    X = cst[C_XSP:C_XSP + 36].reshape(6, 6)
+    Fd = body_wrench(cst[C_PI:C_PI + 10], Rw @ cst[C_RPS:C_RPS + 9].reshape(3, 3), X @ v, X @ a, cst[C_G:C_G + 3])
+    for i in range(6):
+        out[i] = F_S[i] + Fd[i] - bias[i]
+    f = out[0:3]
+    tau = out[3:6] - np.cross(com_S, f)
+    out[6:9] = R_B @ f
+    out[9:12] = R_B @ tau
+    return 0
+
+
+@njit(cache=True)
+def measure_pair(stc, stt, Fc, Ft, k, out):
+    """The contact as the loop sees it at the reached poses of ``stc``, ``stt`` (:func:`sense_unit`),
+    nominal geometry (``k`` as :func:`emulate_contact`'s, the tip with any offset): ``out = [d,
+    f_m, n_L (3)]``, the penetration, the sensed normal force (the mean of both sensors'
+    compensated forces along the face normal) and that normal in {L}."""
+    RLc = stc[U_RL:U_RL + 9].reshape(3, 3)
+    RLt = stt[U_RL:U_RL + 9].reshape(3, 3)
+    Rc = RLc @ k[K_RC:K_RC + 9].reshape(3, 3)
+    pc = RLc @ k[K_PC:K_PC + 3] + stc[U_PL:U_PL + 3]
+    Rt = RLt @ k[K_RT:K_RT + 9].reshape(3, 3)
+    pt = RLt @ k[K_PT:K_PT + 3] + stt[U_PL:U_PL + 3]
+    x = Rc @ k[K_TIP:K_TIP + 3] + pc
+    n = Rt @ k[K_N:K_N + 3]
+    out[0] = np.dot(Rt @ k[K_FACE:K_FACE + 3] + pt - x, n)
+    out[1] = 0.5 * (np.dot(Rc @ Fc[:3], n) - np.dot(Rt @ Ft[:3], n))
+    out[2:5] = n
 
 
 # --- the allocation QP's feasibility ---------------------------------------------------------------

@@ -1,6 +1,7 @@
 """The emulated lab against analytic cases: weight, contact law, delay."""
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from rss_pin.platform.kinematics import leg_lengths
@@ -69,6 +70,40 @@ def test_contact_force_is_the_law_at_the_reached_poses(lab):
     dF_t = smp.wrench["target"] - free.wrench["target"]
     assert dF_c[0] == pytest.approx(-smp.truth["contact_force"], rel=1e-9)
     assert dF_t[0] == pytest.approx(-smp.truth["contact_force"], rel=1e-9)  # the target's {S} x is lab -x
+
+
+def test_a_moving_payload_reads_pinocchios_rnea_at_the_reached_motion(lab):
+    """Turning and sliding, each sensor reads its hardware's RNEA (Pinocchio, on the one-body model)
+    at the plate's motion that the reached poses show: the body twist over the last sample
+    (``pin.log6``) and its change."""
+    from rss_pin.zerog.payload import Compensator
+
+    em = EmulatedLab(lab, LAW)
+    dt = 0.004
+    t = np.arange(-3, 60) * dt
+    for s in ("chaser", "target"):
+        aux = (lambda tt: 0.3 * np.sin(2 * tt)) if s == "chaser" else (lambda tt: 0.8 * tt)
+        q = [_joints(lab.side(s), aux(tt), dx=0.03 * np.sin(4 * tt), rpy=(0.1 * np.sin(3 * tt), 0.05, 0.2 * tt))
+             for tt in t]
+        em.start(s, t, q)
+    prev, moving = {}, 0
+    for k in range(40):
+        smp = em.sample(k * dt)
+        for s in ("chaser", "target"):
+            side = lab.side(s)
+            T = side.T_L0.inverse() * smp.truth["poses"][s]  # T_0P
+            if s in prev:
+                T0, v0 = prev[s]
+                v = pin.log6(T0.actInv(T)).vector / dt
+                if k >= 2:
+                    comp = Compensator(side.hardware, side.platform.sensor_placement)
+                    F = comp.dynamic_wrench(T.rotation, v, (v - v0) / dt)  # pin.rnea
+                    np.testing.assert_allclose(smp.wrench[s], F, atol=1e-8)
+                    moving += np.abs(v).max() > 0.05
+                prev[s] = (T, v)
+            else:
+                prev[s] = (T, np.zeros(6))
+    assert moving > 60
 
 
 def test_a_delay_shifts_the_reached_motion_by_exactly_itself(lab):

@@ -10,7 +10,7 @@ as the rest of rss_pin:
   by exactly itself), optionally through a first-order servo lag ``servo_lag`` per axis (solved
   exactly over each tick for the ramp input).
 * **Poses** of the plates come from the joints reached, by forward kinematics of the closed
-  chain (:class:`PlateFK`).
+  chain (the Newton of :class:`PlateFK`, in :func:`rss_pin._kernels.emulate_unit`).
 * **Contact** between the chaser's probe and the target's face, from those poses
   (:mod:`~rss_pin.simulator.contact`); the rate of penetration is the reached motion's over the
   last tick (exact for the drives' piecewise-linear motion).
@@ -31,7 +31,6 @@ import pinocchio as pin
 
 from .. import _kernels as _k
 from ..errors import ConvergenceError
-from ..spatial import cross
 from ..zerog.payload import FastCompensator
 from .contact import ContactLaw
 from .lab import SIDES, Lab, Side
@@ -153,15 +152,53 @@ class PlateFK:
         return pin.SE3(Rw, pw)
 
 
+def _pack(size: int, parts) -> np.ndarray:
+    out = np.zeros(size)
+    for at, x in parts:
+        x = np.ravel(np.asarray(x, float))
+        out[at:at + x.size] = x
+    return out
+
+
+def unit_arrays(side: Side, comp: FastCompensator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One side's arrays for :func:`rss_pin._kernels.emulate_unit` and :func:`~rss_pin._kernels.sense_unit`:
+    the platform's packed geometry, the constants (its {0} in {L}, the compensator ``comp``'s
+    parameters) and a fresh state (the forward kinematics' guess at neutral, no sample yet)."""
+    P = side.platform
+    cst = _pack(_k.C_SIZE, ((_k.C_RL0, side.T_L0.rotation), (_k.C_PL0, side.T_L0.translation), (_k.C_RPS, comp.R_PS),
+                            (_k.C_XSP, comp.X_SP), (_k.C_PI, comp.pi), (_k.C_G, comp.g)))
+    st = _pack(_k.U_SIZE, ((_k.U_P, P.neutral_position), (_k.U_R, P.neutral_rotation)))
+    st[_k.U_T] = math.nan
+    return _k.pack_geometry(P, 0.0, 1.0, 1.0), cst, st
+
+
+def contact_arrays(lab: Lab, tip_S, law: ContactLaw | None = None) -> np.ndarray:
+    """The contact's constants for :func:`rss_pin._kernels.emulate_contact` and
+    :func:`~rss_pin._kernels.measure_pair`: the sensors' placements, the tip ``tip_S`` (chaser's
+    {S}), the face, and the law's parameters (``None``: geometry only)."""
+    ch, tg = lab.chaser, lab.target
+    Sc, St = ch.platform.sensor_placement, tg.platform.sensor_placement
+    k = _pack(_k.K_SIZE, ((_k.K_RC, Sc.rotation), (_k.K_PC, Sc.translation), (_k.K_RT, St.rotation),
+                          (_k.K_PT, St.translation), (_k.K_TIP, tip_S), (_k.K_FACE, tg.point_S), (_k.K_N, tg.normal_S)))
+    k[_k.K_HALF] = tg.half_size
+    if law is not None:
+        k[_k.K_LAW] = float(law.law != "linear")
+        k[_k.K_K], k[_k.K_C], k[_k.K_MU], k[_k.K_SLIP] = law.stiffness, law.damping, law.friction, law.slip
+    return k
+
+
 class _Unit:
-    """One side's hardware: axes, forward kinematics, sensor."""
+    """One side's hardware: axes, and the plate's and sensor's state in one flat array that
+    :func:`rss_pin._kernels.emulate_unit` updates in place (forward kinematics warm-started from it,
+    the last sample's pose and twist, the pose in {L}, the hardware's dynamic wrench)."""
 
     def __init__(self, side: Side, delay: float, servo_lag: float):
         self.side = side
         self.axes = _Axes(delay, servo_lag)
-        self.pose = PlateFK(side.platform)
-        self.sensor = FastCompensator(side.hardware, side.platform.sensor_placement)
-        self.prev = None  # (t, T_0P, body twist)
+        self.geo, self.cst, self.st = unit_arrays(side, FastCompensator(side.hardware, side.platform.sensor_placement))
+        self.dynamic = self.st[_k.U_F:_k.U_F + 6]  # the hardware's wrench on the sensor, {S}
+        self.R_LP = self.st[_k.U_RL:_k.U_RL + 9].reshape(3, 3)
+        self.p_LP = self.st[_k.U_PL:_k.U_PL + 3]
 
 
 class EmulatedLab:
@@ -187,7 +224,13 @@ class EmulatedLab:
         self.tip_S = lab.chaser.point_S + np.asarray(tip_offset, float)
         self.rng = np.random.default_rng(seed)
         self.bias = {s: np.asarray(BIASES[s]) if noise else np.zeros(6) for s in SIDES}
-        self._prev_contact = None  # (t, d, tip in the face's frame)
+        self._k = contact_arrays(lab, self.tip_S, law)
+        self._prev_contact = np.zeros(6)  # [has, t, d, the tip in the face's axes]
+        self._contact_out = np.zeros(14)  # [f_n, d, W_chaser, W_target]
+        self._contact_W = {"chaser": self._contact_out[2:8], "target": self._contact_out[8:14]}
+        self._zero_W = {s: np.zeros(6) for s in SIDES}
+        self._noise_sd = np.repeat([FORCE_NOISE, TORQUE_NOISE], 3)
+        self._resolution = np.repeat([FORCE_RESOLUTION, TORQUE_RESOLUTION], 3)
 
     # -- the interface the loop drives -----------------------------------------------------------
     def start(self, name: str, times, joints) -> None:
@@ -201,65 +244,28 @@ class EmulatedLab:
 
     def sample(self, t: float, *, contact: bool = True) -> Sample:
         """Both sensors and the joint feedback at ``t`` (``contact=False``: hardware only)."""
-        poses, motion, joints = {}, {}, {}
+        joints = {}
         for name, u in self.units.items():
             q = u.axes.reached(t)
             joints[name] = q
-            T = u.pose(q)
-            T_L = u.side.T_L0 * T
-            if u.prev is None:
-                v, a = np.zeros(6), np.zeros(6)
-            else:
-                t0, T0, v0 = u.prev
-                v = pin.log6(T0.actInv(T)).vector / (t - t0)
-                a = (v - v0) / (t - t0)
-            u.prev = (t, T, v)
-            poses[name], motion[name] = T_L, (T, v, a)
-        fn, d, W = self._contact(t, poses) if contact else (0.0, 0.0, {s: np.zeros(6) for s in SIDES})
-        wrench, feedback = {}, {}
+            if _k.emulate_unit(q, t, u.st, u.geo, u.cst):
+                raise ConvergenceError("forward kinematics of the reached joints", 30, float("nan"),
+                                       f"{u.side.platform.name} joints {np.asarray(q).tolist()}")
+        if contact:
+            ch, tg = self.units["chaser"], self.units["target"]
+            _k.emulate_contact(t, ch.st, tg.st, self._k, self._prev_contact, self._contact_out)
+            fn, d, W = float(self._contact_out[0]), float(self._contact_out[1]), self._contact_W
+        else:
+            fn, d, W = 0.0, 0.0, self._zero_W
+        wrench, feedback, poses = {}, {}, {}
         for name, u in self.units.items():
-            T, v, a = motion[name]
-            F = u.sensor.dynamic_wrench(T.rotation, v, a) + W[name] + self.bias[name]
+            F = u.dynamic + W[name] + self.bias[name]
             qf = joints[name]
             if self.noise:
-                F = F + self.rng.normal(size=6) * np.repeat([FORCE_NOISE, TORQUE_NOISE], 3)
-                res = np.repeat([FORCE_RESOLUTION, TORQUE_RESOLUTION], 3)
-                F = np.round(F / res) * res
+                F = F + self.rng.normal(size=6) * self._noise_sd
+                F = np.round(F / self._resolution) * self._resolution
                 qf = qf + self.rng.normal(size=7) * ENCODER_NOISE
             wrench[name] = F
             feedback[name] = u.side.counts(qf)
+            poses[name] = pin.SE3(u.R_LP, u.p_LP)
         return Sample(t, wrench, feedback, {"contact_force": fn, "penetration": d, "poses": poses})
-
-    # -- contact ---------------------------------------------------------------------------------
-    def _contact(self, t, poses):
-        ch, tg = self.lab.chaser, self.lab.target
-        Tc = poses["chaser"] * ch.platform.sensor_placement  # T_LS of each side
-        Tt = poses["target"] * tg.platform.sensor_placement
-        x = Tc.act(self.tip_S)
-        f = Tt.act(tg.point_S)
-        n = Tt.rotation @ tg.normal_S
-        d = float((f - x) @ n)
-        local = Tt.rotation.T @ (x - f)  # the tip in the face's axes
-        prev = self._prev_contact
-        dd = 0.0 if prev is None else (d - prev[1]) / (t - prev[0])
-        slip = np.zeros(3) if prev is None else (local - prev[2]) / (t - prev[0])
-        self._prev_contact = (t, d, local)
-        zero = {s: np.zeros(6) for s in SIDES}
-        inside = np.abs(local - (local @ tg.normal_S) * tg.normal_S).max() <= tg.half_size
-        if not inside:
-            return 0.0, d, zero
-        fn = self.law.normal_force(d, dd)
-        if fn <= 0.0:
-            return 0.0, d, zero
-        F = fn * n
-        if self.law.friction > 0.0:
-            s_t = Tt.rotation @ (slip - (slip @ tg.normal_S) * tg.normal_S)
-            s = float(np.linalg.norm(s_t))
-            if s > 0.0:
-                F = F - self.law.friction * fn * s_t / max(s, self.law.slip)
-        # the wrench on each side's hardware, at its {S}, in its {S} axes (equal and opposite at the tip)
-        out = {}
-        for name, TS, Fs in (("chaser", Tc, F), ("target", Tt, -F)):
-            fS = TS.rotation.T @ Fs
-            out[name] = np.concatenate([fS, cross(TS.actInv(x), fS)])
-        return fn, d, out

@@ -38,7 +38,7 @@ import pinocchio as pin
 
 from .. import _kernels as _k
 from ..allocation.controller import Controller
-from ..errors import ConfigError, NonFiniteInputError, OutOfRangeError
+from ..errors import ConfigError, ConvergenceError, NonFiniteInputError, OutOfRangeError
 from ..io import writable
 from ..platform.kinematics import ForwardKinematics, leg_lengths
 from ..spatial import cross
@@ -47,7 +47,7 @@ from .bodies import Body, advance_pair
 from .config import dock_config
 from .contact import ContactLaw, PairGeometry
 from .delay import ContactEstimator, make_method
-from .emulator import EmulatedLab, PlateFK
+from .emulator import EmulatedLab, PlateFK, contact_arrays, unit_arrays
 from .lab import SIDES, Lab, Side, load_lab
 from .orbit import Propagator
 
@@ -132,7 +132,8 @@ class DockLog:
 
 
 class _SideRun:
-    """The loop's part for one side: controller, compensator, forward kinematics, history."""
+    """The loop's part for one side: controller, compensator, forward kinematics, history; what it
+    reads each tick in flat arrays that :func:`rss_pin._kernels.sense_unit` fills in place."""
 
     def __init__(self, side: Side, body: Body, ctl: Controller, comp: FastCompensator, dt: float):
         self.side = side
@@ -144,6 +145,19 @@ class _SideRun:
         self.T_BP = side.T_PB.inverse()
         self.T_0L = side.T_L0.inverse()
         self.com_S = side.com_S
+        self._geo, self._cst, self.st = unit_arrays(side, comp)
+        self._out = np.zeros(12)
+        self.F_ext = self._out[:6]  # the external wrench in {S}
+        self.W = self._out[6:]  # ... at the spacecraft's centre of mass, {L} axes
+
+    def sense(self, counts, F_S, v, a) -> None:
+        """The plate's pose from the joint feedback ``counts`` and the external wrench from the
+        sensor's ``F_S`` at the commanded body motion ``v``, ``a`` (into :attr:`F_ext`, :attr:`W`)."""
+        q = self.side.joints(counts)
+        if _k.sense_unit(q, self.st, self._geo, self._cst, np.asarray(F_S, float), v, a, self.comp.bias, self.com_S,
+                         self.body.R, self._out):
+            raise ConvergenceError("forward kinematics of the joint feedback", 30, float("nan"),
+                                   f"{self.side.platform.name} joints {q.tolist()}")
 
     def reached(self, counts) -> pin.SE3:
         """``T_0P`` from the joint feedback, by forward kinematics."""
@@ -152,14 +166,6 @@ class _SideRun:
     def plate_target(self) -> pin.SE3:
         """``T_0P`` that carries the spacecraft where it is."""
         return self.T_0L * pin.SE3(self.body.R, self.body.c) * self.T_BP
-
-    def wrench_at_com(self, F_S) -> np.ndarray:
-        """The external wrench in {S} (at its origin) moved to the spacecraft's centre of mass, {L}
-        axes (the spacecraft's axes are those of {S})."""
-        f = F_S[:3]
-        tau = F_S[3:] - cross(self.com_S, f)
-        R = self.body.R
-        return np.concatenate([R @ f, R @ tau])
 
 
 class Docking:
@@ -220,6 +226,8 @@ class Docking:
             raise ConfigError("<config>", "contact.gap", c["contact"]["gap"],
                               f"needs the {ch.platform.name} aux at {aux:.4g}, outside [{A.lower:.4g}, {A.upper:.4g}]")
         self.aux0 = {"chaser": aux, "target": 0.0}
+        self._contact_k = contact_arrays(lab, ch.point_S + self.tip_offset)  # nominal geometry, no law
+        self._m = np.zeros(5)
         # where a caller starts the platforms instead (offsets of {P} in {C} from neutral), and the
         # drives' acceleration and jerk limits the allocation keeps to: none in the emulated run
         self.offset0, self.acceleration, self.jerk = {}, {}, {}
@@ -367,8 +375,7 @@ class Docking:
         n_samples = 0
         for _ in range(int(120.0 / dt)):
             smp = lab.sample(t)
-            T = {s: r.reached(smp.feedback[s]) for s, r in runs.items()}
-            d, dd, f_m, n_L, _ = self._measure(runs, smp, T, t)
+            d, dd, f_m, n_L = self._measure(runs, smp, t)
             touching = f_m > self.estimator.threshold and d > -0.005
             if touching:
                 self.estimator.update(d, dd, f_m)
@@ -406,27 +413,22 @@ class Docking:
                 "duration": t}
 
     # -- contact measurement -------------------------------------------------------------------------
-    def _measure(self, runs, smp, T, t):
-        """Penetration at the reached poses (nominal geometry), its rate over the last tick, the
-        sensed normal force (mean of both sensors, compensated), the face normal in {L} and each
-        side's compensated wrench -> ``(d, dd, f_m, n_L, F_ext)``."""
-        ch, tg = runs["chaser"], runs["target"]
-        side_c, side_t = ch.side, tg.side
-        Tc = side_c.T_L0 * T["chaser"] * side_c.platform.sensor_placement
-        Tt = side_t.T_L0 * T["target"] * side_t.platform.sensor_placement
-        x = Tc.act(side_c.point_S + self.tip_offset)
-        n_L = Tt.rotation @ side_t.normal_S
-        d = float((Tt.act(side_t.point_S) - x) @ n_L)
+    def _measure(self, runs, smp, t):
+        """Each side's reached pose and compensated wrench (:meth:`_SideRun.sense`, at the commanded
+        motion ``delay`` ago); the penetration at the reached poses (nominal geometry), its rate
+        over the last tick, the sensed normal force (mean of both sensors, compensated) and the
+        face normal in {L} -> ``(d, dd, f_m, n_L)``."""
+        for s, r in runs.items():
+            v, a = r.cmd.motion(t - self.delay)
+            r.sense(smp.feedback[s], smp.wrench[s], v, a)
+        m = self._m
+        _k.measure_pair(runs["chaser"].st, runs["target"].st, runs["chaser"].F_ext, runs["target"].F_ext,
+                        self._contact_k, m)
+        d = float(m[0])
         prev = self._d_prev
         dd = 0.0 if prev is None or prev[0] >= t else (d - prev[1]) / (t - prev[0])
         self._d_prev = (t, d)
-        F_ext = {}
-        for s, r in runs.items():
-            v, a = r.cmd.motion(t - self.delay)
-            F_ext[s] = r.comp.external_wrench(smp.wrench[s], T[s].rotation, v, a)
-        f_c = (Tc.rotation @ F_ext["chaser"][:3]) @ n_L
-        f_t = -(Tt.rotation @ F_ext["target"][:3]) @ n_L
-        return d, dd, 0.5 * (f_c + f_t), n_L, F_ext
+        return d, dd, float(m[1]), m[2:5]
 
     # -- the run ---------------------------------------------------------------------------------------
     def run(self, duration: float | None = None, progress=None, view=None) -> DockLog:
@@ -592,8 +594,7 @@ class RunLoop:
         """Measure the tick's sample ``smp`` at ``t`` and log the state in ``row``."""
         d, est = self.docking, self.docking.estimator
         row[COL["dropped"]] = self.gate.screen(smp)
-        T = {s: r.reached(smp.feedback[s]) for s, r in self.runs.items()}
-        d_r, dd_r, f_m, _, F_ext = d._measure(self.runs, smp, T, t)
+        d_r, dd_r, f_m, _ = d._measure(self.runs, smp, t)
         if self.learn:
             est.update(d_r, dd_r, f_m)
         row[COL["t"]] = t
@@ -606,7 +607,7 @@ class RunLoop:
         row[COL["energy"]] = self.bc.energy() + self.bt.energy()
         row[COL["est_stiffness"]], row[COL["est_damping"]] = est.stiffness, est.damping
         self._meas = (f_m, d_r, dd_r)
-        return {s: self.runs[s].wrench_at_com(F_ext[s]) for s in SIDES}
+        return {s: self.runs[s].W.copy() for s in SIDES}
 
     def advance(self, W: dict, row, extra: dict | None = None) -> None:
         """Both spacecraft over the tick under the sensed wrenches ``W`` (and ``extra``, each

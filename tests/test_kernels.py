@@ -1,0 +1,54 @@
+"""The compiled kernels' own arithmetic against Pinocchio and LAPACK (the modules built on them have
+their own tests): SE(3) logarithms at every angle, the 6x6 solve."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from rss_pin import _kernels as _k
+
+
+def _rotations(rng):
+    for th in (0.0, 1e-12, 1e-8, 1e-5, 1e-3, 0.3, 2.0, np.pi - 1e-2, np.pi - 1e-4, np.pi - 1e-7, np.pi):
+        for _ in range(20):
+            axis = rng.normal(size=3)
+            yield th, pin.exp3(th * axis / np.linalg.norm(axis))
+
+
+def test_log3_and_log6_equal_pinocchio_at_every_angle():
+    rng = np.random.default_rng(0)
+    for th, R in _rotations(rng):
+        w = _k.log3(R)
+        if th < np.pi - 1e-6:  # (at pi, w and -w are the same rotation)
+            # (both lose digits towards pi as eps / (pi - th))
+            np.testing.assert_allclose(w, pin.log3(R), rtol=0, atol=1e-13 * (1 + 1 / (np.pi - th)))
+        np.testing.assert_allclose(pin.exp3(w), R, rtol=0, atol=1e-12)
+        p = rng.normal(size=3)
+        xi = _k.log6(R, p)
+        if th < np.pi - 1e-6:
+            np.testing.assert_allclose(xi, pin.log6(pin.SE3(R, p)).vector, rtol=0, atol=1e-10 * (1 + 1 / (np.pi - th)))
+        T = pin.exp6(pin.Motion(xi))
+        np.testing.assert_allclose(T.rotation, R, atol=1e-12)
+        np.testing.assert_allclose(T.translation, p, atol=1e-9)
+
+
+def test_body_twist_carries_one_pose_to_the_other():
+    rng = np.random.default_rng(1)
+    for _ in range(50):
+        T0 = pin.SE3.Random()
+        xi = rng.normal(size=6) * 0.3
+        h = 0.004
+        T1 = T0 * pin.exp6(pin.Motion(xi * h))
+        np.testing.assert_allclose(_k.body_twist(T0.rotation, T0.translation, T1.rotation, T1.translation, h), xi,
+                                   atol=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_solve6_equals_lapack(seed):
+    rng = np.random.default_rng(seed)
+    J, r = rng.normal(size=(6, 6)), rng.normal(size=6)
+    x, det = _k.solve6(J, r)
+    np.testing.assert_allclose(x, np.linalg.solve(J, r), atol=1e-12 * np.linalg.cond(J))
+    assert det == pytest.approx(np.linalg.det(J), rel=1e-12)
+    J[3] = 2.0 * J[1]  # singular
+    assert abs(_k.solve6(J, r)[1]) < 1e-12
