@@ -637,6 +637,46 @@ def check_step(aux, pw, Rw, t, s, a_rate, L_prev, z_legs, use_z, geo):
 
 
 @njit(cache=True)
+def try_step(aux, pw, Rw, t, s, a_rate, L_prev, z_legs, use_z, geo):
+    """:func:`check_step` and, for a step it takes (code 0), the new state's :func:`tick_state`, in
+    one call: ``(code, delta, state, next)`` (``next`` is a dummy of the same types otherwise)."""
+    code, delta, state = check_step(aux, pw, Rw, t, s, a_rate, L_prev, z_legs, use_z, geo)
+    if code == 0:
+        return code, delta, state, tick_state(state[0], state[1], state[3], state[4], geo)
+    return code, delta, state, tick_state(aux, pw, state[3], state[4], geo)
+
+
+@njit(cache=True)
+def qp_fill(A, g, lb_qp, ub_qp, C, c_lo, c_hi, w, share, kappa, rate, lb, ub, yaw_a, yaw_s, yaw_lo, yaw_hi, hard, wa):
+    """:meth:`rss_pin.solvers.qp.AllocationQP.set` in one call: the equality's aux column ``w`` and
+    command column ``-share / kappa``, the strategy's ``rate`` (cost, or the hard equality's row),
+    the rate bounds and the yaw row."""
+    C[0, 0], C[0, 7], c_lo[0], c_hi[0] = yaw_a, yaw_s, yaw_lo, yaw_hi
+    for i in range(6):
+        A[i, 0] = w[i]
+        A[i, 7] = -share[i] / kappa
+    if hard:
+        A[6, 0] = 1.0
+        A[6, 7] = -rate
+    else:
+        g[0] = -wa * rate
+    for i in range(7):
+        lb_qp[i] = lb[i]
+        ub_qp[i] = ub[i]
+
+
+@njit(cache=True)
+def shifted(lb, ub, err):
+    """The rate bounds with the legs' shifted by the predicted second-order difference ``err``."""
+    lb2 = lb.copy()
+    ub2 = ub.copy()
+    for i in range(6):
+        lb2[1 + i] -= err[i]
+        ub2[1 + i] -= err[i]
+    return lb2, ub2
+
+
+@njit(cache=True)
 def backtrack(aux, pw, Rw, t, s, a_rate, L_prev, geo):
     """The controller's backtracking along a refused step, in one call: ``lam = 1/2, 1/4, ...``
     while ``lam > 1e-3``, the first ``lam`` whose step ``(lam s, lam a_rate)`` passes every check of
@@ -979,6 +1019,80 @@ def measure_pair(stc, stt, Fc, Ft, k, out):
     out[0] = np.dot(Rt @ k[K_FACE:K_FACE + 3] + pt - x, n)
     out[1] = 0.5 * (np.dot(Rc @ Fc[:3], n) - np.dot(Rt @ Ft[:3], n))
     out[2:5] = n
+
+
+@njit(cache=True)
+def pair_state(tip, face, normal, half, ca, Ra, va, La, Iia, cb, Rb, vb, Lb, Iib):
+    """:func:`rss_pin.simulator.contact.contact_state` of two bodies given by their centre of mass,
+    orientation, velocity, angular momentum and inverse body inertia: ``(d, dd, x, n, slip,
+    inside, U_a, U_b)``, with ``U_a``, ``U_b`` the wrenches of a unit normal force at the tip on
+    each (about its centre of mass, {L} axes)."""
+    wa = Ra @ (Iia @ (Ra.T @ La))
+    wb = Rb @ (Iib @ (Rb.T @ Lb))
+    rx = Ra @ tip
+    x = ca + rx
+    f = cb + Rb @ face
+    n = Rb @ normal
+    d = np.dot(f - x, n)
+    vx = va + np.cross(wa, rx)
+    vf = vb + np.cross(wb, x - cb)
+    rel = vf - vx
+    dd = np.dot(rel, n)
+    slip = -(rel - dd * n)
+    inside = True
+    if half > 0.0:
+        off = x - f - np.dot(x - f, n) * n
+        inside = np.abs(Rb.T @ off).max() <= half
+    Ua = np.empty(6)
+    Ub = np.empty(6)
+    Ua[:3] = n
+    Ua[3:] = np.cross(rx, n)
+    Ub[:3] = -n
+    Ub[3:] = -np.cross(x - cb, n)
+    return d, dd, x, n, slip, inside, Ua, Ub
+
+
+@njit(cache=True)
+def plate_twist(R_B, c_B, R_0L, p_0L, R_BP, p_BP, pw, Rw, dt):
+    """The plate twist ``[v; w]`` (of {P}'s origin, in {0}) that carries the plate from ``(pw, Rw)``
+    in ``dt`` to where it carries a spacecraft whose body frame is ``(R_B, c_B)`` in {L}: to
+    ``T_0L (R_B, c_B) T_BP``."""
+    R = R_0L @ (R_B @ R_BP)
+    p = R_0L @ (R_B @ p_BP + c_B) + p_0L
+    out = np.empty(6)
+    out[:3] = (p - pw) / dt
+    out[3:] = log3(R @ Rw.T) / dt
+    return out
+
+
+@njit(cache=True)
+def body_energy(mass, v, R, Iinv, L):
+    """Kinetic energy of a rigid body: ``m v.v / 2 + w.L / 2``, ``w = R I^-1 R^T L``."""
+    w = R @ (Iinv @ (R.T @ L))
+    return 0.5 * mass * np.dot(v, v) + 0.5 * np.dot(w, L)
+
+
+@njit(cache=True)
+def sample_ok(w, fb, lo, hi):
+    """Whether a side's sample is fit to use: its wrench ``w`` finite, its encoder counts ``fb``
+    finite and within ``[lo, hi]``."""
+    for i in range(w.shape[0]):
+        if not math.isfinite(w[i]):
+            return False
+    for i in range(fb.shape[0]):
+        x = fb[i]
+        if not (x >= lo[i] and x <= hi[i]):  # (False for NaN)
+            return False
+    return True
+
+
+@njit(cache=True)
+def first_outside(x, lo, hi, tol):
+    """The first index where ``x`` is not within ``[lo - tol, hi + tol]`` (NaN is not), or -1."""
+    for i in range(x.shape[0]):
+        if not (x[i] >= lo[i] - tol and x[i] <= hi[i] + tol):
+            return i
+    return -1
 
 
 # --- the allocation QP's feasibility ---------------------------------------------------------------

@@ -35,6 +35,8 @@ ACCEPT_RESIDUAL = 1e-6
 # 200 x 1500 iterations, a second); a warm-started tick needs a handful
 MAX_ITER_IN = 100
 INFEASIBLE = "infeasible (checked before the solve)"
+_SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
+_MAX_ITER = proxsuite.proxqp.QPSolverOutput.PROXQP_MAX_ITER_REACHED
 
 
 class AllocationQP:
@@ -75,16 +77,14 @@ class AllocationQP:
     def set(self, w, u, rate, lb, ub, yaw=(0.0, 0.0, -1e9, 1e9)) -> None:
         """Fill the problem of this tick (see the module docstring); ``yaw`` is the plate's yaw
         rate per unit aux rate and per unit ``s``, and its bounds."""
-        self.C[0, 0], self.C[0, 7], self.l[0], self.u[0] = yaw
-        self.A[:6, 0] = w
-        self.A[:6, 7] = -u
-        if self.hard:
-            self.A[6, 0] = 1.0
-            self.A[6, 7] = -rate
-        else:
-            self.g[0] = -_WA * rate
-        self.lb[:7] = lb
-        self.ub[:7] = ub
+        self.set_scaled(w, u, 1.0, rate, lb, ub, *yaw)
+
+    def set_scaled(self, w, u, kappa, rate, lb, ub, yaw_a, yaw_s, yaw_lo, yaw_hi) -> None:
+        """:meth:`set` with the command ``u / kappa`` and the yaw row's terms apart, in one
+        compiled call (the control tick's)."""
+        _k.qp_fill(self.A, self.g, self.lb, self.ub, self.C, self.l, self.u, np.asarray(w, float),
+                   np.asarray(u, float), float(kappa), float(rate), np.asarray(lb, float), np.asarray(ub, float),
+                   float(yaw_a), float(yaw_s), float(yaw_lo), float(yaw_hi), self.hard, _WA)
 
     def solve(self):
         """Solve the problem set by :meth:`set`; ``z`` (8,) or ``None`` if proxsuite did not solve it."""
@@ -102,13 +102,13 @@ class AllocationQP:
         qp.solve()
         info = qp.results.info
         self.status = info.status
-        if self.status == proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED:
+        if self.status == _SOLVED:
             return qp.results.x
         # at the iteration cap with the constraints met (to ACCEPT_RESIDUAL, in m/s): the point is
         # feasible and near-optimal -- on a tick whose rate bounds all lie away from zero (the
         # acceleration limits), proxsuite's last digits of s converge slowly. The caller's exact
         # step checks every limit again.
-        if self.status == proxsuite.proxqp.QPSolverOutput.PROXQP_MAX_ITER_REACHED and info.pri_res <= ACCEPT_RESIDUAL:
+        if self.status == _MAX_ITER and info.pri_res <= ACCEPT_RESIDUAL:
             return qp.results.x
         return None
 

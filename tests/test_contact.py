@@ -87,3 +87,26 @@ def test_wrenches_are_equal_and_opposite():
     # both torques are of the same force at the same point: about a common point they cancel
     tau_b_about_a = Wb[3:] + np.cross(b.c - a.c, Wb[:3])
     np.testing.assert_allclose(Wa[3:] + tau_b_about_a, 0.0, atol=1e-9)
+
+
+def test_the_compiled_state_equals_contact_state():
+    """PairGeometry.state (one compiled call) is contact_state of the bodies' centre-of-mass states,
+    and its unit wrenches are a unit normal force at the tip."""
+    rng = np.random.default_rng(5)
+    geo = PairGeometry(np.array([1.0, 0.1, 0.2]), np.array([-1.0, 0.0, 0.0]), np.array([-1.0, 0.0, 0.0]), 0.3)
+    for _ in range(20):
+        a = Body(500.0, np.diag(rng.uniform(50, 200, 3)), rng.normal(size=3) * 0.1, rng.normal(size=3) * 0.1,
+                 pin.exp3(rng.normal(size=3)), rng.normal(size=3) * 20)
+        b = Body(800.0, np.diag(rng.uniform(50, 200, 3)), np.array([2.0, 0, 0]) + rng.normal(size=3) * 0.1,
+                 rng.normal(size=3) * 0.1, pin.exp3(rng.normal(size=3)), rng.normal(size=3) * 20)
+        ref = contact_state(geo.tip, geo.face, geo.normal, geo.half_size, a.c, a.R, a.v, a.omega(), b.c, b.R, b.v,
+                            b.omega())
+        d, dd, x, n, slip, inside, Ua, Ub = geo.state_and_units(a, b)
+        cs = geo.state(a, b)
+        for got in ((d, dd, x, n, slip, inside), (cs.d, cs.dd, cs.x, cs.n, cs.slip, cs.inside)):
+            assert got[0] == pytest.approx(ref.d, abs=1e-14) and got[1] == pytest.approx(ref.dd, abs=1e-14)
+            for u, v in zip(got[2:5], (ref.x, ref.n, ref.slip), strict=True):
+                np.testing.assert_allclose(u, v, atol=1e-14)
+            assert got[5] == ref.inside
+        np.testing.assert_allclose(Ua, np.r_[ref.n, np.cross(ref.x - a.c, ref.n)], atol=1e-14)
+        np.testing.assert_allclose(Ub, -np.r_[ref.n, np.cross(ref.x - b.c, ref.n)], atol=1e-14)

@@ -52,3 +52,27 @@ def test_solve6_equals_lapack(seed):
     assert det == pytest.approx(np.linalg.det(J), rel=1e-12)
     J[3] = 2.0 * J[1]  # singular
     assert abs(_k.solve6(J, r)[1]) < 1e-12
+
+
+def test_plate_twist_carries_the_plate_to_the_spacecraft():
+    """The twist the loop commands: constant over dt, it carries the plate from its pose to T_0L T_LB T_BP."""
+    rng = np.random.default_rng(2)
+    for _ in range(20):
+        T_0L, T_BP, T_LB, T_0P = (pin.SE3.Random() for _ in range(4))
+        T_LB.rotation = pin.exp3(pin.log3((T_0L.inverse() * T_0P * T_BP.inverse()).rotation) + rng.normal(size=3)
+                                 * 0.01)
+        dt = 0.004
+        tw = _k.plate_twist(T_LB.rotation, T_LB.translation, T_0L.rotation, T_0L.translation, T_BP.rotation,
+                            T_BP.translation, T_0P.translation, T_0P.rotation, dt)
+        T_des = T_0L * T_LB * T_BP
+        np.testing.assert_allclose(T_0P.translation + tw[:3] * dt, T_des.translation, atol=1e-12)
+        np.testing.assert_allclose(pin.exp3(tw[3:] * dt) @ T_0P.rotation, T_des.rotation, atol=1e-12)
+
+
+def test_body_energy():
+    rng = np.random.default_rng(3)
+    inertia = np.diag(rng.uniform(1, 5, 3))
+    R, v, w = pin.exp3(rng.normal(size=3)), rng.normal(size=3), rng.normal(size=3)
+    L = R @ inertia @ R.T @ w
+    assert _k.body_energy(7.0, v, R, np.linalg.inv(inertia), L) == pytest.approx(
+        3.5 * v @ v + 0.5 * w @ R @ inertia @ R.T @ w, rel=1e-14)

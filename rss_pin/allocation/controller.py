@@ -183,9 +183,7 @@ class Controller:
         if self._accel is not None:
             lb, ub = self._accel_bounds(lb, ub)
         elif self._err_valid:  # the exact legs' second-order difference, predicted (as _accel_bounds)
-            lb, ub = lb.copy(), ub.copy()
-            lb[1:] -= self._lin_err
-            ub[1:] -= self._lin_err
+            lb, ub = _k.shifted(lb, ub, self._lin_err)
         u, kappa, finite, yaw_s = _k.command_share(c.J_inv, self._Rc, t, c.aux_share, lb, ub, self._g)
         if not finite:
             as_finite(t, "twist", (6,))  # raises, naming the entry
@@ -198,7 +196,7 @@ class Controller:
         rate = min(max(rate, lb[0]), ub[0]) if not self.hard else min(max(rate, -self._vaux), self._vaux)
         # kappa pre-scales a command far beyond the limits, keeping the QP well conditioned
         yaw = (self._yaw[0], yaw_s / kappa, self._yaw[1], self._yaw[2])
-        self.qp.set(c.aux_share, c.twist_share / kappa, rate, lb, ub, yaw)
+        self.qp.set_scaled(c.aux_share, c.twist_share, kappa, rate, lb, ub, *yaw)
         z = self.qp.solve()
         ok, s, a_rate = False, 0.0, 0.0
         if z is not None:
@@ -310,10 +308,10 @@ class Controller:
         error when the step is within every hard limit but leaves the margin band (``z`` the QP's
         solution, or ``None`` for a backtracked step)."""
         use_z = z is not None
-        code, delta, state = _k.check_step(self.aux, self.pw, self.Rw, t, s, a_rate, self.ctx.lengths,
-                                           z[1:7] if use_z else self._no_legs, use_z, self._geo)
-        if code == 0:  # the new state's context, for the next tick (only for the step taken)
-            self._next = _k.tick_state(state[0], state[1], state[3], state[4], self._geo)
+        code, delta, state, nxt = _k.try_step(self.aux, self.pw, self.Rw, t, s, a_rate, self.ctx.lengths,
+                                              z[1:7] if use_z else self._no_legs, use_z, self._geo)
+        if code == 0:  # with the new state's context, for the next tick
+            self._next = nxt
             return True, state, None
         return False, None, (delta if code == 2 and use_z else None)
 

@@ -60,7 +60,7 @@ class Body:
 
     def energy(self) -> float:
         """Kinetic energy [J]."""
-        return 0.5 * self.mass * float(self.v @ self.v) + 0.5 * float(self.omega() @ self.L)
+        return float(_k.body_energy(self.mass, self.v, self.R, self._Iinv, self.L))
 
     def state(self):
         return self.c.copy(), self.v.copy(), self.R.copy(), self.L.copy()

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
+from .. import _kernels as _k
 from ..spatial import cross
 
 LAWS = ("linear", "hunt-crossley")
@@ -153,9 +154,14 @@ class PairGeometry:
     half_size: float
 
     def state(self, chaser, target) -> ContactState:
-        """:func:`contact_state` of two :class:`~rss_pin.simulator.bodies.Body`."""
-        return contact_state(self.tip, self.face, self.normal, self.half_size, chaser.c, chaser.R, chaser.v,
-                             chaser.omega(), target.c, target.R, target.v, target.omega())
+        """:func:`contact_state` of two :class:`~rss_pin.simulator.bodies.Body` (compiled, one call)."""
+        return ContactState(*self.state_and_units(chaser, target)[:6])
+
+    def state_and_units(self, chaser, target) -> tuple:
+        """``(d, dd, x, n, slip, inside, U_chaser, U_target)``: :meth:`state`'s fields and the wrench of
+        a unit normal force at the tip on each body (about its centre of mass, {L} axes)."""
+        return _k.pair_state(self.tip, self.face, self.normal, float(self.half_size), chaser.c, chaser.R, chaser.v,
+                             chaser.L, chaser._Iinv, target.c, target.R, target.v, target.L, target._Iinv)
 
     def wrenches(self, force, friction: float = 0.0, slip: float = 1e-3):
         """``(chaser, target) -> (W_chaser, W_target)`` for a normal force law ``force(d, dd)`` and

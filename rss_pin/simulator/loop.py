@@ -45,7 +45,7 @@ from ..spatial import cross
 from ..zerog.payload import FastCompensator
 from .bodies import Body, advance_pair
 from .config import dock_config
-from .contact import ContactLaw, PairGeometry
+from .contact import ContactLaw, ContactState, PairGeometry
 from .delay import ContactEstimator, make_method
 from .emulator import EmulatedLab, PlateFK, contact_arrays, unit_arrays
 from .lab import SIDES, Lab, Side, load_lab
@@ -62,24 +62,24 @@ COL = {c: i for i, c in enumerate(COLUMNS)}
 ACTIVE_FORCE = 1.0  # N: what the spacecraft receive above this counts as contact in the summary
 
 
-def _se3_twist(T0: pin.SE3, T1: pin.SE3, h: float) -> np.ndarray:
-    """The constant body twist that carries ``T0`` to ``T1`` in ``h``."""
-    return pin.log6(T0.actInv(T1)).vector / h
-
-
 class _Commanded:
     """Commanded plate poses ``T_0P`` at tick times, and the body motion they imply at a time."""
 
     def __init__(self, dt: float):
         self.dt = dt
         self.t: list[float] = []
-        self.T: list[pin.SE3] = []
-        self.v: list[np.ndarray] = []
+        self.v: list[np.ndarray] = []  # the body twist over the tick that ends at t
+        self._last = None  # the last pose (R, p)
 
     def push(self, t: float, T: pin.SE3) -> None:
-        v = _se3_twist(self.T[-1], T, t - self.t[-1]) if self.T else np.zeros(6)
+        self.push_pose(t, T.rotation, T.translation)
+
+    def push_pose(self, t: float, R, p) -> None:
+        """The pose ``(R, p)`` commanded for ``t``."""
+        R, p = np.array(R, float), np.array(p, float)
+        v = _k.body_twist(self._last[0], self._last[1], R, p, t - self.t[-1]) if self.t else np.zeros(6)
+        self._last = (R, p)
         self.t.append(t)
-        self.T.append(T)
         self.v.append(v)
 
     def motion(self, t: float) -> tuple[np.ndarray, np.ndarray]:
@@ -91,7 +91,7 @@ class _Commanded:
         while j > 2 and ts[j] > t + 1e-12:
             j -= 1
         if j > 8:
-            del self.t[: j - 3], self.T[: j - 3], self.v[: j - 3]
+            del self.t[: j - 3], self.v[: j - 3]
             j = 3
         v1, v0 = self.v[j], self.v[j - 1]
         a1 = (v1 - v0) / self.dt
@@ -144,6 +144,8 @@ class _SideRun:
         self.cmd = _Commanded(dt)
         self.T_BP = side.T_PB.inverse()
         self.T_0L = side.T_L0.inverse()
+        self.R_BP, self.p_BP = self.T_BP.rotation.copy(), self.T_BP.translation.copy()
+        self.R_0L, self.p_0L = self.T_0L.rotation.copy(), self.T_0L.translation.copy()
         self.com_S = side.com_S
         self._geo, self._cst, self.st = unit_arrays(side, comp)
         self._out = np.zeros(12)
@@ -473,9 +475,8 @@ class Docking:
         """Step both spacecraft over the tick under what the method makes of the sensed wrenches
         ``W`` (at each centre of mass, {L}); log what they received."""
         dt, est = self.dt, self.estimator
-        cs = geo.state(bc, bt)
-        Uc = np.concatenate([cs.n, cross(cs.x - bc.c, cs.n)])  # unit contact wrench on the chaser
-        Ut = -np.concatenate([cs.n, cross(cs.x - bt.c, cs.n)])
+        *state, Uc, Ut = geo.state_and_units(bc, bt)  # Uc, Ut: a unit contact force's wrench on each
+        cs = ContactState(*state)
         if method.substeps:
             # what the model explains at the reached poses is taken out, and run on the simulated ones
             f_model_r = est.force(d_r, dd_r)
@@ -501,9 +502,7 @@ class Docking:
         l1..l6], saturated)``. A platform that cannot follow sets its spacecraft to what it did (an
         inelastic stop)."""
         ctl, dt = r.ctl, self.dt
-        T_des = r.plate_target()
-        twist = np.concatenate([(T_des.translation - ctl.pw) / dt, pin.log3(T_des.rotation @ ctl.Rw.T) / dt])
-        res = ctl.step_twist(twist)
+        res = ctl.step_twist(_k.plate_twist(r.body.R, r.body.c, r.R_0L, r.p_0L, r.R_BP, r.p_BP, ctl.pw, ctl.Rw, dt))
         if res.saturated:
             T_LP = r.side.T_L0 * pin.SE3(ctl.Rw, ctl.pw)
             B = T_LP * r.side.T_PB
@@ -511,8 +510,11 @@ class Docking:
             w_L = r.side.T_L0.rotation @ res.twist[3:]
             v_L = r.side.T_L0.rotation @ res.twist[:3] + cross(w_L, B.translation - T_LP.translation)
             r.body.set_twist(np.concatenate([v_L, w_L]))
-        r.cmd.push(t, pin.SE3(ctl.Rw, ctl.pw))
-        return np.concatenate([[res.aux], res.legs]), res.saturated
+        r.cmd.push_pose(t, ctl.Rw, ctl.pw)
+        joints = np.empty(7)
+        joints[0] = res.aux
+        joints[1:] = res.legs
+        return joints, res.saturated
 
     def ideal_restitution(self) -> float | None:
         """The restitution of the same two bodies and contact law without the lab: the simulated
@@ -653,7 +655,7 @@ class _LabGate:
             lo, hi = P.joint_limits
             self.limits[s] = (lo, hi)
             pad = 0.01 * (hi - lo)
-            self.counts[s] = np.sort(np.array([side.counts(lo - pad), side.counts(hi + pad)]), axis=0)
+            self.counts[s] = tuple(np.sort(np.array([side.counts(lo - pad), side.counts(hi + pad)]), axis=0))
         self.last = None
 
     def screen(self, smp) -> float:
@@ -662,8 +664,7 @@ class _LabGate:
         for s in SIDES:
             w, fb = np.asarray(smp.wrench[s], float), np.asarray(smp.feedback[s])
             lo, hi = self.counts[s]
-            if not (w.shape == (6,) and np.isfinite(w).all() and fb.shape == (7,) and np.isfinite(fb).all()
-                    and (fb >= lo).all() and (fb <= hi).all()):
+            if not (w.shape == (6,) and fb.shape == (7,) and fb.dtype.kind in "iuf" and _k.sample_ok(w, fb, lo, hi)):
                 bad.append(s)
         if bad and self.last is None:
             raise NonFiniteInputError(f"the lab's first sample ({', '.join(bad)}: wrench {smp.wrench[bad[0]]}, "
@@ -676,9 +677,8 @@ class _LabGate:
     def command(self, s: str, joints) -> None:
         """``joints`` ``[aux, l1..l6]`` of side ``s``, or :class:`~rss_pin.errors.OutOfRangeError`."""
         lo, hi = self.limits[s]
-        ok = (joints >= lo - self.TOLERANCE) & (joints <= hi + self.TOLERANCE)  # (False for NaN)
-        if not ok.all():
-            k = int(np.flatnonzero(~ok)[0])
+        k = _k.first_outside(np.asarray(joints, float), lo, hi, self.TOLERANCE)  # (NaN is outside)
+        if k >= 0:
             raise OutOfRangeError(f"{s} command [aux, l1..l6][{k}]", float(joints[k]), float(lo[k]), float(hi[k]))
 
 
