@@ -869,8 +869,8 @@ def body_twist(R0, p0, R1, p1, h):
 
 
 # the emulated lab's state of one platform, one flat array updated in place (no per-tick boxing):
-U_P, U_R, U_T, U_PW, U_RW, U_V, U_A, U_RL, U_PL, U_F = 0, 3, 12, 13, 16, 25, 31, 37, 46, 49
-U_SIZE = 55
+U_P, U_R, U_T, U_PW, U_RW, U_V, U_A, U_RL, U_PL, U_F, U_H = 0, 3, 12, 13, 16, 25, 31, 37, 46, 49, 55
+U_SIZE = 56
 # ... and its constants: T_L0, the sensor's placement in {P}, its 6x6 motion map, the hardware's
 # dynamic parameters, gravity
 C_RL0, C_PL0, C_RPS, C_XSP, C_PI, C_G = 0, 9, 12, 21, 57, 67
@@ -892,11 +892,16 @@ def emulate_unit(q, t, st, geo, cst):
     v = np.zeros(6)
     a = np.zeros(6)
     t0 = st[U_T]
+    h = 0.0
     if math.isfinite(t0):
         h = t - t0
         v = body_twist(st[U_RW:U_RW + 9].reshape(3, 3), st[U_PW:U_PW + 3], Rw, pw, h)
-        a = (v - st[U_V:U_V + 6]) / h
+        # the twists are the means over the last two intervals: their change over the time between
+        # the intervals' middles (samples at irregular times -- the network lab's -- included)
+        h0 = st[U_H] if st[U_H] > 0.0 else h
+        a = (v - st[U_V:U_V + 6]) / (0.5 * (h + h0))
     st[U_T] = t
+    st[U_H] = h
     st[U_PW:U_PW + 3] = pw
     st[U_RW:U_RW + 9] = Rw.ravel()
     st[U_V:U_V + 6] = v

@@ -106,6 +106,32 @@ def test_a_moving_payload_reads_pinocchios_rnea_at_the_reached_motion(lab):
     assert moving > 60
 
 
+def test_a_sensor_sampled_at_irregular_times_reads_the_true_acceleration(lab):
+    """The network lab samples when its clock says, not on a grid: the hardware's inertia at a
+    constant acceleration of the slide's aux reads m a whatever the intervals (1 to 6 ms here),
+    where the twists' change over the last interval alone would read up to 3.5x."""
+    from rss_pin.zerog.payload import FastCompensator
+
+    em = EmulatedLab(lab, LAW)
+    acc = 0.8  # m/s^2 along the track
+    knots = np.arange(-20, 3000) * 1e-4
+    side = lab.chaser
+    em.start("chaser", knots, [_joints(side, 0.5 * acc * max(tt, 0.0) ** 2 - 0.5) for tt in knots])
+    em.start("target", [0.0], [_joints(lab.target, 0.0)])
+    rng = np.random.default_rng(7)
+    t = 0.005
+    comp = FastCompensator(side.hardware, side.platform.sensor_placement)
+    P = side.platform
+    a_0 = np.r_[P.aux.axis * acc, np.zeros(3)]  # the plate's acceleration in {0}
+    for k in range(40):
+        smp = em.sample(t)
+        R = (side.T_L0.inverse() * smp.truth["poses"]["chaser"]).rotation
+        if k >= 2:
+            a_body = np.r_[R.T @ a_0[:3], np.zeros(3)]
+            np.testing.assert_allclose(smp.wrench["chaser"], comp.dynamic_wrench(R, np.zeros(6), a_body), atol=2e-6)
+        t += rng.choice([1e-3, 6e-3])
+
+
 def test_a_delay_shifts_the_reached_motion_by_exactly_itself(lab):
     dt, delay = 0.004, 0.010  # not a multiple of the tick
     labs = [EmulatedLab(lab, LAW, delay=0.0), EmulatedLab(lab, LAW, delay=delay)]

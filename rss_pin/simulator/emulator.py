@@ -16,7 +16,8 @@ as the rest of rss_pin:
   last tick (exact for the drives' piecewise-linear motion).
 * **Sensors** read the hardware's gravity and inertia (the Newton-Euler equations of its true mass
   properties, :class:`~rss_pin.zerog.payload.FastCompensator`, equal to Pinocchio's RNEA,
-  at the reached motion: the body twist over the last tick and its change) plus the contact wrench
+  at the reached motion: the body twist over the last sample interval and its change between the
+  intervals' middles, right for samples at irregular times too) plus the contact wrench
   at {S}, plus -- with ``noise`` -- a bias, white noise and quantisation; the joint feedback carries
   encoder noise and the counts' quantisation.
 """
