@@ -19,6 +19,84 @@ from numba import njit
 _INF = np.inf
 
 
+# small dense products as loops: numba sends ``@`` to BLAS, whose call costs more than a 3x3 product
+@njit(cache=True, inline="always")
+def mv(A, x):
+    """``A @ x``."""
+    n, m = A.shape
+    y = np.empty(n)
+    for i in range(n):
+        acc = 0.0
+        for j in range(m):
+            acc += A[i, j] * x[j]
+        y[i] = acc
+    return y
+
+
+@njit(cache=True, inline="always")
+def mtv(A, x):
+    """``A.T @ x``."""
+    n, m = A.shape
+    y = np.zeros(m)
+    for j in range(n):
+        xj = x[j]
+        for i in range(m):
+            y[i] += A[j, i] * xj
+    return y
+
+
+@njit(cache=True, inline="always")
+def mm(A, B):
+    """``A @ B``."""
+    n, k = A.shape
+    m = B.shape[1]
+    C = np.zeros((n, m))
+    for i in range(n):
+        for q in range(k):
+            a = A[i, q]
+            for j in range(m):
+                C[i, j] += a * B[q, j]
+    return C
+
+
+@njit(cache=True, inline="always")
+def mtm(A, B):
+    """``A.T @ B``."""
+    k, n = A.shape
+    m = B.shape[1]
+    C = np.zeros((n, m))
+    for q in range(k):
+        for i in range(n):
+            a = A[q, i]
+            for j in range(m):
+                C[i, j] += a * B[q, j]
+    return C
+
+
+@njit(cache=True, inline="always")
+def mmt(A, B):
+    """``A @ B.T``."""
+    n, k = A.shape
+    m = B.shape[0]
+    C = np.empty((n, m))
+    for i in range(n):
+        for j in range(m):
+            acc = 0.0
+            for q in range(k):
+                acc += A[i, q] * B[j, q]
+            C[i, j] = acc
+    return C
+
+
+@njit(cache=True, inline="always")
+def cross3(a, b):
+    y = np.empty(3)
+    y[0] = a[1] * b[2] - a[2] * b[1]
+    y[1] = a[2] * b[0] - a[0] * b[2]
+    y[2] = a[0] * b[1] - a[1] * b[0]
+    return y
+
+
 @njit(cache=True)
 def leg_vectors(p, R, base, top):
     d = np.empty((6, 3))
@@ -41,7 +119,7 @@ def lengths(p, R, base, top):
 @njit(cache=True)
 def plate_yaw(R, neutral_R):
     """The rpy yaw of {P} from neutral: atan2 of ``R R0^T``."""
-    Rr = R @ neutral_R.T
+    Rr = mmt(R, neutral_R)
     return math.atan2(Rr[1, 0], Rr[0, 0])
 
 
@@ -98,9 +176,19 @@ def exp_so3_left(w, R):
     else:
         th = math.sqrt(th2)
         a, b = math.sin(th) / th, (1.0 - math.cos(th)) / th2
-    K = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
-    E = np.eye(3) + a * K + b * (K @ K)
-    return E @ R
+    # E = I + a [w] + b [w]^2, [w]^2 = w w^T - |w|^2 I
+    E = np.empty((3, 3))
+    d = 1.0 - b * th2
+    for i in range(3):
+        for j in range(3):
+            E[i, j] = b * w[i] * w[j] + (d if i == j else 0.0)
+    E[0, 1] -= a * w[2]
+    E[0, 2] += a * w[1]
+    E[1, 0] += a * w[2]
+    E[1, 2] -= a * w[0]
+    E[2, 0] -= a * w[1]
+    E[2, 1] += a * w[0]
+    return mm(E, R)
 
 
 @njit(cache=True)
@@ -338,7 +426,7 @@ def yaw_interval(p, R, base, top, e, nu, ns, lmin, lmax, cu, cs, yaw_limit, neut
     margin = np.empty(12)
     for i in range(6):
         w = p - base[i]
-        b = R @ top[i]
+        b = mv(R, top[i])
         bpar, bperp, bx = _split(b, e)
         K0[i] = _dot(w, w) + _dot(b, b) + 2.0 * _dot(w, bpar)
         K1[i] = 2.0 * _dot(w, bperp)
@@ -357,7 +445,7 @@ def yaw_interval(p, R, base, top, e, nu, ns, lmin, lmax, cu, cs, yaw_limit, neut
                     slope = -K2[i] if kind == 0 else K2[i]
                     lo, klo, hi, khi = _bound(_wrap(phi + ac), slope, kind * 6 + i, lo, klo, hi, khi)
                     lo, klo, hi, khi = _bound(_wrap(phi - ac), slope, kind * 6 + i, lo, klo, hi, khi)
-        m = R @ ns[i]
+        m = mv(R, ns[i])
         mpar, mperp, mx = _split(m, e)
         E[i, 0] = _dot(w, nu[i]) + _dot(bpar, nu[i])
         E[i, 1] = _dot(bperp, nu[i])
@@ -404,20 +492,16 @@ def yaw_interval(p, R, base, top, e, nu, ns, lmin, lmax, cu, cs, yaw_limit, neut
 def carriage(aux, revolute, axis_local, Mrot, Mtrans):
     """Pose (o, Rc) of {C} in {0} at aux position ``aux``."""
     if not revolute:
-        return Mtrans + Mrot @ (aux * axis_local), Mrot.copy()
-    c, s = math.cos(aux), math.sin(aux)
-    k = axis_local
-    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
-    Ra = np.eye(3) + s * K + (1.0 - c) * (K @ K)
-    return Mtrans.copy(), Mrot @ Ra
+        return Mtrans + mv(Mrot, aux * axis_local), Mrot.copy()
+    return Mtrans.copy(), mm(Mrot, exp_so3_left(aux * axis_local, np.eye(3)))
 
 
 @njit(cache=True)
 def rotate_twist_in(Rc, t):
     """[Rc^T v; Rc^T w]."""
     out = np.empty(6)
-    out[:3] = Rc.T @ t[:3]
-    out[3:] = Rc.T @ t[3:]
+    out[:3] = mtv(Rc, t[:3])
+    out[3:] = mtv(Rc, t[3:])
     return out
 
 
@@ -500,9 +584,9 @@ def tick_state(aux, pw, p, R, geo):
     else:
         cw[:3] = axis
     cw_C = rotate_twist_in(Rc, cw)
-    share = J @ cw_C
+    share = mv(J, cw_C)
     # the plate's yaw rate, linearised: yaw' = g . w_C with g the last row of the rpy-rate map
-    Rr = R @ neutral_R.T
+    Rr = mmt(R, neutral_R)
     cth = math.hypot(Rr[0, 0], Rr[1, 0])
     sth = -Rr[2, 0]
     yaw = h if revolute else plate_yaw(R, neutral_R)
@@ -542,8 +626,8 @@ def advance(aux, pw, Rw, t, s, a_rate, L_prev, geo):
     w = s * t[3:] * dt
     Rw1 = exp_so3_left(w, Rw)
     o, Rc = carriage(aux1, revolute, axis_local, Mrot, Mtrans)
-    p1 = Rc.T @ (pw1 - o)
-    R1 = Rc.T @ Rw1
+    p1 = mtv(Rc, pw1 - o)
+    R1 = mtm(Rc, Rw1)
     ok = aux_lo <= aux1 <= aux_hi
     L1 = lengths(p1, R1, base, top)
     if ok:
@@ -567,7 +651,7 @@ def command_share(J, Rc, t, w, lb, ub, g):
         if not math.isfinite(t[k]):
             finite = False
     tC = rotate_twist_in(Rc, t)
-    u = J @ tC
+    u = mv(J, tC)
     yaw_s = g[0] * tC[3] + g[1] * tC[4] + g[2] * tC[5]
     kappa = 1.0
     # a box that holds zero bounds |rate| by its width; one away from zero (acceleration limits)
@@ -647,10 +731,11 @@ def try_step(aux, pw, Rw, t, s, a_rate, L_prev, z_legs, use_z, geo):
 
 
 @njit(cache=True)
-def qp_fill(A, g, lb_qp, ub_qp, C, c_lo, c_hi, w, share, kappa, rate, lb, ub, yaw_a, yaw_s, yaw_lo, yaw_hi, hard, wa):
+def qp_fill(A, g, lb_qp, ub_qp, C, c_lo, c_hi, w, share, kappa, rate, lb, ub, yaw_a, yaw_s, yaw_lo, yaw_hi, hard, wa,
+            tol):
     """:meth:`rss_pin.solvers.qp.AllocationQP.set` in one call: the equality's aux column ``w`` and
     command column ``-share / kappa``, the strategy's ``rate`` (cost, or the hard equality's row),
-    the rate bounds and the yaw row."""
+    the rate bounds and the yaw row; returns :func:`qp_feasible` of the problem filled."""
     C[0, 0], C[0, 7], c_lo[0], c_hi[0] = yaw_a, yaw_s, yaw_lo, yaw_hi
     for i in range(6):
         A[i, 0] = w[i]
@@ -663,17 +748,35 @@ def qp_fill(A, g, lb_qp, ub_qp, C, c_lo, c_hi, w, share, kappa, rate, lb, ub, ya
     for i in range(7):
         lb_qp[i] = lb[i]
         ub_qp[i] = ub[i]
+    return qp_feasible(A, lb_qp, ub_qp, C, c_lo[0], c_hi[0], hard, tol)
 
 
 @njit(cache=True)
-def shifted(lb, ub, err):
-    """The rate bounds with the legs' shifted by the predicted second-order difference ``err``."""
+def pre_qp(J, Rc, t, w, lb, ub, g, err, shift):
+    """The rate bounds with the legs' shifted by the predicted second-order difference ``err``
+    (``shift``), and :func:`command_share` within them: ``(lb, ub, u, kappa, finite, yaw_s)``."""
     lb2 = lb.copy()
     ub2 = ub.copy()
+    if shift:
+        for i in range(6):
+            lb2[1 + i] -= err[i]
+            ub2[1 + i] -= err[i]
+    u, kappa, finite, yaw_s = command_share(J, Rc, t, w, lb2, ub2, g)
+    return lb2, ub2, u, kappa, finite, yaw_s
+
+
+@njit(cache=True)
+def track_rates(aux1, aux0, L1, L0, dt, linear, rates, lin_err, err_last, valid):
+    """After a step: the exact rates (from the positions) into ``rates``, and the next step's
+    predicted second-order difference of the legs from the linear model's ``linear`` into
+    ``lin_err`` (extrapolated from this step's and, when ``valid``, the last one's, ``err_last``,
+    which becomes this step's)."""
+    rates[0] = (aux1 - aux0) / dt
     for i in range(6):
-        lb2[1 + i] -= err[i]
-        ub2[1 + i] -= err[i]
-    return lb2, ub2
+        rates[1 + i] = (L1[i] - L0[i]) / dt
+        e = rates[1 + i] - linear[i]
+        lin_err[i] = 2.0 * e - err_last[i] if valid else e
+        err_last[i] = e
 
 
 @njit(cache=True)
@@ -704,7 +807,7 @@ def plate_from_joints(q, p, R, geo, tol):
      sc) = _unpack(geo)
     p1, R1, it, err, status = fk_newton(q[1:], p, R, base, top, tol, 30)
     o, Rc = carriage(q[0], sc[0] > 0.5, axis_local, Mrot, Mtrans)
-    return status, p1, R1, o + Rc @ p1, Rc @ R1
+    return status, p1, R1, o + mv(Rc, p1), mm(Rc, R1)
 
 
 @njit(cache=True)
@@ -724,10 +827,10 @@ def body_wrench(pi, R_0S, v, a, g):
     I_O = np.array([[pi[4], pi[5], pi[7]], [pi[5], pi[6], pi[8]], [pi[7], pi[8], pi[9]]])
     w = v[3:]
     al = a[3:]
-    abar = a[:3] + np.cross(w, v[:3]) - R_0S.T @ g
+    abar = a[:3] + cross3(w, v[:3]) - mtv(R_0S, g)
     out = np.empty(6)
-    out[:3] = m * abar + np.cross(al, h) + np.cross(w, np.cross(w, h))
-    out[3:] = I_O @ al + np.cross(w, I_O @ w) + np.cross(h, abar)
+    out[:3] = m * abar + cross3(al, h) + cross3(w, cross3(w, h))
+    out[3:] = mv(I_O, al) + cross3(w, mv(I_O, w)) + cross3(h, abar)
     return out
 
 
@@ -737,15 +840,15 @@ def body_step(c, v, R, L, Iinv, mass, W, Phi, Gam, origin, h):
     s = np.empty(6)
     s[:3] = c - origin
     s[3:] = v
-    s = Phi @ s + Gam @ (W[:3] / mass)
+    s = mv(Phi, s) + mv(Gam, W[:3] / mass)
     c1 = s[:3] + origin
     v1 = s[3:].copy()
     L1 = L + W[3:] * h
-    w0 = R @ (Iinv @ (R.T @ L))
+    w0 = mv(R, mv(Iinv, mtv(R, L)))
     R1 = R.copy()
     if np.abs(w0).max() > 0.0 or np.abs(L1).max() > 0.0:
         for _ in range(3):
-            w1 = R1 @ (Iinv @ (R1.T @ L1))
+            w1 = mv(R1, mv(Iinv, mtv(R1, L1)))
             R1 = exp_so3_left(0.5 * (w0 + w1) * h, R)
     return c1, v1, R1, L1
 
@@ -756,30 +859,30 @@ def _model_contact(ca, va, Ra, La, Iia, cb, vb, Rb, Lb, Iib, tip, face, normal, 
     with ``f = max(0, k d + c d' + b)`` once ``k d + b > 0``)."""
     Wa = np.zeros(6)
     Wb = np.zeros(6)
-    rx = Ra @ tip
+    rx = mv(Ra, tip)
     x = ca + rx
-    f0 = cb + Rb @ face
-    n = Rb @ normal
+    f0 = cb + mv(Rb, face)
+    n = mv(Rb, normal)
     d = np.dot(f0 - x, n)
     k, cc, b = theta[0], theta[1], theta[2]
     if k * d + b <= 0.0:
         return Wa, Wb
     off = x - f0 - np.dot(x - f0, n) * n
-    if np.abs(Rb.T @ off).max() > half:
+    if np.abs(mtv(Rb, off)).max() > half:
         return Wa, Wb
-    wa = Ra @ (Iia @ (Ra.T @ La))
-    wb = Rb @ (Iib @ (Rb.T @ Lb))
-    vx = va + np.cross(wa, rx)
-    vf = vb + np.cross(wb, x - cb)
+    wa = mv(Ra, mv(Iia, mtv(Ra, La)))
+    wb = mv(Rb, mv(Iib, mtv(Rb, Lb)))
+    vx = va + cross3(wa, rx)
+    vf = vb + cross3(wb, x - cb)
     dd = np.dot(vf - vx, n)
     f = k * d + cc * dd + b
     if f <= 0.0:
         return Wa, Wb
     F = f * n
     Wa[:3] = F
-    Wa[3:] = np.cross(x - ca, F)
+    Wa[3:] = cross3(x - ca, F)
     Wb[:3] = -F
-    Wb[3:] = np.cross(x - cb, -F)
+    Wb[3:] = cross3(x - cb, -F)
     return Wa, Wb
 
 
@@ -865,7 +968,7 @@ def log6(R, p):
 def body_twist(R0, p0, R1, p1, h):
     """The constant body twist that carries ``(R0, p0)`` to ``(R1, p1)`` in ``h``:
     ``log6(T0^-1 T1) / h``."""
-    return log6(R0.T @ R1, R0.T @ (p1 - p0)) / h
+    return log6(mtm(R0, R1), mtv(R0, p1 - p0)) / h
 
 
 # the emulated lab's state of one platform, one flat array updated in place (no per-tick boxing):
@@ -907,11 +1010,11 @@ def emulate_unit(q, t, st, geo, cst):
     st[U_V:U_V + 6] = v
     st[U_A:U_A + 6] = a
     RL0 = cst[C_RL0:C_RL0 + 9].reshape(3, 3)
-    st[U_RL:U_RL + 9] = (RL0 @ Rw).ravel()
-    st[U_PL:U_PL + 3] = RL0 @ pw + cst[C_PL0:C_PL0 + 3]
+    st[U_RL:U_RL + 9] = mm(RL0, Rw).ravel()
+    st[U_PL:U_PL + 3] = mv(RL0, pw) + cst[C_PL0:C_PL0 + 3]
     X = cst[C_XSP:C_XSP + 36].reshape(6, 6)
-    st[U_F:U_F + 6] = -body_wrench(cst[C_PI:C_PI + 10], Rw @ cst[C_RPS:C_RPS + 9].reshape(3, 3), X @ v, X @ a,
-                                   cst[C_G:C_G + 3])
+    st[U_F:U_F + 6] = -body_wrench(cst[C_PI:C_PI + 10], mm(Rw, cst[C_RPS:C_RPS + 9].reshape(3, 3)), mv(X, v),
+                                   mv(X, a), cst[C_G:C_G + 3])
     return 0
 
 
@@ -928,16 +1031,18 @@ def emulate_contact(t, stc, stt, k, prev, out):
     (:func:`emulate_unit`), the penetration's rate and the slip over the last sample from ``prev``
     (``[has, t, d, tip in the face's axes (3)]``, updated): ``out = [f_n, d, W_chaser (6), W_target
     (6)]``, each wrench on its hardware at its {S}, in {S} axes (equal and opposite at the tip)."""
-    Rc = stc[U_RL:U_RL + 9].reshape(3, 3) @ k[K_RC:K_RC + 9].reshape(3, 3)
-    pc = stc[U_RL:U_RL + 9].reshape(3, 3) @ k[K_PC:K_PC + 3] + stc[U_PL:U_PL + 3]
-    Rt = stt[U_RL:U_RL + 9].reshape(3, 3) @ k[K_RT:K_RT + 9].reshape(3, 3)
-    pt = stt[U_RL:U_RL + 9].reshape(3, 3) @ k[K_PT:K_PT + 3] + stt[U_PL:U_PL + 3]
-    x = Rc @ k[K_TIP:K_TIP + 3] + pc
-    f = Rt @ k[K_FACE:K_FACE + 3] + pt
+    RLc = stc[U_RL:U_RL + 9].reshape(3, 3)
+    RLt = stt[U_RL:U_RL + 9].reshape(3, 3)
+    Rc = mm(RLc, k[K_RC:K_RC + 9].reshape(3, 3))
+    pc = mv(RLc, k[K_PC:K_PC + 3]) + stc[U_PL:U_PL + 3]
+    Rt = mm(RLt, k[K_RT:K_RT + 9].reshape(3, 3))
+    pt = mv(RLt, k[K_PT:K_PT + 3]) + stt[U_PL:U_PL + 3]
+    x = mv(Rc, k[K_TIP:K_TIP + 3]) + pc
+    f = mv(Rt, k[K_FACE:K_FACE + 3]) + pt
     nS = k[K_N:K_N + 3]
-    n = Rt @ nS
+    n = mv(Rt, nS)
     d = np.dot(f - x, n)
-    local = Rt.T @ (x - f)
+    local = mtv(Rt, x - f)
     dd = 0.0
     slip = np.zeros(3)
     if prev[0] > 0.5:
@@ -964,17 +1069,17 @@ def emulate_contact(t, stc, stt, k, prev, out):
     mu = k[K_MU]
     if mu > 0.0:
         sn = np.dot(slip, nS)
-        s_t = Rt @ (slip - sn * nS)
+        s_t = mv(Rt, slip - sn * nS)
         sl = math.sqrt(np.dot(s_t, s_t))
         if sl > 0.0:
             F = F - mu * fn * s_t / max(sl, k[K_SLIP])
     out[0] = fn
-    fS = Rc.T @ F
+    fS = mtv(Rc, F)
     out[2:5] = fS
-    out[5:8] = np.cross(Rc.T @ (x - pc), fS)
-    fS = -(Rt.T @ F)
+    out[5:8] = cross3(mtv(Rc, x - pc), fS)
+    fS = -mtv(Rt, F)
     out[8:11] = fS
-    out[11:14] = np.cross(Rt.T @ (x - pt), fS)
+    out[11:14] = cross3(mtv(Rt, x - pt), fS)
 
 
 @njit(cache=True)
@@ -994,16 +1099,17 @@ def sense_unit(q, st, geo, cst, F_S, v, a, bias, com_S, R_B, out):
     st[U_PW:U_PW + 3] = pw
     st[U_RW:U_RW + 9] = Rw.ravel()
     RL0 = cst[C_RL0:C_RL0 + 9].reshape(3, 3)
-    st[U_RL:U_RL + 9] = (RL0 @ Rw).ravel()
-    st[U_PL:U_PL + 3] = RL0 @ pw + cst[C_PL0:C_PL0 + 3]
+    st[U_RL:U_RL + 9] = mm(RL0, Rw).ravel()
+    st[U_PL:U_PL + 3] = mv(RL0, pw) + cst[C_PL0:C_PL0 + 3]
     X = cst[C_XSP:C_XSP + 36].reshape(6, 6)
-    Fd = body_wrench(cst[C_PI:C_PI + 10], Rw @ cst[C_RPS:C_RPS + 9].reshape(3, 3), X @ v, X @ a, cst[C_G:C_G + 3])
+    Fd = body_wrench(cst[C_PI:C_PI + 10], mm(Rw, cst[C_RPS:C_RPS + 9].reshape(3, 3)), mv(X, v), mv(X, a),
+                     cst[C_G:C_G + 3])
     for i in range(6):
         out[i] = F_S[i] + Fd[i] - bias[i]
     f = out[0:3]
-    tau = out[3:6] - np.cross(com_S, f)
-    out[6:9] = R_B @ f
-    out[9:12] = R_B @ tau
+    tau = out[3:6] - cross3(com_S, f)
+    out[6:9] = mv(R_B, f)
+    out[9:12] = mv(R_B, tau)
     return 0
 
 
@@ -1015,14 +1121,14 @@ def measure_pair(stc, stt, Fc, Ft, k, out):
     compensated forces along the face normal) and that normal in {L}."""
     RLc = stc[U_RL:U_RL + 9].reshape(3, 3)
     RLt = stt[U_RL:U_RL + 9].reshape(3, 3)
-    Rc = RLc @ k[K_RC:K_RC + 9].reshape(3, 3)
-    pc = RLc @ k[K_PC:K_PC + 3] + stc[U_PL:U_PL + 3]
-    Rt = RLt @ k[K_RT:K_RT + 9].reshape(3, 3)
-    pt = RLt @ k[K_PT:K_PT + 3] + stt[U_PL:U_PL + 3]
-    x = Rc @ k[K_TIP:K_TIP + 3] + pc
-    n = Rt @ k[K_N:K_N + 3]
-    out[0] = np.dot(Rt @ k[K_FACE:K_FACE + 3] + pt - x, n)
-    out[1] = 0.5 * (np.dot(Rc @ Fc[:3], n) - np.dot(Rt @ Ft[:3], n))
+    Rc = mm(RLc, k[K_RC:K_RC + 9].reshape(3, 3))
+    pc = mv(RLc, k[K_PC:K_PC + 3]) + stc[U_PL:U_PL + 3]
+    Rt = mm(RLt, k[K_RT:K_RT + 9].reshape(3, 3))
+    pt = mv(RLt, k[K_PT:K_PT + 3]) + stt[U_PL:U_PL + 3]
+    x = mv(Rc, k[K_TIP:K_TIP + 3]) + pc
+    n = mv(Rt, k[K_N:K_N + 3])
+    out[0] = np.dot(mv(Rt, k[K_FACE:K_FACE + 3]) + pt - x, n)
+    out[1] = 0.5 * (np.dot(mv(Rc, Fc[:3]), n) - np.dot(mv(Rt, Ft[:3]), n))
     out[2:5] = n
 
 
@@ -1032,28 +1138,28 @@ def pair_state(tip, face, normal, half, ca, Ra, va, La, Iia, cb, Rb, vb, Lb, Iib
     orientation, velocity, angular momentum and inverse body inertia: ``(d, dd, x, n, slip,
     inside, U_a, U_b)``, with ``U_a``, ``U_b`` the wrenches of a unit normal force at the tip on
     each (about its centre of mass, {L} axes)."""
-    wa = Ra @ (Iia @ (Ra.T @ La))
-    wb = Rb @ (Iib @ (Rb.T @ Lb))
-    rx = Ra @ tip
+    wa = mv(Ra, mv(Iia, mtv(Ra, La)))
+    wb = mv(Rb, mv(Iib, mtv(Rb, Lb)))
+    rx = mv(Ra, tip)
     x = ca + rx
-    f = cb + Rb @ face
-    n = Rb @ normal
+    f = cb + mv(Rb, face)
+    n = mv(Rb, normal)
     d = np.dot(f - x, n)
-    vx = va + np.cross(wa, rx)
-    vf = vb + np.cross(wb, x - cb)
+    vx = va + cross3(wa, rx)
+    vf = vb + cross3(wb, x - cb)
     rel = vf - vx
     dd = np.dot(rel, n)
     slip = -(rel - dd * n)
     inside = True
     if half > 0.0:
         off = x - f - np.dot(x - f, n) * n
-        inside = np.abs(Rb.T @ off).max() <= half
+        inside = np.abs(mtv(Rb, off)).max() <= half
     Ua = np.empty(6)
     Ub = np.empty(6)
     Ua[:3] = n
-    Ua[3:] = np.cross(rx, n)
+    Ua[3:] = cross3(rx, n)
     Ub[:3] = -n
-    Ub[3:] = -np.cross(x - cb, n)
+    Ub[3:] = -cross3(x - cb, n)
     return d, dd, x, n, slip, inside, Ua, Ub
 
 
@@ -1062,18 +1168,18 @@ def plate_twist(R_B, c_B, R_0L, p_0L, R_BP, p_BP, pw, Rw, dt):
     """The plate twist ``[v; w]`` (of {P}'s origin, in {0}) that carries the plate from ``(pw, Rw)``
     in ``dt`` to where it carries a spacecraft whose body frame is ``(R_B, c_B)`` in {L}: to
     ``T_0L (R_B, c_B) T_BP``."""
-    R = R_0L @ (R_B @ R_BP)
-    p = R_0L @ (R_B @ p_BP + c_B) + p_0L
+    R = mm(R_0L, mm(R_B, R_BP))
+    p = mv(R_0L, mv(R_B, p_BP) + c_B) + p_0L
     out = np.empty(6)
     out[:3] = (p - pw) / dt
-    out[3:] = log3(R @ Rw.T) / dt
+    out[3:] = log3(mmt(R, Rw)) / dt
     return out
 
 
 @njit(cache=True)
 def body_energy(mass, v, R, Iinv, L):
     """Kinetic energy of a rigid body: ``m v.v / 2 + w.L / 2``, ``w = R I^-1 R^T L``."""
-    w = R @ (Iinv @ (R.T @ L))
+    w = mv(R, mv(Iinv, mtv(R, L)))
     return 0.5 * mass * np.dot(v, v) + 0.5 * np.dot(w, L)
 
 
@@ -1098,6 +1204,33 @@ def first_outside(x, lo, hi, tol):
         if not (x[i] >= lo[i] - tol and x[i] <= hi[i] + tol):
             return i
     return -1
+
+
+@njit(cache=True)
+def ls_accumulate(A, y, d, dd, f):
+    """``A += phi phi^T``, ``y += phi f`` for ``phi = [d, dd, 1]`` (in place)."""
+    phi = np.empty(3)
+    phi[0], phi[1], phi[2] = d, dd, 1.0
+    for i in range(3):
+        y[i] += phi[i] * f
+        for j in range(3):
+            A[i, j] += phi[i] * phi[j]
+
+
+@njit(cache=True)
+def sym_lstsq(A, y, rcond):
+    """``numpy.linalg.lstsq(A, y, rcond)`` for a symmetric ``A``: the minimum-norm least-squares
+    solution, through the eigen-decomposition (the singular values are the eigenvalues' moduli),
+    eigenvalues below ``rcond`` times the largest dropped."""
+    lam, V = np.linalg.eigh(A)
+    top = np.abs(lam).max()
+    x = np.zeros(A.shape[0])
+    for k in range(lam.shape[0]):
+        if abs(lam[k]) > rcond * top and lam[k] != 0.0:
+            c = np.dot(V[:, k], y) / lam[k]
+            for i in range(x.shape[0]):
+                x[i] += c * V[i, k]
+    return x
 
 
 # --- the allocation QP's feasibility ---------------------------------------------------------------

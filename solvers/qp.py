@@ -72,26 +72,32 @@ class AllocationQP:
         qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
         self.qp = qp
         self._initialised = False
+        self._feasible = None
         self.status = None
 
     def set(self, w, u, rate, lb, ub, yaw=(0.0, 0.0, -1e9, 1e9)) -> None:
         """Fill the problem of this tick (see the module docstring); ``yaw`` is the plate's yaw
         rate per unit aux rate and per unit ``s``, and its bounds."""
-        self.set_scaled(w, u, 1.0, rate, lb, ub, *yaw)
+        f = float
+        self.set_scaled(np.asarray(w, f), np.asarray(u, f), 1.0, f(rate), np.asarray(lb, f), np.asarray(ub, f),
+                        *(f(y) for y in yaw))
 
     def set_scaled(self, w, u, kappa, rate, lb, ub, yaw_a, yaw_s, yaw_lo, yaw_hi) -> None:
         """:meth:`set` with the command ``u / kappa`` and the yaw row's terms apart, in one
         compiled call (the control tick's)."""
-        _k.qp_fill(self.A, self.g, self.lb, self.ub, self.C, self.l, self.u, np.asarray(w, float),
-                   np.asarray(u, float), float(kappa), float(rate), np.asarray(lb, float), np.asarray(ub, float),
-                   float(yaw_a), float(yaw_s), float(yaw_lo), float(yaw_hi), self.hard, _WA)
+        self._feasible = _k.qp_fill(self.A, self.g, self.lb, self.ub, self.C, self.l, self.u, w, u, kappa, rate, lb,
+                                    ub, yaw_a, yaw_s, yaw_lo, yaw_hi, self.hard, _WA, ACCEPT_RESIDUAL)
 
     def solve(self):
         """Solve the problem set by :meth:`set`; ``z`` (8,) or ``None`` if proxsuite did not solve it."""
         qp = self.qp
         # with the acceleration limits the box may exclude every point of the equality (no
         # s >= 0 is then reachable): said at once, where proxsuite would iterate to its cap
-        if not _k.qp_feasible(self.A, self.lb, self.ub, self.C, self.l[0], self.u[0], self.hard, ACCEPT_RESIDUAL):
+        feasible, self._feasible = self._feasible, None  # (from the last set, else checked here)
+        if feasible is None:
+            feasible = _k.qp_feasible(self.A, self.lb, self.ub, self.C, self.l[0], self.u[0], self.hard,
+                                      ACCEPT_RESIDUAL)
+        if not feasible:
             self.status = INFEASIBLE
             return None
         if not self._initialised:

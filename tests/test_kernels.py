@@ -76,3 +76,17 @@ def test_body_energy():
     L = R @ inertia @ R.T @ w
     assert _k.body_energy(7.0, v, R, np.linalg.inv(inertia), L) == pytest.approx(
         3.5 * v @ v + 0.5 * w @ R @ inertia @ R.T @ w, rel=1e-14)
+
+
+def test_sym_lstsq_equals_numpys_lstsq_at_every_rank():
+    """The contact estimator's solve, on its own accumulated systems: one and two samples (rank 1
+    and 2: the minimum-norm solution) and many."""
+    rng = np.random.default_rng(4)
+    for samples in (1, 2, 3, 50):
+        for _ in range(10):
+            A, y = np.zeros((3, 3)), np.zeros(3)
+            for _ in range(samples):
+                _k.ls_accumulate(A, y, rng.normal() * 1e-3, rng.normal() * 1e-2, rng.normal() * 100)
+            assert np.linalg.matrix_rank(A) == min(samples, 3)
+            ref = np.linalg.lstsq(A, y, rcond=1e-12)[0]
+            np.testing.assert_allclose(_k.sym_lstsq(A, y, 1e-12), ref, rtol=1e-7, atol=1e-9 * np.abs(ref).max())

@@ -146,6 +146,7 @@ class Controller:
         self._lin_err = np.zeros(6)  # the next step's exact leg rates minus its linear ones, predicted
         self._err_last, self._err_valid = np.zeros(6), False  # the last step's, measured
         self._pos = np.zeros(7)
+        self._linear = np.zeros(6)
         self._band_lo = np.r_[P.aux.lower, P.length_min + margin]
         self._band_hi = np.r_[P.aux.upper, P.length_max - margin]
         if self._accel is not None:
@@ -181,10 +182,11 @@ class Controller:
         P, c = self.platform, self.ctx
         lb, ub = self._lb, self._ub
         if self._accel is not None:
-            lb, ub = self._accel_bounds(lb, ub)
-        elif self._err_valid:  # the exact legs' second-order difference, predicted (as _accel_bounds)
-            lb, ub = _k.shifted(lb, ub, self._lin_err)
-        u, kappa, finite, yaw_s = _k.command_share(c.J_inv, self._Rc, t, c.aux_share, lb, ub, self._g)
+            lb, ub = _k.accel_bounds(lb, ub, self._rates, self._accel, self._position(), self._band_lo,
+                                     self._band_hi, self.dt, self._brake_b)
+        # the exact legs' second-order difference, predicted, shifts their bounds (see below)
+        lb, ub, u, kappa, finite, yaw_s = _k.pre_qp(c.J_inv, self._Rc, t, c.aux_share, lb, ub, self._g, self._lin_err,
+                                                    self._err_valid)
         if not finite:
             as_finite(t, "twist", (6,))  # raises, naming the entry
         c.twist, c.twist_share = t, u
@@ -235,7 +237,8 @@ class Controller:
             ok, new, t, s, a_rate = True, braked[0], braked[1], 1.0, braked[2]
             linear = braked[3]
         elif ok:  # the legs' rates the QP's linear model gave this step
-            linear = s * c.twist_share - a_rate * c.aux_share
+            linear = self._linear
+            np.subtract(s * c.twist_share, a_rate * c.aux_share, out=linear)
         elif not ok:  # solver failure, or no step passes the exact checks: hold still
             s, a_rate = 0.0, 0.0
         e_strategy = self.strategy.error
@@ -244,20 +247,17 @@ class Controller:
             aux0, L0 = self.aux, c.lengths
             self.aux, self.aux_rate, self.pw, self.Rw, self.p, self.R = aux, a_rate, pw, Rw, p, R
             self._refresh(self._next)
-            r = self._rates = np.empty(7)
-            r[0] = (self.aux - aux0) / self.dt
-            r[1:] = (c.lengths - L0) / self.dt
             # the exact step's legs differ from the linear model's at second order: the next
             # tick's bounds are shifted by that difference, extrapolated from this tick's and the
             # last's (it changes smoothly with the twist), so that the exact rates, not only the
             # linear ones, keep the limits -- and a tick at a band's edge needs one QP, not two
-            err = r[1:] - linear
-            self._lin_err = 2.0 * err - self._err_last if self._err_valid else err
-            self._err_last, self._err_valid = err, True
+            _k.track_rates(self.aux, aux0, c.lengths, L0, self.dt, linear, self._rates, self._lin_err, self._err_last,
+                           self._err_valid)
+            self._err_valid = True
         else:  # held still: only the aux rate changes
             self.aux_rate = c.aux_rate = 0.0
-            self._rates = np.zeros(7)
-            self._lin_err = np.zeros(6)
+            self._rates[:] = 0.0
+            self._lin_err[:] = 0.0
             self._err_valid = False
         self.strategy.observe(c, a_rate)
         self.t += self.dt
@@ -288,20 +288,16 @@ class Controller:
         self._next = _k.tick_state(state[0], state[1], state[3], state[4], self._geo)
         return state, t, float(r[0]), r[1:]
 
-    def _accel_bounds(self, lb, ub):
-        """The QP's rate bounds within the acceleration limits (:func:`rss_pin._kernels.accel_bounds`):
-        within ``a dt`` of the last rates, and no faster towards the end of a band than stops in it,
-        the stopping distance ``v^2 / 2a + v (a / 2j + dt)`` (the acceleration's ramp, and this
-        tick's own step). Where that leaves nothing (the last tick already could not stop in time),
-        the position and speed bounds win."""
+    def _position(self) -> np.ndarray:
+        """``[aux, l1..l6]`` now (for :func:`rss_pin._kernels.accel_bounds`: the QP's rate bounds
+        within the acceleration limits -- within ``a dt`` of the last rates, and no faster towards
+        the end of a band than stops in it, the stopping distance ``v^2 / 2a + v (a / 2j + dt)``
+        (the acceleration's ramp, and this tick's own step); where that leaves nothing (the last
+        tick already could not stop in time), the position and speed bounds win)."""
         pos = self._pos
         pos[0] = self.aux
         pos[1:] = self.ctx.lengths
-        lb, ub = _k.accel_bounds(lb, ub, self._rates, self._accel, pos, self._band_lo, self._band_hi, self.dt,
-                                 self._brake_b)
-        lb[1:] -= self._lin_err
-        ub[1:] -= self._lin_err
-        return lb, ub
+        return pos
 
     def _try(self, t, s, a_rate, z):
         """Exact state after a step; ``(ok, state, delta)`` with ``delta`` the second-order leg

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .. import _kernels as _k
 from ..errors import ChoiceError
 from .config import METHODS
 
@@ -53,13 +54,12 @@ class ContactEstimator:
     def update(self, d: float, dd: float, f: float) -> None:
         if f <= self.threshold:
             return
-        phi = np.array([d, dd, 1.0])
-        self.A += np.outer(phi, phi)
-        self.y += phi * f
+        _k.ls_accumulate(self.A, self.y, float(d), float(dd), float(f))
         self.n += 1
         if self.n >= 3:
-            # least squares (minimum norm while the samples span fewer than three directions)
-            th = np.linalg.lstsq(self.A, self.y, rcond=1e-12)[0]
+            # least squares (minimum norm while the samples span fewer than three directions;
+            # numpy.linalg.lstsq's, compiled)
+            th = _k.sym_lstsq(self.A, self.y, 1e-12)
             if th[0] > 0:
                 self.theta = th
 
