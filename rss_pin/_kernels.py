@@ -20,6 +20,7 @@ _INF = np.inf
 
 
 # small dense products as loops: numba sends ``@`` to BLAS, whose call costs more than a 3x3 product
+# (a transposed argument is a strided view: ``mv(A.T, x)`` is ``A^T x``)
 @njit(cache=True, inline="always")
 def mv(A, x):
     """``A @ x``."""
@@ -34,18 +35,6 @@ def mv(A, x):
 
 
 @njit(cache=True, inline="always")
-def mtv(A, x):
-    """``A.T @ x``."""
-    n, m = A.shape
-    y = np.zeros(m)
-    for j in range(n):
-        xj = x[j]
-        for i in range(m):
-            y[i] += A[j, i] * xj
-    return y
-
-
-@njit(cache=True, inline="always")
 def mm(A, B):
     """``A @ B``."""
     n, k = A.shape
@@ -56,35 +45,6 @@ def mm(A, B):
             a = A[i, q]
             for j in range(m):
                 C[i, j] += a * B[q, j]
-    return C
-
-
-@njit(cache=True, inline="always")
-def mtm(A, B):
-    """``A.T @ B``."""
-    k, n = A.shape
-    m = B.shape[1]
-    C = np.zeros((n, m))
-    for q in range(k):
-        for i in range(n):
-            a = A[q, i]
-            for j in range(m):
-                C[i, j] += a * B[q, j]
-    return C
-
-
-@njit(cache=True, inline="always")
-def mmt(A, B):
-    """``A @ B.T``."""
-    n, k = A.shape
-    m = B.shape[0]
-    C = np.empty((n, m))
-    for i in range(n):
-        for j in range(m):
-            acc = 0.0
-            for q in range(k):
-                acc += A[i, q] * B[j, q]
-            C[i, j] = acc
     return C
 
 
@@ -119,7 +79,7 @@ def lengths(p, R, base, top):
 @njit(cache=True)
 def plate_yaw(R, neutral_R):
     """The rpy yaw of {P} from neutral: atan2 of ``R R0^T``."""
-    Rr = mmt(R, neutral_R)
+    Rr = mm(R, neutral_R.T)
     return math.atan2(Rr[1, 0], Rr[0, 0])
 
 
@@ -500,8 +460,8 @@ def carriage(aux, revolute, axis_local, Mrot, Mtrans):
 def rotate_twist_in(Rc, t):
     """[Rc^T v; Rc^T w]."""
     out = np.empty(6)
-    out[:3] = mtv(Rc, t[:3])
-    out[3:] = mtv(Rc, t[3:])
+    out[:3] = mv(Rc.T, t[:3])
+    out[3:] = mv(Rc.T, t[3:])
     return out
 
 
@@ -586,7 +546,7 @@ def tick_state(aux, pw, p, R, geo):
     cw_C = rotate_twist_in(Rc, cw)
     share = mv(J, cw_C)
     # the plate's yaw rate, linearised: yaw' = g . w_C with g the last row of the rpy-rate map
-    Rr = mmt(R, neutral_R)
+    Rr = mm(R, neutral_R.T)
     cth = math.hypot(Rr[0, 0], Rr[1, 0])
     sth = -Rr[2, 0]
     yaw = h if revolute else plate_yaw(R, neutral_R)
@@ -626,8 +586,8 @@ def advance(aux, pw, Rw, t, s, a_rate, L_prev, geo):
     w = s * t[3:] * dt
     Rw1 = exp_so3_left(w, Rw)
     o, Rc = carriage(aux1, revolute, axis_local, Mrot, Mtrans)
-    p1 = mtv(Rc, pw1 - o)
-    R1 = mtm(Rc, Rw1)
+    p1 = mv(Rc.T, pw1 - o)
+    R1 = mm(Rc.T, Rw1)
     ok = aux_lo <= aux1 <= aux_hi
     L1 = lengths(p1, R1, base, top)
     if ok:
@@ -827,7 +787,7 @@ def body_wrench(pi, R_0S, v, a, g):
     I_O = np.array([[pi[4], pi[5], pi[7]], [pi[5], pi[6], pi[8]], [pi[7], pi[8], pi[9]]])
     w = v[3:]
     al = a[3:]
-    abar = a[:3] + cross3(w, v[:3]) - mtv(R_0S, g)
+    abar = a[:3] + cross3(w, v[:3]) - mv(R_0S.T, g)
     out = np.empty(6)
     out[:3] = m * abar + cross3(al, h) + cross3(w, cross3(w, h))
     out[3:] = mv(I_O, al) + cross3(w, mv(I_O, w)) + cross3(h, abar)
@@ -844,11 +804,11 @@ def body_step(c, v, R, L, Iinv, mass, W, Phi, Gam, origin, h):
     c1 = s[:3] + origin
     v1 = s[3:].copy()
     L1 = L + W[3:] * h
-    w0 = mv(R, mv(Iinv, mtv(R, L)))
+    w0 = mv(R, mv(Iinv, mv(R.T, L)))
     R1 = R.copy()
     if np.abs(w0).max() > 0.0 or np.abs(L1).max() > 0.0:
         for _ in range(3):
-            w1 = mv(R1, mv(Iinv, mtv(R1, L1)))
+            w1 = mv(R1, mv(Iinv, mv(R1.T, L1)))
             R1 = exp_so3_left(0.5 * (w0 + w1) * h, R)
     return c1, v1, R1, L1
 
@@ -868,10 +828,10 @@ def _model_contact(ca, va, Ra, La, Iia, cb, vb, Rb, Lb, Iib, tip, face, normal, 
     if k * d + b <= 0.0:
         return Wa, Wb
     off = x - f0 - np.dot(x - f0, n) * n
-    if np.abs(mtv(Rb, off)).max() > half:
+    if np.abs(mv(Rb.T, off)).max() > half:
         return Wa, Wb
-    wa = mv(Ra, mv(Iia, mtv(Ra, La)))
-    wb = mv(Rb, mv(Iib, mtv(Rb, Lb)))
+    wa = mv(Ra, mv(Iia, mv(Ra.T, La)))
+    wb = mv(Rb, mv(Iib, mv(Rb.T, Lb)))
     vx = va + cross3(wa, rx)
     vf = vb + cross3(wb, x - cb)
     dd = np.dot(vf - vx, n)
@@ -968,7 +928,7 @@ def log6(R, p):
 def body_twist(R0, p0, R1, p1, h):
     """The constant body twist that carries ``(R0, p0)`` to ``(R1, p1)`` in ``h``:
     ``log6(T0^-1 T1) / h``."""
-    return log6(mtm(R0, R1), mtv(R0, p1 - p0)) / h
+    return log6(mm(R0.T, R1), mv(R0.T, p1 - p0)) / h
 
 
 # the emulated lab's state of one platform, one flat array updated in place (no per-tick boxing):
@@ -1042,7 +1002,7 @@ def emulate_contact(t, stc, stt, k, prev, out):
     nS = k[K_N:K_N + 3]
     n = mv(Rt, nS)
     d = np.dot(f - x, n)
-    local = mtv(Rt, x - f)
+    local = mv(Rt.T, x - f)
     dd = 0.0
     slip = np.zeros(3)
     if prev[0] > 0.5:
@@ -1074,12 +1034,12 @@ def emulate_contact(t, stc, stt, k, prev, out):
         if sl > 0.0:
             F = F - mu * fn * s_t / max(sl, k[K_SLIP])
     out[0] = fn
-    fS = mtv(Rc, F)
+    fS = mv(Rc.T, F)
     out[2:5] = fS
-    out[5:8] = cross3(mtv(Rc, x - pc), fS)
-    fS = -mtv(Rt, F)
+    out[5:8] = cross3(mv(Rc.T, x - pc), fS)
+    fS = -mv(Rt.T, F)
     out[8:11] = fS
-    out[11:14] = cross3(mtv(Rt, x - pt), fS)
+    out[11:14] = cross3(mv(Rt.T, x - pt), fS)
 
 
 @njit(cache=True)
@@ -1138,8 +1098,8 @@ def pair_state(tip, face, normal, half, ca, Ra, va, La, Iia, cb, Rb, vb, Lb, Iib
     orientation, velocity, angular momentum and inverse body inertia: ``(d, dd, x, n, slip,
     inside, U_a, U_b)``, with ``U_a``, ``U_b`` the wrenches of a unit normal force at the tip on
     each (about its centre of mass, {L} axes)."""
-    wa = mv(Ra, mv(Iia, mtv(Ra, La)))
-    wb = mv(Rb, mv(Iib, mtv(Rb, Lb)))
+    wa = mv(Ra, mv(Iia, mv(Ra.T, La)))
+    wb = mv(Rb, mv(Iib, mv(Rb.T, Lb)))
     rx = mv(Ra, tip)
     x = ca + rx
     f = cb + mv(Rb, face)
@@ -1153,7 +1113,7 @@ def pair_state(tip, face, normal, half, ca, Ra, va, La, Iia, cb, Rb, vb, Lb, Iib
     inside = True
     if half > 0.0:
         off = x - f - np.dot(x - f, n) * n
-        inside = np.abs(mtv(Rb, off)).max() <= half
+        inside = np.abs(mv(Rb.T, off)).max() <= half
     Ua = np.empty(6)
     Ub = np.empty(6)
     Ua[:3] = n
@@ -1172,14 +1132,14 @@ def plate_twist(R_B, c_B, R_0L, p_0L, R_BP, p_BP, pw, Rw, dt):
     p = mv(R_0L, mv(R_B, p_BP) + c_B) + p_0L
     out = np.empty(6)
     out[:3] = (p - pw) / dt
-    out[3:] = log3(mmt(R, Rw)) / dt
+    out[3:] = log3(mm(R, Rw.T)) / dt
     return out
 
 
 @njit(cache=True)
 def body_energy(mass, v, R, Iinv, L):
     """Kinetic energy of a rigid body: ``m v.v / 2 + w.L / 2``, ``w = R I^-1 R^T L``."""
-    w = mv(R, mv(Iinv, mtv(R, L)))
+    w = mv(R, mv(Iinv, mv(R.T, L)))
     return 0.5 * mass * np.dot(v, v) + 0.5 * np.dot(w, L)
 
 
