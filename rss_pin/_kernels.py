@@ -1193,6 +1193,24 @@ def sym_lstsq(A, y, rcond):
     return x
 
 
+@njit(cache=True)
+def to_counts(q, zero, per_unit):
+    """Encoder counts (int64) of positions ``q``: ``rint(zero + per_unit q)``."""
+    out = np.empty(q.shape[0], np.int64)
+    for i in range(q.shape[0]):
+        out[i] = np.int64(np.rint(zero[i] + per_unit[i] * q[i]))
+    return out
+
+
+@njit(cache=True)
+def from_counts(c, zero, per_unit):
+    """Positions of encoder counts ``c``: ``(c - zero) / per_unit``."""
+    out = np.empty(c.shape[0])
+    for i in range(c.shape[0]):
+        out[i] = (c[i] - zero[i]) / per_unit[i]
+    return out
+
+
 # --- the allocation QP's feasibility ---------------------------------------------------------------
 
 

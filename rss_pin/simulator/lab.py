@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from .. import _kernels as _k
 from ..errors import ConfigError
 from ..io import read_yaml
 from ..platform.model import Platform, load_platform
@@ -81,11 +82,11 @@ class Side:
 
     def counts(self, joints) -> np.ndarray:
         """Encoder counts (int64) of ``[aux, l1..l6]`` [m, rad]."""
-        return np.rint(self.zero_offset + self.counts_per_unit * np.asarray(joints, float)).astype(np.int64)
+        return _k.to_counts(np.asarray(joints, float).reshape(7), self.zero_offset, self.counts_per_unit)
 
     def joints(self, counts) -> np.ndarray:
         """Inverse of :meth:`counts`."""
-        return (np.asarray(counts, float) - self.zero_offset) / self.counts_per_unit
+        return _k.from_counts(np.asarray(counts, float).reshape(7), self.zero_offset, self.counts_per_unit)
 
 
 @dataclass(eq=False)
