@@ -63,3 +63,49 @@ def test_drive_rules(emulator):
     d.poll()
     assert d.feedback.flags == 0 and not em.drives["slide"].fault  # disabled: cleared
     d.close()
+
+
+def test_the_rdt_window_reads_the_mean_acceleration_whatever_the_jitter(tmp_path):
+    """The RDT stream's reading is the window's weighted mean of the samples, each weighted by the
+    time its change of speed is over: sampled at intervals of 0.2 to 3 ms while the slide's aux
+    oscillates at 20 Hz, it reads the hardware's wrench at the mean acceleration over the window,
+    the change of the mean speeds over the time between the intervals' middles."""
+    from test_runtime import write_config
+
+    from rss_pin.zerog.payload import FastCompensator
+
+    cfg = lab_config(write_config(tmp_path, **{"emulator.sensor_rate": 2000.0}))
+    em = LabEmulator(cfg)
+    try:
+        side = em.layout.chaser
+        axes = em.lab.units["chaser"].axes
+        axes.accel_limit = None
+        d = em.docking
+        t0 = em._t_last + 0.01
+        w, amp = 2 * np.pi * 20.0, 2e-3
+
+        def x(tt):
+            return amp * np.sin(w * (tt - t0))
+
+        q0 = d._joints_at(side, 0.0, d._neutral_plate(side, 0.0))
+        for k in range(1, 25000):  # the stream, in 10 us segments
+            axes.push(t0 + k * 1e-5, q0 + np.r_[x(t0 + k * 1e-5), np.zeros(6)])
+        rng = np.random.default_rng(3)
+        comp = FastCompensator(side.hardware, side.platform.sensor_placement)
+        P = side.platform
+        R0P = side.T_L0.rotation.T @ em.lab.units["chaser"].R_LP  # (level: the aux only translates)
+        n = len(em._spans)
+        times = [t0 + 0.02]
+        for k in range(80):
+            em._sample(times[-1])
+            if k > n + 2:
+                tk = np.array(times[-n - 2:])
+                vbar = np.diff(x(tk - em.lab.delay)) / np.diff(tk)  # the last n + 1 intervals' mean speeds
+                mid = 0.5 * (tk[1:] + tk[:-1])
+                a_mean = (vbar[-1] - vbar[0]) / (mid[-1] - mid[0])
+                expected = comp.dynamic_wrench(R0P, np.zeros(6), np.r_[R0P.T @ (P.aux.axis * a_mean), np.zeros(3)])
+                reading = em._window["slide"].sum(axis=0) / em._spans.sum()
+                np.testing.assert_allclose(reading, expected, rtol=1e-5, atol=0.01)  # (10 us segments)
+            times.append(times[-1] + rng.uniform(2e-4, 3e-3))
+    finally:
+        em.close()

@@ -172,7 +172,7 @@ class LabEmulator:
             self.drives[side.platform.name].last = (t0, q)
         for j in (2, 1):
             smp = self.lab.sample(t0 - j * dt)
-        self._t_last = t0 - dt
+        self._t_last, self._h_last = t0 - dt, dt
         for s in SIDES:  # the filter starts full, of the hardware at rest
             self._window[self.layout.side(s).platform.name][:] = smp.wrench[s] * dt
         self._spans[:] = dt
@@ -304,8 +304,12 @@ class LabEmulator:
         if now <= self._t_last:
             return
         smp = self.lab.sample(now)
-        span = now - self._t_last
-        self._t_last = now
+        # each sample's weight: the time between the middles of its interval and the last one --
+        # what its acceleration (the change of the mean twists, rss_pin._kernels.emulate_unit) is
+        # the change of speed over, so the window's weighted sum telescopes
+        h = now - self._t_last
+        span = 0.5 * (h + self._h_last)
+        self._t_last, self._h_last = now, h
         self.samples += 1
         self.ft_seq += 1
         slot = self.samples % len(self._spans)
@@ -319,8 +323,8 @@ class LabEmulator:
             if not subs or self._event("sensor_silent", name, now):
                 continue
             scale, rng = self.scale[name], self.range[name]
-            # the mean over time, not over samples: an acceleration sample is a change of speed over
-            # its interval, so this sums to the change over the window whatever the sampling jitter
+            # the weighted mean: each acceleration sample times the time it is the change of speed
+            # over sums to the change over the window, whatever the sampling jitter
             reading = win.sum(axis=0) / self._spans.sum()
             counts = np.rint(np.clip(reading, -rng, rng) * scale)
             status = SENSOR_FAULT_STATUS if self._event("sensor_status", name, now) else 0
