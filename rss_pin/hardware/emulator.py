@@ -168,6 +168,7 @@ class LabEmulator:
             if not P.aux.lower <= aux <= P.aux.upper:
                 raise ProtocolError("emulator.start_aux", f"{side.platform.name} {aux} outside the aux range")
             q = d._joints_at(side, aux, d._neutral_plate(side, aux))
+            side.joints(side.counts(q))  # (a command's path: its compiled kernels loaded now, not at the first one)
             self.lab.start(s, [t0 - 2 * dt, t0 - dt], [q, q])
             self.drives[side.platform.name].last = (t0, q)
         for j in (2, 1):
