@@ -75,3 +75,31 @@ def test_drive_client_refuses_bad_feedback_and_keeps_the_newest():
     assert (c.received, c.stale, c.bad) == (4, 2, 3)
     c.close()
     srv.close()
+
+
+def test_a_drives_wait_is_the_time_its_oldest_unanswered_command_has_waited():
+    """The feedback watchdog's measure: a burst of commands (late ticks run back to back) has
+    waited only as long as its first; an answer to the newest clears it; the oldest kept of more
+    than 64 unanswered counts."""
+    srv = _server()
+    c = DriveClient("slide", {"host": "127.0.0.1", "port": srv.getsockname()[1]})
+    assert c.waiting_ns(time.monotonic_ns()) == 0  # nothing sent
+    t0 = time.monotonic_ns()
+    for _ in range(10):
+        c.send(ENABLE, np.arange(7), 123)
+    first = c.sent[1][2]
+    now = time.monotonic_ns()
+    assert 0 <= c.waiting_ns(now) == now - first < now - t0 + 1
+    data, addr = srv.recvfrom(64)
+    srv.sendto(pack_drive(FEEDBACK_MAGIC, 1, 4, 99, [0] * 7), addr)  # answers up to the 4th
+    assert _settle(c.poll)
+    later = time.monotonic_ns()
+    assert c.waiting_ns(later) == later - c.sent[5][2]
+    srv.sendto(pack_drive(FEEDBACK_MAGIC, 1, 10, 99, [0] * 7), addr)
+    assert _settle(c.poll) and c.waiting_ns(time.monotonic_ns()) == 0
+    for _ in range(100):
+        c.send(ENABLE, np.arange(7), 123)
+    now = time.monotonic_ns()
+    assert c.waiting_ns(now) == now - c.sent[c.sequence - 63][2]
+    c.close()
+    srv.close()

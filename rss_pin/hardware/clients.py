@@ -136,7 +136,7 @@ class DriveClient:
         self.address = (cfg["host"], cfg["port"])
         self.sock = _udp(cfg["host"], cfg["port"], connect=True)
         self.sequence = 0
-        self.sent: dict[int, tuple] = {}  # sequence -> (due time ns, counts), the last few
+        self.sent: dict[int, tuple] = {}  # sequence -> (due time ns, counts, sent at ns), the last few
         self.feedback = None  # newest DriveMessage
         self.bad = self.stale = self.received = 0
 
@@ -147,9 +147,19 @@ class DriveClient:
             self.sock.send(data)
         except OSError:  # the peer unreachable: the feedback watchdog sees it
             pass
-        self.sent[self.sequence] = (due_ns, counts)
+        self.sent[self.sequence] = (due_ns, counts, time.monotonic_ns())
         self.sent.pop(self.sequence - 64, None)
         return self.sequence
+
+    def waiting_ns(self, now_ns: int) -> int:
+        """How long the oldest command not yet answered has waited [ns] (0 if all are answered; a
+        command before the last 64 counts from the oldest kept)."""
+        answered = self.feedback.sequence if self.feedback is not None else 0
+        behind = (self.sequence - answered) % 2**32  # the commands sent since (the wire's sequence wraps)
+        if behind == 0 or behind > 2**31:
+            return 0
+        oldest = self.sent.get(self.sequence - min(behind, 64) + 1)
+        return max(0, now_ns - oldest[2]) if oldest is not None else 0
 
     def poll(self) -> bool:
         """Read what is waiting; ``True`` if newer feedback arrived."""

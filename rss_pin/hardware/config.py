@@ -60,7 +60,7 @@ def defaults(layout=None) -> dict:
         "start": "docking",       # docking: move to the docking run's start pose first; current: start where they are
         "tare_samples": 100,      # readings averaged by the tare
         "identify_duration": 40.0,  # s of excitation when docking.payload is identified (instead of the tare)
-        "watchdog_ticks": 3,      # ticks without a sensor sample or drive feedback before a hold
+        "watchdog_ticks": 3,      # periods without a sensor sample or a drive's answer before a hold
         "wait": "sleep",          # between ticks: sleep (shares the core), hybrid (sleep, then spin the last
                                   # 0.5 ms: a punctual wake-up) or spin (a core of its own; steadier)
         "realtime": 0,            # SCHED_FIFO priority of the runtime and the emulator (1..99; 0: none)

@@ -49,6 +49,8 @@ class RunLogWriter:
         self.rows = 0
         self.error: Exception | None = None
         self._queue: queue.Queue = queue.Queue()
+        import pyarrow.parquet  # noqa: F401  (here, not in the thread: an import holds the GIL for tens of ms)
+
         self._thread = threading.Thread(target=self._writer, name="rss-pin-log", daemon=True)
         self._thread.start()
 
@@ -78,7 +80,8 @@ class RunLogWriter:
                 return
             k, block = item
             try:
-                table = pa.table({c: block[:, j] for j, c in enumerate(self.columns)})
+                cols = np.ascontiguousarray(block.T)  # (one copy; then a column is a view)
+                table = pa.Table.from_arrays([pa.array(c) for c in cols], names=self.columns)
                 tmp = self.path / f".part-{k:06d}.parquet.tmp"  # readers skip dot-files
                 pq.write_table(table.replace_schema_metadata(self.meta), tmp)
                 os.replace(tmp, self.path / f"part-{k:06d}.parquet")

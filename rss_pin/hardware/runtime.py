@@ -6,7 +6,7 @@ Each tick, at the configured rate on ``CLOCK_MONOTONIC``:
    feedback (:class:`~.clients.DriveClient`), the operator streams (and a SpaceMouse's latest
    state, :mod:`.spacemouse`, added to its side's stream), the control socket;
 2. the watchdogs: a sensor with no new sample for ``watchdog_ticks`` ticks, a non-zero RDT status, a
-   reading at the sensor's range, drive feedback missing for ``watchdog_ticks`` ticks, a drive's
+   reading at the sensor's range, a drive command unanswered for ``watchdog_ticks`` periods, a drive's
    fault bit, a following error above its limit, an operator input that is not finite or beyond
    ``operator.max_force``/``max_torque``, a SpaceMouse that fails to read or goes silent for its
    ``timeout`` -- each starts a **hold**, its reason logged and printed;
@@ -40,6 +40,7 @@ from __future__ import annotations
 import gc
 import math
 import signal
+import sys
 import threading
 import time
 from dataclasses import dataclass, field
@@ -70,6 +71,7 @@ LAB_COLUMNS = list(COLUMNS) + EXTRA
 LCOL = {c: i for i, c in enumerate(LAB_COLUMNS)}
 LAUNCH = 1.0  # s: the spacecraft reach their configured velocities over this
 HYBRID_SPIN = 0.0005  # s before a deadline that wait: hybrid stops sleeping and spins
+SWITCH_INTERVAL = 1e-4  # s: the longest another thread of the process (the log's writer) keeps the GIL from the loop
 TARE_SETTLE = 0.2  # s at rest before the tare's readings count
 MOTION_TOLERANCE = 1e-6  # of a limit, relative (the gate's and the ramp's rounding)
 
@@ -601,6 +603,9 @@ class LabRuntime:
         gc.collect()
         gc.freeze()  # what exists now is never scanned again,
         gc.disable()  # and no collection pauses a tick (the loop makes no reference cycles)
+        # the log's writer thread gives the GIL back within 0.1 ms, not Python's 5 ms
+        switch = sys.getswitchinterval()
+        sys.setswitchinterval(SWITCH_INTERVAL)
         for x in (*self.sensors.values(), *self.drives.values()):
             x.poll()  # what queued during the set-up
         t0 = time.monotonic_ns()
@@ -623,16 +628,16 @@ class LabRuntime:
             wake = time.monotonic_ns()
             t = (deadline - t0) * 1e-9
             # a sensor's age: periods of wall time since its newest sample (a tick run late, back
-            # to back with the next, does not age it); a drive's: the commands sent since the one
-            # its newest feedback answers, less the last (which may be on its way) -- a loop that
-            # stalls sends nothing, so it does not age its drives either
+            # to back with the next, does not age it); a drive's: whole periods the oldest command
+            # it has not answered has waited (a loop that stalls sends nothing, so it does not age
+            # its drives, and a burst of late ticks back to back does not either)
             for s in SIDES:
                 if self.sensors[s].poll():
                     new_rdt[s] = wake
                 self.age_rdt[s] = (wake - new_rdt[s]) // dt_ns
                 d = self.drives[s]
                 self.fb_new[s] = d.poll()
-                self.age_fb[s] = max(0, (d.sequence - d.feedback.sequence) % 2**32 - 1)
+                self.age_fb[s] = d.waiting_ns(wake) // dt_ns
             self._control()
             row = log.row()
             why = self._operator() or self._watchdog()
@@ -690,6 +695,7 @@ class LabRuntime:
             k += 1
         gc.enable()
         gc.unfreeze()
+        sys.setswitchinterval(switch)
         comp = np.asarray(compute) * 1e-3
         late = np.asarray(lateness) * 1e-3
         fault = None if self.reason.startswith("stop:") else self.reason  # the hold it ended in
