@@ -389,3 +389,28 @@ def test_the_stop_ramp_and_its_fallback_keep_every_limit(v0):
             if not np.abs(ax.v).max():
                 break
         assert np.abs(ax.v).max() < 1e-9, kind
+
+
+def test_the_identifications_rows_go_on_the_schedule():
+    """Rows stamped with the drives' time -- late, repeated, irregular -- onto a uniform grid: a
+    known motion interpolated back, each repeated reading kept once, the quaternions of one sign."""
+    import pinocchio as pin
+
+    from rss_pin.hardware.runtime import _on_the_schedule
+
+    rng = np.random.default_rng(1)
+    dt = 0.004
+    t = np.cumsum(rng.choice([0.0, 0.002, 0.004, 0.006, 0.012], size=300, p=[0.1, 0.2, 0.4, 0.2, 0.1]))
+    rows = []
+    for tk in t:
+        R = pin.exp3(np.array([0.0, 0.0, 3.0 + 0.5 * tk]))  # near pi: quaternions of both signs
+        rows.append((tk, np.array([tk, 2.0 * tk, 0.0]), R, np.array([10.0 * tk, 0, 0, 0, 0, 0])))
+    grid, pos, quat, F = _on_the_schedule(rows, dt)
+    assert np.allclose(np.diff(grid), dt) and grid[0] == t[0] and grid[-1] <= t[-1]
+    np.testing.assert_allclose(pos[:, 0], grid, atol=1e-12)
+    np.testing.assert_allclose(F[:, 0], 10.0 * grid, atol=1e-10)
+    assert ((quat[1:] * quat[:-1]).sum(axis=1) > 0.99).all()  # one hemisphere, smooth
+    for g, q in zip(grid, quat, strict=True):
+        R = pin.Quaternion(q[0], q[1], q[2], q[3]).toRotationMatrix()
+        np.testing.assert_allclose(pin.log3(R)[2], 3.0 + 0.5 * g if 3.0 + 0.5 * g <= np.pi else 3.0 + 0.5 * g
+                                   - 2 * np.pi, atol=2e-6)

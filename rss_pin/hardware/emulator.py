@@ -174,6 +174,7 @@ class LabEmulator:
         for j in (2, 1):
             smp = self.lab.sample(t0 - j * dt)
         self._t_last, self._h_last = t0 - dt, dt
+        self._t_sample_ns = int(self._t_last * 1e9)
         for s in SIDES:  # the filter starts full, of the hardware at rest
             self._window[self.layout.side(s).platform.name][:] = smp.wrench[s] * dt
         self._spans[:] = dt
@@ -293,7 +294,8 @@ class LabEmulator:
         if self._event("drive_silent", name, now):
             return
         status = (ENABLED if d.enabled else 0) | (HOLDING if msg.flags & HOLD else 0) | (FAULT if d.fault else 0)
-        fb = pack_drive(FEEDBACK_MAGIC, status, msg.sequence, time.monotonic_ns(), self._feedback[name])
+        # the drive's time: when the positions it reports were taken (its last sample)
+        fb = pack_drive(FEEDBACK_MAGIC, status, msg.sequence, self._t_sample_ns, self._feedback[name])
         sock = self.drive_socks[name]
         if self._once("drive_garbage", name, now):
             self.link.send(sock, fb[:-5], addr)  # wrong size
@@ -311,6 +313,7 @@ class LabEmulator:
         h = now - self._t_last
         span = 0.5 * (h + self._h_last)
         self._t_last, self._h_last = now, h
+        self._t_sample_ns = int(now * 1e9)
         self.samples += 1
         self.ft_seq += 1
         slot = self.samples % len(self._spans)

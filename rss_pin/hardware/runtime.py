@@ -413,9 +413,11 @@ class LabRuntime:
 
     def _identify_step(self, t: float, log) -> dict:
         k = self.id_k
-        for s in SIDES:  # this tick's reading at the pose the feedback gives
-            T = self.fk[s](self.axes[s].side.joints(self.drives[s].feedback.positions))
-            self.id_rows[s].append((t, T.translation.copy(), T.rotation.copy(), self.sensors[s].wrench.copy()))
+        for s in SIDES:  # this tick's reading at the pose the feedback gives, at the drive's time
+            fb = self.drives[s].feedback
+            T = self.fk[s](self.axes[s].side.joints(fb.positions))
+            t_fb = (fb.time_ns - self._t0_ns) * 1e-9  # (the loop's clock: the drives keep it)
+            self.id_rows[s].append((t_fb, T.translation.copy(), T.rotation.copy(), self.sensors[s].wrench.copy()))
         if k >= len(self.id_plan["chaser"]):
             try:
                 self._finish_identify(t, log)
@@ -434,11 +436,7 @@ class LabRuntime:
         t_fit = time.monotonic()
         out = {}
         for s in SIDES:
-            rows = self.id_rows[s]
-            tt = np.array([r[0] for r in rows])
-            pos = np.array([r[1] for r in rows])
-            quat = np.array([[q.w, q.x, q.y, q.z] for q in (pin.Quaternion(r[2]) for r in rows)])
-            F = np.array([r[3] for r in rows])
+            tt, pos, quat, F = _on_the_schedule(self.id_rows[s], self.dt)
             side = self.layout.side(s)
             res = identify_log(SensorLog(tt, pos, quat, F), side.platform.sensor_placement, "consistent")
             self.docking.hardware[s] = res.payload
@@ -608,7 +606,7 @@ class LabRuntime:
         sys.setswitchinterval(SWITCH_INTERVAL)
         for x in (*self.sensors.values(), *self.drives.values()):
             x.poll()  # what queued during the set-up
-        t0 = time.monotonic_ns()
+        t0 = self._t0_ns = time.monotonic_ns()
         new_rdt = {s: t0 for s in SIDES}
         k = 0
         compute, lateness, missed = [], [], 0
@@ -687,6 +685,7 @@ class LabRuntime:
                 break
             if self.pause_s:  # a deliberate pause (the fit): the schedule and the streams' ages start again
                 t0 += int(math.ceil(self.pause_s / dt)) * dt_ns
+                self._t0_ns = t0
                 new_rdt = {s: time.monotonic_ns() for s in SIDES}
                 self.pause_s = 0.0
             # a tick late by a period or more is not skipped: the next runs at once, and its targets
@@ -789,6 +788,29 @@ class LabRuntime:
         for c in ("contact_force", "penetration"):
             if self.mode != RUN:
                 row[COL[c]] = math.nan
+
+
+def _on_the_schedule(rows, dt: float):
+    """The identification's rows ``(time, position, rotation, wrench)`` -- stamped with the drives'
+    time, which a late tick or a repeated feedback makes irregular -- on a uniform grid of ``dt``
+    (the motion estimates' filter needs one): each reading kept once, then the positions, the
+    quaternions (of one sign, normalised) and the wrenches interpolated linearly.
+    ``(t, position, quaternion [w, x, y, z], wrench)``."""
+    t = np.array([r[0] for r in rows])
+    keep = np.r_[True, np.diff(t) > 0.0]  # a feedback read again at the next tick is the same reading
+    t = t[keep]
+    pos = np.array([r[1] for r, k in zip(rows, keep, strict=True) if k])
+    quat = np.array([[q.w, q.x, q.y, q.z] for q in (pin.Quaternion(r[2]) for r, k in zip(rows, keep, strict=True)
+                                                    if k)])
+    quat[np.r_[False, (quat[1:] * quat[:-1]).sum(axis=1) < 0.0].cumsum() % 2 == 1] *= -1.0  # one hemisphere
+    F = np.array([r[3] for r, k in zip(rows, keep, strict=True) if k])
+    grid = t[0] + dt * np.arange(int(np.floor((t[-1] - t[0]) / dt + 1e-9)) + 1)
+
+    def on(x):
+        return np.column_stack([np.interp(grid, t, x[:, j]) for j in range(x.shape[1])])
+
+    q = on(quat)
+    return grid, on(pos), q / np.linalg.norm(q, axis=1, keepdims=True), on(F)
 
 
 def run_lab(config, log, duration: float | None = None, out=print, view=None) -> dict:
