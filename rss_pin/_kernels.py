@@ -691,6 +691,33 @@ def try_step(aux, pw, Rw, t, s, a_rate, L_prev, z_legs, use_z, geo):
 
 
 @njit(cache=True)
+def accept_qp(aux, pw, Rw, t, z, kappa, lb0, ub0, L, geo, share_t, share_a, dt, rates, lin_err, err_last, valid):
+    """The controller's step from the QP's solution ``z`` in one call: the scale ``s`` (of the
+    command ``t``, undoing the pre-scale ``kappa``) and the aux rate within its bounds; the exact
+    step at ``s = 1`` when ``z`` is within the solver's tolerance of it, else at ``s``
+    (:func:`try_step`); for a step taken, the rates' tracking (:func:`track_rates`, in place).
+    ``(ok, s, a_rate, code, delta, state, next)`` of the last try."""
+    s = min(1.0, max(0.0, z[7])) / kappa
+    a_rate = min(ub0, max(lb0, z[0]))
+    z_legs = z[1:7]
+    ok = False
+    code, delta, state, nxt = try_step(aux, pw, Rw, t, 1.0 if s >= 1.0 - 1e-6 else s, a_rate, L, z_legs, True, geo)
+    if code == 0:
+        ok = True
+        if s >= 1.0 - 1e-6:
+            s = 1.0
+    elif s >= 1.0 - 1e-6 and s < 1.0:  # the full command refused: the QP's own scale
+        code, delta, state, nxt = try_step(aux, pw, Rw, t, s, a_rate, L, z_legs, True, geo)
+        ok = code == 0
+    if ok:
+        linear = np.empty(6)
+        for i in range(6):
+            linear[i] = s * share_t[i] - a_rate * share_a[i]
+        track_rates(state[0], aux, nxt[1], L, dt, linear, rates, lin_err, err_last, valid)
+    return ok, s, a_rate, code, delta, state, nxt
+
+
+@njit(cache=True)
 def qp_fill(A, g, lb_qp, ub_qp, C, c_lo, c_hi, w, share, kappa, rate, lb, ub, yaw_a, yaw_s, yaw_lo, yaw_hi, hard, wa,
             tol):
     """:meth:`rss_pin.solvers.qp.AllocationQP.set` in one call: the equality's aux column ``w`` and

@@ -200,15 +200,17 @@ class Controller:
         yaw = (self._yaw[0], yaw_s / kappa, self._yaw[1], self._yaw[2])
         self.qp.set_scaled(c.aux_share, c.twist_share, kappa, rate, lb, ub, *yaw)
         z = self.qp.solve()
-        ok, s, a_rate = False, 0.0, 0.0
+        ok, s, a_rate, tracked = False, 0.0, 0.0, False
         if z is not None:
-            s, a_rate = min(1.0, max(0.0, float(z[7]))) / kappa, min(ub[0], max(lb[0], float(z[0])))
-            if s >= 1.0 - 1e-6:  # the solver's tolerance away from the full command: try it exactly
-                ok, new, delta = self._try(t, 1.0, a_rate, z)
-                if ok:
-                    s = 1.0
-            if s < 1.0:
-                ok, new, delta = self._try(t, s, a_rate, z)
+            # the exact step: at s = 1 when the solver is within its tolerance of it, else at its s;
+            # for a step taken, the rates tracked (below) in the same call
+            ok, s, a_rate, code, delta, new, nxt = _k.accept_qp(
+                self.aux, self.pw, self.Rw, t, z, kappa, lb[0], ub[0], c.lengths, self._geo, c.twist_share,
+                c.aux_share, self.dt, self._rates, self._lin_err, self._err_last, self._err_valid)
+            tracked = ok
+            if ok:
+                self._next = nxt
+            delta = delta if code == 2 else None
             if not ok and delta is not None:
                 # the QP is linear in the leg rates: re-solve once with the second-order error just
                 # seen taken off the bounds of the legs that would leave their margin band
@@ -236,7 +238,7 @@ class Controller:
         if braked is not None:  # with acceleration limits: brake, never stop dead
             ok, new, t, s, a_rate = True, braked[0], braked[1], 1.0, braked[2]
             linear = braked[3]
-        elif ok:  # the legs' rates the QP's linear model gave this step
+        elif ok and not tracked:  # the legs' rates the QP's linear model gave this step
             linear = self._linear
             np.subtract(s * c.twist_share, a_rate * c.aux_share, out=linear)
         elif not ok:  # solver failure, or no step passes the exact checks: hold still
@@ -251,8 +253,9 @@ class Controller:
             # tick's bounds are shifted by that difference, extrapolated from this tick's and the
             # last's (it changes smoothly with the twist), so that the exact rates, not only the
             # linear ones, keep the limits -- and a tick at a band's edge needs one QP, not two
-            _k.track_rates(self.aux, aux0, c.lengths, L0, self.dt, linear, self._rates, self._lin_err, self._err_last,
-                           self._err_valid)
+            if not tracked:
+                _k.track_rates(self.aux, aux0, c.lengths, L0, self.dt, linear, self._rates, self._lin_err,
+                               self._err_last, self._err_valid)
             self._err_valid = True
         else:  # held still: only the aux rate changes
             self.aux_rate = c.aux_rate = 0.0
