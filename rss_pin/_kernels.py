@@ -480,23 +480,24 @@ def pack_geometry(P, margin, speed_margin, dt) -> np.ndarray:
 
 @njit(cache=True)
 def _unpack(geo):
-    """The views of :func:`pack_geometry`'s array, in its order."""
+    """The views of :func:`pack_geometry`'s array, in its order (contiguous slices: reshaping them
+    copies nothing)."""
     i = 0
     axis_local = geo[i:i + 3]
     i += 3
     axis = geo[i:i + 3]
     i += 3
-    Mrot = geo[i:i + 9].copy().reshape(3, 3)
+    Mrot = geo[i:i + 9].reshape(3, 3)
     i += 9
     Mtrans = geo[i:i + 3]
     i += 3
-    base = geo[i:i + 18].copy().reshape(6, 3)
+    base = geo[i:i + 18].reshape(6, 3)
     i += 18
-    top = geo[i:i + 18].copy().reshape(6, 3)
+    top = geo[i:i + 18].reshape(6, 3)
     i += 18
-    nu = geo[i:i + 18].copy().reshape(6, 3)
+    nu = geo[i:i + 18].reshape(6, 3)
     i += 18
-    ns = geo[i:i + 18].copy().reshape(6, 3)
+    ns = geo[i:i + 18].reshape(6, 3)
     i += 18
     lmin = geo[i:i + 6]
     i += 6
@@ -504,7 +505,7 @@ def _unpack(geo):
     i += 6
     neutral_p = geo[i:i + 3]
     i += 3
-    neutral_R = geo[i:i + 9].copy().reshape(3, 3)
+    neutral_R = geo[i:i + 9].reshape(3, 3)
     i += 9
     vleg = geo[i:i + 6]
     i += 6
