@@ -250,6 +250,47 @@ def bench_dock_tick():
             "baseline": "one qpsolvers.solve_qp(..., solver='proxqp') on the chaser's allocation QP"}
 
 
+def bench_dock_tick_paced(rate: float = 250.0, duration: float = 3.0):
+    """The simulator loop's tick on a real-time schedule: the same docking's ticks at ``rate`` Hz,
+    waiting between them by sleeping or by spinning (as ``rss-pin lab run``'s ``wait``), beside
+    the same ticks back to back, in the same run. What a tick costs when the core has idled before
+    it -- the lab loop's case -- is not what it costs back to back."""
+    from rss_pin.simulator.loop import COLUMNS, Docking, RunLoop
+
+    d = Docking()
+    d.run(0.2)
+
+    def ticks(wait):
+        dt, period = d.dt, 1.0 / rate
+        n = int(duration / dt)
+        lab = d._new_lab(0)
+        loop = RunLoop(d, d._bodies(True))
+        d._prefill(lab, loop.runs, loop.prop)
+        data = np.zeros((n + 1, len(COLUMNS)))
+        out = np.zeros(n)
+        t, due = 0.0, time.monotonic()
+        for k in range(n):
+            due += period
+            while wait is not None and (left := due - time.monotonic()) > 0:
+                if wait == "sleep":
+                    time.sleep(left)
+            t0 = time.perf_counter()
+            smp = lab.sample(t)
+            W = loop.sense(smp, t, data[k])
+            loop.advance(W, data[k])
+            t += dt
+            for s, q in loop.allocate(t, data[k]).items():
+                lab.command(s, t, loop.runs[s].side.counts(q))
+            out[k] = time.perf_counter() - t0
+        return out * 1e6
+
+    res = {w or "back_to_back": ticks(w) for w in (None, "sleep", "spin")}
+    med = {k: float(np.median(v)) for k, v in res.items()}
+    return {"median_us": med["sleep"], "baseline_us": med["back_to_back"], "n": len(res["sleep"]), "rate_hz": rate,
+            "median_by_wait_us": med, "p99_by_wait_us": {k: float(np.percentile(v, 99)) for k, v in res.items()},
+            "baseline": "the same ticks back to back in the same run"}
+
+
 def bench_view():
     """The live view's cost to the loop: 6 s dockings at 250 Hz with and without ``--view``'s
     LiveView (not paced: the ticks back to back, as in dock_tick), alternated three times each,
@@ -454,6 +495,15 @@ def readme_table(results: dict) -> str:
                  f"qpsolvers call, 99th percentile {dk['p99_us']:.0f} us = {dk['p99_us'] / dk['baseline_us']:.1f}x, "
                  f"in contact (the model sub-stepped) {dk['contact_median_us']:.0f} us; a 6 s docking (1500 ticks) "
                  f"runs in {dk['run_6s_wall_s']:.1f} s.")
+    dp = results.get("dock_tick_paced")
+    if dp:
+        m, p = dp["median_by_wait_us"], dp["p99_by_wait_us"]
+        lines.append("")
+        lines.append(f"`dock_tick_paced` (the same ticks on a {dp['rate_hz']:.0f} Hz schedule): median "
+                     f"{m['back_to_back']:.0f} us back to back, {m['spin']:.0f} us spinning between ticks, "
+                     f"{m['sleep']:.0f} us sleeping ({m['sleep'] / m['back_to_back']:.1f}x); 99th percentile "
+                     f"{p['back_to_back']:.0f}, {p['spin']:.0f} and {p['sleep']:.0f} us. A tick after its core "
+                     f"idled costs this machine several times more: what the lab loop's compute shows.")
     vw = results.get("view")
     if vw:
         lines.append("")
@@ -507,6 +557,7 @@ def main(argv=None):
         "identify_62500": bench_identify(),
         "compensate_sample": bench_compensate(),
         "dock_tick": bench_dock_tick(),
+        "dock_tick_paced": bench_dock_tick_paced(),
         "view": bench_view(),
         "sweep_scaling": bench_sweep_scaling(),
         "lab_loop": bench_lab_loop(),
