@@ -534,8 +534,9 @@ def readme_table(results: dict) -> str:
                          f"{r['missed_deadlines']} missed deadlines; holds: {', '.join(r['holds']) or 'none'}.")
     lines.append("")
     lines.append("A tick by phase (slide): " + "; ".join(f"{k} {v:.1f} us" for k, v in phases.items())
-                 + "; the rest is the Python around them. A saturated tick may solve the QP twice and shorten "
-                 "the step along its direction, hence its cost.")
+                 + "; the rest is the Python around them. A saturated tick is one QP too (the exact step's "
+                 "second-order difference is predicted into the bounds); a new leg reaching its band may cost a "
+                 "second.")
     return "\n".join(lines)
 
 
