@@ -1,12 +1,16 @@
-"""Compiled (numba) kernels for the per-tick hot paths: IK, inverse Jacobian, FK Newton, and
-the exact workspace intervals.
+"""Compiled (numba) kernels for the per-tick hot paths: IK, inverse Jacobian, FK Newton, the
+exact workspace intervals, the control tick's context, exact step and QP fill, and the simulator
+loop's (the emulated lab's platforms, sensors and contact; the loop's reading, the bodies' steps).
 
 Why numba: each of these is a few hundred flops on 6x3 arrays. In NumPy the per-call overhead
 of ~25 small array operations (~1 us each) dominates; compiled, a call takes ~1-3 us, which is
-what a 1 kHz control tick with a QP inside can afford. ``cache=True`` stores the machine code
-beside this file, so only the first run on a machine compiles. The public, documented functions
-live in :mod:`rss_pin.platform.kinematics` and :mod:`rss_pin.platform.workspace`; this module holds plain-array
-kernels only. Status codes: 0 ok, 1 pose infeasible, 2 singular, 3 not converged.
+what a 1 kHz control tick with a QP inside can afford. The loop's kernels update flat state
+arrays in place (their layouts: ``U_*``, ``C_*``, ``K_*``): each array a kernel returns costs a
+microsecond's boxing, and small products are loops (``@`` goes to BLAS, whose call costs more).
+``cache=True`` stores the machine code beside this file, so only the first run on a machine
+compiles. The public, documented functions live in :mod:`rss_pin.platform.kinematics` and
+:mod:`rss_pin.platform.workspace`; this module holds plain-array kernels only. Status codes: 0 ok,
+1 pose infeasible, 2 singular, 3 not converged.
 """
 
 from __future__ import annotations
