@@ -686,34 +686,26 @@ def check_step(aux, pw, Rw, t, s, a_rate, L_prev, z_legs, use_z, geo):
 
 
 @njit(cache=True)
-def try_step(aux, pw, Rw, t, s, a_rate, L_prev, z_legs, use_z, geo):
-    """:func:`check_step` and, for a step it takes (code 0), the new state's :func:`tick_state`, in
-    one call: ``(code, delta, state, next)`` (``next`` is a dummy of the same types otherwise)."""
-    code, delta, state = check_step(aux, pw, Rw, t, s, a_rate, L_prev, z_legs, use_z, geo)
-    if code == 0:
-        return code, delta, state, tick_state(state[0], state[1], state[3], state[4], geo)
-    return code, delta, state, tick_state(aux, pw, state[3], state[4], geo)
-
-
-@njit(cache=True)
 def accept_qp(aux, pw, Rw, t, z, kappa, lb0, ub0, L, geo, share_t, share_a, dt, rates, lin_err, err_last, valid):
     """The controller's step from the QP's solution ``z`` in one call: the scale ``s`` (of the
     command ``t``, undoing the pre-scale ``kappa``) and the aux rate within its bounds; the exact
     step at ``s = 1`` when ``z`` is within the solver's tolerance of it, else at ``s``
-    (:func:`try_step`); for a step taken, the rates' tracking (:func:`track_rates`, in place).
-    ``(ok, s, a_rate, code, delta, state, next)`` of the last try."""
+    (:func:`check_step`); for a step taken, the new state's :func:`tick_state` and the rates'
+    tracking (:func:`track_rates`, in place). ``(ok, s, a_rate, code, delta, state, next)`` of the
+    last try (``next`` is of the state tried when none is taken: only its types count then)."""
     s = min(1.0, max(0.0, z[7])) / kappa
     a_rate = min(ub0, max(lb0, z[0]))
     z_legs = z[1:7]
     ok = False
-    code, delta, state, nxt = try_step(aux, pw, Rw, t, 1.0 if s >= 1.0 - 1e-6 else s, a_rate, L, z_legs, True, geo)
+    code, delta, state = check_step(aux, pw, Rw, t, 1.0 if s >= 1.0 - 1e-6 else s, a_rate, L, z_legs, True, geo)
     if code == 0:
         ok = True
         if s >= 1.0 - 1e-6:
             s = 1.0
     elif s >= 1.0 - 1e-6 and s < 1.0:  # the full command refused: the QP's own scale
-        code, delta, state, nxt = try_step(aux, pw, Rw, t, s, a_rate, L, z_legs, True, geo)
+        code, delta, state = check_step(aux, pw, Rw, t, s, a_rate, L, z_legs, True, geo)
         ok = code == 0
+    nxt = tick_state(state[0], state[1], state[3], state[4], geo)
     if ok:
         linear = np.empty(6)
         for i in range(6):
@@ -973,17 +965,39 @@ C_SIZE = 70
 
 
 @njit(cache=True)
+def _place_unit(q, st, geo, cst):
+    """The plate from the joints ``q`` by forward kinematics warm-started from ``st``, and its
+    pose in {0} and in {L}, into ``st``: ``(status, pw, Rw)`` (``st`` unchanged on a failure)."""
+    status, p1, R1, pw, Rw = plate_from_joints(q, st[U_P:U_P + 3], st[U_R:U_R + 9].reshape(3, 3), geo, 1e-10)
+    if status:
+        return status, pw, Rw
+    st[U_P:U_P + 3] = p1
+    st[U_R:U_R + 9] = R1.ravel()
+    RL0 = cst[C_RL0:C_RL0 + 9].reshape(3, 3)
+    st[U_RL:U_RL + 9] = mm(RL0, Rw).ravel()
+    st[U_PL:U_PL + 3] = mv(RL0, pw) + cst[C_PL0:C_PL0 + 3]
+    return status, pw, Rw
+
+
+@njit(cache=True)
+def _moving_wrench(cst, Rw, v, a):
+    """The wrench that moves the hardware of ``cst`` with the plate at ``Rw`` and its body motion
+    ``v``, ``a`` (:func:`body_wrench` in {S}): minus its dynamic wrench on the sensor."""
+    X = cst[C_XSP:C_XSP + 36].reshape(6, 6)
+    return body_wrench(cst[C_PI:C_PI + 10], mm(Rw, cst[C_RPS:C_RPS + 9].reshape(3, 3)), mv(X, v), mv(X, a),
+                       cst[C_G:C_G + 3])
+
+
+@njit(cache=True)
 def emulate_unit(q, t, st, geo, cst):
     """One platform of the emulated lab at ``t`` from its reached joints ``q``: the plate by
     forward kinematics (warm-started from ``st``), its body twist over the last sample and the
     twist's change, its pose in {L}, and the wrench its hardware's gravity and inertia put on the
     sensor (:class:`~rss_pin.zerog.payload.FastCompensator`'s ``dynamic_wrench``) -- all into ``st``
     (layout ``U_*``). Returns the forward kinematics' status."""
-    status, p1, R1, pw, Rw = plate_from_joints(q, st[U_P:U_P + 3], st[U_R:U_R + 9].reshape(3, 3), geo, 1e-10)
+    status, pw, Rw = _place_unit(q, st, geo, cst)
     if status:
         return status
-    st[U_P:U_P + 3] = p1
-    st[U_R:U_R + 9] = R1.ravel()
     v = np.zeros(6)
     a = np.zeros(6)
     t0 = st[U_T]
@@ -1001,12 +1015,7 @@ def emulate_unit(q, t, st, geo, cst):
     st[U_RW:U_RW + 9] = Rw.ravel()
     st[U_V:U_V + 6] = v
     st[U_A:U_A + 6] = a
-    RL0 = cst[C_RL0:C_RL0 + 9].reshape(3, 3)
-    st[U_RL:U_RL + 9] = mm(RL0, Rw).ravel()
-    st[U_PL:U_PL + 3] = mv(RL0, pw) + cst[C_PL0:C_PL0 + 3]
-    X = cst[C_XSP:C_XSP + 36].reshape(6, 6)
-    st[U_F:U_F + 6] = -body_wrench(cst[C_PI:C_PI + 10], mm(Rw, cst[C_RPS:C_RPS + 9].reshape(3, 3)), mv(X, v),
-                                   mv(X, a), cst[C_G:C_G + 3])
+    st[U_F:U_F + 6] = -_moving_wrench(cst, Rw, v, a)
     return 0
 
 
@@ -1018,11 +1027,10 @@ K_SIZE = 39
 
 
 @njit(cache=True)
-def emulate_contact(t, stc, stt, k, prev, out):
-    """The emulated contact between the probe and the face at the plates' poses in ``stc``, ``stt``
-    (:func:`emulate_unit`), the penetration's rate and the slip over the last sample from ``prev``
-    (``[has, t, d, tip in the face's axes (3)]``, updated): ``out = [f_n, d, W_chaser (6), W_target
-    (6)]``, each wrench on its hardware at its {S}, in {S} axes (equal and opposite at the tip)."""
+def _pair_frames(stc, stt, k):
+    """Both sensors' frames {S} in {L} from the plates' poses in ``stc``, ``stt`` and their
+    placements in ``k``, the probe's tip, the face's point and its normal in {L}:
+    ``(Rc, pc, Rt, pt, x, f, n)``."""
     RLc = stc[U_RL:U_RL + 9].reshape(3, 3)
     RLt = stt[U_RL:U_RL + 9].reshape(3, 3)
     Rc = mm(RLc, k[K_RC:K_RC + 9].reshape(3, 3))
@@ -1031,8 +1039,18 @@ def emulate_contact(t, stc, stt, k, prev, out):
     pt = mv(RLt, k[K_PT:K_PT + 3]) + stt[U_PL:U_PL + 3]
     x = mv(Rc, k[K_TIP:K_TIP + 3]) + pc
     f = mv(Rt, k[K_FACE:K_FACE + 3]) + pt
+    n = mv(Rt, k[K_N:K_N + 3])
+    return Rc, pc, Rt, pt, x, f, n
+
+
+@njit(cache=True)
+def emulate_contact(t, stc, stt, k, prev, out):
+    """The emulated contact between the probe and the face at the plates' poses in ``stc``, ``stt``
+    (:func:`emulate_unit`), the penetration's rate and the slip over the last sample from ``prev``
+    (``[has, t, d, tip in the face's axes (3)]``, updated): ``out = [f_n, d, W_chaser (6), W_target
+    (6)]``, each wrench on its hardware at its {S}, in {S} axes (equal and opposite at the tip)."""
+    Rc, pc, Rt, pt, x, f, n = _pair_frames(stc, stt, k)
     nS = k[K_N:K_N + 3]
-    n = mv(Rt, nS)
     d = np.dot(f - x, n)
     local = mv(Rt.T, x - f)
     dd = 0.0
@@ -1083,19 +1101,12 @@ def sense_unit(q, st, geo, cst, F_S, v, a, bias, com_S, R_B, out):
     compensator's parameters), and that wrench moved to the spacecraft's centre of mass ``com_S``,
     in {L} axes by the spacecraft's orientation ``R_B``: ``out = [F_ext (6), W (6)]``. Returns
     the forward kinematics' status."""
-    status, p1, R1, pw, Rw = plate_from_joints(q, st[U_P:U_P + 3], st[U_R:U_R + 9].reshape(3, 3), geo, 1e-10)
+    status, pw, Rw = _place_unit(q, st, geo, cst)
     if status:
         return status
-    st[U_P:U_P + 3] = p1
-    st[U_R:U_R + 9] = R1.ravel()
     st[U_PW:U_PW + 3] = pw
     st[U_RW:U_RW + 9] = Rw.ravel()
-    RL0 = cst[C_RL0:C_RL0 + 9].reshape(3, 3)
-    st[U_RL:U_RL + 9] = mm(RL0, Rw).ravel()
-    st[U_PL:U_PL + 3] = mv(RL0, pw) + cst[C_PL0:C_PL0 + 3]
-    X = cst[C_XSP:C_XSP + 36].reshape(6, 6)
-    Fd = body_wrench(cst[C_PI:C_PI + 10], mm(Rw, cst[C_RPS:C_RPS + 9].reshape(3, 3)), mv(X, v), mv(X, a),
-                     cst[C_G:C_G + 3])
+    Fd = _moving_wrench(cst, Rw, v, a)
     for i in range(6):
         out[i] = F_S[i] + Fd[i] - bias[i]
     f = out[0:3]
@@ -1111,27 +1122,26 @@ def measure_pair(stc, stt, Fc, Ft, k, out):
     nominal geometry (``k`` as :func:`emulate_contact`'s, the tip with any offset): ``out = [d,
     f_m, n_L (3)]``, the penetration, the sensed normal force (the mean of both sensors'
     compensated forces along the face normal) and that normal in {L}."""
-    RLc = stc[U_RL:U_RL + 9].reshape(3, 3)
-    RLt = stt[U_RL:U_RL + 9].reshape(3, 3)
-    Rc = mm(RLc, k[K_RC:K_RC + 9].reshape(3, 3))
-    pc = mv(RLc, k[K_PC:K_PC + 3]) + stc[U_PL:U_PL + 3]
-    Rt = mm(RLt, k[K_RT:K_RT + 9].reshape(3, 3))
-    pt = mv(RLt, k[K_PT:K_PT + 3]) + stt[U_PL:U_PL + 3]
-    x = mv(Rc, k[K_TIP:K_TIP + 3]) + pc
-    n = mv(Rt, k[K_N:K_N + 3])
-    out[0] = np.dot(mv(Rt, k[K_FACE:K_FACE + 3]) + pt - x, n)
+    Rc, pc, Rt, pt, x, f, n = _pair_frames(stc, stt, k)
+    out[0] = np.dot(f - x, n)
     out[1] = 0.5 * (np.dot(mv(Rc, Fc[:3]), n) - np.dot(mv(Rt, Ft[:3]), n))
     out[2:5] = n
 
 
 @njit(cache=True)
 def pair_state(tip, face, normal, half, ca, Ra, va, La, Iia, cb, Rb, vb, Lb, Iib):
-    """:func:`rss_pin.simulator.contact.contact_state` of two bodies given by their centre of mass,
-    orientation, velocity, angular momentum and inverse body inertia: ``(d, dd, x, n, slip,
-    inside, U_a, U_b)``, with ``U_a``, ``U_b`` the wrenches of a unit normal force at the tip on
-    each (about its centre of mass, {L} axes)."""
-    wa = mv(Ra, mv(Iia, mv(Ra.T, La)))
-    wb = mv(Rb, mv(Iib, mv(Rb.T, Lb)))
+    """:func:`pair_kinematics` of two bodies given by their angular momentum and inverse body
+    inertia instead of their angular velocity."""
+    return pair_kinematics(tip, face, normal, half, ca, Ra, va, mv(Ra, mv(Iia, mv(Ra.T, La))), cb, Rb, vb,
+                           mv(Rb, mv(Iib, mv(Rb.T, Lb))))
+
+
+@njit(cache=True)
+def pair_kinematics(tip, face, normal, half, ca, Ra, va, wa, cb, Rb, vb, wb):
+    """The contact's kinematics (:func:`rss_pin.simulator.contact.contact_state`) of two bodies
+    given by their centre of mass, orientation, velocity and angular velocity in {L}: ``(d, dd, x,
+    n, slip, inside, U_a, U_b)``, with ``U_a``, ``U_b`` the wrenches of a unit normal force at the
+    tip on each (about its centre of mass, {L} axes)."""
     rx = mv(Ra, tip)
     x = ca + rx
     f = cb + mv(Rb, face)

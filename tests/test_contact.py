@@ -1,6 +1,7 @@
 """Contact laws, kinematics and the closed-form 1-DoF restitution."""
 
 import math
+from dataclasses import astuple
 
 import numpy as np
 import pinocchio as pin
@@ -89,24 +90,34 @@ def test_wrenches_are_equal_and_opposite():
     np.testing.assert_allclose(Wa[3:] + tau_b_about_a, 0.0, atol=1e-9)
 
 
-def test_the_compiled_state_equals_contact_state():
-    """PairGeometry.state (one compiled call) is contact_state of the bodies' centre-of-mass states,
-    and its unit wrenches are a unit normal force at the tip."""
+def test_the_contact_state_is_the_kinematics_written_out():
+    """contact_state (compiled) against the formulas of the module docstring written out in NumPy,
+    from bodies given by their angular momentum (PairGeometry.state) or velocity; its unit wrenches
+    are a unit normal force at the tip."""
     rng = np.random.default_rng(5)
     geo = PairGeometry(np.array([1.0, 0.1, 0.2]), np.array([-1.0, 0.0, 0.0]), np.array([-1.0, 0.0, 0.0]), 0.3)
-    for _ in range(20):
+    inside = 0
+    for _ in range(40):
         a = Body(500.0, np.diag(rng.uniform(50, 200, 3)), rng.normal(size=3) * 0.1, rng.normal(size=3) * 0.1,
-                 pin.exp3(rng.normal(size=3)), rng.normal(size=3) * 20)
+                 pin.exp3(rng.normal(size=3) * 0.3), rng.normal(size=3) * 20)
         b = Body(800.0, np.diag(rng.uniform(50, 200, 3)), np.array([2.0, 0, 0]) + rng.normal(size=3) * 0.1,
-                 rng.normal(size=3) * 0.1, pin.exp3(rng.normal(size=3)), rng.normal(size=3) * 20)
-        ref = contact_state(geo.tip, geo.face, geo.normal, geo.half_size, a.c, a.R, a.v, a.omega(), b.c, b.R, b.v,
-                            b.omega())
-        d, dd, x, n, slip, inside, Ua, Ub = geo.state_and_units(a, b)
-        cs = geo.state(a, b)
-        for got in ((d, dd, x, n, slip, inside), (cs.d, cs.dd, cs.x, cs.n, cs.slip, cs.inside)):
-            assert got[0] == pytest.approx(ref.d, abs=1e-14) and got[1] == pytest.approx(ref.dd, abs=1e-14)
-            for u, v in zip(got[2:5], (ref.x, ref.n, ref.slip), strict=True):
+                 rng.normal(size=3) * 0.1, pin.exp3(rng.normal(size=3) * 0.3), rng.normal(size=3) * 20)
+        wa, wb = a.omega(), b.omega()
+        x = a.c + a.R @ geo.tip
+        f = b.c + b.R @ geo.face
+        n = b.R @ geo.normal
+        rel = (b.v + np.cross(wb, x - b.c)) - (a.v + np.cross(wa, x - a.c))
+        off = x - f - ((x - f) @ n) * n
+        ref = ((f - x) @ n, rel @ n, x, n, -(rel - (rel @ n) * n), bool(np.abs(b.R.T @ off).max() <= geo.half_size))
+        inside += ref[5]
+        d, dd, xs, ns, slip, ins, Ua, Ub = geo.state_and_units(a, b)
+        for got in ((d, dd, xs, ns, slip, ins), astuple(geo.state(a, b)),
+                    astuple(contact_state(geo.tip, geo.face, geo.normal, geo.half_size, a.c, a.R, a.v, wa, b.c, b.R,
+                                          b.v, wb))):
+            assert got[0] == pytest.approx(ref[0], abs=1e-14) and got[1] == pytest.approx(ref[1], abs=1e-14)
+            for u, v in zip(got[2:5], ref[2:5], strict=True):
                 np.testing.assert_allclose(u, v, atol=1e-14)
-            assert got[5] == ref.inside
-        np.testing.assert_allclose(Ua, np.r_[ref.n, np.cross(ref.x - a.c, ref.n)], atol=1e-14)
-        np.testing.assert_allclose(Ub, -np.r_[ref.n, np.cross(ref.x - b.c, ref.n)], atol=1e-14)
+            assert got[5] == ref[5]
+        np.testing.assert_allclose(Ua, np.r_[n, np.cross(x - a.c, n)], atol=1e-14)
+        np.testing.assert_allclose(Ub, -np.r_[n, np.cross(x - b.c, n)], atol=1e-14)
+    assert 5 < inside < 35  # both cases seen

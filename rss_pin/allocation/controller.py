@@ -307,10 +307,10 @@ class Controller:
         error when the step is within every hard limit but leaves the margin band (``z`` the QP's
         solution, or ``None`` for a backtracked step)."""
         use_z = z is not None
-        code, delta, state, nxt = _k.try_step(self.aux, self.pw, self.Rw, t, s, a_rate, self.ctx.lengths,
-                                              z[1:7] if use_z else self._no_legs, use_z, self._geo)
-        if code == 0:  # with the new state's context, for the next tick
-            self._next = nxt
+        code, delta, state = _k.check_step(self.aux, self.pw, self.Rw, t, s, a_rate, self.ctx.lengths,
+                                           z[1:7] if use_z else self._no_legs, use_z, self._geo)
+        if code == 0:  # the new state's context, for the next tick (only for the step taken)
+            self._next = _k.tick_state(state[0], state[1], state[3], state[4], self._geo)
             return True, state, None
         return False, None, (delta if code == 2 and use_z else None)
 

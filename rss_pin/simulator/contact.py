@@ -76,22 +76,15 @@ class ContactState:
 def contact_state(tip_B, face_B, normal_B, half_size, c_c, R_c, v_c, w_c, c_t, R_t, v_t, w_t) -> ContactState:
     """Contact kinematics from both bodies' states in {L}: ``c`` centre of mass, ``R`` orientation,
     ``v``, ``w`` velocity of the centre of mass and angular velocity; ``*_B`` points and the normal
-    in each body's frame."""
-    rx = R_c @ tip_B
-    x = c_c + rx
-    rf = R_t @ face_B
-    f = c_t + rf
-    n = R_t @ normal_B
-    d = float((f - x) @ n)
-    vx = v_c + cross(w_c, rx)
-    vf = v_t + cross(w_t, x - c_t)  # the target's material point under the tip
-    rel = vf - vx
-    dd = float(rel @ n)  # with the target's point under the tip, the normal's turning drops out
-    slip = -(rel - (rel @ n) * n)  # the tip's slip over the face
-    # over the face: the tip's offset within the face plane, in the face's axes
-    off = x - f - ((x - f) @ n) * n
-    inside = bool(np.abs(R_t.T @ off).max() <= half_size) if half_size > 0 else True
-    return ContactState(d, dd, x, n, slip, inside)
+    in each body's frame. The penetration's rate is that of the target's material point under the
+    tip against the tip's, along the normal (the normal's turning drops out); the slip is the tip's
+    over the face; the tip is over the face when its offset within the face's plane, in the face's
+    axes, is within ``half_size`` (any, for ``half_size <= 0``). Compiled:
+    :func:`rss_pin._kernels.pair_kinematics`."""
+    f = np.asarray
+    return ContactState(*_k.pair_kinematics(f(tip_B, float), f(face_B, float), f(normal_B, float), float(half_size),
+                                            f(c_c, float), f(R_c, float), f(v_c, float), f(w_c, float), f(c_t, float),
+                                            f(R_t, float), f(v_t, float), f(w_t, float))[:6])
 
 
 def restitution_1dof(stiffness: float, damping: float, m1: float, m2: float) -> float:
