@@ -174,7 +174,6 @@ class LabEmulator:
         for j in (2, 1):
             smp = self.lab.sample(t0 - j * dt)
         self._t_last, self._h_last = t0 - dt, dt
-        self._t_sample_ns = int(self._t_last * 1e9)
         for s in SIDES:  # the filter starts full, of the hardware at rest
             self._window[self.layout.side(s).platform.name][:] = smp.wrench[s] * dt
         self._spans[:] = dt
@@ -295,7 +294,7 @@ class LabEmulator:
             return
         status = (ENABLED if d.enabled else 0) | (HOLDING if msg.flags & HOLD else 0) | (FAULT if d.fault else 0)
         # the drive's time: when the positions it reports were taken (its last sample)
-        fb = pack_drive(FEEDBACK_MAGIC, status, msg.sequence, self._t_sample_ns, self._feedback[name])
+        fb = pack_drive(FEEDBACK_MAGIC, status, msg.sequence, int(self._t_last * 1e9), self._feedback[name])
         sock = self.drive_socks[name]
         if self._once("drive_garbage", name, now):
             self.link.send(sock, fb[:-5], addr)  # wrong size
@@ -313,7 +312,6 @@ class LabEmulator:
         h = now - self._t_last
         span = 0.5 * (h + self._h_last)
         self._t_last, self._h_last = now, h
-        self._t_sample_ns = int(now * 1e9)
         self.samples += 1
         self.ft_seq += 1
         slot = self.samples % len(self._spans)
