@@ -255,36 +255,22 @@ def bench_dock_tick_paced(rate: float = 250.0, duration: float = 3.0):
     waiting between them by sleeping or by spinning (as ``rss-pin lab run``'s ``wait``), beside
     the same ticks back to back, in the same run. What a tick costs when the core has idled before
     it -- the lab loop's case -- is not what it costs back to back."""
-    from rss_pin.simulator.loop import COLUMNS, Docking, RunLoop
+    from rss_pin.simulator.loop import Docking
+
+    class Pace:  # given each row after its tick is timed (as a live view): waits for the next tick's time
+        def __init__(self, wait):
+            self.wait, self.due = wait, time.monotonic()
+
+        def push(self, row):
+            self.due += 1.0 / rate
+            while (left := self.due - time.monotonic()) > 0:
+                if self.wait == "sleep":
+                    time.sleep(left)
 
     d = Docking()
     d.run(0.2)
-
-    def ticks(wait):
-        dt, period = d.dt, 1.0 / rate
-        n = int(duration / dt)
-        lab = d._new_lab(0)
-        loop = RunLoop(d, d._bodies(True))
-        d._prefill(lab, loop.runs, loop.prop)
-        data = np.zeros((n + 1, len(COLUMNS)))
-        out = np.zeros(n)
-        t, due = 0.0, time.monotonic()
-        for k in range(n):
-            due += period
-            while wait is not None and (left := due - time.monotonic()) > 0:
-                if wait == "sleep":
-                    time.sleep(left)
-            t0 = time.perf_counter()
-            smp = lab.sample(t)
-            W = loop.sense(smp, t, data[k])
-            loop.advance(W, data[k])
-            t += dt
-            for s, q in loop.allocate(t, data[k]).items():
-                lab.command(s, t, loop.runs[s].side.counts(q))
-            out[k] = time.perf_counter() - t0
-        return out * 1e6
-
-    res = {w or "back_to_back": ticks(w) for w in (None, "sleep", "spin")}
+    res = {w or "back_to_back": d.run(duration, view=Pace(w) if w else None).tick_times * 1e6
+           for w in (None, "sleep", "spin")}
     med = {k: float(np.median(v)) for k, v in res.items()}
     return {"median_us": med["sleep"], "baseline_us": med["back_to_back"], "n": len(res["sleep"]), "rate_hz": rate,
             "median_by_wait_us": med, "p99_by_wait_us": {k: float(np.percentile(v, 99)) for k, v in res.items()},
