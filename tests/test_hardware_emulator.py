@@ -66,10 +66,11 @@ def test_drive_rules(emulator):
 
 
 def test_the_rdt_window_reads_the_mean_acceleration_whatever_the_jitter(tmp_path):
-    """The RDT stream's reading is the window's weighted mean of the samples, each weighted by the
-    time its change of speed is over: sampled at intervals of 0.2 to 3 ms while the slide's aux
-    oscillates at 20 Hz, it reads the hardware's wrench at the mean acceleration over the window,
-    the change of the mean speeds over the time between the intervals' middles."""
+    """The RDT stream's reading is the mean over exactly the last loop period, each sample weighted
+    by the part inside it of the time its change of speed is over: sampled at intervals of 0.2 to
+    3 ms while the slide's aux oscillates at 20 Hz, it reads the hardware's wrench at the mean
+    acceleration over the period -- the change over it of the speed that the intervals' mean speeds
+    give, linear between the intervals' middles."""
     from test_runtime import write_config
 
     from rss_pin.zerog.payload import FastCompensator
@@ -81,6 +82,7 @@ def test_the_rdt_window_reads_the_mean_acceleration_whatever_the_jitter(tmp_path
         axes = em.lab.units["chaser"].axes
         axes.accel_limit = None
         d = em.docking
+        T = 1.0 / cfg["rate"]
         t0 = em._t_last + 0.01
         w, amp = 2 * np.pi * 20.0, 2e-3
 
@@ -94,18 +96,78 @@ def test_the_rdt_window_reads_the_mean_acceleration_whatever_the_jitter(tmp_path
         comp = FastCompensator(side.hardware, side.platform.sensor_placement)
         P = side.platform
         R0P = side.T_L0.rotation.T @ em.lab.units["chaser"].R_LP  # (level: the aux only translates)
-        n = len(em._spans)
         times = [t0 + 0.02]
-        for k in range(80):
+        for _ in range(80):
             em._sample(times[-1])
-            if k > n + 2:
-                tk = np.array(times[-n - 2:])
-                vbar = np.diff(x(tk - em.lab.delay)) / np.diff(tk)  # the last n + 1 intervals' mean speeds
+            tk = np.array(times)
+            if tk[-1] - tk[0] > 2 * T:
+                vbar = np.diff(x(tk - em.lab.delay)) / np.diff(tk)  # the intervals' mean speeds
                 mid = 0.5 * (tk[1:] + tk[:-1])
-                a_mean = (vbar[-1] - vbar[0]) / (mid[-1] - mid[0])
+                a_mean = (vbar[-1] - np.interp(mid[-1] - T, mid, vbar)) / T
                 expected = comp.dynamic_wrench(R0P, np.zeros(6), np.r_[R0P.T @ (P.aux.axis * a_mean), np.zeros(3)])
-                reading = em._window["slide"].sum(axis=0) / em._spans.sum()
-                np.testing.assert_allclose(reading, expected, rtol=1e-5, atol=0.01)  # (10 us segments)
+                np.testing.assert_allclose(em.reading("slide"), expected, rtol=1e-5, atol=0.01)  # (10 us segments)
             times.append(times[-1] + rng.uniform(2e-4, 3e-3))
     finally:
         em.close()
+
+
+@pytest.mark.parametrize("phase", [0.0, 0.3e-3, 0.55e-3, 0.8e-3])
+def test_a_loop_in_step_with_the_drives_reads_their_acceleration(tmp_path, phase):
+    """The drives step their speed at the loop's ticks (piecewise-linear targets). The sensors
+    sample on their own clock, and each reading reaches the loop up to 0.9 ms late. A loop that
+    reads the newest sample at each tick, in step with the drives, still reads the commanded
+    acceleration: -0.5 m/s^2 of the aux is m a at the sensor, to 1e-7 of it, at every phase of
+    the sensors' clock. (Sampled when the serving thread wakes instead, the same reads miss by
+    4 %.)"""
+    from test_runtime import write_config
+
+    from rss_pin.zerog.payload import FastCompensator
+
+    cfg = lab_config(write_config(tmp_path))
+    em = LabEmulator(cfg)
+    try:
+        side = em.layout.chaser
+        axes = em.lab.units["chaser"].axes
+        d, dt, acc = em.docking, 1.0 / cfg["rate"], -0.5
+        aux0 = cfg["emulator"]["start_aux"]["slide"]
+        q0 = d._joints_at(side, aux0, d._neutral_plate(side, aux0))
+        t0 = em._t_last + 0.01
+        for k in range(400):  # the loop's targets: constant acceleration of the aux
+            axes.push(t0 + k * dt, q0 + np.r_[0.5 * acc * (k * dt) ** 2, np.zeros(6)])
+        comp = FastCompensator(side.hardware, side.platform.sensor_placement)
+        R0P = side.T_L0.rotation.T @ em.lab.units["chaser"].R_LP
+        rest = comp.dynamic_wrench(R0P, np.zeros(6), np.zeros(6))
+        a_S = np.r_[R0P.T @ (side.platform.aux.axis * acc), np.zeros(3)]
+        inertia = comp.dynamic_wrench(R0P, np.zeros(6), a_S) - rest
+        clock = t0 + 0.02 + phase + np.arange(1400) * em.period  # the sensors' clock
+        served = np.maximum.accumulate(clock + np.random.default_rng(1).uniform(0.0, 0.9e-3, clock.size))
+        reads, i = [], 0
+        for tick in t0 + 0.05 + np.arange(300) * dt:
+            while served[i] <= tick:
+                em._sample(clock[i])
+                i += 1
+            reads.append(em.reading("slide") - rest)
+        mean = np.mean(reads[10:], axis=0)
+        np.testing.assert_allclose(mean, inertia, rtol=1e-7, atol=1e-7 * np.abs(inertia).max())
+        np.testing.assert_allclose(reads[10:], np.broadcast_to(inertia, (290, 6)), atol=1e-6 * np.abs(inertia).max())
+    finally:
+        em.close()
+
+
+def test_the_sensors_sample_on_their_own_clock(emulator):
+    """The drives' feedback is stamped with the time of the last sample: over a second of the
+    serving thread's irregular wake-ups, all stamps lie on one grid of the sensor period."""
+    cfg, em = emulator
+    d = DriveClient("slide", cfg["drives"]["slide"])
+    stamps = []
+    for _ in range(100):
+        d.send(0, np.zeros(7, dtype=np.int64), time.monotonic_ns())
+        time.sleep(0.0137)
+        d.poll()
+        if d.feedback is not None:
+            stamps.append(d.feedback.time_ns)
+    d.close()
+    assert len(stamps) > 50
+    periods = (np.array(stamps) - stamps[0]) * 1e-9 / em.period
+    assert np.ptp(periods) > 500  # (over a second)
+    np.testing.assert_allclose(periods, np.round(periods), atol=1e-3)

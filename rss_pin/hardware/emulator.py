@@ -4,12 +4,17 @@ served on the lab's protocols, so that ``rss-pin lab run`` can be tried and test
 One thread serves everything, in time order (the emulated physics is sampled at increasing times):
 
 * **RDT servers**, one per sensor (:mod:`.protocol`): a start request subscribes its sender, a stop
-  request unsubscribes it; every ``1 / sensor_rate`` the lab is sampled and each subscriber is sent
-  the sensor's reading in counts, clipped at the sensor's range. The reading is the mean over time of
-  the samples of the last loop period (the sensor's low-pass filter set to the loop's rate, as a lab
-  sets a Net F/T's): the drives move piecewise linearly between the loop's targets, so an
-  unfiltered sample sees each change of speed as one spike of acceleration in one sensor period,
-  while the mean over a loop period holds exactly one -- the acceleration the loop commanded.
+  request unsubscribes it; the lab is sampled at the ticks of the sensors' own clock, every
+  ``1 / sensor_rate`` (a tick this thread gets to late is sampled at its time and sent late), and
+  each subscriber is sent the sensor's reading in counts, clipped at the sensor's range. The reading
+  is the mean over time of the last loop period (the sensor's low-pass filter set to the loop's
+  rate, as a lab sets a Net F/T's): the drives move piecewise linearly between the loop's targets,
+  so an unfiltered sample sees each change of speed as one spike of acceleration in one sensor
+  period, while the mean over a loop period holds exactly one -- the acceleration the loop
+  commanded. (Sampled when this thread woke instead, a window's samples would span a loop period
+  only on average: it would hold two of the drives' changes of speed or none, and the loop's
+  reading, in step with the drives, would turn that into a bias of the sensed inertia: 4 % of it
+  when the thread wakes up to 0.9 ms late, ``tests/test_hardware_emulator.py``.)
 * **Drive endpoints**, one per platform: every valid command is answered with the positions the
   axes hold now; an enabled command's targets are due at its time stamp (the sender's
   ``CLOCK_MONOTONIC``: the emulated drives share the clock, as EtherCAT or PTP-synchronised drives
@@ -132,9 +137,13 @@ class LabEmulator:
         self.range = {n: np.asarray(c["sensors"][n]["range"]) for n in PLATFORMS}
         self.samples = 0
         self.longest_gap = 0.0
-        n = max(1, int(round(e["sensor_rate"] / c["rate"])))
-        self._window = {name: np.zeros((n, 6)) for name in PLATFORMS}  # each sample times its interval
-        self._spans = np.zeros(n)
+        # the filter's memory: each sample's wrench and the interval its acceleration is the change
+        # of speed over (between the middles of its interval and the last one: its end and length),
+        # as many as a loop period and the one cut at its edge take
+        self.window = 1.0 / c["rate"]
+        n = math.ceil(e["sensor_rate"] * self.window) + 2
+        self._window = {name: np.zeros((n, 6)) for name in PLATFORMS}
+        self._ends, self._spans = np.zeros(n), np.zeros(n)
         # a drive that misses its setpoints goes on along its last segment for up to 5 periods (no
         # less than 4 ms) before it holds: a late setpoint is a small correction, not a jump
         for s in SIDES:
@@ -175,8 +184,11 @@ class LabEmulator:
             smp = self.lab.sample(t0 - j * dt)
         self._t_last, self._h_last = t0 - dt, dt
         for s in SIDES:  # the filter starts full, of the hardware at rest
-            self._window[self.layout.side(s).platform.name][:] = smp.wrench[s] * dt
+            self._window[self.layout.side(s).platform.name][:] = smp.wrench[s]
+        n = len(self._spans)  # (slot 0 the latest: the samples' count is 0)
+        self._ends[:] = self._t_last - 0.5 * dt - (-np.arange(n) % n) * dt
         self._spans[:] = dt
+        self._weights = np.full(n, 1.0 / n)
         self._feedback = {n: self.layout.side(self._side_of(n)).counts(self.drives[n].last[1]) for n in PLATFORMS}
 
     def _side_of(self, name: str) -> str:
@@ -222,10 +234,12 @@ class LabEmulator:
             if (t_end is not None and now >= t_end) or (stop is not None and stop()):
                 break
             if now >= next_sample:
-                self._sample(now)
+                # the sensors sample on their own clock, at its ticks, served when this thread gets
+                # to them; behind by more than a period, it samples the last tick that has passed
+                # (the ones before it are lost, as a stalled link loses them)
+                next_sample += self.period * math.floor((now - next_sample) / self.period)
+                self._sample(next_sample)
                 next_sample += self.period
-                if next_sample < now:  # fell behind: keep the rate, skip what is past
-                    next_sample = now + self.period
                 continue
             for key, _ in self.sel.select(min(next_sample - now, 0.05)):
                 self._read(key.fileobj, key.data)
@@ -306,28 +320,32 @@ class LabEmulator:
         if now <= self._t_last:
             return
         smp = self.lab.sample(now)
-        # each sample's weight: the time between the middles of its interval and the last one --
-        # what its acceleration (the change of the mean twists, rss_pin._kernels.emulate_unit) is
-        # the change of speed over, so the window's weighted sum telescopes
+        # a sample's acceleration (the change of the mean twists, rss_pin._kernels.emulate_unit) is
+        # the change of speed over the time between the middles of its interval and the last one
         h = now - self._t_last
+        end = now - 0.5 * h
         span = 0.5 * (h + self._h_last)
         self._t_last, self._h_last = now, h
         self.samples += 1
         self.ft_seq += 1
         slot = self.samples % len(self._spans)
-        self._spans[slot] = span
+        self._ends[slot], self._spans[slot] = end, span
+        # the filter: the mean over the last loop period, exactly that long in time -- each sample
+        # weighted by the part of its interval inside it (the first one's cut at the window's edge),
+        # so that its acceleration sums to the change of speed over the period, also across a lost
+        # sample or a sensor rate that is no multiple of the loop's
+        w = np.clip(self._ends - np.maximum(self._ends - self._spans, end - self.window), 0.0, None)
+        self._weights = w / w.sum()
         for s in SIDES:
             name = self.layout.side(s).platform.name
             self._feedback[name] = smp.feedback[s]
             win = self._window[name]
-            win[slot] = smp.wrench[s] * span
+            win[slot] = smp.wrench[s]
             subs = self.subscribers[name]
             if not subs or self._event("sensor_silent", name, now):
                 continue
             scale, rng = self.scale[name], self.range[name]
-            # the weighted mean: each acceleration sample times the time it is the change of speed
-            # over sums to the change over the window, whatever the sampling jitter
-            reading = win.sum(axis=0) / self._spans.sum()
+            reading = self.reading(name)
             counts = np.rint(np.clip(reading, -rng, rng) * scale)
             status = SENSOR_FAULT_STATUS if self._event("sensor_status", name, now) else 0
             garbage = self._once("sensor_garbage", name, now)
@@ -341,6 +359,11 @@ class LabEmulator:
                 subs[addr] -= 1
                 if subs[addr] <= 0:
                     del subs[addr]
+
+    def reading(self, name: str) -> np.ndarray:
+        """Sensor ``name``'s filtered reading ``[f; tau]`` (N, N m) at the last sample, before
+        its range and counts."""
+        return self._weights @ self._window[name]
 
     def close(self) -> None:
         for key in list(self.sel.get_map().values()):
