@@ -36,6 +36,7 @@ import time
 
 import numpy as np
 
+from .._gc import hold_collections
 from ..errors import LabFault, ProtocolError
 from ..simulator.lab import SIDES
 from ..simulator.loop import Docking
@@ -218,11 +219,7 @@ class LabEmulator:
     # -- serving -----------------------------------------------------------------------------------
     def serve(self, duration: float | None = None, stop=None) -> dict:
         """Serve until ``duration`` s have passed or ``stop()`` is true; returns counters."""
-        import gc
-
-        gc.collect()
-        gc.freeze()  # as the runtime: no collection pauses the emulated hardware
-        gc.disable()
+        restore = hold_collections(collect=True)  # as the runtime: no collection pauses the emulated hardware
         t_end = None if duration is None else time.monotonic() + duration
         next_sample = time.monotonic()
         last = next_sample
@@ -243,8 +240,7 @@ class LabEmulator:
                 continue
             for key, _ in self.sel.select(min(next_sample - now, 0.05)):
                 self._read(key.fileobj, key.data)
-        gc.enable()
-        gc.unfreeze()
+        restore()
         return self.counters()
 
     def counters(self) -> dict:

@@ -37,7 +37,6 @@ stop, then the log is closed and the run ends.
 
 from __future__ import annotations
 
-import gc
 import math
 import signal
 import sys
@@ -48,6 +47,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
+from .._gc import hold_collections
 from ..errors import LabFault, RssPinError
 from ..simulator.emulator import PlateFK, Sample
 from ..simulator.lab import SIDES
@@ -598,9 +598,7 @@ class LabRuntime:
         self.pause_s = 0.0
         self.loop = None
         self._begin(0.0)
-        gc.collect()
-        gc.freeze()  # what exists now is never scanned again,
-        gc.disable()  # and no collection pauses a tick (the loop makes no reference cycles)
+        restore = hold_collections(collect=True)  # no collection pauses a tick (rss_pin._gc)
         # the log's writer thread gives the GIL back within 0.1 ms, not Python's 5 ms
         switch = sys.getswitchinterval()
         sys.setswitchinterval(SWITCH_INTERVAL)
@@ -692,8 +690,7 @@ class LabRuntime:
             # keep their due times (the drives' transport delay is the slack; skipping a tick would
             # stretch a segment of the command stream and break its acceleration limit)
             k += 1
-        gc.enable()
-        gc.unfreeze()
+        restore()
         sys.setswitchinterval(switch)
         comp = np.asarray(compute) * 1e-3
         late = np.asarray(lateness) * 1e-3
