@@ -1,0 +1,55 @@
+"""The loops' hold on the garbage collector (rss_pin._gc): off and frozen for a run, put back
+as it was after it -- also after a failure, and with a freeze made before left alone."""
+
+import gc
+
+import pytest
+
+from rss_pin._gc import hold_collections
+
+
+@pytest.fixture(autouse=True)
+def collector_as_found():
+    enabled = gc.isenabled()
+    yield
+    gc.unfreeze()
+    if enabled:
+        gc.enable()
+
+
+def test_held_then_put_back():
+    assert gc.isenabled() and gc.get_freeze_count() == 0
+    restore = hold_collections()
+    assert not gc.isenabled() and gc.get_freeze_count() > 0
+    restore()
+    assert gc.isenabled() and gc.get_freeze_count() == 0
+
+
+def test_a_disabled_collector_stays_disabled_and_a_freeze_made_before_stays():
+    gc.disable()
+    gc.freeze()
+    frozen = gc.get_freeze_count()
+    restore = hold_collections(collect=True)
+    assert not gc.isenabled()
+    restore()
+    assert not gc.isenabled() and gc.get_freeze_count() == frozen
+
+
+def test_a_docking_leaves_the_collector_as_it_found_it_also_when_it_fails():
+    from rss_pin.simulator.loop import Docking
+
+    d = Docking({"duration": 0.05}, calibrate=False)
+    seen = []
+
+    class View:  # given each tick's row: sees the collector held, then fails the run
+        def push(self, row):
+            seen.append((gc.isenabled(), gc.get_freeze_count() > 0))
+            if len(seen) == 3:
+                raise RuntimeError("the view failed")
+
+    with pytest.raises(RuntimeError, match="the view failed"):
+        d.run(view=View())
+    assert seen == [(False, True)] * 3
+    assert gc.isenabled() and gc.get_freeze_count() == 0
+    d.run()
+    assert gc.isenabled() and gc.get_freeze_count() == 0
