@@ -4,30 +4,51 @@ A collection runs when allocations pass a threshold, in whatever tick that happe
 scans every object of the process (some 130 000 with Pinocchio and numba loaded: tens of ms). The
 loops (the simulator's, the lab runtime's, the emulated lab's) make no reference cycles, so for
 their run the collector is switched off, and what exists at its start is frozen out of every later
-scan.
+scan. Holds overlap (dockings in threads of one process): the collector is put back when the last
+one ends.
 """
 
 from __future__ import annotations
 
 import gc
+import threading
 from collections.abc import Callable
+
+_lock = threading.Lock()
+_holds = 0
+_found = (True, False)  # when the first hold began: (collector enabled, a freeze made by someone else)
 
 
 def hold_collections(collect: bool = False) -> Callable[[], None]:
     """Freeze what exists and disable the collector (``collect``: collect once first, some 0.1 s);
-    returns the function that puts the collector back as it was. A freeze made before is left
+    returns the function that ends this hold (once; calling it again does nothing). The collector
+    is put back as the first hold found it when the last hold ends. A freeze made before is left
     to whoever made it (nothing is frozen or unfrozen here then)."""
-    enabled, theirs = gc.isenabled(), gc.get_freeze_count() > 0
-    if collect:
-        gc.collect()
-    if not theirs:
-        gc.freeze()
-    gc.disable()
+    global _holds, _found
+    with _lock:
+        if _holds == 0:
+            _found = (gc.isenabled(), gc.get_freeze_count() > 0)
+            if collect:
+                gc.collect()
+            if not _found[1]:
+                gc.freeze()
+            gc.disable()
+        _holds += 1
+    ended = False
 
     def restore() -> None:
-        if not theirs:
-            gc.unfreeze()
-        if enabled:
-            gc.enable()
+        global _holds
+        nonlocal ended
+        with _lock:
+            if ended:
+                return
+            ended = True
+            _holds -= 1
+            if _holds == 0:
+                enabled, theirs = _found
+                if not theirs:
+                    gc.unfreeze()
+                if enabled:
+                    gc.enable()
 
     return restore

@@ -1,5 +1,6 @@
 """The loops' hold on the garbage collector (rss_pin._gc): off and frozen for a run, put back
-as it was after it -- also after a failure, and with a freeze made before left alone."""
+as it was after it -- also after a failure, with a freeze made before left alone, and after the
+last of overlapping holds."""
 
 import gc
 
@@ -32,7 +33,18 @@ def test_a_disabled_collector_stays_disabled_and_a_freeze_made_before_stays():
     restore = hold_collections(collect=True)
     assert not gc.isenabled()
     restore()
-    assert not gc.isenabled() and gc.get_freeze_count() == frozen
+    # still frozen (less what reference counting freed meanwhile), not unfrozen
+    assert not gc.isenabled() and gc.get_freeze_count() > frozen // 2
+
+
+def test_overlapping_holds_end_with_the_last():
+    a = hold_collections()
+    b = hold_collections()
+    a()
+    a()  # (a second call ends nothing more)
+    assert not gc.isenabled() and gc.get_freeze_count() > 0  # b still holds
+    b()
+    assert gc.isenabled() and gc.get_freeze_count() == 0
 
 
 def test_a_docking_leaves_the_collector_as_it_found_it_also_when_it_fails():
