@@ -1209,6 +1209,42 @@ def first_outside(x, lo, hi, tol):
 
 
 @njit(cache=True)
+def motion_ok(q, q_prev, v_prev, dt, vlim, alim, lo, hi):
+    """Whether the target ``q`` after ``q_prev`` (its rate ``v_prev``) keeps every axis within its
+    speed ``vlim``, acceleration ``alim`` and positions ``[lo, hi]`` (``False`` for NaN): the lab
+    runtime's command gate, as ``v = (q - q_prev) / dt``, ``a = (v - v_prev) / dt``."""
+    for i in range(q.shape[0]):
+        v = (q[i] - q_prev[i]) / dt
+        a = (v - v_prev[i]) / dt
+        if not (abs(v) <= vlim[i] and abs(a) <= alim[i] and q[i] >= lo[i] and q[i] <= hi[i]):
+            return False
+    return True
+
+
+@njit(cache=True)
+def following_error(q, want, limit):
+    """``(max |q - want|, the first index where it is beyond limit or -1)``."""
+    worst = 0.0
+    k = -1
+    for i in range(q.shape[0]):
+        e = abs(q[i] - want[i])
+        if e > worst:
+            worst = e
+        if k < 0 and e > limit[i]:
+            k = i
+    return worst, k
+
+
+@njit(cache=True)
+def first_at_range(w, tol):
+    """The first index where ``|w|`` is not below ``tol`` (NaN is not), or -1."""
+    for i in range(w.shape[0]):
+        if not abs(w[i]) < tol[i]:
+            return i
+    return -1
+
+
+@njit(cache=True)
 def ls_accumulate(A, y, d, dd, f):
     """``A += phi phi^T``, ``y += phi f`` for ``phi = [d, dd, 1]`` (in place)."""
     phi = np.empty(3)

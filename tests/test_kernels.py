@@ -90,3 +90,30 @@ def test_sym_lstsq_equals_numpys_lstsq_at_every_rank():
             assert np.linalg.matrix_rank(A) == min(samples, 3)
             ref = np.linalg.lstsq(A, y, rcond=1e-12)[0]
             np.testing.assert_allclose(_k.sym_lstsq(A, y, 1e-12), ref, rtol=1e-7, atol=1e-9 * np.abs(ref).max())
+
+
+def test_the_lab_runtimes_gate_and_watchdog_kernels_equal_their_formulas():
+    """motion_ok, following_error and first_at_range against the NumPy they replace, on random
+    commands near the limits, with NaN among them."""
+    rng = np.random.default_rng(5)
+    dt, vlim, alim = 0.004, np.full(7, 0.3), np.full(7, 2.0)
+    lo, hi = np.full(7, -1.0), np.full(7, 1.0)
+    for _ in range(2000):
+        q_prev, v_prev = rng.uniform(-0.99, 0.99, 7), rng.uniform(-0.3, 0.3, 7)
+        q = q_prev + (v_prev + rng.normal(size=7) * alim * dt * 0.6) * dt
+        if rng.uniform() < 0.05:
+            q[rng.integers(7)] = np.nan
+        v = (q - q_prev) / dt
+        a = (v - v_prev) / dt
+        expected = bool((np.abs(v) <= vlim).all() and (np.abs(a) <= alim).all() and (q >= lo).all() and (q <= hi).all())
+        assert _k.motion_ok(q, q_prev, v_prev, dt, vlim, alim, lo, hi) == expected
+        want, limit = q_prev, np.full(7, 0.0012)
+        err = np.abs(q - want)
+        if np.isfinite(q).all():
+            worst, k = _k.following_error(q, want, limit)
+            over = np.flatnonzero(err > limit)
+            assert worst == err.max() and k == (over[0] if over.size else -1)
+        w, tol = rng.normal(size=6) * 100, np.full(6, 150.0)
+        at = np.flatnonzero(~(np.abs(w) < tol))
+        assert _k.first_at_range(w, tol) == (at[0] if at.size else -1)
+    assert _k.first_at_range(np.array([0.0, np.nan, 0, 0, 0, 0]), np.ones(6)) == 1

@@ -20,6 +20,7 @@ import time
 
 import numpy as np
 
+from .. import _kernels as _k
 from ..errors import LabFault, ProtocolError
 from .protocol import (
     COMMAND_MAGIC,
@@ -110,8 +111,10 @@ class RDTClient:
             return False
         r = unpack_rdt(newest)  # only the newest is read in full
         self.status, self.ft_sequence = r.status, r.ft_sequence
-        self.wrench = np.array(r.counts, float) * self.scale
-        self._at_range = -1 if (np.abs(self.wrench) < self.range_tol).all() else None
+        w = np.array(r.counts, float)
+        w *= self.scale
+        self.wrench = w
+        self._at_range = _k.first_at_range(w, self.range_tol)
         return True
 
     def reset_counts(self) -> None:
@@ -119,8 +122,6 @@ class RDTClient:
 
     def at_range(self) -> int:
         """Index of the first reading at or beyond the sensor's range, or -1."""
-        if self._at_range is None:
-            self._at_range = int(np.flatnonzero(np.abs(self.wrench) >= self.range_tol)[0])
         return self._at_range
 
     def close(self) -> None:

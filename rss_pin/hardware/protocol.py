@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import struct
 import zlib
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -51,9 +51,9 @@ INT32 = (-(2**31), 2**31 - 1)
 UINT32 = 2**32
 
 
-@dataclass(frozen=True)
-class RDTRecord:
-    """One RDT response: sequences, status and the six readings in counts."""
+class RDTRecord(NamedTuple):
+    """One RDT response: sequences, status and the six readings in counts (a named tuple: the
+    loop reads one a tick per sensor, and a frozen dataclass costs several times more to make)."""
 
     rdt_sequence: int
     ft_sequence: int
@@ -61,8 +61,7 @@ class RDTRecord:
     counts: tuple
 
 
-@dataclass(frozen=True)
-class DriveMessage:
+class DriveMessage(NamedTuple):
     """One drive datagram: ``flags`` (command flags or feedback status), ``sequence``, ``time_ns``
     and the seven ``positions`` in counts."""
 
@@ -105,10 +104,12 @@ def unpack_rdt(data: bytes) -> RDTRecord:
 def pack_drive(magic: bytes, flags: int, sequence: int, time_ns: int, positions) -> bytes:
     """A command (``COMMAND_MAGIC``) or feedback (``FEEDBACK_MAGIC``) datagram, CRC appended."""
     p = positions.tolist() if isinstance(positions, np.ndarray) else list(positions)
-    if len(p) != 7 or min(p) < INT32[0] or max(p) > INT32[1] or not all(
-            type(x) is int or (isinstance(x, float | int) and float(x).is_integer()) for x in p):
+    ints = len(p) == 7 and all(type(x) is int for x in p)  # (the runtime's: int64 counts)
+    if not ints and len(p) == 7 and all(isinstance(x, float | int) and float(x).is_integer() for x in p):
+        p, ints = [int(x) for x in p], True
+    if not ints or min(p) < INT32[0] or max(p) > INT32[1]:
         raise ProtocolError("drive datagram", f"seven int32 positions needed, got {p}")
-    body = _BODY.pack(magic, DRIVE_VERSION, flags, sequence % UINT32, int(time_ns), *map(int, p))
+    body = _BODY.pack(magic, DRIVE_VERSION, flags, sequence % UINT32, int(time_ns), *p)
     return body + _U32.pack(zlib.crc32(body))
 
 

@@ -47,6 +47,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
+from .. import _kernels as _k
 from .._gc import hold_collections
 from ..errors import LabFault, RssPinError
 from ..simulator.emulator import PlateFK, Sample
@@ -61,14 +62,16 @@ MOVE, TARE, RUN, STOPPING, HELD, IDENTIFY = range(6)
 MODES = ("move", "tare", "run", "stopping", "held", "identify")
 _AXES = ("aux", "l1", "l2", "l3", "l4", "l5", "l6")
 _WRENCH = ("fx", "fy", "fz", "tx", "ty", "tz")
+_STREAMS = ("rdt_age", "fb_age", "rdt_lost", "rdt_stale", "rdt_bad", "fb_bad", "fb_stale", "drive_status",
+            "following_error")
 EXTRA = (["mode", "reason", "compute", "lateness", "missed"]
          + [f"{p}_raw_{c}" for p in PLATFORMS for c in _WRENCH]
          + [f"{p}_fb_{a}" for p in PLATFORMS for a in _AXES]
-         + [f"{p}_{k}" for p in PLATFORMS for k in ("rdt_age", "fb_age", "rdt_lost", "rdt_stale", "rdt_bad",
-                                                   "fb_bad", "fb_stale", "drive_status", "following_error")]
+         + [f"{p}_{k}" for p in PLATFORMS for k in _STREAMS]
          + [f"op_{s}_{c}" for s in SIDES for c in _WRENCH])
 LAB_COLUMNS = list(COLUMNS) + EXTRA
 LCOL = {c: i for i, c in enumerate(LAB_COLUMNS)}
+_STREAM_COLS = {p: np.array([LCOL[f"{p}_{k}"] for k in _STREAMS]) for p in PLATFORMS}  # (each tick's in one write)
 LAUNCH = 1.0  # s: the spacecraft reach their configured velocities over this
 HYBRID_SPIN = 0.0005  # s before a deadline that wait: hybrid stops sleeping and spins
 SWITCH_INTERVAL = 1e-4  # s: the longest another thread of the process (the log's writer) keeps the GIL from the loop
@@ -101,11 +104,10 @@ class _Axis7:
 
     def check(self, q, dt) -> str | None:
         """Why ``q`` cannot follow the sent stream within the limits, or ``None``."""
+        if _k.motion_ok(q, self.q, self.v, dt, self.vlim, self.alim, self.lo_t, self.hi_t):  # (False for NaN)
+            return None
         v = (q - self.q) / dt
         a = (v - self.v) / dt
-        if ((np.abs(v) <= self.vlim).all() and (np.abs(a) <= self.alim).all() and (q >= self.lo_t).all()
-                and (q <= self.hi_t).all()):  # (False for NaN)
-            return None
         for name, x, lim, tol in (("velocity", v, self.vmax, self.vlim), ("acceleration", a, self.amax, self.alim)):
             bad = ~(np.abs(x) <= tol)  # (True for NaN)
             if bad.any():
@@ -321,13 +323,11 @@ class LabRuntime:
                 return f"drive {ax.name}: reports a fault (status 0x{fb.flags:x})"
             want = ax.expected(fb.time_ns * 1e-9 - delay) if self.fb_new[s] else None
             if want is not None:  # (each feedback once)
-                err = np.abs(ax.side.joints(fb.positions) - want)
-                self.ferr[s] = float(err.max())
-                if self.ferr[s] > ax.ferr_min:
-                    over = err > ax.ferr
-                    if over.any():
-                        k = int(np.flatnonzero(over)[0])
-                        return f"drive {ax.name}: following error {err[k]:.4g} on {_AXES[k]} beyond {ax.ferr[k]:g}"
+                q = self.fb_q[s]
+                self.ferr[s], k = _k.following_error(q, want, ax.ferr)
+                if k >= 0:
+                    return (f"drive {ax.name}: following error {abs(q[k] - want[k]):.4g} on {_AXES[k]} beyond "
+                            f"{ax.ferr[k]:g}")
         return None
 
     def _hold(self, reason: str, t: float, log: RunLogWriter) -> None:
@@ -415,7 +415,7 @@ class LabRuntime:
         k = self.id_k
         for s in SIDES:  # this tick's reading at the pose the feedback gives, at the drive's time
             fb = self.drives[s].feedback
-            T = self.fk[s](self.axes[s].side.joints(fb.positions))
+            T = self.fk[s](self.fb_q[s])
             t_fb = (fb.time_ns - self._t0_ns) * 1e-9  # (the loop's clock: the drives keep it)
             self.id_rows[s].append((t_fb, T.translation.copy(), T.rotation.copy(), self.sensors[s].wrench.copy()))
         if k >= len(self.id_plan["chaser"]):
@@ -474,7 +474,7 @@ class LabRuntime:
         if self.tare_n <= settle:  # the platforms come to rest first: the drives' last transients out
             return
         for s in SIDES:
-            T = self.fk[s](self.axes[s].side.joints(self.drives[s].feedback.positions))
+            T = self.fk[s](self.fb_q[s])
             self.tare_acc[s] += self.sensors[s].wrench - comps[s].dynamic_wrench(T.rotation, np.zeros(6), np.zeros(6))
         if self.tare_n - settle >= self.c["tare_samples"]:
             d.bias = {s: self.tare_acc[s] / self.c["tare_samples"] for s in SIDES}
@@ -604,6 +604,7 @@ class LabRuntime:
         sys.setswitchinterval(SWITCH_INTERVAL)
         for x in (*self.sensors.values(), *self.drives.values()):
             x.poll()  # what queued during the set-up
+        self.fb_q = {s: self.axes[s].side.joints(self.drives[s].feedback.positions) for s in SIDES}
         t0 = self._t0_ns = time.monotonic_ns()
         new_rdt = {s: t0 for s in SIDES}
         k = 0
@@ -633,6 +634,8 @@ class LabRuntime:
                 self.age_rdt[s] = (wake - new_rdt[s]) // dt_ns
                 d = self.drives[s]
                 self.fb_new[s] = d.poll()
+                if self.fb_new[s]:  # its joints, once: for the watchdog, the identification, the log
+                    self.fb_q[s] = self.axes[s].side.joints(d.feedback.positions)
                 self.age_fb[s] = d.waiting_ns(wake) // dt_ns
             self._control()
             row = log.row()
@@ -773,12 +776,9 @@ class LabRuntime:
             row[COL[f"{name}_aux"]: COL[f"{name}_aux"] + 7] = commands[s]
             r, d = self.sensors[s], self.drives[s]
             row[LCOL[f"{name}_raw_fx"]: LCOL[f"{name}_raw_fx"] + 6] = r.wrench
-            row[LCOL[f"{name}_fb_aux"]: LCOL[f"{name}_fb_aux"] + 7] = self.axes[s].side.joints(d.feedback.positions)
-            for key, value in (("rdt_age", self.age_rdt[s]), ("fb_age", self.age_fb[s]), ("rdt_lost", r.lost),
-                               ("rdt_stale", r.stale), ("rdt_bad", r.bad_size), ("fb_bad", d.bad),
-                               ("fb_stale", d.stale), ("drive_status", d.feedback.flags),
-                               ("following_error", self.ferr[s])):
-                row[LCOL[f"{name}_{key}"]] = value
+            row[LCOL[f"{name}_fb_aux"]: LCOL[f"{name}_fb_aux"] + 7] = self.fb_q[s]
+            row[_STREAM_COLS[name]] = (self.age_rdt[s], self.age_fb[s], r.lost, r.stale, r.bad_size, d.bad, d.stale,
+                                       d.feedback.flags, self.ferr[s])
             row[LCOL[f"op_{s}_fx"]: LCOL[f"op_{s}_fx"] + 6] = self.op_wrench[s]
         row[LCOL["mode"]] = self.mode
         row[LCOL["reason"]] = float(bool(self.reason))
