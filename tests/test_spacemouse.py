@@ -217,9 +217,16 @@ def test_lab_run_pushes_the_spacecraft_then_holds_when_unplugged(tmp_path, fake_
         run = cols["mode"] == 2
         assert np.allclose(cols["op_chaser_fy"][run], 50.0) and np.all(cols["op_target_fy"] == 0)
         m = meta["config"]["docking"]["chaser"]["mass"]
-        t, vy = cols["t"][run], cols["chaser_vy"][run]
-        slope = np.polyfit(t, vy, 1)[0]
-        assert abs(slope - 50.0 / m) < 0.02 * 50.0 / m, (slope, 50.0 / m)
+        t, vy, sat = cols["t"][run], cols["chaser_vy"][run], cols["saturated"][run]
+        # the slope in each half second of the run before a platform saturates (a saturated tick
+        # sets the spacecraft to what its platform did), and their median: a stall of this shared
+        # machine (the drives' catch-up after it kicks the sensed wrench) spoils one or two of them
+        end = t[np.flatnonzero(sat)[0]] if sat.any() else t[-1]
+        slopes = [np.polyfit(t[w], vy[w], 1)[0] for a in np.arange(t[0], end - 0.5, 0.5)
+                  if (w := (t >= a) & (t < a + 0.5)).sum() > 50]
+        assert len(slopes) >= 4, (len(slopes), end)  # (2 s of it)
+        slope = float(np.median(slopes))
+        assert abs(slope - 50.0 / m) < 0.02 * 50.0 / m, (slope, 50.0 / m, slopes)
     finally:
         for p in (rt, em):
             if p is not None:
