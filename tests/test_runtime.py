@@ -175,6 +175,11 @@ def test_contact_run_then_sigterm(lab, tmp_path):
     cols, meta, events, summary = read_run_log(log)
     assert summary["ended"] == "SIGTERM" and summary["fault"] is None
     assert [e["event"] for e in events][-3:] == ["hold", "held", "end"]
+    # the loop's timing in the summary is the log's: its latest wake-up, and the commands sent
+    # after the drives' transport delay had passed (compute + lateness: sent since the deadline)
+    assert summary["lateness_max_us"] == pytest.approx(cols["lateness"].max() * 1e6, abs=1e-3)
+    sent = cols["compute"] + cols["lateness"]
+    assert summary["commands_late_at_drives"] == int((sent > meta["config"]["docking"]["delay"] + 1e-12).sum())
     assert_within_limits(cols, meta["config"])
     run = cols["mode"] == 2
     # the contact: the target was pushed along +x, the chaser slowed, momentum kept to a few percent

@@ -609,6 +609,10 @@ class LabRuntime:
         new_rdt = {s: t0 for s in SIDES}
         k = 0
         compute, lateness, missed = [], [], 0
+        # a command sent later than this after its tick's deadline reaches the drives after they
+        # began the segment towards it (its target is due one period on, followed after the delay)
+        slack_ns = int(round(self.docking.delay * 1e9))
+        late_at_drives = 0
         ended = None
         self.t_first_run = None
         while True:
@@ -676,6 +680,7 @@ class LabRuntime:
             compute.append(done - wake)
             lateness.append(wake - deadline)
             missed += late
+            late_at_drives += done - deadline > slack_ns
             # the duration counts from the run's start (or a hold before it), in any mode: a hold does
             # not extend it
             if self.t_first_run is not None and self.duration is not None and not self._stop \
@@ -701,7 +706,8 @@ class LabRuntime:
         summary = {"ticks": len(compute), "ended": ended, "fault": fault, "holds": self.holds, "rate": self.c["rate"],
                    "compute_median_us": float(np.median(comp)), "compute_p99_us": float(np.percentile(comp, 99)),
                    "lateness_median_us": float(np.median(late)), "lateness_p99_us": float(np.percentile(late, 99)),
-                   "missed_deadlines": int(missed),
+                   "lateness_max_us": float(late.max()), "missed_deadlines": int(missed),
+                   "commands_late_at_drives": int(late_at_drives),
                    "bias": {s: self.docking.bias[s].tolist() for s in SIDES},
                    "identification": self.identification,
                    "streams": {self.axes[s].name: {
@@ -712,7 +718,9 @@ class LabRuntime:
         log.event(t=t, event="end", reason=ended)
         self.out(f"lab run ended ({ended}): {summary['ticks']} ticks, compute median "
                  f"{summary['compute_median_us']:.0f} us p99 {summary['compute_p99_us']:.0f} us, "
-                 f"{missed} missed deadlines, {len(self.holds)} holds", flush=True)
+                 f"{missed} missed deadlines, {late_at_drives} commands past the drives' {slack_ns * 1e-6:g} ms delay "
+                 f"(the latest tick woke {summary['lateness_max_us'] * 1e-3:.1f} ms late), {len(self.holds)} holds",
+                 flush=True)
         return summary
 
     def _tick(self, t: float, row, log) -> dict:
