@@ -415,7 +415,9 @@ def bench_lab_loop(duration: float = 20.0, watchdog: int = 10):
     """``rss-pin lab run`` against ``rss-pin lab emulate`` (two processes, UDP on 127.0.0.1) at
     250 Hz and 1 kHz for ``duration`` s of docking each: the tick's compute time and the period's
     error (wake-up against the schedule), median and 99th percentile, over the run's ticks, and
-    the deadlines missed (a tick that ended after the next one was due). The watchdogs wait
+    the deadlines missed (a tick that ended after the next one was due) and the commands that
+    reached the drives late (sent after the transport delay had passed since their tick's
+    deadline: the drives extrapolate, then catch up). The watchdogs wait
     ``watchdog`` ticks: this shared machine stalls a process for tens of ms now and then."""
     import subprocess
     import sys
@@ -449,6 +451,8 @@ def bench_lab_loop(duration: float = 20.0, watchdog: int = 10):
                 "compute_p99_us": float(np.percentile(comp, 99)), "period_error_median_us": float(np.median(late)),
                 "period_error_p99_us": float(np.percentile(late, 99)),
                 "missed_deadlines": int(cols["missed"][run].sum()),
+                "commands_late_at_drives": int((cols["compute"][run] + cols["lateness"][run]
+                                                > meta["config"]["docking"]["delay"] + 1e-12).sum()),
                 "holds": [h["reason"] for h in summary["holds"]], "period_us": 1e6 / rate}
     k = out["1000_hz"]
     return {"median_us": k["compute_median_us"], "baseline_us": k["period_us"], "n": k["ticks"], **out,
@@ -517,7 +521,9 @@ def readme_table(results: dict) -> str:
                          f"{r['compute_p99_us']:.0f} us "
                          f"({r['compute_p99_us'] / r['period_us']:.0%} of the period); period error median "
                          f"{r['period_error_median_us']:.0f} us, 99th percentile {r['period_error_p99_us']:.0f} us; "
-                         f"{r['missed_deadlines']} missed deadlines; holds: {', '.join(r['holds']) or 'none'}.")
+                         f"{r['missed_deadlines']} missed deadlines, "
+                         f"{r.get('commands_late_at_drives', 'n/a')} commands past the drives' transport delay; "
+                         f"holds: {', '.join(r['holds']) or 'none'}.")
     lines.append("")
     lines.append("A tick by phase (slide): " + "; ".join(f"{k} {v:.1f} us" for k, v in phases.items())
                  + "; the rest is the Python around them. A saturated tick is one QP too (the exact step's "
