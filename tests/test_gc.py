@@ -46,22 +46,3 @@ def test_overlapping_holds_end_with_the_last():
     b()
     assert gc.isenabled() and gc.get_freeze_count() == 0
 
-
-def test_a_docking_leaves_the_collector_as_it_found_it_also_when_it_fails():
-    from rss_pin.simulator.loop import Docking
-
-    d = Docking({"duration": 0.05}, calibrate=False)
-    seen = []
-
-    class View:  # given each tick's row: sees the collector held, then fails the run
-        def push(self, row):
-            seen.append((gc.isenabled(), gc.get_freeze_count() > 0))
-            if len(seen) == 3:
-                raise RuntimeError("the view failed")
-
-    with pytest.raises(RuntimeError, match="the view failed"):
-        d.run(view=View())
-    assert seen == [(False, True)] * 3
-    assert gc.isenabled() and gc.get_freeze_count() == 0
-    d.run()
-    assert gc.isenabled() and gc.get_freeze_count() == 0

@@ -37,7 +37,6 @@ import numpy as np
 import pinocchio as pin
 
 from .. import _kernels as _k
-from .._gc import hold_collections
 from ..allocation.controller import Controller
 from ..errors import ConfigError, ConvergenceError, NonFiniteInputError, OutOfRangeError
 from ..io import writable
@@ -447,26 +446,22 @@ class Docking:
         ticks = np.zeros(n)
         t = 0.0
         clock = time.perf_counter
-        restore = hold_collections()  # no collection pauses a tick (rss_pin._gc)
-        try:
-            for k in range(n + 1):
-                t_start = clock()
-                smp = lab.sample(t)
-                row = data[k]
-                W = loop.sense(smp, t, row)
-                if k == n:
-                    break
-                loop.advance(W, row)
-                t += dt
-                for s, joints in loop.allocate(t, row).items():
-                    lab.command(s, t, loop.runs[s].side.counts(joints))
-                ticks[k] = clock() - t_start
-                if view is not None:
-                    view.push(row)
-                if progress is not None and k % 250 == 0:
-                    progress(250)
-        finally:
-            restore()
+        for k in range(n + 1):
+            t_start = clock()
+            smp = lab.sample(t)
+            row = data[k]
+            W = loop.sense(smp, t, row)
+            if k == n:
+                break
+            loop.advance(W, row)
+            t += dt
+            for s, joints in loop.allocate(t, row).items():
+                lab.command(s, t, loop.runs[s].side.counts(joints))
+            ticks[k] = clock() - t_start
+            if view is not None:
+                view.push(row)
+            if progress is not None and k % 250 == 0:
+                progress(250)
         # the commanded joints and flags of the last row are those of the tick before
         cmd = slice(COL["slide_aux"], COL["saturated"] + 1)
         if n > 0:
