@@ -193,6 +193,34 @@ def test_contact_run_then_sigterm(lab, tmp_path):
     assert i >= 0
 
 
+def test_a_stalled_loop_counts_its_late_commands_and_keeps_every_limit(lab, tmp_path):
+    """The runtime stopped (SIGSTOP) for 60 ms mid-run, then let go: the ticks it owes run back to
+    back, their commands reach the drives after the transport delay -- counted in the summary as
+    the log gives them, the stall its latest wake-up -- and every command stays within its axis'
+    limits through the drives' catch-up; the run ends at SIGTERM, not in a fault's hold."""
+    start, runtime = lab
+    cfg = write_config(tmp_path)
+    start(cfg)
+    log = tmp_path / "run.parquet"
+    rt = runtime(cfg, log, 30.0)
+    rt.wait_line("tared")
+    time.sleep(0.5)
+    rt.signal(signal.SIGSTOP)
+    time.sleep(0.06)
+    rt.signal(signal.SIGCONT)
+    time.sleep(1.0)
+    rt.signal(signal.SIGTERM)
+    assert rt.wait() == 0, "\n".join(rt.lines)
+    cols, meta, events, summary = read_run_log(log)
+    assert summary["ended"] == "SIGTERM" and summary["fault"] is None, summary["holds"]
+    assert_within_limits(cols, meta["config"])
+    assert summary["lateness_max_us"] == pytest.approx(cols["lateness"].max() * 1e6, abs=1e-3)
+    assert summary["lateness_max_us"] > 40e3  # (the 60 ms stop, less the tick it began in)
+    late = int((cols["compute"] + cols["lateness"] > meta["config"]["docking"]["delay"] + 1e-12).sum())
+    assert summary["commands_late_at_drives"] == late >= 5  # (a tick owed every 4 ms of it)
+    assert any("commands past the drives' 4 ms delay" in line for line in rt.lines), rt.lines[-3:]
+
+
 def test_live_view_beside_a_lab_run(lab, tmp_path):
     """``lab run --view``: the view answers while the loop runs, and the run ends as it would
     without it (no hold: the view's process takes nothing from the loop's)."""
