@@ -138,6 +138,16 @@ def lab(tmp_path):
         p.close()
 
 
+def launch(lab, tmp_path: Path, duration: float, *args, **over) -> tuple[Path, Path, Proc]:
+    """A configuration (``write_config`` with ``over``), the emulator serving it and a lab run of
+    ``duration`` s logging to ``run.parquet``: ``(config, log, runtime)``."""
+    start, runtime = lab
+    cfg = write_config(tmp_path, **over)
+    start(cfg)
+    log = tmp_path / "run.parquet"
+    return cfg, log, runtime(cfg, log, duration, *args)
+
+
 def assert_within_limits(cols: dict, config: dict) -> None:
     """Every command of the log within its axis' range, speed and acceleration (the stream's
     differences at the loop's period, as the drives interpolate it)."""
@@ -163,11 +173,7 @@ def control(cfg: Path, word: str) -> None:
 def test_contact_run_then_sigterm(lab, tmp_path):
     """A docking over the network: the spacecraft launch, touch and part; SIGTERM while they move
     stops both platforms within their limits and closes the log."""
-    start, runtime = lab
-    cfg = write_config(tmp_path)
-    start(cfg)
-    log = tmp_path / "run.parquet"
-    rt = runtime(cfg, log, 30.0)
+    cfg, log, rt = launch(lab, tmp_path, 30.0)
     i = rt.wait_line("tared")
     time.sleep(4.0)
     rt.signal(signal.SIGTERM)
@@ -198,11 +204,7 @@ def test_a_stalled_loop_counts_its_late_commands_and_keeps_every_limit(lab, tmp_
     back, their commands reach the drives after the transport delay -- counted in the summary as
     the log gives them, the stall its latest wake-up -- and every command stays within its axis'
     limits through the drives' catch-up; the run ends at SIGTERM, not in a fault's hold."""
-    start, runtime = lab
-    cfg = write_config(tmp_path)
-    start(cfg)
-    log = tmp_path / "run.parquet"
-    rt = runtime(cfg, log, 30.0)
+    cfg, log, rt = launch(lab, tmp_path, 30.0)
     rt.wait_line("tared")
     time.sleep(0.5)
     rt.signal(signal.SIGSTOP)
@@ -227,11 +229,7 @@ def test_live_view_beside_a_lab_run(lab, tmp_path):
     import re
     import urllib.request
 
-    start, runtime = lab
-    cfg = write_config(tmp_path)
-    start(cfg)
-    log = tmp_path / "run.parquet"
-    rt = runtime(cfg, log, 3.0, "--view", "0")
+    cfg, log, rt = launch(lab, tmp_path, 3.0, "--view", "0")
     url = re.search(r"live view at (http://127\.0\.0\.1:\d+)", rt.lines[rt.wait_line("live view at", 60)]).group(1)
     with urllib.request.urlopen(url, timeout=10) as r:
         assert r.status == 200 and "<title>Viser</title>" in r.read().decode()
@@ -245,13 +243,9 @@ def test_packet_loss_duplicates_reordering(lab, tmp_path):
     """10 % of the lab's datagrams lost, 5 % duplicated, 5 % held back, the sensors noisy and biased:
     the tare finds each bias, every loss, duplicate and reordering is counted, and a hold comes
     exactly on the first tick a stream has been silent for the watchdog's ticks -- never before."""
-    start, runtime = lab
-    cfg = write_config(tmp_path, **{"emulator.faults.loss": 0.1, "emulator.faults.duplicate": 0.05,
-                                    "emulator.faults.reorder": 0.05, "emulator.faults.seed": 3,
-                                    "docking.noise": True, "tare_samples": 100})
-    start(cfg)
-    log = tmp_path / "run.parquet"
-    rt = runtime(cfg, log, 2.0)
+    cfg, log, rt = launch(lab, tmp_path, 2.0, **{"emulator.faults.loss": 0.1, "emulator.faults.duplicate": 0.05,
+                                                 "emulator.faults.reorder": 0.05, "emulator.faults.seed": 3,
+                                                 "docking.noise": True, "tare_samples": 100})
     assert rt.wait() in (0, 3), "\n".join(rt.lines)
     cols, meta, events, summary = read_run_log(log)
     assert_within_limits(cols, meta["config"])
@@ -331,11 +325,7 @@ def test_faults_holds_and_resumes(lab, tmp_path):
 
 
 def test_kill_9_loses_at_most_the_last_second(lab, tmp_path):
-    start, runtime = lab
-    cfg = write_config(tmp_path)
-    start(cfg)
-    log = tmp_path / "run.parquet"
-    rt = runtime(cfg, log, 30.0)
+    cfg, log, rt = launch(lab, tmp_path, 30.0)
     rt.wait_line("lab run: ")
     t0 = time.monotonic()
     time.sleep(3.0)
@@ -373,12 +363,8 @@ def test_identification_over_the_network(lab, tmp_path):
     readings and the feedback, and the run uses them -- mass to 2 %, centre of mass to 1 cm of the
     layout's (the target's lies 1.4 m out on its boom), from 16 s through a sensor with noise and
     biases."""
-    start, runtime = lab
-    cfg = write_config(tmp_path, **{"docking.payload": "identified", "docking.noise": True,
-                                    "identify_duration": 16.0, "emulator.start_aux.slide": 0.0})
-    start(cfg)
-    log = tmp_path / "run.parquet"
-    rt = runtime(cfg, log, 1.0)
+    cfg, log, rt = launch(lab, tmp_path, 1.0, **{"docking.payload": "identified", "docking.noise": True,
+                                                 "identify_duration": 16.0, "emulator.start_aux.slide": 0.0})
     assert rt.wait() == 0, "\n".join(rt.lines)
     cols, meta, events, summary = read_run_log(log)
     ident = summary["identification"]
