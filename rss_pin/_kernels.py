@@ -1044,6 +1044,18 @@ def _pair_frames(stc, stt, k):
 
 
 @njit(cache=True)
+def normal_force(hunt_crossley, stiffness, damping, d, dd):
+    """The contact law's normal force at penetration ``d`` and its rate ``dd``, zero out of contact
+    and never pulling: linear ``k d + c d'``, or Hunt-Crossley ``d^1.5 (k + c d')``
+    (:meth:`rss_pin.simulator.contact.ContactLaw.normal_force`)."""
+    if d <= 0.0:
+        return 0.0
+    if not hunt_crossley:
+        return max(0.0, stiffness * d + damping * dd)
+    return max(0.0, d * math.sqrt(d) * (stiffness + damping * dd))
+
+
+@njit(cache=True)
 def emulate_contact(t, stc, stt, k, prev, out):
     """The emulated contact between the probe and the face at the plates' poses in ``stc``, ``stt``
     (:func:`emulate_unit`), the penetration's rate and the slip over the last sample from ``prev``
@@ -1068,11 +1080,7 @@ def emulate_contact(t, stc, stt, k, prev, out):
         worst = max(worst, abs(local[i] - ln * nS[i]))
     if worst > k[K_HALF] or d <= 0.0:
         return
-    if k[K_LAW] < 0.5:
-        fn = max(0.0, k[K_K] * d + k[K_C] * dd)
-    else:
-        d15 = d * math.sqrt(d)
-        fn = max(0.0, d15 * (k[K_K] + k[K_C] * dd))
+    fn = normal_force(k[K_LAW] > 0.5, k[K_K], k[K_C], d, dd)
     if fn <= 0.0:
         return
     F = fn * n

@@ -51,12 +51,7 @@ class ContactLaw:
 
     def normal_force(self, d: float, dd: float) -> float:
         """``f_n`` [N] at penetration ``d`` [m] and rate ``dd`` [m/s] (zero out of contact)."""
-        if d <= 0.0:
-            return 0.0
-        if self.law == "linear":
-            return max(0.0, self.stiffness * d + self.damping * dd)
-        d15 = d * math.sqrt(d)
-        return max(0.0, d15 * (self.stiffness + self.damping * dd))
+        return _k.normal_force(self.law != "linear", self.stiffness, self.damping, float(d), float(dd))
 
 
 @dataclass
