@@ -801,12 +801,13 @@ def _on_the_schedule(rows, dt: float):
     (the motion estimates' filter needs one): each reading kept once, then the positions, the
     quaternions (of one sign, normalised) and the wrenches interpolated linearly.
     ``(t, position, quaternion [w, x, y, z], wrench)``."""
+    from ..zerog.estimation import _continuous  # (the quaternions of one sign)
+
     keep = np.r_[True, np.diff([r[0] for r in rows]) > 0.0]  # a feedback read again is the same reading
     rows = [r for r, k in zip(rows, keep, strict=True) if k]
     t = np.array([r[0] for r in rows])
     pos = np.array([r[1] for r in rows])
-    quat = np.array([[q.w, q.x, q.y, q.z] for q in (pin.Quaternion(r[2]) for r in rows)])
-    quat[np.r_[False, (quat[1:] * quat[:-1]).sum(axis=1) < 0.0].cumsum() % 2 == 1] *= -1.0  # one hemisphere
+    quat = _continuous(np.array([[q.w, q.x, q.y, q.z] for q in (pin.Quaternion(r[2]) for r in rows)]))
     F = np.array([r[3] for r in rows])
     grid = t[0] + dt * np.arange(int(np.floor((t[-1] - t[0]) / dt + 1e-9)) + 1)
 
