@@ -5,6 +5,7 @@ the right hold at the right tick, and a log readable to its last part."""
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import socket
@@ -170,6 +171,16 @@ def control(cfg: Path, word: str) -> None:
         s.sendto(word.encode(), (c["host"], c["port"]))
 
 
+def resume_until(cfg: Path, stopped: threading.Event, every: float = 0.01) -> None:
+    """Send ``resume`` every ``every`` s until ``stopped`` is set; at a SCHED_FIFO priority above
+    the runtime's where the system allows it, so that this test's own stalls do not decide when
+    they arrive."""
+    with contextlib.suppress(OSError, AttributeError):
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(20))  # this thread only (Linux)
+    while not stopped.wait(every):
+        control(cfg, "resume")
+
+
 def test_contact_run_then_sigterm(lab, tmp_path):
     """A docking over the network: the spacecraft launch, touch and part; SIGTERM while they move
     stops both platforms within their limits and closes the log."""
@@ -290,10 +301,20 @@ def test_faults_holds_and_resumes(lab, tmp_path):
     i = rt.wait_line("held, the platforms at rest", start=i + 1)
     control(cfg, "resume")
     i = rt.wait_line("] resume (after", start=i + 1)
+    # resumes while the platforms stop, from a thread that sends one every 10 ms from before the
+    # status fault (a resume while running is no command) until they are at rest: a single one
+    # sent on the hold's line came too late when this test's process was itself held up for the
+    # stop's 0.36 s, on CI's loaded machine beside the two SCHED_FIFO processes
+    stopped = threading.Event()
+    sender = threading.Thread(target=resume_until, args=(cfg, stopped), daemon=True)
+    sender.start()
     i = rt.wait_line("hold: sensor rotary: RDT status 0x00010000", start=i + 1)
-    control(cfg, "resume")  # while the platforms stop
-    i = rt.wait_line("resume refused: the platforms are still stopping", start=i + 1)
-    i = rt.wait_line("held, the platforms at rest", start=i + 1)
+    j = rt.wait_line("resume refused: the platforms are still stopping", start=i + 1)
+    k = rt.wait_line("held, the platforms at rest", start=i + 1)
+    stopped.set()
+    sender.join(5)
+    assert i < j < k
+    i = k
     control(cfg, "resume")  # while the status lasts
     i = rt.wait_line("resume refused: sensor rotary: RDT status", start=i + 1)
     time.sleep(1.3)  # the status is over
