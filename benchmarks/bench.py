@@ -383,8 +383,26 @@ def bench_sweep_scaling(points: int = 12):
             "baseline": f"the same {points} dockings run serially in one process (per point)"}
 
 
+LAB_REALTIME = 50  # the lab loop's SCHED_FIFO priority, as a lab computer runs it (where the system allows it)
+
+
+def _realtime_allowed() -> bool:
+    """Whether this process may take ``SCHED_FIFO`` (root, CAP_SYS_NICE or ``ulimit -r``): tried, then undone."""
+    import os
+
+    try:
+        before = os.sched_getscheduler(0), os.sched_getparam(0)
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(LAB_REALTIME))
+        os.sched_setscheduler(0, before[0], before[1])
+        return True
+    except (PermissionError, OSError, AttributeError):
+        return False
+
+
 def _lab_config(tmp: Path, rate: float, watchdog: int) -> Path:
-    """A lab configuration on free ports whose emulated chaser stands at the docking start."""
+    """A lab configuration on free ports whose emulated chaser stands at the docking start, the
+    runtime and the emulator under ``SCHED_FIFO`` (``realtime``; the runtime says so and goes on
+    at normal priority where the system refuses it)."""
     import socket
 
     import yaml
@@ -403,7 +421,7 @@ def _lab_config(tmp: Path, rate: float, watchdog: int) -> Path:
     for p in PLATFORMS:
         c["sensors"][p]["port"], c["drives"][p]["port"] = next(ports), next(ports)
     c["operator"]["chaser"], c["operator"]["target"], c["control"]["port"] = next(ports), next(ports), next(ports)
-    c["rate"], c["watchdog_ticks"], c["tare_samples"] = rate, watchdog, 50
+    c["rate"], c["watchdog_ticks"], c["tare_samples"], c["realtime"] = rate, watchdog, 50, LAB_REALTIME
     c["emulator"]["start_aux"]["slide"] = float(Docking({**c["docking"], "rate": rate}, lab=load_lab(),
                                                         prepare=False).aux0["chaser"])
     path = tmp / f"lab_{int(rate)}.yaml"
@@ -457,6 +475,7 @@ def bench_lab_loop(duration: float = 20.0, watchdog: int = 10):
     k = out["1000_hz"]
     return {"median_us": k["compute_median_us"], "baseline_us": k["period_us"], "n": k["ticks"], **out,
             "watchdog_ticks": watchdog, "duration_s": duration,
+            "realtime": LAB_REALTIME if _realtime_allowed() else 0,
             "baseline": "the 1 kHz period (compute in it)"}
 
 
@@ -515,9 +534,11 @@ def readme_table(results: dict) -> str:
         for key, name in (("250_hz", "250 Hz"), ("1000_hz", "1 kHz")):
             r = lab[key]
             lines.append("")
+            prio = (f", both under SCHED_FIFO {lab['realtime']}" if lab.get("realtime")
+                    else ", at normal priority (SCHED_FIFO refused)") if "realtime" in lab else ""
             lines.append(f"`lab_loop` at {name} ({r.get('run_ticks', r['ticks'])} ticks of docking, runtime and "
                          f"emulator as two "
-                         f"processes): compute median {r['compute_median_us']:.0f} us, 99th percentile "
+                         f"processes{prio}): compute median {r['compute_median_us']:.0f} us, 99th percentile "
                          f"{r['compute_p99_us']:.0f} us "
                          f"({r['compute_p99_us'] / r['period_us']:.0%} of the period); period error median "
                          f"{r['period_error_median_us']:.0f} us, 99th percentile {r['period_error_p99_us']:.0f} us; "
