@@ -386,19 +386,6 @@ def bench_sweep_scaling(points: int = 12):
 LAB_REALTIME = 50  # the lab loop's SCHED_FIFO priority, as a lab computer runs it (where the system allows it)
 
 
-def _realtime_allowed() -> bool:
-    """Whether this process may take ``SCHED_FIFO`` (root, CAP_SYS_NICE or ``ulimit -r``): tried, then undone."""
-    import os
-
-    try:
-        before = os.sched_getscheduler(0), os.sched_getparam(0)
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(LAB_REALTIME))
-        os.sched_setscheduler(0, before[0], before[1])
-        return True
-    except (PermissionError, OSError, AttributeError):
-        return False
-
-
 def _lab_config(tmp: Path, rate: float, watchdog: int) -> Path:
     """A lab configuration on free ports whose emulated chaser stands at the docking start, the
     runtime and the emulator under ``SCHED_FIFO`` (``realtime``; the runtime says so and goes on
@@ -471,11 +458,11 @@ def bench_lab_loop(duration: float = 20.0, watchdog: int = 10):
                 "missed_deadlines": int(cols["missed"][run].sum()),
                 "commands_late_at_drives": int((cols["compute"][run] + cols["lateness"][run]
                                                 > meta["config"]["docking"]["delay"] + 1e-12).sum()),
-                "holds": [h["reason"] for h in summary["holds"]], "period_us": 1e6 / rate}
+                "holds": [h["reason"] for h in summary["holds"]], "period_us": 1e6 / rate,
+                "realtime": meta.get("realtime", 0)}  # the priority the runtime was granted (its log's)
     k = out["1000_hz"]
     return {"median_us": k["compute_median_us"], "baseline_us": k["period_us"], "n": k["ticks"], **out,
             "watchdog_ticks": watchdog, "duration_s": duration,
-            "realtime": LAB_REALTIME if _realtime_allowed() else 0,
             "baseline": "the 1 kHz period (compute in it)"}
 
 
@@ -534,8 +521,8 @@ def readme_table(results: dict) -> str:
         for key, name in (("250_hz", "250 Hz"), ("1000_hz", "1 kHz")):
             r = lab[key]
             lines.append("")
-            prio = (f", both under SCHED_FIFO {lab['realtime']}" if lab.get("realtime")
-                    else ", at normal priority (SCHED_FIFO refused)") if "realtime" in lab else ""
+            prio = (f", the runtime under SCHED_FIFO {r['realtime']}" if r.get("realtime")
+                    else ", at normal priority (SCHED_FIFO refused)") if "realtime" in r else ""
             lines.append(f"`lab_loop` at {name} ({r.get('run_ticks', r['ticks'])} ticks of docking, runtime and "
                          f"emulator as two "
                          f"processes{prio}): compute median {r['compute_median_us']:.0f} us, 99th percentile "

@@ -5,7 +5,6 @@ the right hold at the right tick, and a log readable to its last part."""
 
 from __future__ import annotations
 
-import contextlib
 import os
 import signal
 import socket
@@ -19,7 +18,7 @@ import numpy as np
 import pytest
 import yaml
 
-from rss_pin.hardware.config import PLATFORMS, defaults, lab_config
+from rss_pin.hardware.config import PLATFORMS, defaults, lab_config, set_realtime
 from rss_pin.hardware.protocol import pack_operator
 from rss_pin.hardware.runlog import read_run_log
 from rss_pin.simulator.lab import load_lab
@@ -175,8 +174,7 @@ def resume_until(cfg: Path, stopped: threading.Event, every: float = 0.01) -> No
     """Send ``resume`` every ``every`` s until ``stopped`` is set; at a SCHED_FIFO priority above
     the runtime's where the system allows it, so that this test's own stalls do not decide when
     they arrive."""
-    with contextlib.suppress(OSError, AttributeError):
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(20))  # this thread only (Linux)
+    set_realtime(20)  # this thread only (Linux); at normal priority where refused
     while not stopped.wait(every):
         control(cfg, "resume")
 
@@ -191,6 +189,8 @@ def test_contact_run_then_sigterm(lab, tmp_path):
     assert rt.wait() == 0, "\n".join(rt.lines)
     cols, meta, events, summary = read_run_log(log)
     assert summary["ended"] == "SIGTERM" and summary["fault"] is None
+    if os.geteuid() == 0:  # the priority asked for was granted, and the log says so
+        assert meta["realtime"] == meta["config"]["realtime"] == 10
     assert [e["event"] for e in events][-3:] == ["hold", "held", "end"]
     # the loop's timing in the summary is the log's: its latest wake-up, and the commands sent
     # after the drives' transport delay had passed (compute + lateness: sent since the deadline)

@@ -554,7 +554,7 @@ class LabRuntime:
             for sig in (signal.SIGINT, signal.SIGTERM):
                 old[sig] = signal.signal(sig, self._signal)
         log = None
-        set_realtime(c["realtime"], self.out)
+        realtime = c["realtime"] if set_realtime(c["realtime"], self.out) else 0  # what the system granted
         try:
             self._open()
             self._connect()
@@ -562,7 +562,7 @@ class LabRuntime:
             for x in (*self.sensors.values(), *self.drives.values()):
                 x.poll()
                 x.reset_counts()  # what queued while warming up is not the loop's
-            meta = {"config": c, "columns": LAB_COLUMNS, "modes": MODES, "rate": c["rate"]}
+            meta = {"config": c, "columns": LAB_COLUMNS, "modes": MODES, "rate": c["rate"], "realtime": realtime}
             log = RunLogWriter(self.log_path, LAB_COLUMNS, meta, max(1, int(c["log"]["flush"] * c["rate"])))
             self.out(f"lab run: {c['rate']:g} Hz, log {self.log_path}", flush=True)
             summary = self._loop(log)
