@@ -686,67 +686,31 @@ def check_step(aux, pw, Rw, t, s, a_rate, L_prev, z_legs, use_z, geo):
 
 
 @njit(cache=True)
-def accept_qp(aux, pw, Rw, t, z, kappa, lb0, ub0, L, geo, share_t, share_a, dt, rates, lin_err, err_last, valid):
-    """The controller's step from the QP's solution ``z`` in one call: the scale ``s`` (of the
-    command ``t``, undoing the pre-scale ``kappa``) and the aux rate within its bounds; the exact
-    step at ``s = 1`` when ``z`` is within the solver's tolerance of it, else at ``s``
-    (:func:`check_step`); for a step taken, the new state's :func:`tick_state` and the rates'
-    tracking (:func:`track_rates`, in place). ``(ok, s, a_rate, code, delta, state, next)`` of the
-    last try (``next`` is of the state tried when none is taken: only its types count then)."""
-    s = min(1.0, max(0.0, z[7])) / kappa
-    a_rate = min(ub0, max(lb0, z[0]))
-    z_legs = z[1:7]
-    ok = False
-    code, delta, state = check_step(aux, pw, Rw, t, 1.0 if s >= 1.0 - 1e-6 else s, a_rate, L, z_legs, True, geo)
-    if code == 0:
-        ok = True
-        if s >= 1.0 - 1e-6:
-            s = 1.0
-    elif s >= 1.0 - 1e-6 and s < 1.0:  # the full command refused: the QP's own scale
-        code, delta, state = check_step(aux, pw, Rw, t, s, a_rate, L, z_legs, True, geo)
-        ok = code == 0
-    nxt = tick_state(state[0], state[1], state[3], state[4], geo)
-    if ok:
-        linear = np.empty(6)
-        for i in range(6):
-            linear[i] = s * share_t[i] - a_rate * share_a[i]
-        track_rates(state[0], aux, nxt[1], L, dt, linear, rates, lin_err, err_last, valid)
-    return ok, s, a_rate, code, delta, state, nxt
-
-
-@njit(cache=True)
-def qp_fill(A, g, lb_qp, ub_qp, C, c_lo, c_hi, w, share, kappa, rate, lb, ub, yaw_a, yaw_s, yaw_lo, yaw_hi, hard, wa,
-            tol):
-    """:meth:`rss_pin.solvers.qp.AllocationQP.set` in one call: the equality's aux column ``w`` and
-    command column ``-share / kappa``, the strategy's ``rate`` (cost, or the hard equality's row),
-    the rate bounds and the yaw row; returns :func:`qp_feasible` of the problem filled."""
+def _qp_rows(A, lb_qp, ub_qp, C, c_lo, c_hi, w, share, kappa, lb, ub, yaw_a, yaw_s, yaw_lo, yaw_hi, hard):
+    """The allocation QP's entries but the strategy's rate: the equality's aux column ``w`` and
+    command column ``-share / kappa`` (and the hard row's aux entry), the rate bounds, the yaw row."""
     C[0, 0], C[0, 7], c_lo[0], c_hi[0] = yaw_a, yaw_s, yaw_lo, yaw_hi
     for i in range(6):
         A[i, 0] = w[i]
         A[i, 7] = -share[i] / kappa
     if hard:
         A[6, 0] = 1.0
-        A[6, 7] = -rate
-    else:
-        g[0] = -wa * rate
     for i in range(7):
         lb_qp[i] = lb[i]
         ub_qp[i] = ub[i]
-    return qp_feasible(A, lb_qp, ub_qp, C, c_lo[0], c_hi[0], hard, tol)
 
 
 @njit(cache=True)
-def pre_qp(J, Rc, t, w, lb, ub, g, err, shift):
-    """The rate bounds with the legs' shifted by the predicted second-order difference ``err``
-    (``shift``), and :func:`command_share` within them: ``(lb, ub, u, kappa, finite, yaw_s)``."""
-    lb2 = lb.copy()
-    ub2 = ub.copy()
-    if shift:
-        for i in range(6):
-            lb2[1 + i] -= err[i]
-            ub2[1 + i] -= err[i]
-    u, kappa, finite, yaw_s = command_share(J, Rc, t, w, lb2, ub2, g)
-    return lb2, ub2, u, kappa, finite, yaw_s
+def qp_fill(A, g, lb_qp, ub_qp, C, c_lo, c_hi, w, share, kappa, rate, lb, ub, yaw_a, yaw_s, yaw_lo, yaw_hi, hard, wa,
+            tol):
+    """:meth:`rss_pin.solvers.qp.AllocationQP.set` in one call: :func:`_qp_rows` and the strategy's
+    ``rate`` (cost, or the hard equality's row); returns :func:`qp_feasible` of the problem filled."""
+    _qp_rows(A, lb_qp, ub_qp, C, c_lo, c_hi, w, share, kappa, lb, ub, yaw_a, yaw_s, yaw_lo, yaw_hi, hard)
+    if hard:
+        A[6, 7] = -rate
+    else:
+        g[0] = -wa * rate
+    return qp_feasible(A, lb_qp, ub_qp, C, c_lo[0], c_hi[0], hard, tol)
 
 
 @njit(cache=True)
@@ -767,17 +731,129 @@ def track_rates(aux1, aux0, L1, L0, dt, linear, rates, lin_err, err_last, valid)
 def backtrack(aux, pw, Rw, t, s, a_rate, L_prev, geo):
     """The controller's backtracking along a refused step, in one call: ``lam = 1/2, 1/4, ...``
     while ``lam > 1e-3``, the first ``lam`` whose step ``(lam s, lam a_rate)`` passes every check of
-    :func:`check_step` (without a QP prediction). Returns ``(lam, state, next)``, ``lam = 0`` if none
-    passes (``state`` and ``next`` are then those of the last try)."""
+    :func:`check_step` (without a QP prediction). Returns ``(lam, state)``, ``lam = 0`` if none
+    passes (``state`` is then that of the last try)."""
     zl = np.zeros(6)
     lam = 0.5
-    while True:  # (the next state's tick_state only for the step taken: it costs most of a try)
+    while True:
         code, delta, state = check_step(aux, pw, Rw, t, lam * s, lam * a_rate, L_prev, zl, False, geo)
         if code == 0:
-            return lam, state, tick_state(state[0], state[1], state[3], state[4], geo)
+            return lam, state
         lam *= 0.5
         if not lam > 1e-3:
-            return 0.0, state, tick_state(state[0], state[1], state[3], state[4], geo)
+            return 0.0, state
+
+
+# --- the controller's tick context in one array -----------------------------------------------------
+# What :func:`tick_state` gives a state, and the rate tracking, kept in one flat array per
+# controller (the Controller's context views it): a tick's compiled calls read and write it in
+# place instead of boxing a dozen new arrays (each numba call costs microseconds of dispatch).
+X_Q, X_J, X_L, X_SH, X_LB, X_UB = 0, 7, 1, 43, 49, 56  # [aux, l1..l6] (X_L: the lengths), J_inv, shares, bounds
+X_LO, X_HI, X_H, X_WSP, X_WSA, X_RC, X_G, X_YAW, X_ST = 63, 64, 65, 66, 67, 68, 77, 80, 84
+X_RT, X_LE, X_EL = 85, 92, 98  # the last rates (aux, legs), the legs' predicted and last second-order errors
+X_LBQ, X_UBQ, X_U, X_KAPPA, X_YAWS = 104, 111, 118, 124, 125  # this tick's QP bounds, command share, pre-scale
+X_SIZE = 126
+
+
+@njit(cache=True)
+def _store_state(X, aux, J, L, share, lb, ub, lo, hi, h, ws_plat, ws_aux, Rc, g, yaw_row, status):
+    X[X_Q] = aux
+    for i in range(6):
+        X[X_L + i] = L[i]
+        X[X_SH + i] = share[i]
+        for j in range(6):
+            X[X_J + 6 * i + j] = J[i, j]
+    for i in range(7):
+        X[X_LB + i] = lb[i]
+        X[X_UB + i] = ub[i]
+    X[X_LO], X[X_HI], X[X_H], X[X_WSP], X[X_WSA] = lo, hi, h, ws_plat, ws_aux
+    for i in range(3):
+        X[X_G + i] = g[i]
+        for j in range(3):
+            X[X_RC + 3 * i + j] = Rc[i, j]
+    for i in range(4):
+        X[X_YAW + i] = yaw_row[i]
+    X[X_ST] = status
+
+
+@njit(cache=True)
+def tick_state_into(aux, pw, p, R, geo, X):
+    """:func:`tick_state` of the state into the context array ``X``; returns its status."""
+    (J, L, share, lb, ub, lo, hi, h, ws_plat, ws_aux, Rc, g, yaw_row, status) = tick_state(aux, pw, p, R, geo)
+    _store_state(X, aux, J, L, share, lb, ub, lo, hi, h, ws_plat, ws_aux, Rc, g, yaw_row, status)
+    return status
+
+
+@njit(cache=True)
+def prepare_qp(X, t, valid, acc, use_acc, dt, A, lb_qp, ub_qp, C, c_lo, c_hi, hard, tol):
+    """The tick's QP up to the strategy's rate, in one call: the rate bounds (within the
+    acceleration limits ``acc`` = [a, band lo, band hi, b] when ``use_acc``, :func:`accel_bounds`),
+    the legs' shifted by the predicted second-order difference (when ``valid``) and
+    :func:`command_share` within them (into ``X``'s X_LBQ, X_UBQ, X_U, X_KAPPA, X_YAWS); the QP's
+    equality, bounds and yaw row filled (:func:`_qp_rows`), but for the rate's entries (the
+    caller's, once the strategy has given it). Returns ``(finite, feasible)``, ``feasible`` as
+    :func:`qp_feasible` for a soft problem (a hard one's depends on the rate: ``True`` here)."""
+    lb = X[X_LB:X_LB + 7]
+    ub = X[X_UB:X_UB + 7]
+    if use_acc:
+        lb, ub = accel_bounds(lb, ub, X[X_RT:X_RT + 7], acc[0:7], X[X_Q:X_Q + 7], acc[7:14], acc[14:21], dt,
+                              acc[21:28])
+    J = X[X_J:X_J + 36].reshape(6, 6)
+    Rc = X[X_RC:X_RC + 9].reshape(3, 3)
+    w = X[X_SH:X_SH + 6]
+    lbq = X[X_LBQ:X_LBQ + 7]
+    ubq = X[X_UBQ:X_UBQ + 7]
+    for i in range(7):
+        lbq[i] = lb[i]
+        ubq[i] = ub[i]
+    if valid:
+        for i in range(6):
+            lbq[1 + i] -= X[X_LE + i]
+            ubq[1 + i] -= X[X_LE + i]
+    u, kappa, finite, yaw_s = command_share(J, Rc, t, w, lbq, ubq, X[X_G:X_G + 3])
+    for i in range(6):
+        X[X_U + i] = u[i]
+    X[X_KAPPA] = kappa
+    X[X_YAWS] = yaw_s
+    _qp_rows(A, lb_qp, ub_qp, C, c_lo, c_hi, w, u, kappa, lbq, ubq, X[X_YAW], yaw_s / kappa, X[X_YAW + 1],
+             X[X_YAW + 2], hard)
+    if hard or not finite:
+        return finite, True
+    return finite, qp_feasible(A, lb_qp, ub_qp, C, c_lo[0], c_hi[0], False, tol)
+
+
+@njit(cache=True)
+def accept_into(aux, pw, Rw, t, z, geo, dt, valid, X):
+    """The controller's step from the QP's solution ``z`` in one call: the scale ``s`` (of the
+    command ``t``, undoing the pre-scale) and the aux rate within its bounds (both from
+    :func:`prepare_qp`, in ``X``); the exact step at ``s = 1`` when ``z`` is within the solver's
+    tolerance of it, else at ``s`` (:func:`check_step`, from the lengths in ``X``). For a step
+    taken, the new state's :func:`tick_state` and the rates' tracking (:func:`track_rates`) are
+    written into ``X`` in place; a step refused leaves it as it was. ``(ok, s, a_rate, code, delta,
+    state)`` of the last try."""
+    kappa = X[X_KAPPA]
+    s = min(1.0, max(0.0, z[7])) / kappa
+    a_rate = min(X[X_UBQ], max(X[X_LBQ], z[0]))
+    z_legs = z[1:7]
+    L = X[X_L:X_L + 6].copy()
+    ok = False
+    code, delta, state = check_step(aux, pw, Rw, t, 1.0 if s >= 1.0 - 1e-6 else s, a_rate, L, z_legs, True, geo)
+    if code == 0:
+        ok = True
+        if s >= 1.0 - 1e-6:
+            s = 1.0
+    elif s >= 1.0 - 1e-6 and s < 1.0:  # the full command refused: the QP's own scale
+        code, delta, state = check_step(aux, pw, Rw, t, s, a_rate, L, z_legs, True, geo)
+        ok = code == 0
+    if ok:
+        (J, L1, share, lb, ub, lo, hi, h, ws_plat, ws_aux, Rc, g, yaw_row, status) = tick_state(
+            state[0], state[1], state[3], state[4], geo)
+        linear = np.empty(6)
+        for i in range(6):
+            linear[i] = s * X[X_U + i] - a_rate * X[X_SH + i]
+        track_rates(state[0], aux, L1, L, dt, linear, X[X_RT:X_RT + 7], X[X_LE:X_LE + 6], X[X_EL:X_EL + 6], valid)
+        _store_state(X, state[0], J, L1, share, lb, ub, lo, hi, h, ws_plat, ws_aux, Rc, g, yaw_row, status)
+    return ok, s, a_rate, code, delta, state
 
 
 # --- simulator loop ----------------------------------------------------------------------------------

@@ -88,6 +88,18 @@ class AllocationQP:
         self._feasible = _k.qp_fill(self.A, self.g, self.lb, self.ub, self.C, self.l, self.u, w, u, kappa, rate, lb,
                                     ub, yaw_a, yaw_s, yaw_lo, yaw_hi, self.hard, _WA, ACCEPT_RESIDUAL)
 
+    def set_rate(self, rate: float, feasible=None) -> None:
+        """The strategy's ``rate`` into a problem that :func:`rss_pin._kernels.prepare_qp` filled
+        but for it (the control tick's): the cost's term, or the hard equality's row; ``feasible``
+        is that call's check (of a soft problem: the rate does not enter it), a hard one's is made
+        at :meth:`solve`."""
+        if self.hard:
+            self.A[6, 7] = -rate
+            self._feasible = None
+        else:
+            self.g[0] = -_WA * rate
+            self._feasible = feasible
+
     def solve(self):
         """Solve the problem set by :meth:`set`; ``z`` (8,) or ``None`` if proxsuite did not solve it."""
         qp = self.qp

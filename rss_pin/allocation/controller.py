@@ -110,6 +110,7 @@ class Controller:
                  offset=None, margin: float = 0.005, speed_margin: float = 0.98, spacecraft=None,
                  com=(0.0, 0.0, 0.3), impose: bool = False, acceleration=None, jerk=None):
         from ..solvers import AllocationQP, Strategy, TickContext, make_strategy
+        from ..solvers.qp import ACCEPT_RESIDUAL
 
         dt = in_range(dt, "dt", 0.0, 1.0, open_lower=True)
         # a margin of half the stroke or a zero speed would leave no motion at all
@@ -142,31 +143,53 @@ class Controller:
         self._accel, self._jerk = _limits(acceleration, "acceleration"), _limits(jerk, "jerk")
         if self._accel is not None:  # the QP's rates are linear, the exact step's differ at second order
             self._accel = ACCEL_MARGIN * self._accel
-        self._rates = np.zeros(7)  # the last tick's aux and leg rates (exact, from the positions)
-        self._lin_err = np.zeros(6)  # the next step's exact leg rates minus its linear ones, predicted
-        self._err_last, self._err_valid = np.zeros(6), False  # the last step's, measured
-        self._pos = np.zeros(7)
+        # the tick's context in one array (rss_pin._kernels, X_*) that the compiled calls fill in
+        # place; the context's arrays and the rate tracking are views of it
+        X = self._X = np.zeros(_k.X_SIZE)
+        self._q = X[_k.X_Q:_k.X_Q + 7]  # [aux, l1..l6]
+        self._lb, self._ub = X[_k.X_LB:_k.X_LB + 7], X[_k.X_UB:_k.X_UB + 7]  # the state's rate bounds
+        self._lbq, self._ubq = X[_k.X_LBQ:_k.X_LBQ + 7], X[_k.X_UBQ:_k.X_UBQ + 7]  # ... this tick's QP's
+        self._Rc = X[_k.X_RC:_k.X_RC + 9].reshape(3, 3)
+        self._g = X[_k.X_G:_k.X_G + 3]
+        self._yaw = X[_k.X_YAW:_k.X_YAW + 4]
+        self._rates = X[_k.X_RT:_k.X_RT + 7]  # the last tick's aux and leg rates (exact, from the positions)
+        self._lin_err = X[_k.X_LE:_k.X_LE + 6]  # the next step's exact leg rates minus its linear ones, predicted
+        self._err_last, self._err_valid = X[_k.X_EL:_k.X_EL + 6], False  # the last step's, measured
+        c = self.ctx
+        c.lengths, c.J_inv = X[_k.X_L:_k.X_L + 6], X[_k.X_J:_k.X_J + 36].reshape(6, 6)
+        c.aux_share, c.twist_share = X[_k.X_SH:_k.X_SH + 6], X[_k.X_U:_k.X_U + 6]
         self._linear = np.zeros(6)
-        self._band_lo = np.r_[P.aux.lower, P.length_min + margin]
-        self._band_hi = np.r_[P.aux.upper, P.length_max - margin]
+        # with acceleration limits, the QP's rate bounds lie within them (rss_pin._kernels.accel_bounds):
+        # within a dt of the last rates, and no faster towards the end of a band [lo, hi] than stops in
+        # it -- the stopping distance v^2 / 2a + v (a / 2j + dt) (the acceleration's ramp, and this
+        # tick's own step); where that leaves nothing (the last tick already could not stop in time),
+        # the position and speed bounds win. Packed: [a, band lo, band hi, b = dt + a / 2j].
+        self._acc = np.zeros(28)
         if self._accel is not None:
-            self._brake_b = dt + (np.zeros(7) if self._jerk is None else self._accel / (2.0 * self._jerk))
-        self._next = None
+            b = dt + (np.zeros(7) if self._jerk is None else self._accel / (2.0 * self._jerk))
+            self._acc[:] = np.concatenate([self._accel, np.r_[P.aux.lower, P.length_min + margin],
+                                           np.r_[P.aux.upper, P.length_max - margin], b])
+        self._tol = ACCEPT_RESIDUAL
+        self._e = None
         self._refresh()
         self.strategy.reset(self.ctx)
         self.t = 0.0
 
     # -- state -> context ---------------------------------------------------------------------
-    def _refresh(self, computed=None):
-        """Fill the context from the state: Jacobian, shares, QP bounds, interval, ratios (from
-        ``computed``, :func:`_kernels.tick_state`'s output for this state, when given)."""
-        P, c = self.platform, self.ctx
-        (J, L, share, self._lb, self._ub, lo, hi, h, ws_plat, ws_aux, self._Rc, self._g, self._yaw,
-         status) = computed if computed is not None else _k.tick_state(self.aux, self.pw, self.p, self.R, self._geo)
+    def _refresh(self, computed: bool = False):
+        """Fill the context from the state: Jacobian, shares, QP bounds, interval, ratios (already
+        in the context array when ``computed``: :func:`_kernels.accept_into` wrote them)."""
+        X, c = self._X, self.ctx
+        status = X[_k.X_ST] if computed else _k.tick_state_into(self.aux, self.pw, self.p, self.R, self._geo, X)
         if status:
-            check_pose(P, self.p, self.R)  # raises, naming the leg
-        c.aux, c.aux_rate, c.p, c.R, c.lengths, c.J_inv = self.aux, self.aux_rate, self.p, self.R, L, J
-        c.aux_share, c.lo, c.hi, c.h, c.ws_plat, c.ws_aux = share, lo, hi, h, ws_plat, ws_aux
+            check_pose(self.platform, self.p, self.R)  # raises, naming the leg
+        c.aux, c.aux_rate, c.p, c.R = self.aux, self.aux_rate, self.p, self.R
+        c.lo, c.hi, c.h, c.ws_plat, c.ws_aux = X[_k.X_LO:_k.X_WSA + 1].tolist()
+
+    @property
+    def joints(self) -> np.ndarray:
+        """``[aux, l1..l6]`` now (a copy) [m or rad]."""
+        return self._q.copy()
 
     # -- the tick -------------------------------------------------------------------------------
     def step_twist(self, twist) -> TickResult:
@@ -178,59 +201,74 @@ class Controller:
         t = np.asarray(twist, dtype=float)
         if t.shape != (6,):
             t = as_finite(twist, "twist", (6,))
-        command = t
-        P, c = self.platform, self.ctx
-        lb, ub = self._lb, self._ub
-        if self._accel is not None:
-            lb, ub = _k.accel_bounds(lb, ub, self._rates, self._accel, self._position(), self._band_lo,
-                                     self._band_hi, self.dt, self._brake_b)
-        # the exact legs' second-order difference, predicted, shifts their bounds (see below)
-        lb, ub, u, kappa, finite, yaw_s = _k.pre_qp(c.J_inv, self._Rc, t, c.aux_share, lb, ub, self._g, self._lin_err,
-                                                    self._err_valid)
+        s, applied, a_rate, braked = self._step(t)
+        c = self.ctx
+        return TickResult(
+            legs=c.lengths.copy(), aux=self.aux, aux_rate=a_rate, p=self.p, R=self.R, ee_position=self.pw,
+            ee_rotation=self.Rw, twist=s * applied, command=t, scale=0.0 if braked else s,
+            e=c.ws_plat - c.ws_aux if self._e is None else self._e,
+            ws_plat=c.ws_plat, ws_aux=c.ws_aux, saturated=braked or s < 1.0 - 1e-9, platform=self.platform)
+
+    def tick(self, twist) -> tuple[bool, float, np.ndarray]:
+        """:meth:`step_twist` without its :class:`TickResult` (the simulator loop's call): the
+        same tick, read from the controller after it (:attr:`joints`, ``aux``, ``pw``, ``Rw``).
+        ``twist`` must be a ``(6,)`` float array. Returns ``(saturated, s, applied)``: the payload
+        twist applied is ``s * applied``."""
+        if twist.shape != (6,):
+            twist = as_finite(twist, "twist", (6,))
+        s, applied, _, braked = self._step(twist)
+        return braked or s < 1.0 - 1e-9, s, applied
+
+    def _step(self, t) -> tuple[float, np.ndarray, float, bool]:
+        """The tick of :meth:`step_twist` on the ``(6,)`` array ``t``: ``(s, twist, aux rate,
+        braked)``, the payload twist applied ``s * twist``."""
+        P, c, X, qp = self.platform, self.ctx, self._X, self.qp
+        # the rate bounds (within the acceleration limits), the legs' shifted by the exact step's
+        # second-order difference, predicted (see below), the command's share and pre-scale kappa, and
+        # the QP filled but for the strategy's rate -- in one compiled call
+        finite, feasible = _k.prepare_qp(X, t, self._err_valid, self._acc, self._accel is not None, self.dt,
+                                         qp.A, qp.lb, qp.ub, qp.C, qp.l, qp.u, self.hard, self._tol)
         if not finite:
             as_finite(t, "twist", (6,))  # raises, naming the entry
-        c.twist, c.twist_share = t, u
+        c.twist = t
         rate = float(self.strategy.rate(c))
         if not math.isfinite(rate):
             rate = 0.0
+        lb, ub = self._lbq, self._ubq
         # a rate outside what the aux can do this tick means "as far as possible": clip it, so the
         # tracking term never outweighs meeting the command
         rate = min(max(rate, lb[0]), ub[0]) if not self.hard else min(max(rate, -self._vaux), self._vaux)
-        # kappa pre-scales a command far beyond the limits, keeping the QP well conditioned
-        yaw = (self._yaw[0], yaw_s / kappa, self._yaw[1], self._yaw[2])
-        self.qp.set_scaled(c.aux_share, c.twist_share, kappa, rate, lb, ub, *yaw)
-        z = self.qp.solve()
+        qp.set_rate(rate, feasible)
+        z = qp.solve()
         ok, s, a_rate, tracked = False, 0.0, 0.0, False
         if z is not None:
             # the exact step: at s = 1 when the solver is within its tolerance of it, else at its s;
-            # for a step taken, the rates tracked (below) in the same call
-            ok, s, a_rate, code, delta, new, nxt = _k.accept_qp(
-                self.aux, self.pw, self.Rw, t, z, kappa, lb[0], ub[0], c.lengths, self._geo, c.twist_share,
-                c.aux_share, self.dt, self._rates, self._lin_err, self._err_last, self._err_valid)
+            # for a step taken, its context and the rates tracked (below) written in the same call
+            ok, s, a_rate, code, delta, new = _k.accept_into(self.aux, self.pw, self.Rw, t, z, self._geo, self.dt,
+                                                             self._err_valid, X)
             tracked = ok
-            if ok:
-                self._next = nxt
             delta = delta if code == 2 else None
             if not ok and delta is not None:
                 # the QP is linear in the leg rates: re-solve once with the second-order error just
                 # seen taken off the bounds of the legs that would leave their margin band
+                kappa = X[_k.X_KAPPA]
                 lb2, ub2 = lb.copy(), ub.copy()
                 lo_band, hi_band = P.length_min + self.margin, P.length_max - self.margin
                 ub2[1:] = np.minimum(ub[1:], (np.maximum(hi_band, c.lengths) - c.lengths - delta) / self.dt)
                 lb2[1:] = np.maximum(lb[1:], (np.minimum(lo_band, c.lengths) - c.lengths - delta) / self.dt)
                 ub2[1:] = np.maximum(ub2[1:], lb2[1:])
-                self.qp.set(c.aux_share, c.twist_share / kappa, rate, lb2, ub2, yaw)
-                z2 = self.qp.solve()
+                yaw = (self._yaw[0], X[_k.X_YAWS] / kappa, self._yaw[1], self._yaw[2])
+                qp.set(c.aux_share, c.twist_share / kappa, rate, lb2, ub2, yaw)
+                z2 = qp.solve()
                 if z2 is not None:
                     s2, a2 = min(1.0, max(0.0, float(z2[7]))) / kappa, min(ub[0], max(lb[0], float(z2[0])))
                     ok, new2, _ = self._try(t, s2, a2, z2)
                     if ok:
                         s, a_rate, new = s2, a2, new2
                 if not ok:  # backtrack along the first solution: same direction (compiled, one call)
-                    lam, state, nxt = _k.backtrack(self.aux, self.pw, self.Rw, t, s, a_rate, self.ctx.lengths,
-                                                   self._geo)
+                    lam, state = _k.backtrack(self.aux, self.pw, self.Rw, t, s, a_rate, c.lengths, self._geo)
                     if lam > 0.0:
-                        ok, new, self._next = True, state, nxt
+                        ok, new = True, state
                         s, a_rate = lam * s, lam * a_rate
         braked = None
         if not ok and self._accel is not None and self._rates.any():
@@ -243,12 +281,13 @@ class Controller:
             np.subtract(s * c.twist_share, a_rate * c.aux_share, out=linear)
         elif not ok:  # solver failure, or no step passes the exact checks: hold still
             s, a_rate = 0.0, 0.0
-        e_strategy = self.strategy.error
+        self._e = self.strategy.error
         if ok:
             aux, pw, Rw, p, R = new
-            aux0, L0 = self.aux, c.lengths
+            aux0 = self.aux
+            L0 = None if tracked else c.lengths.copy()
             self.aux, self.aux_rate, self.pw, self.Rw, self.p, self.R = aux, a_rate, pw, Rw, p, R
-            self._refresh(self._next)
+            self._refresh(computed=tracked)
             # the exact step's legs differ from the linear model's at second order: the next
             # tick's bounds are shifted by that difference, extrapolated from this tick's and the
             # last's (it changes smoothly with the twist), so that the exact rates, not only the
@@ -264,12 +303,7 @@ class Controller:
             self._err_valid = False
         self.strategy.observe(c, a_rate)
         self.t += self.dt
-        return TickResult(
-            legs=c.lengths, aux=self.aux, aux_rate=a_rate, p=self.p, R=self.R, ee_position=self.pw,
-            ee_rotation=self.Rw,
-            twist=s * t, command=command, scale=0.0 if braked is not None else s,
-            e=c.ws_plat - c.ws_aux if e_strategy is None else e_strategy,
-            ws_plat=c.ws_plat, ws_aux=c.ws_aux, saturated=braked is not None or s < 1.0 - 1e-9, platform=P)
+        return s, t, a_rate, braked is not None
 
     def _brake(self):
         """A tick no step of the command can serve, with acceleration limits: every rate goes
@@ -288,19 +322,7 @@ class Controller:
                                        self._geo)
         if code == 1:
             return None
-        self._next = _k.tick_state(state[0], state[1], state[3], state[4], self._geo)
         return state, t, float(r[0]), r[1:]
-
-    def _position(self) -> np.ndarray:
-        """``[aux, l1..l6]`` now (for :func:`rss_pin._kernels.accel_bounds`: the QP's rate bounds
-        within the acceleration limits -- within ``a dt`` of the last rates, and no faster towards
-        the end of a band than stops in it, the stopping distance ``v^2 / 2a + v (a / 2j + dt)``
-        (the acceleration's ramp, and this tick's own step); where that leaves nothing (the last
-        tick already could not stop in time), the position and speed bounds win)."""
-        pos = self._pos
-        pos[0] = self.aux
-        pos[1:] = self.ctx.lengths
-        return pos
 
     def _try(self, t, s, a_rate, z):
         """Exact state after a step; ``(ok, state, delta)`` with ``delta`` the second-order leg
@@ -309,8 +331,7 @@ class Controller:
         use_z = z is not None
         code, delta, state = _k.check_step(self.aux, self.pw, self.Rw, t, s, a_rate, self.ctx.lengths,
                                            z[1:7] if use_z else self._no_legs, use_z, self._geo)
-        if code == 0:  # the new state's context, for the next tick (only for the step taken)
-            self._next = _k.tick_state(state[0], state[1], state[3], state[4], self._geo)
+        if code == 0:
             return True, state, None
         return False, None, (delta if code == 2 and use_z else None)
 

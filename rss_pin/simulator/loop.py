@@ -502,19 +502,18 @@ class Docking:
         l1..l6], saturated)``. A platform that cannot follow sets its spacecraft to what it did (an
         inelastic stop)."""
         ctl, dt = r.ctl, self.dt
-        res = ctl.step_twist(_k.plate_twist(r.body.R, r.body.c, r.R_0L, r.p_0L, r.R_BP, r.p_BP, ctl.pw, ctl.Rw, dt))
-        if res.saturated:
+        saturated, s, applied = ctl.tick(_k.plate_twist(r.body.R, r.body.c, r.R_0L, r.p_0L, r.R_BP, r.p_BP, ctl.pw,
+                                                        ctl.Rw, dt))
+        if saturated:
+            twist = s * applied
             T_LP = r.side.T_L0 * pin.SE3(ctl.Rw, ctl.pw)
             B = T_LP * r.side.T_PB
             r.body.c, r.body.R = B.translation.copy(), B.rotation.copy()
-            w_L = r.side.T_L0.rotation @ res.twist[3:]
-            v_L = r.side.T_L0.rotation @ res.twist[:3] + cross(w_L, B.translation - T_LP.translation)
+            w_L = r.side.T_L0.rotation @ twist[3:]
+            v_L = r.side.T_L0.rotation @ twist[:3] + cross(w_L, B.translation - T_LP.translation)
             r.body.set_twist(np.concatenate([v_L, w_L]))
         r.cmd.push_pose(t, ctl.Rw, ctl.pw)
-        joints = np.empty(7)
-        joints[0] = res.aux
-        joints[1:] = res.legs
-        return joints, res.saturated
+        return ctl.joints, saturated
 
     def ideal_restitution(self) -> float | None:
         """The restitution of the same two bodies and contact law without the lab: the simulated
