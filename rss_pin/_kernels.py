@@ -1031,13 +1031,78 @@ def body_twist(R0, p0, R1, p1, h):
     return log6(mm(R0.T, R1), mv(R0.T, p1 - p0)) / h
 
 
+# the loop's history of the commanded plate poses (simulator.loop._Commanded), one flat array:
+# [count, the last pose's R (9) and p (3), times (cap), body twists (cap x 6)]
+M_N, M_R, M_P, M_T = 0, 1, 10, 13
+
+
+@njit(cache=True)
+def cmd_push(B, t, R, p):
+    """The pose ``(R, p)`` commanded for ``t`` into the history ``B``, with the body twist over the
+    tick since the last pose (zero for the first). Returns whether ``B`` is now full."""
+    cap = (B.shape[0] - M_T) // 7
+    n = int(B[M_N])
+    T = B[M_T:M_T + cap]
+    V = B[M_T + cap:M_T + 7 * cap].reshape(cap, 6)
+    if n > 0:
+        v = body_twist(B[M_R:M_R + 9].reshape(3, 3), B[M_P:M_P + 3], R, p, t - T[n - 1])
+        for i in range(6):
+            V[n, i] = v[i]
+    else:
+        for i in range(6):
+            V[n, i] = 0.0
+    T[n] = t
+    B[M_N] = n + 1
+    for i in range(3):
+        B[M_P + i] = p[i]
+        for j in range(3):
+            B[M_R + 3 * i + j] = R[i, j]
+    return n + 1 == cap
+
+
+@njit(cache=True)
+def cmd_motion(B, t, dt, out):
+    """Body twist and acceleration of the commanded motion at ``t`` into ``out = [v, a]``: the
+    twist over the last tick and its change (what the emulated drives' piecewise-linear motion
+    has), interpolated between ticks. The times asked for never go back, so what lies before them
+    is dropped."""
+    cap = (B.shape[0] - M_T) // 7
+    n = int(B[M_N])
+    T = B[M_T:M_T + cap]
+    V = B[M_T + cap:M_T + 7 * cap].reshape(cap, 6)
+    j = n - 1
+    while j > 2 and T[j] > t + 1e-12:
+        j -= 1
+    if j > 8:
+        k = j - 3
+        for i in range(n - k):
+            T[i] = T[i + k]
+            for c in range(6):
+                V[i, c] = V[i + k, c]
+        n -= k
+        B[M_N] = n
+        j = 3
+    if j + 1 < n and T[j] < t:
+        s = (t - T[j]) / (T[j + 1] - T[j])
+        for c in range(6):
+            v1, v0, v2 = V[j, c], V[j - 1, c], V[j + 1, c]
+            a1 = (v1 - v0) / dt
+            a2 = (v2 - v1) / dt
+            out[c] = v1 + s * (v2 - v1)
+            out[6 + c] = a1 + s * (a2 - a1)
+    else:
+        for c in range(6):
+            out[c] = V[j, c]
+            out[6 + c] = (V[j, c] - V[j - 1, c]) / dt
+
+
 # the emulated lab's state of one platform, one flat array updated in place (no per-tick boxing):
 U_P, U_R, U_T, U_PW, U_RW, U_V, U_A, U_RL, U_PL, U_F, U_H = 0, 3, 12, 13, 16, 25, 31, 37, 46, 49, 55
 U_SIZE = 56
 # ... and its constants: T_L0, the sensor's placement in {P}, its 6x6 motion map, the hardware's
-# dynamic parameters, gravity
-C_RL0, C_PL0, C_RPS, C_XSP, C_PI, C_G = 0, 9, 12, 21, 57, 67
-C_SIZE = 70
+# dynamic parameters, gravity, the axes' encoder zero offsets and counts per unit
+C_RL0, C_PL0, C_RPS, C_XSP, C_PI, C_G, C_ZERO, C_CPU = 0, 9, 12, 21, 57, 67, 70, 77
+C_SIZE = 84
 
 
 @njit(cache=True)
@@ -1198,6 +1263,17 @@ def sense_unit(q, st, geo, cst, F_S, v, a, bias, com_S, R_B, out):
     out[6:9] = mv(R_B, f)
     out[9:12] = mv(R_B, tau)
     return 0
+
+
+@njit(cache=True)
+def sense_side(counts, F_S, t, dt, st, geo, cst, B, bias, com_S, R_B, out):
+    """:func:`sense_unit` of one side from its encoder ``counts`` (the positions by the constants'
+    zero offsets and counts per unit) at the commanded motion of time ``t`` (:func:`cmd_motion` of
+    the history ``B``, loop tick ``dt``)."""
+    q = from_counts(counts, cst[C_ZERO:C_ZERO + 7], cst[C_CPU:C_CPU + 7])
+    m = np.empty(12)
+    cmd_motion(B, t, dt, m)
+    return sense_unit(q, st, geo, cst, F_S, m[0:6], m[6:12], bias, com_S, R_B, out)
 
 
 @njit(cache=True)

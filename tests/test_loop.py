@@ -230,3 +230,34 @@ def test_corrupt_samples_are_dropped_held_and_counted_never_commanded():
     # one held reading in the contact changes the restitution by little
     assert log.summary["restitution"] == pytest.approx(clean.summary["restitution"], abs=0.02)
     assert clean.summary["dropped_samples"] == 0
+
+
+def test_commanded_history_is_the_poses_body_twist_and_its_change():
+    """The loop's history of commanded plate poses (one flat array, grown when full): at a time
+    between two ticks, the body twist of the tick that ends there (pin.log6 of the relative pose,
+    over the tick) and its change over a tick, interpolated linearly between ticks -- through
+    pushes far past the first capacity, with the queries lagging the pushes."""
+    import pinocchio as pin
+
+    from rss_pin import _kernels as K
+    from rss_pin.simulator.loop import _Commanded
+
+    rng = np.random.default_rng(3)
+    dt, lag = 0.004, 45  # (the first queries reach back past the last growth)
+    cmd = _Commanded(dt, capacity=16)
+    poses, times, out = [], [], np.empty(12)
+    T = pin.SE3.Identity()
+    for k in range(300):
+        T = T * pin.exp6(pin.Motion(rng.normal(scale=0.02, size=6)))
+        poses.append(T)
+        times.append(k * dt)
+        cmd.push(times[-1], T)
+        if k > 100 and k % 3 == 0:  # (the first 100 pushes, unqueried, grow the history from 16)
+            j = k - lag
+            s = rng.uniform(0.0, 1.0)
+            v = [pin.log6(poses[i - 1].inverse() * poses[i]).vector / dt for i in (j - 1, j, j + 1)]
+            a = [(v[1] - v[0]) / dt, (v[2] - v[1]) / dt]
+            K.cmd_motion(cmd.buf, times[j] + s * dt, dt, out)
+            np.testing.assert_allclose(out[:6], v[1] + s * (v[2] - v[1]), rtol=0, atol=1e-9)
+            np.testing.assert_allclose(out[6:], a[0] + s * (a[1] - a[0]), rtol=0, atol=1e-6)
+    assert cmd.buf.size == K.M_T + 7 * 128  # grown to hold the first 100; the queries keep it from growing further

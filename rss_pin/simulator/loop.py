@@ -63,44 +63,26 @@ ACTIVE_FORCE = 1.0  # N: what the spacecraft receive above this counts as contac
 
 
 class _Commanded:
-    """Commanded plate poses ``T_0P`` at tick times, and the body motion they imply at a time."""
+    """Commanded plate poses ``T_0P`` at tick times, and the body motion they imply at a time: the
+    history in one flat array (:func:`rss_pin._kernels.cmd_push`, :func:`~rss_pin._kernels.cmd_motion`)
+    that :func:`~rss_pin._kernels.sense_side` reads in place; it doubles when full."""
 
-    def __init__(self, dt: float):
+    def __init__(self, dt: float, capacity: int = 64):
         self.dt = dt
-        self.t: list[float] = []
-        self.v: list[np.ndarray] = []  # the body twist over the tick that ends at t
-        self._last = None  # the last pose (R, p)
+        self.buf = np.zeros(_k.M_T + 7 * capacity)
 
     def push(self, t: float, T: pin.SE3) -> None:
         self.push_pose(t, T.rotation, T.translation)
 
     def push_pose(self, t: float, R, p) -> None:
         """The pose ``(R, p)`` commanded for ``t``."""
-        R, p = np.array(R, float), np.array(p, float)
-        v = _k.body_twist(self._last[0], self._last[1], R, p, t - self.t[-1]) if self.t else np.zeros(6)
-        self._last = (R, p)
-        self.t.append(t)
-        self.v.append(v)
-
-    def motion(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """Body twist and acceleration of the commanded motion at ``t``: the twist over the last
-        tick and its change (what the emulated drives' piecewise-linear motion has), interpolated
-        between ticks. The times asked for never go back, so what lies before them is dropped."""
-        ts = self.t
-        j = len(ts) - 1
-        while j > 2 and ts[j] > t + 1e-12:
-            j -= 1
-        if j > 8:
-            del self.t[: j - 3], self.v[: j - 3]
-            j = 3
-        v1, v0 = self.v[j], self.v[j - 1]
-        a1 = (v1 - v0) / self.dt
-        if j + 1 < len(ts) and ts[j] < t:
-            s = (t - ts[j]) / (ts[j + 1] - ts[j])
-            v2 = self.v[j + 1]
-            a2 = (v2 - v1) / self.dt
-            return v1 + s * (v2 - v1), a1 + s * (a2 - a1)
-        return v1, a1
+        if _k.cmd_push(self.buf, float(t), R, p):
+            cap = (self.buf.size - _k.M_T) // 7
+            n = int(self.buf[_k.M_N])
+            new = np.zeros(_k.M_T + 14 * cap)
+            new[:_k.M_T + n] = self.buf[:_k.M_T + n]
+            new[_k.M_T + 2 * cap:_k.M_T + 2 * cap + 6 * n] = self.buf[_k.M_T + cap:_k.M_T + cap + 6 * n]
+            self.buf = new
 
 
 @dataclass
@@ -152,14 +134,13 @@ class _SideRun:
         self.F_ext = self._out[:6]  # the external wrench in {S}
         self.W = self._out[6:]  # ... at the spacecraft's centre of mass, {L} axes
 
-    def sense(self, counts, F_S, v, a) -> None:
+    def sense(self, counts, F_S, t: float) -> None:
         """The plate's pose from the joint feedback ``counts`` and the external wrench from the
-        sensor's ``F_S`` at the commanded body motion ``v``, ``a`` (into :attr:`F_ext`, :attr:`W`)."""
-        q = self.side.joints(counts)
-        if _k.sense_unit(q, self.st, self._geo, self._cst, np.asarray(F_S, float), v, a, self.comp.bias, self.com_S,
-                         self.body.R, self._out):
+        sensor's ``F_S`` at the commanded body motion of time ``t`` (into :attr:`F_ext`, :attr:`W`)."""
+        if _k.sense_side(np.asarray(counts), np.asarray(F_S, float), t, self.cmd.dt, self.st, self._geo, self._cst,
+                         self.cmd.buf, self.comp.bias, self.com_S, self.body.R, self._out):
             raise ConvergenceError("forward kinematics of the joint feedback", 30, float("nan"),
-                                   f"{self.side.platform.name} joints {q.tolist()}")
+                                   f"{self.side.platform.name} joints {self.side.joints(counts).tolist()}")
 
     def reached(self, counts) -> pin.SE3:
         """``T_0P`` from the joint feedback, by forward kinematics."""
@@ -421,8 +402,7 @@ class Docking:
         over the last tick, the sensed normal force (mean of both sensors, compensated) and the
         face normal in {L} -> ``(d, dd, f_m, n_L)``."""
         for s, r in runs.items():
-            v, a = r.cmd.motion(t - self.delay)
-            r.sense(smp.feedback[s], smp.wrench[s], v, a)
+            r.sense(smp.feedback[s], smp.wrench[s], t - self.delay)
         m = self._m
         _k.measure_pair(runs["chaser"].st, runs["target"].st, runs["chaser"].F_ext, runs["target"].F_ext,
                         self._contact_k, m)
