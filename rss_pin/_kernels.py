@@ -1160,6 +1160,141 @@ def emulate_unit(q, t, st, geo, cst):
     return 0
 
 
+# one platform's axes in the emulated lab (simulator.emulator._Axes), one flat array: [count, servo
+# output valid, its time, the output (7), the drive profile's valid, time, position (7), speed (7),
+# the command stream's times (cap) and targets (cap x 7)]
+A_N, A_YV, A_TY, A_Y, A_LV, A_TL, A_QL, A_VL, A_T = 0, 1, 2, 3, 10, 11, 12, 19, 26
+
+
+@njit(cache=True)
+def axes_push(B, t, q):
+    """Target ``q`` (7,) for time ``t`` onto the axes' stream ``B``; returns whether it is full."""
+    cap = (B.shape[0] - A_T) // 8
+    n = int(B[A_N])
+    B[A_T + n] = t
+    for i in range(7):
+        B[A_T + cap + 7 * n + i] = q[i]
+    B[A_N] = n + 1
+    return n + 1 == cap
+
+
+@njit(cache=True)
+def _axes_keep(B, cap, k, n):
+    """Drop the stream's first ``k`` of ``n`` entries; returns the count left."""
+    T = B[A_T:A_T + cap]
+    Q = B[A_T + cap:A_T + 8 * cap].reshape(cap, 7)
+    for i in range(n - k):
+        T[i] = T[i + k]
+        for c in range(7):
+            Q[i, c] = Q[i + k, c]
+    B[A_N] = n - k
+    return n - k
+
+
+@njit(cache=True)
+def axes_stream(B, t, extrapolate, u, r):
+    """The stream's command at ``t`` into ``u`` and its slope into ``r``: the targets interpolated
+    linearly; before the first, the first; past the last, the last -- or, with ``extrapolate`` > 0
+    (a drive that misses a setpoint), the last segment continued for up to that many seconds. The
+    times asked for never go back, so the targets before the segment of ``t`` are dropped."""
+    cap = (B.shape[0] - A_T) // 8
+    n = int(B[A_N])
+    if n == 0:
+        raise ValueError("the axes have no command yet")
+    T = B[A_T:A_T + cap]
+    Q = B[A_T + cap:A_T + 8 * cap].reshape(cap, 7)
+    if t <= T[0]:
+        for c in range(7):
+            u[c] = Q[0, c]
+            r[c] = 0.0
+        return
+    if t >= T[n - 1]:
+        if n > 2:
+            n = _axes_keep(B, cap, n - 2, n)
+        if extrapolate > 0.0 and t > T[n - 1] and n > 1:
+            for c in range(7):
+                slope = (Q[n - 1, c] - Q[n - 2, c]) / (T[n - 1] - T[n - 2])
+                u[c] = Q[n - 1, c] + slope * min(t - T[n - 1], extrapolate)
+                r[c] = slope
+        else:
+            for c in range(7):
+                u[c] = Q[n - 1, c]
+                r[c] = 0.0
+        return
+    j = n - 1
+    while T[j - 1] > t:
+        j -= 1
+    if j > 4:
+        n = _axes_keep(B, cap, j - 2, n)
+        j = 2
+    t0, t1 = T[j - 1], T[j]
+    for c in range(7):
+        slope = (Q[j, c] - Q[j - 1, c]) / (t1 - t0)
+        u[c] = Q[j - 1, c] + slope * (t - t0)
+        r[c] = slope
+
+
+@njit(cache=True)
+def axes_reached(B, t, lag, extrapolate, acc, use_acc, out):
+    """Where the axes stand at ``t`` (into ``out``): the stream (:func:`axes_stream`) through a
+    first-order servo lag ``lag`` (solved exactly over the interval for the ramp input; none when
+    ``lag <= 0``), then, with ``use_acc`` (the network lab's drives), the drive's own profile: it
+    follows that, never faster in acceleration than ``acc`` -- a late or missing setpoint is a
+    bounded correction."""
+    u = np.empty(7)
+    r = np.empty(7)
+    axes_stream(B, t, extrapolate, u, r)
+    y = B[A_Y:A_Y + 7]
+    if lag <= 0.0:
+        y = u
+    elif B[A_YV] == 0.0:
+        for c in range(7):
+            y[c] = u[c]
+        B[A_YV], B[A_TY] = 1.0, t
+    else:
+        h = t - B[A_TY]
+        e = math.exp(-h / lag)
+        for c in range(7):
+            u0 = u[c] - r[c] * h  # y' = (u - y)/lag under the ramp u(s) = u(t) - r (t - s)
+            y[c] = u[c] - r[c] * lag + (y[c] - u0 + r[c] * lag) * e
+        B[A_TY] = t
+    if not use_acc:
+        for c in range(7):
+            out[c] = y[c]
+        return
+    ql = B[A_QL:A_QL + 7]
+    vl = B[A_VL:A_VL + 7]
+    if B[A_LV] == 0.0 or t <= B[A_TL]:
+        for c in range(7):
+            ql[c] = y[c]
+            vl[c] = 0.0
+            out[c] = y[c]
+        B[A_LV], B[A_TL] = 1.0, t
+        return
+    h = t - B[A_TL]
+    for c in range(7):
+        dv = min(max((y[c] - ql[c]) / h - vl[c], -acc[c] * h), acc[c] * h)
+        vl[c] = vl[c] + dv
+        ql[c] = ql[c] + vl[c] * h
+        out[c] = ql[c]
+    B[A_TL] = t
+
+
+@njit(cache=True)
+def emulate_side(B, t, lag, extrapolate, acc, use_acc, st, geo, cst, enc, counts):
+    """One platform of the emulated lab at ``t`` in one call: where its axes stand
+    (:func:`axes_reached`), :func:`emulate_unit` there, and the encoder counts of those positions
+    plus the encoder noise ``enc`` (into ``counts``). Returns the forward kinematics' status."""
+    q = np.empty(7)
+    axes_reached(B, t, lag, extrapolate, acc, use_acc, q)
+    status = emulate_unit(q, t, st, geo, cst)
+    if status:
+        return status
+    for i in range(7):
+        counts[i] = np.int64(np.rint(cst[C_ZERO + i] + cst[C_CPU + i] * (q[i] + enc[i])))
+    return 0
+
+
 # the emulated contact's constants: each sensor's placement in {P}, the tip (chaser's {S}), the face
 # point, normal, half size (target's {S}), the law (0 linear, 1 Hunt-Crossley), k, c, friction, slip
 K_RC, K_PC, K_RT, K_PT, K_TIP, K_FACE, K_N, K_HALF, K_LAW, K_K, K_C, K_MU, K_SLIP = (

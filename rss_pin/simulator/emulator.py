@@ -60,79 +60,45 @@ class Sample:
 
 
 class _Axes:
-    """One platform's seven axes: the delayed, linearly interpolated command stream (+ servo lag)."""
+    """One platform's seven axes: the delayed, linearly interpolated command stream (+ servo lag),
+    in one flat array that the compiled calls read and update in place
+    (:func:`rss_pin._kernels.axes_reached`; it doubles when full)."""
 
-    def __init__(self, delay: float, servo_lag: float):
+    def __init__(self, delay: float, servo_lag: float, capacity: int = 32):
         self.delay = delay
         self.lag = servo_lag
-        self.times: list[float] = []
-        self.targets: list[np.ndarray] = []
-        self.y = None  # servo output
-        self.t_last = None
+        self.buf = np.zeros(_k.A_T + 8 * capacity)
         # past the last target: hold it (0), or go on along the last segment for up to this
         # many seconds, then hold -- a drive that misses a setpoint extrapolates (the network lab)
         self.extrapolate = 0.0
         self.accel_limit = None  # (7,) [m/s^2, rad/s^2]: the drive's own acceleration limit, or none
-        self.q_lim = self.v_lim = self.t_lim = None
+        self._no_accel = np.zeros(7)
 
-    def push(self, t: float, q: np.ndarray) -> None:
+    def push(self, t: float, q) -> None:
         """Target ``q`` for time ``t`` (before the delay)."""
-        self.times.append(t + self.delay)
-        self.targets.append(np.asarray(q, float).copy())
+        if _k.axes_push(self.buf, t + self.delay, np.asarray(q, float)):
+            cap = (self.buf.size - _k.A_T) // 8
+            n = int(self.buf[_k.A_N])
+            new = np.zeros(_k.A_T + 16 * cap)
+            new[:_k.A_T + n] = self.buf[:_k.A_T + n]
+            new[_k.A_T + 2 * cap:_k.A_T + 2 * cap + 7 * n] = self.buf[_k.A_T + cap:_k.A_T + cap + 7 * n]
+            self.buf = new
 
     def stream(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """The interpolated command at ``t`` and its slope. Sample times never go back, so the
-        targets before the segment of ``t`` are dropped."""
-        ts = self.times
-        if t <= ts[0]:
-            return self.targets[0], np.zeros(7)
-        if t >= ts[-1]:
-            if len(ts) > 2:
-                del ts[:-2], self.targets[:-2]
-            if self.extrapolate > 0.0 and t > ts[-1] and len(ts) > 1:
-                slope = (self.targets[-1] - self.targets[-2]) / (ts[-1] - ts[-2])
-                return self.targets[-1] + slope * min(t - ts[-1], self.extrapolate), slope
-            return self.targets[-1], np.zeros(7)
-        j = len(ts) - 1
-        while ts[j - 1] > t:
-            j -= 1
-        if j > 4:
-            del ts[: j - 2], self.targets[: j - 2]
-            j = 2
-        t0, t1 = ts[j - 1], ts[j]
-        slope = (self.targets[j] - self.targets[j - 1]) / (t1 - t0)
-        return self.targets[j - 1] + slope * (t - t0), slope
+        """The interpolated command at ``t`` and its slope (:func:`rss_pin._kernels.axes_stream`)."""
+        u, r = np.empty(7), np.empty(7)
+        _k.axes_stream(self.buf, t, self.extrapolate, u, r)
+        return u, r
+
+    def _limits(self):
+        a = self.accel_limit
+        return (self._no_accel, False) if a is None else (np.asarray(a, float), True)
 
     def reached(self, t: float) -> np.ndarray:
-        q = self._servo(t)
-        if self.accel_limit is None:
-            return q
-        # the drive's own profile (the network lab): it follows the stream, never faster in
-        # acceleration than ``accel_limit`` -- a late or missing setpoint is a bounded correction
-        if self.q_lim is None or t <= self.t_lim:
-            self.q_lim, self.v_lim, self.t_lim = q.copy(), np.zeros(7), t
-            return self.q_lim
-        h = t - self.t_lim
-        dv = np.clip((q - self.q_lim) / h - self.v_lim, -self.accel_limit * h, self.accel_limit * h)
-        self.v_lim = self.v_lim + dv
-        self.q_lim = self.q_lim + self.v_lim * h
-        self.t_lim = t
-        return self.q_lim
-
-    def _servo(self, t: float) -> np.ndarray:
-        u, r = self.stream(t)
-        if self.lag <= 0.0:
-            return u
-        if self.y is None:
-            self.y, self.t_last = u.copy(), t
-            return self.y
-        h = t - self.t_last
-        # first-order lag y' = (u - y)/lag under the ramp u(s) = u(t) - r (t - s), exactly
-        u0 = u - r * h
-        e = math.exp(-h / self.lag)
-        self.y = u - r * self.lag + (self.y - u0 + r * self.lag) * e
-        self.t_last = t
-        return self.y
+        """Where the axes stand at ``t`` (:func:`rss_pin._kernels.axes_reached`)."""
+        out = np.empty(7)
+        _k.axes_reached(self.buf, t, self.lag, self.extrapolate, *self._limits(), out)
+        return out
 
 
 class PlateFK:
@@ -234,6 +200,7 @@ class EmulatedLab:
         self._zero_W = {s: np.zeros(6) for s in SIDES}
         self._noise_sd = np.repeat([FORCE_NOISE, TORQUE_NOISE], 3)
         self._resolution = np.repeat([FORCE_RESOLUTION, TORQUE_RESOLUTION], 3)
+        self._no_noise = np.zeros(7)
 
     # -- the interface the loop drives -----------------------------------------------------------
     def start(self, name: str, times, joints) -> None:
@@ -247,28 +214,28 @@ class EmulatedLab:
 
     def sample(self, t: float, *, contact: bool = True) -> Sample:
         """Both sensors and the joint feedback at ``t`` (``contact=False``: hardware only)."""
-        joints = {}
-        for name, u in self.units.items():
-            q = u.axes.reached(t)
-            joints[name] = q
-            if _k.emulate_unit(q, t, u.st, u.geo, u.cst):
+        noise = self.rng.normal(size=26) if self.noise else None  # per side: the wrench's 6, the encoders' 7
+        feedback = {}
+        for j, (name, u) in enumerate(self.units.items()):
+            enc = noise[13 * j + 6:13 * j + 13] * ENCODER_NOISE if noise is not None else self._no_noise
+            counts = feedback[name] = np.empty(7, np.int64)
+            ax = u.axes
+            if _k.emulate_side(ax.buf, t, ax.lag, ax.extrapolate, *ax._limits(), u.st, u.geo, u.cst, enc, counts):
+                q = ax.reached(t)
                 raise ConvergenceError("forward kinematics of the reached joints", 30, float("nan"),
-                                       f"{u.side.platform.name} joints {np.asarray(q).tolist()}")
+                                       f"{u.side.platform.name} joints {q.tolist()}")
         if contact:
             ch, tg = self.units["chaser"], self.units["target"]
             _k.emulate_contact(t, ch.st, tg.st, self._k, self._prev_contact, self._contact_out)
             fn, d, W = float(self._contact_out[0]), float(self._contact_out[1]), self._contact_W
         else:
             fn, d, W = 0.0, 0.0, self._zero_W
-        wrench, feedback, poses = {}, {}, {}
-        for name, u in self.units.items():
+        wrench, poses = {}, {}
+        for j, (name, u) in enumerate(self.units.items()):
             F = u.dynamic + W[name] + self.bias[name]
-            qf = joints[name]
-            if self.noise:
-                F = F + self.rng.normal(size=6) * self._noise_sd
+            if noise is not None:
+                F = F + noise[13 * j:13 * j + 6] * self._noise_sd
                 F = np.round(F / self._resolution) * self._resolution
-                qf = qf + self.rng.normal(size=7) * ENCODER_NOISE
             wrench[name] = F
-            feedback[name] = u.side.counts(qf)
             poses[name] = pin.SE3(u.R_LP, u.p_LP)
         return Sample(t, wrench, feedback, {"contact_force": fn, "penetration": d, "poses": poses})
