@@ -914,6 +914,21 @@ def body_step(c, v, R, L, Iinv, mass, W, Phi, Gam, origin, h):
 
 
 @njit(cache=True)
+def pair_step_held(ca, va, Ra, La, Iia, ma, cb, vb, Rb, Lb, Iib, mb, Wa, Wb, f, Ua, Ub, Phi, Gam, origin, h):
+    """Both bodies' :func:`body_step` under the held wrenches ``Wa - f Ua`` and ``Wb - f Ub`` (a
+    normal force ``f`` taken off what they would receive, ``U*`` a unit one's wrench on each), in
+    one call: ``(state a, state b, the held wrenches' x forces)``."""
+    Ha = np.empty(6)
+    Hb = np.empty(6)
+    for i in range(6):
+        Ha[i] = Wa[i] - f * Ua[i]
+        Hb[i] = Wb[i] - f * Ub[i]
+    a = body_step(ca, va, Ra, La, Iia, ma, Ha, Phi, Gam, origin, h)
+    b = body_step(cb, vb, Rb, Lb, Iib, mb, Hb, Phi, Gam, origin, h)
+    return a, b, Ha[0], Hb[0]
+
+
+@njit(cache=True)
 def _model_contact(ca, va, Ra, La, Iia, cb, vb, Rb, Lb, Iib, tip, face, normal, half, theta):
     """The contact model's wrenches on both bodies (:meth:`rss_pin.simulator.contact.PairGeometry.wrenches`
     with ``f = max(0, k d + c d' + b)`` once ``k d + b > 0``)."""

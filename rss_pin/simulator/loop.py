@@ -43,9 +43,9 @@ from ..io import writable
 from ..platform.kinematics import ForwardKinematics, leg_lengths
 from ..spatial import cross
 from ..zerog.payload import FastCompensator
-from .bodies import Body, advance_pair
+from .bodies import Body, advance_pair, step_pair_held
 from .config import dock_config
-from .contact import ContactLaw, ContactState, PairGeometry
+from .contact import ContactLaw, PairGeometry
 from .delay import ContactEstimator, make_method
 from .emulator import EmulatedLab, PlateFK, contact_arrays, unit_arrays
 from .lab import SIDES, Lab, Side, load_lab
@@ -455,26 +455,25 @@ class Docking:
         """Step both spacecraft over the tick under what the method makes of the sensed wrenches
         ``W`` (at each centre of mass, {L}); log what they received."""
         dt, est = self.dt, self.estimator
-        *state, Uc, Ut = geo.state_and_units(bc, bt)  # Uc, Ut: a unit contact force's wrench on each
-        cs = ContactState(*state)
+        d, dd, _, n_L, _, inside, Uc, Ut = geo.state_and_units(bc, bt)  # U*: a unit contact force's wrench on each
+        Wc, Wt = W["chaser"], W["target"]
         if method.substeps:
             # what the model explains at the reached poses is taken out, and run on the simulated ones
             f_model_r = est.force(d_r, dd_r)
-            held_c, held_t = W["chaser"] - f_model_r * Uc, W["target"] - f_model_r * Ut
-            if est.ready and cs.inside and cs.d + abs(cs.dd) * dt + 0.002 > est.meeting:
+            if est.ready and inside and d + abs(dd) * dt + 0.002 > est.meeting:
+                held_c, held_t = Wc - f_model_r * Uc, Wt - f_model_r * Ut
                 nsub = max(2, int(math.ceil(math.sqrt(est.stiffness / mu) * dt / SUBSTEP_OMEGA_H)))
                 Fc = _substep_model(bc, bt, held_c, held_t, geo, est.theta, prop, dt, nsub)
-            else:
-                Fc = advance_pair(bc, bt, held_c, held_t, dt, 0, prop)
-            applied = float(Fc[:3] @ cs.n)
-            fx_c, fx_t = held_c[0] + Fc[0], held_t[0] - Fc[0]
+                applied = float(Fc[:3] @ n_L)
+                fx_c, fx_t = held_c[0] + Fc[0], held_t[0] - Fc[0]
+            else:  # the model does not act within the tick: the held wrenches alone
+                applied = 0.0
+                fx_c, fx_t = step_pair_held(bc, bt, Wc, Wt, f_model_r, Uc, Ut, dt, prop)
         else:
-            applied = method.normal_force(f_m, cs.dd) if cs.inside else f_m
-            Wc, Wt = W["chaser"] + (applied - f_m) * Uc, W["target"] + (applied - f_m) * Ut
-            advance_pair(bc, bt, Wc, Wt, dt, 0, prop)
-            if cs.inside:
-                method.observe(applied, geo.state(bc, bt).d - cs.d)
-            fx_c, fx_t = Wc[0], Wt[0]
+            applied = method.normal_force(f_m, dd) if inside else f_m
+            fx_c, fx_t = step_pair_held(bc, bt, Wc, Wt, f_m - applied, Uc, Ut, dt, prop)
+            if inside:
+                method.observe(applied, geo.state(bc, bt).d - d)
         row[COL["chaser_fx"]], row[COL["target_fx"]], row[COL["applied_contact"]] = fx_c, fx_t, applied
 
     def _allocate(self, r: _SideRun, t: float) -> tuple[np.ndarray, bool]:
