@@ -1296,6 +1296,13 @@ def axes_reached(B, t, lag, extrapolate, acc, use_acc, out):
 
 
 @njit(cache=True)
+def axes_push_counts(B, t, counts, cst):
+    """:func:`axes_push` of targets given in encoder counts (positions by the constants' zero
+    offsets and counts per unit, as :func:`from_counts`)."""
+    return axes_push(B, t, from_counts(counts, cst[C_ZERO:C_ZERO + 7], cst[C_CPU:C_CPU + 7]))
+
+
+@njit(cache=True)
 def emulate_side(B, t, lag, extrapolate, acc, use_acc, st, geo, cst, enc, counts):
     """One platform of the emulated lab at ``t`` in one call: where its axes stand
     (:func:`axes_reached`), :func:`emulate_unit` there, and the encoder counts of those positions
@@ -1516,6 +1523,29 @@ def first_outside(x, lo, hi, tol):
         if not (x[i] >= lo[i] - tol and x[i] <= hi[i] + tol):
             return i
     return -1
+
+
+@njit(cache=True)
+def gate_counts(x, lo, hi, tol, zero, per_unit, counts):
+    """:func:`first_outside` of the command ``x`` and, when it is within, its encoder counts
+    (:func:`to_counts`) into ``counts``: the first index outside, or -1."""
+    k = first_outside(x, lo, hi, tol)
+    if k < 0:
+        for i in range(x.shape[0]):
+            counts[i] = np.int64(np.rint(zero[i] + per_unit[i] * x[i]))
+    return k
+
+
+@njit(cache=True)
+def log_pair(row, ca, va, Ra, La, Iia, ma, cb, vb, Rb, Lb, Iib, mb, at_energy):
+    """Both spacecraft into a log row: ``row[1:13]`` the centres of mass and velocities (chaser,
+    then target), ``row[at_energy]`` their kinetic energy (:func:`body_energy`)."""
+    for i in range(3):
+        row[1 + i] = ca[i]
+        row[4 + i] = va[i]
+        row[7 + i] = cb[i]
+        row[10 + i] = vb[i]
+    row[at_energy] = body_energy(ma, va, Ra, Iia, La) + body_energy(mb, vb, Rb, Iib, Lb)
 
 
 @njit(cache=True)

@@ -77,12 +77,22 @@ class _Axes:
     def push(self, t: float, q) -> None:
         """Target ``q`` for time ``t`` (before the delay)."""
         if _k.axes_push(self.buf, t + self.delay, np.asarray(q, float)):
-            cap = (self.buf.size - _k.A_T) // 8
-            n = int(self.buf[_k.A_N])
-            new = np.zeros(_k.A_T + 16 * cap)
-            new[:_k.A_T + n] = self.buf[:_k.A_T + n]
-            new[_k.A_T + 2 * cap:_k.A_T + 2 * cap + 7 * n] = self.buf[_k.A_T + cap:_k.A_T + cap + 7 * n]
-            self.buf = new
+            self._grow()
+
+    def push_counts(self, t: float, counts, cst) -> None:
+        """:meth:`push` of targets in encoder counts (``cst``: the side's constants, their zero
+        offsets and counts per unit)."""
+        if _k.axes_push_counts(self.buf, t + self.delay, np.asarray(counts), cst):
+            self._grow()
+
+    def _grow(self) -> None:
+        """Double the stream's capacity (it is full)."""
+        cap = (self.buf.size - _k.A_T) // 8
+        n = int(self.buf[_k.A_N])
+        new = np.zeros(_k.A_T + 16 * cap)
+        new[:_k.A_T + n] = self.buf[:_k.A_T + n]
+        new[_k.A_T + 2 * cap:_k.A_T + 2 * cap + 7 * n] = self.buf[_k.A_T + cap:_k.A_T + cap + 7 * n]
+        self.buf = new
 
     def stream(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """The interpolated command at ``t`` and its slope (:func:`rss_pin._kernels.axes_stream`)."""
@@ -210,7 +220,8 @@ class EmulatedLab:
 
     def command(self, name: str, t: float, counts) -> None:
         """Targets, in encoder counts, for time ``t`` (reached ``delay`` later)."""
-        self.units[name].axes.push(t, self.lab.side(name).joints(counts))
+        u = self.units[name]
+        u.axes.push_counts(t, counts, u.cst)
 
     def sample(self, t: float, *, contact: bool = True) -> Sample:
         """Both sensors and the joint feedback at ``t`` (``contact=False``: hardware only)."""

@@ -435,8 +435,9 @@ class Docking:
                 break
             loop.advance(W, row)
             t += dt
-            for s, joints in loop.allocate(t, row).items():
-                lab.command(s, t, loop.runs[s].side.counts(joints))
+            loop.allocate(t, row)
+            for s, counts in loop.counts.items():
+                lab.command(s, t, counts)
             ticks[k] = clock() - t_start
             if view is not None:
                 view.push(row)
@@ -568,6 +569,7 @@ class RunLoop:
         d._d_prev = None
         self.geo = pair_geometry(d.lab, d.tip_offset)
         self.gate = _LabGate(d.lab)
+        self.counts = {}  # each side's last command in encoder counts (from the gate)
         self._meas = None
 
     def sense(self, smp, t: float, row) -> dict:
@@ -578,13 +580,12 @@ class RunLoop:
         if self.learn:
             est.update(d_r, dd_r, f_m)
         row[COL["t"]] = t
-        for j, b in enumerate((self.bc, self.bt)):
-            row[1 + 6 * j: 4 + 6 * j] = b.c
-            row[4 + 6 * j: 7 + 6 * j] = b.v
+        bc, bt = self.bc, self.bt
+        _k.log_pair(row, bc.c, bc.v, bc.R, bc.L, bc._Iinv, bc.mass, bt.c, bt.v, bt.R, bt.L, bt._Iinv, bt.mass,
+                    COL["energy"])
         truth = smp.truth
         row[COL["contact_force"]] = truth.get("contact_force", math.nan)
         row[COL["penetration"]] = truth.get("penetration", math.nan)
-        row[COL["energy"]] = self.bc.energy() + self.bt.energy()
         row[COL["est_stiffness"]], row[COL["est_damping"]] = est.stiffness, est.damping
         self._meas = (f_m, d_r, dd_r)
         return {s: self.runs[s].W.copy() for s in SIDES}
@@ -604,7 +605,7 @@ class RunLoop:
         for s, r in self.runs.items():
             joints, saturated = self.docking._allocate(r, t)
             sat |= saturated
-            self.gate.command(s, joints)
+            self.counts[s] = self.gate.command(s, joints)
             name = r.side.platform.name
             row[COL[f"{name}_aux"]: COL[f"{name}_aux"] + 7] = joints
             out[s] = joints
@@ -626,9 +627,10 @@ class _LabGate:
     TOLERANCE = 1e-9  # of a command past its limit [m, rad]
 
     def __init__(self, lab: Lab):
-        self.limits, self.counts = {}, {}
+        self.limits, self.counts, self.encoders = {}, {}, {}
         for s in SIDES:
             side = lab.side(s)
+            self.encoders[s] = (side.zero_offset, side.counts_per_unit)
             P = side.platform
             lo, hi = P.joint_limits
             self.limits[s] = (lo, hi)
@@ -652,12 +654,16 @@ class _LabGate:
         self.last = smp
         return float(bool(bad))
 
-    def command(self, s: str, joints) -> None:
-        """``joints`` ``[aux, l1..l6]`` of side ``s``, or :class:`~rss_pin.errors.OutOfRangeError`."""
+    def command(self, s: str, joints) -> np.ndarray:
+        """``joints`` ``[aux, l1..l6]`` of side ``s`` in encoder counts, or
+        :class:`~rss_pin.errors.OutOfRangeError`."""
         lo, hi = self.limits[s]
-        k = _k.first_outside(np.asarray(joints, float), lo, hi, self.TOLERANCE)  # (NaN is outside)
+        counts = np.empty(7, np.int64)
+        # (NaN is outside)
+        k = _k.gate_counts(np.asarray(joints, float), lo, hi, self.TOLERANCE, *self.encoders[s], counts)
         if k >= 0:
             raise OutOfRangeError(f"{s} command [aux, l1..l6][{k}]", float(joints[k]), float(lo[k]), float(hi[k]))
+        return counts
 
 
 def _substep_model(a: Body, b: Body, held_a, held_b, geo: PairGeometry, theta, prop: Propagator, h: float,
