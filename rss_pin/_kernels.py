@@ -1051,6 +1051,17 @@ def body_twist(R0, p0, R1, p1, h):
 M_N, M_R, M_P, M_T = 0, 1, 10, 13
 
 
+def grown(B, head: int, width: int) -> np.ndarray:
+    """A history array ``[header (head), count at 0, times (cap), rows (cap x width)]``, full,
+    copied into one of twice the capacity (:func:`cmd_push`'s and :func:`axes_push`'s)."""
+    cap = (B.size - head) // (1 + width)
+    n = int(B[0])
+    new = np.zeros(head + 2 * (1 + width) * cap)
+    new[:head + n] = B[:head + n]
+    new[head + 2 * cap:head + 2 * cap + width * n] = B[head + cap:head + cap + width * n]
+    return new
+
+
 @njit(cache=True)
 def cmd_push(B, t, R, p):
     """The pose ``(R, p)`` commanded for ``t`` into the history ``B``, with the body twist over the

@@ -86,13 +86,7 @@ class _Axes:
             self._grow()
 
     def _grow(self) -> None:
-        """Double the stream's capacity (it is full)."""
-        cap = (self.buf.size - _k.A_T) // 8
-        n = int(self.buf[_k.A_N])
-        new = np.zeros(_k.A_T + 16 * cap)
-        new[:_k.A_T + n] = self.buf[:_k.A_T + n]
-        new[_k.A_T + 2 * cap:_k.A_T + 2 * cap + 7 * n] = self.buf[_k.A_T + cap:_k.A_T + cap + 7 * n]
-        self.buf = new
+        self.buf = _k.grown(self.buf, _k.A_T, 7)
 
     def stream(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """The interpolated command at ``t`` and its slope (:func:`rss_pin._kernels.axes_stream`)."""

@@ -77,12 +77,7 @@ class _Commanded:
     def push_pose(self, t: float, R, p) -> None:
         """The pose ``(R, p)`` commanded for ``t``."""
         if _k.cmd_push(self.buf, float(t), R, p):
-            cap = (self.buf.size - _k.M_T) // 7
-            n = int(self.buf[_k.M_N])
-            new = np.zeros(_k.M_T + 14 * cap)
-            new[:_k.M_T + n] = self.buf[:_k.M_T + n]
-            new[_k.M_T + 2 * cap:_k.M_T + 2 * cap + 6 * n] = self.buf[_k.M_T + cap:_k.M_T + cap + 6 * n]
-            self.buf = new
+            self.buf = _k.grown(self.buf, _k.M_T, 6)
 
 
 @dataclass
