@@ -752,7 +752,8 @@ X_Q, X_J, X_L, X_SH, X_LB, X_UB = 0, 7, 1, 43, 49, 56  # [aux, l1..l6] (X_L: the
 X_LO, X_HI, X_H, X_WSP, X_WSA, X_RC, X_G, X_YAW, X_ST = 63, 64, 65, 66, 67, 68, 77, 80, 84
 X_RT, X_LE, X_EL = 85, 92, 98  # the last rates (aux, legs), the legs' predicted and last second-order errors
 X_LBQ, X_UBQ, X_U, X_KAPPA, X_YAWS = 104, 111, 118, 124, 125  # this tick's QP bounds, command share, pre-scale
-X_SIZE = 126
+X_PW, X_RW, X_P, X_R = 126, 129, 138, 141  # the state: the payload's pose in {0}, the plate's in {C} (aux: X_Q)
+X_SIZE = 150
 
 
 @njit(cache=True)
@@ -823,18 +824,21 @@ def prepare_qp(X, t, valid, acc, use_acc, dt, A, lb_qp, ub_qp, C, c_lo, c_hi, ha
 
 
 @njit(cache=True)
-def accept_into(aux, pw, Rw, t, z, geo, dt, valid, X):
+def accept_into(t, z, geo, dt, valid, X):
     """The controller's step from the QP's solution ``z`` in one call: the scale ``s`` (of the
     command ``t``, undoing the pre-scale) and the aux rate within its bounds (both from
-    :func:`prepare_qp`, in ``X``); the exact step at ``s = 1`` when ``z`` is within the solver's
-    tolerance of it, else at ``s`` (:func:`check_step`, from the lengths in ``X``). For a step
-    taken, the new state's :func:`tick_state` and the rates' tracking (:func:`track_rates`) are
-    written into ``X`` in place; a step refused leaves it as it was. ``(ok, s, a_rate, code, delta,
-    state)`` of the last try."""
+    :func:`prepare_qp`, in ``X``); the exact step from the state in ``X`` at ``s = 1`` when ``z`` is
+    within the solver's tolerance of it, else at ``s`` (:func:`check_step`). For a step taken, the
+    new state, its :func:`tick_state` and the rates' tracking (:func:`track_rates`) are written
+    into ``X`` in place; a step refused leaves it as it was. ``(ok, s, a_rate, code, delta)`` of
+    the last try."""
     kappa = X[X_KAPPA]
     s = min(1.0, max(0.0, z[7])) / kappa
     a_rate = min(X[X_UBQ], max(X[X_LBQ], z[0]))
     z_legs = z[1:7]
+    aux = X[X_Q]
+    pw = X[X_PW:X_PW + 3]
+    Rw = X[X_RW:X_RW + 9].reshape(3, 3)
     L = X[X_L:X_L + 6].copy()
     ok = False
     code, delta, state = check_step(aux, pw, Rw, t, 1.0 if s >= 1.0 - 1e-6 else s, a_rate, L, z_legs, True, geo)
@@ -853,7 +857,19 @@ def accept_into(aux, pw, Rw, t, z, geo, dt, valid, X):
             linear[i] = s * X[X_U + i] - a_rate * X[X_SH + i]
         track_rates(state[0], aux, L1, L, dt, linear, X[X_RT:X_RT + 7], X[X_LE:X_LE + 6], X[X_EL:X_EL + 6], valid)
         _store_state(X, state[0], J, L1, share, lb, ub, lo, hi, h, ws_plat, ws_aux, Rc, g, yaw_row, status)
-    return ok, s, a_rate, code, delta, state
+        store_pose(X, state[1], state[2], state[3], state[4])
+    return ok, s, a_rate, code, delta
+
+
+@njit(cache=True)
+def store_pose(X, pw, Rw, p, R):
+    """The controller's poses (the payload's in {0}, the plate's in {C}) into its context array."""
+    for i in range(3):
+        X[X_PW + i] = pw[i]
+        X[X_P + i] = p[i]
+        for j in range(3):
+            X[X_RW + 3 * i + j] = Rw[i, j]
+            X[X_R + 3 * i + j] = R[i, j]
 
 
 # --- simulator loop ----------------------------------------------------------------------------------

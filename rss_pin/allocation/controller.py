@@ -104,6 +104,11 @@ class Controller:
             uses ``ACCEL_MARGIN`` of them (its rates are the exact step's to first order).
         jerk: ``(7,)`` jerk limits [m/s^3 or rad/s^3] that the stopping distance allows for
             (``v^2 / 2a + v a / 2j``), with ``acceleration``.
+
+    The state after the last tick: ``aux`` [m or rad], ``pw``, ``Rw`` (the payload {P} in {0}),
+    ``p``, ``R`` (the plate {P} in {C}), :attr:`joints`. The four arrays are read-only views of the
+    controller's context, updated in place each tick: copy them to keep a tick's values (a
+    :class:`TickResult` holds copies).
     """
 
     def __init__(self, platform: Platform, strategy="workspace", dt: float = 1e-3, *, aux: float = 0.0,
@@ -127,9 +132,9 @@ class Controller:
                                        "m" if P.aux.kind == "prismatic" else "rad")
         self.aux = aux
         self.aux_rate = 0.0
-        self.p, self.R = P.pose_from_offset(np.zeros(6) if offset is None else offset)
-        check_pose(P, self.p, self.R)
-        self.pw, self.Rw = P.world_pose(self.aux, self.p, self.R)
+        p, R = P.pose_from_offset(np.zeros(6) if offset is None else offset)
+        check_pose(P, p, R)
+        pw, Rw = P.world_pose(aux, p, R)
         self.spacecraft = spacecraft if spacecraft is not None else Spacecraft(
             dt, M=np.diag([DEFAULT_MASS] * 3 + list(DEFAULT_INERTIA)))
         self.com = as_finite(com, "com", (3,))
@@ -146,6 +151,12 @@ class Controller:
         # the tick's context in one array (rss_pin._kernels, X_*) that the compiled calls fill in
         # place; the context's arrays and the rate tracking are views of it
         X = self._X = np.zeros(_k.X_SIZE)
+        # the state's poses: read-only views, updated in place each tick (copy them to keep them)
+        self.pw, self.Rw = X[_k.X_PW:_k.X_PW + 3], X[_k.X_RW:_k.X_RW + 9].reshape(3, 3)
+        self.p, self.R = X[_k.X_P:_k.X_P + 3], X[_k.X_R:_k.X_R + 9].reshape(3, 3)
+        _k.store_pose(X, pw, Rw, p, R)
+        for view in (self.pw, self.Rw, self.p, self.R):
+            view.flags.writeable = False
         self._q = X[_k.X_Q:_k.X_Q + 7]  # [aux, l1..l6]
         self._lb, self._ub = X[_k.X_LB:_k.X_LB + 7], X[_k.X_UB:_k.X_UB + 7]  # the state's rate bounds
         self._lbq, self._ubq = X[_k.X_LBQ:_k.X_LBQ + 7], X[_k.X_UBQ:_k.X_UBQ + 7]  # ... this tick's QP's
@@ -156,6 +167,7 @@ class Controller:
         self._lin_err = X[_k.X_LE:_k.X_LE + 6]  # the next step's exact leg rates minus its linear ones, predicted
         self._err_last, self._err_valid = X[_k.X_EL:_k.X_EL + 6], False  # the last step's, measured
         c = self.ctx
+        c.p, c.R = self.p, self.R
         c.lengths, c.J_inv = X[_k.X_L:_k.X_L + 6], X[_k.X_J:_k.X_J + 36].reshape(6, 6)
         c.aux_share, c.twist_share = X[_k.X_SH:_k.X_SH + 6], X[_k.X_U:_k.X_U + 6]
         self._linear = np.zeros(6)
@@ -183,7 +195,7 @@ class Controller:
         status = X[_k.X_ST] if computed else _k.tick_state_into(self.aux, self.pw, self.p, self.R, self._geo, X)
         if status:
             check_pose(self.platform, self.p, self.R)  # raises, naming the leg
-        c.aux, c.aux_rate, c.p, c.R = self.aux, self.aux_rate, self.p, self.R
+        c.aux, c.aux_rate = self.aux, self.aux_rate
         c.lo, c.hi, c.h, c.ws_plat, c.ws_aux = X[_k.X_LO:_k.X_WSA + 1].tolist()
 
     @property
@@ -204,8 +216,9 @@ class Controller:
         s, applied, a_rate, braked = self._step(t)
         c = self.ctx
         return TickResult(
-            legs=c.lengths.copy(), aux=self.aux, aux_rate=a_rate, p=self.p, R=self.R, ee_position=self.pw,
-            ee_rotation=self.Rw, twist=s * applied, command=t, scale=0.0 if braked else s,
+            legs=c.lengths.copy(), aux=self.aux, aux_rate=a_rate, p=self.p.copy(), R=self.R.copy(),
+            ee_position=self.pw.copy(), ee_rotation=self.Rw.copy(), twist=s * applied, command=t,
+            scale=0.0 if braked else s,
             e=c.ws_plat - c.ws_aux if self._e is None else self._e,
             ws_plat=c.ws_plat, ws_aux=c.ws_aux, saturated=braked or s < 1.0 - 1e-9, platform=self.platform)
 
@@ -244,8 +257,7 @@ class Controller:
         if z is not None:
             # the exact step: at s = 1 when the solver is within its tolerance of it, else at its s;
             # for a step taken, its context and the rates tracked (below) written in the same call
-            ok, s, a_rate, code, delta, new = _k.accept_into(self.aux, self.pw, self.Rw, t, z, self._geo, self.dt,
-                                                             self._err_valid, X)
+            ok, s, a_rate, code, delta = _k.accept_into(t, z, self._geo, self.dt, self._err_valid, X)
             tracked = ok
             delta = delta if code == 2 else None
             if not ok and delta is not None:
@@ -283,10 +295,15 @@ class Controller:
             s, a_rate = 0.0, 0.0
         self._e = self.strategy.error
         if ok:
-            aux, pw, Rw, p, R = new
             aux0 = self.aux
-            L0 = None if tracked else c.lengths.copy()
-            self.aux, self.aux_rate, self.pw, self.Rw, self.p, self.R = aux, a_rate, pw, Rw, p, R
+            if tracked:  # (the state and its context already in X)
+                L0 = None
+                self.aux = float(X[_k.X_Q])
+            else:
+                L0 = c.lengths.copy()
+                self.aux = new[0]
+                _k.store_pose(X, *new[1:])
+            self.aux_rate = a_rate
             self._refresh(computed=tracked)
             # the exact step's legs differ from the linear model's at second order: the next
             # tick's bounds are shifted by that difference, extrapolated from this tick's and the
