@@ -1473,6 +1473,20 @@ def measure_pair(stc, stt, Fc, Ft, k, out):
 
 
 @njit(cache=True)
+def sense_pair(cc, Fc, ct, Ft, t, dt, stc, geoc, cstc, Bc, biasc, comc, RBc, outc, stt, geot, cstt, Bt, biast, comt,
+               RBt, outt, k, m):
+    """Both sides' :func:`sense_side` (chaser ``*c``, target ``*t``) and then :func:`measure_pair`
+    into ``m``, in one call. Returns 0, or 1 (2) if the chaser's (target's) forward kinematics
+    failed."""
+    if sense_side(cc, Fc, t, dt, stc, geoc, cstc, Bc, biasc, comc, RBc, outc):
+        return 1
+    if sense_side(ct, Ft, t, dt, stt, geot, cstt, Bt, biast, comt, RBt, outt):
+        return 2
+    measure_pair(stc, stt, outc[0:6], outt[0:6], k, m)
+    return 0
+
+
+@njit(cache=True)
 def pair_state(tip, face, normal, half, ca, Ra, va, La, Iia, cb, Rb, vb, Lb, Iib):
     """:func:`pair_kinematics` of two bodies given by their angular momentum and inverse body
     inertia instead of their angular velocity."""

@@ -261,3 +261,25 @@ def test_commanded_history_is_the_poses_body_twist_and_its_change():
             np.testing.assert_allclose(out[:6], v[1] + s * (v[2] - v[1]), rtol=0, atol=1e-9)
             np.testing.assert_allclose(out[6:], a[0] + s * (a[1] - a[0]), rtol=0, atol=1e-6)
     assert cmd.buf.size == K.M_T + 7 * 128  # grown to hold the first 100; the queries keep it from growing further
+
+
+def test_joint_feedback_without_a_pose_stops_the_tick_naming_the_side():
+    """Encoder counts within every axis' range whose leg lengths no pose of the plate has (three
+    legs at their shortest, three at their longest): the loop's forward kinematics cannot place
+    the plate, and the tick raises, naming the platform and the joints, before any estimate moves."""
+    from rss_pin.errors import ConvergenceError
+    from rss_pin.simulator.loop import RunLoop
+
+    d = Docking({"duration": 0.1}, calibrate=False)
+    lab = d._new_lab(0)
+    loop = RunLoop(d, d._bodies(True))
+    d._prefill(lab, loop.runs, loop.prop)
+    row = np.zeros(len(COLUMNS))
+    loop.sense(lab.sample(0.0), 0.0, row)
+    P = d.lab.target.platform
+    smp = lab.sample(d.dt)
+    smp.feedback["target"] = d.lab.target.counts(np.r_[0.0, [P.length_min[0]] * 3 + [P.length_max[0]] * 3])
+    n_before = d.estimator.n
+    with pytest.raises(ConvergenceError, match=r"forward kinematics of the joint feedback.*rotary joints \[0\.0, "):
+        loop.sense(smp, d.dt, row)
+    assert d.estimator.n == n_before

@@ -110,7 +110,7 @@ class DockLog:
 
 class _SideRun:
     """The loop's part for one side: controller, compensator, forward kinematics, history; what it
-    reads each tick in flat arrays that :func:`rss_pin._kernels.sense_unit` fills in place."""
+    reads each tick in flat arrays that :func:`rss_pin._kernels.sense_side` fills in place."""
 
     def __init__(self, side: Side, body: Body, ctl: Controller, comp: FastCompensator, dt: float):
         self.side = side
@@ -129,13 +129,11 @@ class _SideRun:
         self.F_ext = self._out[:6]  # the external wrench in {S}
         self.W = self._out[6:]  # ... at the spacecraft's centre of mass, {L} axes
 
-    def sense(self, counts, F_S, t: float) -> None:
-        """The plate's pose from the joint feedback ``counts`` and the external wrench from the
-        sensor's ``F_S`` at the commanded body motion of time ``t`` (into :attr:`F_ext`, :attr:`W`)."""
-        if _k.sense_side(np.asarray(counts), np.asarray(F_S, float), t, self.cmd.dt, self.st, self._geo, self._cst,
-                         self.cmd.buf, self.comp.bias, self.com_S, self.body.R, self._out):
-            raise ConvergenceError("forward kinematics of the joint feedback", 30, float("nan"),
-                                   f"{self.side.platform.name} joints {self.side.joints(counts).tolist()}")
+    def arrays(self) -> tuple:
+        """What :func:`rss_pin._kernels.sense_side` reads and fills of this side, in its order: the
+        plate's state, geometry and constants, the commanded history, the sensor's bias, the
+        centre of mass in {S}, the spacecraft's orientation, and :attr:`F_ext` and :attr:`W`."""
+        return (self.st, self._geo, self._cst, self.cmd.buf, self.comp.bias, self.com_S, self.body.R, self._out)
 
     def reached(self, counts) -> pin.SE3:
         """``T_0P`` from the joint feedback, by forward kinematics."""
@@ -396,11 +394,16 @@ class Docking:
         motion ``delay`` ago); the penetration at the reached poses (nominal geometry), its rate
         over the last tick, the sensed normal force (mean of both sensors, compensated) and the
         face normal in {L} -> ``(d, dd, f_m, n_L)``."""
-        for s, r in runs.items():
-            r.sense(smp.feedback[s], smp.wrench[s], t - self.delay)
         m = self._m
-        _k.measure_pair(runs["chaser"].st, runs["target"].st, runs["chaser"].F_ext, runs["target"].F_ext,
-                        self._contact_k, m)
+        c, g = runs["chaser"], runs["target"]
+        fb, w = smp.feedback, smp.wrench
+        failed = _k.sense_pair(np.asarray(fb["chaser"]), np.asarray(w["chaser"], float), np.asarray(fb["target"]),
+                               np.asarray(w["target"], float), t - self.delay, self.dt, *c.arrays(), *g.arrays(),
+                               self._contact_k, m)
+        if failed:
+            r = c if failed == 1 else g
+            raise ConvergenceError("forward kinematics of the joint feedback", 30, float("nan"),
+                                   f"{r.side.platform.name} joints {r.side.joints(fb[SIDES[failed - 1]]).tolist()}")
         d = float(m[0])
         prev = self._d_prev
         dd = 0.0 if prev is None or prev[0] >= t else (d - prev[1]) / (t - prev[0])
@@ -565,6 +568,7 @@ class RunLoop:
         self.geo = pair_geometry(d.lab, d.tip_offset)
         self.gate = _LabGate(d.lab)
         self.counts = {}  # each side's last command in encoder counts (from the gate)
+        self._cols = {s: COL[f"{r.side.platform.name}_aux"] for s, r in self.runs.items()}  # its joints' in a row
         self._meas = None
 
     def sense(self, smp, t: float, row) -> dict:
@@ -601,8 +605,8 @@ class RunLoop:
             joints, saturated = self.docking._allocate(r, t)
             sat |= saturated
             self.counts[s] = self.gate.command(s, joints)
-            name = r.side.platform.name
-            row[COL[f"{name}_aux"]: COL[f"{name}_aux"] + 7] = joints
+            at = self._cols[s]
+            row[at:at + 7] = joints
             out[s] = joints
         row[COL["saturated"]] = float(sat)
         return out
