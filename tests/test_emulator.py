@@ -4,6 +4,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from rss_pin.errors import OutOfRangeError
 from rss_pin.platform.kinematics import leg_lengths
 from rss_pin.simulator.contact import ContactLaw
 from rss_pin.simulator.emulator import EmulatedLab
@@ -187,3 +188,16 @@ def test_a_starved_drive_extrapolates_its_last_segment_for_a_bounded_time():
     np.testing.assert_allclose(ax.stream(2.0)[0], 1.25)
     ax.push(2.0, 2 * np.ones(7))
     np.testing.assert_allclose(ax.stream(1.5)[0], 1.5)  # interpolating again
+
+
+def test_a_sample_not_after_the_last_is_refused_by_name(lab):
+    """The motion's rates are over the interval since the last sample: a sample at the same time
+    (or earlier, or NaN) is refused, naming both times, and the lab is left as it was."""
+    em = EmulatedLab(lab, LAW)
+    _at_rest(em, lab, 0.0)
+    first = em.sample(0.004).wrench["chaser"].copy()
+    for t in (0.004, 0.002, float("nan")):
+        with pytest.raises(OutOfRangeError, match=r"sample time t \[s\] \(after the last sample's\) is .*"
+                                                  r", outside \(0\.004, inf\)"):
+            em.sample(t)
+    np.testing.assert_array_equal(em.sample(0.008).wrench["chaser"], first)  # at rest: the same reading

@@ -31,7 +31,7 @@ import numpy as np
 import pinocchio as pin
 
 from .. import _kernels as _k
-from ..errors import ConvergenceError
+from ..errors import ConvergenceError, OutOfRangeError
 from ..zerog.payload import FastCompensator
 from .contact import ContactLaw
 from .lab import SIDES, Lab, Side
@@ -199,6 +199,7 @@ class EmulatedLab:
         self.bias = {s: np.asarray(BIASES[s]) if noise else np.zeros(6) for s in SIDES}
         self._k = contact_arrays(lab, self.tip_S, law)
         self._prev_contact = np.zeros(6)  # [has, t, d, the tip in the face's axes]
+        self._t_last = -math.inf
         self._contact_out = np.zeros(14)  # [f_n, d, W_chaser, W_target]
         self._contact_W = {"chaser": self._contact_out[2:8], "target": self._contact_out[8:14]}
         self._zero_W = {s: np.zeros(6) for s in SIDES}
@@ -218,7 +219,12 @@ class EmulatedLab:
         u.axes.push_counts(t, counts, u.cst)
 
     def sample(self, t: float, *, contact: bool = True) -> Sample:
-        """Both sensors and the joint feedback at ``t`` (``contact=False``: hardware only)."""
+        """Both sensors and the joint feedback at ``t`` (``contact=False``: hardware only), after
+        the last sample's time (the motion's rates are over the interval between them)."""
+        if not t > self._t_last:  # (its rates would be over no time)
+            raise OutOfRangeError("the emulated lab's sample time t [s] (after the last sample's)", t, self._t_last,
+                                  None, open_lower=True)
+        self._t_last = t
         noise = self.rng.normal(size=26) if self.noise else None  # per side: the wrench's 6, the encoders' 7
         feedback = {}
         for j, (name, u) in enumerate(self.units.items()):
