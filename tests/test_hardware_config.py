@@ -36,6 +36,11 @@ def test_printed_defaults_read_back_to_the_same_configuration(tmp_path):
     ({"docking": {"contact": {"stiffnes": 1.0}}}, "docking.contact.stiffnes"),
     ({"log": {"flush": 5.0}}, "log.flush"),
     ({"wait": "busy"}, "wait"),
+    ({"cpus": 1}, "cpus"),
+    ({"cpus": []}, "cpus"),
+    ({"cpus": [0, 0]}, "cpus"),
+    ({"cpus": [0, -1]}, "cpus[1]"),
+    ({"emulator": {"cpus": [0.5]}}, "emulator.cpus[0]"),
     ({"emulator": {"faults": {"loss": 1.0}}}, "emulator.faults.loss"),
     ({"emulator": {"faults": {"events": [{"kind": "meteor", "target": "slide", "at": 1.0}]}}},
      "emulator.faults.events[0].kind"),
@@ -48,3 +53,30 @@ def test_bad_keys_are_named(tmp_path, user, key):
     with pytest.raises(ConfigError) as err:
         lab_config(path)
     assert err.value.key == key and str(path) in str(err.value)
+
+
+def test_affinity_is_set_or_refused_with_a_line():
+    """``set_affinity``: the calling thread on the CPUs asked for (the ones it has), the list it
+    got back; a CPU the machine does not have is refused with a line, and nothing changes."""
+    import os
+    import threading
+
+    from rss_pin.hardware.config import set_affinity
+
+    got, lines = {}, []
+
+    def pinned():  # (a thread of its own: the test's affinity stays)
+        cpu = max(os.sched_getaffinity(0))
+        got["cpus"], got["now"] = set_affinity([cpu], lines.append), sorted(os.sched_getaffinity(0))
+        before = os.sched_getaffinity(0)
+        got["refused"], got["after"] = set_affinity([4095], lambda *a, **k: lines.append(a[0])), os.sched_getaffinity(0)
+        got["kept"] = before
+        got["none"] = set_affinity(None)
+
+    t = threading.Thread(target=pinned)
+    t.start()
+    t.join()
+    cpu = max(os.sched_getaffinity(0))
+    assert got["cpus"] == got["now"] == [cpu]
+    assert got["refused"] is None and got["after"] == got["kept"] and got["none"] is None
+    assert len(lines) == 1 and lines[0].startswith("CPUs [4095] refused")

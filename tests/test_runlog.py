@@ -63,3 +63,39 @@ def test_not_a_run_log(tmp_path):
     (bad / "part-000000.parquet").write_bytes(b"not parquet")
     with pytest.raises(InputFileError, match="unreadable part"):
         read_run_log(bad)
+
+
+def test_the_writer_runs_beside_a_realtime_loop_at_normal_priority_on_its_cpus(tmp_path):
+    """The writer thread starts at its parent's SCHED_FIFO (when the system grants it, as to root)
+    and drops to normal priority at once, so that a part's write never holds the loop's core; with
+    ``cpus`` it runs on those."""
+    import os
+    import threading
+
+    from rss_pin.hardware.config import set_realtime
+
+    cpu = min(os.sched_getaffinity(0))
+    seen = {}
+
+    def loop():  # the loop's thread, FIFO where allowed
+        seen["fifo"] = set_realtime(10)
+        w = RunLogWriter(tmp_path / "run.parquet", ["t"], {}, 4, cpus=[cpu])
+        w.row()[0] = 1.0
+        w._flush()  # a part queued: the writer has started and set itself up before it writes
+        for _ in range(200):
+            if (tmp_path / "run.parquet" / "part-000000.parquet").exists():
+                break
+            threading.Event().wait(0.01)
+        tid = w._thread.native_id
+        seen["policy"], seen["cpus"] = os.sched_getscheduler(tid), os.sched_getaffinity(tid)
+        seen["loop_policy"] = os.sched_getscheduler(0)
+        w.close()
+
+    t = threading.Thread(target=loop)
+    t.start()
+    t.join()
+    assert seen["policy"] == os.SCHED_OTHER and seen["cpus"] == {cpu}
+    if os.geteuid() == 0:  # granted to root
+        assert seen["fifo"]
+    if seen["fifo"]:  # the loop's thread was FIFO, its writer (above) is not
+        assert seen["loop_policy"] == os.SCHED_FIFO

@@ -181,8 +181,10 @@ def resume_until(cfg: Path, stopped: threading.Event, every: float = 0.01) -> No
 
 def test_contact_run_then_sigterm(lab, tmp_path):
     """A docking over the network: the spacecraft launch, touch and part; SIGTERM while they move
-    stops both platforms within their limits and closes the log."""
-    cfg, log, rt = launch(lab, tmp_path, 30.0)
+    stops both platforms within their limits and closes the log. The loop runs on the CPU it was
+    given, and the log says so."""
+    cpu = max(os.sched_getaffinity(0))
+    cfg, log, rt = launch(lab, tmp_path, 30.0, cpus=[cpu])
     i = rt.wait_line("tared")
     time.sleep(4.0)
     rt.signal(signal.SIGTERM)
@@ -191,6 +193,7 @@ def test_contact_run_then_sigterm(lab, tmp_path):
     assert summary["ended"] == "SIGTERM" and summary["fault"] is None
     if os.geteuid() == 0:  # the priority asked for was granted, and the log says so
         assert meta["realtime"] == meta["config"]["realtime"] == 10
+    assert meta["cpus"] == meta["config"]["cpus"] == [cpu]
     assert [e["event"] for e in events][-3:] == ["hold", "held", "end"]
     # the loop's timing in the summary is the log's: its latest wake-up, and the commands sent
     # after the drives' transport delay had passed (compute + lateness: sent since the deadline)

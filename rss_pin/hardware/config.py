@@ -64,6 +64,7 @@ def defaults(layout=None) -> dict:
         "wait": "sleep",          # between ticks: sleep (shares the core), hybrid (sleep, then spin the last
                                   # 0.5 ms: a punctual wake-up) or spin (a core of its own; steadier)
         "realtime": 0,            # SCHED_FIFO priority of the runtime and the emulator (1..99; 0: none)
+        "cpus": None,             # CPUs the runtime's loop runs on, e.g. [1] (null: any); its log's writer the others
         "docking": dock,          # the simulated physics (the keys of rss-pin dock's config)
         "sensors": sensors,       # ATI Net F/T RDT over UDP
         "drives": drives,         # the rss_pin drive protocol over UDP
@@ -75,6 +76,7 @@ def defaults(layout=None) -> dict:
         "log": {"flush": 1.0},    # s between the log's parts
         "emulator": {             # rss-pin lab emulate: the emulated lab's own settings
             "sensor_rate": 1000.0,  # Hz of the RDT streams
+            "cpus": None,           # CPUs the emulator runs on, e.g. [0] (null: any)
             "start_aux": {"slide": 0.0, "rotary": 0.0},
             "faults": {"loss": 0.0, "duplicate": 0.0, "reorder": 0.0, "seed": 0, "events": []},
         },
@@ -96,6 +98,18 @@ def _port(value, key, path) -> int:
 
 def _seven(value, key, path, *, positive=False) -> list:
     return _vector(value, key, path, 7, ", aux first", positive=positive)
+
+
+def _cpus(value, key, path) -> list | None:
+    """``None``, or a non-empty list of distinct CPU numbers."""
+    if value is None:
+        return None
+    if not isinstance(value, list | tuple) or not value:
+        raise ConfigError(path, key, value, "must be a non-empty list of CPU numbers (null: any CPU)")
+    cpus = [_number(x, f"{key}[{k}]", path, integer=True, nonneg=True) for k, x in enumerate(value)]
+    if len(set(cpus)) != len(cpus):
+        raise ConfigError(path, key, value, "lists a CPU twice")
+    return [int(x) for x in cpus]
 
 
 def _fraction(value, key, path) -> float:
@@ -159,6 +173,7 @@ def lab_config(user=None, path="<config>") -> dict:
     c["realtime"] = _number(c["realtime"], "realtime", path, integer=True, nonneg=True)
     if c["realtime"] > 99:
         raise ConfigError(path, "realtime", c["realtime"], "a SCHED_FIFO priority is within 1..99 (0: none)")
+    c["cpus"] = _cpus(c["cpus"], "cpus", path)
     c["tare_samples"] = _number(c["tare_samples"], "tare_samples", path, integer=True, positive=True)
     c["identify_duration"] = _number(c["identify_duration"], "identify_duration", path, positive=True)
     if not 8.0 <= c["identify_duration"] <= 600.0:  # its ramps in and out take 3 s each
@@ -227,6 +242,7 @@ def lab_config(user=None, path="<config>") -> dict:
     if c["log"]["flush"] > 1.0:
         raise ConfigError(path, "log.flush", c["log"]["flush"], "must be at most 1 s (a kill -9 loses at most that)")
     e = c["emulator"]
+    e["cpus"] = _cpus(e["cpus"], "emulator.cpus", path)
     e["sensor_rate"] = _number(e["sensor_rate"], "emulator.sensor_rate", path, positive=True)
     if not 10.0 <= e["sensor_rate"] <= 5000.0:
         raise ConfigError(path, "emulator.sensor_rate", e["sensor_rate"], "must be within 10..5000 Hz")
@@ -262,6 +278,23 @@ def layout(config: dict) -> Lab:
         sides[s] = dataclasses.replace(side, counts_per_unit=np.asarray(d["counts_per_unit"], float),
                                        zero_offset=np.asarray(d["zero_offset"], float))
     return dataclasses.replace(lab, chaser=sides["chaser"], target=sides["target"])
+
+
+def set_affinity(cpus, out=None) -> list | None:
+    """Run the calling thread (and the threads it starts from now on) on the CPUs ``cpus``
+    (``None``: leave it as it is); the CPUs it now runs on, or ``None``, with a line to ``out``,
+    where the system refuses them (a CPU it does not have, or one outside the process's cpuset)."""
+    import os
+
+    if cpus is None:
+        return None
+    try:
+        os.sched_setaffinity(0, cpus)
+        return sorted(os.sched_getaffinity(0))
+    except (OSError, ValueError, AttributeError) as exc:
+        if out is not None:
+            out(f"CPUs {list(cpus)} refused ({exc}); running on any CPU", flush=True)
+        return None
 
 
 def set_realtime(priority: int, out=None) -> bool:

@@ -40,7 +40,7 @@ from .._gc import hold_collections
 from ..errors import LabFault, ProtocolError
 from ..simulator.lab import SIDES
 from ..simulator.loop import Docking
-from .config import PLATFORMS, lab_config, layout, set_realtime
+from .config import PLATFORMS, lab_config, layout, set_affinity, set_realtime
 from .protocol import (
     COMMAND_MAGIC,
     ENABLE,
@@ -373,6 +373,7 @@ def emulate(config=None, duration: float | None = None, stop=None, announce=prin
     em = LabEmulator(config if isinstance(config, dict) and "emulator" in config else lab_config(config))
     c = em.config
     set_realtime(c["realtime"], announce)
+    set_affinity(c["emulator"]["cpus"], announce)
     try:
         if announce is not None:
             parts = [f"sensor {n} {c['sensors'][n]['host']}:{c['sensors'][n]['port']}, "

@@ -31,8 +31,9 @@ class RunLogWriter:
     last part and the summary.
     """
 
-    def __init__(self, path, columns, meta: dict, rows_per_part: int):
+    def __init__(self, path, columns, meta: dict, rows_per_part: int, cpus=None):
         self.path = Path(path)
+        self.cpus = cpus  # the writer thread's CPUs (None: as it inherits them)
         if self.path.exists() and (not self.path.is_dir() or any(self.path.iterdir())):
             raise OutputFileError(self.path, "exists; a run log is never overwritten (choose another name)")
         try:
@@ -74,6 +75,7 @@ class RunLogWriter:
         import pyarrow as pa
         import pyarrow.parquet as pq
 
+        _background(self.cpus)
         while True:
             item = self._queue.get()
             if item is None:
@@ -103,6 +105,19 @@ class RunLogWriter:
             os.replace(tmp, self.path / "_summary.json")
         if self.error is not None:
             raise OutputFileError(self.path, f"a part could not be written: {self.error}")
+
+
+def _background(cpus) -> None:
+    """The calling thread as work beside a real-time loop: at normal priority (a thread starts at
+    its parent's SCHED_FIFO, and a part's write at that priority holds its core from the loop, or
+    the emulator beside it, for milliseconds), and on ``cpus`` when given."""
+    try:
+        if os.sched_getscheduler(0) != os.SCHED_OTHER:
+            os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+        if cpus is not None:
+            os.sched_setaffinity(0, cpus)
+    except (OSError, AttributeError):  # (not Linux, or a cpuset without them: as it was)
+        pass
 
 
 def read_run_log(path) -> tuple[dict, dict, list, dict | None]:

@@ -38,6 +38,7 @@ stop, then the log is closed and the run ends.
 from __future__ import annotations
 
 import math
+import os
 import signal
 import sys
 import threading
@@ -54,7 +55,7 @@ from ..simulator.emulator import PlateFK, Sample
 from ..simulator.lab import SIDES
 from ..simulator.loop import COL, COLUMNS, Docking, RunLoop
 from .clients import DatagramInput, DriveClient, RDTClient, wait_for
-from .config import PLATFORMS, layout, set_realtime
+from .config import PLATFORMS, layout, set_affinity, set_realtime
 from .protocol import ENABLE, FAULT, HOLD, OPERATOR
 from .runlog import RunLogWriter
 
@@ -555,6 +556,10 @@ class LabRuntime:
                 old[sig] = signal.signal(sig, self._signal)
         log = None
         realtime = c["realtime"] if set_realtime(c["realtime"], self.out) else 0  # what the system granted
+        allowed = sorted(os.sched_getaffinity(0))
+        cpus = set_affinity(c["cpus"], self.out)  # the loop's (granted, or None)
+        # the log's writer runs on the process's other CPUs (all of them, if the loop has every one)
+        writer_cpus = None if cpus is None else ([x for x in allowed if x not in cpus] or allowed)
         try:
             self._open()
             self._connect()
@@ -562,8 +567,10 @@ class LabRuntime:
             for x in (*self.sensors.values(), *self.drives.values()):
                 x.poll()
                 x.reset_counts()  # what queued while warming up is not the loop's
-            meta = {"config": c, "columns": LAB_COLUMNS, "modes": MODES, "rate": c["rate"], "realtime": realtime}
-            log = RunLogWriter(self.log_path, LAB_COLUMNS, meta, max(1, int(c["log"]["flush"] * c["rate"])))
+            meta = {"config": c, "columns": LAB_COLUMNS, "modes": MODES, "rate": c["rate"], "realtime": realtime,
+                    "cpus": cpus}
+            log = RunLogWriter(self.log_path, LAB_COLUMNS, meta, max(1, int(c["log"]["flush"] * c["rate"])),
+                               cpus=writer_cpus)
             self.out(f"lab run: {c['rate']:g} Hz, log {self.log_path}", flush=True)
             summary = self._loop(log)
         finally:
