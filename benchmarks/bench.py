@@ -383,13 +383,20 @@ def bench_sweep_scaling(points: int = 12):
             "baseline": f"the same {points} dockings run serially in one process (per point)"}
 
 
-LAB_REALTIME = 50  # the lab loop's SCHED_FIFO priority, as a lab computer runs it (where the system allows it)
+def _lab_cpus() -> tuple[list | None, list | None]:
+    """As a lab computer runs its loop: the runtime's on a core of its own, spinning between ticks,
+    the emulator (and everything else) on the others -- ``(runtime's, emulator's)``, or ``(None,
+    None)`` on a machine of one CPU. At normal priority: a SCHED_FIFO thread that spins is throttled
+    by the kernel (``sched_rt_runtime_us``, 95 % of each second here) for 50 ms a second."""
+    import os
+
+    cpus = sorted(os.sched_getaffinity(0))
+    return ([cpus[-1]], cpus[:-1]) if len(cpus) > 1 else (None, None)
 
 
 def _lab_config(tmp: Path, rate: float, watchdog: int) -> Path:
     """A lab configuration on free ports whose emulated chaser stands at the docking start, the
-    runtime and the emulator under ``SCHED_FIFO`` (``realtime``; the runtime says so and goes on
-    at normal priority where the system refuses it)."""
+    runtime's loop on a core of its own (:func:`_lab_cpus`, ``wait: spin``)."""
     import socket
 
     import yaml
@@ -408,7 +415,9 @@ def _lab_config(tmp: Path, rate: float, watchdog: int) -> Path:
     for p in PLATFORMS:
         c["sensors"][p]["port"], c["drives"][p]["port"] = next(ports), next(ports)
     c["operator"]["chaser"], c["operator"]["target"], c["control"]["port"] = next(ports), next(ports), next(ports)
-    c["rate"], c["watchdog_ticks"], c["tare_samples"], c["realtime"] = rate, watchdog, 50, LAB_REALTIME
+    c["rate"], c["watchdog_ticks"], c["tare_samples"] = rate, watchdog, 50
+    c["cpus"], c["emulator"]["cpus"] = _lab_cpus()
+    c["wait"] = "spin" if c["cpus"] else "sleep"
     c["emulator"]["start_aux"]["slide"] = float(Docking({**c["docking"], "rate": rate}, lab=load_lab(),
                                                         prepare=False).aux0["chaser"])
     path = tmp / f"lab_{int(rate)}.yaml"
@@ -459,7 +468,8 @@ def bench_lab_loop(duration: float = 20.0, watchdog: int = 10):
                 "commands_late_at_drives": int((cols["compute"][run] + cols["lateness"][run]
                                                 > meta["config"]["docking"]["delay"] + 1e-12).sum()),
                 "holds": [h["reason"] for h in summary["holds"]], "period_us": 1e6 / rate,
-                "realtime": meta.get("realtime", 0)}  # the priority the runtime was granted (its log's)
+                "realtime": meta.get("realtime", 0), "cpus": meta.get("cpus"),  # what the runtime got (its log's)
+                "wait": meta["config"]["wait"]}
     k = out["1000_hz"]
     return {"median_us": k["compute_median_us"], "baseline_us": k["period_us"], "n": k["ticks"], **out,
             "watchdog_ticks": watchdog, "duration_s": duration,
@@ -521,8 +531,10 @@ def readme_table(results: dict) -> str:
         for key, name in (("250_hz", "250 Hz"), ("1000_hz", "1 kHz")):
             r = lab[key]
             lines.append("")
-            prio = (f", the runtime under SCHED_FIFO {r['realtime']}" if r.get("realtime")
-                    else ", at normal priority (SCHED_FIFO refused)") if "realtime" in r else ""
+            prio = f", the runtime under SCHED_FIFO {r['realtime']}" if r.get("realtime") else ""
+            if r.get("cpus"):
+                prio += (f", its loop on CPU {', '.join(map(str, r['cpus']))} ({r['wait']} between ticks), "
+                         "the emulator on the others")
             lines.append(f"`lab_loop` at {name} ({r.get('run_ticks', r['ticks'])} ticks of docking, runtime and "
                          f"emulator as two "
                          f"processes{prio}): compute median {r['compute_median_us']:.0f} us, 99th percentile "
