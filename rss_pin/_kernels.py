@@ -1578,6 +1578,21 @@ def gate_counts(x, lo, hi, tol, zero, per_unit, counts):
 
 
 @njit(cache=True)
+def side_command(X, B, t, lo, hi, tol, zero, per_unit, counts, row, at):
+    """A side's tick out of the simulator loop, in one call: the controller's payload pose (its
+    context array ``X``) into the commanded history ``B`` (:func:`cmd_push`, for ``t``), its joints
+    ``[aux, l1..l6]`` through :func:`gate_counts` (their encoder counts into ``counts``) and into
+    the log's ``row[at:at + 7]``. Returns ``(the first index outside the limits or -1, whether B is
+    now full)``."""
+    full = cmd_push(B, t, X[X_RW:X_RW + 9].reshape(3, 3), X[X_PW:X_PW + 3])
+    q = X[X_Q:X_Q + 7]
+    k = gate_counts(q, lo, hi, tol, zero, per_unit, counts)
+    for i in range(7):
+        row[at + i] = q[i]
+    return k, full
+
+
+@njit(cache=True)
 def log_pair(row, ca, va, Ra, La, Iia, ma, cb, vb, Rb, Lb, Iib, mb, at_energy):
     """Both spacecraft into a log row: ``row[1:13]`` the centres of mass and velocities (chaser,
     then target), ``row[at_energy]`` their kinetic energy (:func:`body_energy`)."""

@@ -283,3 +283,35 @@ def test_joint_feedback_without_a_pose_stops_the_tick_naming_the_side():
     with pytest.raises(ConvergenceError, match=r"forward kinematics of the joint feedback.*rotary joints \[0\.0, "):
         loop.sense(smp, d.dt, row)
     assert d.estimator.n == n_before
+
+
+def test_the_gate_refuses_a_command_past_a_limit_or_nan_naming_it():
+    """The last gate before the lab: a controller's joint that is NaN or past its limit (a defect
+    upstream: the controller never makes one) raises, naming the side and the entry, and its encoder
+    counts are not written (the last tick's stay), so nothing of it can be sent."""
+    from rss_pin import _kernels as K
+    from rss_pin.errors import OutOfRangeError
+    from rss_pin.simulator.loop import RunLoop
+
+    d = Docking({"duration": 0.1}, calibrate=False)
+    lab = d._new_lab(0)
+    loop = RunLoop(d, d._bodies(True))
+    d._prefill(lab, loop.runs, loop.prop)
+    row = np.zeros(len(COLUMNS))
+    loop.sense(lab.sample(0.0), 0.0, row)
+    loop.advance({s: np.zeros(6) for s in ("chaser", "target")}, row)
+    loop.allocate(d.dt, row)
+    before = {s: c.copy() for s, c in loop.counts.items()}
+    ctl = loop.runs["target"].ctl
+    P = d.lab.target.platform
+    tick = ctl.tick
+    for k, value, match in ((3, float("nan"), r"target command \[aux, l1..l6\]\[3\] is nan"),
+                            (1, P.length_max[0] + 1e-3, r"target command \[aux, l1..l6\]\[1\] is 3\.45")):
+        def bad(twist, k=k, value=value):
+            out = tick(twist)
+            ctl._X[K.X_Q + k] = value
+            return out
+        ctl.tick = bad
+        with pytest.raises(OutOfRangeError, match=match):
+            loop.allocate(2 * d.dt, row)
+        np.testing.assert_array_equal(loop.counts["target"], before["target"])

@@ -77,7 +77,11 @@ class _Commanded:
     def push_pose(self, t: float, R, p) -> None:
         """The pose ``(R, p)`` commanded for ``t``."""
         if _k.cmd_push(self.buf, float(t), R, p):
-            self.buf = _k.grown(self.buf, _k.M_T, 6)
+            self.grow()
+
+    def grow(self) -> None:
+        """Double the history's capacity (it is full)."""
+        self.buf = _k.grown(self.buf, _k.M_T, 6)
 
 
 @dataclass
@@ -475,10 +479,10 @@ class Docking:
                 method.observe(applied, geo.state(bc, bt).d - d)
         row[COL["chaser_fx"]], row[COL["target_fx"]], row[COL["applied_contact"]] = fx_c, fx_t, applied
 
-    def _allocate(self, r: _SideRun, t: float) -> tuple[np.ndarray, bool]:
-        """The platform's tick that carries its spacecraft to where it is at ``t``: ``([aux,
-        l1..l6], saturated)``. A platform that cannot follow sets its spacecraft to what it did (an
-        inelastic stop)."""
+    def _allocate(self, r: _SideRun, t: float) -> bool:
+        """The platform's tick that carries its spacecraft to where it is at ``t`` (its joints then
+        in ``r.ctl``); whether it saturated. A platform that cannot follow sets its spacecraft to
+        what it did (an inelastic stop)."""
         ctl, dt = r.ctl, self.dt
         saturated, s, applied = ctl.tick(_k.plate_twist(r.body.R, r.body.c, r.R_0L, r.p_0L, r.R_BP, r.p_BP, ctl.pw,
                                                         ctl.Rw, dt))
@@ -490,8 +494,7 @@ class Docking:
             w_L = r.side.T_L0.rotation @ twist[3:]
             v_L = r.side.T_L0.rotation @ twist[:3] + cross(w_L, B.translation - T_LP.translation)
             r.body.set_twist(np.concatenate([v_L, w_L]))
-        r.cmd.push_pose(t, ctl.Rw, ctl.pw)
-        return ctl.joints, saturated
+        return saturated
 
     def ideal_restitution(self) -> float | None:
         """The restitution of the same two bodies and contact law without the lab: the simulated
@@ -567,7 +570,7 @@ class RunLoop:
         d._d_prev = None
         self.geo = pair_geometry(d.lab, d.tip_offset)
         self.gate = _LabGate(d.lab)
-        self.counts = {}  # each side's last command in encoder counts (from the gate)
+        self.counts = {s: np.zeros(7, np.int64) for s in SIDES}  # each side's last command in encoder counts
         self._cols = {s: COL[f"{r.side.platform.name}_aux"] for s, r in self.runs.items()}  # its joints' in a row
         self._meas = None
 
@@ -601,13 +604,18 @@ class RunLoop:
         """Each side's joints ``[aux, l1..l6]`` for time ``t``, checked by the command gate."""
         out = {}
         sat = False
+        gate = self.gate
         for s, r in self.runs.items():
-            joints, saturated = self.docking._allocate(r, t)
-            sat |= saturated
-            self.counts[s] = self.gate.command(s, joints)
-            at = self._cols[s]
-            row[at:at + 7] = joints
-            out[s] = joints
+            sat |= self.docking._allocate(r, t)
+            lo, hi = gate.limits[s]
+            # the commanded pose into the history, the joints through the gate, in counts and the log
+            k, full = _k.side_command(r.ctl._X, r.cmd.buf, t, lo, hi, gate.TOLERANCE, *gate.encoders[s],
+                                      self.counts[s], row, self._cols[s])
+            if full:
+                r.cmd.grow()
+            out[s] = r.ctl.joints
+            if k >= 0:
+                gate.refuse(s, out[s], k)
         row[COL["saturated"]] = float(sat)
         return out
 
@@ -619,8 +627,9 @@ class _LabGate:
     :meth:`screen`: a sample whose wrench or encoder counts are not finite, or whose counts lie
     outside the axes' range (by more than 1 % of it), is dropped -- the side's previous reading is
     held and the tick flagged -- so that it never reaches a compensator, an estimator or a command.
-    With no previous reading (the first), it raises. :meth:`command`: the last gate before the lab;
-    a command that is not finite or not within the axes' limits is a defect upstream, never sent.
+    With no previous reading (the first), it raises. Its limits and encoders are the last gate
+    before the lab (:func:`rss_pin._kernels.side_command`, :meth:`refuse`): a command that is not
+    finite or not within the axes' limits is a defect upstream, never sent.
     """
 
     TOLERANCE = 1e-9  # of a command past its limit [m, rad]
@@ -653,16 +662,12 @@ class _LabGate:
         self.last = smp
         return float(bool(bad))
 
-    def command(self, s: str, joints) -> np.ndarray:
-        """``joints`` ``[aux, l1..l6]`` of side ``s`` in encoder counts, or
-        :class:`~rss_pin.errors.OutOfRangeError`."""
+    def refuse(self, s: str, joints, k: int) -> None:
+        """:class:`~rss_pin.errors.OutOfRangeError` for side ``s``'s command ``joints`` ``[aux,
+        l1..l6]``, whose entry ``k`` is not within its limits (NaN is not; the loop's check is
+        :func:`rss_pin._kernels.gate_counts`)."""
         lo, hi = self.limits[s]
-        counts = np.empty(7, np.int64)
-        # (NaN is outside)
-        k = _k.gate_counts(np.asarray(joints, float), lo, hi, self.TOLERANCE, *self.encoders[s], counts)
-        if k >= 0:
-            raise OutOfRangeError(f"{s} command [aux, l1..l6][{k}]", float(joints[k]), float(lo[k]), float(hi[k]))
-        return counts
+        raise OutOfRangeError(f"{s} command [aux, l1..l6][{k}]", float(joints[k]), float(lo[k]), float(hi[k]))
 
 
 def _substep_model(a: Body, b: Body, held_a, held_b, geo: PairGeometry, theta, prop: Propagator, h: float,
