@@ -263,11 +263,9 @@ def test_commanded_history_is_the_poses_body_twist_and_its_change():
     assert cmd.buf.size == K.M_T + 7 * 128  # grown to hold the first 100; the queries keep it from growing further
 
 
-def test_joint_feedback_without_a_pose_stops_the_tick_naming_the_side():
-    """Encoder counts within every axis' range whose leg lengths no pose of the plate has (three
-    legs at their shortest, three at their longest): the loop's forward kinematics cannot place
-    the plate, and the tick raises, naming the platform and the joints, before any estimate moves."""
-    from rss_pin.errors import ConvergenceError
+def _first_tick_sensed():
+    """A short docking's loop in the emulated lab (no calibration), its first sample sensed:
+    ``(docking, lab, loop, row)``."""
     from rss_pin.simulator.loop import RunLoop
 
     d = Docking({"duration": 0.1}, calibrate=False)
@@ -276,6 +274,16 @@ def test_joint_feedback_without_a_pose_stops_the_tick_naming_the_side():
     d._prefill(lab, loop.runs, loop.prop)
     row = np.zeros(len(COLUMNS))
     loop.sense(lab.sample(0.0), 0.0, row)
+    return d, lab, loop, row
+
+
+def test_joint_feedback_without_a_pose_stops_the_tick_naming_the_side():
+    """Encoder counts within every axis' range whose leg lengths no pose of the plate has (three
+    legs at their shortest, three at their longest): the loop's forward kinematics cannot place
+    the plate, and the tick raises, naming the platform and the joints, before any estimate moves."""
+    from rss_pin.errors import ConvergenceError
+
+    d, lab, loop, row = _first_tick_sensed()
     P = d.lab.target.platform
     smp = lab.sample(d.dt)
     smp.feedback["target"] = d.lab.target.counts(np.r_[0.0, [P.length_min[0]] * 3 + [P.length_max[0]] * 3])
@@ -291,14 +299,8 @@ def test_the_gate_refuses_a_command_past_a_limit_or_nan_naming_it():
     counts are not written (the last tick's stay), so nothing of it can be sent."""
     from rss_pin import _kernels as K
     from rss_pin.errors import OutOfRangeError
-    from rss_pin.simulator.loop import RunLoop
 
-    d = Docking({"duration": 0.1}, calibrate=False)
-    lab = d._new_lab(0)
-    loop = RunLoop(d, d._bodies(True))
-    d._prefill(lab, loop.runs, loop.prop)
-    row = np.zeros(len(COLUMNS))
-    loop.sense(lab.sample(0.0), 0.0, row)
+    d, lab, loop, row = _first_tick_sensed()
     loop.advance({s: np.zeros(6) for s in ("chaser", "target")}, row)
     loop.allocate(d.dt, row)
     before = {s: c.copy() for s, c in loop.counts.items()}
