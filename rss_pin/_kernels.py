@@ -910,22 +910,105 @@ def body_wrench(pi, R_0S, v, a, g):
     return out
 
 
+@njit(cache=True, inline="always")
+def _row3(A, i, x0, x1, x2):
+    """``(A x)_i`` of a 3-vector given as numbers, summed as :func:`mv` does."""
+    acc = 0.0
+    acc += A[i, 0] * x0
+    acc += A[i, 1] * x1
+    acc += A[i, 2] * x2
+    return acc
+
+
+@njit(cache=True, inline="always")
+def _col3(A, i, x0, x1, x2):
+    """``(A^T x)_i``, summed as :func:`mv` does on ``A.T``."""
+    acc = 0.0
+    acc += A[0, i] * x0
+    acc += A[1, i] * x1
+    acc += A[2, i] * x2
+    return acc
+
+
+@njit(cache=True, inline="always")
+def _omega3(R, Iinv, L0, L1, L2):
+    """The angular velocity ``R I^-1 R^T L`` as three numbers (no array; :func:`mv`'s sums)."""
+    t0, t1, t2 = _col3(R, 0, L0, L1, L2), _col3(R, 1, L0, L1, L2), _col3(R, 2, L0, L1, L2)
+    s0, s1, s2 = _row3(Iinv, 0, t0, t1, t2), _row3(Iinv, 1, t0, t1, t2), _row3(Iinv, 2, t0, t1, t2)
+    return _row3(R, 0, s0, s1, s2), _row3(R, 1, s0, s1, s2), _row3(R, 2, s0, s1, s2)
+
+
+@njit(cache=True, inline="always")
+def _any_nonzero(a0, a1, a2):
+    """``np.abs([a0, a1, a2]).max() > 0`` (``False`` with a NaN, whose maximum is NaN)."""
+    if a0 != a0 or a1 != a1 or a2 != a2:
+        return False
+    return abs(a0) > 0.0 or abs(a1) > 0.0 or abs(a2) > 0.0
+
+
+@njit(cache=True)
+def _exp_so3_left_into(w0, w1, w2, R, E, out):
+    """:func:`exp_so3_left` of ``w = (w0, w1, w2)`` into ``out`` (``E`` a 3x3 scratch): the same
+    arithmetic in the same order, no new array."""
+    th2 = w0 * w0 + w1 * w1 + w2 * w2
+    if th2 < 1e-16:
+        a, b = 1.0, 0.5
+    else:
+        th = math.sqrt(th2)
+        a, b = math.sin(th) / th, (1.0 - math.cos(th)) / th2
+    d = 1.0 - b * th2
+    w = (w0, w1, w2)
+    for i in range(3):
+        for j in range(3):
+            E[i, j] = b * w[i] * w[j] + (d if i == j else 0.0)
+    E[0, 1] -= a * w2
+    E[0, 2] += a * w1
+    E[1, 0] += a * w2
+    E[1, 2] -= a * w0
+    E[2, 0] -= a * w1
+    E[2, 1] += a * w0
+    for i in range(3):
+        for j in range(3):
+            acc = 0.0
+            for q in range(3):
+                acc += E[i, q] * R[q, j]
+            out[i, j] = acc
+
+
 @njit(cache=True)
 def body_step(c, v, R, L, Iinv, mass, W, Phi, Gam, origin, h):
-    """One held-wrench step of a rigid body (:meth:`rss_pin.simulator.bodies.Body.step`)."""
-    s = np.empty(6)
-    s[:3] = c - origin
-    s[3:] = v
-    s = mv(Phi, s) + mv(Gam, W[:3] / mass)
-    c1 = s[:3] + origin
-    v1 = s[3:].copy()
-    L1 = L + W[3:] * h
-    w0 = mv(R, mv(Iinv, mv(R.T, L)))
-    R1 = R.copy()
-    if np.abs(w0).max() > 0.0 or np.abs(L1).max() > 0.0:
+    """One held-wrench step of a rigid body (:meth:`rss_pin.simulator.bodies.Body.step`): the
+    translation by the exact propagator ``Phi, Gam`` under ``f / m``, the momentum ``L + tau h``,
+    the rotation by three fixed-point passes of the implicit midpoint. Written out so that it makes
+    no array but the four it returns and one scratch (a call of it is in every tick, sixteen in a
+    tick of contact sub-steps)."""
+    f0, f1, f2 = W[0] / mass, W[1] / mass, W[2] / mass
+    c1 = np.empty(3)
+    v1 = np.empty(3)
+    for i in range(6):
+        acc = 0.0
+        for j in range(3):
+            acc += Phi[i, j] * (c[j] - origin[j])
+        for j in range(3):
+            acc += Phi[i, 3 + j] * v[j]
+        y = acc + _row3(Gam, i, f0, f1, f2)
+        if i < 3:
+            c1[i] = y + origin[i]
+        else:
+            v1[i - 3] = y
+    L1 = np.empty(3)
+    for i in range(3):
+        L1[i] = L[i] + W[3 + i] * h
+    a0, a1, a2 = _omega3(R, Iinv, L[0], L[1], L[2])
+    R1 = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            R1[i, j] = R[i, j]
+    if _any_nonzero(a0, a1, a2) or _any_nonzero(L1[0], L1[1], L1[2]):
+        E = np.empty((3, 3))
         for _ in range(3):
-            w1 = mv(R1, mv(Iinv, mv(R1.T, L1)))
-            R1 = exp_so3_left(0.5 * (w0 + w1) * h, R)
+            b0, b1, b2 = _omega3(R1, Iinv, L1[0], L1[1], L1[2])
+            _exp_so3_left_into(0.5 * (a0 + b0) * h, 0.5 * (a1 + b1) * h, 0.5 * (a2 + b2) * h, R, E, R1)
     return c1, v1, R1, L1
 
 
