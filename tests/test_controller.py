@@ -363,3 +363,22 @@ def test_qp_feasibility_check_agrees_with_an_lp():
             zr = qp.solve_reference()
             assert z is not None and zr is not None and abs(z[7] - zr[7]) < 1e-6
     assert agree > 300
+
+
+def test_the_state_is_read_only_and_its_arrays_live(slide):
+    """The state a controller shows is its own: ``aux``, ``pw``, ``Rw``, ``p``, ``R`` cannot be
+    assigned, nor their arrays written (a change there would not reach its tick); the arrays are
+    live views -- the next tick moves them -- while a TickResult keeps its tick's copies."""
+    ctl = Controller(slide, "workspace", 1e-3, aux=-1.0)
+    for name in ("aux", "pw", "Rw", "p", "R"):
+        with pytest.raises(AttributeError):
+            setattr(ctl, name, getattr(ctl, name))
+    with pytest.raises(ValueError, match="read-only"):
+        ctl.pw[0] = 1.0
+    view = ctl.pw
+    res = ctl.step_twist(np.array([0.1, 0.0, 0.0, 0.0, 0.0, 0.0]))
+    kept = res.ee_position.copy()
+    ctl.step_twist(np.array([0.1, 0.0, 0.0, 0.0, 0.0, 0.0]))
+    assert view is ctl.pw and view[0] == pytest.approx(kept[0] + 0.1e-3, abs=1e-12)
+    np.testing.assert_array_equal(res.ee_position, kept)
+    np.testing.assert_array_equal(ctl.joints, np.r_[ctl.aux, ctl.ctx.lengths])

@@ -45,6 +45,11 @@ def _limits(value, field: str):
     return x
 
 
+def _state_view(attr: str, what: str) -> property:
+    """A read-only property of the controller's state array ``attr``."""
+    return property(lambda self: getattr(self, attr), doc=f"{what} (a read-only view, updated in place each tick).")
+
+
 @dataclass
 class TickResult:
     """The outcome of a tick (SI units, twists ``[v; w]``).
@@ -105,10 +110,10 @@ class Controller:
         jerk: ``(7,)`` jerk limits [m/s^3 or rad/s^3] that the stopping distance allows for
             (``v^2 / 2a + v a / 2j``), with ``acceleration``.
 
-    The state after the last tick: ``aux`` [m or rad], ``pw``, ``Rw`` (the payload {P} in {0}),
-    ``p``, ``R`` (the plate {P} in {C}), :attr:`joints`. The four arrays are read-only views of the
-    controller's context, updated in place each tick: copy them to keep a tick's values (a
-    :class:`TickResult` holds copies).
+    The state after the last tick, read-only: :attr:`aux` [m or rad], :attr:`pw`, :attr:`Rw` (the
+    payload {P} in {0}), :attr:`p`, :attr:`R` (the plate {P} in {C}), :attr:`joints`. The four
+    arrays are views of the controller's context, updated in place each tick: copy them to keep a
+    tick's values (a :class:`TickResult` holds copies).
     """
 
     def __init__(self, platform: Platform, strategy="workspace", dt: float = 1e-3, *, aux: float = 0.0,
@@ -130,7 +135,6 @@ class Controller:
         if not P.aux.lower <= aux <= P.aux.upper:
             raise UnreachablePoseError("aux position", aux, P.aux.lower, P.aux.upper,
                                        "m" if P.aux.kind == "prismatic" else "rad")
-        self.aux = aux
         self.aux_rate = 0.0
         p, R = P.pose_from_offset(np.zeros(6) if offset is None else offset)
         check_pose(P, p, R)
@@ -151,11 +155,13 @@ class Controller:
         # the tick's context in one array (rss_pin._kernels, X_*) that the compiled calls fill in
         # place; the context's arrays and the rate tracking are views of it
         X = self._X = np.zeros(_k.X_SIZE)
-        # the state's poses: read-only views, updated in place each tick (copy them to keep them)
-        self.pw, self.Rw = X[_k.X_PW:_k.X_PW + 3], X[_k.X_RW:_k.X_RW + 9].reshape(3, 3)
-        self.p, self.R = X[_k.X_P:_k.X_P + 3], X[_k.X_R:_k.X_R + 9].reshape(3, 3)
+        # the state: the aux in X, the poses' read-only views updated in place each tick (the
+        # properties below; copy them to keep them)
+        X[_k.X_Q] = aux
+        self._pw, self._Rw = X[_k.X_PW:_k.X_PW + 3], X[_k.X_RW:_k.X_RW + 9].reshape(3, 3)
+        self._p, self._R = X[_k.X_P:_k.X_P + 3], X[_k.X_R:_k.X_R + 9].reshape(3, 3)
         _k.store_pose(X, pw, Rw, p, R)
-        for view in (self.pw, self.Rw, self.p, self.R):
+        for view in (self._pw, self._Rw, self._p, self._R):
             view.flags.writeable = False
         self._q = X[_k.X_Q:_k.X_Q + 7]  # [aux, l1..l6]
         self._lb, self._ub = X[_k.X_LB:_k.X_LB + 7], X[_k.X_UB:_k.X_UB + 7]  # the state's rate bounds
@@ -167,7 +173,7 @@ class Controller:
         self._lin_err = X[_k.X_LE:_k.X_LE + 6]  # the next step's exact leg rates minus its linear ones, predicted
         self._err_last, self._err_valid = X[_k.X_EL:_k.X_EL + 6], False  # the last step's, measured
         c = self.ctx
-        c.p, c.R = self.p, self.R
+        c.p, c.R = self._p, self._R
         c.lengths, c.J_inv = X[_k.X_L:_k.X_L + 6], X[_k.X_J:_k.X_J + 36].reshape(6, 6)
         c.aux_share, c.twist_share = X[_k.X_SH:_k.X_SH + 6], X[_k.X_U:_k.X_U + 6]
         self._linear = np.zeros(6)
@@ -202,6 +208,16 @@ class Controller:
     def joints(self) -> np.ndarray:
         """``[aux, l1..l6]`` now (a copy) [m or rad]."""
         return self._q.copy()
+
+    @property
+    def aux(self) -> float:
+        """The aux position now [m or rad]."""
+        return float(self._X[_k.X_Q])
+
+    pw = _state_view("_pw", "The payload {P}'s position in {0}")
+    Rw = _state_view("_Rw", "The payload {P}'s orientation in {0}")
+    p = _state_view("_p", "The plate {P}'s position in {C}")
+    R = _state_view("_R", "The plate {P}'s orientation in {C}")
 
     # -- the tick -------------------------------------------------------------------------------
     def step_twist(self, twist) -> TickResult:
@@ -298,10 +314,9 @@ class Controller:
             aux0 = self.aux
             if tracked:  # (the state and its context already in X)
                 L0 = None
-                self.aux = float(X[_k.X_Q])
             else:
                 L0 = c.lengths.copy()
-                self.aux = new[0]
+                X[_k.X_Q] = new[0]
                 _k.store_pose(X, *new[1:])
             self.aux_rate = a_rate
             self._refresh(computed=tracked)
