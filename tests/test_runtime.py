@@ -5,6 +5,7 @@ the right hold at the right tick, and a log readable to its last part."""
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import socket
@@ -457,3 +458,23 @@ def test_the_identifications_rows_go_on_the_schedule():
         R = pin.Quaternion(q[0], q[1], q[2], q[3]).toRotationMatrix()
         np.testing.assert_allclose(pin.log3(R)[2], 3.0 + 0.5 * g if 3.0 + 0.5 * g <= np.pi else 3.0 + 0.5 * g
                                    - 2 * np.pi, atol=2e-6)
+
+
+def test_the_warm_up_loads_every_compiled_path_a_run_takes(tmp_path):
+    """numba loads a cached kernel on its first call (a stall of tens of ms): the runtime's warm-up
+    calls, in a fresh process, each compiled path of the loop before the loop -- the contact
+    model's sub-steps too, which a run with ``compensation: model`` first takes mid-contact."""
+    cfg = write_config(tmp_path, **{"docking.compensation": "model"})
+    code = f"""
+from rss_pin import _kernels as K
+from rss_pin.hardware.config import lab_config
+from rss_pin.hardware.runtime import LabRuntime
+paths = (K.substep_pair, K.sense_pair, K.pair_step_held, K.prepare_qp, K.accept_into, K.side_command)
+before = [len(k.signatures) for k in paths]
+LabRuntime(lab_config({str(cfg)!r}), {str(tmp_path / 'run.parquet')!r}, out=None)._warm()
+print(json.dumps([before, [len(k.signatures) for k in paths]]))
+"""
+    out = subprocess.run([sys.executable, "-c", "import json" + code], capture_output=True, text=True, timeout=300,
+                         check=True)
+    before, after = json.loads(out.stdout.strip().splitlines()[-1])
+    assert before == [0] * 6 and all(n >= 1 for n in after), (before, after)
