@@ -133,26 +133,10 @@ def inverse_jacobian(p, R, base, top):
 
 @njit(cache=True)
 def exp_so3_left(w, R):
-    """exp([w]) @ R by Rodrigues' formula."""
-    th2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2]
-    if th2 < 1e-16:
-        a, b = 1.0, 0.5
-    else:
-        th = math.sqrt(th2)
-        a, b = math.sin(th) / th, (1.0 - math.cos(th)) / th2
-    # E = I + a [w] + b [w]^2, [w]^2 = w w^T - |w|^2 I
-    E = np.empty((3, 3))
-    d = 1.0 - b * th2
-    for i in range(3):
-        for j in range(3):
-            E[i, j] = b * w[i] * w[j] + (d if i == j else 0.0)
-    E[0, 1] -= a * w[2]
-    E[0, 2] += a * w[1]
-    E[1, 0] += a * w[2]
-    E[1, 2] -= a * w[0]
-    E[2, 0] -= a * w[1]
-    E[2, 1] += a * w[0]
-    return mm(E, R)
+    """exp([w]) @ R by Rodrigues' formula (:func:`_exp_so3_left_into`, into a new array)."""
+    out = np.empty((3, 3))
+    _exp_so3_left_into(w[0], w[1], w[2], R, np.empty((3, 3)), out)
+    return out
 
 
 @njit(cache=True)
@@ -1162,6 +1146,22 @@ def grown(B, head: int, width: int) -> np.ndarray:
 
 
 @njit(cache=True)
+def dropped(B, head, width, k):
+    """A history array of :func:`grown`'s layout with its first ``k`` entries dropped (the rest
+    moved to the front, in place); returns the count left."""
+    cap = (B.shape[0] - head) // (1 + width)
+    n = int(B[0])
+    T = B[head:head + cap]
+    V = B[head + cap:head + (1 + width) * cap].reshape(cap, width)
+    for i in range(n - k):
+        T[i] = T[i + k]
+        for c in range(width):
+            V[i, c] = V[i + k, c]
+    B[0] = n - k
+    return n - k
+
+
+@njit(cache=True)
 def cmd_push(B, t, R, p):
     """The pose ``(R, p)`` commanded for ``t`` into the history ``B``, with the body twist over the
     tick since the last pose (zero for the first). Returns whether ``B`` is now full."""
@@ -1199,13 +1199,7 @@ def cmd_motion(B, t, dt, out):
     while j > 2 and T[j] > t + 1e-12:
         j -= 1
     if j > 8:
-        k = j - 3
-        for i in range(n - k):
-            T[i] = T[i + k]
-            for c in range(6):
-                V[i, c] = V[i + k, c]
-        n -= k
-        B[M_N] = n
+        n = dropped(B, M_T, 6, j - 3)
         j = 3
     if j + 1 < n and T[j] < t:
         s = (t - T[j]) / (T[j + 1] - T[j])
@@ -1304,19 +1298,6 @@ def axes_push(B, t, q):
 
 
 @njit(cache=True)
-def _axes_keep(B, cap, k, n):
-    """Drop the stream's first ``k`` of ``n`` entries; returns the count left."""
-    T = B[A_T:A_T + cap]
-    Q = B[A_T + cap:A_T + 8 * cap].reshape(cap, 7)
-    for i in range(n - k):
-        T[i] = T[i + k]
-        for c in range(7):
-            Q[i, c] = Q[i + k, c]
-    B[A_N] = n - k
-    return n - k
-
-
-@njit(cache=True)
 def axes_stream(B, t, extrapolate, u, r):
     """The stream's command at ``t`` into ``u`` and its slope into ``r``: the targets interpolated
     linearly; before the first, the first; past the last, the last -- or, with ``extrapolate`` > 0
@@ -1335,7 +1316,7 @@ def axes_stream(B, t, extrapolate, u, r):
         return
     if t >= T[n - 1]:
         if n > 2:
-            n = _axes_keep(B, cap, n - 2, n)
+            n = dropped(B, A_T, 7, n - 2)
         if extrapolate > 0.0 and t > T[n - 1] and n > 1:
             for c in range(7):
                 slope = (Q[n - 1, c] - Q[n - 2, c]) / (T[n - 1] - T[n - 2])
@@ -1350,7 +1331,7 @@ def axes_stream(B, t, extrapolate, u, r):
     while T[j - 1] > t:
         j -= 1
     if j > 4:
-        n = _axes_keep(B, cap, j - 2, n)
+        n = dropped(B, A_T, 7, j - 2)
         j = 2
     t0, t1 = T[j - 1], T[j]
     for c in range(7):
@@ -1423,7 +1404,8 @@ def emulate_side(B, t, lag, extrapolate, acc, use_acc, st, geo, cst, enc, counts
     if status:
         return status
     for i in range(7):
-        counts[i] = np.int64(np.rint(cst[C_ZERO + i] + cst[C_CPU + i] * (q[i] + enc[i])))
+        q[i] += enc[i]
+    _counts_into(q, cst[C_ZERO:C_ZERO + 7], cst[C_CPU:C_CPU + 7], counts)
     return 0
 
 
@@ -1655,8 +1637,7 @@ def gate_counts(x, lo, hi, tol, zero, per_unit, counts):
     (:func:`to_counts`) into ``counts``: the first index outside, or -1."""
     k = first_outside(x, lo, hi, tol)
     if k < 0:
-        for i in range(x.shape[0]):
-            counts[i] = np.int64(np.rint(zero[i] + per_unit[i] * x[i]))
+        _counts_into(x, zero, per_unit, counts)
     return k
 
 
@@ -1751,11 +1732,17 @@ def sym_lstsq(A, y, rcond):
 
 
 @njit(cache=True)
+def _counts_into(q, zero, per_unit, out):
+    """Encoder counts (int64) of positions ``q`` into ``out``: ``rint(zero + per_unit q)``."""
+    for i in range(q.shape[0]):
+        out[i] = np.int64(np.rint(zero[i] + per_unit[i] * q[i]))
+
+
+@njit(cache=True)
 def to_counts(q, zero, per_unit):
     """Encoder counts (int64) of positions ``q``: ``rint(zero + per_unit q)``."""
     out = np.empty(q.shape[0], np.int64)
-    for i in range(q.shape[0]):
-        out[i] = np.int64(np.rint(zero[i] + per_unit[i] * q[i]))
+    _counts_into(q, zero, per_unit, out)
     return out
 
 
