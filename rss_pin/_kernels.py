@@ -670,9 +670,10 @@ def check_step(aux, pw, Rw, t, s, a_rate, L_prev, z_legs, use_z, geo):
 
 
 @njit(cache=True)
-def _qp_rows(A, lb_qp, ub_qp, C, c_lo, c_hi, w, share, kappa, lb, ub, yaw_a, yaw_s, yaw_lo, yaw_hi, hard):
-    """The allocation QP's entries but the strategy's rate: the equality's aux column ``w`` and
-    command column ``-share / kappa`` (and the hard row's aux entry), the rate bounds, the yaw row."""
+def qp_rows(A, lb_qp, ub_qp, C, c_lo, c_hi, w, share, kappa, lb, ub, yaw_a, yaw_s, yaw_lo, yaw_hi, hard):
+    """The allocation QP's entries but the strategy's rate (:meth:`rss_pin.solvers.qp.AllocationQP.set_rate`
+    writes that): the equality's aux column ``w`` and command column ``-share / kappa`` (and the
+    hard row's aux entry), the rate bounds, the yaw row."""
     C[0, 0], C[0, 7], c_lo[0], c_hi[0] = yaw_a, yaw_s, yaw_lo, yaw_hi
     for i in range(6):
         A[i, 0] = w[i]
@@ -682,19 +683,6 @@ def _qp_rows(A, lb_qp, ub_qp, C, c_lo, c_hi, w, share, kappa, lb, ub, yaw_a, yaw
     for i in range(7):
         lb_qp[i] = lb[i]
         ub_qp[i] = ub[i]
-
-
-@njit(cache=True)
-def qp_fill(A, g, lb_qp, ub_qp, C, c_lo, c_hi, w, share, kappa, rate, lb, ub, yaw_a, yaw_s, yaw_lo, yaw_hi, hard, wa,
-            tol):
-    """:meth:`rss_pin.solvers.qp.AllocationQP.set` in one call: :func:`_qp_rows` and the strategy's
-    ``rate`` (cost, or the hard equality's row); returns :func:`qp_feasible` of the problem filled."""
-    _qp_rows(A, lb_qp, ub_qp, C, c_lo, c_hi, w, share, kappa, lb, ub, yaw_a, yaw_s, yaw_lo, yaw_hi, hard)
-    if hard:
-        A[6, 7] = -rate
-    else:
-        g[0] = -wa * rate
-    return qp_feasible(A, lb_qp, ub_qp, C, c_lo[0], c_hi[0], hard, tol)
 
 
 @njit(cache=True)
@@ -775,7 +763,7 @@ def prepare_qp(X, t, valid, acc, use_acc, dt, A, lb_qp, ub_qp, C, c_lo, c_hi, ha
     acceleration limits ``acc`` = [a, band lo, band hi, b] when ``use_acc``, :func:`accel_bounds`),
     the legs' shifted by the predicted second-order difference (when ``valid``) and
     :func:`command_share` within them (into ``X``'s X_LBQ, X_UBQ, X_U, X_KAPPA, X_YAWS); the QP's
-    equality, bounds and yaw row filled (:func:`_qp_rows`), but for the rate's entries (the
+    equality, bounds and yaw row filled (:func:`qp_rows`), but for the rate's entries (the
     caller's, once the strategy has given it). Returns ``(finite, feasible)``, ``feasible`` as
     :func:`qp_feasible` for a soft problem (a hard one's depends on the rate: ``True`` here)."""
     lb = X[X_LB:X_LB + 7]
@@ -800,7 +788,7 @@ def prepare_qp(X, t, valid, acc, use_acc, dt, A, lb_qp, ub_qp, C, c_lo, c_hi, ha
         X[X_U + i] = u[i]
     X[X_KAPPA] = kappa
     X[X_YAWS] = yaw_s
-    _qp_rows(A, lb_qp, ub_qp, C, c_lo, c_hi, w, u, kappa, lbq, ubq, X[X_YAW], yaw_s / kappa, X[X_YAW + 1],
+    qp_rows(A, lb_qp, ub_qp, C, c_lo, c_hi, w, u, kappa, lbq, ubq, X[X_YAW], yaw_s / kappa, X[X_YAW + 1],
              X[X_YAW + 2], hard)
     if hard or not finite:
         return finite, True

@@ -79,20 +79,15 @@ class AllocationQP:
         """Fill the problem of this tick (see the module docstring); ``yaw`` is the plate's yaw
         rate per unit aux rate and per unit ``s``, and its bounds."""
         f = float
-        self.set_scaled(np.asarray(w, f), np.asarray(u, f), 1.0, f(rate), np.asarray(lb, f), np.asarray(ub, f),
-                        *(f(y) for y in yaw))
-
-    def set_scaled(self, w, u, kappa, rate, lb, ub, yaw_a, yaw_s, yaw_lo, yaw_hi) -> None:
-        """:meth:`set` with the command ``u / kappa`` and the yaw row's terms apart, in one
-        compiled call (the control tick's)."""
-        self._feasible = _k.qp_fill(self.A, self.g, self.lb, self.ub, self.C, self.l, self.u, w, u, kappa, rate, lb,
-                                    ub, yaw_a, yaw_s, yaw_lo, yaw_hi, self.hard, _WA, ACCEPT_RESIDUAL)
+        _k.qp_rows(self.A, self.lb, self.ub, self.C, self.l, self.u, np.asarray(w, f), np.asarray(u, f), 1.0,
+                   np.asarray(lb, f), np.asarray(ub, f), *(f(y) for y in yaw), self.hard)
+        self.set_rate(f(rate))  # (its feasibility: checked at solve)
 
     def set_rate(self, rate: float, feasible=None) -> None:
-        """The strategy's ``rate`` into a problem that :func:`rss_pin._kernels.prepare_qp` filled
-        but for it (the control tick's): the cost's term, or the hard equality's row; ``feasible``
-        is that call's check (of a soft problem: the rate does not enter it), a hard one's is made
-        at :meth:`solve`."""
+        """The strategy's ``rate`` into a problem filled but for it (:func:`rss_pin._kernels.qp_rows`,
+        or the control tick's :func:`~rss_pin._kernels.prepare_qp`): the cost's term, or the hard
+        equality's row; ``feasible`` is prepare_qp's check (of a soft problem: the rate does not
+        enter it), else it is made at :meth:`solve`."""
         if self.hard:
             self.A[6, 7] = -rate
             self._feasible = None
