@@ -1630,15 +1630,15 @@ def gate_counts(x, lo, hi, tol, zero, per_unit, counts):
 
 
 @njit(cache=True)
-def side_command(X, B, t, lo, hi, tol, zero, per_unit, counts, row, at):
+def side_command(X, B, t, lo, hi, tol, cst, counts, row, at):
     """A side's tick out of the simulator loop, in one call: the controller's payload pose (its
     context array ``X``) into the commanded history ``B`` (:func:`cmd_push`, for ``t``), its joints
-    ``[aux, l1..l6]`` through :func:`gate_counts` (their encoder counts into ``counts``) and into
-    the log's ``row[at:at + 7]``. Returns ``(the first index outside the limits or -1, whether B is
-    now full)``."""
+    ``[aux, l1..l6]`` through :func:`gate_counts` (their encoder counts, by the side's constants
+    ``cst``, into ``counts``) and into the log's ``row[at:at + 7]``. Returns ``(the first index
+    outside the limits or -1, whether B is now full)``."""
     full = cmd_push(B, t, X[X_RW:X_RW + 9].reshape(3, 3), X[X_PW:X_PW + 3])
     q = X[X_Q:X_Q + 7]
-    k = gate_counts(q, lo, hi, tol, zero, per_unit, counts)
+    k = gate_counts(q, lo, hi, tol, cst[C_ZERO:C_ZERO + 7], cst[C_CPU:C_CPU + 7], counts)
     for i in range(7):
         row[at + i] = q[i]
     return k, full

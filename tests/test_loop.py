@@ -244,7 +244,7 @@ def test_commanded_history_is_the_poses_body_twist_and_its_change():
 
     rng = np.random.default_rng(3)
     dt, lag = 0.004, 45  # (the first queries reach back past the last growth)
-    cmd = _Commanded(dt, capacity=16)
+    cmd = _Commanded(capacity=16)
     poses, times, out = [], [], np.empty(12)
     T = pin.SE3.Identity()
     for k in range(300):

@@ -67,16 +67,13 @@ class _Commanded:
     history in one flat array (:func:`rss_pin._kernels.cmd_push`, :func:`~rss_pin._kernels.cmd_motion`)
     that :func:`~rss_pin._kernels.sense_side` reads in place; it doubles when full."""
 
-    def __init__(self, dt: float, capacity: int = 64):
-        self.dt = dt
+    def __init__(self, capacity: int = 64):
         self.buf = np.zeros(_k.M_T + 7 * capacity)
 
     def push(self, t: float, T: pin.SE3) -> None:
-        self.push_pose(t, T.rotation, T.translation)
-
-    def push_pose(self, t: float, R, p) -> None:
-        """The pose ``(R, p)`` commanded for ``t``."""
-        if _k.cmd_push(self.buf, float(t), R, p):
+        """The pose ``T`` commanded for ``t`` (the loop's own ticks push theirs in
+        :func:`rss_pin._kernels.side_command`)."""
+        if _k.cmd_push(self.buf, float(t), T.rotation, T.translation):
             self.grow()
 
     def grow(self) -> None:
@@ -116,13 +113,13 @@ class _SideRun:
     """The loop's part for one side: controller, compensator, forward kinematics, history; what it
     reads each tick in flat arrays that :func:`rss_pin._kernels.sense_side` fills in place."""
 
-    def __init__(self, side: Side, body: Body, ctl: Controller, comp: FastCompensator, dt: float):
+    def __init__(self, side: Side, body: Body, ctl: Controller, comp: FastCompensator):
         self.side = side
         self.body = body
         self.ctl = ctl
         self.comp = comp
         self.fk = PlateFK(side.platform)
-        self.cmd = _Commanded(dt)
+        self.cmd = _Commanded()
         self.T_BP = side.T_PB.inverse()
         self.T_0L = side.T_L0.inverse()
         self.R_BP, self.p_BP = self.T_BP.rotation.copy(), self.T_BP.translation.copy()
@@ -259,7 +256,7 @@ class Docking:
             ctl = Controller(side.platform, c["strategy"], self.dt, aux=self.aux0[s], offset=self.offset0.get(s),
                              spacecraft=None, com=side.T_PB.translation, acceleration=self.acceleration.get(s),
                              jerk=self.jerk.get(s))
-            runs[s] = _SideRun(side, bodies[s], ctl, comps[s], self.dt)
+            runs[s] = _SideRun(side, bodies[s], ctl, comps[s])
         return runs
 
     def _bodies(self, moving: bool) -> dict:
@@ -394,8 +391,8 @@ class Docking:
 
     # -- contact measurement -------------------------------------------------------------------------
     def _measure(self, runs, smp, t):
-        """Each side's reached pose and compensated wrench (:meth:`_SideRun.sense`, at the commanded
-        motion ``delay`` ago); the penetration at the reached poses (nominal geometry), its rate
+        """Each side's reached pose and compensated wrench (:func:`rss_pin._kernels.sense_pair`, at the
+        commanded motion ``delay`` ago); the penetration at the reached poses (nominal geometry), its rate
         over the last tick, the sensed normal force (mean of both sensors, compensated) and the
         face normal in {L} -> ``(d, dd, f_m, n_L)``."""
         m = self._m
@@ -609,8 +606,8 @@ class RunLoop:
             sat |= self.docking._allocate(r, t)
             lo, hi = gate.limits[s]
             # the commanded pose into the history, the joints through the gate, in counts and the log
-            k, full = _k.side_command(r.ctl._X, r.cmd.buf, t, lo, hi, gate.TOLERANCE, *gate.encoders[s],
-                                      self.counts[s], row, self._cols[s])
+            k, full = _k.side_command(r.ctl._X, r.cmd.buf, t, lo, hi, gate.TOLERANCE, r._cst, self.counts[s], row,
+                                      self._cols[s])
             if full:
                 r.cmd.grow()
             out[s] = r.ctl.joints
@@ -627,7 +624,7 @@ class _LabGate:
     :meth:`screen`: a sample whose wrench or encoder counts are not finite, or whose counts lie
     outside the axes' range (by more than 1 % of it), is dropped -- the side's previous reading is
     held and the tick flagged -- so that it never reaches a compensator, an estimator or a command.
-    With no previous reading (the first), it raises. Its limits and encoders are the last gate
+    With no previous reading (the first), it raises. Its limits are the last gate
     before the lab (:func:`rss_pin._kernels.side_command`, :meth:`refuse`): a command that is not
     finite or not within the axes' limits is a defect upstream, never sent.
     """
@@ -635,10 +632,9 @@ class _LabGate:
     TOLERANCE = 1e-9  # of a command past its limit [m, rad]
 
     def __init__(self, lab: Lab):
-        self.limits, self.counts, self.encoders = {}, {}, {}
+        self.limits, self.counts = {}, {}
         for s in SIDES:
             side = lab.side(s)
-            self.encoders[s] = (side.zero_offset, side.counts_per_unit)
             P = side.platform
             lo, hi = P.joint_limits
             self.limits[s] = (lo, hi)
