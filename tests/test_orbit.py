@@ -2,8 +2,9 @@
 
 import numpy as np
 import pytest
+from scipy.linalg import expm
 
-from rss_pin.simulator.orbit import Propagator, cw_closed_form, system_matrix
+from rss_pin.simulator.orbit import Propagator, _x_minus_sin, cw_closed_form, system_matrix, transition
 
 
 @pytest.mark.parametrize("n", [1.1e-3, 0.05, 2.0])
@@ -33,3 +34,29 @@ def test_free_motion_under_a_held_force_is_the_parabola():
     c, v = P.step(np.zeros(3), np.array([1.0, 0, 0]), np.array([0.0, 2.0, 0.0]), 0.5)
     np.testing.assert_allclose(c, [0.5, 0.25, 0.0], atol=1e-14)
     np.testing.assert_allclose(v, [1.0, 1.0, 0.0], atol=1e-14)
+
+
+@pytest.mark.parametrize("n", [None, 1.1e-3, 0.05, 2.0, 30.0])
+@pytest.mark.parametrize("h", [1e-6, 1e-4, 0.004, 0.1, 3.0])
+def test_transition_is_the_augmented_systems_exponential(n, h):
+    # exp([[A, B], [0, 0]] h) = [[Phi, Gamma], [0, I]]: the closed forms against SciPy's Pade
+    Z = np.zeros((9, 9))
+    Z[:6, :6] = system_matrix(n)
+    Z[3:6, 6:] = np.eye(3)
+    E = expm(Z * h)
+    Phi, Gam = transition(n, h)
+    np.testing.assert_allclose(Phi, E[:6, :6], rtol=0, atol=1e-12 * np.abs(E[:6, :6]).max())
+    np.testing.assert_allclose(Gam, E[:6, 6:], rtol=0, atol=1e-12 * np.abs(E[:6, 6:]).max())
+
+
+def test_transition_keeps_its_small_terms():
+    # at n h = 1e-7 the coupling terms ~ (n h)^3 would be lost to cancellation in x - sin(x), 1 - cos(x)
+    for x in (1e-7, 1e-3, 0.0999, 0.1, 0.5):
+        series = sum((-1) ** k * x ** (2 * k + 3) / np.prod(np.arange(1, 2 * k + 4)) for k in range(8))
+        assert _x_minus_sin(x) == pytest.approx(series, rel=2e-16)
+    n, h = 1e-3, 1e-4
+    Phi, Gam = transition(n, h)
+    # Gamma's along-from-radial entry: -2 (x - sin x) / n^2 = -n h^3 / 3 (1 - x^2 / 20 ...)
+    x = n * h
+    assert Gam[0, 2] == pytest.approx(-n * h ** 3 / 3 * (1 - x * x / 20), rel=1e-12)
+    assert Phi[0, 2] == pytest.approx(-n ** 3 * h ** 3, rel=1e-12)  # -6 (x - sin x)

@@ -1,9 +1,15 @@
 r"""Translational dynamics of the simulated spacecraft in {L}: free (zero-g) or Clohessy-Wiltshire.
 
-Both are linear, so a held acceleration ``u`` over a step ``h`` is integrated exactly by the
-matrix exponential of the augmented system (exact zero-order hold):
+Both are linear, so a held acceleration ``u`` over a step ``h`` is integrated exactly (zero-order
+hold) by the transition ``Phi(h) = exp(A h)`` and the input matrix ``Gamma(h) = int_0^h Phi(t) B dt``
+of
 
-.. math:: \dot s = A s + \begin{bmatrix} 0 \\ I \end{bmatrix} u, \qquad s = \begin{bmatrix} r \\ v \end{bmatrix} .
+.. math:: \dot s = A s + B u, \quad B = \begin{bmatrix} 0 \\ I \end{bmatrix}, \qquad
+          s = \begin{bmatrix} r \\ v \end{bmatrix} ,
+
+both in closed form (:func:`transition`): a step length first met mid-contact -- the contact
+model's sub-steps change with its stiffness estimate -- costs microseconds, not a matrix
+exponential's milliseconds.
 
 Clohessy-Wiltshire about a circular reference orbit of mean motion ``n`` [rad/s], with radial
 ``X`` = lab z, along-track ``Y`` = lab x, cross-track ``Z`` = lab y and ``r`` relative to the
@@ -21,7 +27,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.linalg import expm
 
 # lab axis index of the radial (X), along-track (Y) and cross-track (Z) directions
 RADIAL, ALONG, CROSS = 2, 0, 1
@@ -52,11 +57,7 @@ class Propagator:
     def matrices(self, h: float) -> tuple[np.ndarray, np.ndarray]:
         m = self._cache.get(h)
         if m is None:
-            Z = np.zeros((9, 9))
-            Z[:6, :6] = self._A
-            Z[3:6, 6:] = np.eye(3)
-            E = expm(Z * h)
-            m = self._cache[h] = (E[:6, :6].copy(), E[:6, 6:].copy())
+            m = self._cache[h] = transition(self.mean_motion, h)
         return m
 
     def step(self, c, v, accel, h: float) -> tuple[np.ndarray, np.ndarray]:
@@ -65,6 +66,53 @@ class Propagator:
         s = np.concatenate([c - self.origin, v])
         s = Phi @ s + Gam @ accel
         return s[:3] + self.origin, s[3:]
+
+
+def _x_minus_sin(x: float) -> float:
+    """``x - sin(x)`` without its cancellation for small ``x`` (the series to x^11, relative error
+    below 1e-16 for ``|x| < 0.1``)."""
+    if abs(x) >= 0.1:
+        return x - math.sin(x)
+    x2 = x * x
+    return x * x2 / 6.0 * (1.0 - x2 / 20.0 * (1.0 - x2 / 42.0 * (1.0 - x2 / 72.0 * (1.0 - x2 / 110.0))))
+
+
+def transition(mean_motion: float | None, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(Phi, Gamma)`` of a held-acceleration step ``h`` (see the module docstring), lab axes: the
+    Clohessy-Wiltshire state transition (the closed form of :func:`cw_closed_form`) and its
+    integral over the step; free motion for ``None`` or 0."""
+    Phi, Gam = np.eye(6), np.zeros((6, 3))
+    Phi[:3, 3:] = h * np.eye(3)
+    Gam[:3] = 0.5 * h * h * np.eye(3)
+    Gam[3:] = h * np.eye(3)
+    if not mean_motion:
+        return Phi, Gam
+    n = float(mean_motion)
+    x = n * h
+    S, C = math.sin(x), math.cos(x)
+    one_c = 2.0 * math.sin(0.5 * x) ** 2  # 1 - cos(x), without its cancellation
+    x_s = _x_minus_sin(x)
+    X, Y, Z, U, V, W = RADIAL, ALONG, CROSS, 3 + RADIAL, 3 + ALONG, 3 + CROSS
+    for i, j, value in (
+            # the transition: row (X, Y, Z, U, V, W) from column (X0, Y0, Z0, U0, V0, W0)
+            (X, X, 1.0 + 3.0 * one_c), (X, U, S / n), (X, V, 2.0 * one_c / n),
+            (Y, X, -6.0 * x_s), (Y, U, -2.0 * one_c / n), (Y, V, (4.0 * S - 3.0 * x) / n),
+            (Z, Z, C), (Z, W, S / n),
+            (U, X, 3.0 * n * S), (U, U, C), (U, V, 2.0 * S),
+            (V, X, -6.0 * n * one_c), (V, U, -2.0 * S), (V, V, 4.0 * C - 3.0),
+            (W, Z, -n * S), (W, W, C)):
+        Phi[i, j] = value
+    R, A, K = RADIAL, ALONG, CROSS  # Gamma's columns: the acceleration's lab axes
+    for i, j, value in (
+            # the integral of the transition's velocity columns over the step
+            (X, R, one_c / (n * n)), (X, A, 2.0 * x_s / (n * n)),
+            (Y, R, -2.0 * x_s / (n * n)), (Y, A, 4.0 * one_c / (n * n) - 1.5 * h * h),
+            (Z, K, one_c / (n * n)),
+            (U, R, S / n), (U, A, 2.0 * one_c / n),
+            (V, R, -2.0 * one_c / n), (V, A, 4.0 * S / n - 3.0 * h),
+            (W, K, S / n)):
+        Gam[i, j] = value
+    return Phi, Gam
 
 
 def cw_closed_form(r0, v0, n: float, t: float) -> tuple[np.ndarray, np.ndarray]:
