@@ -999,6 +999,33 @@ def pair_step_held(ca, va, Ra, La, Iia, ma, cb, vb, Rb, Lb, Iib, mb, Wa, Wb, f, 
     return a, b, Ha[0], Hb[0]
 
 
+
+@njit(cache=True)
+def _store_body(c, v, R, L, c1, v1, R1, L1):
+    for i in range(3):
+        c[i], v[i], L[i] = c1[i], v1[i], L1[i]
+        for j in range(3):
+            R[i, j] = R1[i, j]
+
+
+@njit(cache=True)
+def pair_advance_held(tip, face, normal, half, ca, va, Ra, La, Iia, ma, cb, vb, Rb, Lb, Iib, mb, Wa, Wb, f, ready,
+                      meeting, margin, Phi, Gam, origin, h):
+    """The loop's tick of both bodies where the contact model does not act within it, in one call:
+    their :func:`pair_state` and, unless the model is ``ready``, the tip ``inside`` the face and
+    ``d + |d'| h + margin > meeting`` (the surfaces may meet within the tick: the caller
+    sub-steps it instead), :func:`pair_step_held` under ``W* - f U*``, written into the bodies'
+    arrays. Returns ``(stepped, the held wrenches' x forces)``."""
+    d, dd, _, _, _, inside, Ua, Ub = pair_state(tip, face, normal, half, ca, Ra, va, La, Iia, cb, Rb, vb, Lb, Iib)
+    if ready and inside and d + abs(dd) * h + margin > meeting:
+        return False, 0.0, 0.0
+    a, b, fa, fb = pair_step_held(ca, va, Ra, La, Iia, ma, cb, vb, Rb, Lb, Iib, mb, Wa, Wb, f, Ua, Ub, Phi, Gam,
+                                  origin, h)
+    _store_body(ca, va, Ra, La, a[0], a[1], a[2], a[3])
+    _store_body(cb, vb, Rb, Lb, b[0], b[1], b[2], b[3])
+    return True, fa, fb
+
+
 @njit(cache=True)
 def _model_contact(ca, va, Ra, La, Iia, cb, vb, Rb, Lb, Iib, tip, face, normal, half, theta):
     """The contact model's wrenches on both bodies (:meth:`rss_pin.simulator.contact.PairGeometry.wrenches`

@@ -69,3 +69,46 @@ def test_compiled_model_substeps_equal_the_python_pair():
         np.testing.assert_allclose(y.R, x.R, atol=1e-12)
         np.testing.assert_allclose(y.L, x.L, atol=1e-12)
     assert np.abs(W1).max() > 1.0  # they touched
+
+
+def test_the_loops_held_step_is_the_held_wrenches_step_or_none():
+    """``pair_advance_held`` (the loop's tick where the contact model does not act): both bodies
+    stepped as :meth:`Body.step` under ``W - f U``, in place; a tick whose motion comes within
+    the margin of where the surfaces meet is left untouched, for the caller to sub-step."""
+    from rss_pin import _kernels as _k
+    from rss_pin.simulator.contact import PairGeometry
+
+    geo = PairGeometry(np.array([1.0, 0.1, -0.05]), np.array([-1.0, 0.0, 0.0]), np.array([-1.0, 0.0, 0.0]), 0.4)
+    prop = Propagator(0.2, origin=[2.0, 0, 0])
+    Phi, Gam = prop.matrices(0.004)
+
+    def pair(gap):
+        a = Body(500.0, np.diag([120.0, 150.0, 100.0]), np.zeros(3), np.array([0.05, 0, 0]))
+        a.set_twist([0.05, 0.0, 0.0, 0.01, -0.02, 0.03])
+        return a, Body(800.0, np.diag([200.0, 220.0, 180.0]), np.array([2.0 + gap, 0.0, 0.0]), np.zeros(3))
+
+    def advance(a, b, Wa, Wb, f, ready, meeting):
+        return _k.pair_advance_held(geo.tip, geo.face, geo.normal, geo.half_size, a.c, a.v, a.R, a.L, a._Iinv,
+                                    a.mass, b.c, b.v, b.R, b.L, b._Iinv, b.mass, Wa, Wb, f, ready, meeting, 0.002,
+                                    Phi, Gam, prop.origin, 0.004)
+
+    Wa, Wb, f = np.array([1.0, -2.0, 0.5, 0.1, 0.0, -0.1]), np.array([-3.0, 0.5, 0.0, 0.0, 0.2, 0.0]), 40.0
+    for ready in (False, True):
+        a, b = pair(0.05)  # 5 cm apart: the model cannot act this tick, ready or not
+        ref_a, ref_b = pair(0.05)
+        _, _, _, _, _, _, Ua, Ub = geo.state_and_units(ref_a, ref_b)
+        ref_a.step(Wa - f * Ua, 0.004, prop)
+        ref_b.step(Wb - f * Ub, 0.004, prop)
+        c_a = a.c
+        assert advance(a, b, Wa, Wb, f, ready, 0.0) == (True, pytest.approx((Wa - f * Ua)[0]),
+                                                        pytest.approx((Wb - f * Ub)[0]))
+        assert a.c is c_a  # written in place
+        for x, y in ((ref_a, a), (ref_b, b)):
+            for u, w in zip(x.state(), y.state(), strict=True):
+                np.testing.assert_allclose(w, u, rtol=0, atol=1e-15)
+    a, b = pair(0.001)  # 1 mm apart, closing at 5 cm/s: within the margin of meeting at d = 0
+    before = a.state() + b.state()
+    assert advance(a, b, Wa, Wb, f, True, 0.0) == (False, 0.0, 0.0)
+    for u, w in zip(before, a.state() + b.state(), strict=True):
+        np.testing.assert_array_equal(w, u)
+    assert advance(a, b, Wa, Wb, f, False, 0.0)[0]  # no model yet: stepped

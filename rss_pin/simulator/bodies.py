@@ -28,7 +28,10 @@ from .orbit import Propagator
 
 @dataclass
 class Body:
-    """A rigid spacecraft: ``mass`` [kg], body ``inertia`` about the centre of mass [kg m^2]."""
+    """A rigid spacecraft: ``mass`` [kg], body ``inertia`` about the centre of mass [kg m^2].
+
+    The simulator loop's compiled tick (:func:`rss_pin._kernels.pair_advance_held`) writes ``c``,
+    ``v``, ``R`` and ``L`` in place: to keep a value, copy it (:meth:`state`)."""
 
     mass: float
     inertia: np.ndarray

@@ -58,6 +58,8 @@ COLUMNS = (["t"] + [f"{s}_{c}" for s in SIDES for c in ("x", "y", "z", "vx", "vy
            + ["saturated", "est_stiffness", "est_damping", "dropped"])
 # contact sub-steps: enough that omega_n h stays below this (explicit midpoint, second order)
 SUBSTEP_OMEGA_H = 0.02
+# the contact model is sub-stepped in a tick whose motion (d + |d'| dt) comes this near where it meets [m]
+MEETING_MARGIN = 0.002
 COL = {c: i for i, c in enumerate(COLUMNS)}
 ACTIVE_FORCE = 1.0  # N: what the spacecraft receive above this counts as contact in the summary
 
@@ -455,21 +457,28 @@ class Docking:
         """Step both spacecraft over the tick under what the method makes of the sensed wrenches
         ``W`` (at each centre of mass, {L}); log what they received."""
         dt, est = self.dt, self.estimator
-        d, dd, _, n_L, _, inside, Uc, Ut = geo.state_and_units(bc, bt)  # U*: a unit contact force's wrench on each
         Wc, Wt = W["chaser"], W["target"]
         if method.substeps:
-            # what the model explains at the reached poses is taken out, and run on the simulated ones
+            # what the model explains at the reached poses is taken out, and run on the simulated ones;
+            # where the model cannot act within the tick, both bodies are stepped under the rest in
+            # the same call that finds so (the bodies' arrays written in place)
             f_model_r = est.force(d_r, dd_r)
-            if est.ready and inside and d + abs(dd) * dt + 0.002 > est.meeting:
+            Phi, Gam = prop.matrices(dt)
+            stepped, fx_c, fx_t = _k.pair_advance_held(
+                geo.tip, geo.face, geo.normal, float(geo.half_size), bc.c, bc.v, bc.R, bc.L, bc._Iinv, bc.mass,
+                bt.c, bt.v, bt.R, bt.L, bt._Iinv, bt.mass, Wc, Wt, f_model_r, est.ready, est.meeting,
+                MEETING_MARGIN, Phi, Gam, prop.origin, dt)
+            if stepped:
+                applied = 0.0
+            else:  # the model acts: sub-stepped on the simulated poses
+                _, _, _, n_L, _, _, Uc, Ut = geo.state_and_units(bc, bt)  # U*: a unit contact force's wrench on each
                 held_c, held_t = Wc - f_model_r * Uc, Wt - f_model_r * Ut
                 nsub = max(2, int(math.ceil(math.sqrt(est.stiffness / mu) * dt / SUBSTEP_OMEGA_H)))
                 Fc = _substep_model(bc, bt, held_c, held_t, geo, est.theta, prop, dt, nsub)
                 applied = float(Fc[:3] @ n_L)
                 fx_c, fx_t = held_c[0] + Fc[0], held_t[0] - Fc[0]
-            else:  # the model does not act within the tick: the held wrenches alone
-                applied = 0.0
-                fx_c, fx_t = step_pair_held(bc, bt, Wc, Wt, f_model_r, Uc, Ut, dt, prop)
         else:
+            d, dd, _, _, _, inside, Uc, Ut = geo.state_and_units(bc, bt)
             applied = method.normal_force(f_m, dd) if inside else f_m
             fx_c, fx_t = step_pair_held(bc, bt, Wc, Wt, f_m - applied, Uc, Ut, dt, prop)
             if inside:
