@@ -1409,18 +1409,47 @@ def axes_push_counts(B, t, counts, cst):
 
 
 @njit(cache=True)
-def emulate_side(B, t, lag, extrapolate, acc, use_acc, st, geo, cst, enc, counts):
-    """One platform of the emulated lab at ``t`` in one call: where its axes stand
-    (:func:`axes_reached`), :func:`emulate_unit` there, and the encoder counts of those positions
-    plus the encoder noise ``enc`` (into ``counts``). Returns the forward kinematics' status."""
+def _emulate_side(B, t, lag, extrapolate, acc, use_acc, st, geo, cst, noise, at, counts):
+    """One platform of the emulated lab at ``t``: where its axes stand (:func:`axes_reached`),
+    :func:`emulate_unit` there, and the encoder counts of those positions plus the encoder noise
+    ``noise[at:at + 7]`` (into ``counts``). Returns the forward kinematics' status."""
     q = np.empty(7)
     axes_reached(B, t, lag, extrapolate, acc, use_acc, q)
     status = emulate_unit(q, t, st, geo, cst)
     if status:
         return status
     for i in range(7):
-        q[i] += enc[i]
+        q[i] += noise[at + i]
     _counts_into(q, cst[C_ZERO:C_ZERO + 7], cst[C_CPU:C_CPU + 7], counts)
+    return 0
+
+
+@njit(cache=True)
+def emulate_pair(t, Bc, lag_c, ext_c, acc_c, use_c, stc, geoc, cstc, Bt, lag_t, ext_t, acc_t, use_t, stt, geot, cstt,
+                 k, prev, contact, out, noise, noisy, sd, resolution, bias_c, bias_t, counts_c, counts_t, wrench_c,
+                 wrench_t):
+    """A sample of the emulated lab at ``t`` in one call: each platform as :func:`_emulate_side`
+    (the chaser's, then the target's), the contact between them (:func:`emulate_contact`, into
+    ``out``; ``contact`` false: none), and each sensor's reading, the hardware's dynamic wrench plus
+    the contact's plus the bias, with ``noisy`` the noise ``sd`` and the quantisation ``resolution``
+    (``noise``: per side the wrench's 6 standard normals and the encoders' 7 noises, scaled). Returns
+    0, or the side (1 chaser, 2 target) whose forward kinematics failed."""
+    if _emulate_side(Bc, t, lag_c, ext_c, acc_c, use_c, stc, geoc, cstc, noise, 6, counts_c):
+        return 1
+    if _emulate_side(Bt, t, lag_t, ext_t, acc_t, use_t, stt, geot, cstt, noise, 19, counts_t):
+        return 2
+    if contact:
+        emulate_contact(t, stc, stt, k, prev, out)
+    else:
+        out[:] = 0.0
+    for j in range(2):
+        st, bias, F = (stc, bias_c, wrench_c) if j == 0 else (stt, bias_t, wrench_t)
+        for i in range(6):
+            x = st[U_F + i] + out[2 + 6 * j + i] + bias[i]
+            if noisy:
+                x = x + noise[13 * j + i] * sd[i]
+                x = np.rint(x / resolution[i]) * resolution[i]
+            F[i] = x
     return 0
 
 

@@ -201,3 +201,18 @@ def test_a_sample_not_after_the_last_is_refused_by_name(lab):
                                                   r", outside \(0\.004, inf\)"):
             em.sample(t)
     np.testing.assert_array_equal(em.sample(0.008).wrench["chaser"], first)  # at rest: the same reading
+
+
+@pytest.mark.parametrize("failing", ["chaser", "target"])
+def test_axes_at_lengths_no_plate_pose_has_are_refused_naming_the_platform(lab, failing):
+    """Axes commanded to leg lengths that no pose of the plate has (three at their shortest, three
+    at their longest): the emulated lab cannot place that plate, and its sample raises, naming the
+    platform and the joints the axes reached."""
+    from rss_pin.errors import ConvergenceError
+
+    em = EmulatedLab(lab, LAW)
+    _at_rest(em, lab, 0.0)
+    P = lab.side(failing).platform
+    em.start(failing, [0.004], [np.r_[0.0, [P.length_min[0]] * 3 + [P.length_max[0]] * 3]])
+    with pytest.raises(ConvergenceError, match=rf"reached joints.*{P.name} joints \[0\.0, "):
+        em.sample(0.004)

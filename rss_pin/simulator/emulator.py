@@ -201,11 +201,9 @@ class EmulatedLab:
         self._prev_contact = np.zeros(6)  # [has, t, d, the tip in the face's axes]
         self._t_last = -math.inf
         self._contact_out = np.zeros(14)  # [f_n, d, W_chaser, W_target]
-        self._contact_W = {"chaser": self._contact_out[2:8], "target": self._contact_out[8:14]}
-        self._zero_W = {s: np.zeros(6) for s in SIDES}
         self._noise_sd = np.repeat([FORCE_NOISE, TORQUE_NOISE], 3)
         self._resolution = np.repeat([FORCE_RESOLUTION, TORQUE_RESOLUTION], 3)
-        self._no_noise = np.zeros(7)
+        self._no_noise = np.zeros(26)
 
     # -- the interface the loop drives -----------------------------------------------------------
     def start(self, name: str, times, joints) -> None:
@@ -225,28 +223,25 @@ class EmulatedLab:
             raise OutOfRangeError("the emulated lab's sample time t [s] (after the last sample's)", t, self._t_last,
                                   None, open_lower=True)
         self._t_last = t
-        noise = self.rng.normal(size=26) if self.noise else None  # per side: the wrench's 6, the encoders' 7
-        feedback = {}
-        for j, (name, u) in enumerate(self.units.items()):
-            enc = noise[13 * j + 6:13 * j + 13] * ENCODER_NOISE if noise is not None else self._no_noise
-            counts = feedback[name] = np.empty(7, np.int64)
-            ax = u.axes
-            if _k.emulate_side(ax.buf, t, ax.lag, ax.extrapolate, *ax._limits(), u.st, u.geo, u.cst, enc, counts):
-                q = ax.reached(t)
-                raise ConvergenceError("forward kinematics of the reached joints", 30, float("nan"),
-                                       f"{u.side.platform.name} joints {q.tolist()}")
-        if contact:
-            ch, tg = self.units["chaser"], self.units["target"]
-            _k.emulate_contact(t, ch.st, tg.st, self._k, self._prev_contact, self._contact_out)
-            fn, d, W = float(self._contact_out[0]), float(self._contact_out[1]), self._contact_W
+        if self.noise:  # per side: the wrench's 6 standard normals, the encoders' 7 noises
+            noise = self.rng.normal(size=26)
+            noise[6:13] *= ENCODER_NOISE
+            noise[19:26] *= ENCODER_NOISE
         else:
-            fn, d, W = 0.0, 0.0, self._zero_W
-        wrench, poses = {}, {}
-        for j, (name, u) in enumerate(self.units.items()):
-            F = u.dynamic + W[name] + self.bias[name]
-            if noise is not None:
-                F = F + noise[13 * j:13 * j + 6] * self._noise_sd
-                F = np.round(F / self._resolution) * self._resolution
-            wrench[name] = F
-            poses[name] = pin.SE3(u.R_LP, u.p_LP)
+            noise = self._no_noise
+        ch, tg = self.units["chaser"], self.units["target"]
+        a, b = ch.axes, tg.axes
+        fc, ft = np.empty(7, np.int64), np.empty(7, np.int64)
+        wc, wt = np.empty(6), np.empty(6)
+        failed = _k.emulate_pair(t, a.buf, a.lag, a.extrapolate, *a._limits(), ch.st, ch.geo, ch.cst, b.buf, b.lag,
+                                 b.extrapolate, *b._limits(), tg.st, tg.geo, tg.cst, self._k, self._prev_contact,
+                                 contact, self._contact_out, noise, self.noise, self._noise_sd, self._resolution,
+                                 self.bias["chaser"], self.bias["target"], fc, ft, wc, wt)
+        if failed:
+            u = ch if failed == 1 else tg
+            raise ConvergenceError("forward kinematics of the reached joints", 30, float("nan"),
+                                   f"{u.side.platform.name} joints {u.axes.reached(t).tolist()}")
+        fn, d = float(self._contact_out[0]), float(self._contact_out[1])
+        wrench, feedback = {"chaser": wc, "target": wt}, {"chaser": fc, "target": ft}
+        poses = {"chaser": pin.SE3(ch.R_LP, ch.p_LP), "target": pin.SE3(tg.R_LP, tg.p_LP)}
         return Sample(t, wrench, feedback, {"contact_force": fn, "penetration": d, "poses": poses})
