@@ -469,7 +469,8 @@ def test_the_warm_up_loads_every_compiled_path_a_run_takes(tmp_path):
 from rss_pin import _kernels as K
 from rss_pin.hardware.config import lab_config
 from rss_pin.hardware.runtime import LabRuntime
-paths = (K.substep_pair, K.sense_pair, K.pair_advance_held, K.prepare_qp, K.accept_into, K.side_command)
+paths = (K.substep_pair, K.pair_state, K.sense_pair, K.pair_advance_held, K.prepare_qp, K.accept_into,
+         K.side_command)
 before = [len(k.signatures) for k in paths]
 LabRuntime(lab_config({str(cfg)!r}), {str(tmp_path / 'run.parquet')!r}, out=None)._warm()
 print(json.dumps([before, [len(k.signatures) for k in paths]]))
@@ -477,4 +478,4 @@ print(json.dumps([before, [len(k.signatures) for k in paths]]))
     out = subprocess.run([sys.executable, "-c", "import json" + code], capture_output=True, text=True, timeout=300,
                          check=True)
     before, after = json.loads(out.stdout.strip().splitlines()[-1])
-    assert before == [0] * 6 and all(n >= 1 for n in after), (before, after)
+    assert before == [0] * 7 and all(n >= 1 for n in after), (before, after)

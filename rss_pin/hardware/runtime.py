@@ -53,7 +53,7 @@ from .._gc import hold_collections
 from ..errors import LabFault, RssPinError
 from ..simulator.emulator import PlateFK, Sample
 from ..simulator.lab import SIDES
-from ..simulator.loop import COL, COLUMNS, Docking, RunLoop, _substep_model
+from ..simulator.loop import COL, COLUMNS, Docking, RunLoop
 from .clients import DatagramInput, DriveClient, RDTClient, wait_for
 from .config import PLATFORMS, layout, set_affinity, set_realtime
 from .protocol import ENABLE, FAULT, HOLD, OPERATOR
@@ -539,9 +539,7 @@ class LabRuntime:
             W = loop.sense(Sample(k * dt, {s: np.zeros(6) for s in SIDES}, counts), k * dt, row)
             loop.advance(W, row, {s: np.zeros(6) for s in SIDES})
             loop.allocate((k + 1) * dt, row)
-        # the contact model's sub-steps (compensation model), which a run first takes mid-contact
-        _substep_model(loop.bc, loop.bt, np.zeros(6), np.zeros(6), loop.geo, np.array([1e5, 600.0, 0.0]), loop.prop,
-                       dt, 2)
+        loop.warm_contact()  # the paths (compensation model) that a run first takes mid-contact
         ax = self.axes["chaser"]
         q0 = ax.q
         ax.q = np.asarray(d._joints_at(ax.side, d.aux0["chaser"], d._neutral_plate(ax.side, d.aux0["chaser"])))

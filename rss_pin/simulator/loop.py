@@ -423,6 +423,8 @@ class Docking:
         lab = self._new_lab(0)
         loop = RunLoop(self, self._bodies(True))
         self._prefill(lab, loop.runs, loop.prop)
+        if loop.method.substeps:
+            loop.warm_contact()
         data = np.zeros((n + 1, len(COLUMNS)))
         ticks = np.zeros(n)
         t = 0.0
@@ -579,6 +581,16 @@ class RunLoop:
         self.counts = {s: np.zeros(7, np.int64) for s in SIDES}  # each side's last command in encoder counts
         self._cols = {s: COL[f"{r.side.platform.name}_aux"] for s, r in self.runs.items()}  # its joints' in a row
         self._meas = None
+
+    def warm_contact(self) -> None:
+        """Load the compiled paths that a tick first takes mid-contact -- the pair's contact state
+        and the contact model's sub-steps -- on a throwaway copy of the two spacecraft: numba
+        loads a cached kernel on its first call, a stall of tens of ms that in contact would hold
+        up a tick (and, in a lab, the drives)."""
+        a, b = (Body(x.mass, x.inertia, *x.state()) for x in (self.bc, self.bt))
+        self.geo.state_and_units(a, b)
+        _substep_model(a, b, np.zeros(6), np.zeros(6), self.geo, np.array([1e5, 600.0, 0.0]), self.prop,
+                       self.docking.dt, 2)
 
     def sense(self, smp, t: float, row) -> dict:
         """Measure the tick's sample ``smp`` at ``t`` and log the state in ``row``."""
