@@ -216,37 +216,69 @@ def bench_compensate():
             "baseline": "plain per-sample loop: NumPy polynomial fit over the window + pin.rnea"}
 
 
-def bench_dock_tick():
+def _fixed_work_us(us: float, n: int) -> np.ndarray:
+    """``n`` timings [us] of one fixed piece of pure Python work that takes about ``us``: what the
+    machine alone adds to the tail of a loop of that length (its interrupts, its other tenants)."""
+    def work(k):
+        x = 0
+        for i in range(k):
+            x += i
+        return x
+
+    k = 1000
+    while True:
+        t0 = time.perf_counter()
+        work(k)
+        took = (time.perf_counter() - t0) * 1e6
+        if took > 50.0:
+            break
+        k *= 2
+    k = max(1, int(k * us / took))
+    out = np.empty(n)
+    for i in range(n):
+        t0 = time.perf_counter()
+        work(k)
+        out[i] = (time.perf_counter() - t0) * 1e6
+    return out
+
+
+def bench_dock_tick(rounds: int = 3):
     """One simulator-loop tick (two sensors, two compensations, two spacecraft, two allocations, the
-    emulated lab) over a 6 s docking at 250 Hz with the default compensation: median and 99th
-    percentile, beside one qpsolvers call on the chaser's allocation QP in the same run."""
+    emulated lab) over 6 s dockings at 250 Hz with the default compensation: median and 99th
+    percentile of every tick of ``rounds`` dockings, beside qpsolvers calls on the chaser's
+    allocation QP made between them (the same run, alternated, so that the machine's drift
+    reaches both alike)."""
     import qpsolvers
 
+    from rss_pin.allocation.controller import Controller
     from rss_pin.simulator.loop import Docking
 
-    d = Docking()
-    t0 = time.perf_counter()
-    log = d.run()
-    wall = time.perf_counter() - t0
-    ticks = log.tick_times * 1e6
-    contact = (log.column("contact_force") > 0)[:-1]
     ctl = Docking({"duration": 0.1}, calibrate=False)
-    from rss_pin.allocation.controller import Controller
-
-    c = Controller(ctl.lab.chaser.platform, "workspace", d.dt, aux=ctl.aux0["chaser"])
+    c = Controller(ctl.lab.chaser.platform, "workspace", ctl.dt, aux=ctl.aux0["chaser"])
     for _ in range(50):
         c.step_twist(np.array([0.05, 0, 0, 0, 0, 0]))
     qp = c.qp
     G, h = np.vstack([qp.C, -qp.C]), np.array([qp.u[0], -qp.l[0]])
-    base = []
-    for _ in range(300):
-        t1 = time.perf_counter()
-        qpsolvers.solve_qp(qp.H, qp.g, G, h, qp.A, qp.b, qp.lb, qp.ub, solver="proxqp", eps_abs=1e-10, eps_rel=0.0)
-        base.append((time.perf_counter() - t1) * 1e6)
-    base_us = statistics.median(base)
+    ticks, contact, base, walls = [], [], [], []
+    for _ in range(rounds):
+        d = Docking()
+        t0 = time.perf_counter()
+        log = d.run()
+        walls.append(time.perf_counter() - t0)
+        ticks.append(log.tick_times * 1e6)
+        contact.append((log.column("contact_force") > 0)[:-1])
+        for _ in range(200):
+            t1 = time.perf_counter()
+            qpsolvers.solve_qp(qp.H, qp.g, G, h, qp.A, qp.b, qp.lb, qp.ub, solver="proxqp", eps_abs=1e-10,
+                               eps_rel=0.0)
+            base.append((time.perf_counter() - t1) * 1e6)
+    ticks, contact = np.concatenate(ticks), np.concatenate(contact)
+    fixed = _fixed_work_us(float(np.median(ticks)), len(ticks))
     return {"median_us": float(np.median(ticks)), "p99_us": float(np.percentile(ticks, 99)),
-            "contact_median_us": float(np.median(ticks[contact])), "baseline_us": base_us, "n": len(ticks),
-            "run_6s_wall_s": wall, "restitution": log.summary["restitution"],
+            "fixed_work_median_us": float(np.median(fixed)), "fixed_work_p99_us": float(np.percentile(fixed, 99)),
+            "contact_median_us": float(np.median(ticks[contact])), "baseline_us": statistics.median(base),
+            "n": len(ticks), "runs": rounds, "run_6s_wall_s": float(np.median(walls)),
+            "restitution": log.summary["restitution"],
             "baseline": "one qpsolvers.solve_qp(..., solver='proxqp') on the chaser's allocation QP"}
 
 
@@ -499,8 +531,11 @@ def readme_table(results: dict) -> str:
     lines.append("")
     lines.append(f"`dock_tick`: median {dk['median_us']:.0f} us = {dk['median_us'] / dk['baseline_us']:.1f}x the "
                  f"qpsolvers call, 99th percentile {dk['p99_us']:.0f} us = {dk['p99_us'] / dk['baseline_us']:.1f}x, "
-                 f"in contact (the model sub-stepped) {dk['contact_median_us']:.0f} us; a 6 s docking (1500 ticks) "
-                 f"runs in {dk['run_6s_wall_s']:.1f} s.")
+                 f"in contact (the model sub-stepped) {dk['contact_median_us']:.0f} us, over the {dk['n']} ticks of "
+                 f"{dk['runs']} dockings, the qpsolvers calls made between them; a 6 s docking (1500 ticks) runs in "
+                 f"{dk['run_6s_wall_s']:.1f} s. A fixed piece of pure Python work timed as often, median "
+                 f"{dk['fixed_work_median_us']:.0f} us: 99th percentile {dk['fixed_work_p99_us']:.0f} us (the "
+                 f"machine's own tail).")
     dp = results.get("dock_tick_paced")
     if dp:
         m, p = dp["median_by_wait_us"], dp["p99_by_wait_us"]
