@@ -999,7 +999,6 @@ def pair_step_held(ca, va, Ra, La, Iia, ma, cb, vb, Rb, Lb, Iib, mb, Wa, Wb, f, 
     return a, b, Ha[0], Hb[0]
 
 
-
 @njit(cache=True)
 def _store_body(c, v, R, L, c1, v1, R1, L1):
     for i in range(3):
@@ -1012,10 +1011,10 @@ def _store_body(c, v, R, L, c1, v1, R1, L1):
 def pair_advance_held(tip, face, normal, half, ca, va, Ra, La, Iia, ma, cb, vb, Rb, Lb, Iib, mb, Wa, Wb, f, ready,
                       meeting, margin, Phi, Gam, origin, h):
     """The loop's tick of both bodies where the contact model does not act within it, in one call:
-    their :func:`pair_state` and, unless the model is ``ready``, the tip ``inside`` the face and
-    ``d + |d'| h + margin > meeting`` (the surfaces may meet within the tick: the caller
-    sub-steps it instead), :func:`pair_step_held` under ``W* - f U*``, written into the bodies'
-    arrays. Returns ``(stepped, the held wrenches' x forces)``."""
+    their :func:`pair_state`, then -- unless the model is ``ready``, the tip is ``inside`` the face
+    and ``d + |d'| h + margin > meeting`` (the surfaces may meet within the tick, which the caller
+    then sub-steps) -- :func:`pair_step_held` under ``W* - f U*``, written into the bodies' arrays.
+    Returns ``(stepped, the held wrenches' x forces)``."""
     d, dd, _, _, _, inside, Ua, Ub = pair_state(tip, face, normal, half, ca, Ra, va, La, Iia, cb, Rb, vb, Lb, Iib)
     if ready and inside and d + abs(dd) * h + margin > meeting:
         return False, 0.0, 0.0

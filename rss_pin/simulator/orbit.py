@@ -51,7 +51,6 @@ class Propagator:
     def __init__(self, mean_motion: float | None = None, origin=(0.0, 0.0, 0.0)):
         self.mean_motion = mean_motion
         self.origin = np.asarray(origin, float).copy()
-        self._A = system_matrix(mean_motion)
         self._cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
 
     def matrices(self, h: float) -> tuple[np.ndarray, np.ndarray]:
