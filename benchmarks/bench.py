@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import statistics
 import time
 from pathlib import Path
@@ -216,30 +217,54 @@ def bench_compensate():
             "baseline": "plain per-sample loop: NumPy polynomial fit over the window + pin.rnea"}
 
 
-def _fixed_work_us(us: float, n: int) -> np.ndarray:
-    """``n`` timings [us] of one fixed piece of pure Python work that takes about ``us``: what the
-    machine alone adds to the tail of a loop of that length (its interrupts, its other tenants)."""
-    def work(k):
-        x = 0
-        for i in range(k):
-            x += i
-        return x
+def _work(k: int) -> int:
+    x = 0
+    for i in range(k):
+        x += i
+    return x
+
+
+def _work_size(us: float) -> int:
+    """The ``k`` of :func:`_work` that takes about ``us`` here and now (scaled twice, on medians)."""
+    def took(k):
+        ts = []
+        for _ in range(21):
+            t0 = time.perf_counter()
+            _work(k)
+            ts.append((time.perf_counter() - t0) * 1e6)
+        return statistics.median(ts)
 
     k = 1000
-    while True:
-        t0 = time.perf_counter()
-        work(k)
-        took = (time.perf_counter() - t0) * 1e6
-        if took > 50.0:
-            break
+    while took(k) < 20.0:
         k *= 2
-    k = max(1, int(k * us / took))
-    out = np.empty(n)
-    for i in range(n):
-        t0 = time.perf_counter()
-        work(k)
-        out[i] = (time.perf_counter() - t0) * 1e6
-    return out
+    for _ in range(2):
+        k = max(1, int(k * us / took(k)))
+    return k
+
+
+def _fixed_work_us(us: float, n: int, rate: float | None = None) -> np.ndarray:
+    """``n`` timings [us] of one fixed piece of pure Python work that takes about ``us``: what the
+    machine alone adds to the tail of a loop of that length (its interrupts, its other tenants).
+    With ``rate``, on that schedule, spinning between (as the lab loop's ``wait: spin``), its size
+    set on the same schedule (work after a wait runs at another speed than back to back)."""
+    def timed(k, m):
+        out = np.empty(m)
+        due = time.perf_counter()
+        for i in range(m):
+            if rate:
+                due += 1.0 / rate
+                while time.perf_counter() < due:
+                    pass
+            t0 = time.perf_counter()
+            _work(k)
+            out[i] = (time.perf_counter() - t0) * 1e6
+        return out
+
+    k = _work_size(us)
+    if rate:
+        for _ in range(2):
+            k = max(1, int(k * us / float(np.median(timed(k, 300)))))
+    return timed(k, n)
 
 
 def bench_dock_tick(rounds: int = 3):
@@ -503,6 +528,16 @@ def bench_lab_loop(duration: float = 20.0, watchdog: int = 10):
                 "realtime": meta.get("realtime", 0), "cpus": meta.get("cpus"),  # what the runtime got (its log's)
                 "wait": meta["config"]["wait"]}
     k = out["1000_hz"]
+    # the machine's floor for the 1 kHz aim: fixed work of the compute's median, on the loop's CPU
+    # and schedule, spinning between, without the network or the emulator
+    allowed = os.sched_getaffinity(0)
+    try:
+        if k["cpus"]:
+            os.sched_setaffinity(0, set(k["cpus"]))
+        fixed = _fixed_work_us(k["compute_median_us"], int(5 * 1000.0), rate=1000.0)
+    finally:
+        os.sched_setaffinity(0, allowed)
+    k["fixed_work_median_us"], k["fixed_work_p99_us"] = float(np.median(fixed)), float(np.percentile(fixed, 99))
     return {"median_us": k["compute_median_us"], "baseline_us": k["period_us"], "n": k["ticks"], **out,
             "watchdog_ticks": watchdog, "duration_s": duration,
             "baseline": "the 1 kHz period (compute in it)"}
@@ -579,6 +614,11 @@ def readme_table(results: dict) -> str:
                          f"{r['missed_deadlines']} missed deadlines, "
                          f"{r.get('commands_late_at_drives', 'n/a')} commands past the drives' transport delay; "
                          f"holds: {', '.join(r['holds']) or 'none'}.")
+            if "fixed_work_p99_us" in r:
+                fw, fp = r["fixed_work_median_us"], r["fixed_work_p99_us"]
+                lines[-1] += (f" A fixed piece of pure Python work of about that median ({fw:.0f} us), on the same "
+                              f"CPU and schedule without the network: 99th percentile {fp:.0f} us "
+                              f"({fp / r['period_us']:.0%}), this machine's own floor for it.")
     lines.append("")
     lines.append("A tick by phase (slide): " + "; ".join(f"{k} {v:.1f} us" for k, v in phases.items())
                  + "; the rest is the Python around them. A saturated tick is one QP too (the exact step's "
