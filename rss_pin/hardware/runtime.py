@@ -544,6 +544,9 @@ class LabRuntime:
         q0 = ax.q
         ax.q = np.asarray(d._joints_at(ax.side, d.aux0["chaser"], d._neutral_plate(ax.side, d.aux0["chaser"])))
         _Ramp(ax, dt).step(ax)
+        # the tare's and the run's start's forward kinematics of the feedback, the watchdog's following error
+        PlateFK(ax.side.platform)(ax.q)
+        _k.following_error(ax.q, ax.q, ax.ferr)
         ax.q = q0
 
     # -- the loop --------------------------------------------------------------------------------
