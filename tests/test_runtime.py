@@ -180,6 +180,24 @@ def resume_until(cfg: Path, stopped: threading.Event, every: float = 0.01) -> No
         control(cfg, "resume")
 
 
+def test_the_run_receives_no_bias_of_the_tared_sensors(lab, tmp_path):
+    """Biased, noisy sensors (4-6 N of bias): the tare finds the biases and the run's compensators
+    take them off (the run's loop is built at the tare's start, the biases given at the run's), so
+    that between the launch and any contact each spacecraft receives no force but the noise's."""
+    from rss_pin.hardware.runtime import LAUNCH
+
+    cfg, log, rt = launch(lab, tmp_path, 2.0, **{"docking.noise": True, "tare_samples": 100})
+    assert rt.wait() in (0, 3), "\n".join(rt.lines)
+    cols, meta, events, summary = read_run_log(log)
+    assert summary["fault"] is None, summary["holds"]
+    run = cols["mode"] == 2
+    t = cols["t"][run] - cols["t"][run][0]
+    coast = t > LAUNCH + 0.1  # (the chaser 2.5-7.5 cm from the face: no contact yet)
+    assert coast.sum() > 100
+    for s in ("chaser", "target"):
+        assert abs(cols[f"{s}_fx"][run][coast].mean()) < 0.3, s  # without the biases: 3.8 and 5.1 N
+
+
 def test_contact_run_then_sigterm(lab, tmp_path):
     """A docking over the network: the spacecraft launch, touch and part; SIGTERM while they move
     stops both platforms within their limits and closes the log. The loop runs on the CPU it was

@@ -350,6 +350,7 @@ class LabRuntime:
 
         d = self.docking
         self.moves = {}
+        self._prepared = None
         for s in SIDES:
             ax = self.axes[s]
             if self.c["start"] == "docking":
@@ -481,8 +482,11 @@ class LabRuntime:
             d.bias = {s: self.tare_acc[s] / self.c["tare_samples"] for s in SIDES}
             self.tared = True
 
-    def _start_run(self, t: float) -> None:
-        """The spacecraft at rest where the platforms were commanded to, controllers from there."""
+    def _prepare_run(self) -> None:
+        """The run's loop -- the spacecraft at rest where the platforms stand, controllers from
+        there -- built at the tare's first tick (the platforms stay there through it), so that the
+        run's first tick does not spend its period on it (building it takes milliseconds: a
+        missed deadline at 250 Hz). The tare's biases reach its compensators at the start."""
         d = self.docking
         for s in SIDES:
             ax = self.axes[s]
@@ -492,9 +496,18 @@ class LabRuntime:
             d.aux0[s] = float(ax.q[0])
             d.offset0[s] = P.offset_from_pose(Rc.T @ (T.translation - o), Rc.T @ T.rotation)
             d.B0[s] = ax.side.T_L0 * T * ax.side.T_PB
-        bodies = d._bodies(False)
+        self._prepared = ({s: self.axes[s].q.copy() for s in SIDES}, RunLoop(d, d._bodies(False)))
+
+    def _start_run(self, t: float) -> None:
+        """The run from where the platforms stand: its loop (:meth:`_prepare_run`, built again if
+        they moved since) with the tare's biases, and the commanded history at rest."""
+        d = self.docking
+        if self._prepared is None or any(not np.array_equal(self._prepared[0][s], self.axes[s].q) for s in SIDES):
+            self._prepare_run()  # (a resume from a hold: where the stop left them)
+        self.loop, self._prepared = self._prepared[1], None
+        for s, r in self.loop.runs.items():
+            r.comp.bias[:] = d.bias[s]  # the tare's (or the fit's)
         self.v0 = {s: np.asarray(d.config[s]["velocity"], float) for s in SIDES}
-        self.loop = RunLoop(d, bodies)
         for r in self.loop.runs.values():  # the commanded history: at rest here
             Tp = pin.SE3(r.ctl.Rw, r.ctl.pw)
             for j in range(8, -1, -1):
@@ -608,6 +621,7 @@ class LabRuntime:
         self.identification = {}
         self.pause_s = 0.0
         self.loop = None
+        self._prepared = None  # (where the platforms stood, the run's loop) built in the tare
         self._begin(0.0)
         restore = hold_collections(collect=True)  # no collection pauses a tick (rss_pin._gc)
         # the log's writer thread gives the GIL back within 0.1 ms, not Python's 5 ms
@@ -745,6 +759,8 @@ class LabRuntime:
         if self.mode == IDENTIFY:
             return self._gated(self._identify_step(t, log), t, log)
         if self.mode == TARE:
+            if self._prepared is None:
+                self._prepare_run()
             self._tare_step()
             if self.tared and self.identified:
                 self._start_run(t)
