@@ -350,7 +350,6 @@ class LabRuntime:
 
         d = self.docking
         self.moves = {}
-        self._prepared = None
         for s in SIDES:
             ax = self.axes[s]
             if self.c["start"] == "docking":
@@ -365,6 +364,7 @@ class LabRuntime:
             i.max_acceleration, i.max_jerk = (0.5 * ax.amax).tolist(), (0.5 * ax.jmax).tolist()
             self.moves[s] = [r, i, o, False, target]
         self.mode = MOVE
+        self._prepare_run({s: m[4] for s, m in self.moves.items()})  # where the move ends, the tare stays
 
     def _move_step(self, s: str) -> np.ndarray:
         from ruckig import Result
@@ -376,7 +376,7 @@ class LabRuntime:
         res = r.update(i, o)
         if res == Result.Finished:
             m[3] = True
-            return np.asarray(o.new_position)  # (the target, to ruckig's precision: no last jump)
+            return target.copy()  # (ruckig's last position is the target to its precision: no jump)
         if res != Result.Working:
             raise LabFault(f"the move to the start pose: ruckig {res}")
         o.pass_to_input(i)
@@ -449,12 +449,12 @@ class LabRuntime:
                       "force_bias": res.force_bias.tolist(), "torque_bias": res.torque_bias.tolist()}
         self.identification = out
         self.identified = self.tared = True
-        self.pause_s = time.monotonic() - t_fit  # the fit's time is taken out of the schedule
+        self._start_move()  # then to the docking start: nothing within reach of the program moved there
+        self.pause_s = time.monotonic() - t_fit  # the fit's time (and the run's loop built) out of the schedule
         log.event(t=t, event="identified", **out)
         self.out(f"[{t:8.3f} s] identified: " + "; ".join(
             f"{self.axes[s].name} {out[s]['mass']:.2f} kg (layout {out[s]['mass_layout']:.2f})" for s in SIDES)
             + f" ({self.pause_s:.1f} s)", flush=True)
-        self._start_move()  # then to the docking start: nothing within reach of the program moved there
 
     def _start_tare(self) -> None:
         from ..zerog.payload import FastCompensator
@@ -482,28 +482,28 @@ class LabRuntime:
             d.bias = {s: self.tare_acc[s] / self.c["tare_samples"] for s in SIDES}
             self.tared = True
 
-    def _prepare_run(self) -> None:
-        """The run's loop -- the spacecraft at rest where the platforms stand, controllers from
-        there -- built at the tare's first tick (the platforms stay there through it), so that the
-        run's first tick does not spend its period on it (building it takes milliseconds: a
-        missed deadline at 250 Hz). The tare's biases reach its compensators at the start."""
+    def _prepare_run(self, q: dict) -> None:
+        """The run's loop for the platforms at the joints ``q`` -- the spacecraft at rest there,
+        controllers from there -- built where the move to them begins (before the loop's schedule,
+        or in the pause of the identification's fit), so that no tick spends its period on it
+        (building it takes 2-4 ms: a missed deadline at 250 Hz). The tare's biases reach its
+        compensators at the run's start."""
         d = self.docking
         for s in SIDES:
-            ax = self.axes[s]
-            P = ax.side.platform
-            T = PlateFK(P)(ax.q)
-            o, Rc = P.carriage_pose(ax.q[0])
-            d.aux0[s] = float(ax.q[0])
+            P = self.axes[s].side.platform
+            T = PlateFK(P)(q[s])
+            o, Rc = P.carriage_pose(q[s][0])
+            d.aux0[s] = float(q[s][0])
             d.offset0[s] = P.offset_from_pose(Rc.T @ (T.translation - o), Rc.T @ T.rotation)
-            d.B0[s] = ax.side.T_L0 * T * ax.side.T_PB
-        self._prepared = ({s: self.axes[s].q.copy() for s in SIDES}, RunLoop(d, d._bodies(False)))
+            d.B0[s] = self.axes[s].side.T_L0 * T * self.axes[s].side.T_PB
+        self._prepared = ({s: np.array(q[s], float) for s in SIDES}, RunLoop(d, d._bodies(False)))
 
     def _start_run(self, t: float) -> None:
         """The run from where the platforms stand: its loop (:meth:`_prepare_run`, built again if
         they moved since) with the tare's biases, and the commanded history at rest."""
         d = self.docking
         if self._prepared is None or any(not np.array_equal(self._prepared[0][s], self.axes[s].q) for s in SIDES):
-            self._prepare_run()  # (a resume from a hold: where the stop left them)
+            self._prepare_run({s: self.axes[s].q for s in SIDES})  # (a resume from a hold: where it stopped them)
         self.loop, self._prepared = self._prepared[1], None
         for s, r in self.loop.runs.items():
             r.comp.bias[:] = d.bias[s]  # the tare's (or the fit's)
@@ -621,7 +621,7 @@ class LabRuntime:
         self.identification = {}
         self.pause_s = 0.0
         self.loop = None
-        self._prepared = None  # (where the platforms stood, the run's loop) built in the tare
+        self._prepared = None  # (the joints, the run's loop there): built where the move to them begins
         self._begin(0.0)
         restore = hold_collections(collect=True)  # no collection pauses a tick (rss_pin._gc)
         # the log's writer thread gives the GIL back within 0.1 ms, not Python's 5 ms
@@ -759,8 +759,6 @@ class LabRuntime:
         if self.mode == IDENTIFY:
             return self._gated(self._identify_step(t, log), t, log)
         if self.mode == TARE:
-            if self._prepared is None:
-                self._prepare_run()
             self._tare_step()
             if self.tared and self.identified:
                 self._start_run(t)
