@@ -25,6 +25,23 @@ def test_rows_parts_events_and_summary_round_trip(tmp_path):
     assert pq.read_table(path).num_rows == 10
 
 
+def test_a_writer_behind_by_every_slot_loses_nothing(tmp_path):
+    """Parts filled faster than the writer process writes them (here: before it has started):
+    past its shared slots they go over the pipe whole, and every row arrives, in order."""
+    from rss_pin.hardware.runlog import SLOTS
+
+    path = tmp_path / "run.parquet"
+    w = RunLogWriter(path, ["t", "x"], {}, rows_per_part=3)
+    for k in range(3 * (SLOTS + 5) + 2):
+        w.row()[:] = (k, -k)
+    assert w.piped >= 1
+    w.close()
+    cols, _, _, _ = read_run_log(path)
+    n = 3 * (SLOTS + 5) + 2
+    np.testing.assert_array_equal(cols["t"], np.arange(n, dtype=float))
+    np.testing.assert_array_equal(cols["x"], -np.arange(n, dtype=float))
+
+
 def test_a_crash_leaves_every_finished_part_readable(tmp_path):
     """A writer never closed (the process killed): the parts queued are whole, a half-written
     part (a dot-file) and a cut event line are skipped."""
@@ -33,8 +50,9 @@ def test_a_crash_leaves_every_finished_part_readable(tmp_path):
     for k in range(12):
         w.row()[0] = k
     w.event(event="hold", reason="x")
-    w._queue.put(None)  # the writer thread finishes what it has and stops: no close(), no summary
-    w._thread.join()
+    w._conn.close()  # the loop's end of the pipe gone, as in a crash: the writer writes what it has, stops
+    assert w._proc.wait(30) == 0
+    w._shm.unlink()  # (what the crashed process's resource tracker does)
     (path / ".part-000002.parquet.tmp").write_bytes(b"PAR1 half")
     with open(path / "_events.jsonl", "a") as f:
         f.write('{"event": "he')
@@ -66,7 +84,7 @@ def test_not_a_run_log(tmp_path):
 
 
 def test_the_writer_runs_beside_a_realtime_loop_at_normal_priority_on_its_cpus(tmp_path):
-    """The writer thread starts at its parent's SCHED_FIFO (when the system grants it, as to root)
+    """The writer process starts at its parent's SCHED_FIFO (when the system grants it, as to root)
     and drops to normal priority at once, so that a part's write never holds the loop's core; with
     ``cpus`` it runs on those."""
     import os
@@ -86,8 +104,8 @@ def test_the_writer_runs_beside_a_realtime_loop_at_normal_priority_on_its_cpus(t
             if (tmp_path / "run.parquet" / "part-000000.parquet").exists():
                 break
             threading.Event().wait(0.01)
-        tid = w._thread.native_id
-        seen["policy"], seen["cpus"] = os.sched_getscheduler(tid), os.sched_getaffinity(tid)
+        pid = w._proc.pid
+        seen["policy"], seen["cpus"] = os.sched_getscheduler(pid), os.sched_getaffinity(pid)
         seen["loop_policy"] = os.sched_getscheduler(0)
         w.close()
 

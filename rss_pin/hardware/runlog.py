@@ -1,39 +1,52 @@
 """The lab run's log, written as it runs so that a crash loses at most the last part.
 
 ``RUN.parquet`` is a Parquet *dataset*: a folder of parts ``part-000000.parquet``, ... of at most
-``log.flush`` seconds each, written by a thread of their own (the loop only fills rows) and renamed
-into place whole, so every part in the folder is complete; pyarrow, pandas, polars and DuckDB read
-the folder as one table (``pandas.read_parquet("RUN.parquet")``). Beside the parts, files that
-those readers skip (their names start with ``_``): ``_events.jsonl`` (the run's events -- holds,
-resumes, the tare, its end -- one JSON object a line, written as they happen) and, after a clean
-end, ``_summary.json``. Every part carries the run's configuration in its Parquet metadata.
-:func:`read_run_log` reads it back.
+``log.flush`` seconds each, written by a process of their own (the loop only fills rows, in memory
+the two share) and renamed into place whole, so every part in the folder is complete; pyarrow,
+pandas, polars and DuckDB read the folder as one table (``pandas.read_parquet("RUN.parquet")``).
+Beside the parts, files that those readers skip (their names start with ``_``): ``_events.jsonl``
+(the run's events -- holds, resumes, the tare, its end -- one JSON object a line, written as they
+happen) and, after a clean end, ``_summary.json``. Every part carries the run's configuration in
+its Parquet metadata. :func:`read_run_log` reads it back.
 """
 
 from __future__ import annotations
 
 import json
 import os
-import queue
-import threading
+import socket
+import subprocess
+import sys
+from multiprocessing import resource_tracker, shared_memory
+from multiprocessing.connection import Connection
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import InputFileError, OutputFileError
 
+SLOTS = 4  # parts the loop and the writer share: the writer may fall this many parts behind
+
 
 class RunLogWriter:
     """Rows of ``columns`` to the folder ``path``, a part every ``rows_per_part`` rows.
 
-    :meth:`row` hands out the next row (zeros) to fill in place; the part is queued for writing
-    when full. :meth:`event` appends a line to ``_events.jsonl`` at once. :meth:`close` writes the
+    :meth:`row` hands out the next row (zeros) to fill in place; a full part is handed to the
+    writer. :meth:`event` appends a line to ``_events.jsonl`` at once. :meth:`close` writes the
     last part and the summary.
+
+    The writer is a process of its own (``cpus``: the CPUs it runs on), which reads the parts
+    from memory the two share: a thread would share the loop's GIL, and a part's conversion and
+    write held it from the loop for up to 0.5 ms at a time -- for several ms when the writer's
+    core was busy beside it (measured: half the missed deadlines of a 1 kHz lab run lay in the
+    30 ms after each part). Handing over a part costs the loop a message of a few numbers. Should
+    the writer fall ``SLOTS`` parts behind, the next part goes over the pipe whole: nothing is
+    lost, the loop never waits.
     """
 
     def __init__(self, path, columns, meta: dict, rows_per_part: int, cpus=None):
         self.path = Path(path)
-        self.cpus = cpus  # the writer thread's CPUs (None: as it inherits them)
+        self.cpus = cpus
         if self.path.exists() and (not self.path.is_dir() or any(self.path.iterdir())):
             raise OutputFileError(self.path, "exists; a run log is never overwritten (choose another name)")
         try:
@@ -44,16 +57,32 @@ class RunLogWriter:
         self.columns = list(columns)
         self.meta = {"rss_pin": json.dumps({"kind": "lab", **meta})}
         self.n = rows_per_part
-        self._block = np.zeros((self.n, len(self.columns)))
+        shape = (SLOTS, self.n, len(self.columns))
+        self._shm = shared_memory.SharedMemory(create=True, size=max(8, int(np.prod(shape)) * 8))
+        self._slots = np.ndarray(shape, float, buffer=self._shm.buf)
+        self._slots[:] = 0.0  # (its pages touched here, not in the loop)
+        self._free = list(range(1, SLOTS))
+        self._slot: int | None = 0
+        self._block = self._slots[0]
         self._k = 0
         self.parts = 0
         self.rows = 0
-        self.error: Exception | None = None
-        self._queue: queue.Queue = queue.Queue()
-        import pyarrow.parquet  # noqa: F401  (here, not in the thread: an import holds the GIL for tens of ms)
-
-        self._thread = threading.Thread(target=self._writer, name="rss-pin-log", daemon=True)
-        self._thread.start()
+        self.piped = 0  # parts sent over the pipe whole (the writer behind by every slot)
+        self.error: str | None = None
+        # a fresh interpreter (not multiprocessing's spawn, which runs the caller's main module
+        # again: a script without a main guard would start its run twice), talking over a socket pair
+        mine, theirs = socket.socketpair()
+        spec = {"shm": self._shm.name, "shape": shape, "columns": self.columns, "path": str(self.path),
+                "meta": self.meta, "cpus": None if cpus is None else sorted(cpus)}
+        self._proc = subprocess.Popen([sys.executable, "-c", "from rss_pin.hardware.runlog import _writer_entry; "
+                                       "_writer_entry()", str(theirs.fileno()), json.dumps(spec)],
+                                      pass_fds=(theirs.fileno(),))
+        theirs.close()
+        self._conn = Connection(mine.detach())
+        _background(cpus, self._proc.pid)  # at once: it starts on the loop's CPUs, at its priority
+        # the loop begins once the writer has set itself up (its imports take a core for 0.3-0.5 s)
+        if not self._conn.poll(60.0) or self._conn.recv() != ("ready", None):
+            raise OutputFileError(self.path, "the log's writer process did not start")
 
     def row(self) -> np.ndarray:
         """The next row to fill (it counts as written)."""
@@ -64,31 +93,41 @@ class RunLogWriter:
         self.rows += 1
         return r
 
+    def _collect(self, ended: bool = False) -> None:
+        """What the writer said, without waiting: the slots it is done with, its errors (its end
+        of the pipe closed is an error unless it has ``ended``)."""
+        try:
+            while self._conn.poll():
+                kind, x = self._conn.recv()
+                if kind == "free":
+                    self._free.append(x)
+                else:
+                    self.error = x
+        except (EOFError, OSError):
+            if self.error is None and not ended:
+                self.error = "the writer process is gone"
+
     def _flush(self) -> None:
         if self._k:
-            self._queue.put((self.parts, self._block[: self._k]))
-            self.parts += 1
-        self._block = np.zeros((self.n, len(self.columns)))
-        self._k = 0
-
-    def _writer(self) -> None:
-        import pyarrow as pa
-        import pyarrow.parquet as pq
-
-        _background(self.cpus)
-        while True:
-            item = self._queue.get()
-            if item is None:
-                return
-            k, block = item
+            self._collect()
             try:
-                cols = np.ascontiguousarray(block.T)  # (one copy; then a column is a view)
-                table = pa.Table.from_arrays([pa.array(c) for c in cols], names=self.columns)
-                tmp = self.path / f".part-{k:06d}.parquet.tmp"  # readers skip dot-files
-                pq.write_table(table.replace_schema_metadata(self.meta), tmp)
-                os.replace(tmp, self.path / f"part-{k:06d}.parquet")
-            except Exception as exc:  # kept for close() to raise: the loop must not stop mid-tick
-                self.error = exc
+                if self._slot is not None:
+                    self._conn.send(("part", self.parts, self._slot, self._k))
+                else:  # the writer behind by every slot: this part over the pipe
+                    self._conn.send(("rows", self.parts, None, self._block[: self._k]))
+                    self.piped += 1
+            except OSError:
+                if self.error is None:
+                    self.error = "the writer process is gone"
+            self.parts += 1
+            if self._free:
+                self._slot = self._free.pop(0)
+                self._block = self._slots[self._slot]
+            else:
+                self._slot, self._block = None, np.zeros((self.n, len(self.columns)))
+        elif self._slot is None:
+            self._block[:] = 0.0
+        self._k = 0
 
     def event(self, **fields) -> None:
         self._events.write(json.dumps(fields) + "\n")
@@ -96,8 +135,18 @@ class RunLogWriter:
 
     def close(self, summary: dict | None = None) -> None:
         self._flush()
-        self._queue.put(None)
-        self._thread.join()
+        try:
+            self._conn.send(None)
+        except OSError:
+            pass
+        self._proc.wait()
+        self._collect(ended=True)
+        if self._proc.returncode and self.error is None:
+            self.error = f"the writer process ended with {self._proc.returncode}"
+        self._conn.close()
+        del self._block, self._slots
+        self._shm.close()
+        self._shm.unlink()
         self._events.close()
         if summary is not None:
             tmp = self.path / "_summary.json.tmp"
@@ -107,15 +156,69 @@ class RunLogWriter:
             raise OutputFileError(self.path, f"a part could not be written: {self.error}")
 
 
-def _background(cpus) -> None:
-    """The calling thread as work beside a real-time loop: at normal priority (a thread starts at
-    its parent's SCHED_FIFO, and a part's write at that priority holds its core from the loop, or
-    the emulator beside it, for milliseconds), and on ``cpus`` when given."""
+def _writer_entry() -> None:
+    """``python -c`` of the writer process: ``argv`` = [the socket's fd, the spec as JSON]."""
+    spec = json.loads(sys.argv[2])
+    _writer_main(Connection(int(sys.argv[1])), spec["shm"], tuple(spec["shape"]), spec["columns"], spec["path"],
+                 spec["meta"], spec["cpus"])
+
+
+def _writer_main(conn, shm_name: str, shape, columns, path: str, meta: dict, cpus) -> None:
+    """The writer process: each part the loop hands over, converted and written whole; a part in
+    a shared slot is zeroed and the slot given back. It ends at ``None``, or when the loop's
+    process is gone (a crash: what it handed over is written first)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    _background(cpus)
+    shm = shared_memory.SharedMemory(name=shm_name)
+    # the loop's process owns and unlinks it: untracked here, or this process's own resource tracker
+    # would unlink it when it ends (Python < 3.13 tracks every attach; 3.13 has track=False)
+    resource_tracker.unregister(shm._name, "shared_memory")
+    slots = np.ndarray(shape, float, buffer=shm.buf)
+    path = Path(path)
+    pa.array(slots[0, :, 0])  # (pyarrow's first conversion sets itself up: not in the first part)
+    _say(conn, ("ready", None))
+    while True:
+        try:
+            msg = conn.recv()
+        except (EOFError, OSError):
+            break
+        if msg is None:
+            break
+        kind, k, slot, rows = msg
+        block = slots[slot][:rows] if kind == "part" else rows
+        try:
+            cols = np.ascontiguousarray(block.T)  # (one copy; then a column is a view)
+            table = pa.Table.from_arrays([pa.array(c) for c in cols], names=columns)
+            tmp = path / f".part-{k:06d}.parquet.tmp"  # readers skip dot-files
+            pq.write_table(table.replace_schema_metadata(meta), tmp)
+            os.replace(tmp, path / f"part-{k:06d}.parquet")
+        except Exception as exc:  # said to the loop, which raises it at close(): it must not stop mid-tick
+            _say(conn, ("error", f"{type(exc).__name__}: {exc}"))
+        if kind == "part":
+            slots[slot][:] = 0.0
+            _say(conn, ("free", slot))
+    del block, slots
+    shm.close()
+
+
+def _say(conn, msg) -> None:
     try:
-        if os.sched_getscheduler(0) != os.SCHED_OTHER:
-            os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+        conn.send(msg)
+    except OSError:  # the loop's process is gone
+        pass
+
+
+def _background(cpus, pid: int = 0) -> None:
+    """The process ``pid`` (0: the caller) as work beside a real-time loop: at normal priority (it
+    starts at its parent's SCHED_FIFO, and a part's write at that priority holds its core from the
+    loop, or the emulator beside it, for milliseconds), and on ``cpus`` when given."""
+    try:
+        if os.sched_getscheduler(pid) != os.SCHED_OTHER:
+            os.sched_setscheduler(pid, os.SCHED_OTHER, os.sched_param(0))
         if cpus is not None:
-            os.sched_setaffinity(0, cpus)
+            os.sched_setaffinity(pid, cpus)
     except (OSError, AttributeError):  # (not Linux, or a cpuset without them: as it was)
         pass
 

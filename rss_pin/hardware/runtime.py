@@ -75,7 +75,7 @@ LCOL = {c: i for i, c in enumerate(LAB_COLUMNS)}
 _STREAM_COLS = {p: np.array([LCOL[f"{p}_{k}"] for k in _STREAMS]) for p in PLATFORMS}  # (each tick's in one write)
 LAUNCH = 1.0  # s: the spacecraft reach their configured velocities over this
 HYBRID_SPIN = 0.0005  # s before a deadline that wait: hybrid stops sleeping and spins
-SWITCH_INTERVAL = 1e-4  # s: the longest another thread of the process (the log's writer) keeps the GIL from the loop
+SWITCH_INTERVAL = 1e-4  # s: the longest another thread of the process (the SpaceMouse's reader) keeps the GIL
 TARE_SETTLE = 0.2  # s at rest before the tare's readings count
 MOTION_TOLERANCE = 1e-6  # of a limit, relative (the gate's and the ramp's rounding)
 
@@ -624,7 +624,7 @@ class LabRuntime:
         self._prepared = None  # (the joints, the run's loop there): built where the move to them begins
         self._begin(0.0)
         restore = hold_collections(collect=True)  # no collection pauses a tick (rss_pin._gc)
-        # the log's writer thread gives the GIL back within 0.1 ms, not Python's 5 ms
+        # another thread (the SpaceMouse's reader) gives the GIL back within 0.1 ms, not Python's 5 ms
         switch = sys.getswitchinterval()
         sys.setswitchinterval(SWITCH_INTERVAL)
         for x in (*self.sensors.values(), *self.drives.values()):
