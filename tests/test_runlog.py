@@ -16,6 +16,7 @@ def test_rows_parts_events_and_summary_round_trip(tmp_path):
         r[:] = (0.1 * k, k * k)
     w.event(t=0.3, event="hold", reason="test")
     w.close({"ticks": 10})
+    assert tuple(r) == (0.9, 81.0)  # a row kept past close() is the loop's own memory, still there
     assert sorted(p.name for p in path.glob("part-*.parquet")) == [f"part-{k:06d}.parquet" for k in range(3)]
     cols, meta, events, summary = read_run_log(path)
     np.testing.assert_array_equal(cols["x"], np.arange(10.0) ** 2)

@@ -39,9 +39,9 @@ class RunLogWriter:
     from memory the two share: a thread would share the loop's GIL, and a part's conversion and
     write held it from the loop for up to 0.5 ms at a time -- for several ms when the writer's
     core was busy beside it (measured: half the missed deadlines of a 1 kHz lab run lay in the
-    30 ms after each part). Handing over a part costs the loop a message of a few numbers. Should
-    the writer fall ``SLOTS`` parts behind, the next part goes over the pipe whole: nothing is
-    lost, the loop never waits.
+    30 ms after each part). Handing over a part costs the loop its copy into a slot and a message
+    of four numbers. Should the writer fall ``SLOTS`` parts behind, the next part goes over the
+    pipe whole: nothing is lost (the loop may then wait for the pipe).
     """
 
     def __init__(self, path, columns, meta: dict, rows_per_part: int, cpus=None):
@@ -61,9 +61,10 @@ class RunLogWriter:
         self._shm = shared_memory.SharedMemory(create=True, size=max(8, int(np.prod(shape)) * 8))
         self._slots = np.ndarray(shape, float, buffer=self._shm.buf)
         self._slots[:] = 0.0  # (its pages touched here, not in the loop)
-        self._free = list(range(1, SLOTS))
-        self._slot: int | None = 0
-        self._block = self._slots[0]
+        self._free = list(range(SLOTS))
+        # the rows handed out are the loop's own (a part's block), copied to a slot when full: a
+        # row kept past close() must not point into memory that is gone
+        self._block = np.zeros((self.n, len(self.columns)))
         self._k = 0
         self.parts = 0
         self.rows = 0
@@ -111,8 +112,10 @@ class RunLogWriter:
         if self._k:
             self._collect()
             try:
-                if self._slot is not None:
-                    self._conn.send(("part", self.parts, self._slot, self._k))
+                if self._free:
+                    slot = self._free.pop(0)
+                    self._slots[slot][: self._k] = self._block[: self._k]
+                    self._conn.send(("part", self.parts, slot, self._k))
                 else:  # the writer behind by every slot: this part over the pipe
                     self._conn.send(("rows", self.parts, None, self._block[: self._k]))
                     self.piped += 1
@@ -120,13 +123,7 @@ class RunLogWriter:
                 if self.error is None:
                     self.error = "the writer process is gone"
             self.parts += 1
-            if self._free:
-                self._slot = self._free.pop(0)
-                self._block = self._slots[self._slot]
-            else:
-                self._slot, self._block = None, np.zeros((self.n, len(self.columns)))
-        elif self._slot is None:
-            self._block[:] = 0.0
+            self._block = np.zeros((self.n, len(self.columns)))
         self._k = 0
 
     def event(self, **fields) -> None:
@@ -144,7 +141,7 @@ class RunLogWriter:
         if self._proc.returncode and self.error is None:
             self.error = f"the writer process ended with {self._proc.returncode}"
         self._conn.close()
-        del self._block, self._slots
+        del self._slots
         self._shm.close()
         self._shm.unlink()
         self._events.close()
@@ -164,8 +161,8 @@ def _writer_entry() -> None:
 
 
 def _writer_main(conn, shm_name: str, shape, columns, path: str, meta: dict, cpus) -> None:
-    """The writer process: each part the loop hands over, converted and written whole; a part in
-    a shared slot is zeroed and the slot given back. It ends at ``None``, or when the loop's
+    """The writer process: each part the loop hands over, converted and written whole, its shared
+    slot given back. It ends at ``None``, or when the loop's
     process is gone (a crash: what it handed over is written first)."""
     import pyarrow as pa
     import pyarrow.parquet as pq
@@ -197,7 +194,6 @@ def _writer_main(conn, shm_name: str, shape, columns, path: str, meta: dict, cpu
         except Exception as exc:  # said to the loop, which raises it at close(): it must not stop mid-tick
             _say(conn, ("error", f"{type(exc).__name__}: {exc}"))
         if kind == "part":
-            slots[slot][:] = 0.0
             _say(conn, ("free", slot))
     del block, slots
     shm.close()
