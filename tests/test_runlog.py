@@ -26,6 +26,17 @@ def test_rows_parts_events_and_summary_round_trip(tmp_path):
     assert pq.read_table(path).num_rows == 10
 
 
+def test_a_log_closed_before_its_first_part_is_empty_and_clean(tmp_path):
+    """No row at all (a run that failed before its loop): close() ends the writer without error
+    and leaves the events and the summary."""
+    path = tmp_path / "run.parquet"
+    w = RunLogWriter(path, ["t"], {}, rows_per_part=4)
+    w.event(event="end", reason="failed")
+    w.close({"ticks": 0})
+    assert w._proc.returncode == 0 and not list(path.glob("part-*"))
+    assert (path / "_summary.json").exists()
+
+
 def test_a_writer_behind_by_every_slot_loses_nothing(tmp_path):
     """Parts filled faster than the writer process writes them (here: before it has started):
     past its shared slots they go over the pipe whole, and every row arrives, in order."""

@@ -82,7 +82,18 @@ class RunLogWriter:
         self._conn = Connection(mine.detach())
         _background(cpus, self._proc.pid)  # at once: it starts on the loop's CPUs, at its priority
         # the loop begins once the writer has set itself up (its imports take a core for 0.3-0.5 s)
-        if not self._conn.poll(60.0) or self._conn.recv() != ("ready", None):
+        try:
+            ready = self._conn.poll(60.0) and self._conn.recv() == ("ready", None)
+        except (EOFError, OSError):
+            ready = False
+        if not ready:
+            self._proc.kill()
+            self._proc.wait()
+            self._conn.close()
+            del self._slots
+            self._shm.close()
+            self._shm.unlink()
+            self._events.close()
             raise OutputFileError(self.path, "the log's writer process did not start")
 
     def row(self) -> np.ndarray:
@@ -162,8 +173,8 @@ def _writer_entry() -> None:
 
 def _writer_main(conn, shm_name: str, shape, columns, path: str, meta: dict, cpus) -> None:
     """The writer process: each part the loop hands over, converted and written whole, its shared
-    slot given back. It ends at ``None``, or when the loop's
-    process is gone (a crash: what it handed over is written first)."""
+    slot given back. It ends at ``None``, or when the loop's process is gone (a crash: what it
+    handed over is written first)."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
@@ -176,6 +187,7 @@ def _writer_main(conn, shm_name: str, shape, columns, path: str, meta: dict, cpu
     path = Path(path)
     pa.array(slots[0, :, 0])  # (pyarrow's first conversion sets itself up: not in the first part)
     _say(conn, ("ready", None))
+    block = None
     while True:
         try:
             msg = conn.recv()
