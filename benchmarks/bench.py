@@ -445,8 +445,6 @@ def _lab_cpus() -> tuple[list | None, list | None]:
     the emulator (and everything else) on the others -- ``(runtime's, emulator's)``, or ``(None,
     None)`` on a machine of one CPU. At normal priority: a SCHED_FIFO thread that spins is throttled
     by the kernel (``sched_rt_runtime_us``, 95 % of each second here) for 50 ms a second."""
-    import os
-
     cpus = sorted(os.sched_getaffinity(0))
     return ([cpus[-1]], cpus[:-1]) if len(cpus) > 1 else (None, None)
 

@@ -88,12 +88,7 @@ class RunLogWriter:
             ready = False
         if not ready:
             self._proc.kill()
-            self._proc.wait()
-            self._conn.close()
-            del self._slots
-            self._shm.close()
-            self._shm.unlink()
-            self._events.close()
+            self._release()
             raise OutputFileError(self.path, "the log's writer process did not start")
 
     def row(self) -> np.ndarray:
@@ -151,17 +146,23 @@ class RunLogWriter:
         self._collect(ended=True)
         if self._proc.returncode and self.error is None:
             self.error = f"the writer process ended with {self._proc.returncode}"
-        self._conn.close()
-        del self._slots
-        self._shm.close()
-        self._shm.unlink()
-        self._events.close()
+        self._release()
         if summary is not None:
             tmp = self.path / "_summary.json.tmp"
             tmp.write_text(json.dumps(summary, indent=1, default=float))
             os.replace(tmp, self.path / "_summary.json")
         if self.error is not None:
             raise OutputFileError(self.path, f"a part could not be written: {self.error}")
+
+
+    def _release(self) -> None:
+        """The writer process waited for, the pipe closed, the shared memory freed, the events closed."""
+        self._proc.wait()
+        self._conn.close()
+        del self._slots
+        self._shm.close()
+        self._shm.unlink()
+        self._events.close()
 
 
 def _writer_entry() -> None:

@@ -490,12 +490,13 @@ class LabRuntime:
         compensators at the run's start."""
         d = self.docking
         for s in SIDES:
-            P = self.axes[s].side.platform
+            side = self.axes[s].side
+            P = side.platform
             T = PlateFK(P)(q[s])
             o, Rc = P.carriage_pose(q[s][0])
             d.aux0[s] = float(q[s][0])
             d.offset0[s] = P.offset_from_pose(Rc.T @ (T.translation - o), Rc.T @ T.rotation)
-            d.B0[s] = self.axes[s].side.T_L0 * T * self.axes[s].side.T_PB
+            d.B0[s] = side.T_L0 * T * side.T_PB
         self._prepared = ({s: np.array(q[s], float) for s in SIDES}, RunLoop(d, d._bodies(False)))
 
     def _start_run(self, t: float) -> None:
