@@ -129,10 +129,13 @@ def bench_controller_tick(P, strategy="workspace", n=3000, saturated=False):
         "context (IK, Jacobian, exact interval, shares)": median_us(
             lambda: K.tick_state(ctl.aux, ctl.pw, ctl.p, ctl.R, ctl._geo), [()] * n),
         "strategy": median_us(lambda: ctl.strategy.rate(c), [()] * n),
-        "QP update + solve (proxsuite, warm)": median_us(
-            lambda: (ctl.qp.set(c.aux_share, c.twist_share, 0.0, ctl._lb, ctl._ub, (ctl._yaw[0], 0.0, ctl._yaw[1],
-                                                                                 ctl._yaw[2])), ctl.qp.solve()),
-            [()] * n),
+        # the tick's own QP set and solved: the command met (closed form, rss_pin._kernels.qp_met),
+        # and the same command 50 times over, shrunk (proxsuite, warm-started)
+        **{name: median_us(
+            lambda f=f: (ctl.qp.set(c.aux_share, f * c.twist_share, 0.0, ctl._lb, ctl._ub,
+                                    (ctl._yaw[0], 0.0, ctl._yaw[1], ctl._yaw[2])), ctl.qp.solve()), [()] * n)
+           for name, f in (("QP, the command met (closed form)", 1.0),
+                           ("QP, the command shrunk (proxsuite, warm)", 50.0))},
         "exact step + limit check": median_us(
             lambda: K.advance(ctl.aux, ctl.pw, ctl.Rw, cmds[0][0], 1.0, 0.0, c.lengths, ctl._geo), [()] * n),
     }
@@ -620,8 +623,8 @@ def readme_table(results: dict) -> str:
     lines.append("")
     lines.append("A tick by phase (slide): " + "; ".join(f"{k} {v:.1f} us" for k, v in phases.items())
                  + "; the rest is the Python around them. A saturated tick is one QP too (the exact step's "
-                 "second-order difference is predicted into the bounds); a new leg reaching its band may cost a "
-                 "second.")
+                 "second-order difference is predicted into the bounds), proxsuite's; a new leg reaching its band "
+                 "may cost a second.")
     return "\n".join(lines)
 
 

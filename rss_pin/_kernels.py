@@ -1856,3 +1856,107 @@ def qp_feasible(A, lb, ub, C, yl, yu, hard, tol):
             if ok:
                 return True
     return False
+
+
+MET_TOL = 1e-12  # m/s, rad/s: how far the closed form's rounding may pass a bound (proxsuite's own: 1e-10)
+
+
+@njit(cache=True)
+def qp_met(H, g, A, lb, ub, C, yl, yu, hard, x, y, z):
+    """The allocation QP (:mod:`rss_pin.solvers.qp`) solved in closed form when its solution meets
+    the command, ``s = 1``: the problem is then one-dimensional along the redundancy, a parabola
+    in the aux rate clamped to the interval that its box, the legs' bounds and the yaw row leave at
+    ``s = 1`` (a hard problem has no freedom left: ``a' = rate``). ``True`` when the
+    Karush-Kuhn-Tucker conditions of the whole QP hold there -- the point within every bound (to
+    ``MET_TOL``), the multiplier of ``s <= 1`` and that of the bound that clamps ``a'`` of the
+    right sign -- which for this strictly convex problem make it the one optimum: then ``x`` is the
+    solution and ``y``, ``z`` its multipliers in proxsuite's convention (``H x + g + A^T y + C^T
+    z[:1] + z[1:] = 0``, a multiplier positive at an upper bound), a warm start for the solver.
+    ``False`` when the command cannot be met, or a second bound is active: the iterative solver's
+    case (``x``, ``y``, ``z`` then not to be read)."""
+    if lb[7] > 1.0 or ub[7] < 1.0:
+        return False
+    Ha, Hl, Hs, g0, gs = H[0, 0], H[1, 1], H[7, 7], g[0], g[7]
+    c0, c7 = C[0, 0], C[0, 7]
+    # at s = 1 the legs' rates are l = v - w a', with v = -A[:6, 7] and w = A[:6, 0]
+    row, side = -1, 0.0  # the bound that clamps a': 0 the aux box, 1 + i leg i, 7 the yaw row; side +1 above
+    if hard:
+        rate = -A[6, 7]
+        a = rate
+    else:
+        ww, wv = 0.0, 0.0
+        for i in range(6):
+            ww += A[i, 0] * A[i, 0]
+            wv -= A[i, 0] * A[i, 7]
+        best = (Hl * wv - g0) / (Ha + Hl * ww)  # the minimiser of Ha a^2 / 2 + g0 a + Hl |v - w a|^2 / 2
+        lo, hi, row_lo, row_hi = lb[0], ub[0], 0, 0
+        for i in range(6):
+            w, v = A[i, 0], -A[i, 7]
+            if w > 0.0:
+                a_lo, a_hi = (v - ub[1 + i]) / w, (v - lb[1 + i]) / w
+            elif w < 0.0:
+                a_lo, a_hi = (v - lb[1 + i]) / w, (v - ub[1 + i]) / w
+            else:
+                continue  # the leg's rate is v whatever a' is: checked below
+            if a_lo > lo:
+                lo, row_lo = a_lo, 1 + i
+            if a_hi < hi:
+                hi, row_hi = a_hi, 1 + i
+        if c0 != 0.0:
+            a_lo, a_hi = (yl - c7) / c0, (yu - c7) / c0
+            if c0 < 0.0:
+                a_lo, a_hi = a_hi, a_lo
+            if a_lo > lo:
+                lo, row_lo = a_lo, 7
+            if a_hi < hi:
+                hi, row_hi = a_hi, 7
+        if lo > hi:
+            return False
+        a = best
+        if best > hi:
+            a, row, side = hi, row_hi, 1.0
+        elif best < lo:
+            a, row, side = lo, row_lo, -1.0
+    # within every bound (the clamp's rounding allowed MET_TOL)
+    if a < lb[0] - MET_TOL or a > ub[0] + MET_TOL:
+        return False
+    yaw = c0 * a + c7
+    if yaw < yl - MET_TOL or yaw > yu + MET_TOL:
+        return False
+    x[0] = a
+    x[7] = 1.0
+    df_a = Ha * a + g0  # the cost's slopes at (a', 1)
+    df_s = Hs + gs
+    for i in range(6):
+        li = -A[i, 7] - A[i, 0] * a
+        if li < lb[1 + i] - MET_TOL or li > ub[1 + i] + MET_TOL:
+            return False
+        x[1 + i] = li
+        y[i] = -Hl * li  # a leg off its bounds: its row's multiplier from the slope in l_i
+        df_a -= Hl * li * A[i, 0]  # d l_i / d a' = -w_i
+        df_s -= Hl * li * A[i, 7]  # d l_i / d s = v_i
+    for k in range(9):
+        z[k] = 0.0
+    if hard:  # a' = rate s, its row's multiplier from the slope in a'
+        y[6] = -df_a
+        z[8] = -df_s - df_a * rate
+        return z[8] >= 0.0
+    if row == 0:  # the aux box, above (side > 0) or below
+        z[1] = -df_a
+        ok = z[1] * side >= 0.0
+        z[8] = -df_s
+    elif row > 0 and row <= 6:  # leg i's bound: its box multiplier k, from the slope in a'
+        i = row - 1
+        k = df_a / A[i, 0]
+        y[i] -= k
+        z[1 + row] = k
+        ok = k * (1.0 if side * A[i, 0] < 0.0 else -1.0) >= 0.0  # above when side w < 0
+        z[8] = k * A[i, 7] - df_s
+    elif row == 7:  # the yaw row, above when side c0 > 0
+        z[0] = -df_a / c0
+        ok = z[0] * (1.0 if side * c0 > 0.0 else -1.0) >= 0.0
+        z[8] = -df_s - c7 * z[0]
+    else:  # a' within its interval: only s <= 1 is active
+        ok = True
+        z[8] = -df_s
+    return ok and z[8] >= 0.0

@@ -16,7 +16,12 @@ Variables ``z = [a', l'_1..l'_6, s]``: aux rate, leg rates, and the command scal
   ``W_s`` dominates, so ``s = 1`` -- the command met exactly -- whenever the bounds allow; else the
   command keeps its direction and shrinks to the largest feasible ``s``.
 
-The QP is built once, then ``update()``-d and warm-started each tick.
+The QP is built once, then ``update()``-d and warm-started each tick. A tick whose command can be
+met is solved in closed form: with ``s = 1`` the equality leaves one free variable, the aux rate,
+and the optimum is a parabola's minimum clamped to the interval the bounds leave it
+(:func:`rss_pin._kernels.qp_met`, taken when the Karush-Kuhn-Tucker conditions of the whole QP
+certify it, in a microsecond). proxsuite solves the ticks where the command must shrink, and any
+tick the closed form does not certify.
 """
 
 from __future__ import annotations
@@ -35,6 +40,7 @@ ACCEPT_RESIDUAL = 1e-6
 # 200 x 1500 iterations, a second); a warm-started tick needs a handful
 MAX_ITER_IN = 100
 INFEASIBLE = "infeasible (checked before the solve)"
+MET = "solved in closed form: the command met, s = 1 (rss_pin._kernels.qp_met)"
 _SOLVED = proxsuite.proxqp.QPSolverOutput.PROXQP_SOLVED
 _MAX_ITER = proxsuite.proxqp.QPSolverOutput.PROXQP_MAX_ITER_REACHED
 
@@ -73,6 +79,8 @@ class AllocationQP:
         self.qp = qp
         self._initialised = False
         self._feasible = None
+        # the closed form's solution and its multipliers, the certificate (rss_pin._kernels.qp_met)
+        self._x, self._y, self._zd = np.zeros(N), np.zeros(self.n_eq), np.zeros(1 + N)
         self.status = None
 
     def set(self, w, u, rate, lb, ub, yaw=(0.0, 0.0, -1e9, 1e9)) -> None:
@@ -98,6 +106,18 @@ class AllocationQP:
     def solve(self):
         """Solve the problem set by :meth:`set`; ``z`` (8,) or ``None`` if proxsuite did not solve it."""
         qp = self.qp
+        # the command met (s = 1) leaves one free variable, the aux rate: its clamped parabola is the
+        # optimum when the KKT conditions hold there -- exact, without an iteration. proxsuite then
+        # warm-starts from its own last solution, ticks old: on the allocation scenarios' saturated
+        # ticks it needs as many iterations, and reaches its cap as often, as when it solved every tick
+        if _k.qp_met(self.H, self.g, self.A, self.lb, self.ub, self.C, self.l[0], self.u[0], self.hard, self._x,
+                     self._y, self._zd):
+            self._feasible = None
+            if not self._initialised:  # proxsuite set up on the run's first problem all the same
+                qp.init(self.H, self.g, self.A, self.b, self.C, self.l, self.u, self.lb, self.ub)
+                self._initialised = True
+            self.status = MET
+            return self._x.copy()
         # with the acceleration limits the box may exclude every point of the equality (no
         # s >= 0 is then reachable): said at once, where proxsuite would iterate to its cap
         feasible, self._feasible = self._feasible, None  # (from the last set, else checked here)

@@ -5,10 +5,11 @@ import math
 import numpy as np
 import pytest
 
+from rss_pin import _kernels as _k
 from rss_pin.allocation.controller import Controller
 from rss_pin.platform.kinematics import payload_jacobian
 from rss_pin.solvers import STRATEGIES, AllocationQP, PDIntegrator, make_strategy
-from rss_pin.solvers.qp import _EPS, _WA
+from rss_pin.solvers.qp import _EPS, _WA, MET
 
 
 def _ctx(platform, offset, aux, twist, strategy="workspace"):
@@ -60,6 +61,84 @@ def test_proxsuite_equals_qpsolvers(platform, hard):
         ctl = _ctx(platform, off, aux, 5.0 * twist)  # large enough to saturate some of them
         qp.set(ctl.ctx.aux_share, ctl.ctx.twist_share, rate, ctl._lb, ctl._ub, _yaw_row(ctl))
         np.testing.assert_allclose(qp.solve(), qp.solve_reference(), atol=1e-8)
+
+
+def _random_qp(rng, hard):
+    """An allocation QP of random shares, bounds, yaw row and rate: each leg's rate bounds
+    ``[-b, b']`` around zero, the yaw row wide open in half of them."""
+    qp = AllocationQP(hard=hard)
+    w, u = rng.normal(size=6) * 0.5, rng.normal(size=6) * 0.12
+    lb = -rng.uniform(0.05, 0.6, 7)
+    ub = rng.uniform(0.05, 0.6, 7)
+    yaw = (rng.normal(), 0.1 * rng.normal(), -rng.uniform(0.01, 0.3), rng.uniform(0.01, 0.3))
+    if rng.random() < 0.5:
+        yaw = (yaw[0], yaw[1], -1e9, 1e9)
+    qp.set(w, u, rng.normal() * (0.3 if hard else 1.0), lb, ub, yaw)
+    return qp
+
+
+def _kkt(qp, x, y, z):
+    """Stationarity of proxsuite's Lagrangian at ``x`` and the multipliers' signs and
+    complementarity: ``H x + g + A^T y + C^T z[:1] + z[1:] = 0``, a multiplier positive only at its
+    upper bound, negative only at its lower."""
+    np.testing.assert_allclose(qp.H @ x + qp.g + qp.A.T @ y + qp.C.T @ z[:1] + z[1:], 0.0, atol=1e-12)
+    np.testing.assert_allclose(qp.A @ x, 0.0, atol=1e-12)
+    for m, v, lo, hi in [(z[0], qp.C[0] @ x, qp.l[0], qp.u[0])] + list(zip(z[1:], x, qp.lb, qp.ub, strict=True)):
+        assert lo - 1e-12 <= v <= hi + 1e-12
+        assert m <= 0.0 or abs(v - hi) < 1e-9, (m, v, hi)
+        assert m >= 0.0 or abs(v - lo) < 1e-9, (m, v, lo)
+
+
+@pytest.mark.parametrize("hard", [False, True])
+def test_a_met_command_is_solved_in_closed_form_as_daqp_solves_it(hard):
+    """Every tick the closed form takes is the QP's optimum: its multipliers satisfy the KKT
+    conditions, and DAQP (an independent active-set method) finds the same point. The ticks it
+    leaves to proxsuite are exactly those whose optimum shrinks the command; the met ones include
+    each bound that can clamp the aux rate (its box, a leg, the yaw row)."""
+    rng = np.random.default_rng(7)
+    met, clamps, left, failed = 0, set(), 0, 0
+    for _ in range(600):
+        qp = _random_qp(rng, hard)
+        x, y, z = np.zeros(8), np.zeros(qp.n_eq), np.zeros(9)
+        ok = _k.qp_met(qp.H, qp.g, qp.A, qp.lb, qp.ub, qp.C, qp.l[0], qp.u[0], hard, x, y, z)
+        ours, ref = qp.solve(), qp.solve_reference()
+        if ref is None:
+            assert ours is None and not ok
+            continue
+        if ours is None:  # proxsuite's, cold-started on a random problem: a few in 600 called infeasible
+            assert not ok
+            failed += 1
+            continue
+        np.testing.assert_allclose(ours, ref, atol=1e-8)
+        assert (qp.status == MET) == ok
+        if ok:
+            met += 1
+            _kkt(qp, x, y, z)
+            np.testing.assert_array_equal(ours, x)
+            clamps |= {k for k, m in enumerate(z) if k != 8 and m != 0.0}
+        else:
+            left += 1
+            assert ref[7] < 1.0 - 1e-9  # every optimum that meets the command is the closed form's
+    assert met > 150 and left > 50 and failed <= 6, (met, left, failed)
+    if not hard:
+        assert {0, 1} <= clamps and clamps & set(range(2, 8)), clamps  # yaw row, aux box, a leg
+
+
+def test_a_met_command_that_a_clamp_makes_worth_shrinking_goes_to_proxsuite():
+    """s = 1 is feasible, but the aux rate's target lies far past the bound of a leg whose room
+    grows as s shrinks: the optimum gives up some of the command (W_s does not dominate a rate
+    error of 1e4), and the closed form must not claim s = 1."""
+    qp = AllocationQP(hard=False)
+    w = np.array([0.01, 0, 0, 0, 0, 0])
+    u = np.array([-0.3, 0.01, 0.01, 0.01, 0.01, 0.01])
+    qp.set(w, u, 1e4, np.full(7, -0.5), np.concatenate([[1e3], np.full(6, 0.5)]))
+    x, y, z = np.zeros(8), np.zeros(6), np.zeros(9)
+    assert not _k.qp_met(qp.H, qp.g, qp.A, qp.lb, qp.ub, qp.C, qp.l[0], qp.u[0], False, x, y, z)
+    assert x[7] == 1.0 and x[1] == pytest.approx(-0.5)  # (s = 1 with the leg at its bound was feasible)
+    ref = qp.solve_reference()
+    assert ref[7] < 0.99
+    np.testing.assert_allclose(qp.solve(), ref, atol=1e-7)
+    assert qp.status != MET
 
 
 def test_the_plate_yaw_limit_is_a_qp_constraint(rotary):
