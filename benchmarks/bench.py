@@ -130,12 +130,14 @@ def bench_controller_tick(P, strategy="workspace", n=3000, saturated=False):
             lambda: K.tick_state(ctl.aux, ctl.pw, ctl.p, ctl.R, ctl._geo), [()] * n),
         "strategy": median_us(lambda: ctl.strategy.rate(c), [()] * n),
         # the tick's own QP set and solved: the command met (closed form, rss_pin._kernels.qp_met),
-        # and the same command 50 times over, shrunk (proxsuite, warm-started)
+        # and the same command 50 times over, shrunk (proxsuite, warm-started); a saturated tick's
+        # command is shrunk already
         **{name: median_us(
             lambda f=f: (ctl.qp.set(c.aux_share, f * c.twist_share, 0.0, ctl._lb, ctl._ub,
                                     (ctl._yaw[0], 0.0, ctl._yaw[1], ctl._yaw[2])), ctl.qp.solve()), [()] * n)
-           for name, f in (("QP, the command met (closed form)", 1.0),
-                           ("QP, the command shrunk (proxsuite, warm)", 50.0))},
+           for name, f in ((("QP, the command shrunk (proxsuite, warm)", 1.0),) if saturated else
+                           (("QP, the command met (closed form)", 1.0),
+                            ("QP, the command shrunk (proxsuite, warm)", 50.0)))},
         "exact step + limit check": median_us(
             lambda: K.advance(ctl.aux, ctl.pw, ctl.Rw, cmds[0][0], 1.0, 0.0, c.lengths, ctl._geo), [()] * n),
     }
