@@ -141,6 +141,26 @@ def test_a_met_command_that_a_clamp_makes_worth_shrinking_goes_to_proxsuite():
     assert qp.status != MET
 
 
+@pytest.mark.parametrize("strategy", ["workspace", "joint-cost", "pinv"])
+def test_a_tick_within_reach_is_the_closed_forms_and_a_tick_beyond_it_proxsuites(platform, strategy):
+    """The controller's own ticks: a smooth command within reach is met on every tick (s = 1),
+    each QP solved in closed form; a command far past the limits is shrunk on every tick, each QP
+    solved by proxsuite."""
+    ctl = Controller(platform, strategy, 4e-3)
+    statuses = []
+    for k in range(300):
+        t = k * 4e-3
+        twist = np.array([0.1 * math.cos(t), 0.05 * math.sin(t), 0.02 * math.sin(2 * t), 0.0, 0.0, 0.05 * math.cos(t)])
+        saturated, s, _ = ctl.tick(twist)
+        statuses.append(ctl.qp.status)
+        assert not saturated and s == 1.0
+    assert set(statuses) == {MET}
+    far = Controller(platform, strategy, 4e-3)
+    for _ in range(50):
+        saturated, s, _ = far.tick(np.array([50.0, 20.0, 0.0, 0.0, 0.0, 5.0]))
+        assert saturated and far.qp.status != MET
+
+
 def test_the_plate_yaw_limit_is_a_qp_constraint(rotary):
     """At the yaw limit, a command to yaw further is refused by the QP itself, not by the check."""
     ctl = Controller(rotary, "workspace", 1e-3, offset=[0, 0, 0, 0, 0, rotary.yaw_limit - 1e-4])
