@@ -1871,9 +1871,10 @@ def qp_met(H, g, A, lb, ub, C, yl, yu, hard, x, y, z):
     ``MET_TOL``), the multiplier of ``s <= 1`` and that of the bound that clamps ``a'`` of the
     right sign -- which for this strictly convex problem make it the one optimum: then ``x`` is the
     solution and ``y``, ``z`` its multipliers in proxsuite's convention (``H x + g + A^T y + C^T
-    z[:1] + z[1:] = 0``, a multiplier positive at an upper bound), a warm start for the solver.
-    ``False`` when the command cannot be met, or a second bound is active: the iterative solver's
-    case (``x``, ``y``, ``z`` then not to be read)."""
+    z[:1] + z[1:] = 0``, a multiplier positive at an upper bound), the certificate the tests check.
+    ``False`` when the command cannot be met, or the optimum shrinks it (or two bounds meet where
+    the clamp lies, and the one it names does not certify the point): the iterative solver's case
+    (``x``, ``y``, ``z`` then not to be read)."""
     if lb[7] > 1.0 or ub[7] < 1.0:
         return False
     Ha, Hl, Hs, g0, gs = H[0, 0], H[1, 1], H[7, 7], g[0], g[7]

@@ -109,7 +109,8 @@ class AllocationQP:
         # the command met (s = 1) leaves one free variable, the aux rate: its clamped parabola is the
         # optimum when the KKT conditions hold there -- exact, without an iteration. proxsuite then
         # warm-starts from its own last solution, ticks old: on the allocation scenarios' saturated
-        # ticks it needs as many iterations, and reaches its cap as often, as when it solved every tick
+        # ticks its iterations stay within what they were when it solved every tick (sweep-z: a
+        # median of 0-8, its cap reached 4-5 times in 227-282 ticks, from run to run of either)
         if _k.qp_met(self.H, self.g, self.A, self.lb, self.ub, self.C, self.l[0], self.u[0], self.hard, self._x,
                      self._y, self._zd):
             self._feasible = None
