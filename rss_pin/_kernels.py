@@ -758,14 +758,15 @@ def tick_state_into(aux, pw, p, R, geo, X):
 
 
 @njit(cache=True)
-def prepare_qp(X, t, valid, acc, use_acc, dt, A, lb_qp, ub_qp, C, c_lo, c_hi, hard, tol):
+def prepare_qp(X, t, valid, acc, use_acc, dt, A, lb_qp, ub_qp, C, c_lo, c_hi, hard):
     """The tick's QP up to the strategy's rate, in one call: the rate bounds (within the
     acceleration limits ``acc`` = [a, band lo, band hi, b] when ``use_acc``, :func:`accel_bounds`),
     the legs' shifted by the predicted second-order difference (when ``valid``) and
     :func:`command_share` within them (into ``X``'s X_LBQ, X_UBQ, X_U, X_KAPPA, X_YAWS); the QP's
     equality, bounds and yaw row filled (:func:`qp_rows`), but for the rate's entries (the
-    caller's, once the strategy has given it). Returns ``(finite, feasible)``, ``feasible`` as
-    :func:`qp_feasible` for a soft problem (a hard one's depends on the rate: ``True`` here)."""
+    caller's, once the strategy has given it). Returns whether ``t`` is finite (the problem's
+    feasibility is the solve's to check, where the closed form does not take it:
+    :meth:`rss_pin.solvers.qp.AllocationQP.solve`)."""
     lb = X[X_LB:X_LB + 7]
     ub = X[X_UB:X_UB + 7]
     if use_acc:
@@ -790,9 +791,7 @@ def prepare_qp(X, t, valid, acc, use_acc, dt, A, lb_qp, ub_qp, C, c_lo, c_hi, ha
     X[X_YAWS] = yaw_s
     qp_rows(A, lb_qp, ub_qp, C, c_lo, c_hi, w, u, kappa, lbq, ubq, X[X_YAW], yaw_s / kappa, X[X_YAW + 1],
              X[X_YAW + 2], hard)
-    if hard or not finite:
-        return finite, True
-    return finite, qp_feasible(A, lb_qp, ub_qp, C, c_lo[0], c_hi[0], False, tol)
+    return finite
 
 
 @njit(cache=True)

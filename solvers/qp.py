@@ -78,7 +78,6 @@ class AllocationQP:
         qp.settings.initial_guess = proxsuite.proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
         self.qp = qp
         self._initialised = False
-        self._feasible = None
         # the closed form's solution and its multipliers, the certificate (rss_pin._kernels.qp_met)
         self._x, self._y, self._zd = np.zeros(N), np.zeros(self.n_eq), np.zeros(1 + N)
         self.status = None
@@ -89,19 +88,16 @@ class AllocationQP:
         f = float
         _k.qp_rows(self.A, self.lb, self.ub, self.C, self.l, self.u, np.asarray(w, f), np.asarray(u, f), 1.0,
                    np.asarray(lb, f), np.asarray(ub, f), *(f(y) for y in yaw), self.hard)
-        self.set_rate(f(rate))  # (its feasibility: checked at solve)
+        self.set_rate(f(rate))
 
-    def set_rate(self, rate: float, feasible=None) -> None:
+    def set_rate(self, rate: float) -> None:
         """The strategy's ``rate`` into a problem filled but for it (:func:`rss_pin._kernels.qp_rows`,
         or the control tick's :func:`~rss_pin._kernels.prepare_qp`): the cost's term, or the hard
-        equality's row; ``feasible`` is prepare_qp's check (of a soft problem: the rate does not
-        enter it), else it is made at :meth:`solve`."""
+        equality's row."""
         if self.hard:
             self.A[6, 7] = -rate
-            self._feasible = None
         else:
             self.g[0] = -_WA * rate
-            self._feasible = feasible
 
     def solve(self):
         """Solve the problem set by :meth:`set`; ``z`` (8,) or ``None`` if proxsuite did not solve it."""
@@ -113,7 +109,6 @@ class AllocationQP:
         # median of 0-8, its cap reached 4-5 times in 227-282 ticks, from run to run of either)
         if _k.qp_met(self.H, self.g, self.A, self.lb, self.ub, self.C, self.l[0], self.u[0], self.hard, self._x,
                      self._y, self._zd):
-            self._feasible = None
             if not self._initialised:  # proxsuite set up on the run's first problem all the same
                 qp.init(self.H, self.g, self.A, self.b, self.C, self.l, self.u, self.lb, self.ub)
                 self._initialised = True
@@ -121,11 +116,7 @@ class AllocationQP:
             return self._x.copy()
         # with the acceleration limits the box may exclude every point of the equality (no
         # s >= 0 is then reachable): said at once, where proxsuite would iterate to its cap
-        feasible, self._feasible = self._feasible, None  # (from the last set, else checked here)
-        if feasible is None:
-            feasible = _k.qp_feasible(self.A, self.lb, self.ub, self.C, self.l[0], self.u[0], self.hard,
-                                      ACCEPT_RESIDUAL)
-        if not feasible:
+        if not _k.qp_feasible(self.A, self.lb, self.ub, self.C, self.l[0], self.u[0], self.hard, ACCEPT_RESIDUAL):
             self.status = INFEASIBLE
             return None
         if not self._initialised:

@@ -482,14 +482,15 @@ def test_the_warm_up_loads_every_compiled_path_a_run_takes(tmp_path):
     """numba loads a cached kernel on its first call (a stall of tens of ms): the runtime's warm-up
     calls, in a fresh process, each compiled path of the loop before the loop -- the contact
     model's sub-steps too, which a run with ``compensation: model`` first takes mid-contact, and
-    the tare's forward kinematics (it was a 13 ms tick) and the watchdog's following error."""
+    the tare's forward kinematics (it was a 13 ms tick), the watchdog's following error, and the
+    QP's closed form and the feasibility check of a tick whose command must shrink."""
     cfg = write_config(tmp_path, **{"docking.compensation": "model"})
     code = f"""
 from rss_pin import _kernels as K
 from rss_pin.hardware.config import lab_config
 from rss_pin.hardware.runtime import LabRuntime
-paths = (K.substep_pair, K.pair_state, K.sense_pair, K.pair_advance_held, K.prepare_qp, K.accept_into,
-         K.side_command, K.plate_from_joints, K.following_error)
+paths = (K.substep_pair, K.pair_state, K.sense_pair, K.pair_advance_held, K.prepare_qp, K.qp_met, K.qp_feasible,
+         K.accept_into, K.side_command, K.plate_from_joints, K.following_error)
 before = [len(k.signatures) for k in paths]
 LabRuntime(lab_config({str(cfg)!r}), {str(tmp_path / 'run.parquet')!r}, out=None)._warm()
 print(json.dumps([before, [len(k.signatures) for k in paths]]))
@@ -497,4 +498,4 @@ print(json.dumps([before, [len(k.signatures) for k in paths]]))
     out = subprocess.run([sys.executable, "-c", "import json" + code], capture_output=True, text=True, timeout=300,
                          check=True)
     before, after = json.loads(out.stdout.strip().splitlines()[-1])
-    assert before == [0] * 9 and all(n >= 1 for n in after), (before, after)
+    assert before == [0] * 11 and all(n >= 1 for n in after), (before, after)

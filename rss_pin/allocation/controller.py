@@ -120,7 +120,6 @@ class Controller:
                  offset=None, margin: float = 0.005, speed_margin: float = 0.98, spacecraft=None,
                  com=(0.0, 0.0, 0.3), impose: bool = False, acceleration=None, jerk=None):
         from ..solvers import AllocationQP, Strategy, TickContext, make_strategy
-        from ..solvers.qp import ACCEPT_RESIDUAL
 
         dt = in_range(dt, "dt", 0.0, 1.0, open_lower=True)
         # a margin of half the stroke or a zero speed would leave no motion at all
@@ -187,7 +186,6 @@ class Controller:
             b = dt + (np.zeros(7) if self._jerk is None else self._accel / (2.0 * self._jerk))
             self._acc[:] = np.concatenate([self._accel, np.r_[P.aux.lower, P.length_min + margin],
                                            np.r_[P.aux.upper, P.length_max - margin], b])
-        self._tol = ACCEPT_RESIDUAL
         self._e = None
         self._refresh()
         self.strategy.reset(self.ctx)
@@ -255,8 +253,8 @@ class Controller:
         # the rate bounds (within the acceleration limits), the legs' shifted by the exact step's
         # second-order difference, predicted (see below), the command's share and pre-scale kappa, and
         # the QP filled but for the strategy's rate -- in one compiled call
-        finite, feasible = _k.prepare_qp(X, t, self._err_valid, self._acc, self._accel is not None, self.dt,
-                                         qp.A, qp.lb, qp.ub, qp.C, qp.l, qp.u, self.hard, self._tol)
+        finite = _k.prepare_qp(X, t, self._err_valid, self._acc, self._accel is not None, self.dt, qp.A, qp.lb,
+                               qp.ub, qp.C, qp.l, qp.u, self.hard)
         if not finite:
             as_finite(t, "twist", (6,))  # raises, naming the entry
         c.twist = t
@@ -267,7 +265,7 @@ class Controller:
         # a rate outside what the aux can do this tick means "as far as possible": clip it, so the
         # tracking term never outweighs meeting the command
         rate = min(max(rate, lb[0]), ub[0]) if not self.hard else min(max(rate, -self._vaux), self._vaux)
-        qp.set_rate(rate, feasible)
+        qp.set_rate(rate)
         z = qp.solve()
         ok, s, a_rate, tracked = False, 0.0, 0.0, False
         if z is not None:
