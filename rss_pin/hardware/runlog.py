@@ -74,13 +74,15 @@ class RunLogWriter:
         # again: a script without a main guard would start its run twice), talking over a socket pair
         mine, theirs = socket.socketpair()
         spec = {"shm": self._shm.name, "shape": shape, "columns": self.columns, "path": str(self.path),
-                "meta": self.meta, "cpus": None if cpus is None else sorted(cpus)}
+                "meta": self.meta}
         self._proc = subprocess.Popen([sys.executable, "-c", "from rss_pin.hardware.runlog import _writer_entry; "
                                        "_writer_entry()", str(theirs.fileno()), json.dumps(spec)],
                                       pass_fds=(theirs.fileno(),))
         theirs.close()
         self._conn = Connection(mine.detach())
-        _background(cpus, self._proc.pid)  # at once: it starts on the loop's CPUs, at its priority
+        # at once, before its interpreter has started (it and the threads it makes inherit this):
+        # it starts on the loop's CPUs, at its priority
+        _background(cpus, self._proc.pid)
         # the loop begins once the writer has set itself up (its imports take a core for 0.3-0.5 s)
         try:
             ready = self._conn.poll(60.0) and self._conn.recv() == ("ready", None)
@@ -169,17 +171,16 @@ def _writer_entry() -> None:
     """``python -c`` of the writer process: ``argv`` = [the socket's fd, the spec as JSON]."""
     spec = json.loads(sys.argv[2])
     _writer_main(Connection(int(sys.argv[1])), spec["shm"], tuple(spec["shape"]), spec["columns"], spec["path"],
-                 spec["meta"], spec["cpus"])
+                 spec["meta"])
 
 
-def _writer_main(conn, shm_name: str, shape, columns, path: str, meta: dict, cpus) -> None:
+def _writer_main(conn, shm_name: str, shape, columns, path: str, meta: dict) -> None:
     """The writer process: each part the loop hands over, converted and written whole, its shared
     slot given back. It ends at ``None``, or when the loop's process is gone (a crash: what it
     handed over is written first)."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    _background(cpus)
     shm = shared_memory.SharedMemory(name=shm_name)
     # the loop's process owns and unlinks it: untracked here, or this process's own resource tracker
     # would unlink it when it ends (Python < 3.13 tracks every attach; 3.13 has track=False)
