@@ -382,3 +382,26 @@ def test_the_state_is_read_only_and_its_arrays_live(slide):
     assert view is ctl.pw and view[0] == pytest.approx(kept[0] + 0.1e-3, abs=1e-12)
     np.testing.assert_array_equal(res.ee_position, kept)
     np.testing.assert_array_equal(ctl.joints, np.r_[ctl.aux, ctl.ctx.lengths])
+
+
+def test_warm_leaves_the_controller_as_it_was(slide):
+    """``warm`` (the lab runtime's, before its loop) calls the paths only saturated ticks take on
+    copies: mid-run, after a saturated stretch, the warmed controller's state and QP are bit for
+    bit those of its twin, and so are the next 300 ticks, saturated and braking as they are."""
+    a, b = (Controller(slide, "workspace", 4e-3, acceleration=ACCEL, jerk=JERK, aux=-1.0) for _ in range(2))
+    for ctl in (a, b):
+        for k in range(60):
+            ctl.tick(np.array([0.0, 0.8, 0.0, 0.0, 0.0, 0.4 * (-1) ** (k // 20)]))
+    qp_before = [x.copy() for x in (a.qp.A, a.qp.lb, a.qp.ub, a.qp.C, a.qp.l, a.qp.u, a.qp.g)]
+    a.warm()
+    np.testing.assert_array_equal(a._X, b._X)
+    for x, y in zip((a.qp.A, a.qp.lb, a.qp.ub, a.qp.C, a.qp.l, a.qp.u, a.qp.g), qp_before, strict=True):
+        np.testing.assert_array_equal(x, y)
+    saturated = 0
+    for k in range(300):
+        cmd = np.array([0.0, 0.8 if k < 150 else -0.8, 0.0, 0.0, 0.0, 0.3])
+        ra, rb = a.tick(cmd), b.tick(cmd)
+        assert ra[0] == rb[0] and ra[1] == rb[1]
+        np.testing.assert_array_equal(a._X, b._X)
+        saturated += ra[0]
+    assert saturated > 50

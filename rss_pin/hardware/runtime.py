@@ -54,7 +54,6 @@ from ..errors import LabFault, RssPinError
 from ..simulator.emulator import PlateFK, Sample
 from ..simulator.lab import SIDES
 from ..simulator.loop import COL, COLUMNS, Docking, RunLoop
-from ..solvers.qp import ACCEPT_RESIDUAL
 from .clients import DatagramInput, DriveClient, RDTClient, wait_for
 from .config import PLATFORMS, layout, set_affinity, set_realtime
 from .protocol import ENABLE, FAULT, HOLD, OPERATOR
@@ -554,9 +553,9 @@ class LabRuntime:
             W = loop.sense(Sample(k * dt, {s: np.zeros(6) for s in SIDES}, counts), k * dt, row)
             loop.advance(W, row, {s: np.zeros(6) for s in SIDES})
             loop.allocate((k + 1) * dt, row)
-        loop.warm_contact()  # the paths (compensation model) that a run first takes mid-contact
-        qp = loop.runs["chaser"].ctl.qp  # the feasibility check of a tick whose command must shrink
-        _k.qp_feasible(qp.A, qp.lb, qp.ub, qp.C, qp.l[0], qp.u[0], qp.hard, ACCEPT_RESIDUAL)
+        loop.warm_contact()  # the paths (compensation model, estimator) that a run first takes mid-contact
+        for r in loop.runs.values():  # ... and that a run first takes on a saturated tick
+            r.ctl.warm()
         ax = self.axes["chaser"]
         q0 = ax.q
         ax.q = np.asarray(d._joints_at(ax.side, d.aux0["chaser"], d._neutral_plate(ax.side, d.aux0["chaser"])))

@@ -423,7 +423,7 @@ class Docking:
         lab = self._new_lab(0)
         loop = RunLoop(self, self._bodies(True))
         self._prefill(lab, loop.runs, loop.prop)
-        if loop.method.substeps:
+        if loop.method.substeps or loop.learn:
             loop.warm_contact()
         data = np.zeros((n + 1, len(COLUMNS)))
         ticks = np.zeros(n)
@@ -584,9 +584,11 @@ class RunLoop:
 
     def warm_contact(self) -> None:
         """Load the compiled paths that a tick first takes mid-contact -- the pair's contact state
-        and the contact model's sub-steps -- on a throwaway copy of the two spacecraft: numba
-        loads a cached kernel on its first call, a stall of tens of ms that in contact would hold
-        up a tick (and, in a lab, the drives)."""
+        and the contact model's sub-steps, on a throwaway copy of the two spacecraft, and the
+        contact estimator's update (:meth:`~rss_pin.simulator.delay.ContactEstimator.warm`): numba
+        loads a cached kernel on its first call, a stall of ms that in contact would hold up a
+        tick (and, in a lab, the drives)."""
+        self.docking.estimator.warm()
         a, b = (Body(x.mass, x.inertia, *x.state()) for x in (self.bc, self.bt))
         self.geo.state_and_units(a, b)
         _substep_model(a, b, np.zeros(6), np.zeros(6), self.geo, np.array([1e5, 600.0, 0.0]), self.prop,
