@@ -367,6 +367,25 @@ def test_faults_holds_and_resumes(lab, tmp_path):
     assert len(resumed) == 3 == sum(e["event"] == "resume" for e in evs)
 
 
+def test_a_following_error_beyond_its_limit_holds_at_the_tick_after_its_feedback(lab, tmp_path):
+    """The emulated drives follow the commanded stream after the transport delay, through a servo
+    lag of 10 ms: with a following-error limit of 20 um on the slide's axes, the launch's motion
+    passes it. The run holds for that reason at the first tick whose logged following error (the
+    newest feedback's, against the stream at its time less the delay) is beyond it -- not before,
+    not later -- and the platforms stop within their limits."""
+    cfg, log, rt = launch(lab, tmp_path, 5.0, **{"drives.slide.max_following_error": [2e-5] * 7,
+                                                   "docking.servo_lag": 0.01})
+    assert rt.wait() == 3, "\n".join(rt.lines)  # ended in a fault's hold
+    cols, meta, events, summary = read_run_log(log)
+    assert summary["fault"].startswith("drive slide: following error "), summary["holds"]
+    assert " beyond 2e-05" in summary["fault"]
+    first = int(np.argmax(cols["slide_following_error"] > 2e-5))
+    assert cols["slide_following_error"][first] > 2e-5
+    assert summary["holds"][0]["t"] == pytest.approx(cols["t"][first], abs=1e-9)
+    assert (cols["mode"][:first] != 3).all() and cols["mode"][first + 1] == 3  # stopping from the next tick
+    assert_within_limits(cols, meta["config"])
+
+
 def test_kill_9_loses_at_most_the_last_second(lab, tmp_path):
     cfg, log, rt = launch(lab, tmp_path, 30.0)
     rt.wait_line("lab run: ")

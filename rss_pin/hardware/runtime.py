@@ -4,7 +4,11 @@ Each tick, at the configured rate on ``CLOCK_MONOTONIC``:
 
 1. read every datagram waiting -- both sensors (:class:`~.clients.RDTClient`), both drives'
    feedback (:class:`~.clients.DriveClient`), the operator streams (and a SpaceMouse's latest
-   state, :mod:`.spacemouse`, added to its side's stream), the control socket;
+   state, :mod:`.spacemouse`, added to its side's stream), the control socket. The sensors' and
+   the drives' are read as they arrive, between ticks (the wait wakes on them, or spins reading
+   them), a drive's feedback converted to joints and checked against the commanded stream then,
+   so that the tick finds them read: the newest of each is the same, a sample's age counts from
+   its arrival;
 2. the watchdogs: a sensor with no new sample for ``watchdog_ticks`` ticks, a non-zero RDT status, a
    reading at the sensor's range, a drive command unanswered for ``watchdog_ticks`` periods, a drive's
    fault bit, a following error above its limit, an operator input that is not finite or beyond
@@ -39,6 +43,7 @@ from __future__ import annotations
 
 import math
 import os
+import select
 import signal
 import sys
 import threading
@@ -307,7 +312,6 @@ class LabRuntime:
     # -- watchdogs -------------------------------------------------------------------------------
     def _watchdog(self) -> str | None:
         n = self.c["watchdog_ticks"]
-        delay = self.docking.delay
         for s in SIDES:
             r, d, ax = self.sensors[s], self.drives[s], self.axes[s]
             if self.age_rdt[s] >= n:
@@ -322,13 +326,8 @@ class LabRuntime:
             fb = d.feedback
             if fb.flags & FAULT:
                 return f"drive {ax.name}: reports a fault (status 0x{fb.flags:x})"
-            want = ax.expected(fb.time_ns * 1e-9 - delay) if self.fb_new[s] else None
-            if want is not None:  # (each feedback once)
-                q = self.fb_q[s]
-                self.ferr[s], k = _k.following_error(q, want, ax.ferr)
-                if k >= 0:
-                    return (f"drive {ax.name}: following error {abs(q[k] - want[k]):.4g} on {_AXES[k]} beyond "
-                            f"{ax.ferr[k]:g}")
+            if self.ferr_why[s]:  # (found as the feedback arrived: _receive)
+                return self.ferr_why[s]
         return None
 
     def _hold(self, reason: str, t: float, log: RunLogWriter) -> None:
@@ -619,7 +618,7 @@ class LabRuntime:
         self.age_rdt = {s: 0 for s in SIDES}
         self.age_fb = {s: 0 for s in SIDES}
         self.ferr = {s: 0.0 for s in SIDES}
-        self.fb_new = {s: False for s in SIDES}
+        self.ferr_why = {s: None for s in SIDES}  # a newer feedback's following error beyond its limit
         self.tared = self.identified = False
         self.identification = {}
         self.pause_s = 0.0
@@ -634,7 +633,8 @@ class LabRuntime:
             x.poll()  # what queued during the set-up
         self.fb_q = {s: self.axes[s].side.joints(self.drives[s].feedback.positions) for s in SIDES}
         t0 = self._t0_ns = time.monotonic_ns()
-        new_rdt = {s: t0 for s in SIDES}
+        self.new_rdt = {s: t0 for s in SIDES}
+        socks = [x.sock for x in (*self.sensors.values(), *self.drives.values())]
         k = 0
         compute, lateness, missed = [], [], 0
         # a command sent later than this after its tick's deadline reaches the drives after they
@@ -645,33 +645,30 @@ class LabRuntime:
         self.t_first_run = None
         while True:
             deadline = t0 + k * dt_ns
-            now = time.monotonic_ns()
-            if spin:
-                while time.monotonic_ns() < deadline:
-                    pass
-            elif deadline > now:
-                if deadline - now > wake_early:
-                    time.sleep((deadline - now - wake_early) * 1e-9)
-                while time.monotonic_ns() < deadline:
-                    pass
+            # until the deadline, the sensors' and the drives' datagrams are read as they arrive
+            # (waking in select, or spinning), so that the tick finds them read
+            if not spin:
+                sleep_until = deadline - wake_early
+                while (left := sleep_until - time.monotonic_ns()) > 0:
+                    if select.select(socks, (), (), left * 1e-9)[0]:
+                        self._receive(time.monotonic_ns())
+            while (now := time.monotonic_ns()) < deadline:
+                self._receive(now)
             wake = time.monotonic_ns()
+            self._receive(wake)  # (what came in since)
             t = (deadline - t0) * 1e-9
-            # a sensor's age: periods of wall time since its newest sample (a tick run late, back
-            # to back with the next, does not age it); a drive's: whole periods the oldest command
-            # it has not answered has waited (a loop that stalls sends nothing, so it does not age
-            # its drives, and a burst of late ticks back to back does not either)
+            # a sensor's age: periods of wall time since its newest sample arrived (a tick run late,
+            # back to back with the next, does not age it); a drive's: whole periods the oldest
+            # command it has not answered has waited (a loop that stalls sends nothing, so it does
+            # not age its drives, and a burst of late ticks back to back does not either)
             for s in SIDES:
-                if self.sensors[s].poll():
-                    new_rdt[s] = wake
-                self.age_rdt[s] = (wake - new_rdt[s]) // dt_ns
-                d = self.drives[s]
-                self.fb_new[s] = d.poll()
-                if self.fb_new[s]:  # its joints, once: for the watchdog, the identification, the log
-                    self.fb_q[s] = self.axes[s].side.joints(d.feedback.positions)
-                self.age_fb[s] = d.waiting_ns(wake) // dt_ns
+                self.age_rdt[s] = (wake - self.new_rdt[s]) // dt_ns
+                self.age_fb[s] = self.drives[s].waiting_ns(wake) // dt_ns
             self._control()
             row = log.row()
             why = self._operator() or self._watchdog()
+            for s in SIDES:
+                self.ferr_why[s] = None  # (each feedback's once: the watchdog has seen it)
             if why:
                 self._hold(why, t, log)
             if self._stop and self.mode not in (STOPPING, HELD):
@@ -720,7 +717,7 @@ class LabRuntime:
             if self.pause_s:  # a deliberate pause (the fit): the schedule and the streams' ages start again
                 t0 += int(math.ceil(self.pause_s / dt)) * dt_ns
                 self._t0_ns = t0
-                new_rdt = {s: time.monotonic_ns() for s in SIDES}
+                self.new_rdt = {s: time.monotonic_ns() for s in SIDES}
                 self.pause_s = 0.0
             # a tick late by a period or more is not skipped: the next runs at once, and its targets
             # keep their due times (the drives' transport delay is the slack; skipping a tick would
@@ -750,6 +747,25 @@ class LabRuntime:
                  f"(the latest tick woke {summary['lateness_max_us'] * 1e-3:.1f} ms late), {len(self.holds)} holds",
                  flush=True)
         return summary
+
+    def _receive(self, now: int) -> None:
+        """Read every datagram the sensors and the drives have sent: the arrival time (``now``, ns)
+        of a sensor's newer sample; a drive's newer feedback, its joints (converted once: for the
+        identification, the log) and its following error against the commanded stream at the
+        feedback's time less the transport delay (the watchdog's, at the next tick)."""
+        for s in SIDES:
+            if self.sensors[s].poll():
+                self.new_rdt[s] = now
+            d = self.drives[s]
+            if d.poll():
+                ax = self.axes[s]
+                self.fb_q[s] = q = ax.side.joints(d.feedback.positions)
+                want = ax.expected(d.feedback.time_ns * 1e-9 - self.docking.delay)
+                if want is not None:
+                    self.ferr[s], k = _k.following_error(q, want, ax.ferr)
+                    if k >= 0 and not self.ferr_why[s]:
+                        self.ferr_why[s] = (f"drive {ax.name}: following error {abs(q[k] - want[k]):.4g} on "
+                                            f"{_AXES[k]} beyond {ax.ferr[k]:g}")
 
     def _tick(self, t: float, row, log) -> dict:
         """This tick's joints for each side, by mode (see the module docstring)."""
