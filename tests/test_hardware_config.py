@@ -42,6 +42,8 @@ def test_printed_defaults_read_back_to_the_same_configuration(tmp_path):
     ({"cpus": [0, -1]}, "cpus[1]"),
     ({"emulator": {"cpus": [0.5]}}, "emulator.cpus[0]"),
     ({"emulator": {"faults": {"loss": 1.0}}}, "emulator.faults.loss"),
+    ({"emulator": {"poll": -1e-4}}, "emulator.poll"),
+    ({"emulator": {"poll": 0.5}}, "emulator.poll"),
     ({"emulator": {"faults": {"events": [{"kind": "meteor", "target": "slide", "at": 1.0}]}}},
      "emulator.faults.events[0].kind"),
     ({"emulator": {"faults": {"events": [{"kind": "drive_silent", "target": "chaser", "at": 1.0}]}}},

@@ -14,11 +14,13 @@ from rss_pin.hardware.emulator import LabEmulator
 from rss_pin.hardware.protocol import ENABLE, ENABLED, FAULT
 
 
-@pytest.fixture
-def emulator(tmp_path):
+@pytest.fixture(params=[0.0002, 0.0], ids=["poll", "select"])
+def emulator(tmp_path, request):
+    """The emulator serving in a thread: sleeping ``emulator.poll`` s between looks at its sockets
+    (the default), or waiting in select."""
     from test_runtime import write_config
 
-    cfg = lab_config(write_config(tmp_path))
+    cfg = lab_config(write_config(tmp_path, **{"emulator.poll": request.param}))
     em = LabEmulator(cfg)
     stop = threading.Event()
     th = threading.Thread(target=em.serve, kwargs={"stop": stop.is_set}, daemon=True)

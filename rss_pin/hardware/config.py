@@ -77,6 +77,7 @@ def defaults(layout=None) -> dict:
         "emulator": {             # rss-pin lab emulate: the emulated lab's own settings
             "sensor_rate": 1000.0,  # Hz of the RDT streams
             "cpus": None,           # CPUs the emulator runs on, e.g. [0] (null: any)
+            "poll": 0.0002,         # s it sleeps between looks at its sockets, as hardware listens (0: wait in select)
             "start_aux": {"slide": 0.0, "rotary": 0.0},
             "faults": {"loss": 0.0, "duplicate": 0.0, "reorder": 0.0, "seed": 0, "events": []},
         },
@@ -246,6 +247,9 @@ def lab_config(user=None, path="<config>") -> dict:
     e["sensor_rate"] = _number(e["sensor_rate"], "emulator.sensor_rate", path, positive=True)
     if not 10.0 <= e["sensor_rate"] <= 5000.0:
         raise ConfigError(path, "emulator.sensor_rate", e["sensor_rate"], "must be within 10..5000 Hz")
+    e["poll"] = _number(e["poll"], "emulator.poll", path, nonneg=True)
+    if e["poll"] > 0.01:
+        raise ConfigError(path, "emulator.poll", e["poll"], "must be at most 0.01 s (0: wait in select)")
     for name in PLATFORMS:
         e["start_aux"][name] = _number(e["start_aux"][name], f"emulator.start_aux.{name}", path)
     f = e["faults"]

@@ -1,7 +1,12 @@
 r"""``rss-pin lab emulate``: the emulated lab (:class:`~rss_pin.simulator.emulator.EmulatedLab`)
 served on the lab's protocols, so that ``rss-pin lab run`` can be tried and tested without hardware.
 
-One thread serves everything, in time order (the emulated physics is sampled at increasing times):
+One thread serves everything, in time order (the emulated physics is sampled at increasing times).
+Between its work it sleeps ``emulator.poll`` s at a time (at most a quarter of the loop's period)
+and then reads what came, as a lab's sensors and drives are always listening: a process blocked
+in ``select`` instead is woken by the datagram's sender, which on the same machine pays for the
+wake-up -- an interrupt to the other CPU, 20-40 us of the runtime's tick in a VM -- that real
+hardware would not cost it (``poll: 0`` waits in ``select``).
 
 * **RDT servers**, one per sensor (:mod:`.protocol`): a start request subscribes its sender, a stop
   request unsubscribes it; the lab is sampled at the ticks of the sensors' own clock, every
@@ -118,6 +123,7 @@ class LabEmulator:
         e = c["emulator"]
         self.lab = d._new_lab(0)
         self.period = 1.0 / e["sensor_rate"]
+        self.poll = min(e["poll"], 0.25 / c["rate"])  # s between looks at the sockets (0: in select)
         self.link = _Link(e["faults"])
         self.events = e["faults"]["events"]
         self.t_run0 = None  # time of the first enabled command: the fault events' origin
@@ -238,7 +244,11 @@ class LabEmulator:
                 self._sample(next_sample)
                 next_sample += self.period
                 continue
-            for key, _ in self.sel.select(min(next_sample - now, 0.05)):
+            wait = min(next_sample - now, 0.05)
+            ready = self.sel.select(0.0 if self.poll else wait)
+            if not ready and self.poll:
+                time.sleep(min(wait, self.poll))
+            for key, _ in ready:
                 self._read(key.fileobj, key.data)
         restore()
         return self.counters()
