@@ -999,6 +999,33 @@ def pair_step_held(ca, va, Ra, La, Iia, ma, cb, vb, Rb, Lb, Iib, mb, Wa, Wb, f, 
 
 
 @njit(cache=True)
+def pair_units(tip, face, normal, half, ca, Ra, va, La, Iia, cb, Rb, vb, Lb, Iib, U):
+    """:func:`pair_state`'s ``(d, dd, inside)``, its unit wrenches ``U_a``, ``U_b`` written into
+    ``U[:6]``, ``U[6:]`` (no array to return: the loop's call)."""
+    d, dd, _, _, _, inside, Ua, Ub = pair_state(tip, face, normal, half, ca, Ra, va, La, Iia, cb, Rb, vb, Lb, Iib)
+    for i in range(6):
+        U[i] = Ua[i]
+        U[6 + i] = Ub[i]
+    return d, dd, inside
+
+
+@njit(cache=True)
+def pair_step_held_into(ca, va, Ra, La, Iia, ma, cb, vb, Rb, Lb, Iib, mb, Wa, Wb, f, U, Phi, Gam, origin, h, tip,
+                        face, normal, half, want_d):
+    """:func:`pair_step_held` under ``W* - f U*`` (``U`` as :func:`pair_units` wrote it), written
+    into the bodies' arrays; ``(the held wrenches' x forces, the contact's d after the step)`` (``d``
+    computed if ``want_d``, else NaN)."""
+    a, b, fa, fb = pair_step_held(ca, va, Ra, La, Iia, ma, cb, vb, Rb, Lb, Iib, mb, Wa, Wb, f, U[:6], U[6:], Phi, Gam,
+                                  origin, h)
+    _store_body(ca, va, Ra, La, a[0], a[1], a[2], a[3])
+    _store_body(cb, vb, Rb, Lb, b[0], b[1], b[2], b[3])
+    d = np.nan
+    if want_d:
+        d = pair_state(tip, face, normal, half, ca, Ra, va, La, Iia, cb, Rb, vb, Lb, Iib)[0]
+    return fa, fb, d
+
+
+@njit(cache=True)
 def _store_body(c, v, R, L, c1, v1, R1, L1):
     for i in range(3):
         c[i], v[i], L[i] = c1[i], v1[i], L1[i]

@@ -112,3 +112,47 @@ def test_the_loops_held_step_is_the_held_wrenches_step_or_none():
     for u, w in zip(before, a.state() + b.state(), strict=True):
         np.testing.assert_array_equal(w, u)
     assert advance(a, b, Wa, Wb, f, False, 0.0)[0]  # no model yet: stepped
+
+
+def test_the_loops_step_without_a_model_is_the_held_wrenches_step_in_place():
+    """``pair_units`` and ``pair_step_held_into`` (the loop's tick for a method without a contact
+    model): the contact's ``d``, ``d'``, ``inside`` and unit wrenches of ``pair_state``, then both
+    bodies stepped exactly as :meth:`Body.step` under ``W - f U``, written into their arrays, and
+    ``d`` after the step that of ``pair_state`` there (NaN when not asked for)."""
+    from rss_pin import _kernels as _k
+    from rss_pin.simulator.contact import PairGeometry
+
+    geo = PairGeometry(np.array([1.0, 0.1, -0.05]), np.array([-1.0, 0.0, 0.0]), np.array([-1.0, 0.0, 0.0]), 0.4)
+    prop = Propagator(0.2, origin=[2.0, 0, 0])
+    Phi, Gam = prop.matrices(0.004)
+
+    def pair():
+        a = Body(500.0, np.diag([120.0, 150.0, 100.0]), np.zeros(3), np.array([0.05, 0, 0]))
+        a.set_twist([0.05, 0.0, 0.0, 0.01, -0.02, 0.03])
+        return a, Body(800.0, np.diag([200.0, 220.0, 180.0]), np.array([1.999, 0.0, 0.0]), np.zeros(3))
+
+    Wa, Wb, f = np.array([1.0, -2.0, 0.5, 0.1, 0.0, -0.1]), np.array([-3.0, 0.5, 0.0, 0.0, 0.2, 0.0]), 40.0
+    for want_d in (True, False):
+        a, b = pair()
+        ref_a, ref_b = pair()
+        d0, dd0, _, _, _, inside0, Ua, Ub = geo.state_and_units(ref_a, ref_b)
+        U = np.zeros(12)
+        d, dd, inside = _k.pair_units(geo.tip, geo.face, geo.normal, geo.half_size, a.c, a.R, a.v, a.L, a._Iinv,
+                                      b.c, b.R, b.v, b.L, b._Iinv, U)
+        assert (d, dd, inside) == (d0, dd0, inside0) and inside and d > 0  # (1 mm in contact)
+        np.testing.assert_array_equal(U, np.r_[Ua, Ub])
+        ref_a.step(Wa - f * Ua, 0.004, prop)
+        ref_b.step(Wb - f * Ub, 0.004, prop)
+        arrays = (a.c, a.v, a.R, a.L, b.c, b.v, b.R, b.L)
+        fa, fb, d1 = _k.pair_step_held_into(a.c, a.v, a.R, a.L, a._Iinv, a.mass, b.c, b.v, b.R, b.L, b._Iinv, b.mass,
+                                            Wa, Wb, f, U, Phi, Gam, prop.origin, 0.004, geo.tip, geo.face, geo.normal,
+                                            geo.half_size, want_d)
+        assert all(x is y for x, y in zip(arrays, (a.c, a.v, a.R, a.L, b.c, b.v, b.R, b.L), strict=True))
+        assert (fa, fb) == ((Wa - f * Ua)[0], (Wb - f * Ub)[0])
+        for x, y in ((ref_a, a), (ref_b, b)):
+            for u, w in zip(x.state(), y.state(), strict=True):
+                np.testing.assert_array_equal(w, u)
+        if want_d:
+            assert d1 == geo.state(ref_a, ref_b).d and d1 != d
+        else:
+            assert np.isnan(d1)

@@ -79,16 +79,6 @@ class Body:
                                                       np.asarray(wrench, float), Phi, Gam, prop.origin, h)
 
 
-def step_pair_held(a: Body, b: Body, Wa, Wb, f: float, Ua, Ub, h: float, prop: Propagator) -> tuple[float, float]:
-    """Step ``a`` and ``b`` by ``h`` under the held wrenches ``Wa - f Ua`` and ``Wb - f Ub`` (one
-    compiled call: :func:`rss_pin._kernels.pair_step_held`); returns those wrenches' x forces."""
-    Phi, Gam = prop.matrices(h)
-    (a.c, a.v, a.R, a.L), (b.c, b.v, b.R, b.L), fa, fb = _k.pair_step_held(
-        a.c, a.v, a.R, a.L, a._Iinv, a.mass, b.c, b.v, b.R, b.L, b._Iinv, b.mass, Wa, Wb, f, Ua, Ub, Phi, Gam,
-        prop.origin, h)
-    return fa, fb
-
-
 def advance_pair(a: Body, b: Body, held_a, held_b, h: float, n: int, prop: Propagator, contact=None) -> np.ndarray:
     """Step ``a`` and ``b`` by ``h`` under held wrenches plus ``contact(a, b) -> (W_a, W_b)``,
     sub-stepped ``n`` times (explicit midpoint). Returns the contact's mean wrench on ``a`` over

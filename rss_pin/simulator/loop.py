@@ -43,7 +43,7 @@ from ..io import writable
 from ..platform.kinematics import ForwardKinematics, leg_lengths
 from ..spatial import cross
 from ..zerog.payload import FastCompensator
-from .bodies import Body, advance_pair, step_pair_held
+from .bodies import Body, advance_pair
 from .config import dock_config
 from .contact import ContactLaw, PairGeometry
 from .delay import ContactEstimator, make_method
@@ -170,6 +170,7 @@ class Docking:
         self.hardware = {s: self.lab.side(s).hardware for s in SIDES}
         self.bias = {s: np.zeros(6) for s in SIDES}
         self.identification = {}
+        self._units = np.zeros(12)  # the tick's unit contact wrenches on each spacecraft (_advance's scratch)
         if prepare and c["payload"] == "identified":
             self.identify()
         elif prepare:
@@ -479,12 +480,18 @@ class Docking:
                 Fc = _substep_model(bc, bt, held_c, held_t, geo, est.theta, prop, dt, nsub)
                 applied = float(Fc[:3] @ n_L)
                 fx_c, fx_t = held_c[0] + Fc[0], held_t[0] - Fc[0]
-        else:
-            d, dd, _, _, _, inside, Uc, Ut = geo.state_and_units(bc, bt)
+        else:  # the contact's state, the method's force, both bodies stepped in place: two compiled calls
+            U = self._units
+            d, dd, inside = _k.pair_units(geo.tip, geo.face, geo.normal, float(geo.half_size), bc.c, bc.R, bc.v, bc.L,
+                                          bc._Iinv, bt.c, bt.R, bt.v, bt.L, bt._Iinv, U)
             applied = method.normal_force(f_m, dd) if inside else f_m
-            fx_c, fx_t = step_pair_held(bc, bt, Wc, Wt, f_m - applied, Uc, Ut, dt, prop)
+            Phi, Gam = prop.matrices(dt)
+            fx_c, fx_t, d_after = _k.pair_step_held_into(
+                bc.c, bc.v, bc.R, bc.L, bc._Iinv, bc.mass, bt.c, bt.v, bt.R, bt.L, bt._Iinv, bt.mass, Wc, Wt,
+                f_m - applied, U, Phi, Gam, prop.origin, dt, geo.tip, geo.face, geo.normal, float(geo.half_size),
+                inside)
             if inside:
-                method.observe(applied, geo.state(bc, bt).d - d)
+                method.observe(applied, d_after - d)
         row[COL["chaser_fx"]], row[COL["target_fx"]], row[COL["applied_contact"]] = fx_c, fx_t, applied
 
     def _allocate(self, r: _SideRun, t: float) -> bool:
