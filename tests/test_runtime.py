@@ -386,6 +386,37 @@ def test_a_following_error_beyond_its_limit_holds_at_the_tick_after_its_feedback
     assert_within_limits(cols, meta["config"])
 
 
+def test_operator_and_control_datagrams_are_read_in_the_wait_or_at_a_tick_after_none(tmp_path):
+    """Between ticks (``_receive(now, True)``) the runtime reads the operators' and the control
+    socket's datagrams as they arrive and keeps them for the next tick, which acts on them once;
+    the read at a deadline (``False``) leaves them, unless no wait came before it (the loop behind
+    its schedule passes ``True`` then: a late loop still hears ``stop`` and the operators)."""
+    from rss_pin.hardware.runtime import LabRuntime
+
+    cfg = lab_config(write_config(tmp_path))
+    rt = LabRuntime(cfg, tmp_path / "run.parquet", out=None)
+    rt._open()
+    try:
+        rt._operator_rx, rt._control_rx = {"chaser": [], "target": []}, []
+        wrench = [1.0, 2.0, 3.0, 0.1, 0.2, 0.3]
+        for waiting in (True, False):
+            with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+                s.sendto(pack_operator(wrench), (cfg["operator"]["host"], cfg["operator"]["target"]))
+                s.sendto(b"stop", (cfg["control"]["host"], cfg["control"]["port"]))
+            time.sleep(0.05)
+            rt._stop = None
+            rt._receive(time.monotonic_ns(), waiting)  # in the wait, or (False) where a wait read them
+            assert rt._control_rx == ([b"stop"] if waiting else [])
+            if not waiting:  # a tick after no wait: rt._receive(wake, True)
+                rt._receive(time.monotonic_ns(), True)
+            rt._control()
+            assert rt._stop == "a stop datagram" and rt._control_rx == []
+            assert rt._operator() is None and rt.op_wrench["target"].tolist() == wrench
+            assert rt._operator_rx == {"chaser": [], "target": []}
+    finally:
+        rt._close()
+
+
 def test_kill_9_loses_at_most_the_last_second(lab, tmp_path):
     cfg, log, rt = launch(lab, tmp_path, 30.0)
     rt.wait_line("lab run: ")

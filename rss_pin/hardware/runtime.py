@@ -4,11 +4,12 @@ Each tick, at the configured rate on ``CLOCK_MONOTONIC``:
 
 1. read every datagram waiting -- both sensors (:class:`~.clients.RDTClient`), both drives'
    feedback (:class:`~.clients.DriveClient`), the operator streams (and a SpaceMouse's latest
-   state, :mod:`.spacemouse`, added to its side's stream), the control socket. The sensors' and
-   the drives' are read as they arrive, between ticks (the wait wakes on them, or spins reading
-   them), a drive's feedback converted to joints and checked against the commanded stream then,
-   so that the tick finds them read: the newest of each is the same, a sample's age counts from
-   its arrival;
+   state, :mod:`.spacemouse`, added to its side's stream), the control socket. They are read as
+   they arrive, between ticks (the wait wakes on them, or spins reading them), a drive's feedback
+   converted to joints and checked against the commanded stream then, so that the tick finds them
+   read: the newest of each is the same, a sample's age counts from its arrival (the sensors' and
+   drives' are read once more at the deadline; an operator's or control datagram that arrives in
+   its last microseconds waits for the next tick);
 2. the watchdogs: a sensor with no new sample for ``watchdog_ticks`` ticks, a non-zero RDT status, a
    reading at the sensor's range, a drive command unanswered for ``watchdog_ticks`` periods, a drive's
    fault bit, a following error above its limit, an operator input that is not finite or beyond
@@ -276,7 +277,8 @@ class LabRuntime:
         self._stop = signal.Signals(signum).name
 
     def _control(self) -> None:
-        for data in self.control.poll():
+        words, self._control_rx = self._control_rx, []
+        for data in words:
             word = data.strip().lower()
             if word == b"resume":
                 self._resume = True
@@ -286,7 +288,8 @@ class LabRuntime:
     def _operator(self) -> str | None:
         o = self.c["operator"]
         for s in SIDES:
-            for data in self.operator[s].poll():
+            received, self._operator_rx[s] = self._operator_rx[s], []
+            for data in received:
                 if len(data) != OPERATOR.size:
                     return f"operator input {s}: a datagram of {len(data)} bytes, expected {OPERATOR.size}"
                 w = np.frombuffer(data, "<f8")
@@ -634,7 +637,8 @@ class LabRuntime:
         self.fb_q = {s: self.axes[s].side.joints(self.drives[s].feedback.positions) for s in SIDES}
         t0 = self._t0_ns = time.monotonic_ns()
         self.new_rdt = {s: t0 for s in SIDES}
-        socks = [x.sock for x in (*self.sensors.values(), *self.drives.values())]
+        socks = [x.sock for x in (*self.sensors.values(), *self.drives.values(), *self.operator.values(), self.control)]
+        self._operator_rx, self._control_rx = {s: [] for s in SIDES}, []
         k = 0
         compute, lateness, missed = [], [], 0
         # a command sent later than this after its tick's deadline reaches the drives after they
@@ -645,17 +649,18 @@ class LabRuntime:
         self.t_first_run = None
         while True:
             deadline = t0 + k * dt_ns
-            # until the deadline, the sensors' and the drives' datagrams are read as they arrive
-            # (waking in select, or spinning), so that the tick finds them read
+            # until the deadline, the datagrams are read as they arrive (waking in select, or
+            # spinning), so that the tick finds them read
+            waited = deadline > time.monotonic_ns()
             if not spin:
                 sleep_until = deadline - wake_early
                 while (left := sleep_until - time.monotonic_ns()) > 0:
                     if select.select(socks, (), (), left * 1e-9)[0]:
-                        self._receive(time.monotonic_ns())
+                        self._receive(time.monotonic_ns(), True)
             while (now := time.monotonic_ns()) < deadline:
-                self._receive(now)
+                self._receive(now, True)
             wake = time.monotonic_ns()
-            self._receive(wake)  # (what came in since)
+            self._receive(wake, not waited)  # (the sensors' and drives' that came in since; all, after no wait)
             t = (deadline - t0) * 1e-9
             # a sensor's age: periods of wall time since its newest sample arrived (a tick run late,
             # back to back with the next, does not age it); a drive's: whole periods the oldest
@@ -748,11 +753,18 @@ class LabRuntime:
                  flush=True)
         return summary
 
-    def _receive(self, now: int) -> None:
+    def _receive(self, now: int, waiting: bool = False) -> None:
         """Read every datagram the sensors and the drives have sent: the arrival time (``now``, ns)
         of a sensor's newer sample; a drive's newer feedback, its joints (converted once: for the
         identification, the log) and its following error against the commanded stream at the
-        feedback's time less the transport delay (the watchdog's, at the next tick)."""
+        feedback's time less the transport delay (the watchdog's, at the next tick). ``waiting``
+        (between ticks): the operators' and the control socket's datagrams too, kept for the next
+        tick (one that arrives in the last microseconds before it waits for the one after: a
+        human's input, no sensor's)."""
+        if waiting:
+            for s in SIDES:
+                self._operator_rx[s] += self.operator[s].poll()
+            self._control_rx += self.control.poll()
         for s in SIDES:
             if self.sensors[s].poll():
                 self.new_rdt[s] = now
