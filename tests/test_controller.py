@@ -386,22 +386,27 @@ def test_the_state_is_read_only_and_its_arrays_live(slide):
 
 def test_warm_leaves_the_controller_as_it_was(slide):
     """``warm`` (the lab runtime's, before its loop) calls the paths only saturated ticks take on
-    copies: mid-run, after a saturated stretch, the warmed controller's state and QP are bit for
-    bit those of its twin, and so are the next 300 ticks, saturated and braking as they are."""
-    a, b = (Controller(slide, "workspace", 4e-3, acceleration=ACCEL, jerk=JERK, aux=-1.0) for _ in range(2))
-    for ctl in (a, b):
-        for k in range(60):
-            ctl.tick(np.array([0.0, 0.8, 0.0, 0.0, 0.0, 0.4 * (-1) ** (k // 20)]))
-    qp_before = [x.copy() for x in (a.qp.A, a.qp.lb, a.qp.ub, a.qp.C, a.qp.l, a.qp.u, a.qp.g)]
-    a.warm()
-    np.testing.assert_array_equal(a._X, b._X)
-    for x, y in zip((a.qp.A, a.qp.lb, a.qp.ub, a.qp.C, a.qp.l, a.qp.u, a.qp.g), qp_before, strict=True):
+    copies: mid-run, after a saturated stretch, every piece of the controller's state -- its context
+    array, its rates, the strategy's integrator, the QP's arrays and the closed form's certificate
+    -- is bit for bit what it was, and it ticks on, saturated and braking. (Twin controllers cannot
+    be compared through saturated ticks: proxsuite's solution of the same problem differs in its
+    last digits from one instance to the next, and those ticks amplify it.)"""
+    ctl = Controller(slide, "workspace", 4e-3, acceleration=ACCEL, jerk=JERK, aux=-1.0)
+    for k in range(60):
+        ctl.tick(np.array([0.0, 0.8, 0.0, 0.0, 0.0, 0.4 * (-1) ** (k // 20)]))
+
+    def state():
+        q, pd = ctl.qp, ctl.strategy.pd
+        arrays = (ctl._X, ctl._linear, q.A, q.lb, q.ub, q.C, q.l, q.u, q.g, q.H, q._x, q._y, q._zd)
+        return [x.copy() for x in arrays], (ctl.aux_rate, ctl._err_valid, ctl._e, ctl.t, pd.v, pd.e_prev, q.status)
+
+    arrays, scalars = state()
+    ctl.warm()
+    arrays2, scalars2 = state()
+    for x, y in zip(arrays2, arrays, strict=True):
         np.testing.assert_array_equal(x, y)
+    assert scalars2 == scalars
     saturated = 0
     for k in range(300):
-        cmd = np.array([0.0, 0.8 if k < 150 else -0.8, 0.0, 0.0, 0.0, 0.3])
-        ra, rb = a.tick(cmd), b.tick(cmd)
-        assert ra[0] == rb[0] and ra[1] == rb[1]
-        np.testing.assert_array_equal(a._X, b._X)
-        saturated += ra[0]
+        saturated += ctl.tick(np.array([0.0, 0.8 if k < 150 else -0.8, 0.0, 0.0, 0.0, 0.3]))[0]
     assert saturated > 50
