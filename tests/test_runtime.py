@@ -417,6 +417,31 @@ def test_operator_and_control_datagrams_are_read_in_the_wait_or_at_a_tick_after_
         rt._close()
 
 
+def test_the_launch_then_the_operators_wrench():
+    """Beside the sensed wrench each spacecraft receives, during the launch, what gives it its
+    configured twist over LAUNCH s (m v0 / LAUNCH; R I R^T w0 / LAUNCH), plus the operator's;
+    after it, the operator's alone."""
+    from types import SimpleNamespace
+
+    import pinocchio as pin
+
+    from rss_pin.hardware.runtime import LAUNCH, LabRuntime
+
+    R = pin.exp3(np.array([0.1, -0.2, 0.3]))
+    body = SimpleNamespace(mass=400.0, R=R, inertia=np.diag([100.0, 120.0, 90.0]))
+    v0 = np.array([0.05, 0.01, 0.0, 0.0, 0.0, 0.02])
+    op = {"chaser": np.array([1.0, 2.0, 3.0, 0.1, 0.2, 0.3]), "target": np.zeros(6)}
+    rt = SimpleNamespace(t_run0=2.0, v0={"chaser": v0, "target": np.zeros(6)}, op_wrench=op,
+                         loop=SimpleNamespace(bodies={"chaser": body, "target": body}))
+    w = LabRuntime._launch(rt, 2.0 + 0.5 * LAUNCH)
+    want = np.r_[400.0 * v0[:3], R @ body.inertia @ R.T @ v0[3:]] / LAUNCH + op["chaser"]
+    np.testing.assert_allclose(w["chaser"], want, rtol=1e-15, atol=1e-15)
+    np.testing.assert_array_equal(w["target"], np.zeros(6))
+    after = LabRuntime._launch(rt, 2.0 + LAUNCH)
+    for s in ("chaser", "target"):
+        np.testing.assert_array_equal(after[s], op[s])
+
+
 def test_kill_9_loses_at_most_the_last_second(lab, tmp_path):
     cfg, log, rt = launch(lab, tmp_path, 30.0)
     rt.wait_line("lab run: ")

@@ -521,15 +521,15 @@ class LabRuntime:
         self.mode = RUN
 
     def _launch(self, t: float) -> dict:
-        """The launch's wrench on each spacecraft at ``t``: their configured twists over LAUNCH s."""
+        """The wrench on each spacecraft at ``t`` beside the sensed one: the operators', and during
+        the launch what gives them their configured twists over LAUNCH s."""
+        if t - self.t_run0 >= LAUNCH:
+            return self.op_wrench  # (the loop adds it into a new array: the operators' stay as they are)
         out = {}
-        run_t = t - self.t_run0
         for s, b in self.loop.bodies.items():
-            w = np.zeros(6)
-            if run_t < LAUNCH:
-                v0 = self.v0[s]
-                w[:3] = b.mass * v0[:3] / LAUNCH
-                w[3:] = b.R @ (b.inertia @ (b.R.T @ v0[3:])) / LAUNCH
+            v0, w = self.v0[s], np.empty(6)
+            w[:3] = b.mass * v0[:3] / LAUNCH
+            w[3:] = b.R @ (b.inertia @ (b.R.T @ v0[3:])) / LAUNCH
             out[s] = w + self.op_wrench[s]
         return out
 
