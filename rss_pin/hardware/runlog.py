@@ -90,6 +90,7 @@ class RunLogWriter:
             ready = False
         if not ready:
             self._proc.kill()
+            self._proc.wait()
             self._release()
             raise OutputFileError(self.path, "the log's writer process did not start")
 
@@ -158,8 +159,8 @@ class RunLogWriter:
 
 
     def _release(self) -> None:
-        """The writer process waited for, the pipe closed, the shared memory freed, the events closed."""
-        self._proc.wait()
+        """After the writer process has ended: the pipe closed, the shared memory freed, the events
+        closed."""
         self._conn.close()
         del self._slots
         self._shm.close()
