@@ -1765,6 +1765,58 @@ def following_error(q, want, limit):
 
 
 @njit(cache=True)
+def stream_accept(q, due, dt, sq, sv, sa, zero, per_unit, counts, ht, hq, ring):
+    """A command ``q`` taken into its platform's commanded stream: ``v = (q - sq) / dt`` and ``a =
+    (v - sv) / dt``, then the stream's position, rate and acceleration ``sq, sv, sa`` (in place),
+    its encoder counts into ``counts`` (:func:`to_counts`), and ``(due, q)`` into the ring of the
+    last commands ``ht, hq`` (``ring = [how many, where the next goes]``)."""
+    for i in range(q.shape[0]):
+        v = (q[i] - sq[i]) / dt
+        sa[i] = (v - sv[i]) / dt
+        sv[i] = v
+        sq[i] = q[i]
+    _counts_into(q, zero, per_unit, counts)
+    n = ht.shape[0]
+    j = ring[1]
+    ht[j] = due
+    hq[j, :] = q
+    ring[1] = (j + 1) % n
+    ring[0] = min(ring[0] + 1, n)
+
+
+@njit(cache=True)
+def stream_at(t, ht, hq, ring, out):
+    """The commanded stream of :func:`stream_accept`'s ring at ``t`` (linear between commands,
+    the newest after it) into ``out``; ``False`` (``out`` untouched) before its oldest command."""
+    n, N = ring[0], ht.shape[0]
+    first = (ring[1] - n) % N
+    if n == 0 or t < ht[first]:
+        return False
+    for k in range(n - 1, -1, -1):
+        j = (first + k) % N
+        if ht[j] <= t:
+            if k == n - 1:
+                out[:] = hq[j]
+            else:
+                j1 = (j + 1) % N
+                dt_, span = t - ht[j], ht[j1] - ht[j]
+                for i in range(out.shape[0]):
+                    out[i] = hq[j, i] + (hq[j1, i] - hq[j, i]) * dt_ / span
+            return True
+    return False
+
+
+@njit(cache=True)
+def stream_error(t, ht, hq, ring, q, limit, want):
+    """Feedback ``q``'s following error against the commanded stream at ``t`` (:func:`stream_at`,
+    into ``want``): ``(found, max |q - want|, the first index beyond limit or -1)``."""
+    if not stream_at(t, ht, hq, ring, want):
+        return False, 0.0, -1
+    worst, k = following_error(q, want, limit)
+    return True, worst, k
+
+
+@njit(cache=True)
 def first_at_range(w, tol):
     """The first index where ``|w|`` is not below ``tol`` (NaN is not), or -1."""
     for i in range(w.shape[0]):

@@ -87,19 +87,19 @@ def test_a_drives_wait_is_the_time_its_oldest_unanswered_command_has_waited():
     t0 = time.monotonic_ns()
     for _ in range(10):
         c.send(ENABLE, np.arange(7), 123)
-    first = c.sent[1][2]
+    first = c.sent[1]
     now = time.monotonic_ns()
     assert 0 <= c.waiting_ns(now) == now - first < now - t0 + 1
     data, addr = srv.recvfrom(64)
     srv.sendto(pack_drive(FEEDBACK_MAGIC, 1, 4, 99, [0] * 7), addr)  # answers up to the 4th
     assert _settle(c.poll)
     later = time.monotonic_ns()
-    assert c.waiting_ns(later) == later - c.sent[5][2]
+    assert c.waiting_ns(later) == later - c.sent[5]
     srv.sendto(pack_drive(FEEDBACK_MAGIC, 1, 10, 99, [0] * 7), addr)
     assert _settle(c.poll) and c.waiting_ns(time.monotonic_ns()) == 0
     for _ in range(100):
         c.send(ENABLE, np.arange(7), 123)
     now = time.monotonic_ns()
-    assert c.waiting_ns(now) == now - c.sent[c.sequence - 63][2]
+    assert c.waiting_ns(now) == now - c.sent[c.sequence - 63]
     c.close()
     srv.close()

@@ -117,3 +117,59 @@ def test_the_lab_runtimes_gate_and_watchdog_kernels_equal_their_formulas():
         at = np.flatnonzero(~(np.abs(w) < tol))
         assert _k.first_at_range(w, tol) == (at[0] if at.size else -1)
     assert _k.first_at_range(np.array([0.0, np.nan, 0, 0, 0, 0]), np.ones(6)) == 1
+
+
+def test_the_commanded_streams_kernels_equal_the_numpy_and_the_list_they_replace():
+    """stream_accept and stream_at against the NumPy stream and the list of (due, joints) they
+    replace, bit for bit: 150 commands (the ring of 64 wraps twice), the stream read before its
+    oldest kept command, at each command's due time, between them and after the newest; the
+    following error of stream_error beside following_error."""
+    rng = np.random.default_rng(11)
+    N, dt = 64, 0.001
+    zero, per_unit = rng.uniform(-1e8, 1e8, 7), rng.uniform(1e6, 1e8, 7)
+    sq, sv, sa = rng.normal(size=7), np.zeros(7), np.zeros(7)
+    q_ref, v_ref = sq.copy(), sv.copy()
+    ht, hq, ring, counts, want = np.zeros(N), np.zeros((N, 7)), np.zeros(2, np.int64), np.zeros(7, np.int64), \
+        np.zeros(7)
+    history = []
+
+    def at(t):  # the list's reading: linear between commands, the newest after it, None before
+        if not history or t < history[0][0]:
+            return None
+        for j in range(len(history) - 1, -1, -1):
+            if history[j][0] <= t:
+                if j == len(history) - 1:
+                    return history[j][1]
+                (t0, q0), (t1, q1) = history[j], history[j + 1]
+                return q0 + (q1 - q0) * (t - t0) / (t1 - t0)
+
+    due = 0.3
+    for k in range(150):
+        q = q_ref + rng.normal(size=7) * 1e-3
+        due += dt * (1 + 3 * (k % 17 == 0))  # (a late tick's gap now and then)
+        _k.stream_accept(q, due, dt, sq, sv, sa, zero, per_unit, counts, ht, hq, ring)
+        v = (q - q_ref) / dt
+        a = (v - v_ref) / dt
+        q_ref, v_ref = q.copy(), v
+        np.testing.assert_array_equal(sq, q)
+        np.testing.assert_array_equal(sv, v)
+        np.testing.assert_array_equal(sa, a)
+        np.testing.assert_array_equal(counts, _k.to_counts(q, zero, per_unit))
+        history = (history + [(due, q.copy())])[-N:]
+        assert ring[0] == len(history)
+        for t in (history[0][0] - 1e-4, history[0][0], due, due + 1e-3, *rng.uniform(history[0][0], due, 5),
+                  history[len(history) // 2][0]):
+            ref = at(t)
+            out = np.full(7, 7.0)
+            assert _k.stream_at(t, ht, hq, ring, out) == (ref is not None), (k, t)
+            if ref is None:
+                assert (out == 7.0).all()  # untouched
+                continue
+            np.testing.assert_array_equal(out, ref)
+            fb = ref + rng.normal(size=7) * 1e-3
+            limit = np.full(7, 1.5e-3)
+            found, worst, j = _k.stream_error(t, ht, hq, ring, fb, limit, want)
+            assert found and (worst, j) == _k.following_error(fb, ref, limit)
+    empty = np.zeros(2, np.int64)
+    assert not _k.stream_at(1.0, ht, hq, empty, want)
+    assert _k.stream_error(1.0, ht, hq, empty, sq, np.ones(7), want) == (False, 0.0, -1)

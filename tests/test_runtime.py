@@ -558,15 +558,15 @@ def test_the_identifications_rows_go_on_the_schedule():
 
 def test_the_warm_up_loads_every_compiled_path_a_run_takes(tmp_path):
     """numba loads a cached kernel on its first call (a stall of ms to tens of ms): the runtime's
-    warm-up calls, in a fresh process, each compiled path of the loop before the loop -- the
-    contact model's sub-steps and the contact estimator's update, which a run with
-    ``compensation: model`` first takes mid-contact; the tare's forward kinematics (it was a 13 ms
-    tick), the watchdog's following error; the QP's closed form, and what a saturated tick adds:
-    the feasibility check, the second solve's rows, the exact step's checks, backtracking, the
-    rates' tracking (a run's first saturated tick stalled 19 ms for two of them, and held on the
-    following error that left). Then 800 controller ticks far past the limits (saturated, braking)
-    and contact updates of the estimator load nothing more: the warm-up's calls have the types of
-    the loop's own."""
+    warm-up calls, in a fresh process, each compiled path of the loop before the loop -- the contact
+    model's sub-steps and the contact estimator's update, which a run with ``compensation: model``
+    first takes mid-contact; the tare's forward kinematics (it was a 13 ms tick), the commanded
+    stream's bookkeeping and the watchdog's following error; the QP's closed form, and what a
+    saturated tick adds: the feasibility check, the second solve's rows, the exact step's checks,
+    backtracking, the rates' tracking (a run's first saturated tick stalled 19 ms for two of them,
+    and held on the following error that left). Then 800 controller ticks far past the limits
+    (saturated, braking) and contact updates of the estimator load nothing more: the warm-up's calls
+    have the types of the loop's own."""
     cfg = write_config(tmp_path, **{"docking.compensation": "model"})
     code = f"""
 import collections
@@ -577,7 +577,7 @@ from rss_pin.hardware.runtime import LabRuntime
 from rss_pin.simulator.loop import Docking, RunLoop
 names = ("substep_pair", "pair_state", "sense_pair", "pair_advance_held", "prepare_qp", "qp_met", "qp_feasible",
          "qp_rows", "accept_into", "check_step", "backtrack", "store_pose", "track_rates", "side_command",
-         "plate_from_joints", "following_error", "ls_accumulate", "sym_lstsq")
+         "plate_from_joints", "stream_accept", "stream_error", "ls_accumulate", "sym_lstsq")
 every = {{n: f for n, f in vars(K).items() if hasattr(f, "signatures")}}
 before = [len(every[n].signatures) for n in names]
 rt = LabRuntime(lab_config({str(cfg)!r}), {str(tmp_path / 'run.parquet')!r}, out=None)

@@ -137,7 +137,7 @@ class DriveClient:
         self.address = (cfg["host"], cfg["port"])
         self.sock = _udp(cfg["host"], cfg["port"], connect=True)
         self.sequence = 0
-        self.sent: dict[int, tuple] = {}  # sequence -> (due time ns, counts, sent at ns), the last few
+        self.sent: dict[int, int] = {}  # sequence -> when it was sent [ns], the last 64
         self.feedback = None  # newest DriveMessage
         self.bad = self.stale = self.received = 0
 
@@ -148,7 +148,7 @@ class DriveClient:
             self.sock.send(data)
         except OSError:  # the peer unreachable: the feedback watchdog sees it
             pass
-        self.sent[self.sequence] = (due_ns, counts, time.monotonic_ns())
+        self.sent[self.sequence] = time.monotonic_ns()
         self.sent.pop(self.sequence - 64, None)
         return self.sequence
 
@@ -160,7 +160,7 @@ class DriveClient:
         if behind == 0 or behind > 2**31:
             return 0
         oldest = self.sent.get(self.sequence - min(behind, 64) + 1)
-        return max(0, now_ns - oldest[2]) if oldest is not None else 0
+        return max(0, now_ns - oldest) if oldest is not None else 0
 
     def poll(self) -> bool:
         """Read what is waiting; ``True`` if newer feedback arrived."""

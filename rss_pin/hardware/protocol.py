@@ -103,8 +103,11 @@ def unpack_rdt(data: bytes) -> RDTRecord:
 
 def pack_drive(magic: bytes, flags: int, sequence: int, time_ns: int, positions) -> bytes:
     """A command (``COMMAND_MAGIC``) or feedback (``FEEDBACK_MAGIC``) datagram, CRC appended."""
-    p = positions.tolist() if isinstance(positions, np.ndarray) else list(positions)
-    ints = len(p) == 7 and all(type(x) is int for x in p)  # (the runtime's: int64 counts)
+    if isinstance(positions, np.ndarray) and positions.dtype.kind in "iu" and positions.shape == (7,):
+        p, ints = positions.tolist(), True  # (the runtime's: int64 counts, Python ints in the list)
+    else:
+        p = positions.tolist() if isinstance(positions, np.ndarray) else list(positions)
+        ints = len(p) == 7 and all(type(x) is int for x in p)
     if not ints and len(p) == 7 and all(isinstance(x, float | int) and float(x).is_integer() for x in p):
         p, ints = [int(x) for x in p], True
     if not ints or min(p) < INT32[0] or max(p) > INT32[1]:

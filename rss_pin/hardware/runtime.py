@@ -42,6 +42,7 @@ stop, then the log is closed and the run ends.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import select
@@ -86,6 +87,9 @@ TARE_SETTLE = 0.2  # s at rest before the tare's readings count
 MOTION_TOLERANCE = 1e-6  # of a limit, relative (the gate's and the ramp's rounding)
 
 
+HISTORY = 64  # commands kept of each platform's stream (the following error's reference)
+
+
 @dataclass
 class _Axis7:
     """One platform's limits and commanded stream (joints [m, rad], aux first)."""
@@ -101,13 +105,22 @@ class _Axis7:
     q: np.ndarray = None  # last sent
     v: np.ndarray = field(default_factory=lambda: np.zeros(7))
     a: np.ndarray = field(default_factory=lambda: np.zeros(7))
-    history: list = field(default_factory=list)  # (due [s], joints) of the commands sent, the last 64
 
     def __post_init__(self):
         self.vlim = self.vmax * (1 + MOTION_TOLERANCE) + 1e-9
         self.alim = self.amax * (1 + MOTION_TOLERANCE) + 1e-9
         self.lo_t, self.hi_t = self.lo - 1e-9, self.hi + 1e-9
         self.ferr_min = float(self.ferr.min())
+        # the commands sent, the last HISTORY: due times [s] and joints, a ring (how many, where the next goes)
+        self.h_t, self.h_q = np.zeros(HISTORY), np.zeros((HISTORY, 7))
+        self.ring = np.zeros(2, np.int64)
+        self.counts = np.zeros(7, np.int64)  # the last accepted command's encoder counts (what is sent)
+        self._want = np.zeros(7)
+        if self.side is not None:
+            self._zero = np.asarray(self.side.zero_offset, float)
+            self._per_unit = np.asarray(self.side.counts_per_unit, float)
+        else:  # (a stream without encoders: counts of the positions themselves)
+            self._zero, self._per_unit = np.zeros(7), np.ones(7)
 
     def check(self, q, dt) -> str | None:
         """Why ``q`` cannot follow the sent stream within the limits, or ``None``."""
@@ -132,26 +145,22 @@ class _Axis7:
         v = self.v - np.clip(self.v, -0.999 * self.amax * dt, 0.999 * self.amax * dt)
         return np.clip(self.q + v * dt, self.lo, self.hi)
 
-    def accept(self, q, due: float, dt: float) -> None:
-        v = (q - self.q) / dt
-        self.a = (v - self.v) / dt
-        self.v, self.q = v, q.copy()
-        self.history.append((due, self.q))
-        if len(self.history) > 64:
-            del self.history[:-64]
+    def accept(self, q, due: float, dt: float) -> np.ndarray:
+        """``q`` (due at ``due`` s) into the stream -- its position, rate and acceleration, the
+        history -- in one compiled call (:func:`rss_pin._kernels.stream_accept`); its encoder
+        counts (:attr:`counts`, overwritten by the next)."""
+        if self.q is q:
+            self.q = q.copy()  # (the stream's own array: written in place)
+        _k.stream_accept(q, due, dt, self.q, self.v, self.a, self._zero, self._per_unit, self.counts, self.h_t,
+                         self.h_q, self.ring)
+        return self.counts
 
-    def expected(self, t: float) -> np.ndarray | None:
-        """The commanded stream at ``t`` (linear between commands), or ``None`` before it."""
-        h = self.history
-        if not h or t < h[0][0]:
-            return None
-        for j in range(len(h) - 1, -1, -1):
-            if h[j][0] <= t:
-                if j == len(h) - 1:
-                    return h[j][1]
-                (t0, q0), (t1, q1) = h[j], h[j + 1]
-                return q0 + (q1 - q0) * (t - t0) / (t1 - t0)
-        return None
+    def following(self, q, t: float) -> tuple[float, int, np.ndarray] | None:
+        """Feedback ``q``'s following error against the commanded stream at ``t`` (linear between
+        commands): ``(max |q - want|, the first axis beyond its limit or -1, want)``, or ``None``
+        before the stream (``want`` overwritten by the next call)."""
+        found, worst, k = _k.stream_error(t, self.h_t, self.h_q, self.ring, q, self.ferr, self._want)
+        return (worst, k, self._want) if found else None
 
 
 class _Ramp:
@@ -558,14 +567,12 @@ class LabRuntime:
         loop.warm_contact()  # the paths (compensation model, estimator) that a run first takes mid-contact
         for r in loop.runs.values():  # ... and that a run first takes on a saturated tick
             r.ctl.warm()
-        ax = self.axes["chaser"]
-        q0 = ax.q
+        ax = dataclasses.replace(self.axes["chaser"], v=np.zeros(7), a=np.zeros(7))  # (a stream of its own)
         ax.q = np.asarray(d._joints_at(ax.side, d.aux0["chaser"], d._neutral_plate(ax.side, d.aux0["chaser"])))
-        _Ramp(ax, dt).step(ax)
+        ax.accept(_Ramp(ax, dt).step(ax), dt, dt)
         # the tare's and the run's start's forward kinematics of the feedback, the watchdog's following error
         PlateFK(ax.side.platform)(ax.q)
-        _k.following_error(ax.q, ax.q, ax.ferr)
-        ax.q = q0
+        ax.following(ax.q, dt)
 
     # -- the loop --------------------------------------------------------------------------------
     def run(self) -> dict:
@@ -694,11 +701,9 @@ class LabRuntime:
                     self.out(f"[{t:8.3f} s] resume refused: the platforms are still stopping", flush=True)
             commands = self._tick(t, row, log)
             due = deadline + dt_ns
-            for s in SIDES:
-                ax = self.axes[s]
-                flags = ENABLE | (HOLD if self.mode == HELD else 0)
-                self.drives[s].send(flags, ax.side.counts(commands[s]), due)
-                ax.accept(commands[s], due * 1e-9, dt)
+            flags = ENABLE | (HOLD if self.mode == HELD else 0)
+            for s in SIDES:  # each command into its stream (its counts from there), then sent
+                self.drives[s].send(flags, self.axes[s].accept(commands[s], due * 1e-9, dt), due)
             done = time.monotonic_ns()
             self._fill(row, t, commands)
             row[LCOL["compute"]] = (done - wake) * 1e-9
@@ -772,9 +777,9 @@ class LabRuntime:
             if d.poll():
                 ax = self.axes[s]
                 self.fb_q[s] = q = ax.side.joints(d.feedback.positions)
-                want = ax.expected(d.feedback.time_ns * 1e-9 - self.docking.delay)
-                if want is not None:
-                    self.ferr[s], k = _k.following_error(q, want, ax.ferr)
+                e = ax.following(q, d.feedback.time_ns * 1e-9 - self.docking.delay)
+                if e is not None:
+                    self.ferr[s], k, want = e
                     if k >= 0 and not self.ferr_why[s]:
                         self.ferr_why[s] = (f"drive {ax.name}: following error {abs(q[k] - want[k]):.4g} on "
                                             f"{_AXES[k]} beyond {ax.ferr[k]:g}")
