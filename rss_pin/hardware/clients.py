@@ -139,6 +139,7 @@ class DriveClient:
         self.sequence = 0
         self.sent: dict[int, int] = {}  # sequence -> when it was sent [ns], the last 64
         self.feedback = None  # newest DriveMessage
+        self.counts = None  # ... its positions, an int64 array (converted once, as it arrives)
         self.bad = self.stale = self.received = 0
 
     def send(self, flags: int, counts, due_ns: int) -> int:
@@ -179,6 +180,8 @@ class DriveClient:
                     continue
             self.feedback = msg
             new = True
+        if new:
+            self.counts = np.array(self.feedback.positions, np.int64)
         return new
 
     def reset_counts(self) -> None:

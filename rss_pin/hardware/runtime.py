@@ -272,7 +272,7 @@ class LabRuntime:
             wait_for(f"the {ax.name} drives at {d.address[0]}:{d.address[1]}",
                      lambda d=d: d.poll() or d.feedback is not None, 2.0,
                      lambda d=d, z=zero: d.send(0, z, time.monotonic_ns()))
-            ax.q = ax.side.joints(d.feedback.positions)
+            ax.q = ax.side.joints(d.counts)
             bad = ax.check(ax.q, self.dt)
             if bad and "position" in bad:
                 raise LabFault(f"the {ax.name} drives report {bad}")
@@ -641,7 +641,7 @@ class LabRuntime:
         sys.setswitchinterval(SWITCH_INTERVAL)
         for x in (*self.sensors.values(), *self.drives.values()):
             x.poll()  # what queued during the set-up
-        self.fb_q = {s: self.axes[s].side.joints(self.drives[s].feedback.positions) for s in SIDES}
+        self.fb_q = {s: self.axes[s].side.joints(self.drives[s].counts) for s in SIDES}
         t0 = self._t0_ns = time.monotonic_ns()
         self.new_rdt = {s: t0 for s in SIDES}
         socks = [x.sock for x in (*self.sensors.values(), *self.drives.values(), *self.operator.values(), self.control)]
@@ -776,7 +776,7 @@ class LabRuntime:
             d = self.drives[s]
             if d.poll():
                 ax = self.axes[s]
-                self.fb_q[s] = q = ax.side.joints(d.feedback.positions)
+                self.fb_q[s] = q = ax.side.joints(d.counts)
                 e = ax.following(q, d.feedback.time_ns * 1e-9 - self.docking.delay)
                 if e is not None:
                     self.ferr[s], k, want = e
@@ -805,8 +805,9 @@ class LabRuntime:
                 self._start_run(t)
             return {s: self.axes[s].q.copy() for s in SIDES}
         if self.mode == RUN:
-            smp = Sample(t, {s: self.sensors[s].wrench.copy() for s in SIDES},
-                         {s: np.asarray(self.drives[s].feedback.positions) for s in SIDES})
+            # (each sensor's newest wrench and drive's newest counts are arrays of their own: a newer
+            # sample is a new array, never written into)
+            smp = Sample(t, {s: self.sensors[s].wrench for s in SIDES}, {s: self.drives[s].counts for s in SIDES})
             try:
                 W = self.loop.sense(smp, t, row)
                 self.loop.advance(W, row, self._launch(t))
