@@ -221,6 +221,12 @@ def test_contact_run_then_sigterm(lab, tmp_path):
     assert summary["commands_late_at_drives"] == int((sent > meta["config"]["docking"]["delay"] + 1e-12).sum())
     assert_within_limits(cols, meta["config"])
     run = cols["mode"] == 2
+    # a row has the spacecraft's state at its time, before the tick's step: at rest in the run's
+    # first (the tare's last tick) and in its first step's, moving from the next on (the launch)
+    first = np.flatnonzero(run)[0]
+    for k in (first, first + 1):
+        assert cols["chaser_vx"][k] == cols["target_vx"][k] == cols["energy"][k] == 0.0, k
+    assert cols["chaser_vx"][first + 2] > 0.0 and cols["energy"][first + 2] > 0.0
     # the contact: the target was pushed along +x, the chaser slowed, momentum kept to a few percent
     m_c, m_t = meta["config"]["docking"]["chaser"]["mass"], meta["config"]["docking"]["target"]["mass"]
     vc, vt = cols["chaser_vx"][run], cols["target_vx"][run]

@@ -630,6 +630,7 @@ class LabRuntime:
         self.ferr = {s: 0.0 for s in SIDES}
         self.ferr_why = {s: None for s in SIDES}  # a newer feedback's following error beyond its limit
         self.tared = self.identified = False
+        self._sensed = False  # whether this tick's row has the state the loop's sense logged
         self.identification = {}
         self.pause_s = 0.0
         self.loop = None
@@ -706,6 +707,7 @@ class LabRuntime:
                 self.drives[s].send(flags, self.axes[s].accept(commands[s], due * 1e-9, dt), due)
             done = time.monotonic_ns()
             self._fill(row, t, commands)
+            self._sensed = False
             row[LCOL["compute"]] = (done - wake) * 1e-9
             row[LCOL["lateness"]] = (wake - deadline) * 1e-9
             late = done > deadline + dt_ns
@@ -810,6 +812,7 @@ class LabRuntime:
             smp = Sample(t, {s: self.sensors[s].wrench for s in SIDES}, {s: self.drives[s].counts for s in SIDES})
             try:
                 W = self.loop.sense(smp, t, row)
+                self._sensed = True  # (the row has the spacecraft's state at t: before the tick's step)
                 self.loop.advance(W, row, self._launch(t))
                 q = self.loop.allocate(t + dt, row)
             except RssPinError as exc:
@@ -837,7 +840,7 @@ class LabRuntime:
 
     def _fill(self, row, t: float, commands: dict) -> None:
         row[COL["t"]] = t
-        if self.loop is not None:
+        if self.loop is not None and not self._sensed:  # (frozen: held, or stopping)
             for j, b in enumerate((self.loop.bc, self.loop.bt)):
                 row[1 + 6 * j: 4 + 6 * j] = b.c
                 row[4 + 6 * j: 7 + 6 * j] = b.v
