@@ -795,14 +795,14 @@ def prepare_qp(X, t, valid, acc, use_acc, dt, A, lb_qp, ub_qp, C, c_lo, c_hi, ha
 
 
 @njit(cache=True)
-def accept_into(t, z, geo, dt, valid, X):
+def accept_into(t, z, geo, dt, valid, X, delta_out):
     """The controller's step from the QP's solution ``z`` in one call: the scale ``s`` (of the
     command ``t``, undoing the pre-scale) and the aux rate within its bounds (both from
     :func:`prepare_qp`, in ``X``); the exact step from the state in ``X`` at ``s = 1`` when ``z`` is
     within the solver's tolerance of it, else at ``s`` (:func:`check_step`). For a step taken, the
     new state, its :func:`tick_state` and the rates' tracking (:func:`track_rates`) are written
-    into ``X`` in place; a step refused leaves it as it was. ``(ok, s, a_rate, code, delta)`` of
-    the last try."""
+    into ``X`` in place; a step refused leaves it as it was. ``(ok, s, a_rate, code)`` of the last
+    try, and its second-order leg error into ``delta_out`` when ``code`` is 2."""
     kappa = X[X_KAPPA]
     s = min(1.0, max(0.0, z[7])) / kappa
     a_rate = min(X[X_UBQ], max(X[X_LBQ], z[0]))
@@ -829,7 +829,9 @@ def accept_into(t, z, geo, dt, valid, X):
         track_rates(state[0], aux, L1, L, dt, linear, X[X_RT:X_RT + 7], X[X_LE:X_LE + 6], X[X_EL:X_EL + 6], valid)
         _store_state(X, state[0], J, L1, share, lb, ub, lo, hi, h, ws_plat, ws_aux, Rc, g, yaw_row, status)
         store_pose(X, state[1], state[2], state[3], state[4])
-    return ok, s, a_rate, code, delta
+    if code == 2:
+        delta_out[:] = delta
+    return ok, s, a_rate, code
 
 
 @njit(cache=True)
@@ -1662,12 +1664,18 @@ def plate_twist(R_B, c_B, R_0L, p_0L, R_BP, p_BP, pw, Rw, dt):
     """The plate twist ``[v; w]`` (of {P}'s origin, in {0}) that carries the plate from ``(pw, Rw)``
     in ``dt`` to where it carries a spacecraft whose body frame is ``(R_B, c_B)`` in {L}: to
     ``T_0L (R_B, c_B) T_BP``."""
+    out = np.empty(6)
+    plate_twist_into(R_B, c_B, R_0L, p_0L, R_BP, p_BP, pw, Rw, dt, out)
+    return out
+
+
+@njit(cache=True)
+def plate_twist_into(R_B, c_B, R_0L, p_0L, R_BP, p_BP, pw, Rw, dt, out):
+    """:func:`plate_twist` into ``out`` (the loop's own array: no new one to hand back each tick)."""
     R = mm(R_0L, mm(R_B, R_BP))
     p = mv(R_0L, mv(R_B, p_BP) + c_B) + p_0L
-    out = np.empty(6)
     out[:3] = (p - pw) / dt
     out[3:] = log3(mm(R, Rw.T)) / dt
-    return out
 
 
 @njit(cache=True)

@@ -176,6 +176,7 @@ class Controller:
         c.lengths, c.J_inv = X[_k.X_L:_k.X_L + 6], X[_k.X_J:_k.X_J + 36].reshape(6, 6)
         c.aux_share, c.twist_share = X[_k.X_SH:_k.X_SH + 6], X[_k.X_U:_k.X_U + 6]
         self._linear = np.zeros(6)
+        self._delta = np.zeros(6)  # the exact step's second-order leg error, when it left the band (accept_into's)
         # with acceleration limits, the QP's rate bounds lie within them (rss_pin._kernels.accel_bounds):
         # within a dt of the last rates, and no faster towards the end of a band [lo, hi] than stops in
         # it -- the stopping distance v^2 / 2a + v (a / 2j + dt) (the acceleration's ramp, and this
@@ -271,9 +272,9 @@ class Controller:
         if z is not None:
             # the exact step: at s = 1 when the solver is within its tolerance of it, else at its s;
             # for a step taken, its context and the rates tracked (below) written in the same call
-            ok, s, a_rate, code, delta = _k.accept_into(t, z, self._geo, self.dt, self._err_valid, X)
+            ok, s, a_rate, code = _k.accept_into(t, z, self._geo, self.dt, self._err_valid, X, self._delta)
             tracked = ok
-            delta = delta if code == 2 else None
+            delta = self._delta if code == 2 else None
             if not ok and delta is not None:
                 # the QP is linear in the leg rates: re-solve once with the second-order error just
                 # seen taken off the bounds of the legs that would leave their margin band

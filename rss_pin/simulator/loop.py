@@ -129,6 +129,7 @@ class _SideRun:
         self.com_S = side.com_S
         self._geo, self._cst, self.st = unit_arrays(side, comp)
         self._out = np.zeros(12)
+        self.twist = np.zeros(6)  # the plate twist commanded this tick (the loop's, written in place)
         self.F_ext = self._out[:6]  # the external wrench in {S}
         self.W = self._out[6:]  # ... at the spacecraft's centre of mass, {L} axes
 
@@ -499,8 +500,8 @@ class Docking:
         in ``r.ctl``); whether it saturated. A platform that cannot follow sets its spacecraft to
         what it did (an inelastic stop)."""
         ctl, dt = r.ctl, self.dt
-        saturated, s, applied = ctl.tick(_k.plate_twist(r.body.R, r.body.c, r.R_0L, r.p_0L, r.R_BP, r.p_BP, ctl.pw,
-                                                        ctl.Rw, dt))
+        _k.plate_twist_into(r.body.R, r.body.c, r.R_0L, r.p_0L, r.R_BP, r.p_BP, ctl.pw, ctl.Rw, dt, r.twist)
+        saturated, s, applied = ctl.tick(r.twist)
         if saturated:
             twist = s * applied
             T_LP = r.side.T_L0 * pin.SE3(ctl.Rw, ctl.pw)
