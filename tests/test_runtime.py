@@ -423,6 +423,43 @@ def test_operator_and_control_datagrams_are_read_in_the_wait_or_at_a_tick_after_
         rt._close()
 
 
+def test_only_the_sockets_with_datagrams_waiting_are_read(tmp_path):
+    """One poll finds which of the runtime's seven sockets have datagrams waiting, and only those
+    are read (a read of an empty socket costs a system call and an exception): none when nothing
+    came, the one stream that sent -- a sensor's sample then arrives (its time kept) -- and an
+    operator's datagram only between ticks (``waiting``), kept for the next tick."""
+    from rss_pin.hardware.protocol import RDT_RESPONSE
+    from rss_pin.hardware.runtime import LabRuntime
+
+    cfg = lab_config(write_config(tmp_path))
+    rt = LabRuntime(cfg, tmp_path / "run.parquet", out=None)
+    rt._open()
+    srv = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        srv.bind((cfg["sensors"]["rotary"]["host"], cfg["sensors"]["rotary"]["port"]))
+        rt.sensors["target"].start()  # (the sensor's client is connected to it: the server learns its address)
+        _, client = srv.recvfrom(64)
+        rt._operator_rx, rt._control_rx = {"chaser": [], "target": []}, []
+        rt.new_rdt = {"chaser": -1, "target": -1}
+        reads = []
+        for group in (rt.sensors, rt.drives, rt.operator):
+            for s, x in group.items():
+                x.poll = (lambda f, name: lambda: (reads.append(name), f())[1])(x.poll, f"{s} {type(x).__name__}")
+        rt._receive(5, True)
+        assert reads == [] and rt.new_rdt == {"chaser": -1, "target": -1}
+        srv.sendto(RDT_RESPONSE.pack(1, 1, 0, 1, 2, 3, 4, 5, 6), client)
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as op:
+            op.sendto(pack_operator([1.0] * 6), (cfg["operator"]["host"], cfg["operator"]["chaser"]))
+        time.sleep(0.05)
+        rt._receive(7, False)  # (at a deadline after a wait: the operator's waits for the next)
+        assert reads == ["target RDTClient"] and rt.new_rdt == {"chaser": -1, "target": 7}
+        rt._receive(9, True)
+        assert reads == ["target RDTClient", "chaser DatagramInput"] and len(rt._operator_rx["chaser"]) == 1
+    finally:
+        srv.close()
+        rt._close()
+
+
 def test_the_launch_then_the_operators_wrench():
     """Beside the sensed wrench each spacecraft receives, during the launch, what gives it its
     configured twist over LAUNCH s (m v0 / LAUNCH; R I R^T w0 / LAUNCH), plus the operator's;

@@ -67,6 +67,7 @@ from .protocol import ENABLE, FAULT, HOLD, OPERATOR
 from .runlog import RunLogWriter
 
 MOVE, TARE, RUN, STOPPING, HELD, IDENTIFY = range(6)
+_SENSOR, _DRIVE, _OPERATOR, _CONTROL = range(4)  # the runtime's sockets, by what they carry
 MODES = ("move", "tare", "run", "stopping", "held", "identify")
 _AXES = ("aux", "l1", "l2", "l3", "l4", "l5", "l6")
 _WRENCH = ("fx", "fy", "fz", "tx", "ty", "tz")
@@ -246,6 +247,16 @@ class LabRuntime:
         o = c["operator"]
         self.operator = {s: DatagramInput(o["host"], o[s]) for s in SIDES}
         self.control = DatagramInput(c["control"]["host"], c["control"]["port"])
+        # which sockets have datagrams waiting, in one system call (_receive): a read of an empty
+        # socket costs a system call and an exception, four a tick and seven a turn of the wait
+        self._poller = select.poll()
+        self._fds = {}  # file descriptor -> (what it is, its side)
+        for kind, group in ((_SENSOR, self.sensors), (_DRIVE, self.drives), (_OPERATOR, self.operator)):
+            for side, x in group.items():
+                self._fds[x.sock.fileno()] = (kind, side)
+        self._fds[self.control.sock.fileno()] = (_CONTROL, None)
+        for fd in self._fds:
+            self._poller.register(fd, select.POLLIN)
         self.op_wrench = {s: np.zeros(6) for s in SIDES}
         self.op_stream = {s: np.zeros(6) for s in SIDES}  # the latest of each side's UDP stream
         self.spacemouse = None
@@ -761,20 +772,27 @@ class LabRuntime:
         return summary
 
     def _receive(self, now: int, waiting: bool = False) -> None:
-        """Read every datagram the sensors and the drives have sent: the arrival time (``now``, ns)
+        """Read every datagram the sensors and the drives have sent (from the sockets that one
+        ``poll`` finds readable: the others are not read at all): the arrival time (``now``, ns)
         of a sensor's newer sample; a drive's newer feedback, its joints (converted once: for the
         identification, the log) and its following error against the commanded stream at the
         feedback's time less the transport delay (the watchdog's, at the next tick). ``waiting``
         (between ticks): the operators' and the control socket's datagrams too, kept for the next
         tick (one that arrives in the last microseconds before it waits for the one after: a
         human's input, no sensor's)."""
-        if waiting:
-            for s in SIDES:
-                self._operator_rx[s] += self.operator[s].poll()
-            self._control_rx += self.control.poll()
-        for s in SIDES:
-            if self.sensors[s].poll():
-                self.new_rdt[s] = now
+        for fd, _ in self._poller.poll(0):  # (the sockets with datagrams waiting, or an error to read)
+            kind, s = self._fds[fd]
+            if kind == _SENSOR:
+                if self.sensors[s].poll():
+                    self.new_rdt[s] = now
+                continue
+            if kind != _DRIVE:
+                if waiting:
+                    if kind == _OPERATOR:
+                        self._operator_rx[s] += self.operator[s].poll()
+                    else:
+                        self._control_rx += self.control.poll()
+                continue
             d = self.drives[s]
             if d.poll():
                 ax = self.axes[s]
