@@ -835,6 +835,18 @@ def accept_into(t, z, geo, dt, valid, X, delta_out):
 
 
 @njit(cache=True)
+def met_accept(H, g, A, lb, ub, C, yl, yu, hard, x, y, zm, t, geo, dt, valid, X, delta_out):
+    """The controller's tick from the QP on, when the command can be met, in one call:
+    :func:`qp_met` (into ``x``, ``y``, ``zm``) and, when it holds, :func:`accept_into` of its
+    solution. ``(met, ok, s, a_rate, code)``; not met: ``(False, False, 0.0, 0.0, -1)``, ``X``
+    untouched (the iterative solver's case)."""
+    if not qp_met(H, g, A, lb, ub, C, yl, yu, hard, x, y, zm):
+        return False, False, 0.0, 0.0, -1
+    ok, s, a_rate, code = accept_into(t, x, geo, dt, valid, X, delta_out)
+    return True, ok, s, a_rate, code
+
+
+@njit(cache=True)
 def store_pose(X, pw, Rw, p, R):
     """The controller's poses (the payload's in {0}, the plate's in {C}) into its context array."""
     for i in range(3):

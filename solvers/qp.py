@@ -101,27 +101,38 @@ class AllocationQP:
 
     def warm(self) -> None:
         """Load the compiled calls that only a tick whose command must shrink makes -- the
-        feasibility check, and :meth:`set`'s rows for a second solve -- on copies of the problem
+        feasibility check, the closed form's own call, and :meth:`set`'s rows for a second solve --
+        on copies of the problem
         (it is left as it was): numba loads a cached kernel on its first call, a stall of tens of
         ms that in a real-time loop would fall on that tick."""
         _k.qp_feasible(self.A, self.lb, self.ub, self.C, self.l[0], self.u[0], self.hard, ACCEPT_RESIDUAL)
+        # (the closed form alone: a tick whose command can be met calls it within met_accept)
+        _k.qp_met(self.H, self.g, self.A, self.lb, self.ub, self.C, self.l[0], self.u[0], self.hard, self._x.copy(),
+                  self._y.copy(), self._zd.copy())
         _k.qp_rows(self.A.copy(), self.lb.copy(), self.ub.copy(), self.C.copy(), self.l.copy(), self.u.copy(),
                    np.zeros(6), np.zeros(6), 1.0, np.zeros(N - 1), np.ones(N - 1), 0.0, 0.0, -1e9, 1e9, self.hard)
 
-    def solve(self):
-        """Solve the problem set by :meth:`set`; ``z`` (8,) or ``None`` if proxsuite did not solve it."""
+    def met(self) -> None:
+        """The problem set was solved in closed form (:func:`rss_pin._kernels.qp_met` held, its
+        solution in ``_x``: :meth:`solve`'s, or the controller's :func:`rss_pin._kernels.met_accept`):
+        the status, and proxsuite set up on the run's first problem all the same."""
+        if not self._initialised:
+            self.qp.init(self.H, self.g, self.A, self.b, self.C, self.l, self.u, self.lb, self.ub)
+            self._initialised = True
+        self.status = MET
+
+    def solve(self, closed_form: bool = True):
+        """Solve the problem set by :meth:`set`; ``z`` (8,) or ``None`` if proxsuite did not solve it
+        (``closed_form=False``: the closed form already found not to hold, proxsuite's at once)."""
         qp = self.qp
         # the command met (s = 1) leaves one free variable, the aux rate: its clamped parabola is the
         # optimum when the KKT conditions hold there -- exact, without an iteration. proxsuite then
         # warm-starts from its own last solution, ticks old: on the allocation scenarios' saturated
         # ticks its iterations stay within what they were when it solved every tick (sweep-z: a
         # median of 0-8, its cap reached 4-5 times in 227-282 ticks, from run to run of either)
-        if _k.qp_met(self.H, self.g, self.A, self.lb, self.ub, self.C, self.l[0], self.u[0], self.hard, self._x,
-                     self._y, self._zd):
-            if not self._initialised:  # proxsuite set up on the run's first problem all the same
-                qp.init(self.H, self.g, self.A, self.b, self.C, self.l, self.u, self.lb, self.ub)
-                self._initialised = True
-            self.status = MET
+        if closed_form and _k.qp_met(self.H, self.g, self.A, self.lb, self.ub, self.C, self.l[0], self.u[0],
+                                     self.hard, self._x, self._y, self._zd):
+            self.met()
             return self._x.copy()
         # with the acceleration limits the box may exclude every point of the equality (no
         # s >= 0 is then reachable): said at once, where proxsuite would iterate to its cap

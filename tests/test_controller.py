@@ -188,7 +188,7 @@ def test_saturated_ticks_at_the_band_take_one_qp_and_the_whole_step(slide):
     ctl = Controller(slide, "workspace", dt, aux=-1.0)
     solves = []
     solve = ctl.qp.solve
-    ctl.qp.solve = lambda: (solves.append(1), solve())[1]
+    ctl.qp.solve = lambda **kw: (solves.append(1), solve(**kw))[1]
     band = slide.length_max - ctl.margin
     scales = []
     for k in range(1200):

@@ -619,8 +619,8 @@ from rss_pin.hardware.config import lab_config
 from rss_pin.hardware.runtime import LabRuntime
 from rss_pin.simulator.loop import Docking, RunLoop
 names = ("substep_pair", "pair_state", "sense_pair", "pair_advance_held", "prepare_qp", "qp_met", "qp_feasible",
-         "qp_rows", "accept_into", "check_step", "backtrack", "store_pose", "track_rates", "side_command",
-         "plate_from_joints", "stream_accept", "stream_error", "ls_accumulate", "sym_lstsq")
+         "qp_rows", "accept_into", "met_accept", "check_step", "backtrack", "store_pose", "track_rates",
+         "side_command", "plate_from_joints", "stream_accept", "stream_error", "ls_accumulate", "sym_lstsq")
 every = {{n: f for n, f in vars(K).items() if hasattr(f, "signatures")}}
 before = [len(every[n].signatures) for n in names]
 rt = LabRuntime(lab_config({str(cfg)!r}), {str(tmp_path / 'run.parquet')!r}, out=None)

@@ -267,12 +267,21 @@ class Controller:
         # tracking term never outweighs meeting the command
         rate = min(max(rate, lb[0]), ub[0]) if not self.hard else min(max(rate, -self._vaux), self._vaux)
         qp.set_rate(rate)
-        z = qp.solve()
-        ok, s, a_rate, tracked = False, 0.0, 0.0, False
+        # the exact step: at s = 1 when the solver is within its tolerance of it, else at its s;
+        # for a step taken, its context and the rates tracked (below) written in the same call --
+        # with the QP's closed form, where the command can be met, in one call (met_accept)
+        met, ok, s, a_rate, code = _k.met_accept(qp.H, qp.g, qp.A, qp.lb, qp.ub, qp.C, qp.l[0], qp.u[0], self.hard,
+                                                 qp._x, qp._y, qp._zd, t, self._geo, self.dt, self._err_valid, X,
+                                                 self._delta)
+        if met:
+            qp.met()
+            z = qp._x
+        else:
+            z = qp.solve(closed_form=False)
+            if z is not None:
+                ok, s, a_rate, code = _k.accept_into(t, z, self._geo, self.dt, self._err_valid, X, self._delta)
+        tracked = False
         if z is not None:
-            # the exact step: at s = 1 when the solver is within its tolerance of it, else at its s;
-            # for a step taken, its context and the rates tracked (below) written in the same call
-            ok, s, a_rate, code = _k.accept_into(t, z, self._geo, self.dt, self._err_valid, X, self._delta)
             tracked = ok
             delta = self._delta if code == 2 else None
             if not ok and delta is not None:
@@ -337,18 +346,19 @@ class Controller:
         return s, t, a_rate, braked is not None
 
     def warm(self) -> None:
-        """Load the compiled paths that only some ticks take -- a shrunk command's feasibility
-        check and second solve, the exact step's checks, backtracking, braking, the tracking of the
-        rates -- each called once on copies of the state (the controller is left as it was): numba
-        loads a cached kernel on its first call, a stall of tens of ms that in a real-time loop
-        falls on the first tick that saturates (in a lab run: late commands, a following error, a
-        hold)."""
+        """Load the compiled paths that only some ticks take -- a shrunk command's feasibility check,
+        proxsuite's solution's exact step and second solve, the exact step's checks, backtracking,
+        braking, the tracking of the rates -- each called once on copies of the state (the controller is
+        left as it was): numba loads a cached kernel on its first call, a stall of tens of ms that in a
+        real-time loop falls on the first tick that saturates (in a lab run: late commands, a following
+        error, a hold)."""
         self.qp.warm()
         c, t = self.ctx, np.zeros(6)
         for legs, use_z in ((self._no_legs, False), (np.zeros(7)[1:], True)):  # (_try's and _brake's)
             _, _, state = _k.check_step(self.aux, self.pw, self.Rw, t, 0.0, 0.0, c.lengths, legs, use_z, self._geo)
         _k.backtrack(self.aux, self.pw, self.Rw, t, 0.0, 0.0, c.lengths, self._geo)
         X = self._X.copy()
+        _k.accept_into(t, np.zeros(8), self._geo, self.dt, self._err_valid, X.copy(), np.zeros(6))  # (proxsuite's z)
         _k.store_pose(X, *state[1:])
         _k.track_rates(self.aux, self.aux, X[_k.X_L:_k.X_L + 6], c.lengths.copy(), self.dt, np.zeros(6),
                        X[_k.X_RT:_k.X_RT + 7], X[_k.X_LE:_k.X_LE + 6], X[_k.X_EL:_k.X_EL + 6], self._err_valid)
