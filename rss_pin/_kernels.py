@@ -1635,6 +1635,23 @@ def sense_pair(cc, Fc, ct, Ft, t, dt, stc, geoc, cstc, Bc, biasc, comc, RBc, out
 
 
 @njit(cache=True)
+def sense_log_pair(cc, Fc, ct, Ft, loc, hic, lot, hit, t, dt, stc, geoc, cstc, Bc, biasc, comc, RBc, outc, stt, geot,
+                   cstt, Bt, biast, comt, RBt, outt, k, m, row, ca, va, Ra, La, Iia, ma, cb, vb, Rb, Lb, Iib, mb,
+                   at_energy):
+    """The simulator loop's sense in one call: both samples screened (:func:`sample_ok`, the counts
+    within ``[lo*, hi*]``), then :func:`sense_pair` and :func:`log_pair`. Returns -1 (nothing
+    done) if a sample is not fit to use, else :func:`sense_pair`'s 0, 1 or 2."""
+    if not (sample_ok(Fc, cc, loc, hic) and sample_ok(Ft, ct, lot, hit)):
+        return -1
+    failed = sense_pair(cc, Fc, ct, Ft, t, dt, stc, geoc, cstc, Bc, biasc, comc, RBc, outc, stt, geot, cstt, Bt,
+                        biast, comt, RBt, outt, k, m)
+    if failed:
+        return failed
+    log_pair(row, ca, va, Ra, La, Iia, ma, cb, vb, Rb, Lb, Iib, mb, at_energy)
+    return 0
+
+
+@njit(cache=True)
 def pair_state(tip, face, normal, half, ca, Ra, va, La, Iia, cb, Rb, vb, Lb, Iib):
     """:func:`pair_kinematics` of two bodies given by their angular momentum and inverse body
     inertia instead of their angular velocity."""

@@ -12,7 +12,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from rss_pin.simulator.contact import restitution_1dof
-from rss_pin.simulator.loop import COLUMNS, Docking, dock
+from rss_pin.simulator.loop import COL, COLUMNS, Docking, dock
 from rss_pin.simulator.orbit import cw_closed_form
 
 SHORT = {"duration": 1.2, "contact": {"gap": 0.02}}
@@ -275,6 +275,43 @@ def _first_tick_sensed():
     row = np.zeros(len(COLUMNS))
     loop.sense(lab.sample(0.0), 0.0, row)
     return d, lab, loop, row
+
+
+def test_the_sense_in_one_call_equals_the_sense_call_by_call():
+    """A lab's sample of int64 counts and float wrenches is screened, sensed and logged in one
+    compiled call (sense_log_pair); the same sample as float counts takes the calls one by one (the
+    screen, sense_pair, log_pair): the same row and wrenches, bit for bit, tick after tick; a wrench
+    that is not finite is dropped on the first path as on the second (the last sample stands in)."""
+    from rss_pin import _kernels as K
+
+    runs = [_first_tick_sensed() for _ in range(2)]
+    fused = K.sense_log_pair
+    calls = []
+    K.sense_log_pair = lambda *a: (calls.append(1), fused(*a))[1]
+    try:
+        for k in range(1, 40):
+            out = []
+            for j, (d, lab, loop, row) in enumerate(runs):
+                smp = lab.sample(k * d.dt)
+                if j:  # the call-by-call path: other types
+                    smp.feedback = {s: c.astype(float) for s, c in smp.feedback.items()}
+                if k % 10 == 0:
+                    smp.wrench["chaser"] = np.full(6, np.nan)
+                row[:] = 0.0
+                W = loop.sense(smp, k * d.dt, row)
+                out.append((row.copy(), {s: w.copy() for s, w in W.items()}))
+                loop.advance(W, row)
+                loop.allocate((k + 1) * d.dt, row)
+                for s, counts in loop.counts.items():
+                    lab.command(s, (k + 1) * d.dt, counts)
+            (r0, w0), (r1, w1) = out
+            np.testing.assert_array_equal(r0, r1)
+            assert r0[COL["dropped"]] == float(k % 10 == 0)
+            for s in w0:
+                np.testing.assert_array_equal(w0[s], w1[s])
+    finally:
+        K.sense_log_pair = fused
+    assert len(calls) == 39  # (the first path's every tick; the second's never)
 
 
 def test_joint_feedback_without_a_pose_stops_the_tick_naming_the_side():

@@ -56,6 +56,7 @@ COLUMNS = (["t"] + [f"{s}_{c}" for s in SIDES for c in ("x", "y", "z", "vx", "vy
            + ["slide_aux"] + [f"slide_l{i}" for i in range(1, 7)]
            + ["rotary_aux"] + [f"rotary_l{i}" for i in range(1, 7)]
            + ["saturated", "est_stiffness", "est_damping", "dropped"])
+_I64, _F64 = np.dtype(np.int64), np.dtype(np.float64)  # (a lab sample's counts and wrenches: RunLoop.sense)
 # contact sub-steps: enough that omega_n h stays below this (explicit midpoint, second order)
 SUBSTEP_OMEGA_H = 0.02
 # the contact model is sub-stepped in a tick whose motion (d + |d'| dt) comes this near where it meets [m]
@@ -399,16 +400,25 @@ class Docking:
         commanded motion ``delay`` ago); the penetration at the reached poses (nominal geometry), its rate
         over the last tick, the sensed normal force (mean of both sensors, compensated) and the
         face normal in {L} -> ``(d, dd, f_m, n_L)``."""
-        m = self._m
         c, g = runs["chaser"], runs["target"]
         fb, w = smp.feedback, smp.wrench
         failed = _k.sense_pair(np.asarray(fb["chaser"]), np.asarray(w["chaser"], float), np.asarray(fb["target"]),
                                np.asarray(w["target"], float), t - self.delay, self.dt, *c.arrays(), *g.arrays(),
-                               self._contact_k, m)
+                               self._contact_k, self._m)
         if failed:
-            r = c if failed == 1 else g
-            raise ConvergenceError("forward kinematics of the joint feedback", 30, float("nan"),
-                                   f"{r.side.platform.name} joints {r.side.joints(fb[SIDES[failed - 1]]).tolist()}")
+            self._fk_failed(runs, fb, failed)
+        return self._measured(t)
+
+    def _fk_failed(self, runs, feedback, failed: int):
+        """The :class:`ConvergenceError` of a side's feedback whose forward kinematics failed
+        (``failed``: 1 the chaser's, 2 the target's)."""
+        r = runs[SIDES[failed - 1]]
+        raise ConvergenceError("forward kinematics of the joint feedback", 30, float("nan"),
+                               f"{r.side.platform.name} joints {r.side.joints(feedback[SIDES[failed - 1]]).tolist()}")
+
+    def _measured(self, t: float):
+        """:meth:`_measure`'s result from what :func:`rss_pin._kernels.sense_pair` wrote."""
+        m = self._m
         d = float(m[0])
         prev = self._d_prev
         dd = 0.0 if prev is None or prev[0] >= t else (d - prev[1]) / (t - prev[0])
@@ -586,6 +596,7 @@ class RunLoop:
         d._d_prev = None
         self.geo = pair_geometry(d.lab, d.tip_offset)
         self.gate = _LabGate(d.lab)
+        self._screen = (*self.gate.counts["chaser"], *self.gate.counts["target"])  # sense_log_pair's
         self.counts = {s: np.zeros(7, np.int64) for s in SIDES}  # each side's last command in encoder counts
         self._cols = {s: COL[f"{r.side.platform.name}_aux"] for s, r in self.runs.items()}  # its joints' in a row
         self._meas = None
@@ -605,14 +616,29 @@ class RunLoop:
     def sense(self, smp, t: float, row) -> dict:
         """Measure the tick's sample ``smp`` at ``t`` and log the state in ``row``."""
         d, est = self.docking, self.docking.estimator
-        row[COL["dropped"]] = self.gate.screen(smp)
-        d_r, dd_r, f_m, _ = d._measure(self.runs, smp, t)
+        bc, bt = self.bc, self.bt
+        fb, w = smp.feedback, smp.wrench
+        fc, wc, ft, wt = fb["chaser"], w["chaser"], fb["target"], w["target"]
+        code = -1
+        if (type(fc) is type(ft) is type(wc) is type(wt) is np.ndarray and fc.dtype is ft.dtype is _I64
+                and wc.dtype is wt.dtype is _F64 and fc.shape == ft.shape == (7,) and wc.shape == wt.shape == (6,)):
+            # the lab's arrays, of the compiled call's types: screened, sensed and logged in that call
+            code = _k.sense_log_pair(fc, wc, ft, wt, *self._screen, t - d.delay, d.dt, *self.runs["chaser"].arrays(),
+                                     *self.runs["target"].arrays(), d._contact_k, d._m, row, bc.c, bc.v, bc.R, bc.L,
+                                     bc._Iinv, bc.mass, bt.c, bt.v, bt.R, bt.L, bt._Iinv, bt.mass, COL["energy"])
+        if code >= 0:
+            row[COL["dropped"]] = self.gate.keep(smp)
+            if code > 0:
+                d._fk_failed(self.runs, fb, code)
+            d_r, dd_r, f_m, _ = d._measured(t)
+        else:  # a sample to screen (what it drops replaced by the last), or of other types: call by call
+            row[COL["dropped"]] = self.gate.screen(smp)
+            d_r, dd_r, f_m, _ = d._measure(self.runs, smp, t)
+            _k.log_pair(row, bc.c, bc.v, bc.R, bc.L, bc._Iinv, bc.mass, bt.c, bt.v, bt.R, bt.L, bt._Iinv, bt.mass,
+                        COL["energy"])
         if self.learn:
             est.update(d_r, dd_r, f_m)
         row[COL["t"]] = t
-        bc, bt = self.bc, self.bt
-        _k.log_pair(row, bc.c, bc.v, bc.R, bc.L, bc._Iinv, bc.mass, bt.c, bt.v, bt.R, bt.L, bt._Iinv, bt.mass,
-                    COL["energy"])
         truth = smp.truth
         row[COL["contact_force"]] = truth.get("contact_force", math.nan)
         row[COL["penetration"]] = truth.get("penetration", math.nan)
@@ -688,6 +714,12 @@ class _LabGate:
             smp.wrench[s], smp.feedback[s] = self.last.wrench[s], self.last.feedback[s]
         self.last = smp
         return float(bool(bad))
+
+    def keep(self, smp) -> float:
+        """A sample found fit to use (:func:`rss_pin._kernels.sense_log_pair` screened it): kept as
+        the last, to stand in for what a later one drops; 0.0 (nothing dropped)."""
+        self.last = smp
+        return 0.0
 
     def refuse(self, s: str, joints, k: int) -> None:
         """:class:`~rss_pin.errors.OutOfRangeError` for side ``s``'s command ``joints`` ``[aux,
