@@ -597,6 +597,8 @@ class RunLoop:
         self.geo = pair_geometry(d.lab, d.tip_offset)
         self.gate = _LabGate(d.lab)
         self._screen = (*self.gate.counts["chaser"], *self.gate.counts["target"])  # sense_log_pair's
+        self._W = {s: r.W for s, r in self.runs.items()}  # what sense returns (written in place)
+        self._Wx = {s: np.zeros(6) for s in SIDES}  # ... plus advance's extra wrenches
         self.counts = {s: np.zeros(7, np.int64) for s in SIDES}  # each side's last command in encoder counts
         self._cols = {s: COL[f"{r.side.platform.name}_aux"] for s, r in self.runs.items()}  # its joints' in a row
         self._meas = None
@@ -614,7 +616,8 @@ class RunLoop:
                        self.docking.dt, 2)
 
     def sense(self, smp, t: float, row) -> dict:
-        """Measure the tick's sample ``smp`` at ``t`` and log the state in ``row``."""
+        """Measure the tick's sample ``smp`` at ``t`` and log the state in ``row``; the sensed wrenches
+        at the centres of mass (the loop's own arrays: the next sense writes them)."""
         d, est = self.docking, self.docking.estimator
         bc, bt = self.bc, self.bt
         fb, w = smp.feedback, smp.wrench
@@ -644,13 +647,15 @@ class RunLoop:
         row[COL["penetration"]] = truth.get("penetration", math.nan)
         row[COL["est_stiffness"]], row[COL["est_damping"]] = est.stiffness, est.damping
         self._meas = (f_m, d_r, dd_r)
-        return {s: self.runs[s].W.copy() for s in SIDES}
+        return self._W
 
     def advance(self, W: dict, row, extra: dict | None = None) -> None:
         """Both spacecraft over the tick under the sensed wrenches ``W`` (and ``extra``, each
         ``[f; tau]`` at the centre of mass in {L})."""
-        if extra is not None:
-            W = {s: W[s] + extra[s] for s in SIDES}
+        if extra is not None:  # (summed into the loop's arrays: W and extra stay as they are)
+            for s in SIDES:
+                np.add(W[s], extra[s], out=self._Wx[s])
+            W = self._Wx
         f_m, d_r, dd_r = self._meas
         self.docking._advance(self.bc, self.bt, W, f_m, d_r, dd_r, self.method, self.geo, self.prop, self.mu, row)
 
