@@ -616,10 +616,10 @@ import collections
 import numpy as np
 from rss_pin import _kernels as K
 from rss_pin.hardware.config import lab_config
-from rss_pin.hardware.runtime import LabRuntime
+from rss_pin.hardware.runtime import LAB_COLUMNS, LabRuntime
 from rss_pin.simulator.loop import Docking, RunLoop
-names = ("substep_pair", "pair_state", "sense_pair", "pair_advance_held", "prepare_qp", "qp_met", "qp_feasible",
-         "qp_rows", "accept_into", "met_accept", "check_step", "backtrack", "store_pose", "track_rates",
+names = ("substep_pair", "pair_state", "sense_pair", "sense_log_pair", "pair_advance_held", "prepare_qp", "qp_met",
+         "qp_feasible", "qp_rows", "accept_into", "met_accept", "check_step", "backtrack", "store_pose", "track_rates",
          "side_command", "plate_from_joints", "stream_accept", "stream_error", "ls_accumulate", "sym_lstsq")
 every = {{n: f for n, f in vars(K).items() if hasattr(f, "signatures")}}
 before = [len(every[n].signatures) for n in names]
@@ -633,6 +633,13 @@ for n in ("qp_feasible", "check_step", "track_rates", "ls_accumulate"):
 d = Docking({{**rt.c["docking"], "rate": rt.c["rate"], "duration": 1.0}}, lab=rt.layout, prepare=False)
 d.acceleration, d.jerk = rt.docking.acceleration, rt.docking.jerk
 loop = RunLoop(d, d._bodies(False))
+# a sample as the network gives it: the drives' counts and the sensors' wrenches made by NumPy from
+# the datagrams' numbers (the warm-up's own counts come from a compiled call)
+from rss_pin.simulator.emulator import Sample
+counts = {{s: np.array([int(x) for x in r.side.counts(r.ctl.joints)], np.int64) for s, r in loop.runs.items()}}
+for k in range(3):
+    loop.sense(Sample(k * d.dt, {{s: np.array([0.5, 0, 0, 0, 0, 0.1], float) for s in counts}}, counts), k * d.dt,
+               np.zeros(len(LAB_COLUMNS)))
 saturated = 0
 for r in loop.runs.values():
     for k in range(400):

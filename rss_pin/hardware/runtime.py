@@ -575,6 +575,8 @@ class LabRuntime:
             W = loop.sense(Sample(k * dt, {s: np.zeros(6) for s in SIDES}, counts), k * dt, row)
             loop.advance(W, row, {s: np.zeros(6) for s in SIDES})
             loop.allocate((k + 1) * dt, row)
+        # a sample the loop's screen drops (a reading not finite): the sense's calls one by one
+        loop.sense(Sample(3 * dt, {s: np.full(6, np.nan) for s in SIDES}, counts), 3 * dt, row)
         loop.warm_contact()  # the paths (compensation model, estimator) that a run first takes mid-contact
         for r in loop.runs.values():  # ... and that a run first takes on a saturated tick
             r.ctl.warm()

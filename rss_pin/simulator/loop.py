@@ -623,8 +623,10 @@ class RunLoop:
         fb, w = smp.feedback, smp.wrench
         fc, wc, ft, wt = fb["chaser"], w["chaser"], fb["target"], w["target"]
         code = -1
-        if (type(fc) is type(ft) is type(wc) is type(wt) is np.ndarray and fc.dtype is ft.dtype is _I64
-                and wc.dtype is wt.dtype is _F64 and fc.shape == ft.shape == (7,) and wc.shape == wt.shape == (6,)):
+        # (dtypes compared by value: an array a compiled call made has a dtype of its own, equal, not the same)
+        if (type(fc) is type(ft) is type(wc) is type(wt) is np.ndarray and fc.dtype == _I64 and ft.dtype == _I64
+                and wc.dtype == _F64 and wt.dtype == _F64 and fc.shape == ft.shape == (7,)
+                and wc.shape == wt.shape == (6,)):
             # the lab's arrays, of the compiled call's types: screened, sensed and logged in that call
             code = _k.sense_log_pair(fc, wc, ft, wt, *self._screen, t - d.delay, d.dt, *self.runs["chaser"].arrays(),
                                      *self.runs["target"].arrays(), d._contact_k, d._m, row, bc.c, bc.v, bc.R, bc.L,
