@@ -102,9 +102,8 @@ class AllocationQP:
     def warm(self) -> None:
         """Load the compiled calls that only a tick whose command must shrink makes -- the
         feasibility check, the closed form's own call, and :meth:`set`'s rows for a second solve --
-        on copies of the problem
-        (it is left as it was): numba loads a cached kernel on its first call, a stall of tens of
-        ms that in a real-time loop would fall on that tick."""
+        on copies of the problem (it is left as it was): numba loads a cached kernel on its first
+        call, a stall of tens of ms that in a real-time loop would fall on that tick."""
         _k.qp_feasible(self.A, self.lb, self.ub, self.C, self.l[0], self.u[0], self.hard, ACCEPT_RESIDUAL)
         # (the closed form alone: a tick whose command can be met calls it within met_accept)
         _k.qp_met(self.H, self.g, self.A, self.lb, self.ub, self.C, self.l[0], self.u[0], self.hard, self._x.copy(),
