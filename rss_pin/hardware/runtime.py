@@ -658,7 +658,7 @@ class LabRuntime:
         self.fb_q = {s: self.axes[s].side.joints(self.drives[s].counts) for s in SIDES}
         t0 = self._t0_ns = time.monotonic_ns()
         self.new_rdt = {s: t0 for s in SIDES}
-        socks = [x.sock for x in (*self.sensors.values(), *self.drives.values(), *self.operator.values(), self.control)]
+        socks = list(self._fds)  # (the sockets' file descriptors, as _open registered them for the poll)
         self._operator_rx, self._control_rx = {s: [] for s in SIDES}, []
         k = 0
         compute, lateness, missed = [], [], 0
