@@ -183,7 +183,9 @@ def resume_until(cfg: Path, stopped: threading.Event, every: float = 0.01) -> No
 def test_the_run_receives_no_bias_of_the_tared_sensors(lab, tmp_path):
     """Biased, noisy sensors (4-6 N of bias): the tare finds the biases and the run's compensators
     take them off (the run's loop is built at the tare's start, the biases given at the run's), so
-    that between the launch and any contact each spacecraft receives no force but the noise's."""
+    that between the launch and any contact each spacecraft receives no force but the noise's: the
+    median of its sensed force is within 0.3 N of zero (a bias left in moves every tick; a stall of
+    this shared machine moves a few, as the drives catch up after it, and CI's moved the mean 0.8 N)."""
     from rss_pin.hardware.runtime import LAUNCH
 
     cfg, log, rt = launch(lab, tmp_path, 2.0, **{"docking.noise": True, "tare_samples": 100})
@@ -195,7 +197,7 @@ def test_the_run_receives_no_bias_of_the_tared_sensors(lab, tmp_path):
     coast = t > LAUNCH + 0.1  # (the chaser 2.5-7.5 cm from the face: no contact yet)
     assert coast.sum() > 100
     for s in ("chaser", "target"):
-        assert abs(cols[f"{s}_fx"][run][coast].mean()) < 0.3, s  # without the biases: 3.8 and 5.1 N
+        assert abs(np.median(cols[f"{s}_fx"][run][coast])) < 0.3, s  # without the biases: 3.8 and 5.1 N
 
 
 def test_contact_run_then_sigterm(lab, tmp_path):
@@ -320,7 +322,9 @@ def test_faults_holds_and_resumes(lab, tmp_path):
               {"kind": "sensor_status", "target": "rotary", "at": 1.4, "duration": 1.3},
               {"kind": "sensor_garbage", "target": "slide", "at": 3.0},
               {"kind": "drive_garbage", "target": "rotary", "at": 3.0},
-              {"kind": "drive_silent", "target": "slide", "at": 6.5}]
+              # (late enough for the NaN's hold to come first when this test's process lags the
+              # run by a second or more, as on CI's loaded machine: 6.5 s did not leave it room)
+              {"kind": "drive_silent", "target": "slide", "at": 10.0}]
     cfg = write_config(tmp_path, **{"emulator.faults.events": events})
     start(cfg)
     log = tmp_path / "run.parquet"
@@ -356,7 +360,7 @@ def test_faults_holds_and_resumes(lab, tmp_path):
     i = rt.wait_line("held, the platforms at rest", start=i + 1)
     control(cfg, "resume")
     i = rt.wait_line("] resume (after", start=i + 1)
-    i = rt.wait_line("hold: drive slide: no feedback for ", start=i + 1, timeout=10)
+    i = rt.wait_line("hold: drive slide: no feedback for ", start=i + 1, timeout=15)
     time.sleep(0.2)
     rt.signal(signal.SIGTERM)
     assert rt.wait() == 3, "\n".join(rt.lines)  # it ended in a fault's hold

@@ -162,16 +162,15 @@ def test_config_checks(tmp_path, key, value, match):
 
 FAKE = textwrap.dedent('''
     """A stand-in for pyspacemouse in a lab run's process: deflects y by 0.55 for the whole run;
-    after RSS_FAKE_UNPLUG seconds (when set) its reads fail."""
+    once the file RSS_FAKE_UNPLUG names exists (when set), its reads fail."""
     import os, time
     from collections import namedtuple
     State = namedtuple("State", "t x y z roll pitch yaw buttons")
-    T0 = time.monotonic()
 
     class Device:
         def read(self):
             unplug = os.environ.get("RSS_FAKE_UNPLUG")
-            if unplug and time.monotonic() - T0 > float(unplug):
+            if unplug and os.path.exists(unplug):
                 raise OSError("device unplugged")
             return State(time.monotonic(), 0.0, 0.55, 0.0, 0.0, 0.0, 0.0, [0, 0])
 
@@ -199,7 +198,10 @@ def test_lab_run_pushes_the_spacecraft_then_holds_when_unplugged(tmp_path, fake_
 
     from rss_pin.hardware.runlog import read_run_log
 
-    monkeypatch.setenv("RSS_FAKE_UNPLUG", "6.0")
+    # unplugged by this test 4 s into the run (the tare's line), whatever the warm-up and the tare
+    # took before it: 6 s after the process' start left no run at all on CI's loaded machine
+    unplug = tmp_path / "unplugged"
+    monkeypatch.setenv("RSS_FAKE_UNPLUG", str(unplug))
     # (the watchdogs wait 50 ticks here: a stall of this shared machine is not what this test is about)
     cfg = write_config(tmp_path, **{"operator.spacemouse.side": "chaser", "operator.spacemouse.deadband": 0.1,
                                     "watchdog_ticks": 50})
@@ -210,7 +212,10 @@ def test_lab_run_pushes_the_spacecraft_then_holds_when_unplugged(tmp_path, fake_
         log = tmp_path / "run.parquet"
         rt = Proc([sys.executable, "-m", "rss_pin.cli", "lab", "run", str(cfg), "--log", str(log), "--duration",
                    "20"], tmp_path)
-        rt.wait_line("operator input chaser: SpaceMouse")
+        i = rt.wait_line("operator input chaser: SpaceMouse")
+        rt.wait_line("] tared: ", start=i + 1)
+        time.sleep(4.0)
+        unplug.touch()
         assert rt.wait(60) == 3, "\n".join(rt.lines)  # ended in a fault's hold
         cols, meta, events, summary = read_run_log(log)
         assert summary["fault"].startswith("operator input chaser: SpaceMouse: read failed: device unplugged")
