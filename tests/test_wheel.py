@@ -6,9 +6,16 @@ entry placed after the new environment's site-packages (so the wheel's rss_pin, 
 checkout's, is the one imported -- the test asserts it). From a directory that is not the checkout,
 the installed ``rss-pin`` then describes both platforms, solves IK, simulates, identifies a
 synthetic log and docks. A data file missing from the wheel fails one of them.
+
+The installed package compiles its kernels afresh (numba's cache is kept beside each source file):
+one kernel is compiled and cached there, and the commands run with numba's JIT off, as plain
+Python. Compiled, the simulation and the docking spent 210 of this test's 245 s (on a slow day of
+this machine) compiling what the checkout's own tests compile anyway; as Python the commands
+take 40 s.
 """
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -17,11 +24,19 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 
+#: the environment of the installed commands: numba's JIT off (see the module's docstring)
+PLAIN = {**os.environ, "NUMBA_DISABLE_JIT": "1"}
 
-def _run(cmd, cwd, timeout=600):
-    out = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=timeout)
+
+def _run(cmd, cwd, timeout=600, env=None):
+    out = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env)
     assert out.returncode == 0, f"{cmd}: {out.stdout}\n{out.stderr}"
     return out.stdout
+
+
+def _plain(cmd, cwd):
+    """``_run`` with numba's JIT off."""
+    return _run(cmd, cwd, env=PLAIN)
 
 
 @pytest.fixture(scope="module")
@@ -58,22 +73,35 @@ def test_wheel_imports_its_own_package(installed):
     assert (Path(where[0]).parent / "py.typed").is_file()
 
 
+def test_the_installed_kernels_compile_and_cache_beside_the_installed_package(installed):
+    """A leg's length from the installed kernels (base corner (1, 1, 1), plate at the origin:
+    sqrt(3)), compiled there and cached in the installed package's ``__pycache__``."""
+    venv, work = installed
+    out = _run([str(venv / "bin" / "python"), "-c",
+                "import numpy as np, rss_pin._kernels as k; print(k.__file__); "
+                "print(k.lengths(np.zeros(3), np.eye(3), np.ones((6, 3)), np.zeros((6, 3)))[0])"], work).split()
+    assert str(venv) in out[0]
+    assert float(out[1]) == pytest.approx(3 ** 0.5, rel=1e-15)
+    cached = [p.name for p in (Path(out[0]).parent / "__pycache__").glob("_kernels.lengths-*.nbi")]
+    assert len(cached) == 1, cached
+
+
 def test_installed_command_runs_from_elsewhere(installed):
     venv, work = installed
     cli = str(venv / "bin" / "rss-pin")
-    assert _run([cli, "--version"], work).startswith("rss-pin ")
+    assert _plain([cli, "--version"], work).startswith("rss-pin ")
     for name in ("slide", "rotary"):
-        assert json.loads(_run([cli, "describe", name, "--json"], work))["name"] == name
+        assert json.loads(_plain([cli, "describe", name, "--json"], work))["name"] == name
     (work / "poses.csv").write_text("x,y,z,roll,pitch,yaw\n0.1,0,0,0,0,0\n")
-    _run([cli, "ik", "slide", "--poses", "poses.csv", "--out", "legs.csv"], work)
+    _plain([cli, "ik", "slide", "--poses", "poses.csv", "--out", "legs.csv"], work)
     assert (work / "legs.csv").read_text().startswith("l1,")
-    _run([cli, "simulate", "rotary", "--scenario", "impulse", "--duration", "0.5", "--dt", "0.004",
-          "--out", "run.csv"], work)
-    _run([cli, "synthetic-log", "--duration", "20", "--out", "log.csv"], work)
-    _run([cli, "identify", "log.csv", "--method", "joint", "--json", "payload.json"], work)
+    _plain([cli, "simulate", "rotary", "--scenario", "impulse", "--duration", "0.5", "--dt", "0.004",
+            "--out", "run.csv"], work)
+    _plain([cli, "synthetic-log", "--duration", "20", "--out", "log.csv"], work)
+    _plain([cli, "identify", "log.csv", "--method", "joint", "--json", "payload.json"], work)
     assert json.loads((work / "payload.json").read_text())["mass"] == pytest.approx(79.5, rel=0.01)
     (work / "dock.yaml").write_text("duration: 1.0\ncontact: {gap: 0.02}\n")
-    s = json.loads(_run([cli, "dock", "dock.yaml", "--out", "dock.parquet", "--json", "s.json"], work))
+    s = json.loads(_plain([cli, "dock", "dock.yaml", "--out", "dock.parquet", "--json", "s.json"], work))
     assert abs(s["restitution"] - s["restitution_ideal"]) < 0.01
     # the lab runtime's subpackage and its defaults (from the shipped layout)
-    assert "sensors:" in _run([cli, "lab", "config"], work)
+    assert "sensors:" in _plain([cli, "lab", "config"], work)
