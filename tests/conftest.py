@@ -10,6 +10,19 @@ from rss_pin import load_platform
 from rss_pin.platform.kinematics import reachable_batch
 from rss_pin.spatial import rpy_to_matrix_batch
 
+#: reruns of a ``realtime`` test: a lab run over the network, the runtime and the emulated lab two
+#: processes keeping real time on this shared 2-core machine. Its assertions are of what the run did
+#: (limits, holds, physics), so a defect fails both runs; a stall of the machine can spoil one -- CI's
+#: ran 5x slower than usual on 2026-12-20 and missed 605 of a run's deadlines. pytest's summary
+#: counts the reruns.
+REALTIME_RERUNS = 1
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        if item.get_closest_marker("realtime") is not None:
+            item.add_marker(pytest.mark.flaky(reruns=REALTIME_RERUNS, reruns_delay=2))
+
 
 @pytest.fixture(scope="session", params=["slide", "rotary"])
 def platform(request):

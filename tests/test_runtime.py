@@ -180,6 +180,7 @@ def resume_until(cfg: Path, stopped: threading.Event, every: float = 0.01) -> No
         control(cfg, "resume")
 
 
+@pytest.mark.realtime
 def test_the_run_receives_no_bias_of_the_tared_sensors(lab, tmp_path):
     """Biased, noisy sensors (4-6 N of bias): the tare finds the biases and the run's compensators
     take them off (the run's loop is built at the tare's start, the biases given at the run's), so
@@ -200,6 +201,7 @@ def test_the_run_receives_no_bias_of_the_tared_sensors(lab, tmp_path):
         assert abs(np.median(cols[f"{s}_fx"][run][coast])) < 0.3, s  # without the biases: 3.8 and 5.1 N
 
 
+@pytest.mark.realtime
 def test_contact_run_then_sigterm(lab, tmp_path):
     """A docking over the network: the spacecraft launch, touch and part; SIGTERM while they move
     stops both platforms within their limits and closes the log. The loop runs on the CPU it was
@@ -240,6 +242,7 @@ def test_contact_run_then_sigterm(lab, tmp_path):
     assert i >= 0
 
 
+@pytest.mark.realtime
 def test_a_stalled_loop_counts_its_late_commands_and_keeps_every_limit(lab, tmp_path):
     """The runtime stopped (SIGSTOP) for 60 ms mid-run, then let go: the ticks it owes run back to
     back, their commands reach the drives after the transport delay -- counted in the summary as
@@ -264,6 +267,7 @@ def test_a_stalled_loop_counts_its_late_commands_and_keeps_every_limit(lab, tmp_
     assert any("commands past the drives' 4 ms delay" in line for line in rt.lines), rt.lines[-3:]
 
 
+@pytest.mark.realtime
 def test_live_view_beside_a_lab_run(lab, tmp_path):
     """``lab run --view``: the view answers while the loop runs, and the run ends as it would
     without it (no hold: the view's process takes nothing from the loop's)."""
@@ -280,6 +284,7 @@ def test_live_view_beside_a_lab_run(lab, tmp_path):
     assert [h["reason"] for h in summary["holds"]] == ["stop: end of run"]  # the end's own stop, no other
 
 
+@pytest.mark.realtime
 def test_packet_loss_duplicates_reordering(lab, tmp_path):
     """10 % of the lab's datagrams lost, 5 % duplicated, 5 % held back, the sensors noisy and biased:
     the tare finds each bias, every loss, duplicate and reordering is counted, and a hold comes
@@ -311,6 +316,7 @@ def test_packet_loss_duplicates_reordering(lab, tmp_path):
         assert summary["fault"] == holds[0]["reason"]
 
 
+@pytest.mark.realtime
 def test_faults_holds_and_resumes(lab, tmp_path):
     """One run through every fault: a sensor silent for 50 ms, an RDT status fault, wrong-size and
     bad-CRC datagrams, a NaN operator input, a drive that stops answering. Each is held for its own
@@ -377,6 +383,7 @@ def test_faults_holds_and_resumes(lab, tmp_path):
     assert len(resumed) == 3 == sum(e["event"] == "resume" for e in evs)
 
 
+@pytest.mark.realtime
 def test_a_following_error_beyond_its_limit_holds_at_the_tick_after_its_feedback(lab, tmp_path):
     """The emulated drives follow the commanded stream after the transport delay, through a servo
     lag of 10 ms: with a following-error limit of 20 um on the slide's axes, the launch's motion
@@ -489,6 +496,7 @@ def test_the_launch_then_the_operators_wrench():
         np.testing.assert_array_equal(after[s], op[s])
 
 
+@pytest.mark.realtime
 def test_kill_9_loses_at_most_the_last_second(lab, tmp_path):
     cfg, log, rt = launch(lab, tmp_path, 30.0)
     rt.wait_line("lab run: ")
@@ -505,6 +513,7 @@ def test_kill_9_loses_at_most_the_last_second(lab, tmp_path):
     assert_within_limits(cols, meta["config"])
 
 
+@pytest.mark.realtime
 def test_netft_client_reads_the_emulated_sensor(lab, tmp_path):
     """The PyPI netft client (a client nobody here wrote) reads the emulated RDT server: one
     sample on request, in counts, of the hardware's weight."""
@@ -522,6 +531,7 @@ def test_netft_client_reads_the_emulated_sensor(lab, tmp_path):
     assert reading[2] == pytest.approx(-weight, rel=1e-3)
 
 
+@pytest.mark.realtime
 def test_identification_over_the_network(lab, tmp_path):
     """``docking.payload: identified``: the excitation program runs where the platforms stand (the
     chaser 1.8 m from the target), each side's hardware and sensor biases are fitted from the

@@ -191,6 +191,7 @@ def fake_module_path(tmp_path, monkeypatch):
     return d
 
 
+@pytest.mark.realtime
 def test_lab_run_pushes_the_spacecraft_then_holds_when_unplugged(tmp_path, fake_module_path, monkeypatch):
     """A lab run with the stand-in on the chaser: 0.55 of y deflection (dead band 0.1) is 50 N
     along lab y, so the chaser's y velocity grows at 50 N / its mass; unplugged, the run holds."""
