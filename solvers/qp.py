@@ -111,14 +111,16 @@ class AllocationQP:
         _k.qp_rows(self.A.copy(), self.lb.copy(), self.ub.copy(), self.C.copy(), self.l.copy(), self.u.copy(),
                    np.zeros(6), np.zeros(6), 1.0, np.zeros(N - 1), np.ones(N - 1), 0.0, 0.0, -1e9, 1e9, self.hard)
 
-    def met(self) -> None:
+    def met(self) -> np.ndarray:
         """The problem set was solved in closed form (:func:`rss_pin._kernels.qp_met` held, its
         solution in ``_x``: :meth:`solve`'s, or the controller's :func:`rss_pin._kernels.met_accept`):
-        the status, and proxsuite set up on the run's first problem all the same."""
+        the status, and proxsuite set up on the run's first problem all the same. Returns that
+        solution, the problem's own array (the next solve writes it)."""
         if not self._initialised:
             self.qp.init(self.H, self.g, self.A, self.b, self.C, self.l, self.u, self.lb, self.ub)
             self._initialised = True
         self.status = MET
+        return self._x
 
     def solve(self, closed_form: bool = True):
         """Solve the problem set by :meth:`set`; ``z`` (8,) or ``None`` if proxsuite did not solve it
@@ -131,8 +133,7 @@ class AllocationQP:
         # median of 0-8, its cap reached 4-5 times in 227-282 ticks, from run to run of either)
         if closed_form and _k.qp_met(self.H, self.g, self.A, self.lb, self.ub, self.C, self.l[0], self.u[0],
                                      self.hard, self._x, self._y, self._zd):
-            self.met()
-            return self._x.copy()
+            return self.met().copy()
         # with the acceleration limits the box may exclude every point of the equality (no
         # s >= 0 is then reachable): said at once, where proxsuite would iterate to its cap
         if not _k.qp_feasible(self.A, self.lb, self.ub, self.C, self.l[0], self.u[0], self.hard, ACCEPT_RESIDUAL):

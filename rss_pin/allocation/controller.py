@@ -274,8 +274,7 @@ class Controller:
                                                  qp._x, qp._y, qp._zd, t, self._geo, self.dt, self._err_valid, X,
                                                  self._delta)
         if met:
-            qp.met()
-            z = qp._x
+            z = qp.met()
         else:
             z = qp.solve(closed_form=False)
             if z is not None:
