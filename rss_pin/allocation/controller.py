@@ -357,7 +357,7 @@ class Controller:
             _, _, state = _k.check_step(self.aux, self.pw, self.Rw, t, 0.0, 0.0, c.lengths, legs, use_z, self._geo)
         _k.backtrack(self.aux, self.pw, self.Rw, t, 0.0, 0.0, c.lengths, self._geo)
         X = self._X.copy()
-        _k.accept_into(t, np.zeros(8), self._geo, self.dt, self._err_valid, X.copy(), np.zeros(6))  # (proxsuite's z)
+        _k.accept_into(t, np.zeros(8), self._geo, self.dt, self._err_valid, X, np.zeros(6))  # (proxsuite's z)
         _k.store_pose(X, *state[1:])
         _k.track_rates(self.aux, self.aux, X[_k.X_L:_k.X_L + 6], c.lengths.copy(), self.dt, np.zeros(6),
                        X[_k.X_RT:_k.X_RT + 7], X[_k.X_LE:_k.X_LE + 6], X[_k.X_EL:_k.X_EL + 6], self._err_valid)
