@@ -177,14 +177,16 @@ def _identify(args) -> int:
     from .zerog.identification import identify_log
 
     log = read_sensor_log(args.log)
-    res = identify_log(log, _sensor_placement(args), args.method, args.force_limit, args.torque_limit)
+    res = identify_log(log, _sensor_placement(args), args.method, args.force_limit, args.torque_limit,
+                       reject=args.reject)
     out = res.to_dict()
     from pathlib import Path
 
     Path(args.json).write_text(json.dumps(out, indent=2))
     pl = res.payload
     print(f"{args.method}: mass {pl.mass:.4f} kg, com {np.round(pl.com, 5).tolist()} m in {{S}}; "
-          f"unidentifiable: {', '.join(res.diagnostics['unidentifiable']) or 'none'}")
+          f"unidentifiable: {', '.join(res.diagnostics['unidentifiable']) or 'none'}"
+          + (f"; {res.diagnostics['rejected']} samples rejected" if args.reject is not None else ""))
     return 0
 
 
@@ -475,6 +477,9 @@ def build_parser() -> argparse.ArgumentParser:
     sensor_flags(s)
     s.add_argument("--method", choices=("joint", "sequential", "consistent"), default="joint")
     range_flags(s, "left out")
+    s.add_argument("--reject", type=_positive, metavar="K",
+                   help="leave out the samples no one rigid body explains, beyond K robust standard deviations "
+                        "(6: a jolt, a knock; at least 2)")
     s.add_argument("--json", required=True, help="result JSON")
     s.set_defaults(func=_identify)
 

@@ -36,6 +36,8 @@ def test_printed_defaults_read_back_to_the_same_configuration(tmp_path):
     ({"docking": {"contact": {"stiffnes": 1.0}}}, "docking.contact.stiffnes"),
     ({"log": {"flush": 5.0}}, "log.flush"),
     ({"wait": "busy"}, "wait"),
+    ({"identify_reject": 2.0}, "identify_reject"),
+    ({"identify_reject": "6"}, "identify_reject"),
     ({"cpus": 1}, "cpus"),
     ({"cpus": []}, "cpus"),
     ({"cpus": [0, 0]}, "cpus"),

@@ -243,3 +243,96 @@ def test_a_single_noise_free_pose_flags_the_mass_as_unidentifiable(slide, truth,
     log = make_log(slide, truth, still, force_noise=0.0, torque_noise=0.0, position_noise=0.0, rotation_noise=0.0)
     with pytest.raises(IdentificationError, match="cannot identify the mass .*rank .*null space"):
         identify_log(log, slide.sensor_placement, method)
+
+
+def _jolted(log, share: float, seed: int = 3):
+    """``log`` with jolts in ``share`` of its samples: pairs of samples (8 ms at 250 Hz) whose
+    wrench carries a short inertial force of 20-300 N at 0.3 m against the motion -- a drive
+    catching up on a late setpoint, which the pose barely shows and no motion estimate over 0.3 s
+    resolves."""
+    rng = np.random.default_rng(seed)
+    w = log.wrench.copy()
+    n = len(w) // 2
+    hit = np.zeros(len(w), bool)
+    v = log.truth["v"][:, :3]
+    for k in rng.choice(n, size=int(share * n), replace=False):
+        f = -(v[2 * k] + 1e-3 * rng.normal(size=3))
+        f *= rng.uniform(20.0, 300.0) / np.linalg.norm(f)
+        w[2 * k: 2 * k + 2] += np.concatenate([f, np.cross([0.0, 0.0, 0.3], f)])
+        hit[2 * k: 2 * k + 2] = True
+    return _with(log, wrench=w), hit
+
+
+@pytest.mark.parametrize("share", [0.3, 0.7])
+def test_rejection_leaves_out_the_jolts_and_recovers_the_payload(slide, dynamic_log, truth, share):
+    """Jolts in 30 % of the samples move the plain fit's centre of mass by millimetres (4 mm); the fit
+    that rejects beyond 6 robust standard deviations leaves out every jolted sample, few others,
+    and recovers the payload as from the clean log -- also past half the samples jolted, where a
+    median absolute deviation would be the jolts'."""
+    log, hit = _jolted(dynamic_log, share)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", IdentifiabilityWarning)
+        plain = identify_log(log, slide.sensor_placement, "consistent")
+    assert _errors(plain, dynamic_log, truth)[1] > 2e-3
+    res = identify_log(log, slide.sensor_placement, "consistent", reject=6.0)
+    dm, dc, dI, dfb, dtb = _errors(res, dynamic_log, truth)
+    assert dm < 1e-3 and dc < 1e-3 and dI < 0.05 and dfb < 0.2 and dtb < 0.02, (dm, dc, dI, dfb, dtb)
+    assert hit.sum() <= res.diagnostics["rejected"] <= hit.sum() + 0.01 * len(hit)
+    assert res.diagnostics["samples"] == len(hit) - res.diagnostics["rejected"]
+
+
+def test_rejection_keeps_every_sample_of_a_normal_spread_but_the_logs_ends(slide, dynamic_log):
+    """No sample of a log with normal noise alone lies 6 standard deviations out (2e-9 each) but
+    where the motion estimate is extrapolated -- the log's first and last 0.05 s, at the edges of
+    its smoothing window: the rejecting fit leaves out those alone, and is the plain fit without
+    them; so on noise-free data (its spread at least the noise floor)."""
+    res = identify_log(dynamic_log, slide.sensor_placement, "joint", reject=6.0)
+    n = len(dynamic_log.t)
+    edges = np.r_[0:13, n - 13:n]
+    assert 0 < res.diagnostics["rejected"] <= len(edges)
+    mask = np.ones(n, bool)
+    mask[edges] = False
+    plain = identify_log(dynamic_log, slide.sensor_placement, "joint", mask=mask)
+    assert res.diagnostics["samples"] >= plain.diagnostics["samples"]
+    np.testing.assert_allclose(res.pi, plain.pi, rtol=1e-4, atol=1e-4)
+    # exact data: residuals of round-off, within the noise floor's spread
+    from rss_pin.zerog.identification import inliers, regressor
+
+    t = dynamic_log.truth
+    A = regressor(t["rotation"], t["v"], t["a"], slide.sensor_placement)
+    x = np.concatenate([ur20_payload(slide).dynamic_parameters(), t["bias"]])
+    assert inliers(A, A @ x, 3.0).all()
+
+
+def test_a_log_mostly_jolted_is_refused_and_a_bad_reject_named(slide, dynamic_log):
+    """85 % of the samples jolted: the fit of the rest is found, and refused (fewer than a fifth
+    agree)."""
+    log, _ = _jolted(dynamic_log, 0.85)
+    with pytest.raises(IdentificationError, match=r"samples disagree with any one rigid body by over 6 robust"):
+        identify_log(log, slide.sensor_placement, "consistent", reject=6.0)
+    for bad in (1.0, True, "6", float("nan"), float("inf")):
+        with pytest.raises(IdentificationError, match="reject must be a number of standard deviations"):
+            identify_log(dynamic_log, slide.sensor_placement, reject=bad)
+
+
+def test_a_mask_leaves_out_a_corrupt_stretch(slide, dynamic_log, truth):
+    """``identify_log``'s mask: a stretch of made-up wrenches (a stall's gap, bridged by a line)
+    left out gives the clean log's fit; a mask of the wrong shape is named."""
+    w = dynamic_log.wrench.copy()
+    w[3000:3500] = np.linspace(w[3000], w[3499], 500)  # 2 s bridged
+    mask = np.ones(len(w), bool)
+    mask[3001:3499] = False
+    clean = identify_log(_with(dynamic_log, wrench=w), slide.sensor_placement, "joint", mask=mask)
+    assert max(_errors(clean, dynamic_log, truth)[:2]) < 1e-3
+    assert clean.diagnostics["samples"] == len(w) - 498
+    with pytest.raises(IdentificationError, match=f"mask must be {len(w)} booleans"):
+        identify_log(dynamic_log, slide.sensor_placement, mask=mask[1:])
+
+
+def test_cli_identify_rejects_the_jolts(tmp_path, slide, dynamic_log, capsys):
+    log, hit = _jolted(dynamic_log, 0.3)
+    assert _cli_identify(tmp_path, log, "--method", "consistent", "--reject", "6") == 0
+    out = json.loads((tmp_path / "id.json").read_text())
+    assert out["mass"] == pytest.approx(79.5, rel=1e-3)
+    assert out["diagnostics"]["rejected"] >= hit.sum()
+    assert f"{out['diagnostics']['rejected']} samples rejected" in capsys.readouterr().out

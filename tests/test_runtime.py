@@ -551,6 +551,9 @@ def test_identification_over_the_network(lab, tmp_path):
         true = layout.side(s).hardware
         assert ident[s]["mass"] == pytest.approx(true.mass, rel=0.02), (s, ident[s])
         assert np.linalg.norm(np.subtract(ident[s]["com"], true.com)) < 0.01, (s, ident[s])
+        # every period of the program a sample, less those of a stall's gap or a jolt, counted
+        assert ident[s]["samples"] == pytest.approx(16.0 * meta["config"]["rate"], rel=0.02), ident[s]
+        assert 0 <= ident[s]["bridged"] + ident[s]["rejected"] < 0.8 * ident[s]["samples"], ident[s]
     assert [e["event"] for e in events][:1] == ["identified"]
     assert_within_limits(cols, meta["config"])
     assert (cols["mode"] == 5).sum() >= 16.0 * meta["config"]["rate"]
@@ -590,7 +593,8 @@ def test_the_stop_ramp_and_its_fallback_keep_every_limit(v0):
 
 def test_the_identifications_rows_go_on_the_schedule():
     """Rows stamped with the drives' time -- late, repeated, irregular -- onto a uniform grid: a
-    known motion interpolated back, each repeated reading kept once, the quaternions of one sign."""
+    known motion interpolated back, each repeated reading kept once, the quaternions of one sign;
+    the grid's times inside a gap of over 2.5 periods (a stall's) marked as not measured."""
     import pinocchio as pin
 
     from rss_pin.hardware.runtime import _on_the_schedule
@@ -602,8 +606,13 @@ def test_the_identifications_rows_go_on_the_schedule():
     for tk in t:
         R = pin.exp3(np.array([0.0, 0.0, 3.0 + 0.5 * tk]))  # near pi: quaternions of both signs
         rows.append((tk, np.array([tk, 2.0 * tk, 0.0]), R, np.array([10.0 * tk, 0, 0, 0, 0, 0])))
-    grid, pos, quat, F = _on_the_schedule(rows, dt)
+    grid, pos, quat, F, measured = _on_the_schedule(rows, dt)
     assert np.allclose(np.diff(grid), dt) and grid[0] == t[0] and grid[-1] <= t[-1]
+    u = np.unique(t)
+    gaps = [(a, b) for a, b in zip(u[:-1], u[1:], strict=True) if b - a > 2.5 * dt]
+    assert gaps  # (the 12 ms steps)
+    inside = np.array([any(a < g < b for a, b in gaps) for g in grid])
+    np.testing.assert_array_equal(measured, ~inside)
     np.testing.assert_allclose(pos[:, 0], grid, atol=1e-12)
     np.testing.assert_allclose(F[:, 0], 10.0 * grid, atol=1e-10)
     assert ((quat[1:] * quat[:-1]).sum(axis=1) > 0.99).all()  # one hemisphere, smooth

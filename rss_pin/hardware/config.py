@@ -60,6 +60,8 @@ def defaults(layout=None) -> dict:
         "start": "docking",       # docking: move to the docking run's start pose first; current: start where they are
         "tare_samples": 100,      # readings averaged by the tare
         "identify_duration": 40.0,  # s of excitation when docking.payload is identified (instead of the tare)
+        "identify_reject": 6.0,   # the fit leaves out samples beyond this many robust standard deviations
+                                  # (a drive's jolt on a late setpoint; null: keep every sample)
         "watchdog_ticks": 3,      # periods without a sensor sample or a drive's answer before a hold
         "wait": "sleep",          # between ticks: sleep (shares the core), hybrid (sleep, then spin the last
                                   # 0.5 ms: a punctual wake-up) or spin (a core of its own; steadier)
@@ -179,6 +181,10 @@ def lab_config(user=None, path="<config>") -> dict:
     c["identify_duration"] = _number(c["identify_duration"], "identify_duration", path, positive=True)
     if not 8.0 <= c["identify_duration"] <= 600.0:  # its ramps in and out take 3 s each
         raise ConfigError(path, "identify_duration", c["identify_duration"], "must be within 8..600 s")
+    if c["identify_reject"] is not None:
+        c["identify_reject"] = _number(c["identify_reject"], "identify_reject", path, positive=True)
+        if not 3.0 <= c["identify_reject"] <= 100.0:  # below 3 a normal spread loses its tails' samples
+            raise ConfigError(path, "identify_reject", c["identify_reject"], "must be within 3..100 (or null)")
     c["watchdog_ticks"] = _number(c["watchdog_ticks"], "watchdog_ticks", path, integer=True, positive=True)
     ports = {}
 

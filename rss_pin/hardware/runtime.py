@@ -86,6 +86,7 @@ HYBRID_SPIN = 0.0005  # s before a deadline that wait: hybrid stops sleeping and
 SWITCH_INTERVAL = 1e-4  # s: the longest another thread of the process (the SpaceMouse's reader) keeps the GIL
 TARE_SETTLE = 0.2  # s at rest before the tare's readings count
 MOTION_TOLERANCE = 1e-6  # of a limit, relative (the gate's and the ramp's rounding)
+BRIDGE = 2.5  # periods between the identification's readings beyond which a gap is not bridged
 
 
 HISTORY = 64  # commands kept of each platform's stream (the following error's reference)
@@ -441,6 +442,8 @@ class LabRuntime:
             fb = self.drives[s].feedback
             T = self.fk[s](self.fb_q[s])
             t_fb = (fb.time_ns - self._t0_ns) * 1e-9  # (the loop's clock: the drives keep it)
+            if t_fb < self.id_t0:  # the positions of before the program (a drive that has not answered it yet)
+                continue
             self.id_rows[s].append((t_fb, T.translation.copy(), T.rotation.copy(), self.sensors[s].wrench.copy()))
         if k >= len(self.id_plan["chaser"]):
             try:
@@ -460,22 +463,25 @@ class LabRuntime:
         t_fit = time.monotonic()
         out = {}
         for s in SIDES:
-            tt, pos, quat, F = _on_the_schedule(self.id_rows[s], self.dt)
+            tt, pos, quat, F, measured = _on_the_schedule(self.id_rows[s], self.dt)
             side = self.layout.side(s)
-            res = identify_log(SensorLog(tt, pos, quat, F), side.platform.sensor_placement, "consistent")
+            res = identify_log(SensorLog(tt, pos, quat, F), side.platform.sensor_placement, "consistent",
+                               mask=measured, reject=self.c["identify_reject"])
             self.docking.hardware[s] = res.payload
             self.docking.bias[s] = np.concatenate([res.force_bias, res.torque_bias])
             true = side.hardware
             out[s] = {"mass": float(res.payload.mass), "mass_layout": float(true.mass),
                       "com": res.payload.com.tolist(), "com_layout": np.asarray(true.com).tolist(),
-                      "force_bias": res.force_bias.tolist(), "torque_bias": res.torque_bias.tolist()}
+                      "force_bias": res.force_bias.tolist(), "torque_bias": res.torque_bias.tolist(),
+                      "samples": len(tt), "bridged": int((~measured).sum()), "rejected": res.diagnostics["rejected"]}
         self.identification = out
         self.identified = self.tared = True
         self._start_move()  # then to the docking start: nothing within reach of the program moved there
         self.pause_s = time.monotonic() - t_fit  # the fit's time (and the run's loop built) out of the schedule
         log.event(t=t, event="identified", **out)
         self.out(f"[{t:8.3f} s] identified: " + "; ".join(
-            f"{self.axes[s].name} {out[s]['mass']:.2f} kg (layout {out[s]['mass_layout']:.2f})" for s in SIDES)
+            f"{self.axes[s].name} {out[s]['mass']:.2f} kg (layout {out[s]['mass_layout']:.2f}; "
+            f"{out[s]['rejected'] + out[s]['bridged']} of {out[s]['samples']} samples left out)" for s in SIDES)
             + f" ({self.pause_s:.1f} s)", flush=True)
 
     def _start_tare(self) -> None:
@@ -880,14 +886,19 @@ class LabRuntime:
                 row[COL[c]] = math.nan
 
 
-def _on_the_schedule(rows, dt: float):
+def _on_the_schedule(rows, dt: float, bridge: float = BRIDGE):
     """The identification's rows ``(time, position, rotation, wrench)`` -- stamped with the drives'
     time, which a late tick or a repeated feedback makes irregular -- on a uniform grid of ``dt``
     (the motion estimates' filter needs one): each reading kept once, then the positions, the
     quaternions (of one sign, normalised) and the wrenches interpolated linearly.
-    ``(t, position, quaternion [w, x, y, z], wrench)``."""
+    ``(t, position, quaternion [w, x, y, z], wrench, measured)``: ``measured`` is false at the
+    times between readings more than ``bridge`` periods apart (a stall's gap: its wrenches would be
+    made up, a line between the readings on either side, while the hardware jolts)."""
     from ..zerog.estimation import _continuous  # (the quaternions of one sign)
+    from ..zerog.identification import IdentificationError
 
+    if len(rows) < 2:
+        raise IdentificationError(f"{len(rows)} readings of the program's motion: the drives never answered it")
     keep = np.r_[True, np.diff([r[0] for r in rows]) > 0.0]  # a feedback read again is the same reading
     rows = [r for r, k in zip(rows, keep, strict=True) if k]
     t = np.array([r[0] for r in rows])
@@ -900,7 +911,10 @@ def _on_the_schedule(rows, dt: float):
         return np.column_stack([np.interp(grid, t, x[:, j]) for j in range(x.shape[1])])
 
     q = on(quat)
-    return grid, on(pos), q / np.linalg.norm(q, axis=1, keepdims=True), on(F)
+    after = np.searchsorted(t, grid, side="left")  # the first reading at or after each grid time
+    span = t[np.minimum(after, len(t) - 1)] - t[np.maximum(after - 1, 0)]
+    measured = (span <= bridge * dt + 1e-9) | (t[np.minimum(after, len(t) - 1)] == grid)
+    return grid, on(pos), q / np.linalg.norm(q, axis=1, keepdims=True), on(F), measured
 
 
 def run_lab(config, log, duration: float | None = None, out=print, view=None) -> dict:

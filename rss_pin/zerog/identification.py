@@ -182,11 +182,21 @@ def _finish(method, x, diag) -> Identification:
 
 
 def identify(R_0P, v_P, a_P, F_S, M_PS: pin.SE3, method: str = "joint", gravity=GRAVITY,
-             mask=None) -> Identification:
+             mask=None, reject: float | None = None) -> Identification:
     """Identify ``[pi; biases]`` from ``N`` samples: orientation of {P}, its body twist and
-    acceleration (:mod:`rss_pin.zerog.estimation`), and ``F_S`` in {S}. ``mask`` selects samples."""
+    acceleration (:mod:`rss_pin.zerog.estimation`), and ``F_S`` in {S}. ``mask`` selects samples.
+
+    ``reject``: leave out the samples that no one rigid body explains -- a residual of the joint
+    fit beyond ``reject`` robust standard deviations in any axis (:func:`inliers`) -- before the
+    method's fit: a motion the estimates cannot resolve (a drive catching up on a late setpoint
+    jolts the hardware for a few milliseconds; a smoothing window of 0.3 s sees none of it), a
+    knock, a corrupt sample. ``diagnostics["rejected"]`` counts them (``None``: every sample fits).
+    """
     if method not in METHODS:
         raise ChoiceError("identification method", method, METHODS)
+    if reject is not None and not (isinstance(reject, int | float) and not isinstance(reject, bool)
+                                   and 2.0 <= reject < math.inf):
+        raise IdentificationError(f"reject must be a number of standard deviations of at least 2, got {reject!r}")
     F_S = as_finite(F_S, "F_S", (-1, 6))
     n = len(F_S)
     R_0P = as_finite(R_0P, "R_0P", (n, 3, 3))
@@ -208,12 +218,61 @@ def identify(R_0P, v_P, a_P, F_S, M_PS: pin.SE3, method: str = "joint", gravity=
         k = int(np.flatnonzero(~np.isfinite(A).all(axis=1))[0]) // 6
         raise IdentificationError(f"sample {_original(k, mask)}: the motion is too large to form the regressor "
                                   f"(|v| {np.abs(v_P[k]).max():.3g}, |a| {np.abs(a_P[k]).max():.3g}): a corrupt pose?")
+    rejected = 0
+    if reject is not None:
+        keep = inliers(A, y, reject)
+        rejected = int((~keep).sum())
+        if keep.sum() < max(4, MIN_INLIERS * len(keep)):
+            raise IdentificationError(
+                f"{rejected} of {len(keep)} samples disagree with any one rigid body by over {reject:g} robust "
+                "standard deviations: the hardware in contact, or a log whose poses and wrenches are not of the "
+                "same times?")
+        if rejected:
+            rows = np.repeat(keep, 6)
+            A, y, R_0P, F_S = A[rows], y[rows], R_0P[keep], F_S[keep]
     if method == "joint":
         x = np.linalg.lstsq(A, y, rcond=None)[0]
-        return _finish(method, x, _diagnose(A, y, x))
-    if method == "sequential":
-        return _sequential(A, y, R_0P, F_S, M_PS, gravity)
-    return _consistent(A, y)
+        res = _finish(method, x, _diagnose(A, y, x))
+    elif method == "sequential":
+        res = _sequential(A, y, R_0P, F_S, M_PS, gravity)
+    else:
+        res = _consistent(A, y)
+    res.diagnostics["rejected"] = rejected
+    return res
+
+
+MIN_INLIERS = 0.2  # of the samples, that must agree with one rigid body (reject): else the log is refused
+SPREAD_QUANTILE = 0.25  # of the residuals' distances from their median that measures their spread
+_SPREAD_NORMAL = 0.31863936396437514  # that quantile of |z| for z ~ N(0, 1) (scipy.stats.norm.ppf(0.625))
+
+
+def inliers(A: np.ndarray, y: np.ndarray, k: float, rounds: int = 50) -> np.ndarray:
+    """The samples (of ``A x = y``, six rows each) within ``k`` robust standard deviations of the
+    joint least-squares fit to themselves, in every axis: fit the samples kept, measure each axis'
+    spread of the residuals -- the quarter of them nearest their median, scaled to a normal
+    spread's standard deviation, and at least :data:`NOISE_FLOOR` (so exact data keeps every
+    sample) --, keep the samples within ``k`` of it, until the kept set stands (or ``rounds``).
+
+    A single gross sample moves a least-squares fit; a quantile moves by at most one sample. The
+    median absolute deviation (Huber, *Robust Statistics*, 1981) stands until half the samples are
+    gross; this spread until three quarters are: a lab run's identification on a loaded 2-core
+    machine, whose drives jolted after every stall, had 1860 of 3795 samples gross (its fit then
+    within 0.2 mm), and each round's refit on a cleaner set narrows the spread further. Beyond
+    that no spread of the samples tells noise from the outliers, the fit is theirs -- a residual
+    RMS (``diagnostics``) far above the sensor's noise says so."""
+    n = len(y) // 6
+    keep = np.ones(n, bool)
+    for _ in range(rounds):
+        rows = np.repeat(keep, 6)
+        x = np.linalg.lstsq(A[rows], y[rows], rcond=None)[0]
+        r = (y - A @ x).reshape(n, 6)
+        centre = np.median(r[keep], axis=0)
+        spread = np.quantile(np.abs(r[keep] - centre), SPREAD_QUANTILE, axis=0) / _SPREAD_NORMAL
+        new = (np.abs(r - centre) <= k * np.maximum(spread, NOISE_FLOOR)).all(axis=1)
+        if (new == keep).all() or new.sum() < 4:
+            return new
+        keep = new
+    return keep
 
 
 OUTLIER_RATIO = 1e3  # a wrench this many times the log's median (and 1 N / 1 N m) is a corrupt sample
@@ -324,10 +383,11 @@ MAX_SPEED = 10.0  # m/s: no RSS axis moves its payload this fast; a log that doe
 
 def identify_log(log, sensor_placement: pin.SE3, method: str = "joint", force_limit: float | None = None,
                  torque_limit: float | None = None, window: float = 0.3,
-                 max_speed: float = MAX_SPEED) -> Identification:
+                 max_speed: float = MAX_SPEED, mask=None, reject: float | None = None) -> Identification:
     """From a :class:`~rss_pin.zerog.synthetic.SensorLog`: offline (zero-lag) motion estimates, samples
-    at the sensor's range left out (and counted), then :func:`identify`. A position that jumps
-    faster than ``max_speed`` between samples is refused, naming the samples."""
+    at the sensor's range left out (and counted), then :func:`identify` of the samples ``mask``
+    selects (``None``: all), its outliers beyond ``reject`` robust standard deviations left out. A
+    position that jumps faster than ``max_speed`` between samples is refused, naming the samples."""
     from ..io import saturated_samples
     from .estimation import offline
 
@@ -340,9 +400,15 @@ def identify_log(log, sensor_placement: pin.SE3, method: str = "joint", force_li
             f"samples {k} and {k + 1} (t = {log.t[k]:g} s): the position moves {speed[k]:.3g} m/s along an axis, "
             f"over the {max_speed:g} m/s no platform reaches: a corrupt pose?")
     v, a = offline(log.t, log.position, log.quaternion, window=window)
-    mask = np.ones(len(log.t), bool)
+    chosen = np.ones(len(log.t), bool)
+    if mask is not None:
+        chosen = np.asarray(mask)
+        if chosen.shape != (len(log.t),) or chosen.dtype != bool:
+            raise IdentificationError(f"mask must be {len(log.t)} booleans, got shape {chosen.shape} of {chosen.dtype}")
+    unsaturated = np.ones(len(log.t), bool)
     if force_limit is not None or torque_limit is not None:
-        mask = ~saturated_samples(log.wrench, force_limit or math.inf, torque_limit or math.inf)
-    res = identify(log.rotations, v, a, log.wrench, sensor_placement, method, mask=mask)
-    res.diagnostics["saturated_samples"] = int((~mask).sum())
+        unsaturated = ~saturated_samples(log.wrench, force_limit or math.inf, torque_limit or math.inf)
+    res = identify(log.rotations, v, a, log.wrench, sensor_placement, method, mask=chosen & unsaturated,
+                   reject=reject)
+    res.diagnostics["saturated_samples"] = int((chosen & ~unsaturated).sum())
     return res
