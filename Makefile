@@ -17,10 +17,16 @@ demo: $(STAMP)
 	$(BIN)/rss-pin compare --out report/compare
 	$(BIN)/rss-pin sweep examples/sweep_stability.yaml --out report/sweep/stability.parquet --figures report/sweep
 
+# the tests that keep no real time in two processes (pytest-xdist; a test module to a process, so
+# that the numba kernels a module needs compile in one of them), then the ones that do (marked
+# serial: lab runs, the emulated lab, the SpaceMouse, the run log's writer), alone; the exit code
+# is a failure if either part failed
 test: $(STAMP)
 	$(BIN)/ruff check rss_pin solvers tests benchmarks docs
 	$(MAKE) docs
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile -m "not serial"; shared=$$?; \
+	$(BIN)/python -m pytest -q -m serial; alone=$$?; \
+	exit $$(( shared || alone ))
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench.py --json bench.json --readme README.md

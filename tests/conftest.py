@@ -18,10 +18,12 @@ from rss_pin.spatial import rpy_to_matrix_batch
 REALTIME_RERUNS = 1
 
 
+@pytest.hookimpl(tryfirst=True)  # (before ``-m`` selects by marker: a realtime test is serial too)
 def pytest_collection_modifyitems(config, items):
     for item in items:
         if item.get_closest_marker("realtime") is not None:
             item.add_marker(pytest.mark.flaky(reruns=REALTIME_RERUNS, reruns_delay=2))
+            item.add_marker(pytest.mark.serial)
 
 
 @pytest.fixture(scope="session", params=["slide", "rotary"])

@@ -19,7 +19,8 @@ def test_every_example_is_checked():
     assert sorted(p.name for p in EXAMPLES) == sorted(EXPECT)
 
 
-@pytest.mark.parametrize("path", EXAMPLES, ids=lambda p: p.name)
+@pytest.mark.parametrize("path", [pytest.param(p, marks=pytest.mark.serial) if p.name == "06_lab.py" else p
+                                  for p in EXAMPLES], ids=lambda p: p.name)  # (06: a lab run, keeping real time)
 def test_example_runs(path, tmp_path):
     out = subprocess.run([sys.executable, str(path)], cwd=tmp_path, capture_output=True, text=True, timeout=600,
                          env={"MPLBACKEND": "Agg", "PATH": "/usr/bin:/bin"})

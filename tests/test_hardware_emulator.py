@@ -13,6 +13,9 @@ from rss_pin.hardware.config import lab_config
 from rss_pin.hardware.emulator import LabEmulator
 from rss_pin.hardware.protocol import ENABLE, ENABLED, FAULT
 
+#: keeps real time: run alone, after the tests that share the cores (make test)
+pytestmark = pytest.mark.serial
+
 
 @pytest.fixture(params=[0.0002, 0.0], ids=["poll", "select"])
 def emulator(tmp_path, request):

@@ -7,6 +7,9 @@ import pytest
 from rss_pin.errors import InputFileError, OutputFileError
 from rss_pin.hardware.runlog import RunLogWriter, read_run_log
 
+#: keeps real time: run alone, after the tests that share the cores (make test)
+pytestmark = pytest.mark.serial
+
 
 def test_rows_parts_events_and_summary_round_trip(tmp_path):
     path = tmp_path / "run.parquet"

@@ -25,6 +25,9 @@ from rss_pin.hardware.runlog import read_run_log
 from rss_pin.simulator.lab import load_lab
 from rss_pin.simulator.loop import Docking
 
+#: keeps real time: run alone, after the tests that share the cores (make test)
+pytestmark = pytest.mark.serial
+
 PY = [sys.executable, "-m", "rss_pin.cli"]
 TIMEOUT = 90  # s: no process of a test lives longer
 WATCHDOG = 10

@@ -18,6 +18,9 @@ from rss_pin.errors import ConfigError, LabFault
 from rss_pin.hardware.config import defaults, lab_config
 from rss_pin.hardware.spacemouse import SpaceMouseInput, shape
 
+#: keeps real time: run alone, after the tests that share the cores (make test)
+pytestmark = pytest.mark.serial
+
 State = namedtuple("State", "t x y z roll pitch yaw buttons")
 
 
