@@ -476,6 +476,7 @@ def _lab_config(tmp: Path, rate: float, watchdog: int) -> Path:
         c["sensors"][p]["port"], c["drives"][p]["port"] = next(ports), next(ports)
     c["operator"]["chaser"], c["operator"]["target"], c["control"]["port"] = next(ports), next(ports), next(ports)
     c["rate"], c["watchdog_ticks"], c["tare_samples"] = rate, watchdog, 50
+    c["lateness_ticks"] = None  # (the bench measures the ticks' lateness: a late one is counted, not held)
     c["cpus"], c["emulator"]["cpus"] = _lab_cpus()
     c["wait"] = "spin" if c["cpus"] else "sleep"
     c["emulator"]["start_aux"]["slide"] = float(Docking({**c["docking"], "rate": rate}, lab=load_lab(),

@@ -37,6 +37,8 @@ def test_printed_defaults_read_back_to_the_same_configuration(tmp_path):
     ({"log": {"flush": 5.0}}, "log.flush"),
     ({"wait": "busy"}, "wait"),
     ({"identify_reject": 2.0}, "identify_reject"),
+    ({"lateness_ticks": 0}, "lateness_ticks"),
+    ({"lateness_ticks": 2.5}, "lateness_ticks"),
     ({"identify_reject": "6"}, "identify_reject"),
     ({"cpus": 1}, "cpus"),
     ({"cpus": []}, "cpus"),

@@ -61,6 +61,7 @@ def write_config(tmp_path: Path, **over) -> Path:
     # this shared 2-core machine stalls a process for up to ~30 ms now and then (seen in both the
     # runtime and the emulator): the watchdogs wait 10 ticks (40 ms) here, 3 by default
     c["watchdog_ticks"] = WATCHDOG
+    c["lateness_ticks"] = None  # (and such a stall's late ticks run back to back: a test of it says so)
     c["realtime"] = 10  # SCHED_FIFO where the system allows it (CI runs as root), else a line and on
     # and such a stall, late setpoints and their catch-up, must not pass for a lost drive or a
     # sensor at its range where a test is about something else: wider than the defaults
@@ -268,6 +269,30 @@ def test_a_stalled_loop_counts_its_late_commands_and_keeps_every_limit(lab, tmp_
     late = int((cols["compute"] + cols["lateness"] > meta["config"]["docking"]["delay"] + 1e-12).sum())
     assert summary["commands_late_at_drives"] == late >= 5  # (a tick owed every 4 ms of it)
     assert any("commands past the drives' 4 ms delay" in line for line in rt.lines), rt.lines[-3:]
+
+
+@pytest.mark.realtime
+def test_a_loop_late_beyond_lateness_ticks_holds(lab, tmp_path):
+    """The same 60 ms stop with ``lateness_ticks: 5``: the first tick after it holds, naming how
+    late it woke -- the drives had run on for 5 periods and stopped on their own, and the sensors
+    read that stop -- and the ramp brings the platforms to rest within every limit."""
+    cfg, log, rt = launch(lab, tmp_path, 30.0, lateness_ticks=5)
+    rt.wait_line("tared")
+    time.sleep(0.5)
+    rt.signal(signal.SIGSTOP)
+    time.sleep(0.06)
+    rt.signal(signal.SIGCONT)
+    i = rt.wait_line("hold: the loop: a tick woke ")
+    assert "ms late, beyond lateness_ticks 5 (20 ms)" in rt.lines[i], rt.lines[i]
+    rt.wait_line("held, the platforms at rest", start=i)
+    rt.signal(signal.SIGTERM)
+    assert rt.wait() == 3, "\n".join(rt.lines)
+    cols, meta, events, summary = read_run_log(log)
+    assert summary["fault"].startswith("the loop: a tick woke "), summary["holds"]
+    hold = [e for e in events if e["event"] == "hold"][0]
+    k = int(np.flatnonzero(cols["t"] >= hold["t"] - 1e-9)[0])
+    assert cols["lateness"][k] > 5 * 0.004 and (cols["lateness"][:k] <= 5 * 0.004).all()
+    assert_within_limits(cols, meta["config"])
 
 
 @pytest.mark.realtime

@@ -63,6 +63,9 @@ def defaults(layout=None) -> dict:
         "identify_reject": 6.0,   # the fit leaves out samples beyond this many robust standard deviations
                                   # (a drive's jolt on a late setpoint; null: keep every sample)
         "watchdog_ticks": 3,      # periods without a sensor sample or a drive's answer before a hold
+        "lateness_ticks": 5,      # periods a tick may wake late before a hold: the drives run on along their
+                                  # last segment for about as long, then stop on their own, and the sensors
+                                  # read that stop as a push (null: no limit; its ticks run back to back)
         "wait": "sleep",          # between ticks: sleep (shares the core), hybrid (sleep, then spin the last
                                   # 0.5 ms: a punctual wake-up) or spin (a core of its own; steadier)
         "realtime": 0,            # SCHED_FIFO priority of the runtime and the emulator (1..99; 0: none)
@@ -186,6 +189,8 @@ def lab_config(user=None, path="<config>") -> dict:
         if not 3.0 <= c["identify_reject"] <= 100.0:  # below 3 a normal spread loses its tails' samples
             raise ConfigError(path, "identify_reject", c["identify_reject"], "must be within 3..100 (or null)")
     c["watchdog_ticks"] = _number(c["watchdog_ticks"], "watchdog_ticks", path, integer=True, positive=True)
+    if c["lateness_ticks"] is not None:
+        c["lateness_ticks"] = _number(c["lateness_ticks"], "lateness_ticks", path, integer=True, positive=True)
     ports = {}
 
     def port(value, key):

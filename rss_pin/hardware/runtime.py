@@ -14,7 +14,8 @@ Each tick, at the configured rate on ``CLOCK_MONOTONIC``:
    reading at the sensor's range, a drive command unanswered for ``watchdog_ticks`` periods, a drive's
    fault bit, a following error above its limit, an operator input that is not finite or beyond
    ``operator.max_force``/``max_torque``, a SpaceMouse that fails to read or goes silent for its
-   ``timeout`` -- each starts a **hold**, its reason logged and printed;
+   ``timeout``, the loop itself waking more than ``lateness_ticks`` periods late (its drives
+   stopped on their own meanwhile) -- each starts a **hold**, its reason logged and printed;
 3. running: the simulator loop's tick (:class:`~rss_pin.simulator.loop.RunLoop`: compensate, both
    spacecraft under the sensed and the operator's wrenches, allocate within the drives' speed,
    acceleration and jerk-aware braking limits); every command then passes the **command gate**
@@ -353,6 +354,18 @@ class LabRuntime:
             if self.ferr_why[s]:  # (found as the feedback arrived: _receive)
                 return self.ferr_why[s]
         return None
+
+    def _late(self, late_ns: int) -> str | None:
+        """Why a tick that woke ``late_ns`` after its deadline holds the run: later than
+        ``lateness_ticks`` periods, the drives have run on along their last segment and then
+        stopped on their own (the emulated ones after 5 periods), and what the sensors read is
+        that stop -- a jolt of hundreds of newtons that the spacecraft would take as a push. A
+        stopping or held run's ramp brings the platforms to rest whatever its lateness."""
+        n = self.c["lateness_ticks"]
+        if n is None or late_ns <= n * self.dt_ns or self.mode in (STOPPING, HELD):
+            return None
+        return (f"the loop: a tick woke {late_ns * 1e-6:.1f} ms late, beyond lateness_ticks {n} "
+                f"({n * self.dt * 1e3:g} ms): the drives ran on along their last segment and stopped on their own")
 
     def _hold(self, reason: str, t: float, log: RunLogWriter) -> None:
         if self.mode in (STOPPING, HELD):
@@ -698,7 +711,7 @@ class LabRuntime:
                 self.age_fb[s] = self.drives[s].waiting_ns(wake) // dt_ns
             self._control()
             row = log.row()
-            why = self._operator() or self._watchdog()
+            why = self._operator() or self._watchdog() or self._late(wake - deadline)
             for s in SIDES:
                 self.ferr_why[s] = None  # (each feedback's once: the watchdog has seen it)
             if why:
