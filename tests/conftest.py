@@ -24,6 +24,8 @@ def pytest_collection_modifyitems(config, items):
         if item.get_closest_marker("realtime") is not None:
             item.add_marker(pytest.mark.flaky(reruns=REALTIME_RERUNS, reruns_delay=2))
             item.add_marker(pytest.mark.serial)
+        if "browser" in getattr(item, "fixturenames", ()):  # chromium renders in software: beside two
+            item.add_marker(pytest.mark.serial)  # busy test processes a screenshot outlasted its 30 s
 
 
 @pytest.fixture(scope="session", params=["slide", "rotary"])
