@@ -19,8 +19,8 @@ demo: $(STAMP)
 
 # the tests that keep no real time in two processes (pytest-xdist; a test module to a process, so
 # that the numba kernels a module needs compile in one of them), then the ones that do (marked
-# serial: lab runs, the emulated lab, the SpaceMouse, the run log's writer), alone; the exit code
-# is a failure if either part failed
+# serial: lab runs, the emulated lab, the SpaceMouse, the run log's writer, the browser's), alone;
+# the exit code is a failure if either part failed
 test: $(STAMP)
 	$(BIN)/ruff check rss_pin solvers tests benchmarks docs
 	$(MAKE) docs

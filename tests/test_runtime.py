@@ -291,7 +291,8 @@ def test_a_loop_late_beyond_lateness_ticks_holds(lab, tmp_path):
     assert summary["fault"].startswith("the loop: a tick woke "), summary["holds"]
     hold = [e for e in events if e["event"] == "hold"][0]
     k = int(np.flatnonzero(cols["t"] >= hold["t"] - 1e-9)[0])
-    assert cols["lateness"][k] > 5 * 0.004 and (cols["lateness"][:k] <= 5 * 0.004).all()
+    limit = 5 / meta["config"]["rate"]
+    assert cols["lateness"][k] > limit and (cols["lateness"][:k] <= limit).all()
     assert_within_limits(cols, meta["config"])
 
 

@@ -452,11 +452,10 @@ class LabRuntime:
     def _identify_step(self, t: float, log) -> dict:
         k = self.id_k
         for s in SIDES:  # this tick's reading at the pose the feedback gives, at the drive's time
-            fb = self.drives[s].feedback
-            T = self.fk[s](self.fb_q[s])
-            t_fb = (fb.time_ns - self._t0_ns) * 1e-9  # (the loop's clock: the drives keep it)
+            t_fb = (self.drives[s].feedback.time_ns - self._t0_ns) * 1e-9  # (the loop's clock: the drives keep it)
             if t_fb < self.id_t0:  # the positions of before the program (a drive that has not answered it yet)
                 continue
+            T = self.fk[s](self.fb_q[s])
             self.id_rows[s].append((t_fb, T.translation.copy(), T.rotation.copy(), self.sensors[s].wrench.copy()))
         if k >= len(self.id_plan["chaser"]):
             try:
@@ -925,8 +924,8 @@ def _on_the_schedule(rows, dt: float, bridge: float = BRIDGE):
 
     q = on(quat)
     after = np.searchsorted(t, grid, side="left")  # the first reading at or after each grid time
-    span = t[np.minimum(after, len(t) - 1)] - t[np.maximum(after - 1, 0)]
-    measured = (span <= bridge * dt + 1e-9) | (t[np.minimum(after, len(t) - 1)] == grid)
+    nxt = t[np.minimum(after, len(t) - 1)]
+    measured = (nxt - t[np.maximum(after - 1, 0)] <= bridge * dt + 1e-9) | (nxt == grid)
     return grid, on(pos), q / np.linalg.norm(q, axis=1, keepdims=True), on(F), measured
 
 

@@ -205,9 +205,7 @@ def identify(R_0P, v_P, a_P, F_S, M_PS: pin.SE3, method: str = "joint", gravity=
     M_PS = pin.SE3(as_finite(M_PS.rotation, "sensor placement rotation", (3, 3)),
                    as_finite(M_PS.translation, "sensor placement translation", (3,)))
     if mask is not None:
-        mask = np.asarray(mask)
-        if mask.shape != (n,) or mask.dtype != bool:
-            raise IdentificationError(f"mask must be {n} booleans, got shape {mask.shape} of {mask.dtype}")
+        mask = _as_mask(mask, n)
         R_0P, v_P, a_P, F_S = R_0P[mask], v_P[mask], a_P[mask], F_S[mask]
     if len(F_S) < 4:
         raise IdentificationError(f"need at least 4 samples, got {len(F_S)}")
@@ -276,6 +274,14 @@ def inliers(A: np.ndarray, y: np.ndarray, k: float, rounds: int = 50) -> np.ndar
 
 
 OUTLIER_RATIO = 1e3  # a wrench this many times the log's median (and 1 N / 1 N m) is a corrupt sample
+
+
+def _as_mask(mask, n: int) -> np.ndarray:
+    """``mask`` as ``n`` booleans, or :class:`IdentificationError` naming its shape and type."""
+    mask = np.asarray(mask)
+    if mask.shape != (n,) or mask.dtype != bool:
+        raise IdentificationError(f"mask must be {n} booleans, got shape {mask.shape} of {mask.dtype}")
+    return mask
 
 
 def _original(k: int, mask) -> int:
@@ -400,11 +406,7 @@ def identify_log(log, sensor_placement: pin.SE3, method: str = "joint", force_li
             f"samples {k} and {k + 1} (t = {log.t[k]:g} s): the position moves {speed[k]:.3g} m/s along an axis, "
             f"over the {max_speed:g} m/s no platform reaches: a corrupt pose?")
     v, a = offline(log.t, log.position, log.quaternion, window=window)
-    chosen = np.ones(len(log.t), bool)
-    if mask is not None:
-        chosen = np.asarray(mask)
-        if chosen.shape != (len(log.t),) or chosen.dtype != bool:
-            raise IdentificationError(f"mask must be {len(log.t)} booleans, got shape {chosen.shape} of {chosen.dtype}")
+    chosen = np.ones(len(log.t), bool) if mask is None else _as_mask(mask, len(log.t))
     unsaturated = np.ones(len(log.t), bool)
     if force_limit is not None or torque_limit is not None:
         unsaturated = ~saturated_samples(log.wrench, force_limit or math.inf, torque_limit or math.inf)
