@@ -176,3 +176,52 @@ def test_the_sensors_sample_on_their_own_clock(emulator):
     periods = (np.array(stamps) - stamps[0]) * 1e-9 / em.period
     assert np.ptp(periods) > 500  # (over a second)
     np.testing.assert_allclose(periods, np.round(periods), atol=1e-3)
+
+
+@pytest.mark.realtime  # (its loop keeps real time in a thread: a stall of this machine can spoil a run)
+def test_a_stall_of_the_serving_thread_does_not_jolt_the_drives(emulator):
+    """The serving thread stalled for 15 ms while the loop's commands keep coming (the aux at a
+    constant acceleration): the commands that came meanwhile are the drives' before the next
+    sample, as hardware has them, so the sensor reads no jolt -- the reading stays the hardware's
+    weight and steady inertia to within its counts' rounding (1e-5 N here). (Sampled once for the
+    whole stall, before those were read, it jolted 20-67 N; with the commands due only two periods
+    on, sampled before them, the drives ran on along their last segment, then caught up: 131-219 N.)"""
+    cfg, em = emulator
+    side = em.layout.chaser
+    d, dt, acc = em.docking, 1.0 / cfg["rate"], -0.5  # (away from the target: no contact)
+    aux0 = cfg["emulator"]["start_aux"]["slide"]
+    q0 = d._joints_at(side, aux0, d._neutral_plate(side, aux0))
+    real_sample, stall_at, stalled = em._sample, [], []
+
+    def sample(now):  # the first sample 0.5 s into the loop stalls the thread for 15 ms after it
+        real_sample(now)
+        if stall_at and now >= stall_at[0] and not stalled:
+            stalled.append(now)
+            time.sleep(0.015)
+
+    em._sample = sample
+    drive, sensor = DriveClient("slide", cfg["drives"]["slide"]), RDTClient("slide", cfg["sensors"]["slide"])
+    # each target sent LEAD periods before it is due: this loop is no runtime, it shares its process
+    # (and the GIL) with the serving thread, and on a loaded machine it was 6-17 ms late at times
+    # away from the stall -- a target it sends after its segment began is a jolt of its own making
+    lead = 10
+    try:
+        wait_for("the sensor", lambda: sensor.poll() or sensor.wrench is not None, 2.0, sensor.start, every=0.1)
+        t0 = time.monotonic_ns()
+        stall_at.append(t0 * 1e-9 + 0.5)
+        readings = []
+        for k in range(250):  # 1 s of the loop at 250 Hz: the aux at a constant acceleration
+            due = t0 + int((k + lead) * dt * 1e9)
+            drive.send(ENABLE, side.counts(q0 + np.r_[0.5 * acc * (k * dt) ** 2, np.zeros(6)]), due)
+            while time.monotonic_ns() < t0 + int((k + 1) * dt * 1e9):
+                time.sleep(2e-4)
+            sensor.poll()
+            drive.poll()
+            readings.append(sensor.wrench.copy())
+        assert stalled and not drive.feedback.flags & FAULT
+        f = np.array(readings)[25:]  # (from 0.1 s on: the first target is due 10 periods in)
+        rest = np.median(f, axis=0)
+        assert np.abs(f - rest)[:, :3].max() < 1.0, np.abs(f - rest)[:, :3].max(axis=0)
+    finally:
+        drive.close()
+        sensor.close()

@@ -62,6 +62,7 @@ from .protocol import (
     unpack_rdt_request,
 )
 
+CATCH_UP = 64  # sensor periods a stalled serving thread samples afterwards (the ones before are lost)
 SENSOR_FAULT_STATUS = 0x00010000  # an RDT status bit: "excessive strain" class faults set bits like it
 
 
@@ -228,6 +229,8 @@ class LabEmulator:
         restore = hold_collections(collect=True)  # as the runtime: no collection pauses the emulated hardware
         t_end = None if duration is None else time.monotonic() + duration
         next_sample = time.monotonic()
+        self._sample(next_sample)  # (the grid of the feedback's stamps from the first answer on)
+        next_sample += self.period
         last = next_sample
         while True:
             now = time.monotonic()
@@ -238,11 +241,20 @@ class LabEmulator:
                 break
             if now >= next_sample:
                 # the sensors sample on their own clock, at its ticks, served when this thread gets
-                # to them; behind by more than a period, it samples the last tick that has passed
-                # (the ones before it are lost, as a stalled link loses them)
-                next_sample += self.period * math.floor((now - next_sample) / self.period)
-                self._sample(next_sample)
-                next_sample += self.period
+                # to them: behind, it samples every tick that has passed (hardware would have), up
+                # to CATCH_UP of them, the ones before those lost. The commands that came meanwhile
+                # are read first: hardware would have had them (each is due a period on, its
+                # segment beginning after the transport delay). Sampled before them, the drives
+                # would run on along their last segment and then catch up; one sample for the
+                # whole stall would hold several of the drives' changes of speed: either puts a
+                # jolt in the readings that a stall of this thread, not of the loop, caused
+                for key, _ in self.sel.select(0.0):
+                    self._read(key.fileobj, key.data)
+                behind = math.floor((now - next_sample) / self.period)
+                next_sample += self.period * max(0, behind - CATCH_UP + 1)
+                while next_sample <= now:
+                    self._sample(next_sample)
+                    next_sample += self.period
                 continue
             wait = min(next_sample - now, 0.05)
             ready = self.sel.select(0.0 if self.poll else wait)
