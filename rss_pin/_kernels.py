@@ -1372,10 +1372,11 @@ def axes_stream(B, t, extrapolate, u, r):
         if n > 2:
             n = dropped(B, A_T, 7, n - 2)
         if extrapolate > 0.0 and t > T[n - 1] and n > 1:
+            going = t - T[n - 1] < extrapolate  # (past that, held: no slope)
             for c in range(7):
                 slope = (Q[n - 1, c] - Q[n - 2, c]) / (T[n - 1] - T[n - 2])
                 u[c] = Q[n - 1, c] + slope * min(t - T[n - 1], extrapolate)
-                r[c] = slope
+                r[c] = slope if going else 0.0
         else:
             for c in range(7):
                 u[c] = Q[n - 1, c]
@@ -1400,7 +1401,16 @@ def axes_reached(B, t, lag, extrapolate, acc, use_acc, out):
     first-order servo lag ``lag`` (solved exactly over the interval for the ramp input; none when
     ``lag <= 0``), then, with ``use_acc`` (the network lab's drives), the drive's own profile: it
     follows that, never faster in acceleration than ``acc`` -- a late or missing setpoint is a
-    bounded correction."""
+    bounded correction.
+
+    The profile is a position loop on a square-root braking curve, in one step of ``h``: the
+    reference's position ``y`` and velocity ``y'``; the error against where the reference carries
+    the axis over the step, ``e = y - q - y' h``; the velocity wanted
+    ``v = y' + sign(e) min(|e| / h, sqrt(2 (acc / 2) |e|))``, reached within ``acc h``. Within
+    ``acc h^2`` of the reference it is exact (``q = y``); beyond, it closes the gap at up to the limit
+    and brakes at half of it, so that it arrives without overshoot -- a law that only aims to
+    reach ``y`` in one step (``v = e / h + y'``, clipped) arrives with the speed it gathered and
+    overshoots as far, a limit cycle of the full acceleration that never dies out."""
     u = np.empty(7)
     r = np.empty(7)
     axes_stream(B, t, extrapolate, u, r)
@@ -1433,8 +1443,11 @@ def axes_reached(B, t, lag, extrapolate, acc, use_acc, out):
         return
     h = t - B[A_TL]
     for c in range(7):
-        dv = min(max((y[c] - ql[c]) / h - vl[c], -acc[c] * h), acc[c] * h)
-        vl[c] = vl[c] + dv
+        ry = r[c] if lag <= 0.0 else (u[c] - y[c]) / lag  # the reference's velocity at t
+        e = y[c] - ql[c] - ry * h
+        a = acc[c]
+        v = ry + math.copysign(min(abs(e) / h, math.sqrt(a * abs(e))), e)  # (sqrt(2 (a / 2) |e|))
+        vl[c] = vl[c] + min(max(v - vl[c], -a * h), a * h)
         ql[c] = ql[c] + vl[c] * h
         out[c] = ql[c]
     B[A_TL] = t

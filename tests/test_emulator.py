@@ -184,10 +184,71 @@ def test_a_starved_drive_extrapolates_its_last_segment_for_a_bounded_time():
     ax.push(1.0, np.ones(7))
     assert ax.stream(1.5)[0][0] == 1.0
     ax.extrapolate = 0.25
-    np.testing.assert_allclose(ax.stream(1.1)[0], 1.1)
-    np.testing.assert_allclose(ax.stream(2.0)[0], 1.25)
+    u, r = ax.stream(1.1)
+    np.testing.assert_allclose(u, 1.1)
+    np.testing.assert_allclose(r, 1.0)  # its slope goes on too ...
+    u, r = ax.stream(2.0)
+    np.testing.assert_allclose(u, 1.25)
+    assert not r.any()  # ... and is none once it holds
     ax.push(2.0, 2 * np.ones(7))
     np.testing.assert_allclose(ax.stream(1.5)[0], 1.5)  # interpolating again
+
+
+@pytest.mark.parametrize("lag", [0.0, 0.003])
+def test_a_drive_behind_its_stream_closes_the_gap_within_its_acceleration_and_never_overshoots(lag):
+    """(the network lab's drives) A drive's own profile, limited to ``acc``: handed a step of 5 cm
+    it closes the gap at the limit and brakes at half of it -- never past the target, never faster
+    in acceleration than ``acc``, there in the time that takes (0.39 s; 0.5 s allowed) and then
+    exactly on it. Following a stream that accelerates at a quarter of its limit, starved of
+    targets for 24 ms (the loop late: it extrapolates, then the owed ones come at once), it is back
+    on the stream exactly within 0.2 s. (A law that only aims to reach the target in one step
+    overshoots the step by its whole size and rings at the full acceleration for ever.)"""
+    from rss_pin.simulator.emulator import _Axes
+
+    acc, h = 2.0, 1e-3
+
+    def pair(delay, extrapolate):  # the drive and its stream through the lag alone (no profile), fed alike
+        ax, free = _Axes(delay, lag), _Axes(delay, lag)
+        ax.accel_limit = np.full(7, acc)
+        ax.extrapolate = free.extrapolate = extrapolate
+        return ax, free
+
+    ax, free = pair(0.0, 0.0)
+    for a in (ax, free):  # at rest until 0, the step's target due 1 ms on
+        a.push(-1.0, np.zeros(7))
+        a.push(0.0, np.zeros(7))
+        a.push(h, np.full(7, 0.05))
+    t = np.arange(-10, 1200) * h
+    q, y = (np.array([a.reached(x)[0] for x in t]) for a in (ax, free))
+    assert q.max() <= 0.05 + 1e-12  # no overshoot
+    assert np.all(np.diff(q) >= -1e-15)  # nor any turning back
+    assert np.abs(np.diff(q, 2)).max() <= acc * h * h * (1 + 1e-9)
+    settled = t[np.flatnonzero(np.abs(q - y) > 1e-9)[-1]] + h
+    assert 0.3 < settled < 0.5, settled
+
+    ax, free = pair(0.002, 0.02)
+    dt, a_ref, gap = 0.004, 0.25 * acc, (0.3, 0.324)
+
+    def x(tt):
+        return np.full(7, 0.5 * a_ref * tt**2)
+
+    for a in (ax, free):
+        a.push(-dt, x(0.0))
+        a.push(0.0, x(0.0))
+    k, q, y = 1, [], []
+    for tt in np.arange(1, 800) * h:
+        # the tick at (k - 1) dt sends the target due at k dt; none in the gap, the owed ones after it
+        while (k - 1) * dt <= tt + 1e-12 and not gap[0] <= tt < gap[1]:
+            for a in (ax, free):
+                a.push(k * dt, x(k * dt))
+            k += 1
+        q.append(ax.reached(tt)[0])
+        y.append(free.reached(tt)[0])
+    err = np.abs(np.subtract(q, y))
+    assert np.abs(np.diff(q, 2)).max() <= acc * h * h * (1 + 1e-9)
+    assert err[int(0.1 / h):int(gap[0] / h)].max() < 1e-12  # on the stream before the gap ...
+    assert err[int(gap[0] / h):].max() > 1e-5  # ... off it after (the owed targets' jump) ...
+    assert err[int((gap[1] + 0.2) / h):].max() < 1e-12  # ... and on it again within 0.2 s
 
 
 def test_a_sample_not_after_the_last_is_refused_by_name(lab):
