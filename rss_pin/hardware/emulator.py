@@ -242,19 +242,20 @@ class LabEmulator:
             if now >= next_sample:
                 # the sensors sample on their own clock, at its ticks, served when this thread gets
                 # to them: behind, it samples every tick that has passed (hardware would have), up
-                # to CATCH_UP of them, the ones before those lost. The commands that came meanwhile
-                # are read first: hardware would have had them (each is due a period on, its
-                # segment beginning after the transport delay). Sampled before them, the drives
-                # would run on along their last segment and then catch up; one sample for the
-                # whole stall would hold several of the drives' changes of speed: either puts a
-                # jolt in the readings that a stall of this thread, not of the loop, caused
+                # to CATCH_UP of them, the ones before those lost, one a turn. The commands that
+                # came meanwhile are read (and answered) before each: hardware would have had them
+                # (each is due a period on, its segment beginning after the transport delay), and
+                # its drives answer through the catch-up (64 samples take 6 ms here). Sampled
+                # before them, the drives would run on along their last segment and then catch
+                # up; one sample for the whole stall would hold several of the drives' changes of
+                # speed: either puts a jolt in the readings that a stall of this thread, not of
+                # the loop, caused
                 for key, _ in self.sel.select(0.0):
                     self._read(key.fileobj, key.data)
                 behind = math.floor((now - next_sample) / self.period)
                 next_sample += self.period * max(0, behind - CATCH_UP + 1)
-                while next_sample <= now:
-                    self._sample(next_sample)
-                    next_sample += self.period
+                self._sample(next_sample)
+                next_sample += self.period
                 continue
             wait = min(next_sample - now, 0.05)
             ready = self.sel.select(0.0 if self.poll else wait)
