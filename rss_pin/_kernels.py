@@ -1476,6 +1476,12 @@ def _emulate_side(B, t, lag, extrapolate, acc, use_acc, st, geo, cst, noise, at,
     return 0
 
 
+# the emulated lab's noise of one sample (emulate_pair's ``noise``): per side NOISE_SIDE values, the
+# wrench's 6 standard normals from NOISE_WRENCH, then the encoders' 7 noises from NOISE_ENCODER
+NOISE_WRENCH, NOISE_ENCODER, NOISE_SIDE = 0, 6, 13
+NOISE_SIZE = 2 * NOISE_SIDE
+
+
 @njit(cache=True)
 def emulate_pair(t, Bc, lag_c, ext_c, acc_c, use_c, stc, geoc, cstc, Bt, lag_t, ext_t, acc_t, use_t, stt, geot, cstt,
                  k, prev, contact, out, noise, noisy, sd, resolution, bias_c, bias_t, counts_c, counts_t, wrench_c,
@@ -1486,9 +1492,9 @@ def emulate_pair(t, Bc, lag_c, ext_c, acc_c, use_c, stc, geoc, cstc, Bt, lag_t, 
     the contact's plus the bias, with ``noisy`` the noise ``sd`` and the quantisation ``resolution``
     (``noise``: per side the wrench's 6 standard normals and the encoders' 7 noises, scaled). Returns
     0, or the side (1 chaser, 2 target) whose forward kinematics failed."""
-    if _emulate_side(Bc, t, lag_c, ext_c, acc_c, use_c, stc, geoc, cstc, noise, 6, counts_c):
+    if _emulate_side(Bc, t, lag_c, ext_c, acc_c, use_c, stc, geoc, cstc, noise, NOISE_ENCODER, counts_c):
         return 1
-    if _emulate_side(Bt, t, lag_t, ext_t, acc_t, use_t, stt, geot, cstt, noise, 19, counts_t):
+    if _emulate_side(Bt, t, lag_t, ext_t, acc_t, use_t, stt, geot, cstt, noise, NOISE_SIDE + NOISE_ENCODER, counts_t):
         return 2
     if contact:
         emulate_contact(t, stc, stt, k, prev, out)
@@ -1499,7 +1505,7 @@ def emulate_pair(t, Bc, lag_c, ext_c, acc_c, use_c, stc, geoc, cstc, Bt, lag_t, 
         for i in range(6):
             x = st[U_F + i] + out[2 + 6 * j + i] + bias[i]
             if noisy:
-                x = x + noise[13 * j + i] * sd[i]
+                x = x + noise[NOISE_SIDE * j + NOISE_WRENCH + i] * sd[i]
                 x = np.rint(x / resolution[i]) * resolution[i]
             F[i] = x
     return 0

@@ -203,7 +203,7 @@ class EmulatedLab:
         self._contact_out = np.zeros(14)  # [f_n, d, W_chaser, W_target]
         self._noise_sd = np.repeat([FORCE_NOISE, TORQUE_NOISE], 3)
         self._resolution = np.repeat([FORCE_RESOLUTION, TORQUE_RESOLUTION], 3)
-        self._no_noise = np.zeros(26)
+        self._no_noise = np.zeros(_k.NOISE_SIZE)
 
     # -- the interface the loop drives -----------------------------------------------------------
     def start(self, name: str, times, joints) -> None:
@@ -223,10 +223,11 @@ class EmulatedLab:
             raise OutOfRangeError("the emulated lab's sample time t [s] (after the last sample's)", t, self._t_last,
                                   None, open_lower=True)
         self._t_last = t
-        if self.noise:  # per side: the wrench's 6 standard normals, the encoders' 7 noises
-            noise = self.rng.normal(size=26)
-            noise[6:13] *= ENCODER_NOISE
-            noise[19:26] *= ENCODER_NOISE
+        if self.noise:  # per side: the wrench's 6 standard normals, the encoders' 7 noises (_k.NOISE_*)
+            noise = self.rng.normal(size=_k.NOISE_SIZE)
+            for side in range(2):
+                at = side * _k.NOISE_SIDE + _k.NOISE_ENCODER
+                noise[at:at + 7] *= ENCODER_NOISE
         else:
             noise = self._no_noise
         ch, tg = self.units["chaser"], self.units["target"]
