@@ -1049,14 +1049,21 @@ def _store_body(c, v, R, L, c1, v1, R1, L1):
 
 @njit(cache=True)
 def pair_advance_held(tip, face, normal, half, ca, va, Ra, La, Iia, ma, cb, vb, Rb, Lb, Iib, mb, Wa, Wb, f, ready,
-                      meeting, margin, Phi, Gam, origin, h):
+                      meeting, margin, Phi, Gam, origin, h, U):
     """The loop's tick of both bodies where the contact model does not act within it, in one call:
     their :func:`pair_state`, then -- unless the model is ``ready``, the tip is ``inside`` the face
     and ``d + |d'| h + margin > meeting`` (the surfaces may meet within the tick, which the caller
-    then sub-steps) -- :func:`pair_step_held` under ``W* - f U*``, written into the bodies' arrays.
-    Returns ``(stepped, the held wrenches' x forces)``."""
-    d, dd, _, _, _, inside, Ua, Ub = pair_state(tip, face, normal, half, ca, Ra, va, La, Iia, cb, Rb, vb, Lb, Iib)
+    then sub-steps, with the pair's state of the bodies as they are written into ``U``: the unit
+    wrenches ``U_a``, ``U_b`` in ``U[:6]``, ``U[6:12]``, the face's normal in {L} in ``U[12:15]``) --
+    :func:`pair_step_held` under ``W* - f U*``, written into the bodies' arrays. Returns
+    ``(stepped, the held wrenches' x forces)``."""
+    d, dd, _, n, _, inside, Ua, Ub = pair_state(tip, face, normal, half, ca, Ra, va, La, Iia, cb, Rb, vb, Lb, Iib)
     if ready and inside and d + abs(dd) * h + margin > meeting:
+        for i in range(6):
+            U[i] = Ua[i]
+            U[6 + i] = Ub[i]
+        for i in range(3):
+            U[12 + i] = n[i]
         return False, 0.0, 0.0
     a, b, fa, fb = pair_step_held(ca, va, Ra, La, Iia, ma, cb, vb, Rb, Lb, Iib, mb, Wa, Wb, f, Ua, Ub, Phi, Gam,
                                   origin, h)

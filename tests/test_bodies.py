@@ -87,10 +87,12 @@ def test_the_loops_held_step_is_the_held_wrenches_step_or_none():
         a.set_twist([0.05, 0.0, 0.0, 0.01, -0.02, 0.03])
         return a, Body(800.0, np.diag([200.0, 220.0, 180.0]), np.array([2.0 + gap, 0.0, 0.0]), np.zeros(3))
 
+    U = np.zeros(15)
+
     def advance(a, b, Wa, Wb, f, ready, meeting):
         return _k.pair_advance_held(geo.tip, geo.face, geo.normal, geo.half_size, a.c, a.v, a.R, a.L, a._Iinv,
                                     a.mass, b.c, b.v, b.R, b.L, b._Iinv, b.mass, Wa, Wb, f, ready, meeting, 0.002,
-                                    Phi, Gam, prop.origin, 0.004)
+                                    Phi, Gam, prop.origin, 0.004, U)
 
     Wa, Wb, f = np.array([1.0, -2.0, 0.5, 0.1, 0.0, -0.1]), np.array([-3.0, 0.5, 0.0, 0.0, 0.2, 0.0]), 40.0
     for ready in (False, True):
@@ -108,9 +110,12 @@ def test_the_loops_held_step_is_the_held_wrenches_step_or_none():
                 np.testing.assert_allclose(w, u, rtol=0, atol=1e-15)
     a, b = pair(0.001)  # 1 mm apart, closing at 5 cm/s: within the margin of meeting at d = 0
     before = a.state() + b.state()
+    U[:] = np.nan
     assert advance(a, b, Wa, Wb, f, True, 0.0) == (False, 0.0, 0.0)
     for u, w in zip(before, a.state() + b.state(), strict=True):
         np.testing.assert_array_equal(w, u)
+    _, _, _, n, _, _, Ua, Ub = geo.state_and_units(a, b)  # the pair's state there, for the caller's sub-steps
+    np.testing.assert_array_equal(U, np.r_[Ua, Ub, n])
     assert advance(a, b, Wa, Wb, f, False, 0.0)[0]  # no model yet: stepped
 
 

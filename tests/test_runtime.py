@@ -670,7 +670,7 @@ from rss_pin import _kernels as K
 from rss_pin.hardware.config import lab_config
 from rss_pin.hardware.runtime import LAB_COLUMNS, LabRuntime
 from rss_pin.simulator.loop import Docking, RunLoop
-names = ("substep_pair", "pair_state", "sense_pair", "sense_log_pair", "pair_advance_held", "prepare_qp", "qp_met",
+names = ("substep_pair", "sense_pair", "sense_log_pair", "pair_advance_held", "prepare_qp", "qp_met",
          "qp_feasible", "qp_rows", "accept_into", "met_accept", "check_step", "backtrack", "store_pose", "track_rates",
          "side_command", "plate_from_joints", "stream_accept", "stream_error", "ls_accumulate", "sym_lstsq")
 every = {{n: f for n, f in vars(K).items() if hasattr(f, "signatures")}}

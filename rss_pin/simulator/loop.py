@@ -173,6 +173,7 @@ class Docking:
         self.bias = {s: np.zeros(6) for s in SIDES}
         self.identification = {}
         self._units = np.zeros(12)  # the tick's unit contact wrenches on each spacecraft (_advance's scratch)
+        self._held_units = np.zeros(15)  # ... and the face's normal, where the model sub-steps
         if prepare and c["payload"] == "identified":
             self.identify()
         elif prepare:
@@ -481,12 +482,13 @@ class Docking:
             stepped, fx_c, fx_t = _k.pair_advance_held(
                 geo.tip, geo.face, geo.normal, float(geo.half_size), bc.c, bc.v, bc.R, bc.L, bc._Iinv, bc.mass,
                 bt.c, bt.v, bt.R, bt.L, bt._Iinv, bt.mass, Wc, Wt, f_model_r, est.ready, est.meeting,
-                MEETING_MARGIN, Phi, Gam, prop.origin, dt)
+                MEETING_MARGIN, Phi, Gam, prop.origin, dt, self._held_units)
             if stepped:
                 applied = 0.0
             else:  # the model acts: sub-stepped on the simulated poses
-                _, _, _, n_L, _, _, Uc, Ut = geo.state_and_units(bc, bt)  # U*: a unit contact force's wrench on each
-                held_c, held_t = Wc - f_model_r * Uc, Wt - f_model_r * Ut
+                U = self._held_units  # U*: a unit contact force's wrench on each, and the face's normal
+                n_L = U[12:15]
+                held_c, held_t = Wc - f_model_r * U[:6], Wt - f_model_r * U[6:12]
                 nsub = max(2, int(math.ceil(math.sqrt(est.stiffness / mu) * dt / SUBSTEP_OMEGA_H)))
                 Fc = _substep_model(bc, bt, held_c, held_t, geo, est.theta, prop, dt, nsub)
                 applied = float(Fc[:3] @ n_L)
@@ -604,14 +606,13 @@ class RunLoop:
         self._meas = None
 
     def warm_contact(self) -> None:
-        """Load the compiled paths that a tick first takes mid-contact -- the pair's contact state
-        and the contact model's sub-steps, on a throwaway copy of the two spacecraft, and the
+        """Load the compiled paths that a tick first takes mid-contact -- the contact model's
+        sub-steps, on a throwaway copy of the two spacecraft, and the
         contact estimator's update (:meth:`~rss_pin.simulator.delay.ContactEstimator.warm`): numba
         loads a cached kernel on its first call, a stall of ms that in contact would hold up a
         tick (and, in a lab, the drives)."""
         self.docking.estimator.warm()
         a, b = (Body(x.mass, x.inertia, *x.state()) for x in (self.bc, self.bt))
-        self.geo.state_and_units(a, b)
         _substep_model(a, b, np.zeros(6), np.zeros(6), self.geo, np.array([1e5, 600.0, 0.0]), self.prop,
                        self.docking.dt, 2)
 
