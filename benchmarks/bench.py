@@ -486,14 +486,15 @@ def _lab_config(tmp: Path, rate: float, watchdog: int) -> Path:
     return path
 
 
-def bench_lab_loop(duration: float = 20.0, watchdog: int = 10):
+def bench_lab_loop(duration: float = 20.0, watchdog: float = 0.04):
     """``rss-pin lab run`` against ``rss-pin lab emulate`` (two processes, UDP on 127.0.0.1) at
     250 Hz and 1 kHz for ``duration`` s of docking each: the tick's compute time and the period's
     error (wake-up against the schedule), median and 99th percentile, over the run's ticks, and
     the deadlines missed (a tick that ended after the next one was due) and the commands that
     reached the drives late (sent after the transport delay had passed since their tick's
-    deadline: the drives extrapolate, then catch up). The watchdogs wait
-    ``watchdog`` ticks: this shared machine stalls a process for tens of ms now and then."""
+    deadline: the drives extrapolate, then catch up). The watchdogs wait ``watchdog`` s at either
+    rate (10 ticks at 250 Hz, 40 at 1 kHz): this shared machine stalls a process for tens of ms
+    now and then, and ten ticks at 1 kHz held most of its runs there before their docking ended."""
     import subprocess
     import sys
     import tempfile
@@ -503,7 +504,7 @@ def bench_lab_loop(duration: float = 20.0, watchdog: int = 10):
     out = {}
     with tempfile.TemporaryDirectory() as tmp:
         for rate in (250.0, 1000.0):
-            cfg = _lab_config(Path(tmp), rate, watchdog)
+            cfg = _lab_config(Path(tmp), rate, int(round(watchdog * rate)))
             em = subprocess.Popen([sys.executable, "-m", "rss_pin.cli", "lab", "emulate", str(cfg), "--duration",
                                    str(duration + 40)], stdout=subprocess.PIPE, text=True)
             try:
@@ -529,6 +530,7 @@ def bench_lab_loop(duration: float = 20.0, watchdog: int = 10):
                 "commands_late_at_drives": int((cols["compute"][run] + cols["lateness"][run]
                                                 > meta["config"]["docking"]["delay"] + 1e-12).sum()),
                 "holds": [h["reason"] for h in summary["holds"]], "period_us": 1e6 / rate,
+                "watchdog_ticks": meta["config"]["watchdog_ticks"],
                 "realtime": meta.get("realtime", 0), "cpus": meta.get("cpus"),  # what the runtime got (its log's)
                 "wait": meta["config"]["wait"]}
     k = out["1000_hz"]
@@ -543,7 +545,7 @@ def bench_lab_loop(duration: float = 20.0, watchdog: int = 10):
         os.sched_setaffinity(0, allowed)
     k["fixed_work_median_us"], k["fixed_work_p99_us"] = float(np.median(fixed)), float(np.percentile(fixed, 99))
     return {"median_us": k["compute_median_us"], "baseline_us": k["period_us"], "n": k["ticks"], **out,
-            "watchdog_ticks": watchdog, "duration_s": duration,
+            "watchdog_s": watchdog, "duration_s": duration,
             "baseline": "the 1 kHz period (compute in it)"}
 
 
@@ -609,9 +611,10 @@ def readme_table(results: dict) -> str:
             if r.get("cpus"):
                 prio += (f", its loop on CPU {', '.join(map(str, r['cpus']))} ({r['wait']} between ticks), "
                          "the emulator on the others")
+            wd = f", the watchdogs at {r['watchdog_ticks']} ticks" if "watchdog_ticks" in r else ""
             lines.append(f"`lab_loop` at {name} ({r.get('run_ticks', r['ticks'])} ticks of docking, runtime and "
                          f"emulator as two "
-                         f"processes{prio}): compute median {r['compute_median_us']:.0f} us, 99th percentile "
+                         f"processes{prio}{wd}): compute median {r['compute_median_us']:.0f} us, 99th percentile "
                          f"{r['compute_p99_us']:.0f} us "
                          f"({r['compute_p99_us'] / r['period_us']:.0%} of the period); period error median "
                          f"{r['period_error_median_us']:.0f} us, 99th percentile {r['period_error_p99_us']:.0f} us; "
