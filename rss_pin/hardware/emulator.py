@@ -239,30 +239,30 @@ class LabEmulator:
             last = now
             if (t_end is not None and now >= t_end) or (stop is not None and stop()):
                 break
-            if now >= next_sample:
+            # what came is read (and answered) first, each turn: between samples the thread waits
+            # for it (select, or polling with short sleeps); once a sample is due, it only looks
+            due = now >= next_sample
+            wait = min(next_sample - now, 0.05)
+            ready = self.sel.select(0.0 if due or self.poll else wait)
+            for key, _ in ready:
+                self._read(key.fileobj, key.data)
+            if due:
                 # the sensors sample on their own clock, at its ticks, served when this thread gets
                 # to them: behind, it samples every tick that has passed (hardware would have), up
-                # to CATCH_UP of them, the ones before those lost, one a turn. The commands that
-                # came meanwhile are read (and answered) before each: hardware would have had them
-                # (each is due a period on, its segment beginning after the transport delay), and
-                # its drives answer through the catch-up (64 samples take 6 ms here). Sampled
-                # before them, the drives would run on along their last segment and then catch
-                # up; one sample for the whole stall would hold several of the drives' changes of
-                # speed: either puts a jolt in the readings that a stall of this thread, not of
-                # the loop, caused
-                for key, _ in self.sel.select(0.0):
-                    self._read(key.fileobj, key.data)
+                # to CATCH_UP of them, the ones before those lost, one a turn, each after the
+                # commands that came meanwhile were read: hardware would have had them (each is
+                # due a period on, its segment beginning after the transport delay), and its
+                # drives answer through the catch-up (64 samples take 6 ms here). Sampled before
+                # them, the drives would run on along their last segment and then catch up; one
+                # sample for the whole stall would hold several of the drives' changes of speed:
+                # either puts a jolt in the readings that a stall of this thread, not of the loop,
+                # caused
                 behind = math.floor((now - next_sample) / self.period)
                 next_sample += self.period * max(0, behind - CATCH_UP + 1)
                 self._sample(next_sample)
                 next_sample += self.period
-                continue
-            wait = min(next_sample - now, 0.05)
-            ready = self.sel.select(0.0 if self.poll else wait)
-            if not ready and self.poll:
+            elif not ready and self.poll:
                 time.sleep(min(wait, self.poll))
-            for key, _ in ready:
-                self._read(key.fileobj, key.data)
         restore()
         return self.counters()
 
