@@ -16,6 +16,7 @@ import pytest
 
 from rss_pin.errors import ConfigError, LabFault
 from rss_pin.hardware.config import defaults, lab_config
+from rss_pin.hardware.emulator import RUN_ON
 from rss_pin.hardware.spacemouse import SpaceMouseInput, shape
 
 #: keeps real time: run alone, after the tests that share the cores (make test)
@@ -228,11 +229,11 @@ def test_lab_run_pushes_the_spacecraft_then_holds_when_unplugged(tmp_path, fake_
         m = meta["config"]["docking"]["chaser"]["mass"]
         t, vy, sat = cols["t"][run], cols["chaser_vy"][run], cols["saturated"][run]
         # the slope in each half second of the run that kept time -- no tick later than the
-        # drives' 5 periods of running on, none saturated (a saturated tick sets the spacecraft to
+        # drives' RUN_ON periods of running on, none saturated (a saturated tick sets the spacecraft to
         # what its platform did) --, and their median: a stall of this shared machine beyond them
         # makes the drives stop hard and catch up, and the sensors read that jolt, which the
         # spacecraft take as a push (tens of ms at 800-2300 N on a loaded day)
-        kept = ~((cols["lateness"][run] > 5.0 / meta["config"]["rate"]) | (sat > 0))
+        kept = ~((cols["lateness"][run] > RUN_ON / meta["config"]["rate"]) | (sat > 0))
         slopes = [np.polyfit(t[w], vy[w], 1)[0] for a in np.arange(t[0], t[-1] - 0.5, 0.5)
                   if (w := (t >= a) & (t < a + 0.5)).sum() > 50 and kept[w].all()]
         assert len(slopes) >= 4, (len(slopes), int((~kept).sum()))  # (2 s of it)

@@ -62,6 +62,7 @@ from .protocol import (
     unpack_rdt_request,
 )
 
+RUN_ON = 5  # loop periods a drive that misses its setpoints goes on along its last segment (at least 4 ms)
 CATCH_UP = 64  # sensor periods a stalled serving thread samples afterwards (the ones before are lost)
 SENSOR_FAULT_STATUS = 0x00010000  # an RDT status bit: "excessive strain" class faults set bits like it
 
@@ -152,11 +153,11 @@ class LabEmulator:
         n = math.ceil(e["sensor_rate"] * self.window) + 2
         self._window = {name: np.zeros((n, 6)) for name in PLATFORMS}
         self._ends, self._spans = np.zeros(n), np.zeros(n)
-        # a drive that misses its setpoints goes on along its last segment for up to 5 periods (no
-        # less than 4 ms) before it holds: a late setpoint is a small correction, not a jump
+        # a drive that misses its setpoints goes on along its last segment for up to RUN_ON periods
+        # (no less than 4 ms) before it holds: a late setpoint is a small correction, not a jump
         for s in SIDES:
             axes = self.lab.units[s].axes
-            axes.extrapolate = max(5.0 / c["rate"], 0.004)
+            axes.extrapolate = max(RUN_ON / c["rate"], 0.004)
             # and their own profile accelerates no harder than twice the runtime's limit: a late
             # setpoint's catch-up cannot jump (a jump reads as a spike of inertia at the sensor)
             axes.accel_limit = 2.0 * np.asarray(c["drives"][self.layout.side(s).platform.name]["max_acceleration"])
