@@ -43,10 +43,9 @@ if __name__ == "__main__":
     vc, vt = cols["chaser_vx"][run], cols["target_vx"][run]
     t = cols["t"][run]
     # the contact: what the spacecraft received along the face normal, after their 1 s launch
-    touched = np.flatnonzero((np.abs(cols["applied_contact"][run]) > 1.0) & (t > t[0] + 1.2)) if run.any() else []
     if not run.any():  # a watchdog held the platforms before the run began (the holds below say why)
         print("0 ticks of the run: held before it began")
-    elif len(touched):
+    elif len(touched := np.flatnonzero((np.abs(cols["applied_contact"][run]) > 1.0) & (t > t[0] + 1.2))):
         k = touched[0]
         print(f"{int(run.sum())} ticks at {meta['rate']:g} Hz; contact from {t[k] - t[0]:.2f} s; "
               f"chaser {vc[k - 5]:.4f} -> {vc[-1]:.4f} m/s, target {vt[k - 5]:.4f} -> {vt[-1]:.4f} m/s")
