@@ -247,29 +247,36 @@ def _work_size(us: float) -> int:
     return k
 
 
-def _fixed_work_us(us: float, n: int, rate: float | None = None) -> np.ndarray:
+def _fixed_work_us(us, n: int, rate: float | None = None) -> np.ndarray:
     """``n`` timings [us] of one fixed piece of pure Python work that takes about ``us``: what the
     machine alone adds to the tail of a loop of that length (its interrupts, its other tenants).
     With ``rate``, on that schedule, spinning between (as the lab loop's ``wait: spin``), its size
-    set on the same schedule (work after a wait runs at another speed than back to back)."""
-    def timed(k, m):
-        out = np.empty(m)
+    set on the same schedule (work after a wait runs at another speed than back to back). ``us`` a
+    sequence: a piece of each size, taken in turn, tick by tick, so that a drift of the machine's
+    speed reaches them alike; an ``(n, len(us))`` array then."""
+    sizes = np.atleast_1d(np.asarray(us, float))
+
+    def timed(ks, m):
+        out = np.empty((m, len(ks)))
         due = time.perf_counter()
         for i in range(m):
-            if rate:
-                due += 1.0 / rate
-                while time.perf_counter() < due:
-                    pass
-            t0 = time.perf_counter()
-            _work(k)
-            out[i] = (time.perf_counter() - t0) * 1e6
+            for j, k in enumerate(ks):
+                if rate:
+                    due += 1.0 / rate
+                    while time.perf_counter() < due:
+                        pass
+                t0 = time.perf_counter()
+                _work(k)
+                out[i, j] = (time.perf_counter() - t0) * 1e6
         return out
 
-    k = _work_size(us)
+    ks = [_work_size(x) for x in sizes]
     if rate:
         for _ in range(2):
-            k = max(1, int(k * us / float(np.median(timed(k, 300)))))
-    return timed(k, n)
+            med = np.median(timed(ks, 300), axis=0)
+            ks = [max(1, int(k * x / m)) for k, x, m in zip(ks, sizes, med, strict=True)]
+    out = timed(ks, n)
+    return out if np.ndim(us) else out[:, 0]
 
 
 def bench_dock_tick(rounds: int = 3):
@@ -535,15 +542,23 @@ def bench_lab_loop(duration: float = 20.0, watchdog: float = 0.04):
                 "wait": meta["config"]["wait"]}
     k = out["1000_hz"]
     # the machine's floor for the 1 kHz aim: fixed work of the compute's median, on the loop's CPU
-    # and schedule, spinning between, without the network or the emulator
+    # and schedule, spinning between, without the network or the emulator -- and of a half and a
+    # quarter of it, what a tick that much cheaper would meet here (the tail of a noisy machine is
+    # not proportional to the work)
     allowed = os.sched_getaffinity(0)
+    floor = []
     try:
         if k["cpus"]:
             os.sched_setaffinity(0, set(k["cpus"]))
-        fixed = _fixed_work_us(k["compute_median_us"], int(5 * 1000.0), rate=1000.0)
+        parts = (1.0, 0.5, 0.25)
+        fixed = _fixed_work_us([x * k["compute_median_us"] for x in parts], int(5 * 1000.0), rate=1000.0)
+        for part, f in zip(parts, fixed.T, strict=True):
+            floor.append({"of_compute_median": part, "median_us": float(np.median(f)),
+                          "p99_us": float(np.percentile(f, 99))})
     finally:
         os.sched_setaffinity(0, allowed)
-    k["fixed_work_median_us"], k["fixed_work_p99_us"] = float(np.median(fixed)), float(np.percentile(fixed, 99))
+    k["fixed_work_median_us"], k["fixed_work_p99_us"] = floor[0]["median_us"], floor[0]["p99_us"]
+    k["fixed_work_floor"] = floor
     return {"median_us": k["compute_median_us"], "baseline_us": k["period_us"], "n": k["ticks"], **out,
             "watchdog_s": watchdog, "duration_s": duration,
             "baseline": "the 1 kHz period (compute in it)"}
@@ -621,7 +636,14 @@ def readme_table(results: dict) -> str:
                          f"{r['missed_deadlines']} missed deadlines, "
                          f"{r.get('commands_late_at_drives', 'n/a')} commands past the drives' transport delay; "
                          f"holds: {', '.join(r['holds']) or 'none'}.")
-            if "fixed_work_p99_us" in r:
+            floor = r.get("fixed_work_floor")
+            if floor:  # (each piece's median as measured: a machine whose speed drifts misses the size aimed at)
+                lines[-1] += (" Fixed pieces of pure Python work on the same CPU and schedule without the network, "
+                              "this machine's own floor: " + "; ".join(
+                                  f"median {f['median_us']:.0f} us ({f['median_us'] / r['compute_median_us']:.2f}x "
+                                  f"the compute's), 99th percentile {f['p99_us']:.0f} us "
+                                  f"({f['p99_us'] / r['period_us']:.0%})" for f in floor) + ".")
+            elif "fixed_work_p99_us" in r:
                 fw, fp = r["fixed_work_median_us"], r["fixed_work_p99_us"]
                 lines[-1] += (f" A fixed piece of pure Python work of about that median ({fw:.0f} us), on the same "
                               f"CPU and schedule without the network: 99th percentile {fp:.0f} us "
