@@ -543,6 +543,40 @@ def test_kill_9_loses_at_most_the_last_second(lab, tmp_path):
 
 
 @pytest.mark.realtime
+def test_the_set_up_runs_at_normal_priority_the_loop_at_the_granted_one(lab, tmp_path, monkeypatch):
+    """The set-up (connect, warm-up: seconds of work) runs at normal priority and only the loop
+    under the SCHED_FIFO priority the system grants (root: CI): the set-up's work under FIFO used
+    up the kernel's real-time share (``sched_rt_runtime_us``) and the kernel throttled the loop's
+    first ticks (tick 1 woke 24-37 ms late here)."""
+    from rss_pin.hardware import runtime as R
+
+    start, _ = lab
+    cfg = write_config(tmp_path)
+    start(cfg)
+    seen = {}
+    warm, loop = R.LabRuntime._warm, R.LabRuntime._loop
+
+    def spy_warm(self):
+        seen["warm"] = os.sched_getscheduler(0)
+        return warm(self)
+
+    def spy_loop(self, log):
+        seen["loop"] = os.sched_getscheduler(0)
+        return loop(self, log)
+
+    monkeypatch.setattr(R.LabRuntime, "_warm", spy_warm)
+    monkeypatch.setattr(R.LabRuntime, "_loop", spy_loop)
+    log = tmp_path / "run.parquet"
+    # (in a thread of its own: the priority is the calling thread's, and pytest's stays as it was)
+    th = threading.Thread(target=R.run_lab, args=(str(cfg), log, 0.2), kwargs={"out": None})
+    th.start()
+    th.join(TIMEOUT)
+    assert not th.is_alive()
+    meta = read_run_log(log)[1]
+    assert meta["realtime"] == (10 if os.geteuid() == 0 else 0)
+    assert seen == {"warm": os.SCHED_OTHER, "loop": os.SCHED_FIFO if meta["realtime"] else os.SCHED_OTHER}
+
+
 def test_netft_client_reads_the_emulated_sensor(lab, tmp_path):
     """The PyPI netft client (a client nobody here wrote) reads the emulated RDT server: one
     sample on request, in counts, of the hardware's weight."""

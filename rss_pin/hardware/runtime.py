@@ -616,6 +616,11 @@ class LabRuntime:
                 old[sig] = signal.signal(sig, self._signal)
         log = None
         realtime = c["realtime"] if set_realtime(c["realtime"], self.out) else 0  # what the system granted
+        if realtime:
+            # ... for the loop: the set-up runs at normal priority. Its seconds of work under SCHED_FIFO
+            # would use up the real-time share (sched_rt_runtime_us, 0.95 s a second) and the kernel
+            # would throttle the loop's first ticks (measured: tick 1 woke 24-37 ms late)
+            os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
         allowed = sorted(os.sched_getaffinity(0))
         cpus = set_affinity(c["cpus"], self.out)  # the loop's (granted, or None)
         # the log's writer runs on the process's other CPUs (all of them, if the loop has every one)
@@ -631,6 +636,8 @@ class LabRuntime:
                     "cpus": cpus}
             log = RunLogWriter(self.log_path, LAB_COLUMNS, meta, max(1, int(c["log"]["flush"] * c["rate"])),
                                cpus=writer_cpus)
+            if realtime:
+                set_realtime(realtime)
             self.out(f"lab run: {c['rate']:g} Hz, log {self.log_path}", flush=True)
             summary = self._loop(log)
         finally:
