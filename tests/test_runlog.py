@@ -88,6 +88,28 @@ def test_an_existing_log_is_never_overwritten(tmp_path):
         RunLogWriter(f, ["t"], {}, 5)
 
 
+def test_a_log_discarded_before_its_first_row_leaves_nothing(tmp_path):
+    """A writer started without waiting for its process (``wait=False``: the run sets up
+    meanwhile) and discarded -- a run whose set-up failed -- removes the folder it made, so that the
+    name is free again; a log with an event in it is kept. ``discard`` twice does nothing."""
+    path = tmp_path / "run.parquet"
+    w = RunLogWriter(path, ["t"], {}, 4, wait=False)
+    assert path.is_dir()
+    w.discard()
+    w.discard()
+    assert not path.exists() and w._proc.returncode is not None
+    w = RunLogWriter(path, ["t"], {}, 4, wait=False)  # the same name again, and a whole log in it
+    w.wait_ready()
+    w.row()[0] = 1.0
+    w.close({"ticks": 1})
+    assert read_run_log(path)[0]["t"].tolist() == [1.0]
+    kept = tmp_path / "kept.parquet"
+    w = RunLogWriter(kept, ["t"], {}, 4, wait=False)
+    w.event(event="hold", reason="x")
+    w.discard()
+    assert (kept / "_events.jsonl").read_text().count("hold") == 1
+
+
 def test_not_a_run_log(tmp_path):
     with pytest.raises(InputFileError, match="not a lab run log"):
         read_run_log(tmp_path)

@@ -577,6 +577,23 @@ def test_the_set_up_runs_at_normal_priority_the_loop_at_the_granted_one(lab, tmp
     assert seen == {"warm": os.SCHED_OTHER, "loop": os.SCHED_FIFO if meta["realtime"] else os.SCHED_OTHER}
 
 
+def test_a_run_whose_lab_does_not_answer_leaves_no_log(tmp_path):
+    """With no lab on its ports the run fails in its set-up, in one line that names the drives that
+    did not answer and the wait; the log's writer, started first, is taken back with its folder, so
+    the same name can be used at once. A log that exists is refused before anything is sent."""
+    cfg = write_config(tmp_path)
+    log = tmp_path / "run.parquet"
+    r = subprocess.run([*PY, "lab", "run", str(cfg), "--log", str(log)], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and r.stderr.strip().splitlines() == [r.stderr.strip()], r.stderr
+    assert "slide drives at 127.0.0.1:" in r.stderr and "did not answer within 2 s" in r.stderr
+    assert not log.exists()
+    log.mkdir()
+    (log / "part-000000.parquet").write_bytes(b"")
+    r = subprocess.run([*PY, "lab", "run", str(cfg), "--log", str(log)], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "never overwritten" in r.stderr and "did not answer" not in r.stderr, r.stderr
+    assert sorted(p.name for p in log.iterdir()) == ["part-000000.parquet"]
+
+
 def test_netft_client_reads_the_emulated_sensor(lab, tmp_path):
     """The PyPI netft client (a client nobody here wrote) reads the emulated RDT server: one
     sample on request, in counts, of the hardware's weight."""

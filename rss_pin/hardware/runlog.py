@@ -44,7 +44,7 @@ class RunLogWriter:
     pipe whole: nothing is lost (the loop may then wait for the pipe).
     """
 
-    def __init__(self, path, columns, meta: dict, rows_per_part: int, cpus=None):
+    def __init__(self, path, columns, meta: dict, rows_per_part: int, cpus=None, wait: bool = True):
         self.path = Path(path)
         self.cpus = cpus
         if self.path.exists() and (not self.path.is_dir() or any(self.path.iterdir())):
@@ -83,15 +83,22 @@ class RunLogWriter:
         # at once, before its interpreter has started (it and the threads it makes inherit this):
         # it starts on the loop's CPUs, at its priority
         _background(cpus, self._proc.pid)
-        # the loop begins once the writer has set itself up (its imports take a core for 0.3-0.5 s)
+        self._ready = self._released = False
+        if wait:
+            self.wait_ready()
+
+    def wait_ready(self, timeout: float = 60.0) -> None:
+        """Until the writer process has set itself up (its imports take a core for 0.3-1.3 s): a
+        loop begins after it. ``wait=False`` at creation leaves this to the caller, who may set
+        up meanwhile. A writer that does not start is an error (the log discarded)."""
+        if self._ready:
+            return
         try:
-            ready = self._conn.poll(60.0) and self._conn.recv() == ("ready", None)
+            self._ready = self._conn.poll(timeout) and self._conn.recv() == ("ready", None)
         except (EOFError, OSError):
-            ready = False
-        if not ready:
-            self._proc.kill()
-            self._proc.wait()
-            self._release()
+            self._ready = False
+        if not self._ready:
+            self.discard()
             raise OutputFileError(self.path, "the log's writer process did not start")
 
     def row(self) -> np.ndarray:
@@ -158,9 +165,28 @@ class RunLogWriter:
             raise OutputFileError(self.path, f"a part could not be written: {self.error}")
 
 
+    def discard(self) -> None:
+        """The log of a run that never began, taken back: its writer stopped and, when no row and
+        no event was written, its folder removed -- a run that fails in its set-up leaves no log
+        behind, and its name stays free (a log is never overwritten). Once; then nothing."""
+        if self._released:
+            return
+        self._proc.kill()
+        self._proc.wait()
+        self._release()
+        if self.rows == 0 and self.parts == 0:
+            ev = self.path / "_events.jsonl"
+            try:
+                if ev.stat().st_size == 0:
+                    ev.unlink()
+                self.path.rmdir()  # (only if empty: nothing but what this writer made)
+            except OSError:
+                pass
+
     def _release(self) -> None:
         """After the writer process has ended: the pipe closed, the shared memory freed, the events
         closed."""
+        self._released = True
         self._conn.close()
         del self._slots
         self._shm.close()

@@ -625,26 +625,33 @@ class LabRuntime:
         cpus = set_affinity(c["cpus"], self.out)  # the loop's (granted, or None)
         # the log's writer runs on the process's other CPUs (all of them, if the loop has every one)
         writer_cpus = None if cpus is None else ([x for x in allowed if x not in cpus] or allowed)
+        meta = {"config": c, "columns": LAB_COLUMNS, "modes": MODES, "rate": c["rate"], "realtime": realtime,
+                "cpus": cpus}
+        began = False
         try:
+            # the log's writer starts first (a log that exists is refused before anything moves), and
+            # its interpreter sets itself up on its CPUs while this one connects and warms up
+            log = RunLogWriter(self.log_path, LAB_COLUMNS, meta, max(1, int(c["log"]["flush"] * c["rate"])),
+                               cpus=writer_cpus, wait=False)
             self._open()
             self._connect()
             self._warm()
+            log.wait_ready()
             for x in (*self.sensors.values(), *self.drives.values()):
                 x.poll()
                 x.reset_counts()  # what queued while warming up is not the loop's
-            meta = {"config": c, "columns": LAB_COLUMNS, "modes": MODES, "rate": c["rate"], "realtime": realtime,
-                    "cpus": cpus}
-            log = RunLogWriter(self.log_path, LAB_COLUMNS, meta, max(1, int(c["log"]["flush"] * c["rate"])),
-                               cpus=writer_cpus)
             if realtime:
                 set_realtime(realtime)
             self.out(f"lab run: {c['rate']:g} Hz, log {self.log_path}", flush=True)
+            began = True
             summary = self._loop(log)
         finally:
             try:
                 self._final_hold()
             finally:
                 self._close()
+                if log is not None and not began:  # (a set-up that failed leaves no log)
+                    log.discard()
                 if main:
                     for sig, h in old.items():
                         signal.signal(sig, h)
