@@ -28,7 +28,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
-from scipy.linalg import expm
 
 from ..errors import InertiaError
 from ..spatial import as_finite, in_range
@@ -89,6 +88,8 @@ class Spacecraft:
         Z[6:12, :6] = -Minv @ self.K
         Z[6:12, 6:12] = -Minv @ self.B
         Z[6:12, 12:] = Minv
+        from scipy.linalg import expm  # (here: scipy.linalg takes 0.3 s to import, the rigid body needs none of it)
+
         E = expm(Z * self.dt)
         self._Phi = E[:12, :12]
         self._Gam = E[:12, 12:]
