@@ -544,37 +544,45 @@ def test_kill_9_loses_at_most_the_last_second(lab, tmp_path):
 
 @pytest.mark.realtime
 def test_the_set_up_runs_at_normal_priority_the_loop_at_the_granted_one(lab, tmp_path, monkeypatch):
-    """The set-up (connect, warm-up: seconds of work) runs at normal priority and only the loop
-    under the SCHED_FIFO priority the system grants (root: CI): the set-up's work under FIFO used
-    up the kernel's real-time share (``sched_rt_runtime_us``) and the kernel throttled the loop's
-    first ticks (tick 1 woke 24-37 ms late here)."""
+    """Seconds of work -- the set-up (connect, warm-up), the identification's fit -- run at normal
+    priority and the loop under the SCHED_FIFO priority the system grants (root: CI): the set-up's
+    work under FIFO used up the kernel's real-time share (``sched_rt_runtime_us``) and the kernel
+    throttled the loop's first ticks (tick 1 woke 24-37 ms late here). The fit here is a spy that
+    says how it was called, then refuses the data: the run holds for that reason."""
     from rss_pin.hardware import runtime as R
+    from rss_pin.zerog import identification
 
     start, _ = lab
-    cfg = write_config(tmp_path)
+    cfg = write_config(tmp_path, **{"docking.payload": "identified", "identify_duration": 8.0,
+                                    "emulator.start_aux.slide": 0.0, "watchdog_ticks": 25})
     start(cfg)
     seen = {}
-    warm, loop = R.LabRuntime._warm, R.LabRuntime._loop
 
-    def spy_warm(self):
-        seen["warm"] = os.sched_getscheduler(0)
-        return warm(self)
+    def spy(name, f):
+        def g(*a, **k):
+            seen[name] = os.sched_getscheduler(0)
+            return f(*a, **k)
+        return g
 
-    def spy_loop(self, log):
-        seen["loop"] = os.sched_getscheduler(0)
-        return loop(self, log)
+    def fit(*a, **k):
+        seen["fit"] = os.sched_getscheduler(0)
+        raise identification.IdentificationError("the test's spy")
 
-    monkeypatch.setattr(R.LabRuntime, "_warm", spy_warm)
-    monkeypatch.setattr(R.LabRuntime, "_loop", spy_loop)
+    monkeypatch.setattr(R.LabRuntime, "_warm", spy("warm", R.LabRuntime._warm))
+    monkeypatch.setattr(R.LabRuntime, "_loop", spy("loop", R.LabRuntime._loop))
+    monkeypatch.setattr(R.LabRuntime, "_identify_step", spy("identify", R.LabRuntime._identify_step))
+    monkeypatch.setattr(identification, "identify_log", fit)
     log = tmp_path / "run.parquet"
     # (in a thread of its own: the priority is the calling thread's, and pytest's stays as it was)
     th = threading.Thread(target=R.run_lab, args=(str(cfg), log, 0.2), kwargs={"out": None})
     th.start()
     th.join(TIMEOUT)
     assert not th.is_alive()
-    meta = read_run_log(log)[1]
+    cols, meta, events, summary = read_run_log(log)
+    assert summary["fault"] == "identification: the test's spy"
     assert meta["realtime"] == (10 if os.geteuid() == 0 else 0)
-    assert seen == {"warm": os.SCHED_OTHER, "loop": os.SCHED_FIFO if meta["realtime"] else os.SCHED_OTHER}
+    loop = os.SCHED_FIFO if meta["realtime"] else os.SCHED_OTHER
+    assert seen == {"warm": os.SCHED_OTHER, "loop": loop, "identify": loop, "fit": os.SCHED_OTHER}
 
 
 def test_a_run_whose_lab_does_not_answer_leaves_no_log(tmp_path):

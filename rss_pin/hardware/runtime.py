@@ -43,6 +43,7 @@ stop, then the log is closed and the run ends.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import os
@@ -239,6 +240,7 @@ class LabRuntime:
         self.holds: list[dict] = []
         self.reason = ""
         self._stop = None  # why the run is to end (a signal, a stop datagram, its duration)
+        self.realtime = 0  # the SCHED_FIFO priority the loop runs at (0: normal), once run() knows it
         self._resume = False
 
     # -- set-up ----------------------------------------------------------------------------------
@@ -474,21 +476,23 @@ class LabRuntime:
 
         t_fit = time.monotonic()
         out = {}
-        for s in SIDES:
-            tt, pos, quat, F, measured = _on_the_schedule(self.id_rows[s], self.dt)
-            side = self.layout.side(s)
-            res = identify_log(SensorLog(tt, pos, quat, F), side.platform.sensor_placement, "consistent",
-                               mask=measured, reject=self.c["identify_reject"])
-            self.docking.hardware[s] = res.payload
-            self.docking.bias[s] = np.concatenate([res.force_bias, res.torque_bias])
-            true = side.hardware
-            out[s] = {"mass": float(res.payload.mass), "mass_layout": float(true.mass),
-                      "com": res.payload.com.tolist(), "com_layout": np.asarray(true.com).tolist(),
-                      "force_bias": res.force_bias.tolist(), "torque_bias": res.torque_bias.tolist(),
-                      "samples": len(tt), "bridged": int((~measured).sum()), "rejected": res.diagnostics["rejected"]}
-        self.identification = out
-        self.identified = self.tared = True
-        self._start_move()  # then to the docking start: nothing within reach of the program moved there
+        with self._normal_priority():  # (the fits, and the run's loop built: seconds of work)
+            for s in SIDES:
+                tt, pos, quat, F, measured = _on_the_schedule(self.id_rows[s], self.dt)
+                side = self.layout.side(s)
+                res = identify_log(SensorLog(tt, pos, quat, F), side.platform.sensor_placement, "consistent",
+                                   mask=measured, reject=self.c["identify_reject"])
+                self.docking.hardware[s] = res.payload
+                self.docking.bias[s] = np.concatenate([res.force_bias, res.torque_bias])
+                true = side.hardware
+                out[s] = {"mass": float(res.payload.mass), "mass_layout": float(true.mass),
+                          "com": res.payload.com.tolist(), "com_layout": np.asarray(true.com).tolist(),
+                          "force_bias": res.force_bias.tolist(), "torque_bias": res.torque_bias.tolist(),
+                          "samples": len(tt), "bridged": int((~measured).sum()),
+                          "rejected": res.diagnostics["rejected"]}
+            self.identification = out
+            self.identified = self.tared = True
+            self._start_move()  # then to the docking start: nothing within reach of the program moved there
         self.pause_s = time.monotonic() - t_fit  # the fit's time (and the run's loop built) out of the schedule
         log.event(t=t, event="identified", **out)
         self.out(f"[{t:8.3f} s] identified: " + "; ".join(
@@ -615,12 +619,8 @@ class LabRuntime:
             for sig in (signal.SIGINT, signal.SIGTERM):
                 old[sig] = signal.signal(sig, self._signal)
         log = None
-        realtime = c["realtime"] if set_realtime(c["realtime"], self.out) else 0  # what the system granted
-        if realtime:
-            # ... for the loop: the set-up runs at normal priority. Its seconds of work under SCHED_FIFO
-            # would use up the real-time share (sched_rt_runtime_us, 0.95 s a second) and the kernel
-            # would throttle the loop's first ticks (measured: tick 1 woke 24-37 ms late)
-            os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+        # what the system grants, for the loop (the set-up runs at normal priority: _normal_priority)
+        realtime = self.realtime = c["realtime"] if set_realtime(c["realtime"], self.out) else 0
         allowed = sorted(os.sched_getaffinity(0))
         cpus = set_affinity(c["cpus"], self.out)  # the loop's (granted, or None)
         # the log's writer runs on the process's other CPUs (all of them, if the loop has every one)
@@ -631,17 +631,16 @@ class LabRuntime:
         try:
             # the log's writer starts first (a log that exists is refused before anything moves), and
             # its interpreter sets itself up on its CPUs while this one connects and warms up
-            log = RunLogWriter(self.log_path, LAB_COLUMNS, meta, max(1, int(c["log"]["flush"] * c["rate"])),
-                               cpus=writer_cpus, wait=False)
-            self._open()
-            self._connect()
-            self._warm()
-            log.wait_ready()
+            with self._normal_priority():
+                log = RunLogWriter(self.log_path, LAB_COLUMNS, meta, max(1, int(c["log"]["flush"] * c["rate"])),
+                                   cpus=writer_cpus, wait=False)
+                self._open()
+                self._connect()
+                self._warm()
+                log.wait_ready()
             for x in (*self.sensors.values(), *self.drives.values()):
                 x.poll()
                 x.reset_counts()  # what queued while warming up is not the loop's
-            if realtime:
-                set_realtime(realtime)
             self.out(f"lab run: {c['rate']:g} Hz, log {self.log_path}", flush=True)
             began = True
             summary = self._loop(log)
@@ -657,6 +656,21 @@ class LabRuntime:
                         signal.signal(sig, h)
         log.close(summary)
         return summary
+
+    @contextlib.contextmanager
+    def _normal_priority(self):
+        """Work of seconds -- the set-up, the identification's fit -- at normal priority, then the
+        granted one again: under SCHED_FIFO it would use up the kernel's real-time share
+        (``sched_rt_runtime_us``, 0.95 s a second) and the kernel would throttle the ticks after it
+        (measured: a run's tick 1 woke 24-37 ms late after a set-up under FIFO)."""
+        if not self.realtime:
+            yield
+            return
+        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+        try:
+            yield
+        finally:
+            set_realtime(self.realtime)
 
     def _final_hold(self) -> None:
         for s, d in getattr(self, "drives", {}).items():
