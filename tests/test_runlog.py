@@ -91,7 +91,8 @@ def test_an_existing_log_is_never_overwritten(tmp_path):
 def test_a_log_discarded_before_its_first_row_leaves_nothing(tmp_path):
     """A writer started without waiting for its process (``wait=False``: the run sets up
     meanwhile) and discarded -- a run whose set-up failed -- removes the folder it made, so that the
-    name is free again; a log with an event in it is kept. ``discard`` twice does nothing."""
+    name is free again; a log with an event in it is kept, and so is an empty folder the caller
+    made. ``discard`` twice does nothing."""
     path = tmp_path / "run.parquet"
     w = RunLogWriter(path, ["t"], {}, 4, wait=False)
     assert path.is_dir()
@@ -108,6 +109,10 @@ def test_a_log_discarded_before_its_first_row_leaves_nothing(tmp_path):
     w.event(event="hold", reason="x")
     w.discard()
     assert (kept / "_events.jsonl").read_text().count("hold") == 1
+    mine = tmp_path / "mine"  # an empty folder of the caller's: a log may go there, and it stays
+    mine.mkdir()
+    RunLogWriter(mine, ["t"], {}, 4, wait=False).discard()
+    assert mine.is_dir() and not any(mine.iterdir())
 
 
 def test_not_a_run_log(tmp_path):

@@ -49,6 +49,7 @@ class RunLogWriter:
         self.cpus = cpus
         if self.path.exists() and (not self.path.is_dir() or any(self.path.iterdir())):
             raise OutputFileError(self.path, "exists; a run log is never overwritten (choose another name)")
+        self._made = not self.path.exists()  # (a folder of the caller's own, empty, is left to it)
         try:
             self.path.mkdir(parents=True, exist_ok=True)
             self._events = open(self.path / "_events.jsonl", "a", encoding="utf-8")  # noqa: SIM115
@@ -164,11 +165,11 @@ class RunLogWriter:
         if self.error is not None:
             raise OutputFileError(self.path, f"a part could not be written: {self.error}")
 
-
     def discard(self) -> None:
         """The log of a run that never began, taken back: its writer stopped and, when no row and
-        no event was written, its folder removed -- a run that fails in its set-up leaves no log
-        behind, and its name stays free (a log is never overwritten). Once; then nothing."""
+        no event was written, what it made removed (its events file; its folder, if it made it) --
+        a run that fails in its set-up leaves no log behind, and its name stays free (a log is never
+        overwritten). Once; then nothing."""
         if self._released:
             return
         self._proc.kill()
@@ -179,7 +180,8 @@ class RunLogWriter:
             try:
                 if ev.stat().st_size == 0:
                     ev.unlink()
-                self.path.rmdir()  # (only if empty: nothing but what this writer made)
+                if self._made:
+                    self.path.rmdir()  # (only if empty)
             except OSError:
                 pass
 
