@@ -312,6 +312,18 @@ def set_affinity(cpus, out=None) -> list | None:
         return None
 
 
+def set_normal(pid: int = 0) -> None:
+    """Run the process ``pid`` (0: this one) at normal priority (``SCHED_OTHER``); as it is where
+    it is so already, or the system has no such call."""
+    import os
+
+    try:
+        if os.sched_getscheduler(pid) != os.SCHED_OTHER:
+            os.sched_setscheduler(pid, os.SCHED_OTHER, os.sched_param(0))
+    except (OSError, AttributeError):  # (not Linux)
+        pass
+
+
 def set_realtime(priority: int, out=None) -> bool:
     """Run this process under ``SCHED_FIFO`` at ``priority`` (0: leave it); ``False``, with a line
     to ``out``, where the system refuses it (no CAP_SYS_NICE, no ``ulimit -r``)."""

@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputFileError, OutputFileError
+from .config import set_normal
 
 SLOTS = 4  # parts the loop and the writer share: the writer may fall this many parts behind
 
@@ -253,9 +254,8 @@ def _background(cpus, pid: int = 0) -> None:
     """The process ``pid`` (0: the caller) as work beside a real-time loop: at normal priority (it
     starts at its parent's SCHED_FIFO, and a part's write at that priority holds its core from the
     loop, or the emulator beside it, for milliseconds), and on ``cpus`` when given."""
+    set_normal(pid)
     try:
-        if os.sched_getscheduler(pid) != os.SCHED_OTHER:
-            os.sched_setscheduler(pid, os.SCHED_OTHER, os.sched_param(0))
         if cpus is not None:
             os.sched_setaffinity(pid, cpus)
     except (OSError, AttributeError):  # (not Linux, or a cpuset without them: as it was)

@@ -64,7 +64,7 @@ from ..simulator.emulator import PlateFK, Sample
 from ..simulator.lab import SIDES
 from ..simulator.loop import COL, COLUMNS, Docking, RunLoop
 from .clients import DatagramInput, DriveClient, RDTClient, wait_for
-from .config import PLATFORMS, layout, set_affinity, set_realtime
+from .config import PLATFORMS, layout, set_affinity, set_normal, set_realtime
 from .protocol import ENABLE, FAULT, HOLD, OPERATOR
 from .runlog import RunLogWriter
 
@@ -666,7 +666,7 @@ class LabRuntime:
         if not self.realtime:
             yield
             return
-        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+        set_normal()
         try:
             yield
         finally:
