@@ -557,7 +557,6 @@ def bench_lab_loop(duration: float = 20.0, watchdog: float = 0.04):
                           "p99_us": float(np.percentile(f, 99))})
     finally:
         os.sched_setaffinity(0, allowed)
-    k["fixed_work_median_us"], k["fixed_work_p99_us"] = floor[0]["median_us"], floor[0]["p99_us"]
     k["fixed_work_floor"] = floor
     return {"median_us": k["compute_median_us"], "baseline_us": k["period_us"], "n": k["ticks"], **out,
             "watchdog_s": watchdog, "duration_s": duration,
@@ -643,11 +642,6 @@ def readme_table(results: dict) -> str:
                                   f"median {f['median_us']:.0f} us ({f['median_us'] / r['compute_median_us']:.2f}x "
                                   f"the compute's), 99th percentile {f['p99_us']:.0f} us "
                                   f"({f['p99_us'] / r['period_us']:.0%})" for f in floor) + ".")
-            elif "fixed_work_p99_us" in r:
-                fw, fp = r["fixed_work_median_us"], r["fixed_work_p99_us"]
-                lines[-1] += (f" A fixed piece of pure Python work of about that median ({fw:.0f} us), on the same "
-                              f"CPU and schedule without the network: 99th percentile {fp:.0f} us "
-                              f"({fp / r['period_us']:.0%}), this machine's own floor for it.")
     lines.append("")
     lines.append("A tick by phase (slide): " + "; ".join(f"{k} {v:.1f} us" for k, v in phases.items())
                  + "; the rest is the Python around them. A saturated tick is one QP too (the exact step's "
