@@ -247,36 +247,17 @@ def _work_size(us: float) -> int:
     return k
 
 
-def _fixed_work_us(us, n: int, rate: float | None = None) -> np.ndarray:
-    """``n`` timings [us] of one fixed piece of pure Python work that takes about ``us``: what the
-    machine alone adds to the tail of a loop of that length (its interrupts, its other tenants).
-    With ``rate``, on that schedule, spinning between (as the lab loop's ``wait: spin``), its size
-    set on the same schedule (work after a wait runs at another speed than back to back). ``us`` a
-    sequence: a piece of each size, taken in turn, tick by tick, so that a drift of the machine's
-    speed reaches them alike; an ``(n, len(us))`` array then."""
-    sizes = np.atleast_1d(np.asarray(us, float))
-
-    def timed(ks, m):
-        out = np.empty((m, len(ks)))
-        due = time.perf_counter()
-        for i in range(m):
-            for j, k in enumerate(ks):
-                if rate:
-                    due += 1.0 / rate
-                    while time.perf_counter() < due:
-                        pass
-                t0 = time.perf_counter()
-                _work(k)
-                out[i, j] = (time.perf_counter() - t0) * 1e6
-        return out
-
-    ks = [_work_size(x) for x in sizes]
-    if rate:
-        for _ in range(2):
-            med = np.median(timed(ks, 300), axis=0)
-            ks = [max(1, int(k * x / m)) for k, x, m in zip(ks, sizes, med, strict=True)]
-    out = timed(ks, n)
-    return out if np.ndim(us) else out[:, 0]
+def _fixed_work_us(us: float, n: int) -> np.ndarray:
+    """``n`` timings [us] of one fixed piece of pure Python work that takes about ``us``, back to
+    back: what the machine alone adds to the tail of a loop of that length (its interrupts, its
+    other tenants)."""
+    k = _work_size(us)
+    out = np.empty(n)
+    for i in range(n):
+        t0 = time.perf_counter()
+        _work(k)
+        out[i] = (time.perf_counter() - t0) * 1e6
+    return out
 
 
 def bench_dock_tick(rounds: int = 3):
@@ -493,6 +474,89 @@ def _lab_config(tmp: Path, rate: float, watchdog: int) -> Path:
     return path
 
 
+def _emulated(cfg: Path, duration: float, argv: list) -> None:
+    """``argv`` (a process) against ``rss-pin lab emulate cfg`` of ``duration`` s and more."""
+    import subprocess
+    import sys
+
+    em = subprocess.Popen([sys.executable, "-m", "rss_pin.cli", "lab", "emulate", str(cfg), "--duration",
+                           str(duration + 40)], stdout=subprocess.PIPE, text=True)
+    try:
+        em.stdout.readline()  # "emulating the lab: ..."
+        subprocess.run(argv, check=False, timeout=duration + 90, stdout=subprocess.DEVNULL)
+    finally:
+        em.terminate()
+        em.wait(10)
+
+
+FLOOR_PIECES = (0.0, 0.25, 0.5, 0.75)  # of the lab run's compute median: the in-loop floor's fixed work
+FLOOR_SIZING = 200  # ticks of each piece, twice, that size it on the loop's CPU and schedule (not reported)
+
+
+def lab_floor_run(cfg: str, log: str, duration: float, us: list, out: str) -> None:
+    """The lab run of ``cfg`` with its docking's tick -- sense, advance, allocate -- replaced by a
+    fixed piece of pure Python work (:func:`_work`), the platforms held where the run began: the
+    loop's own floor, with everything else as it is (the datagrams in and out, the watchdogs, the
+    command gate, the log, the emulator on the other CPU). Pieces of each size in ``us`` (0: none)
+    are taken in turn, tick by tick, and sized on the run's own first ticks (work run between waits
+    runs at another speed than back to back). Writes to ``out`` each piece's index per run tick
+    and the work's own timings [us]."""
+    from rss_pin.hardware import runtime as rt
+    from rss_pin.hardware.config import lab_config
+
+    ks = [_work_size(x) if x > 0 else 0 for x in us]
+    took = [[] for _ in us]
+    order = []
+
+    class FixedWork(rt.LabRuntime):
+        def _tick(self, t, row, log):
+            if self.mode != rt.RUN:
+                return super()._tick(t, row, log)
+            j = len(order) % len(ks)
+            order.append(j)
+            t0 = time.perf_counter()
+            _work(ks[j])
+            took[j].append((time.perf_counter() - t0) * 1e6)
+            if len(order) in (len(ks) * FLOOR_SIZING, 2 * len(ks) * FLOOR_SIZING):
+                for i, (k, x) in enumerate(zip(ks, us, strict=True)):
+                    if k:
+                        ks[i] = max(1, int(k * x / statistics.median(took[i][-FLOOR_SIZING:])))
+            return self._gated({s: self.axes[s].q.copy() for s in rt.SIDES}, t, log)
+
+    FixedWork(lab_config(cfg), Path(log), duration, None, None).run()
+    Path(out).write_text(json.dumps({"order": order, "took": took}))
+
+
+def _lab_floor(tmp: Path, rate: float, watchdog: int, duration: float, us: list) -> list:
+    """:func:`lab_floor_run` against the emulator, a process of its own: for each piece, the work's
+    own median, and the loop's compute median and 99th percentile over its ticks after the sizing."""
+    import sys
+
+    from rss_pin.hardware.runlog import read_run_log
+
+    cfg = _lab_config(tmp, rate, watchdog)
+    log, out = tmp / f"floor_{int(rate)}.parquet", tmp / f"floor_{int(rate)}.json"
+    code = (f"import sys; sys.path.insert(0, {str(Path(__file__).parent)!r}); import bench; "
+            f"bench.lab_floor_run({str(cfg)!r}, {str(log)!r}, {duration!r}, {list(us)!r}, {str(out)!r})")
+    _emulated(cfg, duration, [sys.executable, "-c", code])
+    cols, _, _, _ = read_run_log(log)
+    comp = cols["compute"][cols["mode"] == 2] * 1e6
+    got = json.loads(out.read_text())
+    order = np.asarray(got["order"])
+    # (the first row logged in the run's mode is the tare's last tick, which began the run)
+    if not 0 <= len(comp) - len(order) <= 1:
+        raise RuntimeError(f"the floor's run logged {len(comp)} run ticks, its tick counted {len(order)}")
+    comp = comp[len(comp) - len(order):]
+    skip = 2 * len(us) * FLOOR_SIZING
+    floor = []
+    for j, x in enumerate(us):
+        c = comp[skip:][order[skip:] == j]
+        took = np.asarray(got["took"][j][2 * FLOOR_SIZING:])
+        floor.append({"work_us": x, "work_median_us": float(np.median(took)), "ticks": int(len(c)),
+                      "compute_median_us": float(np.median(c)), "compute_p99_us": float(np.percentile(c, 99))})
+    return floor
+
+
 def bench_lab_loop(duration: float = 20.0, watchdog: float = 0.04):
     """``rss-pin lab run`` against ``rss-pin lab emulate`` (two processes, UDP on 127.0.0.1) at
     250 Hz and 1 kHz for ``duration`` s of docking each: the tick's compute time and the period's
@@ -501,8 +565,9 @@ def bench_lab_loop(duration: float = 20.0, watchdog: float = 0.04):
     reached the drives late (sent after the transport delay had passed since their tick's
     deadline: the drives extrapolate, then catch up). The watchdogs wait ``watchdog`` s at either
     rate (10 ticks at 250 Hz, 40 at 1 kHz): this shared machine stalls a process for tens of ms
-    now and then, and ten ticks at 1 kHz held most of its runs there before their docking ended."""
-    import subprocess
+    now and then, and ten ticks at 1 kHz held most of its runs there before their docking ended.
+    Then the 1 kHz aim's floor, the same run with fixed work in place of the docking's tick
+    (:func:`lab_floor_run`)."""
     import sys
     import tempfile
 
@@ -512,17 +577,9 @@ def bench_lab_loop(duration: float = 20.0, watchdog: float = 0.04):
     with tempfile.TemporaryDirectory() as tmp:
         for rate in (250.0, 1000.0):
             cfg = _lab_config(Path(tmp), rate, int(round(watchdog * rate)))
-            em = subprocess.Popen([sys.executable, "-m", "rss_pin.cli", "lab", "emulate", str(cfg), "--duration",
-                                   str(duration + 40)], stdout=subprocess.PIPE, text=True)
-            try:
-                em.stdout.readline()  # "emulating the lab: ..."
-                log = Path(tmp) / f"run_{int(rate)}.parquet"
-                subprocess.run([sys.executable, "-m", "rss_pin.cli", "lab", "run", str(cfg), "--log", str(log),
-                                "--duration", str(duration)], check=False, timeout=duration + 90,
-                               stdout=subprocess.DEVNULL)  # (a hold does not extend the duration)
-            finally:
-                em.terminate()
-                em.wait(10)
+            log = Path(tmp) / f"run_{int(rate)}.parquet"
+            _emulated(cfg, duration, [sys.executable, "-m", "rss_pin.cli", "lab", "run", str(cfg), "--log", str(log),
+                                      "--duration", str(duration)])  # (a hold does not extend the duration)
             cols, meta, events, summary = read_run_log(log)
             run = cols["mode"] == 2
             if not run.any():  # held before the run began: the figures of every tick, and say so
@@ -540,24 +597,13 @@ def bench_lab_loop(duration: float = 20.0, watchdog: float = 0.04):
                 "watchdog_ticks": meta["config"]["watchdog_ticks"],
                 "realtime": meta.get("realtime", 0), "cpus": meta.get("cpus"),  # what the runtime got (its log's)
                 "wait": meta["config"]["wait"]}
-    k = out["1000_hz"]
-    # the machine's floor for the 1 kHz aim: fixed work of the compute's median, on the loop's CPU
-    # and schedule, spinning between, without the network or the emulator -- and of a half and a
-    # quarter of it, what a tick that much cheaper would meet here (the tail of a noisy machine is
-    # not proportional to the work)
-    allowed = os.sched_getaffinity(0)
-    floor = []
-    try:
-        if k["cpus"]:
-            os.sched_setaffinity(0, set(k["cpus"]))
-        parts = (1.0, 0.5, 0.25)
-        fixed = _fixed_work_us([x * k["compute_median_us"] for x in parts], int(5 * 1000.0), rate=1000.0)
-        for part, f in zip(parts, fixed.T, strict=True):
-            floor.append({"of_compute_median": part, "median_us": float(np.median(f)),
-                          "p99_us": float(np.percentile(f, 99))})
-    finally:
-        os.sched_setaffinity(0, allowed)
-    k["fixed_work_floor"] = floor
+        k = out["1000_hz"]
+        # the machine's floor for the 1 kHz aim, in the lab loop itself: the tick's docking replaced by
+        # fixed work of none and of a quarter, a half and three quarters of the compute's median (the
+        # loop's own work beside it is the rest), what a tick that much cheaper would meet here -- the
+        # tail of a noisy machine is not proportional to the work
+        k["fixed_work_floor"] = _lab_floor(Path(tmp), 1000.0, int(round(watchdog * 1000.0)), duration,
+                                           [x * k["compute_median_us"] for x in FLOOR_PIECES])
     return {"median_us": k["compute_median_us"], "baseline_us": k["period_us"], "n": k["ticks"], **out,
             "watchdog_s": watchdog, "duration_s": duration,
             "baseline": "the 1 kHz period (compute in it)"}
@@ -637,11 +683,13 @@ def readme_table(results: dict) -> str:
                          f"holds: {', '.join(r['holds']) or 'none'}.")
             floor = r.get("fixed_work_floor")
             if floor:  # (each piece's median as measured: a machine whose speed drifts misses the size aimed at)
-                lines[-1] += (" Fixed pieces of pure Python work on the same CPU and schedule without the network, "
-                              "this machine's own floor: " + "; ".join(
-                                  f"median {f['median_us']:.0f} us ({f['median_us'] / r['compute_median_us']:.2f}x "
-                                  f"the compute's), 99th percentile {f['p99_us']:.0f} us "
-                                  f"({f['p99_us'] / r['period_us']:.0%})" for f in floor) + ".")
+                lines[-1] += (" The same loop with fixed pure Python work in place of the docking's tick "
+                              "(sense, advance, allocate; the platforms held), this machine's floor beside it: "
+                              + "; ".join(f"work {f['work_median_us']:.0f} us, compute median "
+                                          f"{f['compute_median_us']:.0f} us "
+                                          f"({f['compute_median_us'] / r['compute_median_us']:.2f}x "
+                                          f"the tick's), 99th percentile {f['compute_p99_us']:.0f} us "
+                                          f"({f['compute_p99_us'] / r['period_us']:.0%})" for f in floor) + ".")
     lines.append("")
     lines.append("A tick by phase (slide): " + "; ".join(f"{k} {v:.1f} us" for k, v in phases.items())
                  + "; the rest is the Python around them. A saturated tick is one QP too (the exact step's "
