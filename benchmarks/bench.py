@@ -527,34 +527,47 @@ def lab_floor_run(cfg: str, log: str, duration: float, us: list, out: str) -> No
     Path(out).write_text(json.dumps({"order": order, "took": took}))
 
 
-def _lab_floor(tmp: Path, rate: float, watchdog: int, duration: float, us: list) -> list:
+def _lab_floor(tmp: Path, rate: float, watchdog: int, duration: float, us: list, tries: int = 2) -> dict:
     """:func:`lab_floor_run` against the emulator, a process of its own: for each piece, the work's
-    own median, and the loop's compute median and 99th percentile over its ticks after the sizing."""
+    own median, and the loop's compute median and 99th percentile over its ticks after the sizing
+    (``None`` with no such tick). A run that holds (a stall of the machine past the watchdogs) before
+    a quarter of its duration is run again, up to ``tries`` runs: the figures are of the run with the
+    most ticks, its holds and the runs made beside them."""
     import sys
 
     from rss_pin.hardware.runlog import read_run_log
 
-    cfg = _lab_config(tmp, rate, watchdog)
-    log, out = tmp / f"floor_{int(rate)}.parquet", tmp / f"floor_{int(rate)}.json"
-    code = (f"import sys; sys.path.insert(0, {str(Path(__file__).parent)!r}); import bench; "
-            f"bench.lab_floor_run({str(cfg)!r}, {str(log)!r}, {duration!r}, {list(us)!r}, {str(out)!r})")
-    _emulated(cfg, duration, [sys.executable, "-c", code])
-    cols, _, _, _ = read_run_log(log)
-    comp = cols["compute"][cols["mode"] == 2] * 1e6
-    got = json.loads(out.read_text())
-    order = np.asarray(got["order"])
-    # (the first row logged in the run's mode is the tare's last tick, which began the run)
-    if not 0 <= len(comp) - len(order) <= 1:
-        raise RuntimeError(f"the floor's run logged {len(comp)} run ticks, its tick counted {len(order)}")
-    comp = comp[len(comp) - len(order):]
-    skip = 2 * len(us) * FLOOR_SIZING
-    floor = []
-    for j, x in enumerate(us):
-        c = comp[skip:][order[skip:] == j]
-        took = np.asarray(got["took"][j][2 * FLOOR_SIZING:])
-        floor.append({"work_us": x, "work_median_us": float(np.median(took)), "ticks": int(len(c)),
-                      "compute_median_us": float(np.median(c)), "compute_p99_us": float(np.percentile(c, 99))})
-    return floor
+    best = None
+    for attempt in range(1, tries + 1):
+        cfg = _lab_config(tmp, rate, watchdog)
+        log, out = tmp / f"floor_{int(rate)}_{attempt}.parquet", tmp / f"floor_{int(rate)}_{attempt}.json"
+        code = (f"import sys; sys.path.insert(0, {str(Path(__file__).parent)!r}); import bench; "
+                f"bench.lab_floor_run({str(cfg)!r}, {str(log)!r}, {duration!r}, {list(us)!r}, {str(out)!r})")
+        _emulated(cfg, duration, [sys.executable, "-c", code])
+        cols, _, _, summary = read_run_log(log)
+        comp = cols["compute"][cols["mode"] == 2] * 1e6
+        got = json.loads(out.read_text()) if out.exists() else {"order": [], "took": [[] for _ in us]}
+        order = np.asarray(got["order"], int)
+        # (the first row logged in the run's mode is the tare's last tick, which began the run)
+        if not 0 <= len(comp) - len(order) <= 1:
+            raise RuntimeError(f"the floor's run logged {len(comp)} run ticks, its tick counted {len(order)}")
+        comp = comp[len(comp) - len(order):]
+        skip = 2 * len(us) * FLOOR_SIZING
+        pieces = []
+        for j, x in enumerate(us):
+            c = comp[skip:][order[skip:] == j]
+            took = np.asarray(got["took"][j][2 * FLOOR_SIZING:])
+            pieces.append({"work_us": x, "ticks": int(len(c)),
+                           **({"work_median_us": float(np.median(took)), "compute_median_us": float(np.median(c)),
+                               "compute_p99_us": float(np.percentile(c, 99))} if len(c) else
+                              {"work_median_us": None, "compute_median_us": None, "compute_p99_us": None})})
+        run = {"pieces": pieces, "holds": [h["reason"] for h in summary["holds"]], "runs": attempt}
+        if best is None or pieces[0]["ticks"] > best["pieces"][0]["ticks"]:
+            best = run
+        best["runs"] = attempt
+        if len(order) >= 0.25 * duration * rate:
+            break
+    return best
 
 
 def bench_lab_loop(duration: float = 20.0, watchdog: float = 0.04):
@@ -681,7 +694,9 @@ def readme_table(results: dict) -> str:
                          f"{r['missed_deadlines']} missed deadlines, "
                          f"{r.get('commands_late_at_drives', 'n/a')} commands past the drives' transport delay; "
                          f"holds: {', '.join(r['holds']) or 'none'}.")
-            floor = r.get("fixed_work_floor")
+            floor = r.get("fixed_work_floor", {})
+            held = [h for h in floor.get("holds", []) if not h.startswith("stop:")]
+            floor = [f for f in floor.get("pieces", []) if f["ticks"]]
             if floor:  # (each piece's median as measured: a machine whose speed drifts misses the size aimed at)
                 lines[-1] += (" The same loop with fixed pure Python work in place of the docking's tick "
                               "(sense, advance, allocate; the platforms held), this machine's floor beside it: "
@@ -690,6 +705,10 @@ def readme_table(results: dict) -> str:
                                           f"({f['compute_median_us'] / r['compute_median_us']:.2f}x "
                                           f"the tick's), 99th percentile {f['compute_p99_us']:.0f} us "
                                           f"({f['compute_p99_us'] / r['period_us']:.0%})" for f in floor) + ".")
+                if held:
+                    lines[-1] += f" (That run held: {', '.join(held)}; its figures are of the ticks before.)"
+            elif held:
+                lines[-1] += f" The floor's run (fixed work in place of the tick) held before it was sized: {held[0]}."
     lines.append("")
     lines.append("A tick by phase (slide): " + "; ".join(f"{k} {v:.1f} us" for k, v in phases.items())
                  + "; the rest is the Python around them. A saturated tick is one QP too (the exact step's "
