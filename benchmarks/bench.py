@@ -561,13 +561,11 @@ def _lab_floor(tmp: Path, rate: float, watchdog: int, duration: float, us: list,
                            **({"work_median_us": float(np.median(took)), "compute_median_us": float(np.median(c)),
                                "compute_p99_us": float(np.percentile(c, 99))} if len(c) else
                               {"work_median_us": None, "compute_median_us": None, "compute_p99_us": None})})
-        run = {"pieces": pieces, "holds": [h["reason"] for h in summary["holds"]], "runs": attempt}
         if best is None or pieces[0]["ticks"] > best["pieces"][0]["ticks"]:
-            best = run
-        best["runs"] = attempt
+            best = {"pieces": pieces, "holds": [h["reason"] for h in summary["holds"]]}
         if len(order) >= 0.25 * duration * rate:
             break
-    return best
+    return {**best, "runs": attempt}
 
 
 def bench_lab_loop(duration: float = 20.0, watchdog: float = 0.04):
@@ -694,9 +692,9 @@ def readme_table(results: dict) -> str:
                          f"{r['missed_deadlines']} missed deadlines, "
                          f"{r.get('commands_late_at_drives', 'n/a')} commands past the drives' transport delay; "
                          f"holds: {', '.join(r['holds']) or 'none'}.")
-            floor = r.get("fixed_work_floor", {})
-            held = [h for h in floor.get("holds", []) if not h.startswith("stop:")]
-            floor = [f for f in floor.get("pieces", []) if f["ticks"]]
+            fw = r.get("fixed_work_floor", {})
+            held = [h for h in fw.get("holds", []) if not h.startswith("stop:")]
+            floor = [f for f in fw.get("pieces", []) if f["ticks"]]
             if floor:  # (each piece's median as measured: a machine whose speed drifts misses the size aimed at)
                 lines[-1] += (" The same loop with fixed pure Python work in place of the docking's tick "
                               "(sense, advance, allocate; the platforms held), this machine's floor beside it: "
