@@ -347,20 +347,27 @@ def test_packet_loss_duplicates_reordering(lab, tmp_path):
 
 @pytest.mark.realtime
 def test_faults_holds_and_resumes(lab, tmp_path):
-    """One run through every fault: a sensor silent for 50 ms, an RDT status fault, wrong-size and
+    """One run through every fault: a sensor silent for 150 ms, an RDT status fault, wrong-size and
     bad-CRC datagrams, a NaN operator input, a drive that stops answering. Each is held for its own
-    reason; a resume while the fault lasts is refused; one after it continues the run."""
+    reason; a resume while the fault lasts is refused; one after it continues the run; the garbage
+    datagrams, which come while it runs, hold nothing."""
     start, runtime = lab
-    events = [{"kind": "sensor_silent", "target": "slide", "at": 0.5, "duration": 0.05},
+    garbage = 5.5  # s
+    events = [{"kind": "sensor_silent", "target": "slide", "at": 0.5, "duration": 0.15},
               # (its 1.3 s outlast the platforms' stop -- ~0.5 s, 0.8 s when this machine stalls -- so
-              # that a resume after the stop still meets the status)
-              {"kind": "sensor_status", "target": "rotary", "at": 1.4, "duration": 1.3},
-              {"kind": "sensor_garbage", "target": "slide", "at": 3.0},
-              {"kind": "drive_garbage", "target": "rotary", "at": 3.0},
+              # that a resume after the stop still meets the status; its 2.5 s leave the first hold's
+              # resume a second, for when this test's process lags the run, as on CI's loaded machine)
+              {"kind": "sensor_status", "target": "rotary", "at": 2.5, "duration": 1.3},
+              {"kind": "sensor_garbage", "target": "slide", "at": garbage},
+              {"kind": "drive_garbage", "target": "rotary", "at": garbage},
               # (late enough for the NaN's hold to come first when this test's process lags the
-              # run by a second or more, as on CI's loaded machine: 6.5 s did not leave it room)
-              {"kind": "drive_silent", "target": "slide", "at": 10.0}]
-    cfg = write_config(tmp_path, **{"emulator.faults.events": events})
+              # run by a second or more, as on CI's loaded machine)
+              {"kind": "drive_silent", "target": "slide", "at": 12.0}]
+    # the watchdogs wait 25 ticks (100 ms): CI's loaded machine once stalled the emulator past the
+    # 40 ms the other tests allow, in both runs of this one (a sensor silent for 10 ticks at 5.5 s,
+    # 517 missed deadlines in the run), and the hold it made swallowed the NaN's; the faults here
+    # outlast it, and the watchdogs' tick is tested by the packet-loss run
+    cfg = write_config(tmp_path, **{"emulator.faults.events": events, "watchdog_ticks": 25})
     start(cfg)
     log = tmp_path / "run.parquet"
     rt = runtime(cfg, log, 30.0)
@@ -387,7 +394,9 @@ def test_faults_holds_and_resumes(lab, tmp_path):
     time.sleep(1.3)  # the status is over
     control(cfg, "resume")
     i = rt.wait_line("] resume (after", start=i + 1)
-    time.sleep(1.2)  # past the garbage datagrams: no hold
+    resumed_at = float(rt.lines[i].split("]")[0].strip("[ s"))
+    assert resumed_at < garbage, "\n".join(rt.lines)  # (the garbage comes while the run runs)
+    time.sleep(garbage - resumed_at + 0.3)  # past the garbage datagrams: no hold
     c = lab_config(cfg)["operator"]
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         s.sendto(pack_operator([float("nan"), 0, 0, 0, 0, 0]), (c["host"], c["chaser"]))
@@ -402,6 +411,8 @@ def test_faults_holds_and_resumes(lab, tmp_path):
     cols, meta, evs, summary = read_run_log(log)
     reasons = [e["reason"] for e in evs if e["event"] == "hold"]
     assert len(reasons) == 4, reasons  # (the garbage datagrams make none)
+    at = np.searchsorted(cols["t"], garbage)
+    assert (cols["mode"][at - 25:at + 50] == 2).all()  # they came while it ran (200 ms about them)
     assert summary["streams"]["slide"]["rdt_bad_size"] >= 2  # one short, one long
     assert summary["streams"]["rotary"]["feedback_bad"] >= 2  # one short, one with a bad CRC
     assert summary["fault"].startswith("drive slide: no feedback")
