@@ -297,6 +297,79 @@ def test_a_loop_late_beyond_lateness_ticks_holds(lab, tmp_path):
 
 
 @pytest.mark.realtime
+def test_a_resume_takes_the_loop_built_at_rest_out_of_the_schedule(lab, tmp_path, monkeypatch):
+    """A held run builds the loop its resume takes where the platforms have come to rest, after a
+    tick, at normal priority, and the schedule takes up again from the build's end: a build slowed
+    to 400 ms here makes no tick after it late, where one made in the resume's tick woke the ticks
+    after it that late -- past ``lateness_ticks`` 50 (200 ms, beyond this machine's stalls), a
+    hold. The resume builds nothing more, and the run goes on to its end."""
+    from rss_pin.hardware import runtime as R
+
+    start, _ = lab
+    cfg = write_config(tmp_path, lateness_ticks=50)
+    start(cfg)
+    builds, in_tick, lines = [], [], []
+    _tick, _prepare_run = R.LabRuntime._tick, R.LabRuntime._prepare_run
+
+    def tick(self, *a):
+        in_tick.append(True)
+        try:
+            return _tick(self, *a)
+        finally:
+            in_tick.pop()
+
+    def prepare(self, q):
+        _prepare_run(self, q)
+        time.sleep(0.4)  # (a slow build)
+        builds.append({"mode": R.MODES[self.mode], "in_tick": bool(in_tick), "policy": os.sched_getscheduler(0),
+                       "q": {s: np.array(v) for s, v in q.items()}})
+
+    monkeypatch.setattr(R.LabRuntime, "_tick", tick)
+    monkeypatch.setattr(R.LabRuntime, "_prepare_run", prepare)
+    log = tmp_path / "run.parquet"
+    th = threading.Thread(target=R.run_lab, args=(str(cfg), log, 3.0), kwargs={"out": lambda x, **k: lines.append(x)})
+    th.start()
+
+    def wait_line(text, start=0, timeout=30.0):
+        t_end = time.monotonic() + timeout
+        while time.monotonic() < t_end:
+            for i in range(start, len(lines)):
+                if text in lines[i]:
+                    return i
+            time.sleep(0.01)
+        pytest.fail(f"no line with {text!r}: " + "\n".join(lines))
+
+    i = wait_line("tared")
+    time.sleep(0.3)
+    c = lab_config(cfg)["operator"]
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.sendto(pack_operator([float("nan"), 0, 0, 0, 0, 0]), (c["host"], c["chaser"]))
+    i = wait_line("held, the platforms at rest", i)
+    control(cfg, "resume")
+    wait_line("] resume (after", i)
+    th.join(TIMEOUT)
+    assert not th.is_alive()
+    cols, meta, events, summary = read_run_log(log)
+    reasons = [e["reason"] for e in events if e["event"] == "hold"]
+    assert reasons[0].startswith("operator input chaser: not finite") and reasons[1:] == ["stop: end of run"], reasons
+    # two builds, both at normal priority: the move's, before the schedule, and the held run's, where
+    # it stood, after a tick
+    assert [(b["mode"], b["in_tick"], b["policy"]) for b in builds] == [("move", False, os.SCHED_OTHER),
+                                                                       ("held", False, os.SCHED_OTHER)], builds
+    held = next(e for e in events if e["event"] == "held")
+    k = int(np.flatnonzero(cols["t"] >= held["t"] - 1e-9)[0])
+    lab_ = load_lab(meta["config"]["layout"])
+    for s in ("chaser", "target"):
+        name = getattr(lab_, s).platform.name
+        np.testing.assert_array_equal(builds[1]["q"][s], [cols[f"{name}_aux"][k]]
+                                      + [cols[f"{name}_l{j}"][k] for j in range(1, 7)])
+    # the tick after the build woke on the schedule it took up again, not 400 ms late
+    assert cols["lateness"][k + 1] < 0.02, cols["lateness"][k - 1:k + 4]
+    assert summary["ended"] == "end of run"
+    assert_within_limits(cols, meta["config"])
+
+
+@pytest.mark.realtime
 def test_live_view_beside_a_lab_run(lab, tmp_path):
     """``lab run --view``: the view answers while the loop runs, and the run ends as it would
     without it (no hold: the view's process takes nothing from the loop's)."""

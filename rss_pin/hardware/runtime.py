@@ -25,7 +25,8 @@ Each tick, at the configured rate on ``CLOCK_MONOTONIC``:
    commanded in by a jerk-limited ramp (`ruckig <https://ruckig.com>`_, within the drives'
    velocity, acceleration and jerk limits), then held. A hold ends only by a ``resume`` datagram on
    the control socket (``rss-pin lab resume``), and only when no watchdog still fires; the run
-   then continues from where the platforms stand, the spacecraft at rest there;
+   then continues from where the platforms stand, the spacecraft at rest there (its loop built
+   when they came to rest, in a pause of the schedule: the resume's tick does not build it);
 5. the commands (targets due at the next tick) to both drives, and the tick's row to the log
    (:mod:`.runlog`, written as it runs).
 
@@ -241,6 +242,8 @@ class LabRuntime:
         self.reason = ""
         self._stop = None  # why the run is to end (a signal, a stop datagram, its duration)
         self.realtime = 0  # the SCHED_FIFO priority the loop runs at (0: normal), once run() knows it
+        self._normal_depth = 0  # (_normal_priority's nesting)
+        self.pause_s = 0.0  # a pause of the schedule to take after this tick (s)
         self._resume = False
 
     # -- set-up ----------------------------------------------------------------------------------
@@ -402,7 +405,8 @@ class LabRuntime:
             i.max_acceleration, i.max_jerk = (0.5 * ax.amax).tolist(), (0.5 * ax.jmax).tolist()
             self.moves[s] = [r, i, o, False, target]
         self.mode = MOVE
-        self._prepare_run({s: m[4] for s, m in self.moves.items()})  # where the move ends, the tare stays
+        # where the move ends, the tare stays (a resume's move: its tick's time out of the schedule)
+        self._out_of_schedule(lambda: self._prepare_run({s: m[4] for s, m in self.moves.items()}))
 
     def _move_step(self, s: str) -> np.ndarray:
         from ruckig import Result
@@ -529,9 +533,10 @@ class LabRuntime:
     def _prepare_run(self, q: dict) -> None:
         """The run's loop for the platforms at the joints ``q`` -- the spacecraft at rest there,
         controllers from there -- built where the move to them begins (before the loop's schedule,
-        or in the pause of the identification's fit), so that no tick spends its period on it
-        (building it takes 2-4 ms: a missed deadline at 250 Hz). The tare's biases reach its
-        compensators at the run's start."""
+        or in the pause of the identification's fit), and after a hold where the platforms have
+        come to rest (in a pause of the schedule of its own: :meth:`_out_of_schedule`), so that no
+        tick spends its period on it (building it takes 5-20 ms: missed deadlines at 250 Hz). The
+        tare's biases reach its compensators at the run's start."""
         d = self.docking
         for s in SIDES:
             side = self.axes[s].side
@@ -548,7 +553,8 @@ class LabRuntime:
         they moved since) with the tare's biases, and the commanded history at rest."""
         d = self.docking
         if self._prepared is None or any(not np.array_equal(self._prepared[0][s], self.axes[s].q) for s in SIDES):
-            self._prepare_run({s: self.axes[s].q for s in SIDES})  # (a resume from a hold: where it stopped them)
+            # (a resume from a hold whose platforms moved after its loop was built at rest: where they stand)
+            self._out_of_schedule(lambda: self._prepare_run({s: self.axes[s].q for s in SIDES}))
         self.loop, self._prepared = self._prepared[1], None
         for s, r in self.loop.runs.items():
             r.comp.bias[:] = d.bias[s]  # the tare's (or the fit's)
@@ -662,15 +668,33 @@ class LabRuntime:
         """Work of seconds -- the set-up, the identification's fit -- at normal priority, then the
         granted one again: under SCHED_FIFO it would use up the kernel's real-time share
         (``sched_rt_runtime_us``, 0.95 s a second) and the kernel would throttle the ticks after it
-        (measured: a run's tick 1 woke 24-37 ms late after a set-up under FIFO)."""
-        if not self.realtime:
-            yield
+        (measured: a run's tick 1 woke 24-37 ms late after a set-up under FIFO). Nested, the
+        outermost gives the priority back."""
+        if not self.realtime or self._normal_depth:
+            self._normal_depth += 1
+            try:
+                yield
+            finally:
+                self._normal_depth -= 1
             return
         set_normal()
+        self._normal_depth = 1
         try:
             yield
         finally:
+            self._normal_depth = 0
             set_realtime(self.realtime)
+
+    def _out_of_schedule(self, work) -> None:
+        """``work()`` -- building a run's loop, 5-20 ms -- where the platforms stand at rest, as a
+        pause of the schedule (as the fit's): at normal priority, and the ticks after it keep their
+        period from its end, where they would have woken late by its time and run back to back (a
+        resume that built its loop in its tick woke the ticks after it 10-18 ms late here, once
+        0.9 s, and the drives' catch-up then held the run on a following error)."""
+        t0 = time.monotonic()
+        with self._normal_priority():
+            work()
+        self.pause_s += time.monotonic() - t0
 
     def _final_hold(self) -> None:
         for s, d in getattr(self, "drives", {}).items():
@@ -691,10 +715,11 @@ class LabRuntime:
         self.tared = self.identified = False
         self._sensed = False  # whether this tick's row has the state the loop's sense logged
         self.identification = {}
-        self.pause_s = 0.0
         self.loop = None
         self._prepared = None  # (the joints, the run's loop there): built where the move to them begins
+        self._build_at_rest = False  # (held, tared: the loop a resume takes, to build after this tick)
         self._begin(0.0)
+        self.pause_s = 0.0  # (the set-up's work comes before the schedule: no pause of it)
         restore = hold_collections(collect=True)  # no collection pauses a tick (rss_pin._gc)
         # another thread (the SpaceMouse's reader) gives the GIL back within 0.1 ms, not Python's 5 ms
         switch = sys.getswitchinterval()
@@ -785,7 +810,15 @@ class LabRuntime:
             if self.mode == HELD and self._stop:
                 ended = self._stop
                 break
+            if self._build_at_rest:  # held: the loop a resume takes, built where the platforms stand
+                self._build_at_rest = False
+                self._out_of_schedule(lambda: self._prepare_run({s: self.axes[s].q for s in SIDES}))
             if self.pause_s:  # a deliberate pause (the fit): the schedule and the streams' ages start again
+                # after what queued meanwhile is read (the sensors' hundreds of samples: the first
+                # tick after a 400 ms pause computed for 1.8 ms here reading them, 0.3 ms after this)
+                t_read = time.monotonic()
+                self._receive(time.monotonic_ns(), True)
+                self.pause_s += time.monotonic() - t_read
                 t0 += int(math.ceil(self.pause_s / dt)) * dt_ns
                 self._t0_ns = t0
                 self.new_rdt = {s: time.monotonic_ns() for s in SIDES}
@@ -889,6 +922,7 @@ class LabRuntime:
         q = {s: self.ramps[s].step(self.axes[s]) for s in SIDES}
         if self.mode == STOPPING and all(r.done for r in self.ramps.values()):
             self.mode = HELD
+            self._build_at_rest = self.tared  # (a resume then starts the run from here)
             log.event(t=t, event="held", reason=self.reason)
             self.out(f"[{t:8.3f} s] held, the platforms at rest ({self.reason})", flush=True)
         for s in SIDES:
