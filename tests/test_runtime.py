@@ -30,7 +30,7 @@ pytestmark = pytest.mark.serial
 
 PY = [sys.executable, "-m", "rss_pin.cli"]
 TIMEOUT = 90  # s: no process of a test lives longer
-WATCHDOG = 10
+WATCHDOG = 25
 
 
 def free_ports(n: int) -> list[int]:
@@ -58,8 +58,10 @@ def write_config(tmp_path: Path, **over) -> Path:
     d = Docking({**c["docking"], "rate": c["rate"]}, lab=load_lab(), prepare=False)
     c["emulator"]["start_aux"]["slide"] = float(d.aux0["chaser"])
     c["tare_samples"] = 25
-    # this shared 2-core machine stalls a process for up to ~30 ms now and then (seen in both the
-    # runtime and the emulator): the watchdogs wait 10 ticks (40 ms) here, 3 by default
+    # this shared 2-core machine stalls a process for tens of ms now and then (seen in both the
+    # runtime and the emulator; CI's loaded machine stalled the emulator past 40 ms in both runs of
+    # the faults test, 517 missed deadlines in one): the watchdogs wait 25 ticks (100 ms) here, 3 by
+    # default
     c["watchdog_ticks"] = WATCHDOG
     c["lateness_ticks"] = None  # (and such a stall's late ticks run back to back: a test of it says so)
     c["realtime"] = 10  # SCHED_FIFO where the system allows it (CI runs as root), else a line and on
@@ -436,11 +438,9 @@ def test_faults_holds_and_resumes(lab, tmp_path):
               # (late enough for the NaN's hold to come first when this test's process lags the
               # run by a second or more, as on CI's loaded machine)
               {"kind": "drive_silent", "target": "slide", "at": 12.0}]
-    # the watchdogs wait 25 ticks (100 ms): CI's loaded machine once stalled the emulator past the
-    # 40 ms the other tests allow, in both runs of this one (a sensor silent for 10 ticks at 5.5 s,
-    # 517 missed deadlines in the run), and the hold it made swallowed the NaN's; the faults here
-    # outlast it, and the watchdogs' tick is tested by the packet-loss run
-    cfg = write_config(tmp_path, **{"emulator.faults.events": events, "watchdog_ticks": 25})
+    # (the faults outlast the watchdogs' 100 ms: at 40 ms, CI's loaded machine stalled the emulator
+    # past them in both runs of this test, and the hold that made swallowed the NaN's)
+    cfg = write_config(tmp_path, **{"emulator.faults.events": events})
     start(cfg)
     log = tmp_path / "run.parquet"
     rt = runtime(cfg, log, 30.0)
