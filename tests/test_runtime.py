@@ -485,7 +485,7 @@ def test_faults_holds_and_resumes(lab, tmp_path):
     reasons = [e["reason"] for e in evs if e["event"] == "hold"]
     assert len(reasons) == 4, reasons  # (the garbage datagrams make none)
     at = np.searchsorted(cols["t"], garbage)
-    assert (cols["mode"][at - 25:at + 50] == 2).all()  # they came while it ran (200 ms about them)
+    assert (cols["mode"][at - 25:at + 50] == 2).all()  # they came while it ran (from 100 ms before to 200 after)
     assert summary["streams"]["slide"]["rdt_bad_size"] >= 2  # one short, one long
     assert summary["streams"]["rotary"]["feedback_bad"] >= 2  # one short, one with a bad CRC
     assert summary["fault"].startswith("drive slide: no feedback")
