@@ -427,7 +427,7 @@ def test_faults_holds_and_resumes(lab, tmp_path):
     reason; a resume while the fault lasts is refused; one after it continues the run; the garbage
     datagrams, which come while it runs, hold nothing."""
     start, runtime = lab
-    garbage = 5.5  # s
+    garbage = 7.0  # s (after the status's resume: 4.2-4.6 s, 5.7 s with this machine loaded)
     events = [{"kind": "sensor_silent", "target": "slide", "at": 0.5, "duration": 0.15},
               # (its 1.3 s outlast the platforms' stop -- ~0.5 s, 0.8 s when this machine stalls -- so
               # that a resume after the stop still meets the status; its 2.5 s leave the first hold's
@@ -437,7 +437,7 @@ def test_faults_holds_and_resumes(lab, tmp_path):
               {"kind": "drive_garbage", "target": "rotary", "at": garbage},
               # (late enough for the NaN's hold to come first when this test's process lags the
               # run by a second or more, as on CI's loaded machine)
-              {"kind": "drive_silent", "target": "slide", "at": 12.0}]
+              {"kind": "drive_silent", "target": "slide", "at": 14.0}]
     # (the faults outlast the watchdogs' 100 ms: at 40 ms, CI's loaded machine stalled the emulator
     # past them in both runs of this test, and the hold that made swallowed the NaN's)
     cfg = write_config(tmp_path, **{"emulator.faults.events": events})
