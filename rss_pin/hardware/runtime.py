@@ -242,8 +242,8 @@ class LabRuntime:
         self.reason = ""
         self._stop = None  # why the run is to end (a signal, a stop datagram, its duration)
         self.realtime = 0  # the SCHED_FIFO priority the loop runs at (0: normal), once run() knows it
-        self._normal_depth = 0  # (_normal_priority's nesting)
         self.pause_s = 0.0  # a pause of the schedule to take after this tick (s)
+        self._pausing = False  # (in _out_of_schedule's work)
         self._resume = False
 
     # -- set-up ----------------------------------------------------------------------------------
@@ -440,19 +440,21 @@ class LabRuntime:
         from ..platform.kinematics import leg_lengths_batch
         from ..zerog.synthetic import dynamic_program
 
-        t_plan = time.monotonic()
         dur = self.c["identify_duration"]
         n = int(round(dur / self.dt))
         times = (np.arange(n) + 1) * self.dt
         self.id_plan, self.id_t0, self.id_k = {}, t, 0
         self.id_rows = {s: [] for s in SIDES}
-        for s in SIDES:
-            ax = self.axes[s]
-            _, _, (pc, Rc) = dynamic_program(ax.side.platform, dur).poses(times)
-            legs = leg_lengths_batch(ax.side.platform, pc, Rc)
-            self.id_plan[s] = np.column_stack([np.full(n, ax.q[0]), legs])
+
+        def plan():  # (planning compiles the batch kernels once)
+            for s in SIDES:
+                ax = self.axes[s]
+                _, _, (pc, Rc) = dynamic_program(ax.side.platform, dur).poses(times)
+                legs = leg_lengths_batch(ax.side.platform, pc, Rc)
+                self.id_plan[s] = np.column_stack([np.full(n, ax.q[0]), legs])
+
+        self._out_of_schedule(plan)
         self.mode = IDENTIFY
-        self.pause_s = time.monotonic() - t_plan  # (planning compiles the batch kernels once)
         self.out(f"[{t:8.3f} s] identifying the mounted hardware: a {dur:g} s excitation program", flush=True)
 
     def _identify_step(self, t: float, log) -> dict:
@@ -478,9 +480,9 @@ class LabRuntime:
         from ..zerog.identification import identify_log
         from ..zerog.synthetic import SensorLog
 
-        t_fit = time.monotonic()
         out = {}
-        with self._normal_priority():  # (the fits, and the run's loop built: seconds of work)
+
+        def fit():  # (seconds of work)
             for s in SIDES:
                 tt, pos, quat, F, measured = _on_the_schedule(self.id_rows[s], self.dt)
                 side = self.layout.side(s)
@@ -497,7 +499,8 @@ class LabRuntime:
             self.identification = out
             self.identified = self.tared = True
             self._start_move()  # then to the docking start: nothing within reach of the program moved there
-        self.pause_s = time.monotonic() - t_fit  # the fit's time (and the run's loop built) out of the schedule
+
+        self._out_of_schedule(fit)  # the fits and the run's loop built, out of the schedule
         log.event(t=t, event="identified", **out)
         self.out(f"[{t:8.3f} s] identified: " + "; ".join(
             f"{self.axes[s].name} {out[s]['mass']:.2f} kg (layout {out[s]['mass_layout']:.2f}; "
@@ -668,32 +671,33 @@ class LabRuntime:
         """Work of seconds -- the set-up, the identification's fit -- at normal priority, then the
         granted one again: under SCHED_FIFO it would use up the kernel's real-time share
         (``sched_rt_runtime_us``, 0.95 s a second) and the kernel would throttle the ticks after it
-        (measured: a run's tick 1 woke 24-37 ms late after a set-up under FIFO). Nested, the
-        outermost gives the priority back."""
-        if not self.realtime or self._normal_depth:
-            self._normal_depth += 1
-            try:
-                yield
-            finally:
-                self._normal_depth -= 1
+        (measured: a run's tick 1 woke 24-37 ms late after a set-up under FIFO)."""
+        if not self.realtime:
+            yield
             return
         set_normal()
-        self._normal_depth = 1
         try:
             yield
         finally:
-            self._normal_depth = 0
             set_realtime(self.realtime)
 
     def _out_of_schedule(self, work) -> None:
-        """``work()`` -- building a run's loop, 5-20 ms -- where the platforms stand at rest, as a
-        pause of the schedule (as the fit's): at normal priority, and the ticks after it keep their
-        period from its end, where they would have woken late by its time and run back to back (a
-        resume that built its loop in its tick woke the ticks after it 10-18 ms late here, once
-        0.9 s, and the drives' catch-up then held the run on a following error)."""
-        t0 = time.monotonic()
-        with self._normal_priority():
+        """``work()`` -- the identification's planning and fit, building a run's loop (5-20 ms) --
+        where the platforms stand at rest, as a pause of the schedule: at normal priority, and the
+        ticks after it keep their period from its end, where they would have woken late by its time
+        and run back to back (a resume that built its loop in its tick woke the ticks after it
+        10-18 ms late here, once 0.9 s, and the drives' catch-up then held the run on a following
+        error). Within another's work (the fit's move), part of that pause."""
+        if self._pausing:
             work()
+            return
+        t0 = time.monotonic()
+        self._pausing = True
+        try:
+            with self._normal_priority():
+                work()
+        finally:
+            self._pausing = False
         self.pause_s += time.monotonic() - t0
 
     def _final_hold(self) -> None:
@@ -813,7 +817,7 @@ class LabRuntime:
             if self._build_at_rest:  # held: the loop a resume takes, built where the platforms stand
                 self._build_at_rest = False
                 self._out_of_schedule(lambda: self._prepare_run({s: self.axes[s].q for s in SIDES}))
-            if self.pause_s:  # a deliberate pause (the fit): the schedule and the streams' ages start again
+            if self.pause_s:  # a deliberate pause (_out_of_schedule): the schedule and the streams' ages start again
                 # after what queued meanwhile is read (the sensors' hundreds of samples: the first
                 # tick after a 400 ms pause computed for 1.8 ms here reading them, 0.3 ms after this)
                 t_read = time.monotonic()
