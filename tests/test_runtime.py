@@ -638,7 +638,7 @@ def test_the_set_up_runs_at_normal_priority_the_loop_at_the_granted_one(lab, tmp
 
     start, _ = lab
     cfg = write_config(tmp_path, **{"docking.payload": "identified", "identify_duration": 8.0,
-                                    "emulator.start_aux.slide": 0.0, "watchdog_ticks": 25})
+                                    "emulator.start_aux.slide": 0.0})
     start(cfg)
     seen = {}
 
@@ -710,11 +710,10 @@ def test_identification_over_the_network(lab, tmp_path):
     readings and the feedback, and the run uses them -- mass to 2 %, centre of mass to 1 cm of the
     layout's (the target's lies 1.4 m out on its boom), from 16 s through a sensor with noise and
     biases."""
-    # (16 s of program: a stall of the whole machine, both processes at once, outlasted the 40 ms
-    # of the other tests' watchdogs once on CI -- 44 ms; this test is about the fit)
+    # (16 s of program: a stall of the whole machine, both processes at once, outlasted 40 ms of
+    # watchdog once on CI -- 44 ms; write_config's 100 ms leave this test to the fit)
     cfg, log, rt = launch(lab, tmp_path, 1.0, **{"docking.payload": "identified", "docking.noise": True,
-                                                 "identify_duration": 16.0, "emulator.start_aux.slide": 0.0,
-                                                 "watchdog_ticks": 25})
+                                                 "identify_duration": 16.0, "emulator.start_aux.slide": 0.0})
     assert rt.wait() == 0, "\n".join(rt.lines)
     cols, meta, events, summary = read_run_log(log)
     ident = summary["identification"]
