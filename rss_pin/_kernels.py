@@ -1074,8 +1074,9 @@ def pair_advance_held(tip, face, normal, half, ca, va, Ra, La, Iia, ma, cb, vb, 
 
 @njit(cache=True)
 def _model_contact(ca, va, Ra, La, Iia, cb, vb, Rb, Lb, Iib, tip, face, normal, half, theta):
-    """The contact model's wrenches on both bodies (:meth:`rss_pin.simulator.contact.PairGeometry.wrenches`
-    with ``f = max(0, k d + c d' + b)`` once ``k d + b > 0``)."""
+    """The contact model's wrenches on both bodies (:meth:`rss_pin.simulator.contact.PairGeometry.wrenches`)
+    for ``theta = [k, c, b, n, d0]``: with ``n = 0`` the linear ``f = max(0, k d + c d' + b)`` once
+    ``k d + b > 0``, else the power law ``f = max(0, s^n (k + c d'))`` once ``s = d - d0 > 0``."""
     Wa = np.zeros(6)
     Wb = np.zeros(6)
     rx = mv(Ra, tip)
@@ -1083,8 +1084,8 @@ def _model_contact(ca, va, Ra, La, Iia, cb, vb, Rb, Lb, Iib, tip, face, normal, 
     f0 = cb + mv(Rb, face)
     n = mv(Rb, normal)
     d = np.dot(f0 - x, n)
-    k, cc, b = theta[0], theta[1], theta[2]
-    if k * d + b <= 0.0:
+    k, cc, b, nexp, d0 = theta[0], theta[1], theta[2], theta[3], theta[4]
+    if (k * d + b if nexp == 0.0 else d - d0) <= 0.0:
         return Wa, Wb
     off = x - f0 - np.dot(x - f0, n) * n
     if np.abs(mv(Rb.T, off)).max() > half:
@@ -1094,7 +1095,7 @@ def _model_contact(ca, va, Ra, La, Iia, cb, vb, Rb, Lb, Iib, tip, face, normal, 
     vx = va + cross3(wa, rx)
     vf = vb + cross3(wb, x - cb)
     dd = np.dot(vf - vx, n)
-    f = k * d + cc * dd + b
+    f = k * d + cc * dd + b if nexp == 0.0 else (d - d0) ** nexp * (k + cc * dd)
     if f <= 0.0:
         return Wa, Wb
     F = f * n
@@ -1190,9 +1191,77 @@ def body_twist(R0, p0, R1, p1, h):
     return log6(mm(R0.T, R1), mv(R0.T, p1 - p0)) / h
 
 
+# the servo of an axis (the lab's truth in the emulator, the loop's measured model of it): a first-order
+# lag ``lag`` [s] in series with a second-order response of natural frequency ``omega`` [rad/s] and
+# damping ratio ``zeta`` (each absent when zero). Its states are kept as deviations from the input
+# u, whose slope r is held over a step: z = [y1 - u, x - u, x', r], with y1 the lag's output and x the
+# second order's (the axis), so that the step is exact for the drives' piecewise-linear input.
+SERVO_LAG, SERVO_OMEGA, SERVO_ZETA = 0, 1, 2
+
+
+@njit(cache=True)
+def expm_small(A):
+    """``exp(A)`` of a small square matrix: a Taylor series of order 18 at a norm scaled below 1/2,
+    squared back (its truncation error is below 1e-20 of the scaled norm)."""
+    n = A.shape[0]
+    norm = 0.0
+    for i in range(n):
+        row = 0.0
+        for j in range(n):
+            row += abs(A[i, j])
+        norm = max(norm, row)
+    squarings = 0
+    while norm > 0.5:
+        norm *= 0.5
+        squarings += 1
+    X = A / 2.0 ** squarings
+    E = np.eye(n)
+    term = np.eye(n)
+    for k in range(1, 19):
+        term = mm(term, X) / k
+        E = E + term
+    for _ in range(squarings):
+        E = mm(E, E)
+    return E
+
+
+@njit(cache=True)
+def servo_step_matrix(lag, omega, zeta, h):
+    """The exact step over ``h`` of the servo's deviation states ``z = [y1 - u, x - u, x', r]`` (see
+    the constants above): ``z(h) = M z(0)`` for an input of constant slope ``r``."""
+    A = np.zeros((4, 4))
+    if lag > 0.0:
+        A[0, 0] = -1.0 / lag
+        A[0, 3] = -1.0
+    if omega > 0.0:
+        A[1, 2] = 1.0
+        A[1, 3] = -1.0
+        A[2, 0] = omega * omega  # the second order follows the lag's output (or u itself: y1 - u stays 0)
+        A[2, 1] = -omega * omega
+        A[2, 2] = -2.0 * zeta * omega
+    return expm_small(A * h)
+
+
+@njit(cache=True)
+def servo_steady(lag, omega, zeta, r, z):
+    """The deviation states ``z[:3]`` of a servo that has long followed a ramp of slope ``r``: the lag
+    ``r lag`` behind, the second order ``2 zeta r / omega`` behind that, moving at ``r``."""
+    z[0] = -r * lag
+    z[1] = z[0] - (2.0 * zeta * r / omega if omega > 0.0 else 0.0)
+    z[2] = r if omega > 0.0 else 0.0
+
+
+@njit(cache=True)
+def servo_output(omega, z):
+    """The axis' deviation from its input: the second order's when there is one, else the lag's."""
+    return z[1] if omega > 0.0 else z[0]
+
+
 # the loop's history of the commanded plate poses (simulator.loop._Commanded), one flat array:
-# [count, the last pose's R (9) and p (3), times (cap), body twists (cap x 6)]
-M_N, M_R, M_P, M_T = 0, 1, 10, 13
+# [count, the last pose's R (9) and p (3), the servo's model (lag, omega, zeta), the step of its
+# cached matrix and the matrix (4 x 4), its deviation states (6 x 3), times (cap), body twists (cap x 6)
+# -- each the twist the plate reaches over the tick through the servo, the command's when it has none]
+M_N, M_R, M_P, M_SV, M_SH, M_SM, M_SE, M_T = 0, 1, 10, 13, 16, 17, 33, 51
 
 
 def grown(B, head: int, width: int) -> np.ndarray:
@@ -1225,15 +1294,36 @@ def dropped(B, head, width, k):
 @njit(cache=True)
 def cmd_push(B, t, R, p):
     """The pose ``(R, p)`` commanded for ``t`` into the history ``B``, with the body twist over the
-    tick since the last pose (zero for the first). Returns whether ``B`` is now full."""
+    tick since the last pose (zero for the first) -- through the servo model of ``B[M_SV:]`` when
+    it has one: the twist the axes reach over that tick, from a servo that followed the first
+    twist in steady state (:func:`servo_step_matrix`; a linear filter of the twist, exact to
+    first order in the tick's rotation). Returns whether ``B`` is now full."""
     cap = (B.shape[0] - M_T) // 7
     n = int(B[M_N])
     T = B[M_T:M_T + cap]
     V = B[M_T + cap:M_T + 7 * cap].reshape(cap, 6)
     if n > 0:
-        v = body_twist(B[M_R:M_R + 9].reshape(3, 3), B[M_P:M_P + 3], R, p, t - T[n - 1])
-        for i in range(6):
-            V[n, i] = v[i]
+        h = t - T[n - 1]
+        v = body_twist(B[M_R:M_R + 9].reshape(3, 3), B[M_P:M_P + 3], R, p, h)
+        lag, omega, zeta = B[M_SV], B[M_SV + 1], B[M_SV + 2]
+        if (lag > 0.0 or omega > 0.0) and h > 0.0:
+            if B[M_SH] != h:
+                B[M_SM:M_SM + 16] = servo_step_matrix(lag, omega, zeta, h).ravel()
+                B[M_SH] = h
+            M = B[M_SM:M_SM + 16].reshape(4, 4)
+            z = np.empty(4)
+            for i in range(6):
+                e = B[M_SE + 3 * i:M_SE + 3 * i + 3]
+                if n == 1:
+                    servo_steady(lag, omega, zeta, v[i], e)
+                z[0], z[1], z[2], z[3] = e[0], e[1], e[2], v[i]
+                before = servo_output(omega, z)
+                z = mv(M, z)
+                V[n, i] = v[i] + (servo_output(omega, z) - before) / h
+                e[0], e[1], e[2] = z[0], z[1], z[2]
+        else:
+            for i in range(6):
+                V[n, i] = v[i]
     else:
         for i in range(6):
             V[n, i] = 0.0
@@ -1342,8 +1432,10 @@ def emulate_unit(q, t, st, geo, cst):
 
 # one platform's axes in the emulated lab (simulator.emulator._Axes), one flat array: [count, servo
 # output valid, its time, the output (7), the drive profile's valid, time, position (7), speed (7),
-# the command stream's times (cap) and targets (cap x 7)]
-A_N, A_YV, A_TY, A_Y, A_LV, A_TL, A_QL, A_VL, A_T = 0, 1, 2, 3, 10, 11, 12, 19, 26
+# the servo's states (7 x 3: the lag's output, the second order's position and speed), its step
+# matrices for the last two step lengths (the slot to fill next, then each the length and the 4 x 4
+# matrix), the command stream's times (cap) and targets (cap x 7)]
+A_N, A_YV, A_TY, A_Y, A_LV, A_TL, A_QL, A_VL, A_S, A_MC, A_T = 0, 1, 2, 3, 10, 11, 12, 19, 26, 47, 82
 
 
 @njit(cache=True)
@@ -1403,10 +1495,64 @@ def axes_stream(B, t, extrapolate, u, r):
 
 
 @njit(cache=True)
-def axes_reached(B, t, lag, extrapolate, acc, use_acc, out):
-    """Where the axes stand at ``t`` (into ``out``): the stream (:func:`axes_stream`) through a
-    first-order servo lag ``lag`` (solved exactly over the interval for the ramp input; none when
-    ``lag <= 0``), then, with ``use_acc`` (the network lab's drives), the drive's own profile: it
+def _stream_value(B, t, extrapolate, u):
+    """The stream's command at ``t`` into ``u`` as :func:`axes_stream`, reading only (it drops
+    nothing): for the servo's steps between the times asked for."""
+    cap = (B.shape[0] - A_T) // 8
+    n = int(B[A_N])
+    T = B[A_T:A_T + cap]
+    Q = B[A_T + cap:A_T + 8 * cap].reshape(cap, 7)
+    if t <= T[0]:
+        for c in range(7):
+            u[c] = Q[0, c]
+        return
+    if t >= T[n - 1]:
+        run = min(t - T[n - 1], extrapolate) if extrapolate > 0.0 and n > 1 else 0.0
+        for c in range(7):
+            slope = (Q[n - 1, c] - Q[n - 2, c]) / (T[n - 1] - T[n - 2]) if run > 0.0 else 0.0
+            u[c] = Q[n - 1, c] + slope * run
+        return
+    j = n - 1
+    while T[j - 1] > t:
+        j -= 1
+    s = (t - T[j - 1]) / (T[j] - T[j - 1])
+    for c in range(7):
+        u[c] = Q[j - 1, c] + s * (Q[j, c] - Q[j - 1, c])
+
+
+@njit(cache=True)
+def _cached_step(B, lag, omega, zeta, h):
+    """:func:`servo_step_matrix` for a step of ``h``, from the axes' cache of the last two step
+    lengths, filled in turn (a delay off the tick's grid steps the servo by two lengths in turn)."""
+    for k in range(2):
+        at = A_MC + 1 + 17 * k
+        if B[at] == h:
+            return B[at + 1:at + 17].reshape(4, 4)
+    k = int(B[A_MC])
+    B[A_MC] = 1.0 - k
+    at = A_MC + 1 + 17 * k
+    B[at] = h
+    B[at + 1:at + 17] = servo_step_matrix(lag, omega, zeta, h).ravel()
+    return B[at + 1:at + 17].reshape(4, 4)
+
+
+@njit(cache=True)
+def _next_target(B, t):
+    """The first of the stream's target times after ``t`` (``inf`` past the last)."""
+    n = int(B[A_N])
+    for i in range(n):
+        if B[A_T + i] > t:
+            return B[A_T + i]
+    return _INF
+
+
+@njit(cache=True)
+def axes_reached(B, t, servo, extrapolate, acc, use_acc, out):
+    """Where the axes stand at ``t`` (into ``out``): the stream (:func:`axes_stream`) through the
+    servo ``servo = [lag, omega, zeta]`` (a first-order lag in series with a second-order response,
+    each none when zero; solved exactly over the interval for the ramp input, and at the first call
+    in the steady state of the slope that led to ``t``), then, with ``use_acc`` (the network lab's
+    drives), the drive's own profile: it
     follows that, never faster in acceleration than ``acc`` -- a late or missing setpoint is a
     bounded correction.
 
@@ -1418,23 +1564,49 @@ def axes_reached(B, t, lag, extrapolate, acc, use_acc, out):
     and brakes at half of it, so that it arrives without overshoot -- a law that only aims to
     reach ``y`` in one step (``v = e / h + y'``, clipped) arrives with the speed it gathered and
     overshoots as far, a limit cycle of the full acceleration that never dies out."""
+    lag, omega, zeta = servo[SERVO_LAG], servo[SERVO_OMEGA], servo[SERVO_ZETA]
     u = np.empty(7)
     r = np.empty(7)
-    axes_stream(B, t, extrapolate, u, r)
     y = B[A_Y:A_Y + 7]
-    if lag <= 0.0:
+    if lag <= 0.0 and omega <= 0.0:
+        axes_stream(B, t, extrapolate, u, r)
         y = u
     elif B[A_YV] == 0.0:
+        axes_stream(B, t - 1e-3, extrapolate, u, r)  # the slope that led here (the stream's, before t)
+        before = u.copy()
+        axes_stream(B, t, extrapolate, u, r)
+        z = np.empty(3)
         for c in range(7):
-            y[c] = u[c]
+            servo_steady(lag, omega, zeta, (u[c] - before[c]) / 1e-3, z)
+            B[A_S + 3 * c] = u[c] + z[0]
+            B[A_S + 3 * c + 1] = u[c] + z[1]
+            B[A_S + 3 * c + 2] = z[2]
+            y[c] = u[c] + servo_output(omega, z)
         B[A_YV], B[A_TY] = 1.0, t
     else:
-        h = t - B[A_TY]
-        e = math.exp(-h / lag)
-        for c in range(7):
-            u0 = u[c] - r[c] * h  # y' = (u - y)/lag under the ramp u(s) = u(t) - r (t - s)
-            y[c] = u[c] - r[c] * lag + (y[c] - u0 + r[c] * lag) * e
-        B[A_TY] = t
+        if B[A_TY] < t:
+            # segment by segment of the stream between the last time and t, each of constant slope
+            # (before axes_stream drops the targets that t has passed)
+            t0 = B[A_TY]
+            u0 = np.empty(7)
+            u1 = np.empty(7)
+            _stream_value(B, t0, extrapolate, u0)
+            z = np.empty(4)
+            while t0 < t:
+                t1 = min(_next_target(B, t0), t)
+                _stream_value(B, t1, extrapolate, u1)
+                h = t1 - t0
+                M = _cached_step(B, lag, omega, zeta, h)
+                for c in range(7):
+                    at = A_S + 3 * c
+                    z[0], z[1], z[2], z[3] = B[at] - u0[c], B[at + 1] - u0[c], B[at + 2], (u1[c] - u0[c]) / h
+                    z = mv(M, z)
+                    B[at], B[at + 1], B[at + 2] = u1[c] + z[0], u1[c] + z[1], z[2]
+                    y[c] = u1[c] + servo_output(omega, z)
+                    u0[c] = u1[c]
+                t0 = t1
+            B[A_TY] = t
+        axes_stream(B, t, extrapolate, u, r)
     if not use_acc:
         for c in range(7):
             out[c] = y[c]
@@ -1450,7 +1622,7 @@ def axes_reached(B, t, lag, extrapolate, acc, use_acc, out):
         return
     h = t - B[A_TL]
     for c in range(7):
-        ry = r[c] if lag <= 0.0 else (u[c] - y[c]) / lag  # the reference's velocity at t
+        ry = r[c] if lag <= 0.0 and omega <= 0.0 else _servo_rate(B, c, u[c], lag, omega)  # the reference's at t
         e = y[c] - ql[c] - ry * h
         a = acc[c]
         v = ry + math.copysign(min(abs(e) / h, math.sqrt(a * abs(e))), e)  # (sqrt(2 (a / 2) |e|))
@@ -1461,6 +1633,26 @@ def axes_reached(B, t, lag, extrapolate, acc, use_acc, out):
 
 
 @njit(cache=True)
+def axes_replay(B, times, servo, out):
+    """:func:`axes_reached` at each of ``times`` (increasing) into the rows of ``out``: the joints a
+    lab of this delay (the stream's) and ``servo`` reaches (:func:`rss_pin.simulator.response.replay`)."""
+    none = np.zeros(7)
+    row = np.empty(7)
+    for i in range(times.shape[0]):
+        axes_reached(B, times[i], servo, 0.0, none, False, row)
+        for c in range(7):
+            out[i, c] = row[c]
+
+
+@njit(cache=True)
+def _servo_rate(B, c, u, lag, omega):
+    """The speed of axis ``c``'s servo output (:func:`axes_reached`'s states), input ``u`` now."""
+    if omega > 0.0:
+        return B[A_S + 3 * c + 2]
+    return (u - B[A_S + 3 * c]) / lag
+
+
+@njit(cache=True)
 def axes_push_counts(B, t, counts, cst):
     """:func:`axes_push` of targets given in encoder counts (positions by the constants' zero
     offsets and counts per unit, as :func:`from_counts`)."""
@@ -1468,12 +1660,12 @@ def axes_push_counts(B, t, counts, cst):
 
 
 @njit(cache=True)
-def _emulate_side(B, t, lag, extrapolate, acc, use_acc, st, geo, cst, noise, at, counts):
+def _emulate_side(B, t, servo, extrapolate, acc, use_acc, st, geo, cst, noise, at, counts):
     """One platform of the emulated lab at ``t``: where its axes stand (:func:`axes_reached`),
     :func:`emulate_unit` there, and the encoder counts of those positions plus the encoder noise
     ``noise[at:at + 7]`` (into ``counts``). Returns the forward kinematics' status."""
     q = np.empty(7)
-    axes_reached(B, t, lag, extrapolate, acc, use_acc, q)
+    axes_reached(B, t, servo, extrapolate, acc, use_acc, q)
     status = emulate_unit(q, t, st, geo, cst)
     if status:
         return status
@@ -1490,18 +1682,18 @@ NOISE_SIZE = 2 * NOISE_SIDE
 
 
 @njit(cache=True)
-def emulate_pair(t, Bc, lag_c, ext_c, acc_c, use_c, stc, geoc, cstc, Bt, lag_t, ext_t, acc_t, use_t, stt, geot, cstt,
-                 k, prev, contact, out, noise, noisy, sd, resolution, bias_c, bias_t, counts_c, counts_t, wrench_c,
-                 wrench_t):
+def emulate_pair(t, Bc, servo_c, ext_c, acc_c, use_c, stc, geoc, cstc, Bt, servo_t, ext_t, acc_t, use_t, stt, geot,
+                 cstt, k, prev, contact, out, noise, noisy, sd, resolution, bias_c, bias_t, counts_c, counts_t,
+                 wrench_c, wrench_t):
     """A sample of the emulated lab at ``t`` in one call: each platform as :func:`_emulate_side`
     (the chaser's, then the target's), the contact between them (:func:`emulate_contact`, into
     ``out``; ``contact`` false: none), and each sensor's reading, the hardware's dynamic wrench plus
     the contact's plus the bias, with ``noisy`` the noise ``sd`` and the quantisation ``resolution``
     (``noise``: per side the wrench's 6 standard normals and the encoders' 7 noises, scaled). Returns
     0, or the side (1 chaser, 2 target) whose forward kinematics failed."""
-    if _emulate_side(Bc, t, lag_c, ext_c, acc_c, use_c, stc, geoc, cstc, noise, NOISE_ENCODER, counts_c):
+    if _emulate_side(Bc, t, servo_c, ext_c, acc_c, use_c, stc, geoc, cstc, noise, NOISE_ENCODER, counts_c):
         return 1
-    if _emulate_side(Bt, t, lag_t, ext_t, acc_t, use_t, stt, geot, cstt, noise, NOISE_SIDE + NOISE_ENCODER, counts_t):
+    if _emulate_side(Bt, t, servo_t, ext_t, acc_t, use_t, stt, geot, cstt, noise, NOISE_SIDE + NOISE_ENCODER, counts_t):
         return 2
     if contact:
         emulate_contact(t, stc, stt, k, prev, out)
@@ -1519,7 +1711,8 @@ def emulate_pair(t, Bc, lag_c, ext_c, acc_c, use_c, stc, geoc, cstc, Bt, lag_t, 
 
 
 # the emulated contact's constants: each sensor's placement in {P}, the tip (chaser's {S}), the face
-# point, normal, half size (target's {S}), the law (0 linear, 1 Hunt-Crossley), k, c, friction, slip
+# point, normal, half size (target's {S}), the law (0 linear, else the power law's exponent), k, c,
+# friction, slip
 K_RC, K_PC, K_RT, K_PT, K_TIP, K_FACE, K_N, K_HALF, K_LAW, K_K, K_C, K_MU, K_SLIP = (
     0, 9, 12, 21, 24, 27, 30, 33, 34, 35, 36, 37, 38)
 K_SIZE = 39
@@ -1543,15 +1736,18 @@ def _pair_frames(stc, stt, k):
 
 
 @njit(cache=True)
-def normal_force(hunt_crossley, stiffness, damping, d, dd):
+def normal_force(exponent, stiffness, damping, d, dd):
     """The contact law's normal force at penetration ``d`` and its rate ``dd``, zero out of contact
-    and never pulling: linear ``k d + c d'``, or Hunt-Crossley ``d^1.5 (k + c d')``
+    and never pulling: linear ``k d + c d'`` (``exponent`` 0), else the power law
+    ``d^n (k + c d')`` with ``n = exponent`` (Hunt-Crossley: 1.5)
     (:meth:`rss_pin.simulator.contact.ContactLaw.normal_force`)."""
     if d <= 0.0:
         return 0.0
-    if not hunt_crossley:
+    if exponent == 0.0:
         return max(0.0, stiffness * d + damping * dd)
-    return max(0.0, d * math.sqrt(d) * (stiffness + damping * dd))
+    if exponent == 1.5:  # (the common case, without a pow)
+        return max(0.0, d * math.sqrt(d) * (stiffness + damping * dd))
+    return max(0.0, d ** exponent * (stiffness + damping * dd))
 
 
 @njit(cache=True)
@@ -1579,7 +1775,7 @@ def emulate_contact(t, stc, stt, k, prev, out):
         worst = max(worst, abs(local[i] - ln * nS[i]))
     if worst > k[K_HALF] or d <= 0.0:
         return
-    fn = normal_force(k[K_LAW] > 0.5, k[K_K], k[K_C], d, dd)
+    fn = normal_force(k[K_LAW], k[K_K], k[K_C], d, dd)
     if fn <= 0.0:
         return
     F = fn * n
@@ -1786,6 +1982,47 @@ def side_command(X, B, t, lo, hi, tol, cst, counts, row, at):
     for i in range(7):
         row[at + i] = q[i]
     return k, full
+
+
+@njit(cache=True)
+def quaternion_wxyz(R, out):
+    """The unit quaternion ``[w, x, y, z]`` of the rotation ``R`` into ``out``, ``w >= 0``
+    (Shepperd's method: the largest of the four squares first, for accuracy)."""
+    tr = R[0, 0] + R[1, 1] + R[2, 2]
+    if tr >= R[0, 0] and tr >= R[1, 1] and tr >= R[2, 2]:
+        r = math.sqrt(1.0 + tr)
+        h = 0.5 / r
+        w, x, y, z = 0.5 * r, (R[2, 1] - R[1, 2]) * h, (R[0, 2] - R[2, 0]) * h, (R[1, 0] - R[0, 1]) * h
+    elif R[0, 0] >= R[1, 1] and R[0, 0] >= R[2, 2]:
+        r = math.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
+        h = 0.5 / r
+        w, x, y, z = (R[2, 1] - R[1, 2]) * h, 0.5 * r, (R[0, 1] + R[1, 0]) * h, (R[0, 2] + R[2, 0]) * h
+    elif R[1, 1] >= R[2, 2]:
+        r = math.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2])
+        h = 0.5 / r
+        w, x, y, z = (R[0, 2] - R[2, 0]) * h, (R[0, 1] + R[1, 0]) * h, 0.5 * r, (R[1, 2] + R[2, 1]) * h
+    else:
+        r = math.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
+        h = 0.5 / r
+        w, x, y, z = (R[1, 0] - R[0, 1]) * h, (R[0, 2] + R[2, 0]) * h, (R[1, 2] + R[2, 1]) * h, 0.5 * r
+    sign = -1.0 if w < 0.0 else 1.0
+    out[0], out[1], out[2], out[3] = sign * w, sign * x, sign * y, sign * z
+
+
+@njit(cache=True)
+def log_attitudes(row, at, Ra, La, Iia, Rb, Lb, Iib):
+    """Both spacecraft's attitude and angular velocity into a log row from ``at``: for each (chaser,
+    then target) the quaternion ``[w, x, y, z]`` of ``R`` and ``w = R I^-1 R^T L`` in {L}."""
+    q = np.empty(4)
+    for j in range(2):
+        R, L, Iinv = (Ra, La, Iia) if j == 0 else (Rb, Lb, Iib)
+        quaternion_wxyz(R, q)
+        w = mv(R, mv(Iinv, mv(R.T, L)))
+        k = at + 7 * j
+        for i in range(4):
+            row[k + i] = q[i]
+        for i in range(3):
+            row[k + 4 + i] = w[i]
 
 
 @njit(cache=True)

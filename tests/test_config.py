@@ -43,6 +43,17 @@ def test_defaults_are_the_issue_s():
     ({"contact": {"stiffness": 1e20}}, "contact.stiffness"),
     ({"contact": {"damping": 1e20}}, "contact.damping"),
     ({"contact": {"friction": 1e20}}, "contact.friction"),
+    # the lab's truths (issue 26)
+    ({"contact": {"law": "power", "exponent": 3.0}}, "contact.exponent"),
+    ({"contact": {"exponent": 0.5}}, "contact.exponent"),
+    ({"servo_lag": -0.001}, "servo_lag"),
+    ({"servo_bandwidth": 0.0}, "servo_bandwidth"),
+    ({"servo_bandwidth": -5.0}, "servo_bandwidth"),
+    ({"servo_damping_ratio": 0.0}, "servo_damping_ratio"),
+    ({"delay_known": -0.001}, "delay_known"),
+    ({"chaser": {"wrench": [1, 2, 3]}}, "chaser.wrench"),
+    ({"target": {"wrench": [0, 0, float("nan"), 0, 0, 0]}}, "target.wrench[2]"),
+    ({"target": {"wrench": [0, 0, 0, 0, "x", 0]}}, "target.wrench[4]"),
 ])
 def test_bad_config_names_the_key(user, key):
     with pytest.raises(ConfigError) as err:

@@ -277,3 +277,74 @@ def test_axes_at_lengths_no_plate_pose_has_are_refused_naming_the_platform(lab, 
     em.start(failing, [0.004], [np.r_[0.0, [P.length_min[0]] * 3 + [P.length_max[0]] * 3]])
     with pytest.raises(ConvergenceError, match=rf"reached joints.*{P.name} joints \[0\.0, "):
         em.sample(0.004)
+
+
+def _step_lab(lab, **servo):
+    """An axes stream that steps the chaser's aux by 1 cm at t = 0 (and holds), through ``servo``."""
+    em = EmulatedLab(lab, LAW, **servo)
+    ax = em.units["chaser"].axes
+    q0 = _joints(lab.chaser, 0.0)
+    q1 = q0 + np.r_[0.01, np.zeros(6)]
+    for t, q in ((-1.0, q0), (0.0, q0), (1e-9, q1), (10.0, q1)):
+        ax.push(t, q)
+    ax.reached(0.0)
+    return ax
+
+
+def _second_order_step(t, wn, z):
+    """The unit step response of ``wn^2 / (s^2 + 2 z wn s + wn^2)`` (under-damped)."""
+    wd = wn * np.sqrt(1 - z * z)
+    return 1 - np.exp(-z * wn * t) * (np.cos(wd * t) + z * wn / wd * np.sin(wd * t))
+
+
+@pytest.mark.parametrize("bandwidth,zeta", [(10.0, 0.7), (25.0, 0.3)])
+def test_second_order_servo_is_the_closed_form_step_response(lab, bandwidth, zeta):
+    ax = _step_lab(lab, servo_bandwidth=bandwidth, servo_damping_ratio=zeta)
+    wn = 2 * np.pi * bandwidth
+    for tt in (0.004, 0.013, 0.05, 0.2):
+        assert ax.reached(tt)[0] == pytest.approx(0.01 * _second_order_step(tt, wn, zeta), abs=1e-9)
+
+
+def test_lag_and_second_order_in_series_is_their_convolution(lab):
+    # the step response of 1 / (1 + T s) x wn^2 / (s^2 + 2 z wn s + wn^2): the lag's output
+    # 1 - e^(-t/T) convolved with the second order's impulse response, the step response's derivative
+    T, f, z = 0.01, 15.0, 0.5
+    wn = 2 * np.pi * f
+    wd = wn * np.sqrt(1 - z * z)
+
+    def series(t, n=200001):
+        s = np.linspace(0.0, t, n)
+        g = wn * wn / wd * np.exp(-z * wn * s) * np.sin(wd * s)  # the second order's impulse response
+        return np.trapezoid(g * (1 - np.exp(-(t - s) / T)), s)
+
+    ax = _step_lab(lab, servo_lag=T, servo_bandwidth=f, servo_damping_ratio=z)
+    for tt in (0.004, 0.02, 0.06, 0.15):
+        assert ax.reached(tt)[0] == pytest.approx(0.01 * series(tt), abs=1e-9)
+
+
+@pytest.mark.parametrize("servo,behind", [({"servo_lag": 0.008}, 0.008),
+                                          ({"servo_bandwidth": 12.0, "servo_damping_ratio": 0.6},
+                                           2 * 0.6 / (2 * np.pi * 12.0)),
+                                          ({"servo_lag": 0.004, "servo_bandwidth": 20.0, "servo_damping_ratio": 0.7},
+                                           0.004 + 2 * 0.7 / (2 * np.pi * 20.0))])
+def test_a_servo_on_a_ramp_follows_in_steady_state_from_the_first_sample(lab, servo, behind):
+    # a ramp from long before the first sample: the servo starts in its steady state, the ramp's
+    # slope times its lag (T, or 2 zeta / wn, or their sum) behind, and stays there
+    em = EmulatedLab(lab, LAW, **servo)
+    ax = em.units["chaser"].axes
+    q0 = _joints(lab.chaser, 0.0)
+    rate = 0.05
+    for k in range(-50, 400):
+        ax.push(k * 0.004, q0 + np.r_[rate * k * 0.004, np.zeros(6)])
+    for tt in (0.0, 0.004, 0.1, 0.5):
+        assert ax.reached(tt)[0] == pytest.approx(q0[0] + rate * (tt - behind), abs=1e-10)
+
+
+def test_a_power_law_s_force_is_d_to_the_n_times_k_plus_c_rate():
+    for n in (1.0, 1.5, 2.0, 2.5):
+        law = ContactLaw(1e6, 2e5, "power", exponent=n)
+        assert law.normal_force(2e-3, 0.01) == pytest.approx(2e-3 ** n * (1e6 + 2e5 * 0.01), rel=1e-12)
+        assert law.normal_force(2e-3, -10.0) == 0.0  # never pulls
+        assert law.normal_force(-1e-6, 1.0) == 0.0
+    hc = ContactLaw(1e6, 2e5, "hunt-crossley", exponent=2.0)  # hunt-crossley fixes n = 1.5
+    assert hc.normal_force(2e-3, 0.01) == pytest.approx(2e-3 ** 1.5 * (1e6 + 2e5 * 0.01), rel=1e-12)

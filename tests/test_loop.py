@@ -374,3 +374,124 @@ print(json.dumps([before, [len(k.signatures) for k in paths], float(log.column("
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, check=True)
     before, after, force = json.loads(out.stdout.strip().splitlines()[-1])
     assert before == [0] and after == [1] and force == 0.0, (before, after, force)
+
+
+# a lab that is not what the compensation assumes (issue 26): the loop measures the drives' delay and
+# servo itself, and learns the contact's law; it is told neither
+LAB_TRUTHS = [
+    ({"delay": 0.004, "servo_lag": 0.005}, {}),
+    ({"delay": 0.008, "servo_lag": 0.002}, {}),
+    ({"delay": 0.004, "servo_bandwidth": 15.0}, {"stiffness": 1e6, "damping": 3000.0}),
+    ({"delay": 0.008, "servo_lag": 0.003, "servo_bandwidth": 20.0}, {}),
+    ({"delay": 0.004, "servo_lag": 0.005}, {"law": "hunt-crossley", "stiffness": 1e7, "damping": 3e7}),
+    ({"delay": 0.008}, {"law": "power", "exponent": 2.0, "stiffness": 1e8, "damping": 1e8}),
+]
+
+
+@pytest.mark.parametrize("truth,law", LAB_TRUTHS)
+def test_the_default_compensation_holds_through_servo_dynamics_and_unknown_laws(truth, law):
+    c = {**SHORT, **truth, "contact": {**SHORT["contact"], **law}}
+    d = Docking(c)
+    log = d.run()
+    e, e_ideal = log.summary["restitution"], d.ideal_restitution()
+    assert abs(e - e_ideal) <= 0.01  # the aim (the bound: 0.02)
+    assert log.summary["impulse_apart"] <= 0.02  # no phantom force
+    assert abs(d.response.delay - truth["delay"]) < 5e-4  # measured, not told
+    if law.get("law", "linear") != "linear":
+        assert d.calibration["law"] == "power"
+        assert d.estimator.exponent == pytest.approx(law.get("exponent", 1.5), abs=0.05)
+
+
+def test_a_noisy_lab_with_identified_hardware_a_hertzian_contact_and_servo_lag():
+    c = {**SHORT, "noise": True, "payload": "identified", "servo_lag": 0.003,
+         "contact": {**SHORT["contact"], "law": "hunt-crossley", "stiffness": 1e7, "damping": 3e7}}
+    log = dock(c)
+    assert abs(log.summary["restitution"] - log.summary["restitution_ideal"]) <= 0.05
+
+
+def test_the_log_carries_the_spacecraft_s_attitude_and_angular_velocity():
+    c = {**SHORT, "chaser": {"velocity": [0.05, 0, 0, 0.01, -0.02, 0.03]}}
+    d = Docking(c)
+    log = d.run()
+    q = np.column_stack([log.column(f"chaser_q{k}") for k in "wxyz"])
+    np.testing.assert_allclose(np.linalg.norm(q, axis=1), 1.0, atol=1e-12)
+    w = np.column_stack([log.column(f"chaser_w{k}") for k in "xyz"])
+    np.testing.assert_allclose(w[0], [0.01, -0.02, 0.03], atol=1e-12)
+    # before contact the attitude advances by the angular velocity: q(t + dt) = exp(w dt) q(t)
+    import pinocchio as pin
+
+    R0 = pin.Quaternion(*q[0]).toRotationMatrix()  # (pin takes w, x, y, z in its constructor)
+    R1 = pin.Quaternion(*q[1]).toRotationMatrix()
+    np.testing.assert_allclose(pin.log3(R1 @ R0.T) / d.dt, w[0], atol=5e-4)
+
+
+def test_thrusters_press_the_spacecraft_and_their_wrench_is_refused_when_not_six_numbers():
+    from rss_pin.errors import ConfigError
+
+    c = {**SHORT, "duration": 0.4, "chaser": {"velocity": [0, 0, 0, 0, 0, 0], "wrench": [5.0, 0, 0, 0, 0, 0]}}
+    log = dock(c)
+    v = log.column("chaser_vx")
+    t = log.column("t")
+    # free flight under 5 N on 500 kg: v = a t exactly until the gap closes
+    np.testing.assert_allclose(v[t < 0.3], 5.0 / 500.0 * t[t < 0.3], atol=2e-5)
+    with pytest.raises(ConfigError, match="chaser.wrench"):
+        dock({"chaser": {"wrench": [1.0, 2.0]}})
+
+
+def test_the_ideal_of_a_central_impact_is_the_closed_form():
+    r = Docking({**SHORT}, prepare=False).ideal()
+    e = restitution_1dof(1e5, 600.0, 500.0, 800.0)
+    assert r["restitution"] == pytest.approx(e, abs=2e-4)
+    assert r["restitution_normal"] == pytest.approx(e, abs=2e-4)
+    np.testing.assert_allclose(r["normal"], [1.0, 0.0, 0.0], atol=1e-12)
+
+
+@pytest.mark.parametrize("offset", [[0.15, 0.0], [0.0, -0.12], [0.1, 0.1]])
+def test_the_ideal_s_normal_restitution_is_the_1dof_one_at_the_effective_mass(offset):
+    # 1/m_eff = 1/m1 + 1/m2 + (r1 x n)^T I1^-1 (r1 x n) + (r2 x n)^T I2^-1 (r2 x n), rotations small
+    d = Docking({**SHORT, "contact": {**SHORT["contact"], "offset": offset}}, prepare=False)
+    r = d.ideal()
+    n = np.array(r["normal"])
+    inv = 0.0
+    for side, lever in (("chaser", r["lever_chaser"]), ("target", r["lever_target"])):
+        b = d._bodies(True)[side]
+        I_L = b.R @ b.inertia @ b.R.T
+        rn = np.cross(lever, n)
+        inv += 1.0 / b.mass + rn @ np.linalg.solve(I_L, rn)
+    m_eff = 1.0 / inv
+    # (to first order: the bodies turn by a few mrad during the contact)
+    assert r["restitution_normal"] == pytest.approx(restitution_1dof(1e5, 600.0, 2 * m_eff, 2 * m_eff), abs=4e-3)
+    assert r["restitution"] < r["restitution_normal"] - 0.05  # the centres' x rate is another quantity
+
+
+@pytest.mark.parametrize("offset,truth", [([0.15, 0.0], {}), ([0.1, -0.2], {"delay": 0.008, "servo_lag": 0.004})])
+def test_an_off_centre_impact_follows_the_6dof_ideal(offset, truth):
+    log = dock({**SHORT, **truth, "contact": {**SHORT["contact"], "offset": offset}})
+    s = log.summary
+    assert abs(s["restitution"] - s["restitution_ideal"]) <= 0.01
+    assert abs(s["restitution_normal"] - s["restitution_normal_ideal"]) <= 0.01
+    d = Docking({**SHORT, "contact": {**SHORT["contact"], "offset": offset}}, prepare=False)
+    for side in ("chaser", "target"):
+        got, want = np.array(s["after"][side]), np.array(s["ideal_after"][side])
+        assert np.abs(got[:3] - want[:3]).max() <= 0.02 * 0.05  # of the approach speed
+        b = d._bodies(True)[side]
+        I_L = b.R @ b.inertia @ b.R.T  # (the rotation over the run is small: the momentum's error dominates)
+        L_got, L_want = I_L @ got[3:], I_L @ want[3:]
+        assert np.linalg.norm(L_got - L_want) <= 0.05 * np.linalg.norm(L_want)
+
+
+SUSTAINED = {"duration": 20.0, "delay": 0.008, "servo_lag": 0.005, "contact": {"gap": 0.002},
+             "chaser": {"velocity": [0, 0, 0, 0, 0, 0], "wrench": [20.0, 0, 0, 0, 0, 0]},
+             "target": {"velocity": [0, 0, 0, 0, 0, 0], "wrench": [-20.0, 0, 0, 0, 0, 0]}}
+
+
+def test_sustained_contact_settles_on_the_thrusters_push():
+    # thrusters press the two together with 20 N (zero total momentum): the contact force settles on
+    # the push, through 8 ms of delay and 5 ms of servo lag; without compensation the bodies part
+    log = dock(SUSTAINED)
+    t, f = log.column("t"), log.column("contact_force")
+    last = t > t[-1] - 5.0
+    assert f[last].mean() == pytest.approx(20.0, rel=0.02)
+    assert f[last].std() <= 1.0
+    none = dock({**SUSTAINED, "compensation": "none"})
+    assert none.column("contact_force")[last].std() > 10.0 or none.column("penetration")[-1] < -0.01

@@ -15,6 +15,7 @@ from pathlib import Path
 from ..errors import ConfigError
 from ..io import read_yaml
 from ..solvers import STRATEGIES
+from .contact import EXPONENT_RANGE, LAWS
 
 METHODS = ("model", "damping", "passivity", "none")  # the first is the default
 
@@ -28,12 +29,19 @@ DEFAULTS = {
     "orbit": None,          # or {mean_motion: n}: Clohessy-Wiltshire, radial = lab z, along-track = lab x
     "strategy": "workspace",  # allocation strategy of both platforms (rss_pin.solvers)
     "servo_lag": 0.0,       # s, first-order lag of every axis of the emulated lab
+    "servo_bandwidth": None,  # Hz, or null: natural frequency of every emulated axis' second-order response
+    "servo_damping_ratio": 0.7,  # of that response
+    "delay_known": None,    # s, or null: the loop measures the lab's delay and servo before the run
     "seed": 0,              # of the emulated lab's noise
     "lab": None,            # a lab layout YAML (default: the shipped urdf/lab.yaml)
-    "chaser": {"mass": 500.0, "inertia": [120.0, 150.0, 100.0], "velocity": [0.05, 0, 0, 0, 0, 0]},
-    "target": {"mass": 800.0, "inertia": [200.0, 220.0, 180.0], "velocity": [0, 0, 0, 0, 0, 0]},
+    # wrench: a constant thrust [f; tau] in {L} at the centre of mass [N, N m] (sustained contact)
+    "chaser": {"mass": 500.0, "inertia": [120.0, 150.0, 100.0], "velocity": [0.05, 0, 0, 0, 0, 0],
+               "wrench": [0, 0, 0, 0, 0, 0]},
+    "target": {"mass": 800.0, "inertia": [200.0, 220.0, 180.0], "velocity": [0, 0, 0, 0, 0, 0],
+               "wrench": [0, 0, 0, 0, 0, 0]},
+    # law: linear k d + c d' | hunt-crossley d^1.5 (k + c d') | power d^exponent (k + c d')
     "contact": {"stiffness": 1.0e5, "damping": 600.0, "gap": 0.10, "offset": [0.0, 0.0],
-                "law": "linear", "friction": 0.0},
+                "law": "linear", "exponent": 1.5, "friction": 0.0},
 }
 
 
@@ -55,6 +63,9 @@ def _number(value, key, path, *, positive=False, nonneg=False, integer=False):
 # which the loop models; these bounds only keep the numbers meaningful)
 LIMITS = {
     "servo_lag": (1.0, "s"),
+    "servo_bandwidth": (1e4, "Hz"),
+    "servo_damping_ratio": (10.0, ""),
+    "wrench": (1e5, "N or N m"),
     "velocity": (50.0, "m/s or rad/s (50 times the aux axes' speed)"),
     "contact.stiffness": (1e10, "N/m"),
     "contact.damping": (1e8, "N s/m"),
@@ -114,6 +125,15 @@ def dock_config(user=None, path="<config>") -> dict:
     if c["delay"] > 0.5:
         raise ConfigError(path, "delay", c["delay"], "must be at most 0.5 s")
     c["servo_lag"] = _at_most(_number(c["servo_lag"], "servo_lag", path, nonneg=True), "servo_lag", path)
+    if c["servo_bandwidth"] is not None:
+        c["servo_bandwidth"] = _at_most(_number(c["servo_bandwidth"], "servo_bandwidth", path, positive=True),
+                                        "servo_bandwidth", path)
+    c["servo_damping_ratio"] = _at_most(_number(c["servo_damping_ratio"], "servo_damping_ratio", path, positive=True),
+                                        "servo_damping_ratio", path)
+    if c["delay_known"] is not None:
+        c["delay_known"] = _number(c["delay_known"], "delay_known", path, nonneg=True)
+        if c["delay_known"] > 0.5:
+            raise ConfigError(path, "delay_known", c["delay_known"], "must be at most 0.5 s")
     c["seed"] = _number(c["seed"], "seed", path, nonneg=True, integer=True)
     _choice(c["compensation"], "compensation", path, METHODS)
     if not isinstance(c["noise"], bool):
@@ -143,6 +163,9 @@ def dock_config(user=None, path="<config>") -> dict:
         s["velocity"] = _vector(s["velocity"], f"{side}.velocity", path, 6)
         for i, v in enumerate(s["velocity"]):
             _at_most(v, f"{side}.velocity[{i}]", path, "velocity")
+        s["wrench"] = _vector(s["wrench"], f"{side}.wrench", path, 6, " [f; tau] in N and N m")
+        for i, w in enumerate(s["wrench"]):
+            _at_most(w, f"{side}.wrench[{i}]", path, "wrench")
     k = c["contact"]
     k["stiffness"] = _at_most(_number(k["stiffness"], "contact.stiffness", path, positive=True), "contact.stiffness",
                               path)
@@ -151,6 +174,10 @@ def dock_config(user=None, path="<config>") -> dict:
     if k["gap"] <= 0:
         raise ConfigError(path, "contact.gap", k["gap"], "the gap is already closed: must be positive")
     k["offset"] = _vector(k["offset"], "contact.offset", path, 2)
-    _choice(k["law"], "contact.law", path, ("linear", "hunt-crossley"))
+    _choice(k["law"], "contact.law", path, LAWS)
+    k["exponent"] = _number(k["exponent"], "contact.exponent", path)
+    lo, hi = EXPONENT_RANGE
+    if not lo <= k["exponent"] <= hi:
+        raise ConfigError(path, "contact.exponent", k["exponent"], f"must be within [{lo:g}, {hi:g}]")
     k["friction"] = _at_most(_number(k["friction"], "contact.friction", path, nonneg=True), "contact.friction", path)
     return c

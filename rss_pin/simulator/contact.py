@@ -17,8 +17,9 @@ Laws (:class:`ContactLaw`):
 
 * ``linear`` (default): :math:`f_n = \max(0, k d + c \dot d)` -- unilateral, it never pulls, so the
   contact ends when the force reaches zero, before ``d`` does;
-* ``hunt-crossley``: :math:`f_n = \max(0, k d^{3/2} + c\, d^{3/2} \dot d)` (Hunt and Crossley 1975),
-  whose force starts and ends at zero;
+* ``power``: :math:`f_n = \max(0, d^n (k + c \dot d))` with ``n`` in [1, 2.5], whose force starts and
+  ends at zero; ``hunt-crossley`` is the power law with ``n = 3/2`` (Hunt and Crossley 1975), the
+  Hertzian exponent of metal on metal;
 * an optional Coulomb friction ``mu`` on the tangential slip, regularised below ``slip`` [m/s].
 
 :func:`restitution_1dof` is the continuous-time restitution of two bodies colliding centrally
@@ -35,22 +36,36 @@ import numpy as np
 from .. import _kernels as _k
 from ..spatial import cross
 
-LAWS = ("linear", "hunt-crossley")
+LAWS = ("linear", "hunt-crossley", "power")
+EXPONENT_RANGE = (1.0, 2.5)  # of the power law: from a flat punch to beyond Hertz's 3/2
 
 
 @dataclass(frozen=True)
 class ContactLaw:
-    """Normal law and friction. ``stiffness`` [N/m, or N/m^1.5], ``damping`` [N s/m, or N s/m^2.5]."""
+    """Normal law and friction.
+
+    ``stiffness`` [N/m, or N/m^n for the power law], ``damping`` [N s/m, or N s/m^(n+1)], ``law`` one
+    of :data:`LAWS`, ``exponent`` the power law's ``n`` (``hunt-crossley`` fixes it at 1.5; the
+    linear law has none), ``friction`` Coulomb's coefficient, regularised below ``slip`` [m/s].
+    """
 
     stiffness: float
     damping: float
     law: str = "linear"
     friction: float = 0.0
     slip: float = 1e-3
+    exponent: float = 1.5
+
+    @property
+    def code(self) -> float:
+        """The law as the compiled calls take it: 0 linear, else the power law's exponent."""
+        if self.law == "linear":
+            return 0.0
+        return 1.5 if self.law == "hunt-crossley" else float(self.exponent)
 
     def normal_force(self, d: float, dd: float) -> float:
         """``f_n`` [N] at penetration ``d`` [m] and rate ``dd`` [m/s] (zero out of contact)."""
-        return _k.normal_force(self.law != "linear", self.stiffness, self.damping, float(d), float(dd))
+        return _k.normal_force(self.code, self.stiffness, self.damping, float(d), float(dd))
 
 
 @dataclass

@@ -29,6 +29,8 @@ the hardware's geometry, the loop's measured delay -- and what it learns itself:
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .. import _kernels as _k
@@ -37,31 +39,119 @@ from .config import METHODS
 
 # below this the sensed normal force is not taken as contact by the estimator [N]
 CONTACT_THRESHOLD = 2.0
+# the power law replaces the linear one when its residual on the calibration touch is below this
+# fraction of the linear one's: a linear mechanism's own fit leaves only the sensors' noise
+POWER_BETTER = 0.5
+EXPONENTS = (1.0, 2.5)  # the power law's exponents tried
+MEETING_SEARCH = 0.005  # m: how far before the shallowest sample in contact the meeting point is sought
+MAX_SAMPLES = 20000  # samples in contact kept for choose_law
 
 
 class ContactEstimator:
-    r"""Least squares of :math:`f_m = k d + c \dot d + b` over every sample in contact (information
-    form: ``A += phi phi^T``, ``y += phi f``), so the calibration touch and every later contact add
-    up. ``d_0 = -b/k`` is where the surfaces meet."""
+    r"""The contact's law, learnt from the sensed force and the reached penetration.
+
+    Two models, least squares over every sample in contact (information form: ``A += phi phi^T``,
+    ``y += phi f``), so the calibration touch and every later contact add up:
+
+    * linear (the start): :math:`f_m = k d + c \dot d + b`, with ``d_0 = -b/k`` where the surfaces meet;
+    * power: :math:`f_m = s^n (k + c \dot d)`, ``s = d - d_0``, once :meth:`choose_law` has found on
+      the calibration touch's samples that it explains them far better than the linear one (a
+      Hertzian or stiffening mechanism); ``n`` and ``d_0`` are then fixed and ``k``, ``c`` learnt on.
+
+    :attr:`theta` is ``[k, c, b, n, d0]`` (``n = 0``: linear), as the compiled contact model takes it.
+    """
 
     def __init__(self, threshold: float = CONTACT_THRESHOLD):
         self.A = np.zeros((3, 3))
         self.y = np.zeros(3)
+        self.Ap = np.zeros((2, 2))
+        self.yp = np.zeros(2)
         self.n = 0
         self.threshold = threshold
         self.theta = None
+        self.exponent = 0.0  # 0: the linear model
+        self.d0 = 0.0
+        self.samples: list[tuple[float, float, float]] = []  # (d, dd, f) in contact, for choose_law
 
     def update(self, d: float, dd: float, f: float) -> None:
+        """Add a sample: the reached penetration ``d`` [m], its rate ``dd`` [m/s] and the sensed
+        normal force ``f`` [N] (ignored at or below :attr:`threshold`)."""
         if f <= self.threshold:
             return
+        if len(self.samples) < MAX_SAMPLES:
+            self.samples.append((float(d), float(dd), float(f)))
         _k.ls_accumulate(self.A, self.y, float(d), float(dd), float(f))
         self.n += 1
-        if self.n >= 3:
+        if self.exponent:
+            s = d - self.d0
+            if s > 0.0:
+                self._accumulate_power(s, dd, f)
+                self._solve_power()
+        elif self.n >= 3:
             # least squares (minimum norm while the samples span fewer than three directions;
             # numpy.linalg.lstsq's, compiled)
             th = _k.sym_lstsq(self.A, self.y, 1e-12)
             if th[0] > 0:
-                self.theta = th
+                self.theta = np.array([th[0], th[1], th[2], 0.0, 0.0])
+
+    def _accumulate_power(self, s, dd, f) -> None:
+        sn = s ** self.exponent
+        phi = np.array([sn, sn * dd])
+        self.Ap += np.outer(phi, phi)
+        self.yp += phi * f
+
+    def _solve_power(self) -> None:
+        th = np.linalg.lstsq(self.Ap, self.yp, rcond=1e-12)[0]
+        if th[0] > 0:
+            self.theta = np.array([th[0], th[1], 0.0, self.exponent, self.d0])
+
+    def choose_law(self, better: float = POWER_BETTER) -> dict:
+        """Fit both models to the samples so far (the calibration touch's) and keep the power law
+        when its residual is below ``better`` times the linear one's.
+
+        Args:
+            better: The power law's residual, as a fraction of the linear law's, below which it is kept.
+
+        Returns:
+            ``{"law", "exponent", "rms_linear", "rms_power"}`` (the residuals in N).
+        """
+        S = np.array(self.samples) if self.samples else np.zeros((0, 3))
+        out = {"law": "linear", "exponent": None, "rms_linear": None, "rms_power": None}
+        if len(S) < 10:
+            return out
+        d, dd, f = S.T
+        X = np.column_stack([d, dd, np.ones_like(d)])
+        rms_lin = float(np.sqrt(np.mean((X @ np.linalg.lstsq(X, f, rcond=None)[0] - f) ** 2)))
+        best = (math.inf, 0.0, 0.0)
+        dmin = float(d.min())
+        for n in np.arange(EXPONENTS[0], EXPONENTS[1] + 1e-9, 0.05):
+            def rms(d0, n=n):
+                s = d - d0
+                sn = s ** n
+                Y = np.column_stack([sn, sn * dd])
+                th = np.linalg.lstsq(Y, f, rcond=None)[0]
+                return float(np.sqrt(np.mean((Y @ th - f) ** 2)))
+            lo, hi = dmin - MEETING_SEARCH, dmin - 1e-9  # every sample in contact lies past the meeting point
+            for _ in range(40):  # golden section on d0 (the residual is unimodal in it here)
+                m1, m2 = hi - 0.618 * (hi - lo), lo + 0.618 * (hi - lo)
+                if rms(m1) < rms(m2):
+                    hi = m2
+                else:
+                    lo = m1
+            d0 = 0.5 * (lo + hi)
+            r = rms(d0)
+            if r < best[0]:
+                best = (r, float(n), d0)
+        out.update(rms_linear=rms_lin, rms_power=best[0])
+        if best[0] < better * rms_lin:
+            self.exponent, self.d0 = best[1], best[2]
+            self.Ap[:], self.yp[:] = 0.0, 0.0
+            for di, ddi, fi in S:
+                if di > self.d0:
+                    self._accumulate_power(di - self.d0, ddi, fi)
+            self._solve_power()
+            out.update(law="power", exponent=self.exponent)
+        return out
 
     def warm(self) -> None:
         """Load the compiled calls of :meth:`update` -- made only in contact -- on copies of the
@@ -77,22 +167,40 @@ class ContactEstimator:
 
     @property
     def stiffness(self) -> float:
+        """``k`` [N/m, or N/m^n for the power law]."""
         return float(self.theta[0]) if self.ready else float("nan")
 
     @property
     def damping(self) -> float:
+        """``c`` [N s/m, or N s/m^(n+1) for the power law]."""
         return float(self.theta[1]) if self.ready else float("nan")
 
     @property
     def meeting(self) -> float:
         """``d_0``: the nominal penetration at which the surfaces meet [m]."""
-        return float(-self.theta[2] / self.theta[0]) if self.ready else float("nan")
+        if not self.ready:
+            return float("nan")
+        return float(self.d0) if self.exponent else float(-self.theta[2] / self.theta[0])
+
+    def tangent_stiffness(self, d: float) -> float:
+        """``df/dd`` of the model at penetration ``d`` [N/m]: ``k`` for the linear law, ``n k s^(n-1)``
+        for the power law (at the deepest sample seen, if deeper: a contact stiffens as it goes in)."""
+        if not self.ready:
+            return float("nan")
+        if not self.exponent:
+            return self.stiffness
+        deepest = max((x[0] for x in self.samples), default=d)
+        s = max(d, deepest) - self.d0
+        return float(self.exponent * self.theta[0] * max(s, 0.0) ** (self.exponent - 1.0))
 
     def force(self, d: float, dd: float) -> float:
         """The model's normal force (unilateral, zero before the surfaces meet)."""
         if not self.ready:
             return 0.0
-        k, c, b = self.theta
+        k, c, b, n, d0 = self.theta
+        if n:
+            s = d - d0
+            return max(0.0, s ** n * (k + c * dd)) if s > 0.0 else 0.0
         if k * d + b <= 0.0:
             return 0.0
         return max(0.0, k * d + c * dd + b)
@@ -127,7 +235,7 @@ class VirtualDamping(Method):
     def normal_force(self, f_m, dd_sim):
         if f_m <= self.estimator.threshold or not self.estimator.ready:
             return f_m
-        c_v = self.estimator.stiffness * (self.delay + 0.5 * self.dt)
+        c_v = self.estimator.tangent_stiffness(0.0) * (self.delay + 0.5 * self.dt)
         return max(0.0, f_m + c_v * dd_sim)
 
 

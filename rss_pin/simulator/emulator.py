@@ -7,8 +7,10 @@ as the rest of rss_pin:
 * **Axes.** Each platform's seven axes follow the command stream after a transport delay ``delay``:
   the drives interpolate their targets linearly (cyclic synchronous position), so the joints
   reached at time ``t`` are the command stream's at ``t - delay`` (a delay shifts the reached motion
-  by exactly itself), optionally through a first-order servo lag ``servo_lag`` per axis (solved
-  exactly over each tick for the ramp input).
+  by exactly itself), optionally through a servo per axis: a first-order lag ``servo_lag`` in series
+  with a second-order response of ``servo_bandwidth`` [Hz] and ``servo_damping_ratio`` (solved
+  exactly over each tick for the ramp input, from the steady state of the motion before the first
+  sample).
 * **Poses** of the plates come from the joints reached, by forward kinematics of the closed
   chain (the Newton of :class:`PlateFK`, in :func:`rss_pin._kernels.emulate_unit`).
 * **Contact** between the chaser's probe and the target's face, from those poses
@@ -59,14 +61,22 @@ class Sample:
     truth: dict = field(default_factory=dict)
 
 
-class _Axes:
-    """One platform's seven axes: the delayed, linearly interpolated command stream (+ servo lag),
-    in one flat array that the compiled calls read and update in place
-    (:func:`rss_pin._kernels.axes_reached`; it doubles when full)."""
+def servo_array(lag: float = 0.0, bandwidth: float | None = None, damping_ratio: float = 0.7) -> np.ndarray:
+    """The servo as the compiled calls take it (:data:`rss_pin._kernels.SERVO_LAG` and after):
+    ``[lag [s], natural frequency [rad/s] (0: none), damping ratio]`` from a lag, a bandwidth [Hz]
+    (``None``: none) and a damping ratio."""
+    return np.array([float(lag), 0.0 if bandwidth is None else 2.0 * math.pi * float(bandwidth), float(damping_ratio)])
 
-    def __init__(self, delay: float, servo_lag: float, capacity: int = 32):
+
+class _Axes:
+    """One platform's seven axes: the delayed, linearly interpolated command stream (+ the servo),
+    in one flat array that the compiled calls read and update in place
+    (:func:`rss_pin._kernels.axes_reached`; it doubles when full). ``servo``: :func:`servo_array`'s,
+    or a first-order lag alone [s]."""
+
+    def __init__(self, delay: float, servo, capacity: int = 32):
         self.delay = delay
-        self.lag = servo_lag
+        self.servo = servo_array(float(servo)) if np.ndim(servo) == 0 else np.asarray(servo, float)
         self.buf = np.zeros(_k.A_T + 8 * capacity)
         # past the last target: hold it (0), or go on along the last segment for up to this
         # many seconds, then hold -- a drive that misses a setpoint extrapolates (the network lab)
@@ -101,7 +111,7 @@ class _Axes:
     def reached(self, t: float) -> np.ndarray:
         """Where the axes stand at ``t`` (:func:`rss_pin._kernels.axes_reached`)."""
         out = np.empty(7)
-        _k.axes_reached(self.buf, t, self.lag, self.extrapolate, *self._limits(), out)
+        _k.axes_reached(self.buf, t, self.servo, self.extrapolate, *self._limits(), out)
         return out
 
 
@@ -155,7 +165,7 @@ def contact_arrays(lab: Lab, tip_S, law: ContactLaw | None = None) -> np.ndarray
                           (_k.K_PT, St.translation), (_k.K_TIP, tip_S), (_k.K_FACE, tg.point_S), (_k.K_N, tg.normal_S)))
     k[_k.K_HALF] = tg.half_size
     if law is not None:
-        k[_k.K_LAW] = float(law.law != "linear")
+        k[_k.K_LAW] = law.code
         k[_k.K_K], k[_k.K_C], k[_k.K_MU], k[_k.K_SLIP] = law.stiffness, law.damping, law.friction, law.slip
     return k
 
@@ -165,9 +175,9 @@ class _Unit:
     :func:`rss_pin._kernels.emulate_unit` updates in place (forward kinematics warm-started from it,
     the last sample's pose and twist, the pose in {L}, the hardware's dynamic wrench)."""
 
-    def __init__(self, side: Side, delay: float, servo_lag: float):
+    def __init__(self, side: Side, delay: float, servo):
         self.side = side
-        self.axes = _Axes(delay, servo_lag)
+        self.axes = _Axes(delay, servo)
         self.geo, self.cst, self.st = unit_arrays(side, FastCompensator(side.hardware, side.platform.sensor_placement))
         self.dynamic = self.st[_k.U_F:_k.U_F + 6]  # the hardware's wrench on the sensor, {S}
         self.R_LP = self.st[_k.U_RL:_k.U_RL + 9].reshape(3, 3)
@@ -182,18 +192,23 @@ class EmulatedLab:
         law: The contact's true law.
         delay: Transport delay of every axis [s].
         servo_lag: First-order lag of every axis [s] (0: none).
+        servo_bandwidth: Natural frequency of every axis' second-order response [Hz] (``None``: none),
+            in series with the lag.
+        servo_damping_ratio: That response's damping ratio.
         noise: Sensor bias, noise and quantisation, and encoder noise.
         tip_offset: Shift of the probe tip in the chaser's {S} [m] (an eccentric contact).
         seed: Of the noise.
     """
 
     def __init__(self, lab: Lab, law: ContactLaw, delay: float = 0.0, servo_lag: float = 0.0,
-                 noise: bool = False, tip_offset=(0.0, 0.0, 0.0), seed: int = 0):
+                 noise: bool = False, tip_offset=(0.0, 0.0, 0.0), seed: int = 0, servo_bandwidth: float | None = None,
+                 servo_damping_ratio: float = 0.7):
         self.lab = lab
         self.law = law
         self.delay = delay
         self.noise = noise
-        self.units = {name: _Unit(lab.side(name), delay, servo_lag) for name in SIDES}
+        self.servo = servo_array(servo_lag, servo_bandwidth, servo_damping_ratio)
+        self.units = {name: _Unit(lab.side(name), delay, self.servo) for name in SIDES}
         self.tip_S = lab.chaser.point_S + np.asarray(tip_offset, float)
         self.rng = np.random.default_rng(seed)
         self.bias = {s: np.asarray(BIASES[s]) if noise else np.zeros(6) for s in SIDES}
@@ -234,7 +249,7 @@ class EmulatedLab:
         a, b = ch.axes, tg.axes
         fc, ft = np.empty(7, np.int64), np.empty(7, np.int64)
         wc, wt = np.empty(6), np.empty(6)
-        failed = _k.emulate_pair(t, a.buf, a.lag, a.extrapolate, *a._limits(), ch.st, ch.geo, ch.cst, b.buf, b.lag,
+        failed = _k.emulate_pair(t, a.buf, a.servo, a.extrapolate, *a._limits(), ch.st, ch.geo, ch.cst, b.buf, b.servo,
                                  b.extrapolate, *b._limits(), tg.st, tg.geo, tg.cst, self._k, self._prev_contact,
                                  contact, self._contact_out, noise, self.noise, self._noise_sd, self._resolution,
                                  self.bias["chaser"], self.bias["target"], fc, ft, wc, wt)

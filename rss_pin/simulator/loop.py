@@ -50,12 +50,14 @@ from .delay import ContactEstimator, make_method
 from .emulator import EmulatedLab, PlateFK, contact_arrays, unit_arrays
 from .lab import SIDES, Lab, Side, load_lab
 from .orbit import Propagator
+from .response import BOUNDS, PROBE_DURATION, Response, fit_response, probe_motion
 
 COLUMNS = (["t"] + [f"{s}_{c}" for s in SIDES for c in ("x", "y", "z", "vx", "vy", "vz")]
            + ["contact_force", "penetration", "chaser_fx", "target_fx", "applied_contact", "energy"]
            + ["slide_aux"] + [f"slide_l{i}" for i in range(1, 7)]
            + ["rotary_aux"] + [f"rotary_l{i}" for i in range(1, 7)]
-           + ["saturated", "est_stiffness", "est_damping", "dropped"])
+           + ["saturated", "est_stiffness", "est_damping", "dropped"]
+           + [f"{s}_{c}" for s in SIDES for c in ("qw", "qx", "qy", "qz", "wx", "wy", "wz")])
 _I64, _F64 = np.dtype(np.int64), np.dtype(np.float64)  # (a lab sample's counts and wrenches: RunLoop.sense)
 # contact sub-steps: enough that omega_n h stays below this (explicit midpoint, second order)
 SUBSTEP_OMEGA_H = 0.02
@@ -63,6 +65,7 @@ SUBSTEP_OMEGA_H = 0.02
 MEETING_MARGIN = 0.002
 COL = {c: i for i, c in enumerate(COLUMNS)}
 ACTIVE_FORCE = 1.0  # N: what the spacecraft receive above this counts as contact in the summary
+APART = 5e-4  # m: simulated bodies farther apart than this are not in contact (the summary's impulse_apart)
 
 
 class _Commanded:
@@ -165,9 +168,11 @@ class Docking:
         c = self.config = dock_config(config)
         self.lab = lab if lab is not None else load_lab(c["lab"])
         self.dt = 1.0 / c["rate"]
-        self.delay = c["delay"]
+        self.lab_delay = c["delay"]  # the emulated lab's truth; the loop's own belief is self.response
+        known = c["delay_known"] if c["delay_known"] is not None else c["delay"]
+        self.response = Response(known, model="told")  # until measure_response
         k = c["contact"]
-        self.law = ContactLaw(k["stiffness"], k["damping"], k["law"], k["friction"])
+        self.law = ContactLaw(k["stiffness"], k["damping"], k["law"], k["friction"], exponent=k["exponent"])
         self._place()
         self.hardware = {s: self.lab.side(s).hardware for s in SIDES}
         self.bias = {s: np.zeros(6) for s in SIDES}
@@ -178,6 +183,8 @@ class Docking:
             self.identify()
         elif prepare:
             self.tare()
+        if prepare:
+            self.measure_response()
         self.estimator = ContactEstimator()
         self.calibration = self.calibrate() if calibrate and prepare else {}
 
@@ -219,16 +226,29 @@ class Docking:
             side = lab.side(s)
             self.B0[s] = side.T_L0 * self._neutral_plate(side, self.aux0[s]) * side.T_PB
 
+    def thrust(self) -> dict | None:
+        """The spacecraft's constant thrust (``chaser.wrench``, ``target.wrench``: ``[f; tau]`` at the
+        centre of mass, {L} axes), or ``None`` when both are zero."""
+        w = {s: np.asarray(self.config[s]["wrench"], float) for s in SIDES}
+        return w if any(x.any() for x in w.values()) else None
+
     @staticmethod
     def _neutral_plate(side: Side, aux: float) -> pin.SE3:
         P = side.platform
         pw, Rw = P.world_pose(aux, P.neutral_position, P.neutral_rotation)
         return pin.SE3(Rw, pw)
 
+    @property
+    def delay(self) -> float:
+        """The transport delay the loop takes the lab to have [s]: measured (:meth:`measure_response`),
+        or told (``delay_known``; ``delay`` for a loop prepared elsewhere)."""
+        return self.response.delay
+
     def _new_lab(self, seed_offset: int = 0) -> EmulatedLab:
         c = self.config
-        return EmulatedLab(self.lab, self.law, self.delay, c["servo_lag"], c["noise"], self.tip_offset,
-                           seed=c["seed"] * 7919 + seed_offset)
+        return EmulatedLab(self.lab, self.law, self.lab_delay, c["servo_lag"], c["noise"], self.tip_offset,
+                           seed=c["seed"] * 7919 + seed_offset, servo_bandwidth=c["servo_bandwidth"],
+                           servo_damping_ratio=c["servo_damping_ratio"])
 
     def _joints_at(self, side: Side, aux: float, T_0P: pin.SE3) -> np.ndarray:
         """``[aux, l1..l6]`` that put the plate at ``T_0P`` with the aux at ``aux``."""
@@ -263,6 +283,7 @@ class Docking:
                              spacecraft=None, com=side.T_PB.translation, acceleration=self.acceleration.get(s),
                              jerk=self.jerk.get(s))
             runs[s] = _SideRun(side, bodies[s], ctl, comps[s])
+            runs[s].cmd.buf[_k.M_SV:_k.M_SV + 3] = self.response.servo
         return runs
 
     def _bodies(self, moving: bool) -> dict:
@@ -339,6 +360,51 @@ class Docking:
         self.identification = out
         return out
 
+    def measure_response(self, duration: float = PROBE_DURATION) -> Response:
+        """Measure the lab's delay and servo (:mod:`~rss_pin.simulator.response`) from a probe motion
+        in the emulated lab: every axis of both platforms follows :func:`probe_motion` about where
+        it rests (a fraction of a millimetre: nothing touches), and the fit replays the joint
+        feedback from the commands. ``delay_known`` fixes the delay; the servo is still fitted.
+
+        Args:
+            duration: The probe's length [s].
+
+        Returns:
+            The chaser's platform's response, which the loop takes for both (the emulated lab's
+            axes share one servo; the target's fit is in ``self.responses``).
+        """
+        lab = self._new_lab(4)
+        runs = self._runs(self._bodies(False), self._compensators())
+        self._start_at_rest(lab, runs)
+        t, s = probe_motion(1.0 / self.dt, duration, self.config["seed"])
+        # sampled on at rest after the probe for as long as the longest delay a lab may have
+        t = np.concatenate([t, t[-1] + self.dt * np.arange(1, int(math.ceil(BOUNDS["delay"][1] / self.dt)) + 1)])
+        s = np.concatenate([s, np.zeros(len(t) - len(s))])
+        rest = {n: self._joints_at(r.side, self.aux0[n], r.plate_target()) for n, r in runs.items()}
+        # the history as the lab holds it: the rest before t = 0 (_start_at_rest), then the probe
+        cmd_t = {n: [-j * self.dt for j in range(4, -1, -1)] for n in SIDES}
+        cmd_q = {n: [rest[n]] * 5 for n in SIDES}
+        fb = {n: [] for n in SIDES}
+        sample_t = [-2 * self.dt, -self.dt]  # (_prime's)
+        for k in range(len(t)):
+            smp = lab.sample(t[k])  # (a fraction of a millimetre: nothing touches)
+            sample_t.append(t[k])
+            for n, r in runs.items():
+                fb[n].append(r.side.joints(smp.feedback[n]))
+                if k + 1 < len(t):
+                    q = r.side.joints(r.side.counts(rest[n] + s[k + 1]))
+                    lab.command(n, t[k + 1], r.side.counts(q))
+                    cmd_t[n].append(t[k + 1])
+                    cmd_q[n].append(q)
+        self.responses = {}
+        for n in SIDES:
+            # the primes' readings are the servo's start, not fitted (their feedback is not kept)
+            feedback = np.concatenate([np.repeat(fb[n][:1], 2, axis=0), fb[n]])
+            self.responses[n] = fit_response(cmd_t[n], np.array(cmd_q[n]), sample_t, feedback,
+                                             delay_known=self.config["delay_known"], skip=2.5 * self.dt)
+        self.response = self.responses["chaser"]
+        return self.response
+
     def calibrate(self, approach: float = 0.05, press: float = 0.002, press_force: float = 150.0,
                   amplitude: float = 0.4, frequency: float = 3.0, cycles: int = 4) -> dict:
         """A slow calibration touch in the emulated lab, before the run: the chaser's plate, under
@@ -392,7 +458,9 @@ class Docking:
         else:
             raise RuntimeError("the calibration touch did not end in 120 s")
         e = self.estimator
+        law = e.choose_law()
         return {"samples": n_samples, "stiffness": e.stiffness, "damping": e.damping, "meeting": e.meeting,
+                "law": law["law"], "exponent": law["exponent"],
                 "duration": t}
 
     # -- contact measurement -------------------------------------------------------------------------
@@ -440,6 +508,7 @@ class Docking:
             loop.warm_contact()
         data = np.zeros((n + 1, len(COLUMNS)))
         ticks = np.zeros(n)
+        thrust = self.thrust()
         t = 0.0
         clock = time.perf_counter
         for k in range(n + 1):
@@ -449,7 +518,7 @@ class Docking:
             W = loop.sense(smp, t, row)
             if k == n:
                 break
-            loop.advance(W, row)
+            loop.advance(W, row, thrust)
             t += dt
             loop.allocate(t, row)
             for s, counts in loop.counts.items():
@@ -464,7 +533,7 @@ class Docking:
         if n > 0:
             data[n, cmd] = data[n - 1, cmd]
         log = DockLog(data, self.config, calibration=self.calibration, tick_times=ticks)
-        log.summary = summarise(log, loop.bc.mass, loop.bt.mass, self.config, self.identification)
+        log.summary = summarise(log, loop.bc.mass, loop.bt.mass, self.config, self.identification, loop.geo)
         return log
 
     def _advance(self, bc: Body, bt: Body, W: dict, f_m: float, d_r: float, dd_r: float, method, geo, prop, mu,
@@ -489,7 +558,8 @@ class Docking:
                 U = self._held_units  # U*: a unit contact force's wrench on each, and the face's normal
                 n_L = U[12:15]
                 held_c, held_t = Wc - f_model_r * U[:6], Wt - f_model_r * U[6:12]
-                nsub = max(2, int(math.ceil(math.sqrt(est.stiffness / mu) * dt / SUBSTEP_OMEGA_H)))
+                k_t = est.tangent_stiffness(float(d_r))
+                nsub = max(2, int(math.ceil(math.sqrt(k_t / mu) * dt / SUBSTEP_OMEGA_H)))
                 Fc = _substep_model(bc, bt, held_c, held_t, geo, est.theta, prop, dt, nsub)
                 applied = float(Fc[:3] @ n_L)
                 fx_c, fx_t = held_c[0] + Fc[0], held_t[0] - Fc[0]
@@ -524,37 +594,59 @@ class Docking:
             r.body.set_twist(np.concatenate([v_L, w_L]))
         return saturated
 
-    def ideal_restitution(self) -> float | None:
-        """The restitution of the same two bodies and contact law without the lab: the simulated
-        spacecraft with the true law applied to their own poses, in continuous time (sub-stepped
-        finely: omega_n h <= 0.002), until they part; ``e = -d'_after / d'_before`` of the normal
-        rate, which for a central impact is the relative x velocity. ``None`` if they never touch
-        within the duration."""
+    def ideal(self) -> dict | None:
+        """The same two bodies, law and friction without the lab, in continuous time.
+
+        The simulated spacecraft (their inertia tensors, their thrust) with the true law applied to
+        their own poses, sub-stepped finely (omega_n h <= 0.002), from the start until they part.
+
+        Returns:
+            ``None`` if they never touch, or never part, within the duration; else
+            ``{"restitution", "restitution_normal", "after", "lever_chaser", "lever_target",
+            "normal"}``: ``e`` of the relative x velocity of the centres and of the closing rate
+            along the normal at the contact point (both from the twists before and after, the
+            point and the normal of first touch), each spacecraft's twist ``[v; w]`` in {L} after
+            the contact, the contact point minus each centre of mass and the direction the chaser
+            pushes the target (in {L}) at first touch.
+        """
         dt = self.dt
         a, b = (bodies := self._bodies(True))["chaser"], bodies["target"]
         prop = Propagator(self.config["orbit"]["mean_motion"] if self.config["orbit"] else None, b.c.copy())
         geo = pair_geometry(self.lab, self.tip_offset)
         mu = a.mass * b.mass / (a.mass + b.mass)
-        wn = math.sqrt(self.law.stiffness / mu) if self.law.law == "linear" else 0.0
-        nsub = max(50, int(math.ceil(wn * dt / 0.002)))
+        k_lin = self.law.stiffness if self.law.law == "linear" else 0.0
+        nsub = max(50, int(math.ceil(math.sqrt(k_lin / mu) * dt / 0.002)))
         contact = geo.wrenches(self.law.normal_force, self.law.friction, self.law.slip)
-        v_before, touched = None, False
+        thrust = self.thrust() or {s: np.zeros(6) for s in SIDES}
+        first, touched = None, False
         for _ in range(int(self.config["duration"] / dt) + 1):
             cs = geo.state(a, b)
             near = cs.d + abs(cs.dd) * dt > -1e-9
-            if near and v_before is None:
-                v_before = cs.dd
+            if near and first is None:
+                first = (cs.dd, a.v[0] - b.v[0], cs.x - a.c, cs.x - b.c, -cs.n)
+                first = (_closing_rate(a.twist, b.twist, first[2], first[3], first[4]), *first[1:])
             if touched and not near:
-                return -cs.dd / v_before
+                dd0, vx0, r_c, r_t, n = first
+                after = _closing_rate(a.twist, b.twist, r_c, r_t, n)
+                return {"restitution": float(-(a.v[0] - b.v[0]) / vx0), "restitution_normal": float(-after / dd0),
+                        "after": {"chaser": a.twist.tolist(), "target": b.twist.tolist()},
+                        "lever_chaser": r_c.tolist(), "lever_target": r_t.tolist(), "normal": n.tolist()}
             touched = touched or near
-            advance_pair(a, b, np.zeros(6), np.zeros(6), dt, nsub if near else 0, prop, contact if near else None)
+            advance_pair(a, b, thrust["chaser"], thrust["target"], dt, nsub if near else 0, prop,
+                         contact if near else None)
         return None
+
+    def ideal_restitution(self) -> float | None:
+        """:meth:`ideal`'s restitution of the relative x velocity of the centres (for a central
+        impact, the normal rate's too), or ``None``."""
+        r = self.ideal()
+        return None if r is None else r["restitution"]
 
     def _prefill(self, lab: EmulatedLab, runs: dict, prop: Propagator) -> None:
         """The command history before ``t = 0``: each plate carrying its spacecraft on its initial
         free motion (the run starts with the chaser already approaching)."""
         dt = self.dt
-        m = int(math.ceil(self.delay / dt)) + 4
+        m = int(math.ceil(max(self.delay, self.lab_delay) / dt)) + 4
         for s, r in runs.items():
             b = r.body
             times, joints = [], []
@@ -593,7 +685,7 @@ class RunLoop:
         self.prop = Propagator(c["orbit"]["mean_motion"] if c["orbit"] else None, self.bt.c.copy())
         self.runs = d._runs(bodies, d._compensators())
         self.mu = self.bc.mass * self.bt.mass / (self.bc.mass + self.bt.mass)
-        self.method = make_method(c["compensation"], d.estimator, d.dt, d.delay, self.mu)
+        self.method = make_method(c["compensation"], d.estimator, d.dt, d.response.effective_delay, self.mu)
         self.learn = c["compensation"] in ("model", "damping")
         d._d_prev = None
         self.geo = pair_geometry(d.lab, d.tip_offset)
@@ -613,7 +705,7 @@ class RunLoop:
         tick (and, in a lab, the drives)."""
         self.docking.estimator.warm()
         a, b = (Body(x.mass, x.inertia, *x.state()) for x in (self.bc, self.bt))
-        _substep_model(a, b, np.zeros(6), np.zeros(6), self.geo, np.array([1e5, 600.0, 0.0]), self.prop,
+        _substep_model(a, b, np.zeros(6), np.zeros(6), self.geo, np.array([1e5, 600.0, 0.0, 0.0, 0.0]), self.prop,
                        self.docking.dt, 2)
 
     def sense(self, smp, t: float, row) -> dict:
@@ -642,6 +734,7 @@ class RunLoop:
             d_r, dd_r, f_m, _ = d._measure(self.runs, smp, t)
             _k.log_pair(row, bc.c, bc.v, bc.R, bc.L, bc._Iinv, bc.mass, bt.c, bt.v, bt.R, bt.L, bt._Iinv, bt.mass,
                         COL["energy"])
+        _k.log_attitudes(row, COL["chaser_qw"], bc.R, bc.L, bc._Iinv, bt.R, bt.L, bt._Iinv)
         if self.learn:
             est.update(d_r, dd_r, f_m)
         row[COL["t"]] = t
@@ -739,8 +832,11 @@ class _LabGate:
 
 def _substep_model(a: Body, b: Body, held_a, held_b, geo: PairGeometry, theta, prop: Propagator, h: float,
                    n: int) -> np.ndarray:
-    """:func:`~rss_pin.simulator.bodies.advance_pair` under the estimated contact model, compiled."""
+    """:func:`~rss_pin.simulator.bodies.advance_pair` under the estimated contact model, compiled
+    (``theta``: :attr:`~rss_pin.simulator.delay.ContactEstimator.theta`; three entries, the linear law's)."""
     hs = h / n
+    if len(theta) < 5:
+        theta = np.concatenate([np.asarray(theta, float), np.zeros(5 - len(theta))])
     Phi_h, Gam_h = prop.matrices(hs)
     Phi_2, Gam_2 = prop.matrices(0.5 * hs)
     (a.c, a.v, a.R, a.L, b.c, b.v, b.R, b.L, W) = _k.substep_pair(
@@ -756,7 +852,55 @@ def pair_geometry(lab: Lab, tip_offset) -> PairGeometry:
     return PairGeometry(ch.point_S + tip_offset - ch.com_S, tg.point_S - tg.com_S, tg.normal_S, tg.half_size)
 
 
-def summarise(log: DockLog, m_c: float, m_t: float, config: dict, identification=None) -> dict:
+def simulated_penetration(log: DockLog, geo: PairGeometry) -> np.ndarray:
+    """The simulated spacecraft's penetration at each tick [m] (negative: apart), from the log's
+    centres and attitudes and the contact geometry ``geo`` (:func:`pair_geometry`)."""
+    rows = {}
+    for s in SIDES:
+        q = np.column_stack([log.column(f"{s}_q{c}") for c in "wxyz"])
+        w, x, y, z = q.T
+        R = np.stack([np.column_stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)]),
+                      np.column_stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)]),
+                      np.column_stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)])], axis=1)
+        rows[s] = (np.column_stack([log.column(f"{s}_{c}") for c in "xyz"]), R)
+    (cc, Rc), (ct, Rt) = rows["chaser"], rows["target"]
+    tip = cc + Rc @ geo.tip
+    face = ct + Rt @ geo.face
+    n = Rt @ geo.normal
+    return np.einsum("ij,ij->i", face - tip, n)
+
+
+def _closing_rate(chaser, target, lever_chaser, lever_target, normal) -> float:
+    """The rate at which the chaser's point at ``lever_chaser`` closes on the target's at
+    ``lever_target`` along ``normal`` (the direction the chaser pushes the target), for the twists
+    ``[v; w]`` in {L}."""
+    a, b = np.asarray(chaser, float), np.asarray(target, float)
+    va = a[:3] + np.cross(a[3:], lever_chaser)
+    vb = b[:3] + np.cross(b[3:], lever_target)
+    return float((va - vb) @ np.asarray(normal, float))
+
+
+def _contact_motion(log: DockLog, geo: PairGeometry, i: int) -> dict:
+    """At log row ``i``: the normal rate at the probe's tip (the penetration's rate, positive
+    closing), each spacecraft's twist ``[v; w]`` in {L}, the tip minus each centre of mass and the
+    direction the chaser pushes the target (minus the face's outward normal), in {L}."""
+    row = log.data[i]
+    state = {}
+    for s in SIDES:
+        c = np.array([row[COL[f"{s}_{k}"]] for k in "xyz"])
+        v = np.array([row[COL[f"{s}_v{k}"]] for k in "xyz"])
+        w = np.array([row[COL[f"{s}_w{k}"]] for k in "xyz"])
+        R = pin.Quaternion(*(row[COL[f"{s}_q{k}"]] for k in "wxyz")).toRotationMatrix()
+        state[s] = (c, v, w, R)
+    (cc, vc, wc, Rc), (ct, vt, wt, Rt) = state["chaser"], state["target"]
+    x = cc + Rc @ geo.tip
+    n = Rt @ geo.normal
+    rate = float((vt + np.cross(wt, x - ct) - vc - np.cross(wc, x - cc)) @ n)
+    return {"rate": rate, "chaser": np.concatenate([vc, wc]).tolist(), "target": np.concatenate([vt, wt]).tolist(),
+            "lever_chaser": (x - cc).tolist(), "lever_target": (x - ct).tolist(), "normal": (-n).tolist()}
+
+
+def summarise(log: DockLog, m_c: float, m_t: float, config: dict, identification=None, geo=None) -> dict:
     """Figures of the run, measured on the log: restitution ``e = -dv_after/dv_before`` of the
     relative x velocity of the simulated spacecraft across the contact (the ticks in which the lab's
     contact or the force the spacecraft received is non-zero), momentum and energy before and
@@ -777,6 +921,23 @@ def summarise(log: DockLog, m_c: float, m_t: float, config: dict, identification
             out.update(restitution=float(-vrel[i1] / vrel[i0]) if vrel[i0] != 0 else None,
                        momentum_before=float(p[i0]), momentum_after=float(p[i1]),
                        energy_before=float(cols["energy"][i0]), energy_after=float(cols["energy"][i1]))
+    if geo is not None and idx.size and i1 < len(vrel):
+        # the normal rate at the contact point (the tip) before and after, the levers at first touch
+        before, after = _contact_motion(log, geo, i0), _contact_motion(log, geo, i1)
+        touch = _contact_motion(log, geo, int(idx[0]))
+        levers = (touch["lever_chaser"], touch["lever_target"], touch["normal"])
+        rate0 = _closing_rate(before["chaser"], before["target"], *levers)
+        rate1 = _closing_rate(after["chaser"], after["target"], *levers)
+        out.update(restitution_normal=float(-rate1 / rate0) if rate0 != 0 else None,
+                   lever_chaser=touch["lever_chaser"], lever_target=touch["lever_target"], normal=touch["normal"],
+                   after={"chaser": after["chaser"], "target": after["target"]})
+    if geo is not None:
+        # the impulse the spacecraft received (beyond their own thrust) while the simulated bodies were
+        # apart by more than APART: a contact that did not happen in the simulation, only in the lab
+        f = np.abs(cols["chaser_fx"] - config["chaser"]["wrench"][0])
+        total = float(f.sum() * dt)
+        apart = simulated_penetration(log, geo) < -APART
+        out["impulse_apart"] = float(f[apart].sum() * dt / total) if total > 0 else 0.0
     out.update(contact_duration=float((cols["contact_force"] > 0).sum() * dt),
                peak_force=float(cols["contact_force"].max()),
                saturated_ticks=int(cols["saturated"].sum()), dropped_samples=int(cols["dropped"].sum()),
@@ -792,8 +953,13 @@ def dock(config=None, path=None, progress=None, view=None) -> DockLog:
     save the log to ``path`` (CSV or Parquet by suffix) when given."""
     d = Docking(config)
     log = d.run(progress=progress, view=view)
-    log.summary["restitution_ideal"] = d.ideal_restitution()
+    ideal = d.ideal()
+    log.summary["restitution_ideal"] = None if ideal is None else ideal["restitution"]
+    log.summary["restitution_normal_ideal"] = None if ideal is None else ideal["restitution_normal"]
+    log.summary["ideal_after"] = None if ideal is None else ideal["after"]
     log.summary["calibration"] = d.calibration
+    log.summary["delay_measured"] = d.response.delay
+    log.summary["response"] = d.response.as_dict()
     if path is not None:
         log.save(path)
     return log

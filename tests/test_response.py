@@ -1,0 +1,97 @@
+"""The lab's response measured from commands and joint feedback, against the emulated lab's truth."""
+
+import numpy as np
+import pytest
+
+from rss_pin.errors import OutOfRangeError
+from rss_pin.platform.kinematics import leg_lengths
+from rss_pin.simulator.contact import ContactLaw
+from rss_pin.simulator.emulator import EmulatedLab
+from rss_pin.simulator.lab import load_lab
+from rss_pin.simulator.response import Response, fit_response, probe_motion, replay
+
+
+@pytest.fixture(scope="module")
+def lab():
+    return load_lab()
+
+
+def _probe(lab, rate=250.0, **truth):
+    """The chaser's probe in an emulated lab of ``truth``: commands and feedback, as the loop has them."""
+    em = EmulatedLab(lab, ContactLaw(1e5, 600.0), seed=5, **truth)
+    side = lab.chaser
+    P = side.platform
+    q0 = np.concatenate([[0.5], leg_lengths(P, P.neutral_position, P.neutral_rotation)])
+    qt = np.concatenate([[0.0], leg_lengths(lab.target.platform, lab.target.platform.neutral_position,
+                                            lab.target.platform.neutral_rotation)])
+    dt = 1.0 / rate
+    t, s = probe_motion(rate)
+    rest = [-4 * dt, -3 * dt, -2 * dt, -dt]
+    em.start("chaser", rest, [q0] * 4)
+    em.start("target", rest, [qt] * 4)
+    cmd_t, cmd_q, fb = list(rest), [q0] * 4, []
+    for k in range(len(t)):
+        fb.append(side.joints(em.sample(t[k], contact=False).feedback["chaser"]))
+        if k + 1 < len(t):
+            q = side.joints(side.counts(q0 + s[k + 1]))
+            em.command("chaser", t[k + 1], side.counts(q))
+            em.command("target", t[k + 1], lab.target.counts(qt))
+            cmd_t.append(t[k + 1])
+            cmd_q.append(q)
+    return np.array(cmd_t), np.array(cmd_q), t, np.array(fb)
+
+
+@pytest.mark.parametrize("truth,model", [({"delay": 0.004}, "delay"),
+                                         ({"delay": 0.006, "servo_lag": 0.005}, "lag"),
+                                         ({"delay": 0.003, "servo_bandwidth": 15.0}, "second-order"),
+                                         ({"delay": 0.004, "servo_lag": 0.003, "servo_bandwidth": 20.0},
+                                          "lag+second-order")])
+def test_a_noise_free_lab_s_response_is_recovered_exactly(lab, truth, model):
+    r = fit_response(*_probe(lab, **truth))
+    assert r.model == model
+    assert r.delay == pytest.approx(truth["delay"], abs=2e-6)
+    assert r.lag == pytest.approx(truth.get("servo_lag", 0.0), abs=2e-6)
+    if "servo_bandwidth" in truth:
+        assert r.bandwidth == pytest.approx(truth["servo_bandwidth"], rel=1e-4)
+        assert r.damping_ratio == pytest.approx(0.7, rel=1e-4)
+    assert r.rms < 3e-8  # a few times the counts' rounding (1e-8 m)
+
+
+@pytest.mark.parametrize("truth", [{"delay": 0.004, "servo_lag": 0.005}, {"delay": 0.008, "servo_lag": 0.002},
+                                   {"delay": 0.0, "servo_lag": 0.01}, {"delay": 0.005}])
+def test_the_delay_is_measured_to_half_a_millisecond_through_encoder_noise(lab, truth):
+    r = fit_response(*_probe(lab, noise=True, **truth))
+    assert abs(r.delay - truth["delay"]) < 5e-4
+    assert abs(r.lag - truth.get("servo_lag", 0.0)) < 5e-4
+    assert r.rms == pytest.approx(1e-6, rel=0.2)  # the encoders' noise, no more: the model explains the rest
+
+
+def test_a_known_delay_is_kept_and_only_the_servo_fitted(lab):
+    r = fit_response(*_probe(lab, delay=0.004, servo_lag=0.005), delay_known=0.004)
+    assert r.delay == 0.004 and r.lag == pytest.approx(0.005, abs=2e-6)
+
+
+def test_replay_is_the_emulated_lab(lab):
+    cmd_t, cmd_q, t, fb = _probe(lab, delay=0.0045, servo_lag=0.004, servo_bandwidth=18.0)
+    y = replay(Response(0.0045, 0.004, 18.0), cmd_t, cmd_q, t)
+    np.testing.assert_allclose(y, fb, atol=2e-8)
+
+
+def test_the_effective_delay_adds_the_lag_and_the_second_order_s():
+    assert Response(0.004, 0.005).effective_delay == pytest.approx(0.009)
+    assert Response(0.0, 0.0, 10.0, 0.5).effective_delay == pytest.approx(2 * 0.5 / (2 * np.pi * 10.0))
+
+
+def test_a_probe_without_motion_is_refused():
+    t = np.arange(10) * 0.004
+    with pytest.raises(OutOfRangeError, match="commanded motion"):
+        fit_response(t, np.zeros((10, 7)), t, np.zeros((10, 7)))
+    with pytest.raises(OutOfRangeError, match="probe duration"):
+        probe_motion(250.0, 0.1)
+
+
+def test_the_probe_is_small_and_starts_and_ends_at_rest():
+    t, s = probe_motion(250.0)
+    assert abs(s).max() < 3e-3 and s[0] == 0.0 and abs(s[-1]) < 1e-12
+    a = np.diff(s, 2) * 250.0 ** 2
+    assert abs(a).max() < 4.0  # m/s^2: the hardware's inertia stays a few hundred N at most
