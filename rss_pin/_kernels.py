@@ -1258,10 +1258,11 @@ def servo_output(omega, z):
 
 
 # the loop's history of the commanded plate poses (simulator.loop._Commanded), one flat array:
-# [count, the last pose's R (9) and p (3), the servo's model (lag, omega, zeta), the step of its
-# cached matrix and the matrix (4 x 4), its deviation states (6 x 3), times (cap), body twists (cap x 6)
-# -- each the twist the plate reaches over the tick through the servo, the command's when it has none]
-M_N, M_R, M_P, M_SV, M_SH, M_SM, M_SE, M_T = 0, 1, 10, 13, 16, 17, 33, 51
+# [count, the last pose's R (9) and p (3), the servo's model (lag, omega, zeta), its step matrices'
+# cache (35: _cached_step_at), times (cap), rows (cap x M_W): each the commanded body twist over the
+# tick that ends at its time, then the servo's deviation states at that time (6 x 3)]
+M_N, M_R, M_P, M_SV, M_SC, M_T = 0, 1, 10, 13, 16, 51
+M_W = 24
 
 
 def grown(B, head: int, width: int) -> np.ndarray:
@@ -1294,39 +1295,32 @@ def dropped(B, head, width, k):
 @njit(cache=True)
 def cmd_push(B, t, R, p):
     """The pose ``(R, p)`` commanded for ``t`` into the history ``B``, with the body twist over the
-    tick since the last pose (zero for the first) -- through the servo model of ``B[M_SV:]`` when
-    it has one: the twist the axes reach over that tick, from a servo that followed the first
-    twist in steady state (:func:`servo_step_matrix`; a linear filter of the twist, exact to
-    first order in the tick's rotation). Returns whether ``B`` is now full."""
-    cap = (B.shape[0] - M_T) // 7
+    tick since the last pose (zero for the first) and, when ``B[M_SV:]`` holds a servo model, the
+    servo's states at ``t`` (:func:`servo_step_matrix`; a linear filter of each twist component,
+    exact to first order in the tick's rotation), from a servo that followed the first twist in
+    steady state. Returns whether ``B`` is now full."""
+    cap = (B.shape[0] - M_T) // (1 + M_W)
     n = int(B[M_N])
     T = B[M_T:M_T + cap]
-    V = B[M_T + cap:M_T + 7 * cap].reshape(cap, 6)
+    V = B[M_T + cap:M_T + (1 + M_W) * cap].reshape(cap, M_W)
+    for i in range(M_W):
+        V[n, i] = 0.0
     if n > 0:
         h = t - T[n - 1]
         v = body_twist(B[M_R:M_R + 9].reshape(3, 3), B[M_P:M_P + 3], R, p, h)
         lag, omega, zeta = B[M_SV], B[M_SV + 1], B[M_SV + 2]
+        for i in range(6):
+            V[n, i] = v[i]
         if (lag > 0.0 or omega > 0.0) and h > 0.0:
-            if B[M_SH] != h:
-                B[M_SM:M_SM + 16] = servo_step_matrix(lag, omega, zeta, h).ravel()
-                B[M_SH] = h
-            M = B[M_SM:M_SM + 16].reshape(4, 4)
+            M = _cached_step_at(B, M_SC, lag, omega, zeta, h)
             z = np.empty(4)
             for i in range(6):
-                e = B[M_SE + 3 * i:M_SE + 3 * i + 3]
+                e = V[n - 1, 6 + 3 * i:9 + 3 * i]
                 if n == 1:
                     servo_steady(lag, omega, zeta, v[i], e)
                 z[0], z[1], z[2], z[3] = e[0], e[1], e[2], v[i]
-                before = servo_output(omega, z)
                 z = mv(M, z)
-                V[n, i] = v[i] + (servo_output(omega, z) - before) / h
-                e[0], e[1], e[2] = z[0], z[1], z[2]
-        else:
-            for i in range(6):
-                V[n, i] = v[i]
-    else:
-        for i in range(6):
-            V[n, i] = 0.0
+                V[n, 6 + 3 * i], V[n, 7 + 3 * i], V[n, 8 + 3 * i] = z[0], z[1], z[2]
     T[n] = t
     B[M_N] = n + 1
     for i in range(3):
@@ -1337,22 +1331,46 @@ def cmd_push(B, t, R, p):
 
 
 @njit(cache=True)
+def _servo_lead(B, T, V, n, k, tq):
+    """The servo's output deviations (6,) at ``tq`` within the tick that ends at ``T[k]``: its states
+    at ``T[k - 1]`` stepped by ``tq - T[k - 1]`` under that tick's twist (zero before the history)."""
+    out = np.zeros(6)
+    if k < 1 or k >= n:
+        return out
+    lag, omega, zeta = B[M_SV], B[M_SV + 1], B[M_SV + 2]
+    h = tq - T[k - 1]
+    z = np.empty(4)
+    if h >= T[k] - T[k - 1]:
+        for i in range(6):
+            z[0], z[1], z[2] = V[k, 6 + 3 * i], V[k, 7 + 3 * i], V[k, 8 + 3 * i]
+            out[i] = servo_output(omega, z)
+        return out
+    M = _cached_step_at(B, M_SC, lag, omega, zeta, h)
+    for i in range(6):
+        z[0], z[1], z[2], z[3] = V[k - 1, 6 + 3 * i], V[k - 1, 7 + 3 * i], V[k - 1, 8 + 3 * i], V[k, i]
+        out[i] = servo_output(omega, mv(M, z))
+    return out
+
+
+@njit(cache=True)
 def cmd_motion(B, t, dt, out):
     """Body twist and acceleration of the commanded motion at ``t`` into ``out = [v, a]``: the
     twist over the last tick and its change (what the emulated drives' piecewise-linear motion
-    has), interpolated between ticks. The times asked for never go back, so what lies before them
-    is dropped."""
-    cap = (B.shape[0] - M_T) // 7
+    has), interpolated between ticks -- through the servo model when ``B`` has one, the servo's
+    lead over each interval added (exact at any fraction of a tick). The times asked for never go
+    back, so what lies before them is dropped."""
+    cap = (B.shape[0] - M_T) // (1 + M_W)
     n = int(B[M_N])
     T = B[M_T:M_T + cap]
-    V = B[M_T + cap:M_T + 7 * cap].reshape(cap, 6)
+    V = B[M_T + cap:M_T + (1 + M_W) * cap].reshape(cap, M_W)
     j = n - 1
     while j > 2 and T[j] > t + 1e-12:
         j -= 1
     if j > 8:
-        n = dropped(B, M_T, 6, j - 3)
+        n = dropped(B, M_T, M_W, j - 3)
         j = 3
-    if j + 1 < n and T[j] < t:
+    inside = j + 1 < n and T[j] < t
+    if inside:
         s = (t - T[j]) / (T[j + 1] - T[j])
         for c in range(6):
             v1, v0, v2 = V[j, c], V[j - 1, c], V[j + 1, c]
@@ -1364,6 +1382,20 @@ def cmd_motion(B, t, dt, out):
         for c in range(6):
             out[c] = V[j, c]
             out[6 + c] = (V[j, c] - V[j - 1, c]) / dt
+    if B[M_SV] > 0.0 or B[M_SV + 1] > 0.0:
+        # the servo's output deviation at t, a tick before and two: v over each interval gains its change
+        if inside:
+            e0 = _servo_lead(B, T, V, n, j + 1, t)
+            e1 = _servo_lead(B, T, V, n, j, t - dt)
+            e2 = _servo_lead(B, T, V, n, j - 1, t - 2.0 * dt) if j >= 2 else e1
+        else:
+            e0 = _servo_lead(B, T, V, n, j, T[j])
+            e1 = _servo_lead(B, T, V, n, j - 1, T[j - 1]) if j >= 1 else e0
+            e2 = _servo_lead(B, T, V, n, j - 2, T[j - 2]) if j >= 2 else e1
+        for c in range(6):
+            d0, d1 = (e0[c] - e1[c]) / dt, (e1[c] - e2[c]) / dt
+            out[c] += d0
+            out[6 + c] += (d0 - d1) / dt
 
 
 # the emulated lab's state of one platform, one flat array updated in place (no per-tick boxing):
@@ -1521,19 +1553,26 @@ def _stream_value(B, t, extrapolate, u):
 
 
 @njit(cache=True)
-def _cached_step(B, lag, omega, zeta, h):
-    """:func:`servo_step_matrix` for a step of ``h``, from the axes' cache of the last two step
-    lengths, filled in turn (a delay off the tick's grid steps the servo by two lengths in turn)."""
+def _cached_step_at(B, at, lag, omega, zeta, h):
+    """:func:`servo_step_matrix` for a step of ``h``, from a cache of the last two step lengths in
+    ``B[at:at + 35]`` (the slot to fill next, then each the length and the 4 x 4 matrix), filled in
+    turn: a delay off the tick's grid steps a servo by two lengths in turn."""
     for k in range(2):
-        at = A_MC + 1 + 17 * k
-        if B[at] == h:
-            return B[at + 1:at + 17].reshape(4, 4)
-    k = int(B[A_MC])
-    B[A_MC] = 1.0 - k
-    at = A_MC + 1 + 17 * k
-    B[at] = h
-    B[at + 1:at + 17] = servo_step_matrix(lag, omega, zeta, h).ravel()
-    return B[at + 1:at + 17].reshape(4, 4)
+        c = at + 1 + 17 * k
+        if B[c] == h:
+            return B[c + 1:c + 17].reshape(4, 4)
+    k = int(B[at])
+    B[at] = 1.0 - k
+    c = at + 1 + 17 * k
+    B[c] = h
+    B[c + 1:c + 17] = servo_step_matrix(lag, omega, zeta, h).ravel()
+    return B[c + 1:c + 17].reshape(4, 4)
+
+
+@njit(cache=True)
+def _cached_step(B, lag, omega, zeta, h):
+    """:func:`_cached_step_at` of the axes' cache (``A_MC``)."""
+    return _cached_step_at(B, A_MC, lag, omega, zeta, h)
 
 
 @njit(cache=True)

@@ -260,7 +260,7 @@ def test_commanded_history_is_the_poses_body_twist_and_its_change():
             K.cmd_motion(cmd.buf, times[j] + s * dt, dt, out)
             np.testing.assert_allclose(out[:6], v[1] + s * (v[2] - v[1]), rtol=0, atol=1e-9)
             np.testing.assert_allclose(out[6:], a[0] + s * (a[1] - a[0]), rtol=0, atol=1e-6)
-    assert cmd.buf.size == K.M_T + 7 * 128  # grown to hold the first 100; the queries keep it from growing further
+    assert cmd.buf.size == K.M_T + (1 + K.M_W) * 128  # grown for the first 100; the queries keep it from growing
 
 
 def _first_tick_sensed():
@@ -495,3 +495,35 @@ def test_sustained_contact_settles_on_the_thrusters_push():
     assert f[last].std() <= 1.0
     none = dock({**SUSTAINED, "compensation": "none"})
     assert none.column("contact_force")[last].std() > 10.0 or none.column("penetration")[-1] < -0.01
+
+
+@pytest.mark.parametrize("delay,servo", [(0.010, (0.005, 0.0, 0.7)), (0.0065, (0.003, 2 * np.pi * 20.0, 0.6))])
+def test_the_commanded_motion_through_the_servo_model_is_what_the_emulated_axes_reach(delay, servo):
+    # the loop's model of the hardware's motion (cmd_motion through the measured servo, at any fraction
+    # of a tick) against the emulated axes' own: the mean rate over each sample interval and its change
+    import pinocchio as pin
+
+    from rss_pin import _kernels as K
+    from rss_pin.simulator.emulator import _Axes
+    from rss_pin.simulator.loop import _Commanded
+
+    dt = 0.004
+    times = np.arange(-20, 200) * dt
+    x = 0.01 * np.sin(7.0 * times) + 0.02 * np.maximum(times - 0.3, 0.0) ** 2  # a sway, then a push
+    cmd = _Commanded()
+    cmd.buf[K.M_SV:K.M_SV + 3] = servo
+    axes = _Axes(delay, np.array(servo))
+    for t, xi in zip(times, x, strict=True):
+        cmd.push(t, pin.SE3(np.eye(3), np.array([xi, 0.0, 0.0])))
+        axes.push(t, np.r_[xi, np.zeros(6)])
+    # both servos start in the steady state of the first motion, long before the samples compared
+    grid = np.arange(-18, 190) * dt
+    reached = np.array([axes.reached(t)[0] for t in grid])
+    v_true = np.diff(reached) / dt  # over each interval ending at grid[1:]
+    a_true = np.diff(v_true) / dt  # ... at grid[2:]
+    samples = grid[30:]
+    out = np.empty(12)
+    for i, t in enumerate(samples):
+        K.cmd_motion(cmd.buf, t - delay, dt, out)
+        assert out[0] == pytest.approx(v_true[29 + i], abs=1e-9)
+        assert out[6] == pytest.approx(a_true[28 + i], abs=1e-6)

@@ -74,7 +74,7 @@ class _Commanded:
     that :func:`~rss_pin._kernels.sense_side` reads in place; it doubles when full."""
 
     def __init__(self, capacity: int = 64):
-        self.buf = np.zeros(_k.M_T + 7 * capacity)
+        self.buf = np.zeros(_k.M_T + (1 + _k.M_W) * capacity)
 
     def push(self, t: float, T: pin.SE3) -> None:
         """The pose ``T`` commanded for ``t`` (the loop's own ticks push theirs in
@@ -84,7 +84,7 @@ class _Commanded:
 
     def grow(self) -> None:
         """Double the history's capacity (it is full)."""
-        self.buf = _k.grown(self.buf, _k.M_T, 6)
+        self.buf = _k.grown(self.buf, _k.M_T, _k.M_W)
 
 
 @dataclass
