@@ -16,6 +16,7 @@ demo: $(STAMP)
 	$(BIN)/rss-pin report --out report
 	$(BIN)/rss-pin compare --out report/compare
 	$(BIN)/rss-pin sweep examples/sweep_stability.yaml --out report/sweep/stability.parquet --figures report/sweep
+	$(BIN)/rss-pin sweep examples/fidelity.yaml --out report/fidelity/fidelity.parquet --figures report/fidelity
 
 # the tests that keep no real time in two processes (pytest-xdist; a test module to a process, so
 # that the numba kernels a module needs compile in one of them), then the ones that do (marked

@@ -134,7 +134,8 @@ def _figures_page() -> str:
                        f" | {r.get('baseline', '')} |")
     out += ["", "## Reports (`make demo`)", ""]
     report = ROOT / "report"
-    pictures = (sorted(report.glob("*.png")) + sorted(report.glob("sweep/*.png"))) if report.is_dir() else []
+    pictures = ([p for folder in ("", "sweep/", "fidelity/") for p in sorted(report.glob(f"{folder}*.png"))]
+                if report.is_dir() else [])
     if not pictures:
         out.append("`make demo` has not been run in this checkout: run it, then `make docs`, to see its figures here.")
     target = HERE / "_generated" / "report"

@@ -185,3 +185,16 @@ def test_identify_and_dock_jobs_give_their_figures(tmp_path):
     (row,) = _rows(tmp_path / "dock.parquet")
     assert row["abs_restitution_error"] < 0.01
     assert row["restitution_error"] == pytest.approx(row["restitution"] - row["restitution_ideal"], abs=1e-15)
+
+
+def test_a_docking_sweep_over_methods_tables_each_method_s_error_in_each_case(tmp_path):
+    from rss_pin.sweep.maps import method_table
+
+    sweep = load_sweep({"job": "dock", "grid": {"compensation": ["model", "none"], "delay": [0.0, 0.004]}})
+    rows = [{"compensation": m, "delay": d, "restitution_ideal": 0.85, "restitution_error": err}
+            for (m, d), err in {("model", 0.0): 1e-5, ("none", 0.0): 0.046, ("model", 0.004): -2e-5,
+                                ("none", 0.004): None}.items()]
+    text = method_table(rows, sweep, tmp_path / "methods.md").read_text().splitlines()
+    assert text[0] == "# Restitution error, e - e_ideal, by method (2 cases)"
+    assert text[2] == "| delay | ideal | model | none |"
+    assert text[4:] == ["| 0.0 | 0.8500 | +0.0000 | +0.0460 |", "| 0.004 | 0.8500 | -0.0000 | - |"]

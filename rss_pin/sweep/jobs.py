@@ -87,7 +87,8 @@ class DockJob(Job):
     figure = "abs_restitution_error"
     figures = ("restitution", "restitution_ideal", "restitution_error", "abs_restitution_error", "momentum_before",
                "momentum_after", "energy_before", "energy_after", "contact_duration", "peak_force",
-               "saturated_ticks", "dropped_samples")
+               "saturated_ticks", "dropped_samples", "restitution_normal", "restitution_normal_ideal", "impulse_apart",
+               "delay_measured")
 
     @classmethod
     def config(cls, c, path):
@@ -101,7 +102,10 @@ class DockJob(Job):
 
         d = Docking(config, lab=lab(config["lab"]))
         s = d.run().summary
-        s["restitution_ideal"] = d.ideal_restitution()
+        ideal = d.ideal() or {}
+        s["restitution_ideal"] = ideal.get("restitution")
+        s["restitution_normal_ideal"] = ideal.get("restitution_normal")
+        s["delay_measured"] = d.response.delay
         out = {k: s.get(k) for k in cls.figures}
         e, ideal = s.get("restitution"), s.get("restitution_ideal")
         out["restitution_error"] = None if e is None or ideal is None else e - ideal

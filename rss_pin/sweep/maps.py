@@ -3,7 +3,8 @@
 For each pair of grid axes with numbers (at least two values each), the job's main figure
 (:attr:`~rss_pin.sweep.jobs.Job.figure`) averaged over the other numeric axes, one panel for each
 combination of the non-numeric axes (a compensation method, a strategy). ``best.md`` lists the
-points with the lowest figure.
+points with the lowest figure; for a docking sweep over ``compensation``, ``methods.md`` sets each
+method's restitution error beside the others' in every case.
 """
 
 from __future__ import annotations
@@ -15,6 +16,8 @@ from pathlib import Path
 import numpy as np
 
 from .jobs import JOBS
+
+PANELS_PER_ROW = 4
 
 
 def _numeric(values) -> bool:
@@ -63,9 +66,15 @@ def sweep_maps(rows: list[dict], sweep, out_dir) -> list[Path]:
             norm = LogNorm(finite.min(), finite.max())
         elif finite.size:
             norm = Normalize(finite.min(), finite.max())
-        fig, grid = plt.subplots(1, len(panels), figsize=(3.6 * len(panels) + 1.2, 3.8), squeeze=False,
+        # the panels in rows of at most PANELS_PER_ROW, so that a sweep of many cases stays readable
+        ncols = min(PANELS_PER_ROW, len(panels))
+        nrows = math.ceil(len(panels) / ncols)
+        fig, grid = plt.subplots(nrows, ncols, figsize=(3.6 * ncols + 1.2, 3.4 * nrows + 0.6), squeeze=False,
                                  layout="constrained", sharey=True)
-        for k, (ax, panel, Z) in enumerate(zip(grid[0], panels, maps, strict=True)):
+        cells = list(grid.flat)
+        for ax in cells[len(panels):]:
+            ax.set_axis_off()
+        for k, (ax, panel, Z) in enumerate(zip(cells, panels, maps, strict=False)):
             im = ax.imshow(Z, origin="lower", aspect="auto", cmap="viridis", norm=norm)
             ax.set_xticks(range(len(xs)), [f"{v:.3g}" for v in xs], rotation=45)
             ax.set_yticks(range(len(ys)), [f"{v:.3g}" for v in ys])
@@ -73,10 +82,10 @@ def sweep_maps(rows: list[dict], sweep, out_dir) -> list[Path]:
                 if not math.isnan(Z[i, j]):
                     ax.text(j, i, f"{Z[i, j]:.3g}", ha="center", va="center", fontsize=7, color="w")
             ax.set_xlabel(xa)
-            if k == 0:
+            if k % ncols == 0:
                 ax.set_ylabel(ya)
-            ax.set_title(", ".join(f"{k}={v}" for k, v in zip(other, panel, strict=True)) or figure, fontsize=9)
-        fig.colorbar(im, ax=list(grid[0]), label=figure)
+            ax.set_title("\n".join(f"{k}={v}" for k, v in zip(other, panel, strict=True)) or figure, fontsize=8)
+        fig.colorbar(im, ax=cells, label=figure)
         path = out / f"{figure}_{ya}_over_{xa}.png".replace(".", "_").replace("_png", ".png")
         fig.savefig(path, dpi=110)
         plt.close(fig)
@@ -91,4 +100,40 @@ def sweep_maps(rows: list[dict], sweep, out_dir) -> list[Path]:
     best = out / "best.md"
     best.write_text("\n".join(lines) + "\n")
     written.append(best)
+    if sweep.job == "dock" and "compensation" in axes and len(set(axes["compensation"].values)) >= 2:
+        written.append(method_table(rows, sweep, out / "methods.md"))
     return written
+
+
+def method_table(rows: list[dict], sweep, path) -> Path:
+    """Write ``path``: a Markdown table of a docking sweep with a row for each case (every
+    combination of the grid's other axes) and a column for each compensation method, its cells
+    the signed restitution error against the case's continuous ideal.
+
+    Args:
+        rows: The sweep's results (:func:`~rss_pin.sweep.runner.run_sweep`'s rows).
+        sweep: The sweep (its grid names the axes).
+        path: The file to write.
+
+    Returns:
+        ``path``.
+    """
+    methods = list(dict.fromkeys(next(a for a in sweep.grid if a.key == "compensation").values))
+    others = [a.key for a in sweep.grid if a.key != "compensation" and len(set(map(str, a.values))) >= 2]
+    cases = {}
+    for r in rows:
+        case = tuple(str(r.get(k)) for k in others)
+        cases.setdefault(case, {})[r.get("compensation")] = r
+    head = [*others, "ideal", *methods]
+    lines = [f"# Restitution error, e - e_ideal, by method ({len(cases)} cases)", "",
+             "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for case, by in cases.items():
+        ideal = next((r.get("restitution_ideal") for r in by.values() if r.get("restitution_ideal") is not None), None)
+        cells = [*case, "-" if ideal is None else f"{ideal:.4f}"]
+        for m in methods:
+            err = by.get(m, {}).get("restitution_error")
+            cells.append("-" if err is None else f"{err:+.4f}")
+        lines.append("| " + " | ".join(cells) + " |")
+    path = Path(path)
+    path.write_text("\n".join(lines) + "\n")
+    return path
