@@ -160,11 +160,19 @@ class RunLogWriter:
             self.error = f"the writer process ended with {self._proc.returncode}"
         self._release()
         if summary is not None:
-            tmp = self.path / "_summary.json.tmp"
-            tmp.write_text(json.dumps(summary, indent=1, default=float))
-            os.replace(tmp, self.path / "_summary.json")
+            self.write_summary(summary)
         if self.error is not None:
             raise OutputFileError(self.path, f"a part could not be written: {self.error}")
+
+    def write_summary(self, summary: dict) -> None:
+        """Write the run's ``summary`` beside its parts (``_summary.json``, replaced whole).
+
+        Args:
+            summary: The summary, numbers and what JSON holds.
+        """
+        tmp = self.path / "_summary.json.tmp"
+        tmp.write_text(json.dumps(summary, indent=1, default=float))
+        os.replace(tmp, self.path / "_summary.json")
 
     def discard(self) -> None:
         """The log of a run that never began, taken back: its writer stopped and, when no row and

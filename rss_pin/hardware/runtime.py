@@ -663,7 +663,9 @@ class LabRuntime:
                 if main:
                     for sig, h in old.items():
                         signal.signal(sig, h)
-        log.close(summary)
+        log.close()  # (every part written: the docking's figures are read back from them)
+        summary["docking"] = docking_figures(self.log_path, self.docking)
+        log.write_summary(summary)
         return summary
 
     @contextlib.contextmanager
@@ -993,6 +995,37 @@ def _on_the_schedule(rows, dt: float, bridge: float = BRIDGE):
     nxt = t[np.minimum(after, len(t) - 1)]
     measured = (nxt - t[np.maximum(after - 1, 0)] <= bridge * dt + 1e-9) | (nxt == grid)
     return grid, on(pos), q / np.linalg.norm(q, axis=1, keepdims=True), on(F), measured
+
+
+def docking_figures(path, docking: Docking) -> dict | None:
+    """The docking's figures of a lab run's log, as ``rss-pin dock`` reports them.
+
+    Args:
+        path: The run's log (a folder of Parquet parts).
+        docking: The run's :class:`~rss_pin.simulator.loop.Docking` (its configuration and layout).
+
+    Returns:
+        :func:`~rss_pin.simulator.loop.summarise` over the log's rows in ``run`` mode, with the
+        ideal of the configured bodies and law (:meth:`~rss_pin.simulator.loop.Docking.ideal`: the
+        emulated lab's truth, not a real lab's), or ``None`` for a run with fewer than three rows
+        in ``run`` mode.
+    """
+    from ..hardware.runlog import read_run_log
+    from ..simulator.loop import DockLog, pair_geometry, summarise
+
+    cols, _, _, _ = read_run_log(path)
+    run = cols["mode"] == MODES.index("run")
+    if run.sum() < 3:
+        return None
+    c = docking.config
+    log = DockLog(np.column_stack([cols[name][run] for name in COLUMNS]), c)
+    out = summarise(log, c["chaser"]["mass"], c["target"]["mass"], c, docking.identification or None,
+                    pair_geometry(docking.lab, docking.tip_offset))
+    t = cols["t"][run]
+    ideal = docking.ideal(float(t[-1] - t[0])) or {}
+    out.update(restitution_ideal=ideal.get("restitution"), restitution_normal_ideal=ideal.get("restitution_normal"),
+               ideal_after=ideal.get("after"))
+    return out
 
 
 def run_lab(config, log, duration: float | None = None, out=print, view=None) -> dict:

@@ -594,11 +594,14 @@ class Docking:
             r.body.set_twist(np.concatenate([v_L, w_L]))
         return saturated
 
-    def ideal(self) -> dict | None:
+    def ideal(self, duration: float | None = None) -> dict | None:
         """The same two bodies, law and friction without the lab, in continuous time.
 
         The simulated spacecraft (their inertia tensors, their thrust) with the true law applied to
         their own poses, sub-stepped finely (omega_n h <= 0.002), from the start until they part.
+
+        Args:
+            duration: How long they may take to touch and part [s] (default: the configuration's).
 
         Returns:
             ``None`` if they never touch, or never part, within the duration; else
@@ -619,7 +622,7 @@ class Docking:
         contact = geo.wrenches(self.law.normal_force, self.law.friction, self.law.slip)
         thrust = self.thrust() or {s: np.zeros(6) for s in SIDES}
         first, touched = None, False
-        for _ in range(int(self.config["duration"] / dt) + 1):
+        for _ in range(int((self.config["duration"] if duration is None else duration) / dt) + 1):
             cs = geo.state(a, b)
             near = cs.d + abs(cs.dd) * dt > -1e-9
             if near and first is None:
