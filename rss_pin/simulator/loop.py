@@ -44,6 +44,7 @@ from ..platform.kinematics import ForwardKinematics, leg_lengths
 from ..spatial import cross
 from ..zerog.payload import FastCompensator
 from .bodies import Body, advance_pair
+from .calibration import CalibrationTouch
 from .config import dock_config
 from .contact import ContactLaw, PairGeometry
 from .delay import ContactEstimator, make_method
@@ -405,63 +406,32 @@ class Docking:
         self.response = self.responses["chaser"]
         return self.response
 
-    def calibrate(self, approach: float = 0.05, press: float = 0.002, press_force: float = 150.0,
-                  amplitude: float = 0.4, frequency: float = 3.0, cycles: int = 4) -> dict:
-        """A slow calibration touch in the emulated lab, before the run: the chaser's plate, under
-        position control, approaches the face along its normal (``approach`` m/s, then ``press``
-        m/s from 5 mm before the nominal contact) until the sensed normal force reaches
-        ``press_force``, oscillates its penetration by ``amplitude`` of the pressed depth at
-        ``frequency`` for ``cycles`` periods (so that stiffness, damping and the meeting point are
-        all seen), and backs off. Every sample in contact goes to the estimator."""
+    def calibrate(self, **touch) -> dict:
+        """The calibration touch (:class:`~rss_pin.simulator.calibration.CalibrationTouch`) in the
+        emulated lab, before the run.
+
+        Args:
+            **touch: The touch's speeds, force and oscillation (its keyword arguments).
+
+        Returns:
+            :meth:`~rss_pin.simulator.calibration.CalibrationTouch.result`.
+
+        Raises:
+            RuntimeError: The touch did not end in 120 s.
+        """
         lab = self._new_lab(3)
-        bodies = self._bodies(False)
-        runs = self._runs(bodies, self._compensators())
+        runs = self._runs(self._bodies(False), self._compensators())
         self._start_at_rest(lab, runs)
-        self._d_prev = None
-        ch = runs["chaser"]
-        dt = self.dt
-        phase, t, d_on, d_press, t_osc, quiet, speed = "approach", 0.0, None, None, 0.0, 0, 0.0
-        n_samples = 0
-        for _ in range(int(120.0 / dt)):
-            smp = lab.sample(t)
-            d, dd, f_m, n_L = self._measure(runs, smp, t)
-            touching = f_m > self.estimator.threshold and d > -0.005
-            if touching:
-                self.estimator.update(d, dd, f_m)
-                n_samples += 1
-                if d_on is None:
-                    d_on = d
-            if phase == "approach":
-                want = approach if d < -0.005 else press
-                if touching and f_m >= press_force:
-                    phase, d_press = "oscillate", d
-            if phase == "oscillate":
-                w = 2 * math.pi * frequency
-                want = amplitude * (d_press - d_on) * w * math.cos(w * t_osc)
-                t_osc += dt
-                if t_osc >= cycles / frequency:
-                    phase = "retreat"
-            if phase == "retreat":
-                want = -approach
-                quiet = quiet + 1 if not touching else 0
-                if quiet > 25:
-                    break
-            # a gentle start and stop (0.25 m/s^2) keeps the hardware's inertia out of the readings
-            speed = want if phase == "oscillate" else speed + float(np.clip(want - speed, -0.25 * dt, 0.25 * dt))
-            # the chaser's plate moves along -n (into the face); the target's holds
-            twists = {"chaser": np.concatenate([ch.T_0L.rotation @ (-speed * n_L), np.zeros(3)]), "target": np.zeros(6)}
+        cal = CalibrationTouch(self, runs, **touch)
+        t = 0.0
+        for _ in range(int(120.0 / self.dt)):
+            q = cal.step(lab.sample(t), t)
+            if q is None:
+                return cal.result()
             for s, r in runs.items():
-                res = r.ctl.step_twist(twists[s])
-                lab.command(s, t + dt, r.side.counts(np.concatenate([[res.aux], res.legs])))
-                r.cmd.push(t + dt, pin.SE3(r.ctl.Rw, r.ctl.pw))
-            t += dt
-        else:
-            raise RuntimeError("the calibration touch did not end in 120 s")
-        e = self.estimator
-        law = e.choose_law()
-        return {"samples": n_samples, "stiffness": e.stiffness, "damping": e.damping, "meeting": e.meeting,
-                "law": law["law"], "exponent": law["exponent"],
-                "duration": t}
+                lab.command(s, t + self.dt, r.side.counts(q[s]))
+            t += self.dt
+        raise RuntimeError("the calibration touch did not end in 120 s")
 
     # -- contact measurement -------------------------------------------------------------------------
     def _measure(self, runs, smp, t):

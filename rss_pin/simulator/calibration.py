@@ -1,0 +1,113 @@
+r"""The calibration touch: a slow press of the probe on the face that gives the contact estimator
+its prior, a tick at a time (:meth:`~rss_pin.simulator.loop.Docking.calibrate` drives it in the
+emulated lab).
+
+The chaser's plate, under position control, approaches the face along its normal (``approach``
+m/s, then ``press`` m/s from 5 mm before the nominal contact) until the sensed normal force reaches
+``press_force``, oscillates its penetration by ``amplitude`` of the pressed depth at ``frequency``
+for ``cycles`` periods (so that stiffness, damping and the meeting point are all seen), and backs
+off. The target's plate holds. Every sample in contact goes to the estimator; at the end the
+estimator chooses its law (:meth:`~rss_pin.simulator.delay.ContactEstimator.choose_law`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+# a gentle start and stop keeps the hardware's inertia out of the readings [m/s^2]
+EASE = 0.25
+NEAR = 0.005  # m before the nominal contact: from here the approach slows to the press speed
+QUIET_TICKS = 25  # ticks out of contact that end the retreat
+
+
+class CalibrationTouch:
+    """The touch's state between ticks.
+
+    Args:
+        docking: The :class:`~rss_pin.simulator.loop.Docking` (its estimator learns; its
+            ``_measure`` reads each sample).
+        runs: Both sides' loop parts (controllers, compensators, commanded histories) at rest.
+        approach: Approach and retreat speed [m/s].
+        press: Speed from :data:`NEAR` before the nominal contact [m/s].
+        press_force: The sensed normal force that ends the press [N].
+        amplitude: The oscillation's amplitude, a fraction of the pressed depth.
+        frequency: The oscillation's frequency [Hz].
+        cycles: The oscillation's periods.
+    """
+
+    def __init__(self, docking, runs, approach: float = 0.05, press: float = 0.002, press_force: float = 150.0,
+                 amplitude: float = 0.4, frequency: float = 3.0, cycles: int = 4):
+        self.docking, self.runs = docking, runs
+        self.approach, self.press, self.press_force = approach, press, press_force
+        self.amplitude, self.frequency, self.cycles = amplitude, frequency, cycles
+        self.phase, self.d_on, self.d_press, self.t_osc, self.quiet, self.speed = "approach", None, None, 0.0, 0, 0.0
+        self.samples = 0
+        self.t_end = None
+        docking._d_prev = None
+
+    @property
+    def done(self) -> bool:
+        """Whether the touch has ended (backed off, out of contact)."""
+        return self.t_end is not None
+
+    def step(self, smp, t: float) -> dict | None:
+        """Measure the sample ``smp`` of time ``t`` and plan the next tick.
+
+        Args:
+            smp: Both sensors and both platforms' joint feedback
+                (:class:`~rss_pin.simulator.emulator.Sample`).
+            t: Its time [s].
+
+        Returns:
+            Each side's joints ``[aux, l1..l6]`` for ``t + dt`` (their poses pushed into the
+            commanded histories), or ``None`` once the touch has ended.
+        """
+        d_, est, dt = self.docking, self.docking.estimator, self.docking.dt
+        d, dd, f_m, n_L = d_._measure(self.runs, smp, t)
+        touching = f_m > est.threshold and d > -NEAR
+        if touching:
+            est.update(d, dd, f_m)
+            self.samples += 1
+            if self.d_on is None:
+                self.d_on = d
+        if self.phase == "approach":
+            want = self.approach if d < -NEAR else self.press
+            if touching and f_m >= self.press_force:
+                self.phase, self.d_press = "oscillate", d
+        if self.phase == "oscillate":
+            w = 2 * math.pi * self.frequency
+            want = self.amplitude * (self.d_press - self.d_on) * w * math.cos(w * self.t_osc)
+            self.t_osc += dt
+            if self.t_osc >= self.cycles / self.frequency:
+                self.phase = "retreat"
+        if self.phase == "retreat":
+            want = -self.approach
+            self.quiet = self.quiet + 1 if not touching else 0
+            if self.quiet > QUIET_TICKS:
+                self.t_end = t
+                return None
+        self.speed = want if self.phase == "oscillate" else self.speed + float(np.clip(want - self.speed, -EASE * dt,
+                                                                                      EASE * dt))
+        ch = self.runs["chaser"]
+        # the chaser's plate moves along -n (into the face); the target's holds
+        twists = {"chaser": np.concatenate([ch.T_0L.rotation @ (-self.speed * n_L), np.zeros(3)]),
+                  "target": np.zeros(6)}
+        out = {}
+        for s, r in self.runs.items():
+            res = r.ctl.step_twist(twists[s])
+            out[s] = np.concatenate([[res.aux], res.legs])
+            r.cmd.push(t + dt, pin.SE3(r.ctl.Rw, r.ctl.pw))
+        return out
+
+    def result(self) -> dict:
+        """The touch's outcome: samples in contact, the estimate, the law chosen, the touch's length."""
+        e = self.docking.estimator
+        law = e.choose_law()
+        return {"samples": self.samples, "stiffness": e.stiffness, "damping": e.damping, "meeting": e.meeting,
+                "law": law["law"], "exponent": law["exponent"], "duration": self.t_end}
+
+
+__all__ = ["CalibrationTouch"]
