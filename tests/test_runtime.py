@@ -58,6 +58,9 @@ def write_config(tmp_path: Path, **over) -> Path:
     d = Docking({**c["docking"], "rate": c["rate"]}, lab=load_lab(), prepare=False)
     c["emulator"]["start_aux"]["slide"] = float(d.aux0["chaser"])
     c["tare_samples"] = 25
+    # the tests of the loop's machinery take the compensation that needs no probe and no calibration
+    # touch (the default, model, measures the lab first: test_a_default_run_measures_the_lab_then_docks)
+    c["docking"]["compensation"] = "passivity"
     # this shared 2-core machine stalls a process for tens of ms now and then (seen in both the
     # runtime and the emulator; CI's loaded machine stalled the emulator past 40 ms in both runs of
     # the faults test, 517 missed deadlines in one): the watchdogs wait 25 ticks (100 ms) here, 3 by
@@ -856,3 +859,31 @@ print(json.dumps([before, after, int(saturated), dict(calls), new]))
     assert saturated > 100 and all(calls.get(n, 0) > 0 for n in ("qp_feasible", "check_step", "track_rates",
                                                                  "ls_accumulate")), (saturated, calls)
     assert new == {}, new
+
+
+
+@pytest.mark.realtime
+def test_a_default_run_measures_the_lab_then_docks(lab, tmp_path):
+    """With the default compensation (model) a lab run first measures the drives' response (the
+    emulated lab's 8 ms delay and 4 ms servo lag, which nobody tells it) and makes the calibration
+    touch over the network, then docks: the restitution meets the configured law's ideal."""
+    cfg, log, rt = launch(lab, tmp_path, 60.0, **{"docking.compensation": "model", "docking.delay": 0.008,
+                                                   "docking.servo_lag": 0.004})
+    rt.wait_line("calibrated", timeout=60.0)
+    time.sleep(9.0)  # back to the start, the launch, 2 s of approach, the contact
+    rt.signal(signal.SIGTERM)
+    assert rt.wait() == 0, "\n".join(rt.lines)
+    cols, meta, events, summary = read_run_log(log)
+    kinds = [e["event"] for e in events]
+    assert kinds.index("response") < kinds.index("calibrated")
+    response = next(e for e in events if e["event"] == "response")["chaser"]
+    # over the network the drives' stamps are the emulator's clock: the delay to a millisecond
+    assert response["delay"] == pytest.approx(0.008, abs=1e-3) and response["lag"] == pytest.approx(0.004, abs=1e-3)
+    calibrated = next(e for e in events if e["event"] == "calibrated")
+    # (over the network the touch's estimate is coarser than in the emulated loop: 0.8-1.0e5 here)
+    assert calibrated["stiffness"] == pytest.approx(1e5, rel=0.3)
+    assert_within_limits(cols, meta["config"])
+    dock = summary["docking"]
+    # within 0.06 of the ideal (-0.016 to -0.04 in runs here), where passivity, the default before, gives
+    # e = 1.0 (+0.15) and none more: the network's timing, not yet the emulated loop's 1e-4
+    assert dock["restitution"] == pytest.approx(dock["restitution_ideal"], abs=0.06), dock

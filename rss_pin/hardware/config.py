@@ -41,7 +41,6 @@ def defaults(layout=None) -> dict:
     (scales from the lab layout ``layout``, default the shipped one; speeds from the URDF)."""
     lab = load_lab(layout)
     dock = {k: copy.deepcopy(v) for k, v in DOCK_DEFAULTS.items() if k not in _DOCK_OWN}
-    dock["compensation"] = "passivity"  # needs no calibration touch
     sensors, drives = {}, {}
     for k, name in enumerate(PLATFORMS):
         side = lab.chaser if lab.chaser.platform.name == name else lab.target

@@ -36,10 +36,13 @@ from it (replacing the layout's hardware and the tare); with ``start: docking`` 
 platforms move (jerk-limited) to the docking run's start -- neutral pose, the chaser's aux at the
 configured gap -- and, unless identified, the sensors are **tared** at rest: the bias is the mean reading minus the
 mounted hardware's expected wrench at the pose it is taken in (so the hardware's weight is not
-counted twice, and a tilted tare is as good as a level one). The spacecraft then start at rest and
-a launch of ``launch`` seconds gives them their configured velocities (no platform can jump to a
-speed). SIGINT, SIGTERM, a ``stop`` datagram or the end of ``--duration`` make the same controlled
-stop, then the log is closed and the run ends.
+counted twice, and a tilted tare is as good as a level one). With a compensation that learns the
+contact (``model``, ``damping``) the run then measures the drives' response (the probe of
+:class:`~rss_pin.simulator.response.Probe`) and makes the calibration touch
+(:class:`~rss_pin.simulator.calibration.CalibrationTouch`), and moves back to the start. The
+spacecraft then start at rest and a launch of ``launch`` seconds gives them their configured
+velocities (no platform can jump to a speed). SIGINT, SIGTERM, a ``stop`` datagram or the end of
+``--duration`` make the same controlled stop, then the log is closed and the run ends.
 """
 
 from __future__ import annotations
@@ -69,9 +72,10 @@ from .config import PLATFORMS, layout, set_affinity, set_normal, set_realtime
 from .protocol import ENABLE, FAULT, HOLD, OPERATOR
 from .runlog import RunLogWriter
 
-MOVE, TARE, RUN, STOPPING, HELD, IDENTIFY = range(6)
+MOVE, TARE, RUN, STOPPING, HELD, IDENTIFY, PROBE, CALIBRATE = range(8)
 _SENSOR, _DRIVE, _OPERATOR, _CONTROL = range(4)  # the runtime's sockets, by what they carry
-MODES = ("move", "tare", "run", "stopping", "held", "identify")
+MODES = ("move", "tare", "run", "stopping", "held", "identify", "probe", "calibrate")
+LEARNS = ("model", "damping")  # the compensations that learn the contact: the run measures the lab first
 _AXES = ("aux", "l1", "l2", "l3", "l4", "l5", "l6")
 _WRENCH = ("fx", "fy", "fz", "tx", "ty", "tz")
 _STREAMS = ("rdt_age", "fb_age", "rdt_lost", "rdt_stale", "rdt_bad", "fb_bad", "fb_stale", "drive_status",
@@ -90,6 +94,7 @@ SWITCH_INTERVAL = 1e-4  # s: the longest another thread of the process (the Spac
 TARE_SETTLE = 0.2  # s at rest before the tare's readings count
 MOTION_TOLERANCE = 1e-6  # of a limit, relative (the gate's and the ramp's rounding)
 BRIDGE = 2.5  # periods between the identification's readings beyond which a gap is not bridged
+CALIBRATION_LIMIT = 60.0  # s: a calibration touch that has not ended by then holds the run
 
 
 HISTORY = 64  # commands kept of each platform's stream (the following error's reference)
@@ -398,7 +403,9 @@ class LabRuntime:
             else:
                 target = ax.q.copy()
             r, i, o = Ruckig(7, self.dt), InputParameter(7), OutputParameter(7)
-            i.current_position, i.current_velocity, i.current_acceleration = ax.q.tolist(), [0.0] * 7, [0.0] * 7
+            # from the axes' state as commanded: a move that follows a motion (the calibration touch's
+            # end, whose allocation still moves the aux under a still plate) continues it smoothly
+            i.current_position, i.current_velocity, i.current_acceleration = ax.q.tolist(), ax.v.tolist(), ax.a.tolist()
             i.target_position, i.target_velocity, i.target_acceleration = target.tolist(), [0.0] * 7, [0.0] * 7
             # a gentle move: half the limits
             i.max_velocity = (0.5 * ax.vmax).tolist()
@@ -516,9 +523,89 @@ class LabRuntime:
         self.tare_comps = {s: FastCompensator(self.docking.hardware[s], self.layout.side(s).platform.sensor_placement)
                            for s in SIDES}
 
+    def _start_probe(self, t: float) -> None:
+        """The lab's response measured where the platforms stand (:class:`~rss_pin.simulator.response.Probe`:
+        a multisine of every axis, under half a millimetre a component)."""
+        from ..simulator.response import Probe
+
+        self.probe = Probe({s: self.axes[s].q.copy() for s in SIDES}, self.c["rate"], seed=self.docking.config["seed"],
+                           acceleration={s: self.axes[s].amax for s in SIDES})
+        self.mode = PROBE
+        self.out(f"[{t:8.3f} s] measuring the drives' response: a {len(self.probe.offsets) * self.dt:.1f} s probe",
+                 flush=True)
+
+    def _probe_step(self, t: float, log) -> dict:
+        for s in SIDES:  # the feedback at the drive's time
+            self.probe.record(s, (self.drives[s].feedback.time_ns - self._t0_ns) * 1e-9, self.fb_q[s])
+        q = self.probe.command(t + self.dt)
+        if q is not None:
+            return q
+        d = self.docking
+        found = {}
+
+        def fit():  # (a second of work)
+            found.update(self.probe.fit(d.config["delay_known"]))
+            d.response = found["chaser"]
+
+        try:
+            self._out_of_schedule(fit)
+        except RssPinError as exc:
+            self._hold(f"the drives' response: {exc}", t, log)
+            return {s: self.axes[s].q.copy() for s in SIDES}
+        r = d.response
+        log.event(t=t, event="response", **{s: found[s].as_dict() for s in SIDES})
+        self.out(f"[{t:8.3f} s] the drives' response: delay {r.delay * 1e3:.2f} ms, lag {r.lag * 1e3:.2f} ms"
+                 + (f", {r.bandwidth:.1f} Hz" if r.bandwidth else "") + f" ({r.model})", flush=True)
+        self._start_calibrate(t)
+        return {s: self.axes[s].q.copy() for s in SIDES}
+
+    def _start_calibrate(self, t: float) -> None:
+        """The calibration touch (:class:`~rss_pin.simulator.calibration.CalibrationTouch`) from the
+        docking start, its loop parts built for the measured response."""
+        from ..simulator.calibration import CalibrationTouch
+
+        d = self.docking
+        built = {}
+
+        def build():
+            runs = d._runs(d._bodies(False), d._compensators())
+            for r in runs.values():  # the commanded history: at rest here
+                Tp = pin.SE3(r.ctl.Rw, r.ctl.pw)
+                for j in range(8, -1, -1):
+                    r.cmd.push(t - j * self.dt, Tp)
+            built["touch"] = CalibrationTouch(d, runs)
+
+        self._out_of_schedule(build)
+        self.touch = built["touch"]
+        self.mode = CALIBRATE
+        self.touch_t0 = t
+        self.out(f"[{t:8.3f} s] the calibration touch", flush=True)
+
+    def _calibrate_step(self, t: float, log) -> dict:
+        smp = Sample(t, {s: self.sensors[s].wrench for s in SIDES}, {s: self.drives[s].counts for s in SIDES})
+        try:
+            q = self.touch.step(smp, t)
+        except RssPinError as exc:
+            self._hold(f"calibration touch: {exc}", t, log)
+            return {s: self.axes[s].q.copy() for s in SIDES}
+        if q is not None:
+            if t - self.touch_t0 > CALIBRATION_LIMIT:
+                self._hold(f"calibration touch: no end in {CALIBRATION_LIMIT:g} s", t, log)
+                return {s: self.axes[s].q.copy() for s in SIDES}
+            return q
+        d = self.docking
+        d.calibration = self.touch.result()
+        self.calibrated = True
+        log.event(t=t, event="calibrated", **d.calibration)
+        self.out(f"[{t:8.3f} s] calibrated: stiffness {d.calibration['stiffness']:.4g}, damping "
+                 f"{d.calibration['damping']:.4g}, law {d.calibration['law']} ({d.calibration['samples']} samples)",
+                 flush=True)
+        self._start_move()  # back to the docking start, from the axes' motion (the allocation may move them yet)
+        return {s: self._move_step(s) for s in SIDES}
+
     def _tare_step(self) -> None:
         d, comps = self.docking, self.tare_comps
-        if self.identified:  # the fit gave the biases: rest for as long, then run
+        if self.identified or self.calibrated:  # the biases are known: rest for as long, then run
             self.tare_n += 1
             self.tared = self.tare_n >= self.c["tare_samples"]
             return
@@ -718,7 +805,7 @@ class LabRuntime:
         self.age_fb = {s: 0 for s in SIDES}
         self.ferr = {s: 0.0 for s in SIDES}
         self.ferr_why = {s: None for s in SIDES}  # a newer feedback's following error beyond its limit
-        self.tared = self.identified = False
+        self.tared = self.identified = self.calibrated = False
         self._sensed = False  # whether this tick's row has the state the loop's sense logged
         self.identification = {}
         self.loop = None
@@ -903,14 +990,20 @@ class LabRuntime:
             return self._gated(self._identify_step(t, log), t, log)
         if self.mode == TARE:
             self._tare_step()
-            if self.tared and self.identified:
-                self._start_run(t)
-            elif self.tared:
+            if self.tared and not (self.identified or self.calibrated):
                 log.event(t=t, event="tare", bias={s: self.docking.bias[s].tolist() for s in SIDES})
                 self.out(f"[{t:8.3f} s] tared: " + "; ".join(
                     f"{self.axes[s].name} {np.round(self.docking.bias[s], 3).tolist()}" for s in SIDES), flush=True)
-                self._start_run(t)
+            if self.tared:
+                if self.docking.config["compensation"] in LEARNS and not self.calibrated:
+                    self._start_probe(t)
+                else:
+                    self._start_run(t)
             return {s: self.axes[s].q.copy() for s in SIDES}
+        if self.mode == PROBE:
+            return self._gated(self._probe_step(t, log), t, log)
+        if self.mode == CALIBRATE:
+            return self._gated(self._calibrate_step(t, log), t, log)
         if self.mode == RUN:
             # (each sensor's newest wrench and drive's newest counts are arrays of their own: a newer
             # sample is a new array, never written into)

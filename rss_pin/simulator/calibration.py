@@ -1,12 +1,12 @@
 r"""The calibration touch: a slow press of the probe on the face that gives the contact estimator
-its prior, a tick at a time (:meth:`~rss_pin.simulator.loop.Docking.calibrate` drives it in the
-emulated lab).
+its prior, a tick at a time, for the emulated lab (:meth:`~rss_pin.simulator.loop.Docking.calibrate`)
+and the network's (``rss-pin lab run``).
 
 The chaser's plate, under position control, approaches the face along its normal (``approach``
 m/s, then ``press`` m/s from 5 mm before the nominal contact) until the sensed normal force reaches
 ``press_force``, oscillates its penetration by ``amplitude`` of the pressed depth at ``frequency``
 for ``cycles`` periods (so that stiffness, damping and the meeting point are all seen), and backs
-off. The target's plate holds. Every sample in contact goes to the estimator; at the end the
+off, coming to rest. The target's plate holds. Every sample in contact goes to the estimator; at the end the
 estimator chooses its law (:meth:`~rss_pin.simulator.delay.ContactEstimator.choose_law`).
 """
 
@@ -53,19 +53,21 @@ class CalibrationTouch:
         """Whether the touch has ended (backed off, out of contact)."""
         return self.t_end is not None
 
-    def step(self, smp, t: float) -> dict | None:
+    def step(self, smp, t: float, due: float | None = None) -> dict | None:
         """Measure the sample ``smp`` of time ``t`` and plan the next tick.
 
         Args:
             smp: Both sensors and both platforms' joint feedback
                 (:class:`~rss_pin.simulator.emulator.Sample`).
             t: Its time [s].
+            due: The time the next targets are for (default ``t + dt``).
 
         Returns:
-            Each side's joints ``[aux, l1..l6]`` for ``t + dt`` (their poses pushed into the
+            Each side's joints ``[aux, l1..l6]`` for ``due`` (their poses pushed into the
             commanded histories), or ``None`` once the touch has ended.
         """
         d_, est, dt = self.docking, self.docking.estimator, self.docking.dt
+        due = t + dt if due is None else due
         d, dd, f_m, n_L = d_._measure(self.runs, smp, t)
         touching = f_m > est.threshold and d > -NEAR
         if touching:
@@ -87,6 +89,10 @@ class CalibrationTouch:
             want = -self.approach
             self.quiet = self.quiet + 1 if not touching else 0
             if self.quiet > QUIET_TICKS:
+                self.phase = "stop"
+        if self.phase == "stop":  # clear of the face: brought to rest, so that a move can start from there
+            want = 0.0
+            if self.speed == 0.0:
                 self.t_end = t
                 return None
         self.speed = want if self.phase == "oscillate" else self.speed + float(np.clip(want - self.speed, -EASE * dt,
@@ -99,7 +105,7 @@ class CalibrationTouch:
         for s, r in self.runs.items():
             res = r.ctl.step_twist(twists[s])
             out[s] = np.concatenate([[res.aux], res.legs])
-            r.cmd.push(t + dt, pin.SE3(r.ctl.Rw, r.ctl.pw))
+            r.cmd.push(due, pin.SE3(r.ctl.Rw, r.ctl.pw))
         return out
 
     def result(self) -> dict:

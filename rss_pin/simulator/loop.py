@@ -51,7 +51,7 @@ from .delay import ContactEstimator, make_method
 from .emulator import EmulatedLab, PlateFK, contact_arrays, unit_arrays
 from .lab import SIDES, Lab, Side, load_lab
 from .orbit import Propagator
-from .response import BOUNDS, PROBE_DURATION, Response, fit_response, probe_motion
+from .response import PROBE_DURATION, Probe, Response
 
 COLUMNS = (["t"] + [f"{s}_{c}" for s in SIDES for c in ("x", "y", "z", "vx", "vy", "vz")]
            + ["contact_force", "penetration", "chaser_fx", "target_fx", "applied_contact", "energy"]
@@ -363,9 +363,10 @@ class Docking:
 
     def measure_response(self, duration: float = PROBE_DURATION) -> Response:
         """Measure the lab's delay and servo (:mod:`~rss_pin.simulator.response`) from a probe motion
-        in the emulated lab: every axis of both platforms follows :func:`probe_motion` about where
-        it rests (a fraction of a millimetre: nothing touches), and the fit replays the joint
-        feedback from the commands. ``delay_known`` fixes the delay; the servo is still fitted.
+        in the emulated lab: every axis of both platforms follows the
+        :class:`~rss_pin.simulator.response.Probe` about where it rests (a fraction of a
+        millimetre: nothing touches), and the fit replays the joint feedback from the commands.
+        ``delay_known`` fixes the delay; the servo is still fitted.
 
         Args:
             duration: The probe's length [s].
@@ -377,32 +378,20 @@ class Docking:
         lab = self._new_lab(4)
         runs = self._runs(self._bodies(False), self._compensators())
         self._start_at_rest(lab, runs)
-        t, s = probe_motion(1.0 / self.dt, duration, self.config["seed"])
-        # sampled on at rest after the probe for as long as the longest delay a lab may have
-        t = np.concatenate([t, t[-1] + self.dt * np.arange(1, int(math.ceil(BOUNDS["delay"][1] / self.dt)) + 1)])
-        s = np.concatenate([s, np.zeros(len(t) - len(s))])
-        rest = {n: self._joints_at(r.side, self.aux0[n], r.plate_target()) for n, r in runs.items()}
-        # the history as the lab holds it: the rest before t = 0 (_start_at_rest), then the probe
-        cmd_t = {n: [-j * self.dt for j in range(4, -1, -1)] for n in SIDES}
-        cmd_q = {n: [rest[n]] * 5 for n in SIDES}
-        fb = {n: [] for n in SIDES}
-        sample_t = [-2 * self.dt, -self.dt]  # (_prime's)
-        for k in range(len(t)):
-            smp = lab.sample(t[k])  # (a fraction of a millimetre: nothing touches)
-            sample_t.append(t[k])
+        probe = Probe({n: self._joints_at(r.side, self.aux0[n], r.plate_target()) for n, r in runs.items()},
+                      1.0 / self.dt, duration, self.config["seed"])
+        t = 0.0
+        while True:
+            smp = lab.sample(t)  # (a fraction of a millimetre: nothing touches)
             for n, r in runs.items():
-                fb[n].append(r.side.joints(smp.feedback[n]))
-                if k + 1 < len(t):
-                    q = r.side.joints(r.side.counts(rest[n] + s[k + 1]))
-                    lab.command(n, t[k + 1], r.side.counts(q))
-                    cmd_t[n].append(t[k + 1])
-                    cmd_q[n].append(q)
-        self.responses = {}
-        for n in SIDES:
-            # the primes' readings are the servo's start, not fitted (their feedback is not kept)
-            feedback = np.concatenate([np.repeat(fb[n][:1], 2, axis=0), fb[n]])
-            self.responses[n] = fit_response(cmd_t[n], np.array(cmd_q[n]), sample_t, feedback,
-                                             delay_known=self.config["delay_known"], skip=2.5 * self.dt)
+                probe.record(n, t, r.side.joints(smp.feedback[n]))
+            q = probe.command(t + self.dt)
+            if q is None:
+                break
+            for n, r in runs.items():
+                lab.command(n, t + self.dt, r.side.counts(q[n]))
+            t += self.dt
+        self.responses = probe.fit(self.config["delay_known"])
         self.response = self.responses["chaser"]
         return self.response
 

@@ -244,4 +244,79 @@ def fit_response(cmd_times, commands, sample_times, feedback, *, delay_known: fl
                     float(r.damping_ratio), float(cost * span), keep)
 
 
-__all__ = ["Response", "fit_response", "probe_motion", "replay"]
+class Probe:
+    """The probe motion a tick at a time, and what the fit needs of it: each side's commands and
+    joint feedback, for a lab on the network (``rss-pin lab run``) as for the emulated one.
+
+    Args:
+        rest: Each side's joints ``[aux, l1..l6]`` at rest, where the probe begins and ends.
+        rate: The loop rate [Hz].
+        duration: The motion's length [s]; the lab is then held at rest for the longest delay a
+            lab may have (:data:`BOUNDS`), so that its answer is all seen.
+        seed: Of the motion's phases.
+        acceleration: Each side's drives' acceleration limits ``(7,)``: each axis' probe is scaled
+            down to stay within half of its limit (the command gate would refuse more).
+    """
+
+    def __init__(self, rest: dict, rate: float, duration: float = PROBE_DURATION, seed: int = 0,
+                 acceleration: dict | None = None):
+        _, s = probe_motion(rate, duration, seed)
+        self.offsets = np.concatenate([s, np.zeros(int(math.ceil(BOUNDS["delay"][1] * rate)))])
+        peak = float(np.abs(np.diff(self.offsets, 2)).max()) * rate * rate  # the stream's, as the gate sees it
+        self.scale = {k: np.minimum(1.0, 0.5 * np.asarray(acceleration[k], float) / peak) if acceleration else
+                      np.ones(7) for k in rest}
+        self.rest = {k: np.asarray(q, float) for k, q in rest.items()}
+        self.dt = 1.0 / rate
+        self.k = 0
+        self.commands = {k: ([], []) for k in rest}
+        self.feedback = {k: ([], []) for k in rest}
+
+    def command(self, due: float) -> dict | None:
+        """Each side's targets for time ``due`` (recorded), or ``None`` when the probe is over."""
+        if self.k >= len(self.offsets):
+            return None
+        if self.k == 0:  # the history before: at rest
+            for side, q in self.rest.items():
+                for j in range(4, 0, -1):
+                    self.commands[side][0].append(due - j * self.dt)
+                    self.commands[side][1].append(q.copy())
+        out = {}
+        for side, q in self.rest.items():
+            out[side] = q + self.offsets[self.k] * self.scale[side]
+            self.commands[side][0].append(due)
+            self.commands[side][1].append(out[side])
+        self.k += 1
+        return out
+
+    def record(self, side: str, t: float, q) -> None:
+        """Side ``side``'s joint feedback ``q`` stamped ``t`` [s] (a repeated or older stamp is skipped)."""
+        times, joints = self.feedback[side]
+        if not times or t > times[-1]:
+            times.append(float(t))
+            joints.append(np.asarray(q, float).copy())
+
+    def fit(self, delay_known: float | None = None) -> dict:
+        """Each side's :class:`Response` (:func:`fit_response`) from what was recorded.
+
+        Args:
+            delay_known: The delay, when it is known [s].
+
+        Returns:
+            ``{side: Response}``.
+
+        Raises:
+            OutOfRangeError: No feedback came during the probe, or the probe did not move.
+        """
+        out = {}
+        for side in self.rest:
+            ct, cq = self.commands[side]
+            ft, fq = self.feedback[side]
+            keep = [i for i, t in enumerate(ft) if ct and t >= ct[4]]  # the feedback from the probe's start on
+            if len(keep) < 10:
+                raise OutOfRangeError(f"{side}'s joint feedback samples during the probe", len(keep), 10, None)
+            out[side] = fit_response(ct, np.array(cq), [ft[i] for i in keep], np.array([fq[i] for i in keep]),
+                                     delay_known=delay_known, skip=2.5 * self.dt)
+        return out
+
+
+__all__ = ["Probe", "Response", "fit_response", "probe_motion", "replay"]
