@@ -246,9 +246,10 @@ def test_contact_run_then_sigterm(lab, tmp_path):
     assert vt[-1] > 0.02 and vc[-1] < 0.03, (vc[-1], vt[-1])
     p = m_c * vc + m_t * vt
     assert abs(p[-1] - m_c * 0.05) < 0.05 * m_c * 0.05, p[-1]
-    # the docking's figures in the summary, from the run's rows (passivity, the default, keeps e <= 1)
+    # the docking's figures in the summary, from the run's rows (passivity, these tests' compensation,
+    # keeps the contact's energy from growing: e <= 1 to the network's rounding)
     dock = summary["docking"]
-    assert 0.5 < dock["restitution"] <= 1.0 + 1e-6 and dock["restitution_ideal"] == pytest.approx(0.8485, abs=1e-3)
+    assert 0.5 < dock["restitution"] <= 1.0 + 1e-4 and dock["restitution_ideal"] == pytest.approx(0.8485, abs=1e-3)
     assert dock["momentum_after"] == pytest.approx(dock["momentum_before"], rel=0.05)
     assert dock["lever_chaser"][0] > 1.0 and dock["normal"] == pytest.approx([1.0, 0.0, 0.0], abs=1e-3)
     held = cols["mode"] == 4

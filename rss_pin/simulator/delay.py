@@ -72,6 +72,7 @@ class ContactEstimator:
         self.exponent = 0.0  # 0: the linear model
         self.d0 = 0.0
         self.samples: list[tuple[float, float, float]] = []  # (d, dd, f) in contact, for choose_law
+        self.deepest = -math.inf  # the deepest penetration in contact seen [m]
 
     def update(self, d: float, dd: float, f: float) -> None:
         """Add a sample: the reached penetration ``d`` [m], its rate ``dd`` [m/s] and the sensed
@@ -80,6 +81,7 @@ class ContactEstimator:
             return
         if len(self.samples) < MAX_SAMPLES:
             self.samples.append((float(d), float(dd), float(f)))
+        self.deepest = max(self.deepest, float(d))
         _k.ls_accumulate(self.A, self.y, float(d), float(dd), float(f))
         self.n += 1
         if self.exponent:
@@ -189,8 +191,7 @@ class ContactEstimator:
             return float("nan")
         if not self.exponent:
             return self.stiffness
-        deepest = max((x[0] for x in self.samples), default=d)
-        s = max(d, deepest) - self.d0
+        s = max(d, self.deepest) - self.d0
         return float(self.exponent * self.theta[0] * max(s, 0.0) ** (self.exponent - 1.0))
 
     def force(self, d: float, dd: float) -> float:
