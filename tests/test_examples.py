@@ -12,7 +12,7 @@ EXAMPLES = sorted((Path(__file__).resolve().parent.parent / "examples").glob("*.
 EXPECT = {"01_platform_ik.py": "forward kinematics back to the pose", "02_compare_strategies.py": "workspace: reach",
           "03_identify_payload.py": "mass 79.5", "04_docking.py": "model: restitution 0.84",
           "05_sweep.py": "again: 0 computed, 6 found already done", "06_lab.py": "holds: ",
-          "07_view.py": "replay page: docking.html"}
+          "07_view.py": "replay page: docking.html", "08_controller.py": "model: closing at 1.50 cm/s"}
 
 
 def test_every_example_is_checked():

@@ -33,12 +33,15 @@ DEFAULTS = {
     "servo_damping_ratio": 0.7,  # of that response
     "delay_known": None,    # s, or null: the loop measures the lab's delay and servo before the run
     "seed": 0,              # of the emulated lab's noise
+    "controller": None,     # or package.module:name (or approach, station): the user's GNC, called each tick
+    "controller_args": None,  # or a mapping: the controller's name is then a factory, called with these
     "lab": None,            # a lab layout YAML (default: the shipped urdf/lab.yaml)
     # wrench: a constant thrust [f; tau] in {L} at the centre of mass [N, N m] (sustained contact)
+    # max_force, max_torque: the controller's wrench is bounded by these norms [N, N m]
     "chaser": {"mass": 500.0, "inertia": [120.0, 150.0, 100.0], "velocity": [0.05, 0, 0, 0, 0, 0],
-               "wrench": [0, 0, 0, 0, 0, 0]},
+               "wrench": [0, 0, 0, 0, 0, 0], "max_force": 100.0, "max_torque": 50.0},
     "target": {"mass": 800.0, "inertia": [200.0, 220.0, 180.0], "velocity": [0, 0, 0, 0, 0, 0],
-               "wrench": [0, 0, 0, 0, 0, 0]},
+               "wrench": [0, 0, 0, 0, 0, 0], "max_force": 100.0, "max_torque": 50.0},
     # law: linear k d + c d' | hunt-crossley d^1.5 (k + c d') | power d^exponent (k + c d')
     "contact": {"stiffness": 1.0e5, "damping": 600.0, "gap": 0.10, "offset": [0.0, 0.0],
                 "law": "linear", "exponent": 1.5, "friction": 0.0},
@@ -142,6 +145,12 @@ def dock_config(user=None, path="<config>") -> dict:
     _choice(c["strategy"], "strategy", path, tuple(STRATEGIES))
     if c["lab"] is not None and not isinstance(c["lab"], str):
         raise ConfigError(path, "lab", c["lab"], "must be the path of a lab layout YAML")
+    if c["controller"] is not None and not isinstance(c["controller"], str):
+        raise ConfigError(path, "controller", c["controller"], "must be package.module:name, approach or station")
+    if c["controller_args"] is not None and not isinstance(c["controller_args"], dict):
+        raise ConfigError(path, "controller_args", c["controller_args"], "must be a mapping of keywords")
+    if c["controller_args"] is not None and c["controller"] is None:
+        raise ConfigError(path, "controller_args", c["controller_args"], "needs a controller to pass them to")
     orbit = c["orbit"]
     if orbit is not None:
         if not isinstance(orbit, dict) or set(orbit) != {"mean_motion"}:
@@ -163,6 +172,8 @@ def dock_config(user=None, path="<config>") -> dict:
         s["velocity"] = _vector(s["velocity"], f"{side}.velocity", path, 6)
         for i, v in enumerate(s["velocity"]):
             _at_most(v, f"{side}.velocity[{i}]", path, "velocity")
+        s["max_force"] = _number(s["max_force"], f"{side}.max_force", path, nonneg=True)
+        s["max_torque"] = _number(s["max_torque"], f"{side}.max_torque", path, nonneg=True)
         s["wrench"] = _vector(s["wrench"], f"{side}.wrench", path, 6, " [f; tau] in N and N m")
         for i, w in enumerate(s["wrench"]):
             _at_most(w, f"{side}.wrench[{i}]", path, "wrench")

@@ -49,6 +49,7 @@ from .config import dock_config
 from .contact import ContactLaw, PairGeometry
 from .delay import ContactEstimator, make_method
 from .emulator import EmulatedLab, PlateFK, contact_arrays, unit_arrays
+from .gnc import ControllerError, SpacecraftState, bounded, load_controller
 from .lab import SIDES, Lab, Side, load_lab
 from .orbit import Propagator
 from .response import PROBE_DURATION, Probe, Response
@@ -58,7 +59,8 @@ COLUMNS = (["t"] + [f"{s}_{c}" for s in SIDES for c in ("x", "y", "z", "vx", "vy
            + ["slide_aux"] + [f"slide_l{i}" for i in range(1, 7)]
            + ["rotary_aux"] + [f"rotary_l{i}" for i in range(1, 7)]
            + ["saturated", "est_stiffness", "est_damping", "dropped"]
-           + [f"{s}_{c}" for s in SIDES for c in ("qw", "qx", "qy", "qz", "wx", "wy", "wz")])
+           + [f"{s}_{c}" for s in SIDES for c in ("qw", "qx", "qy", "qz", "wx", "wy", "wz")]
+           + [f"{s}_cmd_{c}" for s in SIDES for c in ("fx", "fy", "fz", "tx", "ty", "tz")])
 _I64, _F64 = np.dtype(np.int64), np.dtype(np.float64)  # (a lab sample's counts and wrenches: RunLoop.sense)
 # contact sub-steps: enough that omega_n h stays below this (explicit midpoint, second order)
 SUBSTEP_OMEGA_H = 0.02
@@ -163,10 +165,16 @@ class Docking:
         calibrate: Make the calibration touch (the estimator starts empty without it).
         prepare: Tare (or identify) and calibrate in the emulated lab; ``False`` leaves the biases
             zero and the estimator empty, for a caller that prepares another lab (the network's).
+        controller: The user's guidance and control (:mod:`~rss_pin.simulator.gnc`), called each
+            tick; default the configuration's ``controller``, else none.
     """
 
-    def __init__(self, config=None, *, lab: Lab | None = None, calibrate: bool = True, prepare: bool = True):
+    def __init__(self, config=None, *, lab: Lab | None = None, calibrate: bool = True, prepare: bool = True,
+                 controller=None):
         c = self.config = dock_config(config)
+        path = config if isinstance(config, str | Path) else "<config>"
+        self.controller = controller if controller is not None else (
+            load_controller(c["controller"], c["controller_args"], path) if c["controller"] else None)
         self.lab = lab if lab is not None else load_lab(c["lab"])
         self.dt = 1.0 / c["rate"]
         self.lab_delay = c["delay"]  # the emulated lab's truth; the loop's own belief is self.response
@@ -468,6 +476,7 @@ class Docking:
         data = np.zeros((n + 1, len(COLUMNS)))
         ticks = np.zeros(n)
         thrust = self.thrust()
+        stopped = None
         t = 0.0
         clock = time.perf_counter
         for k in range(n + 1):
@@ -477,7 +486,16 @@ class Docking:
             W = loop.sense(smp, t, row)
             if k == n:
                 break
-            loop.advance(W, row, thrust)
+            if self.controller is not None:
+                try:
+                    extra = self._control(t, loop, W, thrust, row)
+                except ControllerError as exc:  # the run ends here, its log kept
+                    stopped = str(exc)
+                    data, ticks = data[:k + 1], ticks[:k]
+                    break
+            else:
+                extra = thrust
+            loop.advance(W, row, extra)
             t += dt
             loop.allocate(t, row)
             for s, counts in loop.counts.items():
@@ -489,11 +507,36 @@ class Docking:
                 progress(250)
         # the commanded joints and flags of the last row are those of the tick before
         cmd = slice(COL["slide_aux"], COL["saturated"] + 1)
-        if n > 0:
-            data[n, cmd] = data[n - 1, cmd]
+        last = len(data) - 1
+        if last > 0 and stopped is None:
+            data[last, cmd] = data[last - 1, cmd]
         log = DockLog(data, self.config, calibration=self.calibration, tick_times=ticks)
         log.summary = summarise(log, loop.bc.mass, loop.bt.mass, self.config, self.identification, loop.geo)
+        if stopped is not None:
+            log.summary["stopped"] = stopped
         return log
+
+    def _control(self, t: float, loop: RunLoop, W: dict, thrust: dict | None, row) -> dict:
+        """The user's controller's wrenches for this tick (:mod:`~rss_pin.simulator.gnc`), bounded,
+        logged, and added to the thrust; raises :class:`~rss_pin.simulator.gnc.ControllerError`."""
+        states = {}
+        for s, b in loop.bodies.items():
+            q = np.empty(4)
+            _k.quaternion_wxyz(b.R, q)
+            states[s] = SpacecraftState(b.c.copy(), q, b.twist, W[s].copy(), b.mass)
+        try:
+            out = self.controller(t, states["chaser"], states["target"])
+        except Exception as exc:  # (the user's code: whatever it raises stops the run, with its reason)
+            raise ControllerError(t, f"raised {type(exc).__name__}: {exc}") from exc
+        if not isinstance(out, tuple | list) or len(out) != 2:
+            raise ControllerError(t, f"returned {out!r}, not (wrench_chaser, wrench_target)")
+        extra = {}
+        for s, w in zip(SIDES, out, strict=True):
+            c = self.config[s]
+            w = bounded(w, c["max_force"], c["max_torque"], s, t)
+            row[COL[f"{s}_cmd_fx"]:COL[f"{s}_cmd_fx"] + 6] = w
+            extra[s] = w if thrust is None else w + thrust[s]
+        return extra
 
     def _advance(self, bc: Body, bt: Body, W: dict, f_m: float, d_r: float, dd_r: float, method, geo, prop, mu,
                  row) -> None:
@@ -868,7 +911,7 @@ def summarise(log: DockLog, m_c: float, m_t: float, config: dict, identification
     contact or the force the spacecraft received is non-zero), momentum and energy before and
     after, contact duration and peak force (the lab's true contact), saturated ticks."""
     cols = {c: log.data[:, k] for k, c in enumerate(COLUMNS)}
-    dt = float(cols["t"][1] - cols["t"][0])
+    dt = 1.0 / config["rate"]
     # the contact: the lab's, or what the spacecraft received above the sensors' noise
     active = (cols["contact_force"] > 0) | (np.abs(cols["applied_contact"]) > ACTIVE_FORCE)
     out = {"restitution": None, "momentum_before": None, "momentum_after": None, "energy_before": None,

@@ -1,0 +1,86 @@
+"""The user's controller in the docking loop: the built-ins against their closed forms, the bounds,
+and a controller that fails stopping the run with its reason."""
+
+import numpy as np
+import pytest
+
+from rss_pin.errors import ConfigError
+from rss_pin.simulator.gnc import ControllerError, approach, bounded, load_controller, station
+from rss_pin.simulator.loop import Docking, dock
+
+SHORT = {"duration": 1.5, "chaser": {"velocity": [0, 0, 0, 0, 0, 0]}, "contact": {"gap": 0.02}}
+
+
+def test_approach_closes_at_its_speed_as_the_discrete_loop_says_then_cuts_at_contact():
+    speed, gain = 0.03, 2.0
+    log = dock({**SHORT, "controller": "approach", "controller_args": {"speed": speed, "gain": gain}})
+    v, f, fl = log.column("chaser_vx"), log.column("chaser_cmd_fx"), log.column("contact_force")
+    dt = 1.0 / 250.0
+    touch = int(np.flatnonzero(fl > 0)[0])
+    k = np.arange(touch - 5)
+    # the force m g (S - v) held over each tick: v_k = S (1 - (1 - g dt)^k), before any contact (to
+    # the sensed wrench's residual: the hardware's inertia, compensated, leaves a fraction of a newton)
+    np.testing.assert_allclose(v[k], speed * (1 - (1 - gain * dt) ** k), atol=2e-6)
+    np.testing.assert_allclose(f[k], 500.0 * gain * (speed - v[k]), atol=1e-9)
+    assert (f[touch + 3:] == 0.0).all()  # cut for good once the sensors felt the contact
+    assert log.column("target_cmd_fx").max() == 0.0
+
+
+def test_station_holds_the_chaser_against_the_orbit_s_drift():
+    # a radial rate off a V-bar hold point (which alone is an equilibrium of Clohessy-Wiltshire)
+    base = {"duration": 8.0, "orbit": {"mean_motion": 0.2}, "chaser": {"velocity": [0, 0, 0.004, 0, 0, 0]},
+            "contact": {"gap": 0.05}}
+    free = dock(base)
+    d = Docking(base, prepare=False, calibrate=False)
+    b = d._bodies(False)
+    offset = (b["chaser"].c - b["target"].c).tolist()
+    held = dock({**base, "controller": "station", "controller_args": {"offset": offset, "frequency": 0.5}})
+    rel = {n: np.column_stack([g.column(f"chaser_{c}") - g.column(f"target_{c}") for c in "xyz"])
+           for n, g in (("free", free), ("held", held))}
+    drift_free = np.linalg.norm(rel["free"][-1] - offset)
+    drift_held = np.linalg.norm(rel["held"][-1] - offset)
+    assert drift_free > 0.01  # centimetres
+    assert drift_held < 0.05 * drift_free
+
+
+def test_bounded_scales_force_and_torque_along_their_direction():
+    w = bounded([300.0, 400.0, 0.0, 0.0, 0.0, 10.0], 100.0, 50.0, "chaser", 0.0)
+    np.testing.assert_allclose(w, [60.0, 80.0, 0.0, 0.0, 0.0, 10.0])
+    w = bounded([0, 0, 0, 0, 60.0, 80.0], 100.0, 50.0, "chaser", 0.0)
+    np.testing.assert_allclose(w[3:], [0.0, 30.0, 40.0])
+    for bad, why in (([1.0, 2.0], "2 numbers"), ([0, 0, np.nan, 0, 0, 0], "not finite"), ("x", "not six numbers")):
+        with pytest.raises(ControllerError, match=why):
+            bounded(bad, 100.0, 50.0, "target", 1.25)
+
+
+@pytest.mark.parametrize("controller,why", [
+    (lambda t, c, tg: 1 / 0 if t > 0.2 else (np.zeros(6), np.zeros(6)), "raised ZeroDivisionError"),
+    (lambda t, c, tg: np.zeros(6), "not \\(wrench_chaser, wrench_target\\)"),
+    (lambda t, c, tg: (np.full(6, np.inf), np.zeros(6)), "not finite"),
+])
+def test_a_failing_controller_stops_the_run_with_its_reason_and_keeps_the_log(controller, why):
+    log = Docking({**SHORT, "duration": 0.6}, controller=controller, calibrate=False).run()
+    assert "the controller at t = " in log.summary["stopped"]
+    import re
+
+    assert re.search(why, log.summary["stopped"])
+    assert 1 <= len(log.data) < 151 and np.isfinite(log.data[:, :13]).all()
+
+
+def test_controllers_are_named_in_the_configuration_and_checked():
+    assert callable(load_controller("rss_pin.simulator.gnc:approach", {"speed": 0.01}))
+    assert callable(load_controller("station"))
+    for spec, key in (("nowhere.module:thing", "controller"), ("no_colon", "controller"),
+                      ("rss_pin.simulator.gnc:CONTACT_FORCE", "controller")):
+        with pytest.raises(ConfigError) as err:
+            load_controller(spec)
+        assert err.value.key == key
+    with pytest.raises(ConfigError) as err:
+        load_controller("rss_pin.simulator.gnc:approach", {"sped": 0.01})
+    assert err.value.key == "controller_args"
+    with pytest.raises(ConfigError, match="controller_args"):
+        dock({"controller_args": {"speed": 1.0}})
+    with pytest.raises(ConfigError, match="gain"):
+        approach(gain=-1.0)
+    with pytest.raises(ConfigError, match="offset"):
+        station(offset=[0.0, 1.0])
