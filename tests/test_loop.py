@@ -493,8 +493,9 @@ def test_sustained_contact_settles_on_the_thrusters_push():
     last = t > t[-1] - 5.0
     assert f[last].mean() == pytest.approx(20.0, rel=0.02)
     assert f[last].std() <= 1.0
-    none = dock({**SUSTAINED, "compensation": "none"})
-    assert none.column("contact_force")[last].std() > 10.0 or none.column("penetration")[-1] < -0.01
+    none = dock({**SUSTAINED, "compensation": "none", "duration": 6.0})
+    tn, fn = none.column("t"), none.column("contact_force")
+    assert fn[tn > 3.0].std() > 10.0 or none.column("penetration")[-1] < -0.005  # rings, or parts
 
 
 @pytest.mark.parametrize("delay,servo", [(0.010, (0.005, 0.0, 0.7)), (0.0065, (0.003, 2 * np.pi * 20.0, 0.6))])

@@ -38,6 +38,7 @@ PROBE_FREQUENCIES = (0.7, 1.3, 2.9, 4.7, 7.1, 11.3, 17.9, 27.1)
 PROBE_POSITION = 4e-4  # m (rad on a turntable) per component
 PROBE_ACCELERATION = 0.4  # m/s^2 per component
 PROBE_DURATION = 1.6  # s
+MAX_SAMPLES = 600  # the fit's, at most (a probe at 250 Hz has about 525)
 # a more complex model is kept only when it explains the feedback this much better
 SIMPLER_WITHIN = 1.15
 # the fit's bounds: delay and lag [s], natural frequency [Hz], damping ratio
@@ -162,7 +163,7 @@ def _xcorr_delay(cmd_times, commands, sample_times, feedback) -> float:
 
 
 def fit_response(cmd_times, commands, sample_times, feedback, *, delay_known: float | None = None,
-                 skip: float = 0.0) -> Response:
+                 skip: float = 0.0, max_samples: int = MAX_SAMPLES) -> Response:
     """The lab's response that best replays its ``feedback`` from its ``commands``.
 
     Args:
@@ -173,6 +174,8 @@ def fit_response(cmd_times, commands, sample_times, feedback, *, delay_known: fl
         feedback: ``(m, 7)`` the joints the lab reported.
         delay_known: The delay, when it is known [s]: only the servo is fitted.
         skip: Samples before ``sample_times[0] + skip`` are replayed but not fitted [s].
+        max_samples: At most this many samples are fitted, evenly strided (the replay is exact
+            between any two, so a fast loop's probe costs no more than a slow one's).
 
     Returns:
         The :class:`Response` fitted, from the simplest model up: a lag or a second order (the one
@@ -193,6 +196,9 @@ def fit_response(cmd_times, commands, sample_times, feedback, *, delay_known: fl
     lo, hi = BOUNDS["delay"]
     if delay_known is not None and not lo <= delay_known <= hi:
         raise OutOfRangeError("delay_known [s]", delay_known, lo, hi)
+    stride = max(1, -(-len(sample_times) // max_samples))
+    if stride > 1:
+        sample_times, feedback = sample_times[::stride], feedback[::stride]
     fitted = sample_times >= sample_times[0] + skip
     scale = 1.0 / span
 
