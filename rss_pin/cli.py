@@ -248,6 +248,9 @@ def _dock(args) -> int:
     if args.json:
         Path(args.json).write_text(text + "\n")
     print(text)
+    if not log.summary["valid"]:
+        print(f"rss-pin: warning: not physics: {log.summary['invalid_reason']}", file=sys.stderr)
+        return 3 if args.strict else 0
     return 0
 
 
@@ -518,6 +521,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", help="run log: .csv, or .parquet")
     s.add_argument("--json", help="summary JSON (restitution, its ideal, momentum, energy, ...)")
     s.add_argument("--print-config", action="store_true", help="print the default configuration and exit")
+    s.add_argument("--strict", action="store_true",
+                   help="exit with status 3 when the run is not physics (a platform could not follow; default: a "
+                        "warning)")
     _view_flags(s)
     s.set_defaults(func=_dock)
 

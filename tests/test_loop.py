@@ -132,6 +132,10 @@ def test_commands_stay_within_limits_when_the_platform_cannot_follow():
     # the first tick saturates; the spacecraft then does what the platform did (an inelastic stop)
     assert log.summary["saturated_ticks"] >= 1
     assert log.column("chaser_vx")[-1] < 2.0
+    # and the run says it is no physics, from when
+    assert log.summary["valid"] is False
+    first = log.column("t")[np.flatnonzero(log.column("saturated"))[0]]
+    assert f"on {log.summary['saturated_ticks']} ticks from t = {first:.3f} s" in log.summary["invalid_reason"]
 
 
 def test_logs_round_trip(tmp_path):
@@ -160,6 +164,15 @@ def test_cli_dock(tmp_path):
     assert out.returncode == 0, out.stderr
     s = json.loads((tmp_path / "s.json").read_text())
     assert abs(s["restitution"] - s["restitution_ideal"]) < 0.01
+    assert s["valid"] is True and s["invalid_reason"] is None and "warning" not in out.stderr
+    # a slip of units the platforms cannot follow: a warning, and with --strict exit status 3
+    fast = tmp_path / "fast.yaml"
+    fast.write_text("duration: 0.5\ncompensation: none\nchaser: {velocity: [5, 0, 0, 0, 0, 0]}\ncontact: {gap: 1.5}\n")
+    for strict, code in ((False, 0), (True, 3)):
+        out = subprocess.run([sys.executable, "-m", "rss_pin.cli", "dock", str(fast), "--out", str(tmp_path / "f.csv"),
+                              *(["--strict"] if strict else [])], capture_output=True, text=True, timeout=300)
+        assert out.returncode == code, out.stderr
+        assert "rss-pin: warning: not physics: a platform could not follow its spacecraft" in out.stderr
     bad = tmp_path / "bad.yaml"
     bad.write_text("chaser: {mass: -5}\n")
     out = subprocess.run([sys.executable, "-m", "rss_pin.cli", "dock", str(bad), "--out", str(tmp_path / "x.csv")],

@@ -943,6 +943,12 @@ def summarise(log: DockLog, m_c: float, m_t: float, config: dict, identification
         total = float(f.sum() * dt)
         apart = simulated_penetration(log, geo) < -APART
         out["impulse_apart"] = float(f[apart].sum() * dt / total) if total > 0 else 0.0
+    sat = np.flatnonzero(cols["saturated"] > 0)
+    # a platform that cannot follow makes its spacecraft do what it did: the run is then no physics
+    out["valid"] = not sat.size
+    out["invalid_reason"] = None if not sat.size else (
+        f"a platform could not follow its spacecraft on {sat.size} ticks from t = {cols['t'][sat[0]]:.3f} s: "
+        "each was made to do what its platform did")
     out.update(contact_duration=float((cols["contact_force"] > 0).sum() * dt),
                peak_force=float(cols["contact_force"].max()),
                saturated_ticks=int(cols["saturated"].sum()), dropped_samples=int(cols["dropped"].sum()),
