@@ -569,10 +569,7 @@ class LabRuntime:
 
         def build():
             runs = d._runs(d._bodies(False), d._compensators())
-            for r in runs.values():  # the commanded history: at rest here
-                Tp = pin.SE3(r.ctl.Rw, r.ctl.pw)
-                for j in range(8, -1, -1):
-                    r.cmd.push(t - j * self.dt, Tp)
+            _history_at_rest(runs, t, self.dt)
             built["touch"] = CalibrationTouch(d, runs)
 
         self._out_of_schedule(build)
@@ -594,7 +591,11 @@ class LabRuntime:
                 return {s: self.axes[s].q.copy() for s in SIDES}
             return q
         d = self.docking
-        d.calibration = self.touch.result()
+
+        def choose():  # (the law's choice fits tens of models: out of the schedule, like the probe's fit)
+            d.calibration = self.touch.result()
+
+        self._out_of_schedule(choose)
         self.calibrated = True
         log.event(t=t, event="calibrated", **d.calibration)
         self.out(f"[{t:8.3f} s] calibrated: stiffness {d.calibration['stiffness']:.4g}, damping "
@@ -649,10 +650,7 @@ class LabRuntime:
         for s, r in self.loop.runs.items():
             r.comp.bias[:] = d.bias[s]  # the tare's (or the fit's)
         self.v0 = {s: np.asarray(d.config[s]["velocity"], float) for s in SIDES}
-        for r in self.loop.runs.values():  # the commanded history: at rest here
-            Tp = pin.SE3(r.ctl.Rw, r.ctl.pw)
-            for j in range(8, -1, -1):
-                r.cmd.push(t - j * self.dt, Tp)
+        _history_at_rest(self.loop.runs, t, self.dt)
         self.t_run0 = t
         if self.t_first_run is None:
             self.t_first_run = t
@@ -681,13 +679,12 @@ class LabRuntime:
         d.acceleration, d.jerk = self.docking.acceleration, self.docking.jerk
         loop = RunLoop(d, d._bodies(False))
         counts = {}
-        for s, r in loop.runs.items():
+        for s in loop.runs:
             side = self.layout.side(s)
             counts[s] = side.counts(d._joints_at(side, d.aux0[s], d._neutral_plate(side, d.aux0[s])))
-            for j in range(8, -1, -1):
-                r.cmd.push(-j * dt, pin.SE3(r.ctl.Rw, r.ctl.pw))
             FastCompensator(d.hardware[s], side.platform.sensor_placement).dynamic_wrench(
                 np.eye(3), np.zeros(6), np.zeros(6))
+        _history_at_rest(loop.runs, 0.0, dt)
         row = np.zeros(len(COLUMNS))
         for k in range(3):
             W = loop.sense(Sample(k * dt, {s: np.zeros(6) for s in SIDES}, counts), k * dt, row)
@@ -1088,6 +1085,15 @@ def _on_the_schedule(rows, dt: float, bridge: float = BRIDGE):
     nxt = t[np.minimum(after, len(t) - 1)]
     measured = (nxt - t[np.maximum(after - 1, 0)] <= bridge * dt + 1e-9) | (nxt == grid)
     return grid, on(pos), q / np.linalg.norm(q, axis=1, keepdims=True), on(F), measured
+
+
+def _history_at_rest(runs: dict, t: float, dt: float) -> None:
+    """Each side's commanded history (the loop's parts ``runs``): its plate at rest where its
+    controller stands, over the nine ticks up to ``t``."""
+    for r in runs.values():
+        Tp = pin.SE3(r.ctl.Rw, r.ctl.pw)
+        for j in range(8, -1, -1):
+            r.cmd.push(t - j * dt, Tp)
 
 
 def docking_figures(path, docking: Docking) -> dict | None:

@@ -117,6 +117,8 @@ class ContactEstimator:
         Returns:
             ``{"law", "exponent", "rms_linear", "rms_power"}`` (the residuals in N).
         """
+        from scipy.optimize import minimize_scalar  # (imported where used: it costs a process 0.5 s)
+
         S = np.array(self.samples) if self.samples else np.zeros((0, 3))
         out = {"law": "linear", "exponent": None, "rms_linear": None, "rms_power": None}
         if len(S) < 10:
@@ -128,22 +130,15 @@ class ContactEstimator:
         dmin = float(d.min())
         for n in np.arange(EXPONENTS[0], EXPONENTS[1] + 1e-9, 0.05):
             def rms(d0, n=n):
-                s = d - d0
-                sn = s ** n
+                sn = (d - d0) ** n
                 Y = np.column_stack([sn, sn * dd])
                 th = np.linalg.lstsq(Y, f, rcond=None)[0]
                 return float(np.sqrt(np.mean((Y @ th - f) ** 2)))
-            lo, hi = dmin - MEETING_SEARCH, dmin - 1e-9  # every sample in contact lies past the meeting point
-            for _ in range(40):  # golden section on d0 (the residual is unimodal in it here)
-                m1, m2 = hi - 0.618 * (hi - lo), lo + 0.618 * (hi - lo)
-                if rms(m1) < rms(m2):
-                    hi = m2
-                else:
-                    lo = m1
-            d0 = 0.5 * (lo + hi)
-            r = rms(d0)
-            if r < best[0]:
-                best = (r, float(n), d0)
+            # the meeting point lies before every sample in contact; the residual is unimodal in it here
+            sol = minimize_scalar(rms, bounds=(dmin - MEETING_SEARCH, dmin - 1e-9), method="bounded",
+                                  options={"xatol": 1e-9})
+            if sol.fun < best[0]:
+                best = (float(sol.fun), float(n), float(sol.x))
         out.update(rms_linear=rms_lin, rms_power=best[0])
         if best[0] < better * rms_lin:
             self.exponent, self.d0 = best[1], best[2]

@@ -42,6 +42,7 @@ from ..errors import ConfigError, ConvergenceError, NonFiniteInputError, OutOfRa
 from ..io import writable
 from ..platform.kinematics import ForwardKinematics, leg_lengths
 from ..spatial import cross
+from ..zerog.estimation import quat_to_matrix_batch
 from ..zerog.payload import FastCompensator
 from .bodies import Body, advance_pair
 from .calibration import CalibrationTouch
@@ -628,8 +629,8 @@ class Docking:
             cs = geo.state(a, b)
             near = cs.d + abs(cs.dd) * dt > -1e-9
             if near and first is None:
-                first = (cs.dd, a.v[0] - b.v[0], cs.x - a.c, cs.x - b.c, -cs.n)
-                first = (_closing_rate(a.twist, b.twist, first[2], first[3], first[4]), *first[1:])
+                r_c, r_t, n = cs.x - a.c, cs.x - b.c, -cs.n
+                first = (_closing_rate(a.twist, b.twist, r_c, r_t, n), a.v[0] - b.v[0], r_c, r_t, n)
             if touched and not near:
                 dd0, vx0, r_c, r_t, n = first
                 after = _closing_rate(a.twist, b.twist, r_c, r_t, n)
@@ -860,14 +861,8 @@ def pair_geometry(lab: Lab, tip_offset) -> PairGeometry:
 def simulated_penetration(log: DockLog, geo: PairGeometry) -> np.ndarray:
     """The simulated spacecraft's penetration at each tick [m] (negative: apart), from the log's
     centres and attitudes and the contact geometry ``geo`` (:func:`pair_geometry`)."""
-    rows = {}
-    for s in SIDES:
-        q = np.column_stack([log.column(f"{s}_q{c}") for c in "wxyz"])
-        w, x, y, z = q.T
-        R = np.stack([np.column_stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)]),
-                      np.column_stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)]),
-                      np.column_stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)])], axis=1)
-        rows[s] = (np.column_stack([log.column(f"{s}_{c}") for c in "xyz"]), R)
+    rows = {s: (np.column_stack([log.column(f"{s}_{c}") for c in "xyz"]),
+                quat_to_matrix_batch(np.column_stack([log.column(f"{s}_q{c}") for c in "wxyz"]))) for s in SIDES}
     (cc, Rc), (ct, Rt) = rows["chaser"], rows["target"]
     tip = cc + Rc @ geo.tip
     face = ct + Rt @ geo.face
@@ -886,22 +881,21 @@ def _closing_rate(chaser, target, lever_chaser, lever_target, normal) -> float:
 
 
 def _contact_motion(log: DockLog, geo: PairGeometry, i: int) -> dict:
-    """At log row ``i``: the normal rate at the probe's tip (the penetration's rate, positive
-    closing), each spacecraft's twist ``[v; w]`` in {L}, the tip minus each centre of mass and the
-    direction the chaser pushes the target (minus the face's outward normal), in {L}."""
+    """At log row ``i``: each spacecraft's twist ``[v; w]`` in {L}, the probe's tip minus each
+    centre of mass and the direction the chaser pushes the target (minus the face's outward
+    normal), in {L}."""
     row = log.data[i]
     state = {}
     for s in SIDES:
         c = np.array([row[COL[f"{s}_{k}"]] for k in "xyz"])
         v = np.array([row[COL[f"{s}_v{k}"]] for k in "xyz"])
         w = np.array([row[COL[f"{s}_w{k}"]] for k in "xyz"])
-        R = pin.Quaternion(*(row[COL[f"{s}_q{k}"]] for k in "wxyz")).toRotationMatrix()
+        R = quat_to_matrix_batch(np.array([[row[COL[f"{s}_q{k}"]] for k in "wxyz"]]))[0]
         state[s] = (c, v, w, R)
     (cc, vc, wc, Rc), (ct, vt, wt, Rt) = state["chaser"], state["target"]
     x = cc + Rc @ geo.tip
     n = Rt @ geo.normal
-    rate = float((vt + np.cross(wt, x - ct) - vc - np.cross(wc, x - cc)) @ n)
-    return {"rate": rate, "chaser": np.concatenate([vc, wc]).tolist(), "target": np.concatenate([vt, wt]).tolist(),
+    return {"chaser": np.concatenate([vc, wc]).tolist(), "target": np.concatenate([vt, wt]).tolist(),
             "lever_chaser": (x - cc).tolist(), "lever_target": (x - ct).tolist(), "normal": (-n).tolist()}
 
 
