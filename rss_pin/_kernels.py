@@ -2056,12 +2056,10 @@ def log_attitudes(row, at, Ra, La, Iia, Rb, Lb, Iib):
     for j in range(2):
         R, L, Iinv = (Ra, La, Iia) if j == 0 else (Rb, Lb, Iib)
         quaternion_wxyz(R, q)
-        w = mv(R, mv(Iinv, mv(R.T, L)))
         k = at + 7 * j
         for i in range(4):
             row[k + i] = q[i]
-        for i in range(3):
-            row[k + 4 + i] = w[i]
+        row[k + 4], row[k + 5], row[k + 6] = _omega3(R, Iinv, L[0], L[1], L[2])
 
 
 @njit(cache=True)
