@@ -32,6 +32,8 @@ def test_defaults_are_the_issue_s():
     ({"compensation": "magic"}, "compensation"),
     ({"orbit": {"mean_motion": 0.0}}, "orbit.mean_motion"),
     ({"orbit": 3}, "orbit"),
+    ({"orbit": {"mean_motion": 0.1, "approach": "hbar"}}, "orbit.approach"),
+    ({"orbit": {"mean_motion": 0.1, "apprach": "rbar"}}, "orbit"),
     ({"strategy": "guess"}, "strategy"),
     ({"chaser": 5}, "chaser"),
     # values no lab emulates: refused here, not deep in the run (issue 12)

@@ -92,10 +92,12 @@ def test_calibration_touch_finds_the_contact():
     assert abs(cal["meeting"]) < 1e-5
 
 
-def test_free_drift_in_orbit_is_clohessy_wiltshire():
-    n = 0.5  # a time-scaled orbit
+# time-scaled orbits; on R-bar the chaser starts 3.7 m down the radial, where 3 n^2 x pulls it away
+# faster than the slide's 1 m/s could follow at n = 0.5
+@pytest.mark.parametrize("approach, n", [("vbar", 0.5), ("rbar", 0.1)])
+def test_free_drift_in_orbit_is_clohessy_wiltshire(approach, n):
     v_c = [0.0, 0.01, -0.01, 0.0, 0.0, 0.0]
-    d = Docking({"duration": 3.0, "orbit": {"mean_motion": n}, "chaser": {"velocity": v_c},
+    d = Docking({"duration": 3.0, "orbit": {"mean_motion": n, "approach": approach}, "chaser": {"velocity": v_c},
                  "target": {"velocity": [0.004, 0.0, 0.006, 0, 0, 0]}}, calibrate=False)
     log = d.run()
     origin = d.B0["target"].translation
@@ -107,13 +109,13 @@ def test_free_drift_in_orbit_is_clohessy_wiltshire():
         # the sensors' residue (the encoders' 10 nm counts, differenced twice) moves the spacecraft
         # by micrometres; the orbit bends the paths by centimetres
         for i in range(0, len(t), 50):
-            r, v = cw_closed_form(r0, np.asarray(v0[:3], float), n, t[i])
+            r, v = cw_closed_form(r0, np.asarray(v0[:3], float), n, t[i], approach)
             np.testing.assert_allclose(pos[i] - origin, r, atol=2e-5)
             np.testing.assert_allclose(vel[i], v, atol=2e-5)
         r_free = r0 + np.asarray(v0[:3]) * t[-1]
         assert np.abs(pos[-1] - origin - r_free).max() > 5e-3
     assert log.summary["restitution"] is None  # no contact
-    assert log.column("saturated").sum() == 0
+    assert log.column("saturated").sum() == 0 and log.summary["valid"]
 
 
 def test_commands_stay_within_limits_when_the_platform_cannot_follow():

@@ -16,6 +16,7 @@ from ..errors import ConfigError
 from ..io import read_yaml
 from ..solvers import STRATEGIES
 from .contact import EXPONENT_RANGE, LAWS
+from .orbit import APPROACHES
 
 METHODS = ("model", "damping", "passivity", "none")  # the first is the default
 
@@ -26,7 +27,7 @@ DEFAULTS = {
     "compensation": METHODS[0],
     "noise": False,         # bias, noise, quantisation of the sensors and encoders
     "payload": "known",     # known: true mass properties, sensors tared; identified: from an excitation run
-    "orbit": None,          # or {mean_motion: n}: Clohessy-Wiltshire, radial = lab z, along-track = lab x
+    "orbit": None,          # or {mean_motion: n, approach: vbar | rbar}: Clohessy-Wiltshire (see simulator.orbit)
     "strategy": "workspace",  # allocation strategy of both platforms (rss_pin.solvers)
     "servo_lag": 0.0,       # s, first-order lag of every axis of the emulated lab
     "servo_bandwidth": None,  # Hz, or null: natural frequency of every emulated axis' second-order response
@@ -153,8 +154,10 @@ def dock_config(user=None, path="<config>") -> dict:
         raise ConfigError(path, "controller_args", c["controller_args"], "needs a controller to pass them to")
     orbit = c["orbit"]
     if orbit is not None:
-        if not isinstance(orbit, dict) or set(orbit) != {"mean_motion"}:
-            raise ConfigError(path, "orbit", orbit, "must be null or {mean_motion: n}")
+        if not isinstance(orbit, dict) or "mean_motion" not in orbit or not set(orbit) <= {"mean_motion", "approach"}:
+            raise ConfigError(path, "orbit", orbit, "must be null or {mean_motion: n, approach: vbar | rbar}")
+        orbit.setdefault("approach", "vbar")
+        _choice(orbit["approach"], "orbit.approach", path, tuple(APPROACHES))
         n = orbit["mean_motion"] = _number(orbit["mean_motion"], "orbit.mean_motion", path, positive=True)
         # time-scaled orbits are a normal ground-test choice; one shorter than 8 ticks cannot be sampled
         n_max = 2 * math.pi * c["rate"] / 8

@@ -617,7 +617,7 @@ class Docking:
         """
         dt = self.dt
         a, b = (bodies := self._bodies(True))["chaser"], bodies["target"]
-        prop = Propagator(self.config["orbit"]["mean_motion"] if self.config["orbit"] else None, b.c.copy())
+        prop = Propagator.of(self.config["orbit"], b.c.copy())
         geo = pair_geometry(self.lab, self.tip_offset)
         mu = a.mass * b.mass / (a.mass + b.mass)
         k_lin = self.law.stiffness if self.law.law == "linear" else 0.0
@@ -688,7 +688,7 @@ class RunLoop:
         c = d.config
         self.bodies = bodies
         self.bc, self.bt = bodies["chaser"], bodies["target"]
-        self.prop = Propagator(c["orbit"]["mean_motion"] if c["orbit"] else None, self.bt.c.copy())
+        self.prop = Propagator.of(c["orbit"], self.bt.c.copy())
         self.runs = d._runs(bodies, d._compensators())
         self.mu = self.bc.mass * self.bt.mass / (self.bc.mass + self.bt.mass)
         self.method = make_method(c["compensation"], d.estimator, d.dt, d.response.effective_delay, self.mu)

@@ -11,11 +11,20 @@ both in closed form (:func:`transition`): a step length first met mid-contact --
 model's sub-steps change with its stiffness estimate -- costs microseconds, not a matrix
 exponential's milliseconds.
 
-Clohessy-Wiltshire about a circular reference orbit of mean motion ``n`` [rad/s], with radial
-``X`` = lab z, along-track ``Y`` = lab x, cross-track ``Z`` = lab y and ``r`` relative to the
-reference (the target's initial position):
+Clohessy-Wiltshire about a circular reference orbit of mean motion ``n`` [rad/s], in the Hill
+frame (radial ``X`` outward, along-track ``Y``, cross-track ``Z`` along the orbit normal) with ``r``
+relative to the reference (the target's initial position):
 
 .. math:: \ddot X = 3 n^2 X + 2 n \dot Y, \quad \ddot Y = -2 n \dot X, \quad \ddot Z = -n^2 Z .
+
+The ``approach`` says how the lab's axes lie in that frame (:data:`APPROACHES`), so that the
+docking axis, lab x, points along the approach flown:
+
+* ``vbar`` (the V-bar approach along the velocity vector): lab x = ``Y``, lab y = ``Z``, lab z =
+  ``X``;
+* ``rbar`` (the R-bar approach along the radial): lab x = ``X``, lab y = ``-Z``, lab z = ``Y``.
+
+Both are rotations (determinant +1), so {L} stays right-handed.
 
 Time-scaled orbits (``n`` far above a real 1.1e-3 rad/s) are a normal ground-test choice: any
 ``n > 0`` is accepted. :func:`cw_closed_form` is the textbook solution (e.g. Curtis, *Orbital
@@ -28,12 +37,52 @@ import math
 
 import numpy as np
 
-# lab axis index of the radial (X), along-track (Y) and cross-track (Z) directions
-RADIAL, ALONG, CROSS = 2, 0, 1
+# the Hill frame's radial (X), along-track (Y) and cross-track (Z) indices
+RADIAL, ALONG, CROSS = 0, 1, 2
+
+# each approach's rotation from Hill axes to lab axes: lab = P @ hill
+APPROACHES = {
+    "vbar": np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0]]),
+    "rbar": np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]]),
+}
 
 
-def system_matrix(mean_motion: float | None) -> np.ndarray:
-    """The 6x6 ``A`` of ``[r; v]`` in lab axes (``None`` or 0: free motion)."""
+def lab_from_hill(approach: str = "vbar") -> np.ndarray:
+    """The rotation that takes Hill-frame axes to lab axes for an approach.
+
+    Args:
+        approach: ``vbar`` or ``rbar``.
+
+    Returns:
+        The 3x3 rotation ``P`` with ``lab = P @ hill``.
+
+    Raises:
+        ValueError: ``approach`` is neither.
+    """
+    try:
+        return APPROACHES[approach]
+    except KeyError:
+        raise ValueError(f"orbit approach {approach!r} is not one of {sorted(APPROACHES)}") from None
+
+
+def _to_lab(M: np.ndarray, P: np.ndarray) -> np.ndarray:
+    """A matrix between ``[r; v]`` (or accelerations) in Hill axes, taken to lab axes."""
+    rows = np.kron(np.eye(M.shape[0] // 3), P)
+    cols = np.kron(np.eye(M.shape[1] // 3), P)
+    # P is a signed permutation: its products are exact, so vbar keeps its earlier bits
+    return rows @ M @ cols.T
+
+
+def system_matrix(mean_motion: float | None, approach: str = "vbar") -> np.ndarray:
+    """The 6x6 ``A`` of ``[r; v]`` in lab axes (``None`` or 0: free motion).
+
+    Args:
+        mean_motion: The reference orbit's mean motion [rad/s], or ``None`` for free motion.
+        approach: How the lab lies in the Hill frame: ``vbar`` or ``rbar``.
+
+    Returns:
+        ``A`` with ``d[r; v]/dt = A [r; v] + [0; u]``.
+    """
     A = np.zeros((6, 6))
     A[:3, 3:] = np.eye(3)
     if mean_motion:
@@ -42,21 +91,31 @@ def system_matrix(mean_motion: float | None) -> np.ndarray:
         A[3 + RADIAL, 3 + ALONG] = 2.0 * n
         A[3 + ALONG, 3 + RADIAL] = -2.0 * n
         A[3 + CROSS, CROSS] = -n * n
-    return A
+    return _to_lab(A, lab_from_hill(approach))
 
 
 class Propagator:
     """Exact held-acceleration steps of ``[r; v]``, with ``(Phi, Gamma)`` cached per step length."""
 
-    def __init__(self, mean_motion: float | None = None, origin=(0.0, 0.0, 0.0)):
+    def __init__(self, mean_motion: float | None = None, origin=(0.0, 0.0, 0.0), approach: str = "vbar"):
         self.mean_motion = mean_motion
+        self.approach = approach
+        self._P = lab_from_hill(approach)
         self.origin = np.asarray(origin, float).copy()
         self._cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
+
+    @classmethod
+    def of(cls, orbit: dict | None, origin) -> Propagator:
+        """The propagator of a docking configuration's ``orbit`` block (``None``: free motion)."""
+        if not orbit:
+            return cls(None, origin)
+        return cls(orbit["mean_motion"], origin, orbit.get("approach", "vbar"))
 
     def matrices(self, h: float) -> tuple[np.ndarray, np.ndarray]:
         m = self._cache.get(h)
         if m is None:
-            m = self._cache[h] = transition(self.mean_motion, h)
+            Phi, Gam = transition(self.mean_motion, h)
+            m = self._cache[h] = (_to_lab(Phi, self._P), _to_lab(Gam, self._P))
         return m
 
     def step(self, c, v, accel, h: float) -> tuple[np.ndarray, np.ndarray]:
@@ -77,7 +136,7 @@ def _x_minus_sin(x: float) -> float:
 
 
 def transition(mean_motion: float | None, h: float) -> tuple[np.ndarray, np.ndarray]:
-    """``(Phi, Gamma)`` of a held-acceleration step ``h`` (see the module docstring), lab axes: the
+    """``(Phi, Gamma)`` of a held-acceleration step ``h`` (see the module docstring), Hill axes: the
     Clohessy-Wiltshire state transition (the closed form of :func:`cw_closed_form`) and its
     integral over the step; free motion for ``None`` or 0."""
     Phi, Gam = np.eye(6), np.zeros((6, 3))
@@ -114,11 +173,23 @@ def transition(mean_motion: float | None, h: float) -> tuple[np.ndarray, np.ndar
     return Phi, Gam
 
 
-def cw_closed_form(r0, v0, n: float, t: float) -> tuple[np.ndarray, np.ndarray]:
-    """Free Clohessy-Wiltshire motion: position and velocity (lab axes, relative to the reference)
-    after ``t`` from ``r0``, ``v0``."""
-    X0, Y0, Z0 = r0[RADIAL], r0[ALONG], r0[CROSS]
-    U0, V0, W0 = v0[RADIAL], v0[ALONG], v0[CROSS]
+def cw_closed_form(r0, v0, n: float, t: float, approach: str = "vbar") -> tuple[np.ndarray, np.ndarray]:
+    """Free Clohessy-Wiltshire motion, the textbook solution.
+
+    Args:
+        r0: Position relative to the reference at ``t = 0``, lab axes [m], (3,).
+        v0: Velocity at ``t = 0``, lab axes [m/s], (3,).
+        n: Mean motion [rad/s].
+        t: Time [s].
+        approach: How the lab lies in the Hill frame: ``vbar`` or ``rbar``.
+
+    Returns:
+        Position and velocity at ``t``, lab axes.
+    """
+    P = lab_from_hill(approach)
+    h0, w0 = P.T @ np.asarray(r0, float), P.T @ np.asarray(v0, float)
+    X0, Y0, Z0 = h0
+    U0, V0, W0 = w0
     s, c = math.sin(n * t), math.cos(n * t)
     X = (4 - 3 * c) * X0 + s / n * U0 + 2 / n * (1 - c) * V0
     Y = 6 * (s - n * t) * X0 + Y0 - 2 / n * (1 - c) * U0 + (4 * s - 3 * n * t) / n * V0
@@ -126,7 +197,4 @@ def cw_closed_form(r0, v0, n: float, t: float) -> tuple[np.ndarray, np.ndarray]:
     U = 3 * n * s * X0 + c * U0 + 2 * s * V0
     V = 6 * n * (c - 1) * X0 - 2 * s * U0 + (4 * c - 3) * V0
     W = -n * s * Z0 + c * W0
-    r, v = np.zeros(3), np.zeros(3)
-    r[RADIAL], r[ALONG], r[CROSS] = X, Y, Z
-    v[RADIAL], v[ALONG], v[CROSS] = U, V, W
-    return r, v
+    return P @ np.array([X, Y, Z]), P @ np.array([U, V, W])
