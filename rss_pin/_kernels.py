@@ -1402,9 +1402,10 @@ def cmd_motion(B, t, dt, out):
 U_P, U_R, U_T, U_PW, U_RW, U_V, U_A, U_RL, U_PL, U_F, U_H = 0, 3, 12, 13, 16, 25, 31, 37, 46, 49, 55
 U_SIZE = 56
 # ... and its constants: T_L0, the sensor's placement in {P}, its 6x6 motion map, the hardware's
-# dynamic parameters, gravity, the axes' encoder zero offsets and counts per unit
-C_RL0, C_PL0, C_RPS, C_XSP, C_PI, C_G, C_ZERO, C_CPU = 0, 9, 12, 21, 57, 67, 70, 77
-C_SIZE = 84
+# dynamic parameters, gravity, the axes' encoder zero offsets and counts per unit, the plate
+# assembly's dynamic parameters (about the origin of {P})
+C_RL0, C_PL0, C_RPS, C_XSP, C_PI, C_G, C_ZERO, C_CPU, C_PLATE = 0, 9, 12, 21, 57, 67, 70, 77, 84
+C_SIZE = 94
 
 
 @njit(cache=True)
@@ -1841,8 +1842,9 @@ def sense_unit(q, st, geo, cst, F_S, v, a, bias, com_S, R_B, out):
     ``F_ext = F_S - F_dyn - bias`` in {S} with the hardware's dynamic wrench at that orientation and
     the body motion ``v``, ``a`` (:class:`~rss_pin.zerog.payload.FastCompensator`; ``cst`` holds the
     compensator's parameters), and that wrench moved to the spacecraft's centre of mass ``com_S``,
-    in {L} axes by the spacecraft's orientation ``R_B``: ``out = [F_ext (6), W (6)]``. Returns
-    the forward kinematics' status."""
+    in {L} axes by the spacecraft's orientation ``R_B``: ``out = [F_ext (6), W (6)]``; with room
+    for them, the legs' forces (:func:`leg_forces_unit`) after. Returns the forward kinematics'
+    status."""
     status, pw, Rw = _place_unit(q, st, geo, cst)
     if status:
         return status
@@ -1855,7 +1857,56 @@ def sense_unit(q, st, geo, cst, F_S, v, a, bias, com_S, R_B, out):
     tau = out[3:6] - cross3(com_S, f)
     out[6:9] = mv(R_B, f)
     out[9:12] = mv(R_B, tau)
+    if out.shape[0] >= 18:
+        F = np.empty(6)
+        for i in range(6):
+            F[i] = F_S[i] - bias[i]
+        leg_forces_unit(st, geo, cst, Rw, v, a, F, out[12:18])
     return 0
+
+
+@njit(cache=True)
+def leg_forces_unit(st, geo, cst, Rw, v, a, F_S, out):
+    """Each leg's axial force (positive in compression) into ``out``, at the plate's pose in ``st``
+    (in {C}; :func:`_place_unit`) and in {0} (``Rw``), its body motion ``v``, ``a`` and the
+    sensor's reading ``F_S`` (tare removed): the plate's Newton-Euler equations give the legs'
+    wrench ``RNEA_P(v, a, g) - X_SP^T F_S`` (:mod:`rss_pin.platform.loads`), and the transpose of
+    the inverse Jacobian maps the forces to it. A singular pose gives NaN."""
+    X = cst[C_XSP:C_XSP + 36].reshape(6, 6)
+    Wp = body_wrench(cst[C_PLATE:C_PLATE + 10], Rw, v, a, cst[C_G:C_G + 3]) - mv(X.T, F_S)
+    R = st[U_R:U_R + 9].reshape(3, 3)
+    W = np.empty(6)
+    W[0:3] = mv(R, Wp[0:3])
+    W[3:6] = mv(R, Wp[3:6])
+    (axis_local, axis, Mrot, Mtrans, base, top, nu, ns, lmin, lmax, neutral_p, neutral_R, vleg,
+     sc) = _unpack(geo)
+    J = inverse_jacobian(st[U_P:U_P + 3], R, base, top)[0]
+    # (a Gaussian elimination with partial pivoting: no LAPACK call for a 6x6 a tick)
+    A = np.empty((6, 7))
+    for i in range(6):
+        for j in range(6):
+            A[i, j] = J[j, i]
+        A[i, 6] = W[i]
+    for c in range(6):
+        k = c
+        for r in range(c + 1, 6):
+            if abs(A[r, c]) > abs(A[k, c]):
+                k = r
+        if A[k, c] == 0.0:
+            out[:] = np.nan
+            return
+        if k != c:
+            for j in range(7):
+                A[c, j], A[k, j] = A[k, j], A[c, j]
+        for r in range(c + 1, 6):
+            m = A[r, c] / A[c, c]
+            for j in range(c, 7):
+                A[r, j] -= m * A[c, j]
+    for i in range(5, -1, -1):
+        acc = A[i, 6]
+        for j in range(i + 1, 6):
+            acc -= A[i, j] * out[j]
+        out[i] = acc / A[i, i]
 
 
 @njit(cache=True)

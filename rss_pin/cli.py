@@ -243,11 +243,13 @@ def _dock(args) -> int:
 
     config = dock_config(args.config) if args.config else dock_config()
     with _live_view(args, "dock", COLUMNS, layout=config["lab"]) as view:
-        log = dock(config, path=args.out, view=view)
+        log = dock(config, path=args.out, view=view, source=args.config)
     text = json.dumps(log.summary, indent=2, default=float)
     if args.json:
         Path(args.json).write_text(text + "\n")
     print(text)
+    if log.summary.get("leg_overload"):
+        print(f"rss-pin: warning: a leg is overloaded: {log.summary['leg_overload']}", file=sys.stderr)
     if not log.summary["valid"]:
         print(f"rss-pin: warning: not physics: {log.summary['invalid_reason']}", file=sys.stderr)
         return 3 if args.strict else 0

@@ -6,11 +6,15 @@ Short runs: a 2 cm gap closes in 0.4 s and the contact is over before 0.7 s.
 import json
 import subprocess
 import sys
+from dataclasses import replace
 
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
+from rss_pin.platform.kinematics import forward_kinematics, leg_vectors
+from rss_pin.platform.loads import plate_inertia
+from rss_pin.simulator.config import dock_config
 from rss_pin.simulator.contact import restitution_1dof
 from rss_pin.simulator.loop import COL, COLUMNS, Docking, dock
 from rss_pin.simulator.orbit import cw_closed_form
@@ -118,9 +122,34 @@ def test_free_drift_in_orbit_is_clohessy_wiltshire(approach, n):
     assert log.column("saturated").sum() == 0 and log.summary["valid"]
 
 
+def test_the_log_carries_each_leg_s_force_and_the_summary_its_peak():
+    # gliding free, no contact: each platform's legs hold up its plate and hardware
+    d = Docking({"duration": 0.6, "contact": {"gap": 1.0}}, calibrate=False)
+    for side in (d.lab.chaser, d.lab.target):
+        side.platform = replace(side.platform, leg_effort=np.full(6, 1000.0))
+    log = d.run()
+    for side in (d.lab.chaser, d.lab.target):
+        P = side.platform
+        f = np.column_stack([log.column(f"{P.name}_f{i}") for i in range(1, 7)])
+        assert np.isfinite(f).all()
+        lengths = np.column_stack([log.column(f"{P.name}_l{i}") for i in range(1, 7)])
+        for i in (10, 100):
+            p, R = forward_kinematics(P, lengths[i])
+            n = leg_vectors(P, p, R)
+            n /= np.linalg.norm(n, axis=1)[:, None]
+            weight = (plate_inertia(P).mass + side.hardware.mass) * 9.81
+            assert f[i] @ n[:, 2] == pytest.approx(weight, rel=2e-3)
+        assert log.summary["leg_force_peak"][P.name] == pytest.approx(np.abs(f).max())
+    # a 1000 N effort is passed: the summary names the leg, when and by how much
+    over = log.summary["leg_overload"]
+    assert over is not None and "beyond its effort of 1000 N" in over
+    assert dock({"duration": 0.3, "contact": {"gap": 1.0}}).summary["leg_overload"] is None
+
+
 def test_commands_stay_within_limits_when_the_platform_cannot_follow():
-    # a 4 m/s chaser: the aux (1 m/s) and the hexapod together cannot carry it
-    log = dock({"duration": 1.0, "compensation": "none", "chaser": {"velocity": [4.0, 0, 0, 0, 0, 0]},
+    # a 2.8 m/s chaser: the aux (1 m/s) and the hexapod (2.1 m/s along x) carry it at first, until
+    # the legs' stroke runs out
+    log = dock({"duration": 1.0, "compensation": "none", "chaser": {"velocity": [2.8, 0, 0, 0, 0, 0]},
                 "contact": {"gap": 1.5}})
     d = Docking({"contact": {"gap": 1.5}}, calibrate=False)
     for side, name in (("chaser", "slide"), ("target", "rotary")):
@@ -138,6 +167,27 @@ def test_commands_stay_within_limits_when_the_platform_cannot_follow():
     assert log.summary["valid"] is False
     first = log.column("t")[np.flatnonzero(log.column("saturated"))[0]]
     assert f"on {log.summary['saturated_ticks']} ticks from t = {first:.3f} s" in log.summary["invalid_reason"]
+
+
+def test_a_velocity_no_platform_can_follow_is_refused_before_anything_runs(tmp_path):
+    # the slide at neutral: its aux at 1 m/s and its hexapod at 2.11 m/s along x (the legs' 0.8 m/s
+    # through the inverse Jacobian), together 3.11 m/s
+    from rss_pin.errors import ConfigError
+    from rss_pin.platform.kinematics import fastest_scale, inverse_jacobian
+    from rss_pin.platform.model import load_platform
+
+    P = load_platform("slide")
+    J = inverse_jacobian(P, P.neutral_position, P.neutral_rotation)
+    hexapod = P.leg_velocity.max() / np.abs(J[:, 0]).max()
+    assert fastest_scale(P, 0.0, P.neutral_position, P.neutral_rotation, [1, 0, 0, 0, 0, 0]) == pytest.approx(
+        P.aux.velocity + hexapod, rel=1e-9)
+    cfg = tmp_path / "fast.yaml"
+    cfg.write_text("chaser:\n  velocity: [5.0, 0, 0, 0, 0, 0]\n")
+    with pytest.raises(ConfigError) as err:
+        Docking(dock_config(cfg), source=cfg, calibrate=False)
+    assert err.value.path == str(cfg) and err.value.key == "chaser.velocity"
+    assert f"at most {P.aux.velocity + hexapod:.3g} m/s" in str(err.value) and "its aux at 1 m/s" in str(err.value)
+    Docking({"chaser": {"velocity": [3.0, 0, 0, 0, 0, 0]}}, calibrate=False, prepare=False)  # followable
 
 
 def test_logs_round_trip(tmp_path):
@@ -167,9 +217,16 @@ def test_cli_dock(tmp_path):
     s = json.loads((tmp_path / "s.json").read_text())
     assert abs(s["restitution"] - s["restitution_ideal"]) < 0.01
     assert s["valid"] is True and s["invalid_reason"] is None and "warning" not in out.stderr
-    # a slip of units the platforms cannot follow: a warning, and with --strict exit status 3
+    # a slip of units the platforms cannot follow at all: refused before anything runs, the file named
     fast = tmp_path / "fast.yaml"
     fast.write_text("duration: 0.5\ncompensation: none\nchaser: {velocity: [5, 0, 0, 0, 0, 0]}\ncontact: {gap: 1.5}\n")
+    out = subprocess.run([sys.executable, "-m", "rss_pin.cli", "dock", str(fast), "--out", str(tmp_path / "f.csv")],
+                         capture_output=True, text=True, timeout=300)
+    assert out.returncode == 2 and f"{fast}: chaser.velocity: the slide platform can follow at most" in out.stderr
+    assert not (tmp_path / "f.csv").exists()
+    # one they follow until their legs' stroke runs out: a warning, and with --strict exit status 3
+    fast.write_text("duration: 0.5\ncompensation: none\nchaser: {velocity: [2.8, 0, 0, 0, 0, 0]}\n"
+                    "contact: {gap: 1.5}\n")
     for strict, code in ((False, 0), (True, 3)):
         out = subprocess.run([sys.executable, "-m", "rss_pin.cli", "dock", str(fast), "--out", str(tmp_path / "f.csv"),
                               *(["--strict"] if strict else [])], capture_output=True, text=True, timeout=300)

@@ -888,3 +888,24 @@ def test_a_default_run_measures_the_lab_then_docks(lab, tmp_path):
     # within 0.06 of the ideal (-0.016 to -0.04 in runs here), where passivity, the default before, gives
     # e = 1.0 (+0.15) and none more: the network's timing, not yet the emulated loop's 1e-4
     assert dock["restitution"] == pytest.approx(dock["restitution_ideal"], abs=0.06), dock
+
+
+def test_a_leg_beyond_its_effort_or_not_finite_is_a_hold_s_reason():
+    """The runtime holds when a tick's leg force (the loop's, from the sensed wrench) passes the
+    leg's effort or is not finite, and names the platform, the leg, the force and the effort."""
+    from types import SimpleNamespace
+
+    from rss_pin.hardware.runtime import LabRuntime
+    from rss_pin.simulator.loop import RunLoop
+
+    d = Docking({"duration": 1.0}, lab=load_lab(), prepare=False)
+    loop = RunLoop(d, d._bodies(False))
+    rt = SimpleNamespace(loop=loop)
+    for r in loop.runs.values():
+        r.legs[:] = 0.5 * r.side.platform.leg_effort
+    assert LabRuntime._overloaded(rt) is None
+    r = loop.runs["target"]
+    r.legs[3] = -1.01 * r.side.platform.leg_effort[3]
+    assert LabRuntime._overloaded(rt) == "leg load: rotary leg 4 carries -30300 N, beyond its effort of 30000 N"
+    r.legs[3] = np.nan
+    assert "rotary leg 4 carries nan N" in LabRuntime._overloaded(rt)

@@ -1008,12 +1008,16 @@ class LabRuntime:
             try:
                 W = self.loop.sense(smp, t, row)
                 self._sensed = True  # (the row has the spacecraft's state at t: before the tick's step)
-                self.loop.advance(W, row, self._launch(t))
-                q = self.loop.allocate(t + dt, row)
+                over = self._overloaded()
+                if not over:
+                    self.loop.advance(W, row, self._launch(t))
+                    q = self.loop.allocate(t + dt, row)
             except RssPinError as exc:
                 self._hold(f"allocation: {exc}", t, log)
             else:
-                return self._gated(q, t, log)
+                if not over:
+                    return self._gated(q, t, log)
+                self._hold(over, t, log)  # (the legs' forces are the sensed tick's: the ramp starts now)
         # stopping or held
         q = {s: self.ramps[s].step(self.axes[s]) for s in SIDES}
         if self.mode == STOPPING and all(r.done for r in self.ramps.values()):
@@ -1025,6 +1029,17 @@ class LabRuntime:
             if self.axes[s].check(q[s], dt):  # a ramp's step the gate refuses: brake at the limit instead
                 q[s] = self.axes[s].brake(dt)
         return q
+
+    def _overloaded(self) -> str | None:
+        """Why a leg's force this tick (:attr:`~rss_pin.simulator.loop._SideRun.legs`) is beyond its
+        effort, or not finite; ``None`` if every leg is within."""
+        for r in self.loop.runs.values():
+            P = r.side.platform
+            if not (np.abs(r.legs) <= P.leg_effort).all():
+                k = int(np.argmax(~(np.abs(r.legs) <= P.leg_effort)))
+                return (f"leg load: {P.name} leg {k + 1} carries {r.legs[k]:.0f} N, beyond its effort of "
+                        f"{P.leg_effort[k]:.0f} N")
+        return None
 
     def _gated(self, q: dict, t: float, log) -> dict:
         for s in SIDES:
@@ -1119,7 +1134,7 @@ def docking_figures(path, docking: Docking) -> dict | None:
     c = docking.config
     log = DockLog(np.column_stack([cols[name][run] for name in COLUMNS]), c)
     out = summarise(log, c["chaser"]["mass"], c["target"]["mass"], c, docking.identification or None,
-                    pair_geometry(docking.lab, docking.tip_offset))
+                    pair_geometry(docking.lab, docking.tip_offset), docking.lab)
     t = cols["t"][run]
     ideal = docking.ideal(float(t[-1] - t[0])) or {}
     out.update(restitution_ideal=ideal.get("restitution"), restitution_normal_ideal=ideal.get("restitution_normal"),

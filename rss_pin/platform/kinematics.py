@@ -298,3 +298,40 @@ class ForwardKinematics:
 def forward_kinematics(platform: Platform, lengths, guess: tuple | None = None) -> tuple[np.ndarray, np.ndarray]:
     """One-shot :class:`ForwardKinematics` from ``guess`` (default: neutral)."""
     return ForwardKinematics(platform).solve(lengths, guess)
+
+
+def fastest_scale(platform: Platform, aux: float, p, R, twist) -> float:
+    """How far a twist of the plate can be scaled and still be followed, at a pose.
+
+    The aux axis and the legs share the twist (Eq. 2): the largest ``s >= 0`` for which some aux
+    rate within its speed limit leaves every leg within its own, for the plate twist ``s twist``.
+    A small linear program in ``(s, aux rate)``.
+
+    Args:
+        platform: The platform.
+        aux: The aux axis' position [m or rad].
+        p: Position of {P} in {C} [m], (3,).
+        R: Rotation of {P} in {C}, (3, 3).
+        twist: The plate's twist ``[v; w]`` in {0}: the velocity of the origin of {P} and the
+            angular velocity [m/s, rad/s], (6,).
+
+    Returns:
+        ``s`` (``inf`` for a zero twist): the twist can be followed if ``s >= 1``.
+
+    Raises:
+        SingularPoseError: The pose is singular.
+        ValueError: An input is not finite or of the wrong shape.
+    """
+    from scipy.optimize import linprog
+
+    t = as_finite(twist, "twist", (6,))
+    if not np.any(t):
+        return math.inf
+    J = payload_jacobian(platform, aux, p, R)
+    M = np.linalg.inv(J[:, 1:])  # leg rates per plate twist in {0}
+    mt, m0 = M @ t, M @ J[:, 0]
+    A = np.vstack([np.column_stack([mt, -m0]), np.column_stack([-mt, m0])])
+    b = np.concatenate([platform.leg_velocity, platform.leg_velocity])
+    va = platform.aux.velocity
+    res = linprog([-1.0, 0.0], A_ub=A, b_ub=b, bounds=[(0, None), (-va, va)], method="highs")
+    return float(res.x[0]) if res.status == 0 else math.inf

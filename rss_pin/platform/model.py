@@ -64,6 +64,8 @@ class Platform:
         top_anchors: ``(6, 3)`` spherical-joint centres in {P} [m].
         length_min, length_max: ``(6,)`` leg length limits, centre to centre [m].
         leg_velocity: ``(6,)`` actuator speed limits [m/s].
+        leg_effort: ``(6,)`` actuator force limits [N], the URDF's prismatic ``effort`` (``inf``
+            where it gives none).
         universal_axes: ``(6, 3)`` neutral leg directions in {C}: the universal cone axes.
         spherical_axes: ``(6, 3)`` the same directions in {P}: the spherical cone axes.
         universal_cone, spherical_cone: Largest angle of a leg from its cone axis [rad].
@@ -104,6 +106,7 @@ class Platform:
     socket_rotations: np.ndarray = field(repr=False)  # (6, 3, 3) socket frames in {P}
     retracted_offset: np.ndarray = field(repr=False)  # (6,) prismatic joint offset
     urdf: str = field(default="", repr=False)  # the URDF text it was built from (visual geometry: rss_pin.viz)
+    leg_effort: np.ndarray = field(default_factory=lambda: np.full(6, np.inf))
 
     @property
     def joint_limits(self) -> tuple[np.ndarray, np.ndarray]:
@@ -225,7 +228,7 @@ def from_urdf_text(text: str, source="<urdf>") -> Platform:
                   lower=float(model.lowerPositionLimit[iq]), upper=float(model.upperPositionLimit[iq]),
                   velocity=float(model.velocityLimit[iv]), q_index=iq)
 
-    base, top, lmin, lmax, vel, off = [], [], [], [], [], []
+    base, top, lmin, lmax, vel, off, effort = [], [], [], [], [], [], []
     urot, srot, qidx, vidx = [], [], [], []
     cmodels = pin.StdVec_RigidConstraintModel()
     for k, el in enumerate(closures):
@@ -264,6 +267,8 @@ def from_urdf_text(text: str, source="<urdf>") -> Platform:
         lmin.append(off[-1] + model.lowerPositionLimit[jp.idx_q])
         lmax.append(off[-1] + model.upperPositionLimit[jp.idx_q])
         vel.append(model.velocityLimit[jp.idx_v])
+        # (a URDF's effort of 0 is "not given")
+        effort.append(model.effortLimit[jp.idx_v] if model.effortLimit[jp.idx_v] > 0 else math.inf)
         qidx.append([model.joints[j].idx_q for j in ids])
         vidx.append([model.joints[j].idx_v for j in ids])
         cm = pin.RigidConstraintModel(pin.ContactType.CONTACT_6D, model, ids[-1], tip.placement,
@@ -297,6 +302,7 @@ def from_urdf_text(text: str, source="<urdf>") -> Platform:
         mount_placement=frames["mount_frame"], leg_q_index=np.array(qidx), leg_v_index=np.array(vidx),
         plate_q_index=model.joints[plate_id].idx_q, plate_v_index=model.joints[plate_id].idx_v,
         universal_rotations=urot, socket_rotations=srot, retracted_offset=np.array(off), urdf=text,
+        leg_effort=np.array(effort),
     )
 
 

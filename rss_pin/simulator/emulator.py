@@ -34,6 +34,7 @@ import pinocchio as pin
 
 from .. import _kernels as _k
 from ..errors import ConvergenceError, OutOfRangeError
+from ..platform.loads import plate_inertia
 from ..zerog.payload import FastCompensator
 from .contact import ContactLaw
 from .lab import SIDES, Lab, Side
@@ -144,12 +145,13 @@ def _pack(size: int, parts) -> np.ndarray:
 def unit_arrays(side: Side, comp: FastCompensator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """One side's arrays for :func:`rss_pin._kernels.emulate_unit` and :func:`~rss_pin._kernels.sense_unit`:
     the platform's packed geometry, the constants (its {0} in {L}, the compensator ``comp``'s
-    parameters, the axes' encoder zero offsets and counts per unit) and a fresh state (the forward
+    parameters, the axes' encoder zero offsets and counts per unit, the plate's inertia) and a fresh state (the forward
     kinematics' guess at neutral, no sample yet)."""
     P = side.platform
     cst = _pack(_k.C_SIZE, ((_k.C_RL0, side.T_L0.rotation), (_k.C_PL0, side.T_L0.translation), (_k.C_RPS, comp.R_PS),
                             (_k.C_XSP, comp.X_SP), (_k.C_PI, comp.pi), (_k.C_G, comp.g),
-                            (_k.C_ZERO, side.zero_offset), (_k.C_CPU, side.counts_per_unit)))
+                            (_k.C_ZERO, side.zero_offset), (_k.C_CPU, side.counts_per_unit),
+                            (_k.C_PLATE, plate_inertia(P).toDynamicParameters())))
     st = _pack(_k.U_SIZE, ((_k.U_P, P.neutral_position), (_k.U_R, P.neutral_rotation)))
     st[_k.U_T] = math.nan
     return _k.pack_geometry(P, 0.0, 1.0, 1.0), cst, st

@@ -40,7 +40,8 @@ from .. import _kernels as _k
 from ..allocation.controller import Controller
 from ..errors import ConfigError, ConvergenceError, NonFiniteInputError, OutOfRangeError
 from ..io import writable
-from ..platform.kinematics import ForwardKinematics, leg_lengths
+from ..platform.kinematics import ForwardKinematics, fastest_scale, leg_lengths
+from ..platform.loads import peak
 from ..spatial import cross
 from ..zerog.estimation import quat_to_matrix_batch
 from ..zerog.payload import FastCompensator
@@ -61,7 +62,8 @@ COLUMNS = (["t"] + [f"{s}_{c}" for s in SIDES for c in ("x", "y", "z", "vx", "vy
            + ["rotary_aux"] + [f"rotary_l{i}" for i in range(1, 7)]
            + ["saturated", "est_stiffness", "est_damping", "dropped"]
            + [f"{s}_{c}" for s in SIDES for c in ("qw", "qx", "qy", "qz", "wx", "wy", "wz")]
-           + [f"{s}_cmd_{c}" for s in SIDES for c in ("fx", "fy", "fz", "tx", "ty", "tz")])
+           + [f"{s}_cmd_{c}" for s in SIDES for c in ("fx", "fy", "fz", "tx", "ty", "tz")]
+           + [f"{p}_f{i}" for p in ("slide", "rotary") for i in range(1, 7)])
 _I64, _F64 = np.dtype(np.int64), np.dtype(np.float64)  # (a lab sample's counts and wrenches: RunLoop.sense)
 # contact sub-steps: enough that omega_n h stays below this (explicit midpoint, second order)
 SUBSTEP_OMEGA_H = 0.02
@@ -136,15 +138,17 @@ class _SideRun:
         self.R_0L, self.p_0L = self.T_0L.rotation.copy(), self.T_0L.translation.copy()
         self.com_S = side.com_S
         self._geo, self._cst, self.st = unit_arrays(side, comp)
-        self._out = np.zeros(12)
+        self._out = np.zeros(18)
         self.twist = np.zeros(6)  # the plate twist commanded this tick (the loop's, written in place)
         self.F_ext = self._out[:6]  # the external wrench in {S}
-        self.W = self._out[6:]  # ... at the spacecraft's centre of mass, {L} axes
+        self.W = self._out[6:12]  # ... at the spacecraft's centre of mass, {L} axes
+        self.legs = self._out[12:18]  # each leg's axial force, positive in compression [N]
 
     def arrays(self) -> tuple:
         """What :func:`rss_pin._kernels.sense_side` reads and fills of this side, in its order: the
         plate's state, geometry and constants, the commanded history, the sensor's bias, the
-        centre of mass in {S}, the spacecraft's orientation, and :attr:`F_ext` and :attr:`W`."""
+        centre of mass in {S}, the spacecraft's orientation, and :attr:`F_ext`, :attr:`W` and
+        :attr:`legs`."""
         return (self.st, self._geo, self._cst, self.cmd.buf, self.comp.bias, self.com_S, self.body.R, self._out)
 
     def reached(self, counts) -> pin.SE3:
@@ -168,12 +172,18 @@ class Docking:
             zero and the estimator empty, for a caller that prepares another lab (the network's).
         controller: The user's guidance and control (:mod:`~rss_pin.simulator.gnc`), called each
             tick; default the configuration's ``controller``, else none.
+        source: The file the configuration came from, for errors (default: ``config`` when it is
+            a path, else ``<config>``).
+
+    Raises:
+        ConfigError: A key is wrong, or the platforms cannot follow a spacecraft's velocity at all.
     """
 
     def __init__(self, config=None, *, lab: Lab | None = None, calibrate: bool = True, prepare: bool = True,
-                 controller=None):
+                 controller=None, source=None):
         c = self.config = dock_config(config)
-        path = config if isinstance(config, str | Path) else "<config>"
+        path = self.source = source if source is not None else (
+            config if isinstance(config, str | Path) else "<config>")
         self.controller = controller if controller is not None else (
             load_controller(c["controller"], c["controller_args"], path) if c["controller"] else None)
         self.lab = lab if lab is not None else load_lab(c["lab"])
@@ -208,7 +218,7 @@ class Docking:
         R_LS_c = (ch.T_L0 * self._neutral_plate(ch, 0.0) * ch.platform.sensor_placement).rotation
         self.tip_offset = R_LS_c.T @ np.array([0.0, oy, oz])  # in the chaser's {S}
         if max(abs(oy), abs(oz)) > tg.half_size:
-            raise ConfigError("<config>", "contact.offset", [oy, oz], f"misses the face (half size {tg.half_size} m)")
+            raise ConfigError(self.source, "contact.offset", [oy, oz], f"misses the face (half size {tg.half_size} m)")
 
         def penetration(aux):
             Tc = ch.T_L0 * self._neutral_plate(ch, aux) * ch.platform.sensor_placement
@@ -223,7 +233,7 @@ class Docking:
             raise ConfigError(lab.source, "chaser.platform", ch.platform.name, "its aux axis does not close the gap")
         aux = (-c["contact"]["gap"] - d0) / slope
         if not A.lower <= aux <= A.upper:
-            raise ConfigError("<config>", "contact.gap", c["contact"]["gap"],
+            raise ConfigError(self.source, "contact.gap", c["contact"]["gap"],
                               f"needs the {ch.platform.name} aux at {aux:.4g}, outside [{A.lower:.4g}, {A.upper:.4g}]")
         self.aux0 = {"chaser": aux, "target": 0.0}
         self._contact_k = contact_arrays(lab, ch.point_S + self.tip_offset)  # nominal geometry, no law
@@ -235,6 +245,26 @@ class Docking:
         for s in SIDES:
             side = lab.side(s)
             self.B0[s] = side.T_L0 * self._neutral_plate(side, self.aux0[s]) * side.T_PB
+            self._check_followable(s)
+
+    def _check_followable(self, s: str) -> None:
+        """Refuse a spacecraft's configured velocity that its platform cannot follow even at the
+        start (:func:`~rss_pin.platform.kinematics.fastest_scale`), naming the fastest it allows."""
+        side, v = self.lab.side(s), np.asarray(self.config[s]["velocity"], float)
+        P = side.platform
+        T_LP = side.T_L0 * self._neutral_plate(side, self.aux0[s])
+        R_0L = side.T_L0.rotation.T
+        v_P = v[:3] + np.cross(v[3:], T_LP.translation - self.B0[s].translation)  # the plate origin's, in {L}
+        scale = fastest_scale(P, self.aux0[s], P.neutral_position, P.neutral_rotation,
+                              np.concatenate([R_0L @ v_P, R_0L @ v[3:]]))
+        if scale < 1.0:
+            unit = "m/s" if np.any(v[:3]) else "rad/s"
+            size = float(np.linalg.norm(v[:3] if np.any(v[:3]) else v[3:]))
+            aux_unit = "m/s" if P.aux.kind == "prismatic" else "rad/s"
+            raise ConfigError(self.source, f"{s}.velocity", self.config[s]["velocity"],
+                              f"the {P.name} platform can follow at most {scale * size:.3g} {unit} along it "
+                              f"({scale:.3g} of it: its aux at {P.aux.velocity:g} {aux_unit}, its legs at "
+                              f"{P.leg_velocity.max():g} m/s)")
 
     def thrust(self) -> dict | None:
         """The spacecraft's constant thrust (``chaser.wrench``, ``target.wrench``: ``[f; tau]`` at the
@@ -512,7 +542,8 @@ class Docking:
         if last > 0 and stopped is None:
             data[last, cmd] = data[last - 1, cmd]
         log = DockLog(data, self.config, calibration=self.calibration, tick_times=ticks)
-        log.summary = summarise(log, loop.bc.mass, loop.bt.mass, self.config, self.identification, loop.geo)
+        log.summary = summarise(log, loop.bc.mass, loop.bt.mass, self.config, self.identification, loop.geo,
+                                self.lab)
         if stopped is not None:
             log.summary["stopped"] = stopped
         return log
@@ -701,6 +732,7 @@ class RunLoop:
         self._Wx = {s: np.zeros(6) for s in SIDES}  # ... plus advance's extra wrenches
         self.counts = {s: np.zeros(7, np.int64) for s in SIDES}  # each side's last command in encoder counts
         self._cols = {s: COL[f"{r.side.platform.name}_aux"] for s, r in self.runs.items()}  # its joints' in a row
+        self._legs = {s: COL[f"{r.side.platform.name}_f1"] for s, r in self.runs.items()}  # ... and its legs' forces
         self._meas = None
 
     def warm_contact(self) -> None:
@@ -741,6 +773,9 @@ class RunLoop:
             _k.log_pair(row, bc.c, bc.v, bc.R, bc.L, bc._Iinv, bc.mass, bt.c, bt.v, bt.R, bt.L, bt._Iinv, bt.mass,
                         COL["energy"])
         _k.log_attitudes(row, COL["chaser_qw"], bc.R, bc.L, bc._Iinv, bt.R, bt.L, bt._Iinv)
+        for s, r in self.runs.items():
+            at = self._legs[s]
+            row[at:at + 6] = r.legs
         if self.learn:
             est.update(d_r, dd_r, f_m)
         row[COL["t"]] = t
@@ -899,11 +934,13 @@ def _contact_motion(log: DockLog, geo: PairGeometry, i: int) -> dict:
             "lever_chaser": (x - cc).tolist(), "lever_target": (x - ct).tolist(), "normal": (-n).tolist()}
 
 
-def summarise(log: DockLog, m_c: float, m_t: float, config: dict, identification=None, geo=None) -> dict:
+def summarise(log: DockLog, m_c: float, m_t: float, config: dict, identification=None, geo=None,
+              lab: Lab | None = None) -> dict:
     """Figures of the run, measured on the log: restitution ``e = -dv_after/dv_before`` of the
     relative x velocity of the simulated spacecraft across the contact (the ticks in which the lab's
     contact or the force the spacecraft received is non-zero), momentum and energy before and
-    after, contact duration and peak force (the lab's true contact), saturated ticks."""
+    after, contact duration and peak force (the lab's true contact), saturated ticks; with the
+    ``lab``, each platform's largest leg force and whether a leg passed its effort."""
     cols = {c: log.data[:, k] for k, c in enumerate(COLUMNS)}
     dt = 1.0 / config["rate"]
     # the contact: the lab's, or what the spacecraft received above the sensors' noise
@@ -948,15 +985,35 @@ def summarise(log: DockLog, m_c: float, m_t: float, config: dict, identification
                saturated_ticks=int(cols["saturated"].sum()), dropped_samples=int(cols["dropped"].sum()),
                compensation=config["compensation"], delay=config["delay"], rate=config["rate"],
                stiffness=config["contact"]["stiffness"], damping=config["contact"]["damping"])
+    if lab is not None:
+        out.update(leg_loads(cols, lab))
     if identification:
         out["identification"] = identification
     return out
 
 
-def dock(config=None, path=None, progress=None, view=None) -> DockLog:
+def leg_loads(cols: dict, lab: Lab) -> dict:
+    """``leg_force_peak`` (each platform's largest leg force in magnitude, N) and ``leg_overload``
+    (``None``, or which leg passed its effort first, when and by how much) of a log's columns."""
+    peaks, first = {}, None
+    for side in (lab.chaser, lab.target):
+        P = side.platform
+        f = np.column_stack([cols[f"{P.name}_f{i}"] for i in range(1, 7)])
+        top, tick, leg = peak(f, P.leg_effort)
+        peaks[P.name] = top
+        if tick >= 0 and (first is None or cols["t"][tick] < first[0]):
+            first = (float(cols["t"][tick]), P.name, leg, float(f[tick, leg]), float(P.leg_effort[leg]))
+    over = None if first is None else (
+        f"{first[1]} leg {first[2] + 1} carried {first[3]:.0f} N at t = {first[0]:.3f} s, beyond its "
+        f"effort of {first[4]:.0f} N")
+    return {"leg_force_peak": peaks, "leg_overload": over}
+
+
+def dock(config=None, path=None, progress=None, view=None, source=None) -> DockLog:
     """Prepare and run a docking (:class:`Docking`), add the ideal restitution to the summary, and
-    save the log to ``path`` (CSV or Parquet by suffix) when given."""
-    d = Docking(config)
+    save the log to ``path`` (CSV or Parquet by suffix) when given; ``source``: the configuration's
+    file, for errors."""
+    d = Docking(config, source=source)
     log = d.run(progress=progress, view=view)
     ideal = d.ideal()
     log.summary["restitution_ideal"] = None if ideal is None else ideal["restitution"]
@@ -970,4 +1027,4 @@ def dock(config=None, path=None, progress=None, view=None) -> DockLog:
     return log
 
 
-__all__ = ["COLUMNS", "DockLog", "Docking", "RunLoop", "dock", "summarise"]
+__all__ = ["COLUMNS", "DockLog", "Docking", "RunLoop", "dock", "leg_loads", "summarise"]
