@@ -909,3 +909,59 @@ def test_a_leg_beyond_its_effort_or_not_finite_is_a_hold_s_reason():
     assert LabRuntime._overloaded(rt) == "leg load: rotary leg 4 carries -30300 N, beyond its effort of 30000 N"
     r.legs[3] = np.nan
     assert "rotary leg 4 carries nan N" in LabRuntime._overloaded(rt)
+
+
+def test_a_controller_that_fails_or_is_slow_is_a_hold_s_reason():
+    """The runtime's controller hook: the wrenches are added to the launch's, bounded and logged;
+    one that raises, or takes longer than a quarter of the tick, gives the reason to hold."""
+    from types import SimpleNamespace
+
+    from rss_pin import _kernels as _k
+    from rss_pin.hardware.runtime import CONTROLLER_SHARE, LAB_COLUMNS, LabRuntime
+    from rss_pin.simulator.loop import COL, RunLoop
+
+    calls = []
+
+    def control(t, chaser, target):
+        calls.append(t)
+        if len(calls) == 2:
+            time.sleep(2 * CONTROLLER_SHARE * 0.004)
+        if len(calls) == 3:
+            raise ZeroDivisionError("division by zero")
+        return [500.0, 0, 0, 0, 0, 0], [0, 0, 1.0, 0, 0, 0]
+
+    d = Docking({"duration": 1.0}, lab=load_lab(), prepare=False, controller=control)
+    loop = RunLoop(d, d._bodies(False))
+    rt = SimpleNamespace(docking=d, loop=loop, dt=0.004, _thrust=None)
+    _k.quaternion_wxyz(np.eye(3), np.empty(4))  # (loaded before the run by LabRuntime._warm)
+    W = {s: np.zeros(6) for s in ("chaser", "target")}
+    launch = {s: np.full(6, 2.0) for s in ("chaser", "target")}
+    row = np.zeros(len(LAB_COLUMNS))
+    extra, why = LabRuntime._controlled(rt, 1.0, W, launch, row)
+    assert why is None
+    # the chaser's 500 N bounded to its max_force (100 N), on top of the launch's wrench
+    np.testing.assert_allclose(extra["chaser"], [102.0, 2, 2, 2, 2, 2])
+    np.testing.assert_allclose(extra["target"], [2.0, 2, 3, 2, 2, 2])
+    np.testing.assert_allclose(row[COL["chaser_cmd_fx"]:COL["chaser_cmd_fx"] + 6], [100.0, 0, 0, 0, 0, 0])
+    _, why = LabRuntime._controlled(rt, 1.004, W, launch, row)
+    assert why.startswith("controller: took ") and "beyond 0.25 of the 4 ms tick" in why
+    _, why = LabRuntime._controlled(rt, 1.008, W, launch, row)
+    assert why == "controller: raised ZeroDivisionError: division by zero"
+
+
+def test_a_lab_run_flies_the_configured_controller(lab, tmp_path):
+    """``docking.controller: approach`` in a lab run: the chaser brakes from its launch's 5 cm/s to
+    the 2 cm/s closing rate asked for, and the log has the thrust it used."""
+    cfg, log, rt = launch(lab, tmp_path, 4.0, **{"docking.controller": "approach",
+                                                  "docking.controller_args": {"speed": 0.02}})
+    assert rt.wait() == 0, "\n".join(rt.lines)
+    cols, meta, events, summary = read_run_log(log)
+    assert summary["fault"] is None, summary["holds"]
+    run = np.flatnonzero(cols["mode"] == 2)
+    t = cols["t"][run] - cols["t"][run[0]]
+    late = run[(t > 3.0) & (np.abs(cols["applied_contact"][run]) < 1.0)]  # (no contact: the sensors' noise)
+    assert late.size > 10
+    vrel = cols["chaser_vx"][late] - cols["target_vx"][late]
+    np.testing.assert_allclose(vrel, 0.02, atol=2e-3)
+    fx = cols["chaser_cmd_fx"][run]
+    assert fx.min() < -1.0 and np.abs(fx).max() <= meta["config"]["docking"]["chaser"]["max_force"] + 1e-9

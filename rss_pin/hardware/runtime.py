@@ -65,6 +65,7 @@ from .. import _kernels as _k
 from .._gc import hold_collections
 from ..errors import LabFault, RssPinError
 from ..simulator.emulator import PlateFK, Sample
+from ..simulator.gnc import ControllerError
 from ..simulator.lab import SIDES
 from ..simulator.loop import COL, COLUMNS, Docking, RunLoop
 from .clients import DatagramInput, DriveClient, RDTClient, wait_for
@@ -93,6 +94,7 @@ HYBRID_SPIN = 0.0005  # s before a deadline that wait: hybrid stops sleeping and
 SWITCH_INTERVAL = 1e-4  # s: the longest another thread of the process (the SpaceMouse's reader) keeps the GIL
 TARE_SETTLE = 0.2  # s at rest before the tare's readings count
 MOTION_TOLERANCE = 1e-6  # of a limit, relative (the gate's and the ramp's rounding)
+CONTROLLER_SHARE = 0.25  # of a tick: the user's controller's budget, beyond which the run holds
 BRIDGE = 2.5  # periods between the identification's readings beyond which a gap is not bridged
 CALIBRATION_LIMIT = 60.0  # s: a calibration touch that has not ended by then holds the run
 
@@ -217,12 +219,17 @@ class LabRuntime:
         log: The log folder (``RUN.parquet``; never overwritten).
         duration: Of the run phase [s] (``None``: the configuration's, else until stopped).
         out: Where lines for the operator go (``print``-like; ``None``: nowhere).
+        view: A :class:`~rss_pin.viz.live.LiveView` given each tick's row.
+        controller: The user's guidance and control (:mod:`~rss_pin.simulator.gnc`), called each
+            tick of the run phase after the launch; default the docking configuration's
+            ``controller``, else none. One that fails, or takes longer than a quarter of the tick,
+            is a hold.
     """
 
     #: the ``pyspacemouse`` module, when ``operator.spacemouse`` names a side (``None``: imported then)
     spacemouse_module = None
 
-    def __init__(self, config: dict, log, duration: float | None = None, out=print, view=None):
+    def __init__(self, config: dict, log, duration: float | None = None, out=print, view=None, controller=None):
         self.c = c = config
         self.view = view
         self.dt = 1.0 / c["rate"]
@@ -231,7 +238,8 @@ class LabRuntime:
         self.out = out or (lambda *a, **k: None)
         self.layout = layout(c)
         self.docking = Docking({**c["docking"], "rate": c["rate"], "duration": 1.0}, lab=self.layout,
-                               prepare=False)
+                               prepare=False, controller=controller)
+        self._thrust = self.docking.thrust()
         self.axes = {}
         for s in SIDES:
             side = self.layout.side(s)
@@ -701,6 +709,7 @@ class LabRuntime:
         # the tare's and the run's start's forward kinematics of the feedback, the watchdog's following error
         PlateFK(ax.side.platform)(ax.q)
         ax.following(ax.q, dt)
+        _k.quaternion_wxyz(np.eye(3), np.empty(4))  # the controller hook's spacecraft states
 
     # -- the loop --------------------------------------------------------------------------------
     def run(self) -> dict:
@@ -1010,7 +1019,14 @@ class LabRuntime:
                 self._sensed = True  # (the row has the spacecraft's state at t: before the tick's step)
                 over = self._overloaded()
                 if not over:
-                    self.loop.advance(W, row, self._launch(t))
+                    extra = self._launch(t)
+                    if self.docking.controller is not None and t - self.t_run0 >= LAUNCH:
+                        # (the launch gives the spacecraft their configured twists; the controller flies from there)
+                        extra, over = self._controlled(t, W, extra, row)
+                    elif self._thrust is not None:
+                        extra = {s: extra[s] + self._thrust[s] for s in SIDES}
+                if not over:
+                    self.loop.advance(W, row, extra)
                     q = self.loop.allocate(t + dt, row)
             except RssPinError as exc:
                 self._hold(f"allocation: {exc}", t, log)
@@ -1029,6 +1045,21 @@ class LabRuntime:
             if self.axes[s].check(q[s], dt):  # a ramp's step the gate refuses: brake at the limit instead
                 q[s] = self.axes[s].brake(dt)
         return q
+
+    def _controlled(self, t: float, W: dict, extra: dict, row) -> tuple[dict, str | None]:
+        """The user's controller's wrenches added to ``extra`` (:meth:`~rss_pin.simulator.loop.Docking._control`),
+        and why the run must hold instead (it failed, or took longer than :data:`CONTROLLER_SHARE` of
+        the tick), or ``None``."""
+        t0 = time.perf_counter()
+        try:
+            ctl = self.docking._control(t, self.loop, W, self._thrust, row)
+        except ControllerError as exc:
+            return extra, f"controller: {exc.reason}"
+        took = time.perf_counter() - t0
+        if took > CONTROLLER_SHARE * self.dt:
+            return extra, (f"controller: took {took * 1e3:.3g} ms, beyond {CONTROLLER_SHARE:g} of the "
+                           f"{self.dt * 1e3:g} ms tick")
+        return {s: ctl[s] + extra[s] for s in SIDES}, None
 
     def _overloaded(self) -> str | None:
         """Why a leg's force this tick (:attr:`~rss_pin.simulator.loop._SideRun.legs`) is beyond its
@@ -1142,10 +1173,11 @@ def docking_figures(path, docking: Docking) -> dict | None:
     return out
 
 
-def run_lab(config, log, duration: float | None = None, out=print, view=None) -> dict:
+def run_lab(config, log, duration: float | None = None, out=print, view=None, controller=None) -> dict:
     """``rss-pin lab run``: :class:`LabRuntime` of the checked ``config`` (a mapping or path);
-    ``view``: a :class:`~rss_pin.viz.live.LiveView` given each tick's row."""
+    ``view``: a :class:`~rss_pin.viz.live.LiveView` given each tick's row; ``controller``: the
+    user's, called each tick of the run (default: the docking configuration's)."""
     from .config import lab_config
 
     c = config if isinstance(config, dict) and "emulator" in config else lab_config(config)
-    return LabRuntime(c, log, duration, out, view).run()
+    return LabRuntime(c, log, duration, out, view, controller).run()
