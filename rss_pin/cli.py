@@ -19,6 +19,7 @@ import yaml
 from .errors import InputFileError, RssPinError
 
 POSE_COLUMNS = ("x", "y", "z", "roll", "pitch", "yaw")
+TABLE_OUT = ("ik", "fk", "simulate", "compensate", "synthetic-log", "dock")  # their --out is a table
 LEG_COLUMNS = tuple(f"l{i}" for i in range(1, 7))
 
 
@@ -48,6 +49,21 @@ def _describe(args) -> int:
     return 0
 
 
+def _radians(values, where, line=None, columns=POSE_COLUMNS[3:]) -> None:
+    """Refuse an angle read in radians whose magnitude passes 2 pi: it was likely typed in degrees."""
+    for name, value in zip(columns, values, strict=True):
+        if abs(value) > 2 * np.pi:
+            raise InputFileError(where, line, name, f"is {value:g} rad, beyond 2 pi: is it in degrees? (radians "
+                                                    "are read here)")
+
+
+def _print_table(columns, data) -> None:
+    """A table to the terminal, as the CSV ``--out`` would hold."""
+    print(",".join(columns))
+    for row in np.atleast_2d(data):
+        print(",".join(f"{x:.12g}" for x in row))
+
+
 def _ik(args) -> int:
     from .io import read_table, write_table
     from .platform.kinematics import check_pose, leg_lengths_batch, reachable_batch
@@ -55,8 +71,14 @@ def _ik(args) -> int:
     from .spatial import rpy_to_matrix_batch
 
     P = load_platform(args.platform)
-    t, lines = read_table(args.poses, POSE_COLUMNS, lines=True)
-    off = np.column_stack([t[c] for c in POSE_COLUMNS])
+    if args.pose is not None:
+        where, off, lines = "--pose", np.array([args.pose], float), [None]
+    else:
+        where = args.poses
+        t, lines = read_table(args.poses, POSE_COLUMNS, lines=True)
+        off = np.column_stack([t[c] for c in POSE_COLUMNS])
+    for k, row in enumerate(off):
+        _radians(row[3:], where, None if lines[k] is None else int(lines[k]))
     pos = P.neutral_position + off[:, :3]
     rot = rpy_to_matrix_batch(off[:, 3:]) @ P.neutral_rotation
     ok = reachable_batch(P, pos, rot)
@@ -65,8 +87,13 @@ def _ik(args) -> int:
         try:
             check_pose(P, pos[k], rot[k])
         except RssPinError as exc:
-            raise InputFileError(args.poses, int(lines[k]), None, f"pose out of reach: {exc}") from None
-    write_table(args.out, LEG_COLUMNS, leg_lengths_batch(P, pos, rot))
+            raise InputFileError(where, None if lines[k] is None else int(lines[k]), None,
+                                 f"pose out of reach: {exc}") from None
+    L = leg_lengths_batch(P, pos, rot)
+    if args.out:
+        write_table(args.out, LEG_COLUMNS, L)
+    else:
+        _print_table(LEG_COLUMNS, L)
     return 0
 
 
@@ -76,17 +103,30 @@ def _fk(args) -> int:
     from .platform.model import load_platform
 
     P = load_platform(args.platform)
-    t, lines = read_table(args.legs, LEG_COLUMNS, lines=True)
-    L = np.column_stack([t[c] for c in LEG_COLUMNS])
+    if len(args.legs) == 6:
+        try:
+            L, lines, where = np.array([[float(x) for x in args.legs]]), [None], "--legs"
+        except ValueError:
+            raise InputFileError("--legs", None, None, f"{args.legs} are not six lengths [m]") from None
+    elif len(args.legs) == 1:
+        where = args.legs[0]
+        t, lines = read_table(where, LEG_COLUMNS, lines=True)
+        L = np.column_stack([t[c] for c in LEG_COLUMNS])
+    else:
+        raise InputFileError("--legs", None, None, f"takes a CSV file or six lengths L1..L6 [m], not {len(args.legs)} "
+                                                   "values")
     fk = ForwardKinematics(P)
     out = np.empty((len(L), 6))
     for k, lengths in enumerate(L):
         try:
             p, R = fk.solve(lengths)
         except RssPinError as exc:
-            raise InputFileError(args.legs, int(lines[k]), None, str(exc)) from None
+            raise InputFileError(where, None if lines[k] is None else int(lines[k]), None, str(exc)) from None
         out[k] = P.offset_from_pose(p, R)
-    write_table(args.out, POSE_COLUMNS, out)
+    if args.out:
+        write_table(args.out, POSE_COLUMNS, out)
+    else:
+        _print_table(POSE_COLUMNS, out)
     return 0
 
 
@@ -95,6 +135,7 @@ def _workspace(args) -> int:
     from .platform.workspace import aux_interval, eq5_interval
 
     P = load_platform(args.platform)
+    _radians(args.pose[3:], "--pose")
     p, R = P.pose_from_offset(args.pose)
     iv = aux_interval(P, p, R)
     out = {"axis": P.aux.hexapod_coordinate, "exact": [iv.lo, iv.hi],
@@ -122,8 +163,10 @@ def _simulate(args) -> int:
         log = run(P, scenario, args.strategy, args.dt, duration=args.duration, path=path, impose=args.impose,
                   view=view)
     log.save(args.out)
-    print(json.dumps({"platform": P.name, "scenario": log.scenario, "strategy": log.strategy,
-                      "ticks": len(log.data), **log.metrics}))
+    from .units import simulate, with_units
+
+    print(json.dumps(with_units({"platform": P.name, "scenario": log.scenario, "strategy": log.strategy,
+                                 "ticks": len(log.data), **log.metrics}, simulate(P.aux.kind))))
     return 0
 
 
@@ -179,9 +222,9 @@ def _identify(args) -> int:
     log = read_sensor_log(args.log)
     res = identify_log(log, _sensor_placement(args), args.method, args.force_limit, args.torque_limit,
                        reject=args.reject)
-    out = res.to_dict()
-    from pathlib import Path
+    from .units import IDENTIFY, with_units
 
+    out = with_units(res.to_dict(), IDENTIFY)
     Path(args.json).write_text(json.dumps(out, indent=2))
     pl = res.payload
     print(f"{args.method}: mass {pl.mass:.4f} kg, com {np.round(pl.com, 5).tolist()} m in {{S}}; "
@@ -313,8 +356,27 @@ def _count(text: str) -> int:
     return n
 
 
+class _Help(argparse.RawDescriptionHelpFormatter):
+    """Help with each option's default appended where its text does not give it already."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        default = action.default
+        if (default in (None, False, argparse.SUPPRESS) or "default" in text or not action.option_strings
+                or isinstance(action, argparse._VersionAction | argparse._HelpAction)):
+            return text
+        shown = " ".join(f"{v:g}" if isinstance(v, float) else str(v) for v in default) if isinstance(
+            default, list | tuple) else (f"{default:g}" if isinstance(default, float) else str(default))
+        return f"{text} (default: {shown})"
+
+
 class _Parser(argparse.ArgumentParser):
-    """argparse, its errors in one line (the flag, the value, where to read more) and exit 2."""
+    """argparse, its errors in one line (the flag, the value, where to read more) and exit 2; each
+    option's default in its help."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", _Help)
+        super().__init__(*args, **kwargs)
 
     def error(self, message):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
@@ -397,7 +459,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     ap = _Parser(prog="rss-pin", description=__doc__.splitlines()[0])
     ap.add_argument("--version", action="version", version=f"rss-pin {__version__}")
-    sub = ap.add_subparsers(dest="command", required=True)
+    sub = ap.add_subparsers(dest="command", required=True, parser_class=_Parser)
     plat = dict(help="slide, rotary, or a path to a .urdf or .yaml geometry")
 
     s = sub.add_parser("describe", help="geometry, limits and frames of a platform")
@@ -407,24 +469,29 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("ik", help="leg lengths l1..l6 from pose offsets x,y,z,roll,pitch,yaw (m, rad)")
     s.add_argument("platform", **plat)
-    s.add_argument("--poses", required=True, help="CSV with columns x,y,z,roll,pitch,yaw")
-    s.add_argument("--out", required=True, help="CSV written with columns l1..l6")
+    g = s.add_mutually_exclusive_group(required=True)
+    g.add_argument("--poses", help="CSV with columns x,y,z,roll,pitch,yaw [m, rad]")
+    g.add_argument("--pose", nargs=6, type=_finite, metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"),
+                   help="one pose offset [m, rad]")
+    s.add_argument("--out", help="table written with columns l1..l6 [m], .csv or .parquet (default: printed)")
     s.set_defaults(func=_ik)
 
     s = sub.add_parser("fk", help="pose offsets from leg lengths (Newton, warm-started row to row)")
     s.add_argument("platform", **plat)
-    s.add_argument("--legs", required=True, help="CSV with columns l1..l6")
-    s.add_argument("--out", required=True, help="CSV written with columns x,y,z,roll,pitch,yaw")
+    s.add_argument("--legs", required=True, nargs="+", metavar="LEGS",
+                   help="a CSV with columns l1..l6, or six lengths L1..L6 [m]")
+    s.add_argument("--out", help="table written with columns x,y,z,roll,pitch,yaw [m, rad], .csv or .parquet "
+                                 "(default: printed)")
     s.set_defaults(func=_fk)
 
     s = sub.add_parser("workspace", help="exact and Eq. 5 interval of the aux-aligned coordinate")
     s.add_argument("platform", **plat)
     s.add_argument("--pose", nargs=6, type=_finite, default=[0.0] * 6,
-                   metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"), help="pose offset (m, rad)")
+                   metavar=("X", "Y", "Z", "ROLL", "PITCH", "YAW"), help="pose offset [m, rad]")
     s.add_argument("--json", action="store_true", help="print JSON")
     s.set_defaults(func=_workspace)
 
-    from .allocation.scenarios import SCENARIOS
+    from .allocation.scenarios import SCENARIO_LINES, SCENARIOS
     from .solvers import STRATEGIES
 
     def engine_flags(s):
@@ -432,11 +499,15 @@ def build_parser() -> argparse.ArgumentParser:
         s.add_argument("--workers", type=_count, help="worker processes of the local cluster (default: one per "
                                                       "core; 0: serial, in this process)")
 
-    s = sub.add_parser("simulate", help="closed-loop run of a scenario with a strategy; writes the run log")
+    s = sub.add_parser("simulate", help="closed-loop run of a scenario with a strategy; writes the run log",
+                       description="A closed-loop run of one platform under a scenario of the paper, the aux axis "
+                                   "allocated by a strategy.\n\nscenarios:\n" + "\n".join(
+                                       f"  {k:<19} {v}" for k, v in SCENARIO_LINES.items()))
     s.add_argument("platform", **plat)
-    s.add_argument("--scenario", choices=SCENARIOS + ("file",), default="impulse")
-    s.add_argument("--strategy", choices=tuple(STRATEGIES), default="workspace")
-    s.add_argument("--duration", type=_positive, help="seconds (default: the scenario's)")
+    s.add_argument("--scenario", choices=SCENARIOS + ("file",), default="impulse", help="what is commanded (above)")
+    s.add_argument("--strategy", choices=tuple(STRATEGIES), default="workspace",
+                   help="how the twist is split between the aux axis and the hexapod")
+    s.add_argument("--duration", type=_positive, help="of the run [s] (default: the scenario's)")
     s.add_argument("--dt", type=_positive, default=1e-3, help="tick [s] (default 0.001)")
     s.add_argument("--twist-file", help="CSV t,vx,vy,vz,wx,wy,wz (m/s, rad/s, world frame)")
     s.add_argument("--wrench-file", help="CSV t,fx,fy,fz,tx,ty,tz (N, N m, world frame, at the spacecraft CoM)")
@@ -452,7 +523,6 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_compare)
 
     s = sub.add_parser("sweep", help="a grid of dockings, allocation runs or identifications on Dask, resumable",
-                       formatter_class=argparse.RawDescriptionHelpFormatter,
                        description="Runs every point of SWEEP (YAML) as one Dask task and streams the rows to "
                                    "--out;\na rerun computes only the points not yet there. SWEEP::\n\n"
                                    "  job: dock                  # dock | compare | identify\n"
@@ -483,7 +553,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--method", choices=("joint", "sequential", "consistent"), default="joint")
     range_flags(s, "left out")
     s.add_argument("--reject", type=_positive, metavar="K",
-                   help="leave out the samples no one rigid body explains, beyond K robust standard deviations "
+                   help="leave out the samples no one rigid body explains, beyond K [robust standard deviations] "
                         "(6: a jolt, a knock; at least 2)")
     s.add_argument("--json", required=True, help="result JSON")
     s.set_defaults(func=_identify)
@@ -514,7 +584,6 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser(
         "dock", help="a docking run: two spacecraft, both platforms, contact, in the emulated lab",
-        formatter_class=argparse.RawDescriptionHelpFormatter,
         description="Runs the simulator loop against the emulated lab and writes its log.\n\n"
         "CONFIG (YAML, SI units) overrides these defaults (--print-config prints them)::\n\n"
         + textwrap.indent(yaml.safe_dump(DEFAULTS, sort_keys=False, default_flow_style=None), "  ")
@@ -530,7 +599,6 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(func=_dock)
 
     s = sub.add_parser("lab", help="the real lab: run the loop over the network, or emulate the lab's hardware",
-                       formatter_class=argparse.RawDescriptionHelpFormatter,
                        description="The lab runtime and its emulated lab (rss_pin.hardware).\n\n"
                        "  rss-pin lab config > LAB.yaml      a complete configuration for the emulated lab\n"
                        "  rss-pin lab emulate LAB.yaml       serve the emulated sensors and drives on its ports\n"
@@ -543,7 +611,7 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--out", help="write it here instead of printing it")
     t = lab.add_parser("emulate", help="serve the emulated lab (RDT sensors, drive endpoints) on 127.0.0.1")
     t.add_argument("config", help="lab configuration YAML (rss-pin lab config)")
-    t.add_argument("--duration", type=_positive, help="stop after this many seconds (default: on SIGINT/SIGTERM)")
+    t.add_argument("--duration", type=_positive, help="stop after this long [s] (default: on SIGINT/SIGTERM)")
     t = lab.add_parser("run", help="the simulator loop against the lab over the network, failing safe")
     t.add_argument("config", help="lab configuration YAML (rss-pin lab config)")
     t.add_argument("--log", required=True, help="the run log: a Parquet dataset folder, written as it runs")
@@ -565,7 +633,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--port", type=_count, default=8080, help="port (default 8080; 0: any free port)")
     s.add_argument("--platform", choices=("slide", "rotary"), help="the platform of a simulate log in CSV")
     s.add_argument("--layout", help="a lab layout YAML (default: the log's own, else the shipped one)")
-    s.add_argument("--duration", type=_positive, help="stop serving after this many seconds (default: on Ctrl-C)")
+    s.add_argument("--duration", type=_positive, help="stop serving after this long [s] (default: on Ctrl-C)")
     s.set_defaults(func=_view)
 
     s = sub.add_parser("report", help="workspace, zero-g and docking reports: figures and figures of merit")
@@ -587,15 +655,22 @@ def main(argv=None) -> int:
         return done.code if isinstance(done.code, int) else 2
     warnings.formatwarning = _warning_line
     try:
-        from .io import writable
+        from .io import table_path, writable
 
         # the files a command writes are checked before its work, so that no result is lost
+        if args.command in TABLE_OUT and isinstance(getattr(args, "out", None), str):
+            table_path(args.out)
         if args.command not in ("compare", "report", "lab"):  # (their --out is a folder; lab checks its own)
             for flag in ("out", "json"):
                 value = getattr(args, flag, None)
                 if isinstance(value, str):
                     writable(value)
         return args.func(args)
+    except BrokenPipeError:  # the reader went away (| head): what it wanted it has; end quietly
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # (nothing left to flush at exit)
+        return 0
     except RssPinError as exc:
         print(f"rss-pin: error: {exc}", file=sys.stderr)
         return 2

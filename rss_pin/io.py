@@ -101,8 +101,8 @@ def read_yaml(path):
     path = Path(path)
     try:
         return yaml.safe_load(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ConfigError(path, "file", None, str(exc)) from None
+    except OSError as exc:  # (worded as every command's missing file: io._open_text)
+        raise ConfigError(path, "cannot open", None, exc.strerror or str(exc)) from None
     except UnicodeDecodeError:
         raise ConfigError(path, "file", None, "not UTF-8 text") from None
     except yaml.YAMLError as exc:
@@ -132,7 +132,8 @@ def writable(path) -> Path:
 
 
 def write_table(path, columns: Sequence[str], data: np.ndarray, fmt: str = "%.12g") -> None:
-    """Write ``data`` (rows x len(columns)) as CSV with a header row; refuses non-finite values."""
+    """Write ``data`` (rows x len(columns)) as CSV with a header row, or as Parquet when the path
+    ends in ``.parquet`` (any case); refuses non-finite values."""
     data = np.asarray(data, dtype=float)
     if data.ndim != 2 or data.shape[1] != len(columns):
         raise ShapeError("data", data.shape, f"(N, {len(columns)})")
@@ -141,9 +142,38 @@ def write_table(path, columns: Sequence[str], data: np.ndarray, fmt: str = "%.12
         raise NonFiniteInputError(f"{columns[c]} (row {r}) of the table for {path}", int(r), float(data[r, c]))
     path = writable(path)
     try:
-        np.savetxt(path, data, delimiter=",", header=",".join(columns), comments="", fmt=fmt)
+        if path.suffix.lower() == ".parquet":
+            import pyarrow as pa
+            import pyarrow.parquet as pq
+
+            pq.write_table(pa.table({c: data[:, k] for k, c in enumerate(columns)}), path)
+        else:
+            np.savetxt(path, data, delimiter=",", header=",".join(columns), comments="", fmt=fmt)
     except OSError as exc:
         raise OutputFileError(path, exc.strerror or str(exc)) from None
+
+
+TABLE_SUFFIXES = (".csv", ".parquet")
+
+
+def table_path(path, flag: str = "--out") -> Path:
+    """``path`` if it names a table rss_pin writes (``.csv`` or ``.parquet``, any case).
+
+    Args:
+        path: The file asked for.
+        flag: The option it was given to, for the error.
+
+    Returns:
+        ``path`` as a ``Path``.
+
+    Raises:
+        InputFileError: Its suffix is neither.
+    """
+    path = Path(path)
+    if path.suffix.lower() not in TABLE_SUFFIXES:
+        raise InputFileError(flag, None, None, f"{str(path)!r} must end in .csv or .parquet, not "
+                                               f"{path.suffix or 'no suffix'!r}")
+    return path
 
 
 LOG_COLUMNS = ("t", "x", "y", "z", "qw", "qx", "qy", "qz", "fx", "fy", "fz", "tx", "ty", "tz")
@@ -230,15 +260,7 @@ def _read_parquet_columns(path: Path, names) -> dict[str, np.ndarray]:
 def write_sensor_log(path, log) -> Path:
     """Write a :class:`~rss_pin.zerog.synthetic.SensorLog` as CSV, or Parquet by suffix."""
     path = Path(path)
-    data = np.column_stack([log.t, log.position, log.quaternion, log.wrench])
-    if path.suffix.lower() == ".parquet":
-        import pyarrow as pa
-        import pyarrow.parquet as pq
-
-        path = writable(path)  # (write_table checks a CSV's path itself)
-        pq.write_table(pa.table({c: data[:, k] for k, c in enumerate(LOG_COLUMNS)}), path)
-    else:
-        write_table(path, LOG_COLUMNS, data, fmt="%.12g")
+    write_table(path, LOG_COLUMNS, np.column_stack([log.t, log.position, log.quaternion, log.wrench]), fmt="%.12g")
     return path
 
 

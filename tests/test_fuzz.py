@@ -431,11 +431,19 @@ def cli_argv(draw, folder):
     src = str(folder / "in.csv")
     plat = draw(st.sampled_from(["slide", "slide", "rotary", "slyde", str(folder / "none.urdf"), src]))
     out = draw(st.sampled_from([str(folder / "out.csv"), str(folder / "out.csv"), str(folder),
-                                str(folder / "no" / "dir" / "o.csv")]))
+                                str(folder / "no" / "dir" / "o.csv"), str(folder / "out.PARQUET"),
+                                str(folder / "out.txt"), str(folder / "out")]))
     if cmd == "describe":
         argv = [cmd, plat, *draw(st.sampled_from([[], ["--json"]]))]
     elif cmd in ("ik", "fk"):
-        argv = [cmd, plat, "--poses" if cmd == "ik" else "--legs", src, "--out", out]
+        # a file, or the numbers on the command line (hostile ones, angles in degrees), printed or written
+        numbers = draw(st.lists(st.one_of(WORDS, st.sampled_from(["0", "0.01", "2.6", "30", "-400"])), min_size=1,
+                                max_size=7))
+        if cmd == "ik":
+            given = ["--poses", src] if draw(st.booleans()) else ["--pose", *numbers]
+        else:
+            given = ["--legs", src] if draw(st.booleans()) else ["--legs", *numbers]
+        argv = [cmd, plat, *given, *(["--out", out] if draw(st.booleans()) else [])]
     elif cmd == "workspace":
         argv = [cmd, plat, "--pose", *draw(st.lists(st.one_of(WORDS, st.just("0")), min_size=6, max_size=6))]
     elif cmd == "simulate":

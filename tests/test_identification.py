@@ -155,7 +155,31 @@ def test_cli_sensor_pose_flags_are_used(tmp_path, dynamic_log, capsys):
     # large that the mass is not determined, and identify says so instead of writing a wrong payload
     wrong = tmp_path / "wrong.json"
     assert main(["identify", str(path), "--sensor-rpy", "0", "0", "90", "--json", str(wrong)]) == 2
-    assert "cannot identify the mass" in capsys.readouterr().err and not wrong.exists()
+    err = capsys.readouterr().err
+    assert "cannot identify the mass" in err and "--sensor-rpy, in degrees" in err and not wrong.exists()
+    assert "dynamic_program" not in err  # the motion is rich: excitation is not what it lacks
+
+
+def test_a_fit_far_above_the_sensor_s_noise_names_the_frame_not_the_excitation(tmp_path, dynamic_log, capsys):
+    # radians given to a flag read in degrees: a frame 3.14 degrees off the one the data was taken in
+    path = write_sensor_log(tmp_path / "log.csv", dynamic_log)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert main(["identify", str(path), "--json", str(tmp_path / "right.json")]) == 0
+    assert not caught
+    right = json.loads((tmp_path / "right.json").read_text())["diagnostics"]
+    # the noise read off the readings alone: the log's 0.3 N and 0.03 N m
+    assert right["noise_rms_force"] == pytest.approx(0.3, rel=0.05)
+    assert right["noise_rms_torque"] == pytest.approx(0.03, rel=0.05)
+    assert not right["model_mismatch"] and right["residual_rms_force"] < 1.5 * right["noise_rms_force"]
+    with pytest.warns(IdentifiabilityWarning) as record:
+        assert main(["identify", str(path), "--sensor-rpy", "0", "0", "3.14159",
+                     "--json", str(tmp_path / "off.json")]) == 0
+    text = " ".join(str(w.message) for w in record)
+    assert "--sensor-rpy, in degrees" in text and "units" in text and "dynamic_program" not in text
+    off = json.loads((tmp_path / "off.json").read_text())["diagnostics"]
+    assert off["model_mismatch"] and off["residual_rms_force"] > 5 * off["noise_rms_force"]
+    assert off["lacking_excitation"] == []
 
 
 # --- bad logs (issue 12, groups 1 and 9): each raises IdentificationError naming why, never a bare crash

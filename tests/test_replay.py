@@ -221,7 +221,7 @@ def test_not_a_run_log(tmp_path):
     p.write_text(",".join(LOG_COLUMNS) + "\n" + ",".join(["0"] * len(LOG_COLUMNS)) + "\n")
     with pytest.raises(InputFileError, match=r"sensor\.csv: not a run log"):
         read_run(p)
-    with pytest.raises(InputFileError, match="no such file"):
+    with pytest.raises(InputFileError, match="cannot open: No such file"):
         read_run(tmp_path / "missing.parquet")
     (tmp_path / "empty").mkdir()
     with pytest.raises(InputFileError, match="not a lab run log"):
@@ -251,7 +251,7 @@ def test_missing_or_bad_column_is_named(logs, tmp_path):
 def test_view_cli_bad_input(tmp_path, capsys):
     assert main(["view", str(tmp_path / "nope.csv")]) == 2
     err = capsys.readouterr().err
-    assert "nope.csv" in err and "no such file" in err
+    assert "nope.csv" in err and "cannot open: No such file or directory" in err
 
 
 # -- a real browser ----------------------------------------------------------------------------------

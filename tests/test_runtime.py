@@ -249,6 +249,7 @@ def test_contact_run_then_sigterm(lab, tmp_path):
     # the docking's figures in the summary, from the run's rows (passivity, these tests' compensation,
     # keeps the contact's energy from growing: e <= 1 to the network's rounding)
     dock = summary["docking"]
+    assert summary["units"]["compute_p99_us"] == "us" and dock["units"]["momentum_after"] == "kg m/s"
     assert 0.5 < dock["restitution"] <= 1.0 + 1e-4 and dock["restitution_ideal"] == pytest.approx(0.8485, abs=1e-3)
     assert dock["momentum_after"] == pytest.approx(dock["momentum_before"], rel=0.05)
     assert dock["lever_chaser"][0] > 1.0 and dock["normal"] == pytest.approx([1.0, 0.0, 0.0], abs=1e-3)

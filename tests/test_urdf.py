@@ -59,6 +59,25 @@ def test_bad_value_is_named(tmp_path):
         load_platform(path)
 
 
+def test_a_misspelt_key_is_refused_not_ignored(tmp_path):
+    path = _write_geometry(tmp_path, lambda d: d["hexapod"].update(leg_lenght_max=3.45))
+    with pytest.raises(ModelError, match=r"leg_lenght_max: unknown key; expected one of .*hexapod\.leg_length_max"):
+        load_platform(path)
+    # the other aux type's keys are unknown too: a prismatic aux has no lower_deg
+    path = _write_geometry(tmp_path, lambda d: d["aux"].update(lower_deg=-90))
+    with pytest.raises(ModelError, match=r"aux\.lower_deg: unknown key"):
+        load_platform(path)
+
+
+@pytest.mark.parametrize("key, value", [("hexapod.base_radius", 1600.0), ("plate.size", [2300, 2300, 160]),
+                                        ("sensor.xyz", [0, 0, 100]), ("aux.upper", 3000.0)])
+def test_lengths_in_millimetres_are_flagged(tmp_path, key, value):
+    section, name = key.split(".")
+    path = _write_geometry(tmp_path, lambda d: d[section].update({name: value}))
+    with pytest.raises(ModelError, match=rf"{key}: .* is it in millimetres\?"):
+        load_platform(path)
+
+
 def test_inverted_stroke_is_refused(tmp_path):
     path = _write_geometry(tmp_path, lambda d: d["hexapod"].update(leg_length_max=1.0))
     with pytest.raises(ModelError, match="leg_length_max"):

@@ -33,6 +33,16 @@ from ..platform.model import Platform
 from ..spatial import in_range
 
 SCENARIOS = ("impulse", "const-velocity", "const-acceleration", "sweep-y", "sweep-z", "approach")
+#: what each scenario does, in one line (``rss-pin simulate --help``; the table above says more)
+SCENARIO_LINES = {
+    "impulse": "the aux starts 2/3 of its range from neutral, nothing commanded: the strategy recentres it",
+    "const-velocity": "a constant payload velocity along the aux axis, to the end of its range",
+    "const-acceleration": "a constant acceleration from rest along the aux axis, to the end of its range",
+    "sweep-y": "the payload swept in y beyond the workspace's limits, the aux offset",
+    "sweep-z": "the payload swept in z beyond the workspace's limits, the aux offset",
+    "approach": "a scripted spacecraft approach through the full range, with lateral, vertical and attitude motion",
+    "file": "the twist or wrench of --twist-file or --wrench-file",
+}
 TWIST_COLUMNS = ("t", "vx", "vy", "vz", "wx", "wy", "wz")
 WRENCH_COLUMNS = ("t", "fx", "fy", "fz", "tx", "ty", "tz")
 

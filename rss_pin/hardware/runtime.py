@@ -62,12 +62,14 @@ import numpy as np
 import pinocchio as pin
 
 from .. import _kernels as _k
+from .. import units
 from .._gc import hold_collections
 from ..errors import LabFault, RssPinError
 from ..simulator.emulator import PlateFK, Sample
 from ..simulator.gnc import ControllerError
 from ..simulator.lab import SIDES
 from ..simulator.loop import COL, COLUMNS, Docking, RunLoop
+from ..units import with_units
 from .clients import DatagramInput, DriveClient, RDTClient, wait_for
 from .config import PLATFORMS, layout, set_affinity, set_normal, set_realtime
 from .protocol import ENABLE, FAULT, HOLD, OPERATOR
@@ -943,6 +945,7 @@ class LabRuntime:
                        "rdt_stale": self.sensors[s].stale, "rdt_bad_size": self.sensors[s].bad_size,
                        "feedback_received": self.drives[s].received, "feedback_bad": self.drives[s].bad,
                        "feedback_stale": self.drives[s].stale} for s in SIDES}}
+        with_units(summary, units.LAB)
         log.event(t=t, event="end", reason=ended)
         self.out(f"lab run ended ({ended}): {summary['ticks']} ticks, compute median "
                  f"{summary['compute_median_us']:.0f} us p99 {summary['compute_p99_us']:.0f} us, "
@@ -1170,7 +1173,7 @@ def docking_figures(path, docking: Docking) -> dict | None:
     ideal = docking.ideal(float(t[-1] - t[0])) or {}
     out.update(restitution_ideal=ideal.get("restitution"), restitution_normal_ideal=ideal.get("restitution_normal"),
                ideal_after=ideal.get("after"))
-    return out
+    return with_units(out, units.DOCK)
 
 
 def run_lab(config, log, duration: float | None = None, out=print, view=None, controller=None) -> dict:

@@ -63,6 +63,22 @@ _AUX_KEYS = {
     "prismatic": {"aux.lower": _NUM, "aux.upper": _NUM, "aux.velocity": _POS},
     "revolute": {"aux.lower_deg": _NUM, "aux.upper_deg": _NUM, "aux.velocity_deg": _POS},
 }
+#: Keys that hold lengths [m], and the largest that a hexapod of this kind (a lab motion simulator
+#: on a 6 m track) has: beyond it the number is likely in millimetres.
+LENGTH_KEYS = ("aux.lower", "aux.upper", "carriage.height", "carriage.size", "hexapod.base_radius",
+               "hexapod.top_radius", "hexapod.neutral_height", "hexapod.leg_length_min", "hexapod.leg_length_max",
+               "hexapod.cylinder.radius", "hexapod.rod.radius", "plate.size", "sensor.xyz", "mount.xyz")
+LENGTH_MAX = 20.0
+
+
+def _leaves(doc, prefix: str = ""):
+    """The dotted keys of a mapping's leaves."""
+    for k, v in doc.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            yield from _leaves(v, key + ".")
+        else:
+            yield key
 
 
 def _lookup(doc, dotted: str):
@@ -110,12 +126,19 @@ def load_geometry(path) -> dict:
         keys.update(_AUX_KEYS.get(_lookup(doc, "aux.type"), {}))
     except KeyError:
         pass
+    for key in _leaves(doc):
+        if key not in keys:  # a misspelt key would otherwise be ignored, its value never used
+            near = [k for k in keys if k.rsplit(".", 1)[0] == key.rsplit(".", 1)[0]] or list(keys)
+            raise ModelError(path, key, f"unknown key; expected one of {', '.join(near)}")
     for key, kind in keys.items():
         try:
             value = _lookup(doc, key)
         except KeyError:
             raise ModelError(path, key, "missing") from None
         _check(path, key, kind, value)
+        if key in LENGTH_KEYS and max(abs(x) for x in (value if isinstance(value, list) else [value])) > LENGTH_MAX:
+            raise ModelError(path, key, f"{value} m: no hexapod of this kind has a length over {LENGTH_MAX:g} m: "
+                                        "is it in millimetres? (lengths are read in metres)")
     h = doc["hexapod"]
     stroke = h["leg_length_max"] - h["leg_length_min"]
     if stroke <= 0:

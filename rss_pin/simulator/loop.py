@@ -43,6 +43,7 @@ from ..io import writable
 from ..platform.kinematics import ForwardKinematics, fastest_scale, leg_lengths
 from ..platform.loads import peak
 from ..spatial import cross
+from ..units import DOCK, with_units
 from ..zerog.estimation import quat_to_matrix_batch
 from ..zerog.payload import FastCompensator
 from .bodies import Body, advance_pair
@@ -989,7 +990,7 @@ def summarise(log: DockLog, m_c: float, m_t: float, config: dict, identification
         out.update(leg_loads(cols, lab))
     if identification:
         out["identification"] = identification
-    return out
+    return with_units(out, DOCK)
 
 
 def leg_loads(cols: dict, lab: Lab) -> dict:
@@ -1022,6 +1023,7 @@ def dock(config=None, path=None, progress=None, view=None, source=None) -> DockL
     log.summary["calibration"] = d.calibration
     log.summary["delay_measured"] = d.response.delay
     log.summary["response"] = d.response.as_dict()
+    with_units(log.summary, DOCK)
     if path is not None:
         log.save(path)
     return log

@@ -93,7 +93,7 @@ def _columns_of(path: Path) -> tuple[dict, dict, str]:
         cols, meta, _, _ = read_run_log(path)
         return cols, meta, "lab"
     if not path.exists():
-        raise InputFileError(path, None, None, "no such file")
+        raise InputFileError(path, None, None, "cannot open: No such file or directory")
     if path.suffix.lower() == ".parquet":
         import pyarrow.parquet as pq
 

@@ -101,6 +101,29 @@ def _scales(x: np.ndarray) -> np.ndarray:
 
 
 NOISE_FLOOR = 0.01  # N (N m): the least noise assumed, below any six-axis sensor's resolution
+# a full-rank fit whose residual passes the sensor's noise by this factor is not the data's model:
+# a wrong sensor frame or units, not too little excitation
+MISMATCH = 5.0
+
+
+def sensor_noise(y: np.ndarray) -> tuple[float, float]:
+    """The sensor's noise (RMS force [N], torque [N m]) from its readings alone.
+
+    The second differences of successive samples cancel any reading that changes linearly over
+    three samples, and leave ``6 sigma^2`` of white noise.
+
+    Args:
+        y: ``(6N,)`` readings ``[f; tau]``, sample after sample.
+
+    Returns:
+        ``(force, torque)``, each at least :data:`NOISE_FLOOR`.
+    """
+    w = y.reshape(-1, 6)
+    if len(w) < 3:
+        return NOISE_FLOOR, NOISE_FLOOR
+    dd = w[2:] - 2.0 * w[1:-1] + w[:-2]
+    return (max(float(np.sqrt((dd[:, :3] ** 2).mean() / 6.0)), NOISE_FLOOR),
+            max(float(np.sqrt((dd[:, 3:] ** 2).mean() / 6.0)), NOISE_FLOOR))
 
 
 def _scaled_svd(A: np.ndarray):
@@ -132,20 +155,29 @@ def _diagnose(A: np.ndarray, y: np.ndarray, x: np.ndarray, fixed: np.ndarray | N
     if rank < 16:
         null = (np.abs(Vt[rank:]) > 1e-6).any(axis=0)
     bad = null | (std > 0.05 * _scales(x))
+    # what the data lack whatever the fit: the same test at the sensor's own noise, not the residual's
+    nf, nt = sensor_noise(y)
+    lack = null | (std * math.sqrt((0.5 * (nf * nf + nt * nt)) / sigma2) > 0.05 * _scales(x))
     if fixed is not None:
         bad &= ~fixed
+        lack &= ~fixed
     names = [PARAMETERS[i] for i in np.flatnonzero(bad)]
     res = r.reshape(-1, 6)
+    rf, rt = float(np.sqrt((res[:, :3] ** 2).mean())), float(np.sqrt((res[:, 3:] ** 2).mean()))
     return {
         "samples": int(A.shape[0] // 6), "rank": rank,
         "condition_number": float(s[0] / s[-1]) if s[-1] > 0 else math.inf,
         "std": dict(zip(PARAMETERS, std.tolist(), strict=True)),
-        "residual_rms_force": float(np.sqrt((res[:, :3] ** 2).mean())),
-        "residual_rms_torque": float(np.sqrt((res[:, 3:] ** 2).mean())),
+        "residual_rms_force": rf, "residual_rms_torque": rt,
+        "noise_rms_force": nf, "noise_rms_torque": nt,
+        "model_mismatch": bool(rank == 16 and (rf > MISMATCH * nf or rt > MISMATCH * nt)),
         "unidentifiable": names,
+        "lacking_excitation": [PARAMETERS[i] for i in np.flatnonzero(lack)],
     }
 
 
+_FRAME_FIRST = ("Check first the sensor's frame in {P} (--sensor-rpy, in degrees; --sensor-xyz, in m) and the "
+                "log's units (N, N m, m, a unit quaternion w first)")
 _WRONG_SIGN = ("forces of the wrong sign (the sensor reads the payload's weight: f_z is about -m g with the "
                "sensor upright), no payload, or the log's gravity is wrong")
 
@@ -163,6 +195,11 @@ def _check_mass(method, x, diag, start: bool = False) -> None:
             "orientations -- at least two gravity directions")
     if not x[0] > 0:
         raise IdentificationError(f"{lead} gives a mass of {x[0]:.4g} kg (std {std_m:.3g} kg): " + _WRONG_SIGN)
+    if weak and diag["model_mismatch"]:
+        raise IdentificationError(
+            f"{lead} cannot identify the mass (estimate {x[0]:.4g} kg, std {std_m:.3g} kg): the fit leaves "
+            f"{diag['residual_rms_force']:.3g} N RMS where the sensor's noise explains "
+            f"{diag['noise_rms_force']:.3g} N, so no rigid body on this sensor fits the log. " + _FRAME_FIRST)
     if weak:
         raise IdentificationError(
             f"{lead} cannot identify the mass (estimate {x[0]:.4g} kg): its std {std_m:.3g} kg is over 5 % of it "
@@ -174,10 +211,20 @@ def _finish(method, x, diag) -> Identification:
     _check_mass(method, x, diag)
     pl = PayloadInertia.from_dynamic_parameters(x[:10], check=False)
     diag["physically_consistent"] = consistency_problem(pl.mass, pl.inertia) is None
-    if diag["unidentifiable"]:
-        warnings.warn(f"{method} identification: the data cannot identify {', '.join(diag['unidentifiable'])}"
+    if diag["model_mismatch"]:
+        warnings.warn(
+            f"{method} identification: the fit leaves {diag['residual_rms_force']:.3g} N and "
+            f"{diag['residual_rms_torque']:.3g} N m RMS where the sensor's noise explains "
+            f"{diag['noise_rms_force']:.3g} N and {diag['noise_rms_torque']:.3g} N m: no rigid body on this sensor "
+            "fits the log. " + _FRAME_FIRST, IdentifiabilityWarning, stacklevel=3)
+    if diag["lacking_excitation"]:
+        warnings.warn(f"{method} identification: the data cannot identify {', '.join(diag['lacking_excitation'])}"
                       " (add dynamic excitation: rss_pin.zerog.synthetic.dynamic_program)", IdentifiabilityWarning,
                       stacklevel=3)
+    elif diag["unidentifiable"]:
+        warnings.warn(f"{method} identification: {', '.join(diag['unidentifiable'])} not identified to 5 % at "
+                      "this residual; the motion would identify them were the residual the sensor's noise",
+                      IdentifiabilityWarning, stacklevel=3)
     return Identification(method, x[:10].copy(), x[10:13].copy(), x[13:].copy(), diag)
 
 

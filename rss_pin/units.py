@@ -1,0 +1,62 @@
+"""The units of the figures rss_pin's summaries report, so that a summary in JSON says them.
+
+Each table maps a summary's key to its unit: ``"1"`` for a ratio, ``"count"`` for a whole number.
+:func:`with_units` adds a ``units`` map for the keys a summary holds.
+"""
+
+from __future__ import annotations
+
+#: a docking's summary (:func:`rss_pin.simulator.loop.summarise`, :func:`~rss_pin.simulator.loop.dock`)
+DOCK = {
+    "restitution": "1", "restitution_ideal": "1", "restitution_normal": "1", "restitution_normal_ideal": "1",
+    "momentum_before": "kg m/s", "momentum_after": "kg m/s", "energy_before": "J", "energy_after": "J",
+    "lever_chaser": "m", "lever_target": "m", "normal": "1 (a unit vector in {L})",
+    "after": "m/s, rad/s ([v; w] in {L})", "ideal_after": "m/s, rad/s ([v; w] in {L})",
+    "impulse_apart": "1 (a share of the impulse)", "contact_duration": "s", "peak_force": "N",
+    "saturated_ticks": "count", "dropped_samples": "count", "delay": "s", "delay_measured": "s", "rate": "Hz",
+    "stiffness": "N/m (N/m^n for a power law)", "damping": "N s/m (N s/m^(n+1) for a power law)",
+    "leg_force_peak": "N",
+}
+
+#: a lab run's summary (:class:`rss_pin.hardware.runtime.LabRuntime`)
+LAB = {
+    "ticks": "count", "rate": "Hz", "compute_median_us": "us", "compute_p99_us": "us", "lateness_median_us": "us",
+    "lateness_p99_us": "us", "lateness_max_us": "us", "missed_deadlines": "count",
+    "commands_late_at_drives": "count", "bias": "N, N m ([f; tau] in {S})",
+}
+
+#: an identification's result (``rss-pin identify``)
+IDENTIFY = {"mass": "kg", "com": "m (in {S})", "inertia": "kg m^2 (about the centre of mass, {S} axes)",
+            "force_bias": "N", "torque_bias": "N m"}
+
+
+def simulate(kind: str) -> dict:
+    """The units of ``rss-pin simulate``'s metrics on a platform whose aux axis is ``kind``.
+
+    Args:
+        kind: ``prismatic`` (the slide's, metres) or ``revolute`` (the rotary's, radians).
+
+    Returns:
+        The table.
+    """
+    u = "m" if kind == "prismatic" else "rad"
+    return {"ticks": "count", "reach": u, "max_abs_e": u, "final_abs_e": u, "settling_time": "s",
+            "drift_position": "m", "drift_rotation": "rad", "min_leg_margin": "m", "time_saturated": "s",
+            "final_aux": u, "final_plat": u, "combined_reach": u, "reach_fraction": "1"}
+
+
+def with_units(summary: dict, table: dict) -> dict:
+    """``summary`` with a ``units`` map of the keys it holds that ``table`` knows.
+
+    Args:
+        summary: A summary (changed in place).
+        table: Key to unit.
+
+    Returns:
+        ``summary``.
+    """
+    summary["units"] = {k: table[k] for k in summary if k in table}
+    return summary
+
+
+__all__ = ["DOCK", "IDENTIFY", "LAB", "simulate", "with_units"]
