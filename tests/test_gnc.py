@@ -84,3 +84,10 @@ def test_controllers_are_named_in_the_configuration_and_checked():
         approach(gain=-1.0)
     with pytest.raises(ConfigError, match="offset"):
         station(offset=[0.0, 1.0])
+    # a built-in's refusal names the file and the key under controller_args
+    with pytest.raises(ConfigError) as err:
+        load_controller("approach", {"speed": "abc"}, "dock.yaml")
+    assert err.value.path == "dock.yaml" and err.value.key == "controller_args.speed"
+    with pytest.raises(ConfigError) as err:
+        load_controller("station", {"ofset": [1, 0, 0]}, "dock.yaml")
+    assert err.value.path == "dock.yaml" and err.value.key == "controller_args" and "ofset" in str(err.value)

@@ -187,8 +187,12 @@ def load_controller(spec: str, args: dict | None = None, path="<config>"):
     if not isinstance(spec, str):
         raise ConfigError(path, "controller", spec, "must be package.module:name or a built-in name")
     if spec in BUILT_IN:
-        factory = BUILT_IN[spec]
-        return factory(**(args or {}))
+        try:
+            return BUILT_IN[spec](**(args or {}))
+        except ConfigError as exc:  # (the factory's own check, named as the file's key)
+            raise ConfigError(path, f"controller_args.{exc.key}", exc.value, exc.message) from None
+        except TypeError as exc:
+            raise ConfigError(path, "controller_args", args, f"refused by {spec}: {exc}") from None
     module, sep, name = spec.partition(":")
     if not sep or not module or not name:
         raise ConfigError(path, "controller", spec,
