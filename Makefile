@@ -30,7 +30,7 @@ test: $(STAMP)
 	exit $$(( shared || alone ))
 
 bench: $(STAMP)
-	$(BIN)/python benchmarks/bench.py --json bench.json --readme README.md
+	$(BIN)/python benchmarks/bench.py --json bench.json --readme README.md --details docs/benchmarks.md
 
 lint: $(STAMP)
 	$(BIN)/ruff check rss_pin solvers tests benchmarks docs

@@ -437,7 +437,7 @@ def _lab_cpus() -> tuple[list | None, list | None]:
     """As a lab computer runs its loop: the runtime's on a core of its own, spinning between ticks,
     the emulator (and everything else) on the others -- ``(runtime's, emulator's)``, or ``(None,
     None)`` on a machine of one CPU. At normal priority: a SCHED_FIFO thread that spins is throttled
-    by the kernel (``sched_rt_runtime_us``, 95 % of each second here) for 50 ms a second."""
+    by the kernel (``sched_rt_runtime_us``, by default 95 % of each second) for 50 ms a second."""
     cpus = sorted(os.sched_getaffinity(0))
     return ([cpus[-1]], cpus[:-1]) if len(cpus) > 1 else (None, None)
 
@@ -638,9 +638,15 @@ def readme_table(results: dict) -> str:
         else:
             med, base = _fmt_us(r["median_us"]), _fmt_us(r["baseline_us"])
             lines.append(f"| {name} | {med} | {base} | {ratio:.1f}x | {what} |")
+    return "\n".join(lines)
+
+
+def details(results: dict) -> str:
+    """The run's figures beyond the table (percentiles, the paced and live ticks, the sweep's and the
+    lab loop's), for ``docs/benchmarks.md`` between its ``<!-- bench -->`` markers."""
+    lines = []
     phases = results["controller_tick"]["phases_us"]
     dk = results["dock_tick"]
-    lines.append("")
     lines.append(f"`dock_tick`: median {dk['median_us']:.0f} us = {dk['median_us'] / dk['baseline_us']:.1f}x the "
                  f"qpsolvers call, 99th percentile {dk['p99_us']:.0f} us = {dk['p99_us'] / dk['baseline_us']:.1f}x, "
                  f"in contact (the model sub-stepped) {dk['contact_median_us']:.0f} us, over the {dk['n']} ticks of "
@@ -715,10 +721,18 @@ def readme_table(results: dict) -> str:
     return "\n".join(lines)
 
 
+def _between_markers(page: Path, block: str) -> None:
+    """Rewrite what lies between ``page``'s ``<!-- bench:start -->`` and ``<!-- bench:end -->``."""
+    text = page.read_text()
+    start, end = text.index("<!-- bench:start -->"), text.index("<!-- bench:end -->")
+    page.write_text(text[:start] + "<!-- bench:start -->\n" + block + "\n" + text[end:])
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", default="bench.json", help="file to update with the figures")
     ap.add_argument("--readme", help="README whose table between <!-- bench:start/end --> to rewrite")
+    ap.add_argument("--details", help="page whose run details between <!-- bench:start/end --> to rewrite")
     args = ap.parse_args(argv)
     slide, rotary = load_platform("slide"), load_platform("rotary")
     results = {
@@ -742,11 +756,9 @@ def main(argv=None):
     merged = json.loads(path.read_text()) if path.exists() else {}
     merged.update(results)
     path.write_text(json.dumps(merged, indent=2) + "\n")
-    if args.readme:
-        readme = Path(args.readme)
-        text = readme.read_text()
-        start, end = text.index("<!-- bench:start -->"), text.index("<!-- bench:end -->")
-        readme.write_text(text[:start] + "<!-- bench:start -->\n" + readme_table(merged) + "\n" + text[end:])
+    for page, block in ((args.readme, readme_table), (args.details, details)):
+        if page:
+            _between_markers(Path(page), block(merged))
     print(f"| {'figure':24s} | {'median [us]':>11s} | {'baseline [us]':>13s} | {'ratio':>7s} | baseline |")
     print(f"|{'-' * 26}|{'-' * 13}|{'-' * 15}|{'-' * 9}|----------|")
     for name, r in results.items():

@@ -7,7 +7,7 @@ Public entry points::
     from rss_pin import identify_log, compensate_log, StreamingCompensator   # zero-g
 
 Conventions: SI units, radians; twists and wrenches ordered ``[linear; angular]``; poses of the
-top plate {P} given in the carriage frame {C}. See the README for the frames.
+top plate {P} given in the carriage frame {C}. See the documentation's Concepts page for the frames.
 """
 
 from importlib import metadata as _metadata

@@ -88,7 +88,7 @@ class Spacecraft:
         Z[6:12, :6] = -Minv @ self.K
         Z[6:12, 6:12] = -Minv @ self.B
         Z[6:12, 12:] = Minv
-        from scipy.linalg import expm  # (here: scipy.linalg takes 0.3 s to import, the rigid body needs none of it)
+        from scipy.linalg import expm  # (scipy.linalg is slow to import, and the rigid body needs none of it)
 
         E = expm(Z * self.dt)
         self._Phi = E[:12, :12]

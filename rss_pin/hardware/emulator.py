@@ -253,7 +253,7 @@ class LabEmulator:
                 # to CATCH_UP of them, the ones before those lost, one a turn, each after the
                 # commands that came meanwhile were read: hardware would have had them (each is
                 # due a period on, its segment beginning after the transport delay), and its
-                # drives answer through the catch-up (64 samples take 6 ms here). Sampled before
+                # drives answer through the catch-up (a stall's samples, milliseconds of work). Sampled before
                 # them, the drives would run on along their last segment and then catch up; one
                 # sample for the whole stall would hold several of the drives' changes of speed:
                 # either puts a jolt in the readings that a stall of this thread, not of the loop,

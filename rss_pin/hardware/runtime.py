@@ -782,9 +782,8 @@ class LabRuntime:
         """``work()`` -- the identification's planning and fit, building a run's loop (5-20 ms) --
         where the platforms stand at rest, as a pause of the schedule: at normal priority, and the
         ticks after it keep their period from its end, where they would have woken late by its time
-        and run back to back (a resume that built its loop in its tick woke the ticks after it
-        10-18 ms late here, once 0.9 s, and the drives' catch-up then held the run on a following
-        error). Within another's work (the fit's move), part of that pause."""
+        and run back to back (the drives' catch-up after such late ticks can hold the run on a
+        following error). Within another's work (the fit's move), part of that pause."""
         if self._pausing:
             work()
             return
@@ -915,8 +914,8 @@ class LabRuntime:
                 self._build_at_rest = False
                 self._out_of_schedule(lambda: self._prepare_run({s: self.axes[s].q for s in SIDES}))
             if self.pause_s:  # a deliberate pause (_out_of_schedule): the schedule and the streams' ages start again
-                # after what queued meanwhile is read (the sensors' hundreds of samples: the first
-                # tick after a 400 ms pause computed for 1.8 ms here reading them, 0.3 ms after this)
+                # after what queued meanwhile is read (the sensors' hundreds of samples: read in the
+                # tick, they would make it late)
                 t_read = time.monotonic()
                 self._receive(time.monotonic_ns(), True)
                 self.pause_s += time.monotonic() - t_read

@@ -106,7 +106,7 @@ def restitution_1dof(stiffness: float, damping: float, m1: float, m2: float) -> 
     second quarter period); then :math:`e = -\dot d(t_e)/v_0`. This is not
     :math:`e^{-\zeta\pi/\sqrt{1-\zeta^2}}`, which holds for a force that may pull.
     """
-    from scipy.optimize import brentq  # (here: scipy.optimize takes 0.5 s to import, and a loop needs none of it)
+    from scipy.optimize import brentq  # (scipy.optimize is slow to import, and a loop needs none of it)
 
     k, c = float(stiffness), float(damping)
     mu = m1 * m2 / (m1 + m2)

@@ -117,7 +117,7 @@ class ContactEstimator:
         Returns:
             ``{"law", "exponent", "rms_linear", "rms_power"}`` (the residuals in N).
         """
-        from scipy.optimize import minimize_scalar  # (imported where used: it costs a process 0.5 s)
+        from scipy.optimize import minimize_scalar  # (imported where used: it is slow to import)
 
         S = np.array(self.samples) if self.samples else np.zeros((0, 3))
         out = {"law": "linear", "exponent": None, "rms_linear": None, "rms_power": None}

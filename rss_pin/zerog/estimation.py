@@ -100,7 +100,7 @@ def offline(t, p, q, window: float = 0.3, degree: int = 5):
     dt = float(np.median(steps))
     n = max(degree + 2, int(round(window / dt)) | 1)
     n = min(n, len(t) - (1 - len(t) % 2))
-    from scipy.signal import savgol_filter  # (here: scipy.signal takes tenths of a s to import, a run rarely fits)
+    from scipy.signal import savgol_filter  # (scipy.signal is slow to import, and a run rarely fits)
 
     kw = dict(window_length=n, polyorder=degree, delta=dt, axis=0, mode="interp")
     pd1, pd2 = savgol_filter(p, deriv=1, **kw), savgol_filter(p, deriv=2, **kw)
