@@ -101,8 +101,8 @@ def _scales(x: np.ndarray) -> np.ndarray:
 
 
 NOISE_FLOOR = 0.01  # N (N m): the least noise assumed, below any six-axis sensor's resolution
-# a full-rank fit whose residual passes the sensor's noise by this factor is not the data's model:
-# a wrong sensor frame or units, not too little excitation
+# a full-rank fit whose force residual passes the sensor's force noise by this factor is not the
+# data's model: a wrong sensor frame or units, not too little excitation
 MISMATCH = 5.0
 
 
@@ -170,7 +170,8 @@ def _diagnose(A: np.ndarray, y: np.ndarray, x: np.ndarray, fixed: np.ndarray | N
         "std": dict(zip(PARAMETERS, std.tolist(), strict=True)),
         "residual_rms_force": rf, "residual_rms_torque": rt,
         "noise_rms_force": nf, "noise_rms_torque": nt,
-        "model_mismatch": bool(rank == 16 and (rf > MISMATCH * nf or rt > MISMATCH * nt)),
+        # (the forces: the torques' residual also holds the motion estimate's error times the lever)
+        "model_mismatch": bool(rank == 16 and rf > MISMATCH * nf),
         "unidentifiable": names,
         "lacking_excitation": [PARAMETERS[i] for i in np.flatnonzero(lack)],
     }
