@@ -49,6 +49,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import enum
 import math
 import os
 import select
@@ -75,9 +76,23 @@ from .config import PLATFORMS, layout, set_affinity, set_normal, set_realtime
 from .protocol import ENABLE, FAULT, HOLD, OPERATOR
 from .runlog import RunLogWriter
 
-MOVE, TARE, RUN, STOPPING, HELD, IDENTIFY, PROBE, CALIBRATE = range(8)
+
+class Mode(enum.IntEnum):
+    """The runtime's phase, logged each tick as the ``mode`` column (its value)."""
+
+    MOVE = 0  # a jerk-limited move to the docking start
+    TARE = 1  # at rest, the sensors' bias averaged
+    RUN = 2  # the simulator loop
+    STOPPING = 3  # a hold's ramp to rest
+    HELD = 4  # at rest after a hold
+    IDENTIFY = 5  # the excitation program of payload: identified
+    PROBE = 6  # the probe motion that measures the drives' response
+    CALIBRATE = 7  # the calibration touch
+
+
+MOVE, TARE, RUN, STOPPING, HELD, IDENTIFY, PROBE, CALIBRATE = Mode
+MODES = tuple(m.name.lower() for m in Mode)  # (the log's metadata: a mode's name by its value)
 _SENSOR, _DRIVE, _OPERATOR, _CONTROL = range(4)  # the runtime's sockets, by what they carry
-MODES = ("move", "tare", "run", "stopping", "held", "identify", "probe", "calibrate")
 LEARNS = ("model", "damping")  # the compensations that learn the contact: the run measures the lab first
 _AXES = ("aux", "l1", "l2", "l3", "l4", "l5", "l6")
 _WRENCH = ("fx", "fy", "fz", "tx", "ty", "tz")
