@@ -741,9 +741,9 @@ def test_identification_over_the_network(lab, tmp_path):
 
 
 def _axis(v0):
-    from rss_pin.hardware.runtime import _Axis7
+    from rss_pin.hardware.gate import Axes
 
-    ax = _Axis7("x", None, np.full(7, -10.0), np.full(7, 10.0), np.full(7, 1.0), np.full(7, 2.0),
+    ax = Axes("x", None, np.full(7, -10.0), np.full(7, 10.0), np.full(7, 1.0), np.full(7, 2.0),
                 np.full(7, 20.0), np.full(7, 0.005))
     ax.q, ax.v, ax.a = np.zeros(7), np.asarray(v0, float), np.zeros(7)
     return ax
@@ -753,12 +753,12 @@ def _axis(v0):
 def test_the_stop_ramp_and_its_fallback_keep_every_limit(v0):
     """From a moving stream: ruckig's ramp (and the braking it falls back on) bring every axis to
     rest within its speed, acceleration and jerk limits, every step passing the command gate."""
-    from rss_pin.hardware.runtime import _Ramp
+    from rss_pin.hardware.gate import StopRamp
 
     dt = 0.004
     for kind in ("ramp", "brake"):
         ax = _axis(v0)
-        ramp = _Ramp(ax, dt)
+        ramp = StopRamp(ax, dt)
         a_prev = np.zeros(7)
         for k in range(2000):
             q = ramp.step(ax) if kind == "ramp" else ax.brake(dt)

@@ -57,7 +57,6 @@ import signal
 import sys
 import threading
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
@@ -73,6 +72,8 @@ from ..simulator.loop import COL, COLUMNS, Docking, RunLoop
 from ..units import with_units
 from .clients import DatagramInput, DriveClient, RDTClient, wait_for
 from .config import PLATFORMS, layout, set_affinity, set_normal, set_realtime
+from .gate import AXES as _AXES
+from .gate import Axes, StopRamp
 from .protocol import ENABLE, FAULT, HOLD, OPERATOR
 from .runlog import RunLogWriter
 
@@ -94,7 +95,6 @@ MOVE, TARE, RUN, STOPPING, HELD, IDENTIFY, PROBE, CALIBRATE = Mode
 MODES = tuple(m.name.lower() for m in Mode)  # (the log's metadata: a mode's name by its value)
 _SENSOR, _DRIVE, _OPERATOR, _CONTROL = range(4)  # the runtime's sockets, by what they carry
 LEARNS = ("model", "damping")  # the compensations that learn the contact: the run measures the lab first
-_AXES = ("aux", "l1", "l2", "l3", "l4", "l5", "l6")
 _WRENCH = ("fx", "fy", "fz", "tx", "ty", "tz")
 _STREAMS = ("rdt_age", "fb_age", "rdt_lost", "rdt_stale", "rdt_bad", "fb_bad", "fb_stale", "drive_status",
             "following_error")
@@ -110,122 +110,9 @@ LAUNCH = 1.0  # s: the spacecraft reach their configured velocities over this
 HYBRID_SPIN = 0.0005  # s before a deadline that wait: hybrid stops sleeping and spins
 SWITCH_INTERVAL = 1e-4  # s: the longest another thread of the process (the SpaceMouse's reader) keeps the GIL
 TARE_SETTLE = 0.2  # s at rest before the tare's readings count
-MOTION_TOLERANCE = 1e-6  # of a limit, relative (the gate's and the ramp's rounding)
 CONTROLLER_SHARE = 0.25  # of a tick: the user's controller's budget, beyond which the run holds
 BRIDGE = 2.5  # periods between the identification's readings beyond which a gap is not bridged
 CALIBRATION_LIMIT = 60.0  # s: a calibration touch that has not ended by then holds the run
-
-
-HISTORY = 64  # commands kept of each platform's stream (the following error's reference)
-
-
-@dataclass
-class _Axis7:
-    """One platform's limits and commanded stream (joints [m, rad], aux first)."""
-
-    name: str
-    side: object
-    lo: np.ndarray
-    hi: np.ndarray
-    vmax: np.ndarray
-    amax: np.ndarray
-    jmax: np.ndarray
-    ferr: np.ndarray
-    q: np.ndarray = None  # last sent
-    v: np.ndarray = field(default_factory=lambda: np.zeros(7))
-    a: np.ndarray = field(default_factory=lambda: np.zeros(7))
-
-    def __post_init__(self):
-        self.vlim = self.vmax * (1 + MOTION_TOLERANCE) + 1e-9
-        self.alim = self.amax * (1 + MOTION_TOLERANCE) + 1e-9
-        self.lo_t, self.hi_t = self.lo - 1e-9, self.hi + 1e-9
-        self.ferr_min = float(self.ferr.min())
-        # the commands sent, the last HISTORY: due times [s] and joints, a ring (how many, where the next goes)
-        self.h_t, self.h_q = np.zeros(HISTORY), np.zeros((HISTORY, 7))
-        self.ring = np.zeros(2, np.int64)
-        self.counts = np.zeros(7, np.int64)  # the last accepted command's encoder counts (what is sent)
-        self._want = np.zeros(7)
-        if self.side is not None:
-            self._zero = np.asarray(self.side.zero_offset, float)
-            self._per_unit = np.asarray(self.side.counts_per_unit, float)
-        else:  # (a stream without encoders: counts of the positions themselves)
-            self._zero, self._per_unit = np.zeros(7), np.ones(7)
-
-    def check(self, q, dt) -> str | None:
-        """Why ``q`` cannot follow the sent stream within the limits, or ``None``."""
-        if _k.motion_ok(q, self.q, self.v, dt, self.vlim, self.alim, self.lo_t, self.hi_t):  # (False for NaN)
-            return None
-        v = (q - self.q) / dt
-        a = (v - self.v) / dt
-        for name, x, lim, tol in (("velocity", v, self.vmax, self.vlim), ("acceleration", a, self.amax, self.alim)):
-            bad = ~(np.abs(x) <= tol)  # (True for NaN)
-            if bad.any():
-                k = int(np.flatnonzero(bad)[0])
-                return f"{self.name} {_AXES[k]} {name} {x[k]:.4g} beyond its limit {lim[k]:.4g}"
-        out = (q < self.lo_t) | (q > self.hi_t)
-        if out.any():
-            k = int(np.flatnonzero(out)[0])
-            return f"{self.name} {_AXES[k]} position {q[k]:.6g} outside [{self.lo[k]:.6g}, {self.hi[k]:.6g}]"
-        return None
-
-    def brake(self, dt: float) -> np.ndarray:
-        """The next target of the stream slowing every axis at (just under) its acceleration limit:
-        the fallback of a ramp whose step the gate would refuse (a dead stop would break the limit)."""
-        v = self.v - np.clip(self.v, -0.999 * self.amax * dt, 0.999 * self.amax * dt)
-        return np.clip(self.q + v * dt, self.lo, self.hi)
-
-    def accept(self, q, due: float, dt: float) -> np.ndarray:
-        """``q`` (due at ``due`` s) into the stream -- its position, rate and acceleration, the
-        history -- in one compiled call (:func:`rss_pin._kernels.stream_accept`); its encoder
-        counts (:attr:`counts`, overwritten by the next)."""
-        if self.q is q:
-            self.q = q.copy()  # (the stream's own array: written in place)
-        _k.stream_accept(q, due, dt, self.q, self.v, self.a, self._zero, self._per_unit, self.counts, self.h_t,
-                         self.h_q, self.ring)
-        return self.counts
-
-    def following(self, q, t: float) -> tuple[float, int, np.ndarray] | None:
-        """Feedback ``q``'s following error against the commanded stream at ``t`` (linear between
-        commands): ``(max |q - want|, the first axis beyond its limit or -1, want)``, or ``None``
-        before the stream (``want`` overwritten by the next call)."""
-        found, worst, k = _k.stream_error(t, self.h_t, self.h_q, self.ring, q, self.ferr, self._want)
-        return (worst, k, self._want) if found else None
-
-
-class _Ramp:
-    """A jerk-limited stop (ruckig, velocity interface) of one platform from its commanded state."""
-
-    def __init__(self, ax: _Axis7, dt: float):
-        from ruckig import ControlInterface, InputParameter, OutputParameter, Ruckig
-
-        self.r, self.inp, self.out = Ruckig(7, dt), InputParameter(7), OutputParameter(7)
-        i = self.inp
-        i.control_interface = ControlInterface.Velocity
-        i.current_position = ax.q.tolist()
-        i.current_velocity = np.clip(ax.v, -ax.vmax, ax.vmax).tolist()
-        i.current_acceleration = np.clip(ax.a, -0.999 * ax.amax, 0.999 * ax.amax).tolist()
-        i.target_velocity = [0.0] * 7
-        i.target_acceleration = [0.0] * 7
-        i.max_velocity, i.max_acceleration, i.max_jerk = ax.vmax.tolist(), (0.999 * ax.amax).tolist(), ax.jmax.tolist()
-        self.done = self.failed = False
-        self.dt = dt
-
-    def step(self, ax: _Axis7) -> np.ndarray:
-        from ruckig import Result
-
-        if not (self.done or self.failed):
-            res = self.r.update(self.inp, self.out)
-            if res in (Result.Working, Result.Finished):
-                q = np.asarray(self.out.new_position)
-                self.out.pass_to_input(self.inp)
-                self.done = res == Result.Finished
-                return np.clip(q, ax.lo, ax.hi)
-            self.failed = True  # ruckig refused the state: the axis' own braking (_Axis7.brake) instead
-        if self.failed:
-            q = ax.brake(self.dt)
-            self.done = not np.any(q != ax.q)
-            return q
-        return ax.q.copy()
 
 
 class LabRuntime:
@@ -261,7 +148,7 @@ class LabRuntime:
         for s in SIDES:
             side = self.layout.side(s)
             P, d = side.platform, c["drives"][side.platform.name]
-            self.axes[s] = _Axis7(P.name, side, *P.joint_limits,
+            self.axes[s] = Axes(P.name, side, *P.joint_limits,
                                   np.asarray(d["max_velocity"]), np.asarray(d["max_acceleration"]),
                                   np.asarray(d["max_jerk"]), np.asarray(d["max_following_error"]))
             self.docking.acceleration[s] = np.asarray(d["max_acceleration"])
@@ -407,7 +294,7 @@ class LabRuntime:
             return
         self.reason = reason
         self.mode = STOPPING
-        self.ramps = {s: _Ramp(self.axes[s], self.dt) for s in SIDES}
+        self.ramps = {s: StopRamp(self.axes[s], self.dt) for s in SIDES}
         self.holds.append({"t": t, "reason": reason})
         if self.t_first_run is None:  # held before the run began: its duration counts from here
             self.t_first_run = t
@@ -722,7 +609,7 @@ class LabRuntime:
             r.ctl.warm()
         ax = dataclasses.replace(self.axes["chaser"], v=np.zeros(7), a=np.zeros(7))  # (a stream of its own)
         ax.q = np.asarray(d._joints_at(ax.side, d.aux0["chaser"], d._neutral_plate(ax.side, d.aux0["chaser"])))
-        ax.accept(_Ramp(ax, dt).step(ax), dt, dt)
+        ax.accept(StopRamp(ax, dt).step(ax), dt, dt)
         # the tare's and the run's start's forward kinematics of the feedback, the watchdog's following error
         PlateFK(ax.side.platform)(ax.q)
         ax.following(ax.q, dt)
