@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench lint docs urdf clean
+.PHONY: demo test bench lint docs notebooks urdf clean
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
@@ -31,6 +31,11 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench.py --json bench.json --readme README.md --details docs/benchmarks.md
+
+# each notebook executed and saved with its outputs: the documentation renders them, and the tests
+# hold them to what the notebooks print
+notebooks: $(STAMP)
+	$(BIN)/python docs/execute_notebooks.py
 
 lint: $(STAMP)
 	$(BIN)/ruff check rss_pin solvers tests benchmarks docs

@@ -3,7 +3,8 @@
 Two pages are generated here before each build, from the code and the measurements, so that they
 cannot drift: ``_generated/equations.md`` (every equation of the paper and the code objects whose
 docstrings cite it) and ``_generated/figures.md`` (the speed table of ``bench.json`` and the
-figures of ``make demo`` found in ``report/``).
+figures of ``make demo`` found in ``report/``). The notebooks are copied in as committed, with
+their outputs, and rendered by MyST-NB.
 """
 
 from __future__ import annotations
@@ -29,10 +30,11 @@ extensions = [
     "sphinx.ext.napoleon",
     "sphinx.ext.mathjax",
     "sphinx.ext.viewcode",
-    "myst_parser",
+    "myst_nb",
     "sphinxarg.ext",
 ]
-source_suffix = {".md": "markdown", ".rst": "restructuredtext"}
+source_suffix = {".md": "myst-nb", ".ipynb": "myst-nb", ".rst": "restructuredtext"}
+nb_execution_mode = "off"  # the committed outputs (tests/test_notebooks.py holds them current)
 myst_enable_extensions = ["dollarmath", "colon_fence"]
 myst_heading_anchors = 3
 exclude_patterns = ["_build"]
@@ -151,6 +153,11 @@ def _generate() -> None:
     gen.mkdir(exist_ok=True)
     (gen / "equations.md").write_text(_equations_page())
     (gen / "figures.md").write_text(_figures_page())
+    # the notebooks as committed, outputs and all (Sphinx reads sources only below docs/)
+    notebooks = gen / "notebooks"
+    notebooks.mkdir(exist_ok=True)
+    for nb in sorted((ROOT / "notebooks").glob("*.ipynb")):
+        shutil.copy2(nb, notebooks / nb.name)
 
 
 _generate()
