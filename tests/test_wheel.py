@@ -5,13 +5,12 @@ environment outside it; the dependencies are read from the test's own environmen
 entry placed after the new environment's site-packages (so the wheel's rss_pin, not this
 checkout's, is the one imported -- the test asserts it). From a directory that is not the checkout,
 the installed ``rss-pin`` then describes both platforms, solves IK, simulates, identifies a
-synthetic log and docks. A data file missing from the wheel fails one of them.
+synthetic log and runs a docking's loop. A data file missing from the wheel fails one of them.
 
 The installed package compiles its kernels afresh (numba's cache is kept beside each source file):
 one kernel is compiled and cached there, and the commands run with numba's JIT off, as plain
-Python. Compiled, the simulation and the docking spent 210 of this test's 245 s (on a slow day of
-this machine) compiling what the checkout's own tests compile anyway; as Python the commands
-take 40 s.
+Python: compiled, the simulation and the docking would spend most of this test's time compiling
+what the checkout's own tests compile anyway.
 """
 
 import json
@@ -100,8 +99,13 @@ def test_installed_command_runs_from_elsewhere(installed):
     _plain([cli, "synthetic-log", "--duration", "20", "--out", "log.csv"], work)
     _plain([cli, "identify", "log.csv", "--method", "joint", "--json", "payload.json"], work)
     assert json.loads((work / "payload.json").read_text())["mass"] == pytest.approx(79.5, rel=0.01)
-    (work / "dock.yaml").write_text("duration: 1.0\ncontact: {gap: 0.02}\n")
-    s = json.loads(_plain([cli, "dock", "dock.yaml", "--out", "dock.parquet", "--json", "s.json"], work))
-    assert abs(s["restitution"] - s["restitution_ideal"]) < 0.01
+    # the docking's files (the lab layout, both platforms, the emulated lab) and its loop, unprepared:
+    # a prepared docking's probe fit takes minutes as plain Python (test_loop holds the whole docking)
+    assert "compensation: model" in _plain([cli, "dock", "--print-config"], work)
+    out = _plain([str(venv / "bin" / "python"), "-c",
+                  "from rss_pin.simulator.loop import Docking; "
+                  "log = Docking({'contact': {'gap': 0.004}}, prepare=False).run(0.3); "
+                  "print(log.column('contact_force').max())"], work)
+    assert 100.0 < float(out) < 1000.0  # the probe met the face at 5 cm/s: hundreds of newtons
     # the lab runtime's subpackage and its defaults (from the shipped layout)
     assert "sensors:" in _plain([cli, "lab", "config"], work)
