@@ -83,7 +83,7 @@ def test_version(capsys):
 
     assert main(["--version"]) == 0
     assert capsys.readouterr().out.strip() == f"rss-pin {rss_pin.__version__}"
-    assert rss_pin.__version__ == "0.1.0"
+    assert rss_pin.__version__ == "0.2.0"
 
 
 @pytest.mark.parametrize("argv,flag", [
