@@ -58,6 +58,20 @@ def _over(defaults: dict, c: dict, path) -> dict:
     return {**copy.deepcopy(defaults), **c}
 
 
+def with_point(base: dict, point: dict) -> dict:
+    """``base`` with every dotted key of ``point`` set (a copy)."""
+    out = copy.deepcopy(base)
+    for key, value in point.items():
+        where = out
+        *parents, last = key.split(".")
+        for p in parents:
+            where = where.setdefault(p, {})
+            if not isinstance(where, dict):
+                raise ConfigError("<sweep>", key, value, f"{p} is not a mapping in the base")
+        where[last] = value
+    return out
+
+
 class Job:
     name = ""
     figure = ""
@@ -65,8 +79,6 @@ class Job:
 
     @classmethod
     def check(cls, sweep) -> None:
-        from .spec import with_point
-
         for point in sweep.points():
             cls.config(with_point(sweep.base, point), sweep.source)
 
@@ -224,8 +236,6 @@ def run_point(job: str, base: dict, point: dict, path: str = "<sweep>") -> dict:
     the message of the :class:`~rss_pin.errors.RssPinError` that refused the point) and
     ``seconds``, the task's wall time."""
     import time
-
-    from .spec import with_point
 
     cls = JOBS[job]
     t0 = time.perf_counter()

@@ -19,7 +19,6 @@ log-uniformly. Every point is checked by the job before any task runs
 
 from __future__ import annotations
 
-import copy
 import hashlib
 import itertools
 import json
@@ -31,6 +30,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..io import read_yaml
+from .jobs import JOBS
 
 FORMS = ("logspace", "linspace", "range")
 MAX_POINTS = 1_000_000
@@ -91,20 +91,6 @@ def point_key(job: str, base: dict, point: dict, version: str) -> str:
     return hashlib.sha1(text.encode()).hexdigest()[:16]
 
 
-def with_point(base: dict, point: dict) -> dict:
-    """``base`` with every dotted key of ``point`` set (a copy)."""
-    out = copy.deepcopy(base)
-    for key, value in point.items():
-        where = out
-        *parents, last = key.split(".")
-        for p in parents:
-            where = where.setdefault(p, {})
-            if not isinstance(where, dict):
-                raise ConfigError("<sweep>", key, value, f"{p} is not a mapping in the base")
-        where[last] = value
-    return out
-
-
 def _scalar(value, key, path):
     if isinstance(value, bool) or value is None or isinstance(value, int | float | str):
         if isinstance(value, float) and not math.isfinite(value):
@@ -144,8 +130,6 @@ def _axis(key, value, path) -> Axis:
 
 def load_sweep(source, path="<sweep>") -> Sweep:
     """A :class:`Sweep` from a YAML path or a mapping, checked (every point by its job too)."""
-    from .jobs import JOBS
-
     if isinstance(source, str | Path):
         path = str(source)
         doc = read_yaml(source)
