@@ -282,7 +282,7 @@ def _dock(args) -> int:
         return 0
     if not args.out:
         raise InputFileError("--out", None, None, "is required (the run log: .csv or .parquet)")
-    from .simulator.loop import COLUMNS
+    from .simulator.summary import COLUMNS
 
     config = dock_config(args.config) if args.config else dock_config()
     with _live_view(args, "dock", COLUMNS, layout=config["lab"]) as view:

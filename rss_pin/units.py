@@ -6,7 +6,7 @@ Each table maps a summary's key to its unit: ``"1"`` for a ratio, ``"count"`` fo
 
 from __future__ import annotations
 
-#: a docking's summary (:func:`rss_pin.simulator.loop.summarise`, :func:`~rss_pin.simulator.loop.dock`)
+#: a docking's summary (:func:`rss_pin.simulator.summary.summarise`, :func:`~rss_pin.simulator.loop.dock`)
 DOCK = {
     "restitution": "1", "restitution_ideal": "1", "restitution_normal": "1", "restitution_normal_ideal": "1",
     "momentum_before": "kg m/s", "momentum_after": "kg m/s", "energy_before": "J", "energy_after": "J",

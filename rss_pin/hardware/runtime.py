@@ -68,7 +68,8 @@ from ..errors import LabFault, RssPinError
 from ..simulator.emulator import PlateFK, Sample
 from ..simulator.gnc import ControllerError
 from ..simulator.lab import SIDES
-from ..simulator.loop import COL, COLUMNS, Docking, RunLoop
+from ..simulator.loop import Docking, RunLoop
+from ..simulator.summary import COL, COLUMNS
 from ..units import with_units
 from .clients import DatagramInput, DriveClient, RDTClient, wait_for
 from .config import PLATFORMS, layout, set_affinity, set_normal, set_realtime
@@ -1054,13 +1055,14 @@ def docking_figures(path, docking: Docking) -> dict | None:
         docking: The run's :class:`~rss_pin.simulator.loop.Docking` (its configuration and layout).
 
     Returns:
-        :func:`~rss_pin.simulator.loop.summarise` over the log's rows in ``run`` mode, with the
+        :func:`~rss_pin.simulator.summary.summarise` over the log's rows in ``run`` mode, with the
         ideal of the configured bodies and law (:meth:`~rss_pin.simulator.loop.Docking.ideal`: the
         emulated lab's truth, not a real lab's), or ``None`` for a run with fewer than three rows
         in ``run`` mode.
     """
     from ..hardware.runlog import read_run_log
-    from ..simulator.loop import DockLog, pair_geometry, summarise
+    from ..simulator.contact import pair_geometry
+    from ..simulator.summary import DockLog, summarise
 
     cols, _, _, _ = read_run_log(path)
     run = cols["mode"] == MODES.index("run")

@@ -30,11 +30,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .. import _kernels as _k
 from ..spatial import cross
+
+if TYPE_CHECKING:
+    from .lab import Lab
 
 LAWS = ("linear", "hunt-crossley", "power")
 EXPONENT_RANGE = (1.0, 2.5)  # of the power law: from a flat punch to beyond Hertz's 3/2
@@ -185,3 +189,17 @@ class PairGeometry:
             return np.concatenate([F, cross(cs.x - a.c, F)]), np.concatenate([-F, cross(cs.x - b.c, -F)])
 
         return contact
+
+
+def pair_geometry(lab: Lab, tip_offset) -> PairGeometry:
+    """The contact geometry in the spacecraft's body frames {B} (axes of {S}, origin at the centre of mass).
+
+    Args:
+        lab: The layout, whose chaser carries the probe and whose target carries the face.
+        tip_offset: The probe tip's offset from its nominal point, in the chaser's {S} [m].
+
+    Returns:
+        The probe's tip and the face's point, normal and half size.
+    """
+    ch, tg = lab.chaser, lab.target
+    return PairGeometry(ch.point_S + tip_offset - ch.com_S, tg.point_S - tg.com_S, tg.normal_S, tg.half_size)

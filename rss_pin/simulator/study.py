@@ -2,7 +2,7 @@
 against the continuous ideal -- the table of ``make demo``'s docking report and notebook 03.
 
 Each point is a short docking run (a 2 cm gap, 1.2 s: the contact is over by 0.7 s) in the emulated
-lab; its figures are measured on the run's log (:func:`~rss_pin.simulator.loop.summarise`).
+lab; its figures are measured on the run's log (:func:`~rss_pin.simulator.summary.summarise`).
 """
 
 from __future__ import annotations

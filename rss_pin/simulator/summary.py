@@ -1,0 +1,180 @@
+"""A docking run's log and the figures measured on it.
+
+:data:`COLUMNS` names the log's columns, one row a tick. :func:`summarise` measures the run on its
+log: restitution, momentum and energy across the contact, the impulse received while the simulated
+bodies were apart, whether the run stayed physics, and each platform's leg loads.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..io import writable
+from ..platform.loads import peak
+from ..units import DOCK, with_units
+from ..zerog.estimation import quat_to_matrix_batch
+from .contact import PairGeometry
+from .lab import SIDES, Lab
+
+COLUMNS = (["t"] + [f"{s}_{c}" for s in SIDES for c in ("x", "y", "z", "vx", "vy", "vz")]
+           + ["contact_force", "penetration", "chaser_fx", "target_fx", "applied_contact", "energy"]
+           + ["slide_aux"] + [f"slide_l{i}" for i in range(1, 7)]
+           + ["rotary_aux"] + [f"rotary_l{i}" for i in range(1, 7)]
+           + ["saturated", "est_stiffness", "est_damping", "dropped"]
+           + [f"{s}_{c}" for s in SIDES for c in ("qw", "qx", "qy", "qz", "wx", "wy", "wz")]
+           + [f"{s}_cmd_{c}" for s in SIDES for c in ("fx", "fy", "fz", "tx", "ty", "tz")]
+           + [f"{p}_f{i}" for p in ("slide", "rotary") for i in range(1, 7)])
+COL = {c: i for i, c in enumerate(COLUMNS)}
+ACTIVE_FORCE = 1.0  # N: what the spacecraft receive above this counts as contact in the summary
+APART = 5e-4  # m: simulated bodies farther apart than this are not in contact (the summary's impulse_apart)
+
+
+@dataclass
+class DockLog:
+    """A docking run: ``data`` (ticks x len(COLUMNS)), its summary and configuration."""
+
+    data: np.ndarray
+    config: dict
+    summary: dict = field(default_factory=dict)
+    calibration: dict = field(default_factory=dict)
+    tick_times: np.ndarray = field(default_factory=lambda: np.zeros(0))  # wall time of each tick [s]
+
+    def column(self, name: str) -> np.ndarray:
+        return self.data[:, COLUMNS.index(name)]
+
+    def save(self, path) -> Path:
+        """CSV, or Parquet when the suffix is ``.parquet`` (the summary in its metadata)."""
+        path = writable(path)
+        if path.suffix.lower() == ".parquet":
+            import pyarrow as pa
+            import pyarrow.parquet as pq
+
+            table = pa.table({c: self.data[:, k] for k, c in enumerate(COLUMNS)})
+            meta = {"rss_pin": json.dumps({"kind": "dock", "config": self.config, "summary": self.summary})}
+            pq.write_table(table.replace_schema_metadata(meta), path)
+        else:
+            np.savetxt(path, self.data, delimiter=",", header=",".join(COLUMNS), comments="", fmt="%.10g")
+        return path
+
+
+def simulated_penetration(log: DockLog, geo: PairGeometry) -> np.ndarray:
+    """The simulated spacecraft's penetration at each tick [m] (negative: apart), from the log's
+    centres and attitudes and the contact geometry ``geo`` (:func:`pair_geometry`)."""
+    rows = {s: (np.column_stack([log.column(f"{s}_{c}") for c in "xyz"]),
+                quat_to_matrix_batch(np.column_stack([log.column(f"{s}_q{c}") for c in "wxyz"]))) for s in SIDES}
+    (cc, Rc), (ct, Rt) = rows["chaser"], rows["target"]
+    tip = cc + Rc @ geo.tip
+    face = ct + Rt @ geo.face
+    n = Rt @ geo.normal
+    return np.einsum("ij,ij->i", face - tip, n)
+
+
+def _closing_rate(chaser, target, lever_chaser, lever_target, normal) -> float:
+    """The rate at which the chaser's point at ``lever_chaser`` closes on the target's at
+    ``lever_target`` along ``normal`` (the direction the chaser pushes the target), for the twists
+    ``[v; w]`` in {L}."""
+    a, b = np.asarray(chaser, float), np.asarray(target, float)
+    va = a[:3] + np.cross(a[3:], lever_chaser)
+    vb = b[:3] + np.cross(b[3:], lever_target)
+    return float((va - vb) @ np.asarray(normal, float))
+
+
+def _contact_motion(log: DockLog, geo: PairGeometry, i: int) -> dict:
+    """At log row ``i``: each spacecraft's twist ``[v; w]`` in {L}, the probe's tip minus each
+    centre of mass and the direction the chaser pushes the target (minus the face's outward
+    normal), in {L}."""
+    row = log.data[i]
+    state = {}
+    for s in SIDES:
+        c = np.array([row[COL[f"{s}_{k}"]] for k in "xyz"])
+        v = np.array([row[COL[f"{s}_v{k}"]] for k in "xyz"])
+        w = np.array([row[COL[f"{s}_w{k}"]] for k in "xyz"])
+        R = quat_to_matrix_batch(np.array([[row[COL[f"{s}_q{k}"]] for k in "wxyz"]]))[0]
+        state[s] = (c, v, w, R)
+    (cc, vc, wc, Rc), (ct, vt, wt, Rt) = state["chaser"], state["target"]
+    x = cc + Rc @ geo.tip
+    n = Rt @ geo.normal
+    return {"chaser": np.concatenate([vc, wc]).tolist(), "target": np.concatenate([vt, wt]).tolist(),
+            "lever_chaser": (x - cc).tolist(), "lever_target": (x - ct).tolist(), "normal": (-n).tolist()}
+
+
+def summarise(log: DockLog, m_c: float, m_t: float, config: dict, identification=None, geo=None,
+              lab: Lab | None = None) -> dict:
+    """Figures of the run, measured on the log: restitution ``e = -dv_after/dv_before`` of the
+    relative x velocity of the simulated spacecraft across the contact (the ticks in which the lab's
+    contact or the force the spacecraft received is non-zero), momentum and energy before and
+    after, contact duration and peak force (the lab's true contact), saturated ticks; with the
+    ``lab``, each platform's largest leg force and whether a leg passed its effort."""
+    cols = {c: log.data[:, k] for k, c in enumerate(COLUMNS)}
+    dt = 1.0 / config["rate"]
+    # the contact: the lab's, or what the spacecraft received above the sensors' noise
+    active = (cols["contact_force"] > 0) | (np.abs(cols["applied_contact"]) > ACTIVE_FORCE)
+    out = {"restitution": None, "momentum_before": None, "momentum_after": None, "energy_before": None,
+           "energy_after": None}
+    idx = np.flatnonzero(active)
+    vrel = cols["chaser_vx"] - cols["target_vx"]
+    p = m_c * cols["chaser_vx"] + m_t * cols["target_vx"]
+    if idx.size:
+        # two ticks of margin either side: the motion there is free, so the figures do not depend on it
+        i0, i1 = max(0, int(idx[0]) - 2), int(idx[-1]) + 3
+        if i1 < len(vrel):
+            out.update(restitution=float(-vrel[i1] / vrel[i0]) if vrel[i0] != 0 else None,
+                       momentum_before=float(p[i0]), momentum_after=float(p[i1]),
+                       energy_before=float(cols["energy"][i0]), energy_after=float(cols["energy"][i1]))
+    if geo is not None and idx.size and i1 < len(vrel):
+        # the normal rate at the contact point (the tip) before and after, the levers at first touch
+        before, after = _contact_motion(log, geo, i0), _contact_motion(log, geo, i1)
+        touch = _contact_motion(log, geo, int(idx[0]))
+        levers = (touch["lever_chaser"], touch["lever_target"], touch["normal"])
+        rate0 = _closing_rate(before["chaser"], before["target"], *levers)
+        rate1 = _closing_rate(after["chaser"], after["target"], *levers)
+        out.update(restitution_normal=float(-rate1 / rate0) if rate0 != 0 else None,
+                   lever_chaser=touch["lever_chaser"], lever_target=touch["lever_target"], normal=touch["normal"],
+                   after={"chaser": after["chaser"], "target": after["target"]})
+    if geo is not None:
+        # the impulse the spacecraft received (beyond their own thrust) while the simulated bodies were
+        # apart by more than APART: a contact that did not happen in the simulation, only in the lab
+        f = np.abs(cols["chaser_fx"] - config["chaser"]["wrench"][0])
+        total = float(f.sum() * dt)
+        apart = simulated_penetration(log, geo) < -APART
+        out["impulse_apart"] = float(f[apart].sum() * dt / total) if total > 0 else 0.0
+    sat = np.flatnonzero(cols["saturated"] > 0)
+    # a platform that cannot follow makes its spacecraft do what it did: the run is then no physics
+    out["valid"] = not sat.size
+    out["invalid_reason"] = None if not sat.size else (
+        f"a platform could not follow its spacecraft on {sat.size} ticks from t = {cols['t'][sat[0]]:.3f} s: "
+        "each was made to do what its platform did")
+    out.update(contact_duration=float((cols["contact_force"] > 0).sum() * dt),
+               peak_force=float(cols["contact_force"].max()),
+               saturated_ticks=int(cols["saturated"].sum()), dropped_samples=int(cols["dropped"].sum()),
+               compensation=config["compensation"], delay=config["delay"], rate=config["rate"],
+               stiffness=config["contact"]["stiffness"], damping=config["contact"]["damping"])
+    if lab is not None:
+        out.update(leg_loads(cols, lab))
+    if identification:
+        out["identification"] = identification
+    return with_units(out, DOCK)
+
+
+def leg_loads(cols: dict, lab: Lab) -> dict:
+    """``leg_force_peak`` (each platform's largest leg force in magnitude, N) and ``leg_overload``
+    (``None``, or which leg passed its effort first, when and by how much) of a log's columns."""
+    peaks, first = {}, None
+    for side in (lab.chaser, lab.target):
+        P = side.platform
+        f = np.column_stack([cols[f"{P.name}_f{i}"] for i in range(1, 7)])
+        top, tick, leg = peak(f, P.leg_effort)
+        peaks[P.name] = top
+        if tick >= 0 and (first is None or cols["t"][tick] < first[0]):
+            first = (float(cols["t"][tick]), P.name, leg, float(f[tick, leg]), float(P.leg_effort[leg]))
+    over = None if first is None else (
+        f"{first[1]} leg {first[2] + 1} carried {first[3]:.0f} N at t = {first[0]:.3f} s, beyond its "
+        f"effort of {first[4]:.0f} N")
+    return {"leg_force_peak": peaks, "leg_overload": over}
+
+
+__all__ = ["COL", "COLUMNS", "DockLog", "leg_loads", "simulated_penetration", "summarise"]
