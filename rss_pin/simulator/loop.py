@@ -22,7 +22,8 @@ The lab is the :class:`~rss_pin.simulator.emulator.EmulatedLab` here; the loop o
 
 Before the run, :class:`Docking` prepares what a real lab would: it tares the sensors at rest (or
 identifies the hardware and the biases from an excitation run, ``payload: identified``) and makes a
-slow calibration touch that gives the contact estimator its prior.
+slow calibration touch that gives the contact estimator its prior
+(:mod:`~rss_pin.simulator.prepare`). The log and its summary are :mod:`~rss_pin.simulator.summary`'s.
 """
 
 from __future__ import annotations
@@ -37,12 +38,11 @@ import pinocchio as pin
 from .. import _kernels as _k
 from ..allocation.controller import Controller
 from ..errors import ConfigError, ConvergenceError, NonFiniteInputError, OutOfRangeError
-from ..platform.kinematics import ForwardKinematics, fastest_scale, leg_lengths
+from ..platform.kinematics import fastest_scale, leg_lengths
 from ..spatial import cross
 from ..units import DOCK, with_units
 from ..zerog.payload import FastCompensator
-from .bodies import Body, advance_pair
-from .calibration import CalibrationTouch
+from .bodies import Body
 from .config import dock_config
 from .contact import ContactLaw, PairGeometry, pair_geometry
 from .delay import ContactEstimator, make_method
@@ -50,8 +50,9 @@ from .emulator import EmulatedLab, PlateFK, contact_arrays, unit_arrays
 from .gnc import ControllerError, SpacecraftState, bounded, load_controller
 from .lab import SIDES, Lab, Side, load_lab
 from .orbit import Propagator
-from .response import PROBE_DURATION, Probe, Response
-from .summary import COL, COLUMNS, DockLog, _closing_rate, leg_loads, summarise
+from .prepare import Preparation
+from .response import Response
+from .summary import COL, COLUMNS, DockLog, leg_loads, summarise
 
 _I64, _F64 = np.dtype(np.int64), np.dtype(np.float64)  # (a lab sample's counts and wrenches: RunLoop.sense)
 # contact sub-steps: enough that omega_n h stays below this (explicit midpoint, second order)
@@ -118,7 +119,7 @@ class _SideRun:
         return self.T_0L * pin.SE3(self.body.R, self.body.c) * self.T_BP
 
 
-class Docking:
+class Docking(Preparation):
     """A docking run in the emulated lab: configuration (:func:`~rss_pin.simulator.config.dock_config`),
     preparation (tare or identification, calibration touch) and the loop.
 
@@ -256,22 +257,6 @@ class Docking:
         R = Rc.T @ T_0P.rotation
         return np.concatenate([[aux], leg_lengths(P, p, R)])
 
-    def _start_at_rest(self, lab: EmulatedLab, runs: dict, t0: float = 0.0) -> None:
-        """Fill the lab's and the loop's command history with the plates at rest where they are."""
-        for s, r in runs.items():
-            T = r.plate_target()
-            q = self._joints_at(r.side, self.aux0[s], T)
-            times = [t0 - j * self.dt for j in range(4, -1, -1)]
-            lab.start(s, times, [q] * len(times))
-            for t in times:
-                r.cmd.push(t, T)
-        self._prime(lab, t0)
-
-    def _prime(self, lab: EmulatedLab, t0: float) -> None:
-        """Two readings before ``t0`` so that the lab's motion and contact rates start from its history."""
-        for j in (2, 1):
-            lab.sample(t0 - j * self.dt)
-
     def _runs(self, bodies: dict, comps: dict) -> dict:
         c = self.config
         runs = {}
@@ -298,126 +283,6 @@ class Docking:
     def _compensators(self) -> dict:
         return {s: FastCompensator(self.hardware[s], self.lab.side(s).platform.sensor_placement,
                                    self.bias[s][:3], self.bias[s][3:]) for s in SIDES}
-
-    # -- preparation -------------------------------------------------------------------------------
-    def tare(self, samples: int = 100) -> dict:
-        """Zero each sensor at rest with nothing in contact: the bias is the mean reading minus the
-        hardware's expected wrench at the measured pose (so the weight is not counted twice, and a
-        tare at a tilted pose is as good as one at level)."""
-        lab = self._new_lab(1)
-        runs = self._runs(self._bodies(False), self._compensators())
-        self._start_at_rest(lab, runs)
-        acc = {s: np.zeros(6) for s in SIDES}
-        for k in range(samples):
-            smp = lab.sample(k * self.dt)
-            for s, r in runs.items():
-                T = r.reached(smp.feedback[s])
-                acc[s] += smp.wrench[s] - r.comp.dynamic_wrench(T.rotation, np.zeros(6), np.zeros(6))
-        self.bias = {s: acc[s] / samples for s in SIDES}
-        return self.bias
-
-    def identify(self, duration: float = 40.0) -> dict:
-        """Identify each side's hardware and its sensor's biases (consistent fit) from an excitation
-        run of the emulated lab: the dynamic program of :mod:`~rss_pin.zerog.synthetic`, within the
-        platforms' limits, logged from the joint feedback and the sensors."""
-        from ..zerog.identification import identify_log
-        from ..zerog.synthetic import SensorLog, dynamic_program
-
-        lab = self._new_lab(2)
-        out = {}
-        n = int(round(duration / self.dt))
-        t = np.arange(n) * self.dt
-        q, fk = {}, {}
-        for s in SIDES:
-            side = self.lab.side(s)
-            pw, Rw, _ = dynamic_program(side.platform, duration).poses(t)
-            q[s] = np.array([self._joints_at(side, 0.0, pin.SE3(Rw[i], pw[i])) for i in range(n)])
-            fk[s] = ForwardKinematics(side.platform)
-            lab.start(s, [-2 * self.dt, -self.dt], [q[s][0]] * 2)
-        pos, quat, F = ({s: np.empty((n, k)) for s in SIDES} for k in (3, 4, 6))
-        for i in range(n):
-            for s in SIDES:
-                lab.units[s].axes.push(t[i], q[s][i])
-            smp = lab.sample(t[i])
-            for s in SIDES:
-                P = self.lab.side(s).platform
-                qf = self.lab.side(s).joints(smp.feedback[s])
-                p, R = fk[s].solve(qf[1:], check=False)
-                pw_i, Rw_i = P.world_pose(qf[0], p, R)
-                qq = pin.Quaternion(Rw_i)
-                pos[s][i], quat[s][i], F[s][i] = pw_i, (qq.w, qq.x, qq.y, qq.z), smp.wrench[s]
-        for s in SIDES:
-            side = self.lab.side(s)
-            res = identify_log(SensorLog(t, pos[s], quat[s], F[s]), side.platform.sensor_placement, "consistent")
-            self.hardware[s] = res.payload
-            self.bias[s] = np.concatenate([res.force_bias, res.torque_bias])
-            true = side.hardware
-            out[s] = {"mass": res.payload.mass, "mass_true": true.mass,
-                      "com_error": float(np.linalg.norm(res.payload.com - true.com)),
-                      "force_bias": res.force_bias.tolist(), "torque_bias": res.torque_bias.tolist()}
-        self.identification = out
-        return out
-
-    def measure_response(self, duration: float = PROBE_DURATION) -> Response:
-        """Measure the lab's delay and servo (:mod:`~rss_pin.simulator.response`) from a probe motion
-        in the emulated lab: every axis of both platforms follows the
-        :class:`~rss_pin.simulator.response.Probe` about where it rests (a fraction of a
-        millimetre: nothing touches), and the fit replays the joint feedback from the commands.
-        ``delay_known`` fixes the delay; the servo is still fitted.
-
-        Args:
-            duration: The probe's length [s].
-
-        Returns:
-            The chaser's platform's response, which the loop takes for both (the emulated lab's
-            axes share one servo; the target's fit is in ``self.responses``).
-        """
-        lab = self._new_lab(4)
-        runs = self._runs(self._bodies(False), self._compensators())
-        self._start_at_rest(lab, runs)
-        probe = Probe({n: self._joints_at(r.side, self.aux0[n], r.plate_target()) for n, r in runs.items()},
-                      1.0 / self.dt, duration, self.config["seed"])
-        t = 0.0
-        while True:
-            smp = lab.sample(t)  # (a fraction of a millimetre: nothing touches)
-            for n, r in runs.items():
-                probe.record(n, t, r.side.joints(smp.feedback[n]))
-            q = probe.command(t + self.dt)
-            if q is None:
-                break
-            for n, r in runs.items():
-                lab.command(n, t + self.dt, r.side.counts(q[n]))
-            t += self.dt
-        self.responses = probe.fit(self.config["delay_known"])
-        self.response = self.responses["chaser"]
-        return self.response
-
-    def calibrate(self, **touch) -> dict:
-        """The calibration touch (:class:`~rss_pin.simulator.calibration.CalibrationTouch`) in the
-        emulated lab, before the run.
-
-        Args:
-            **touch: The touch's speeds, force and oscillation (its keyword arguments).
-
-        Returns:
-            :meth:`~rss_pin.simulator.calibration.CalibrationTouch.result`.
-
-        Raises:
-            RuntimeError: The touch did not end in 120 s.
-        """
-        lab = self._new_lab(3)
-        runs = self._runs(self._bodies(False), self._compensators())
-        self._start_at_rest(lab, runs)
-        cal = CalibrationTouch(self, runs, **touch)
-        t = 0.0
-        for _ in range(int(120.0 / self.dt)):
-            q = cal.step(lab.sample(t), t)
-            if q is None:
-                return cal.result()
-            for s, r in runs.items():
-                lab.command(s, t + self.dt, r.side.counts(q[s]))
-            t += self.dt
-        raise RuntimeError("the calibration touch did not end in 120 s")
 
     # -- contact measurement -------------------------------------------------------------------------
     def _measure(self, runs, smp, t):
@@ -585,77 +450,6 @@ class Docking:
             v_L = r.side.T_L0.rotation @ twist[:3] + cross(w_L, B.translation - T_LP.translation)
             r.body.set_twist(np.concatenate([v_L, w_L]))
         return saturated
-
-    def ideal(self, duration: float | None = None) -> dict | None:
-        """The same two bodies, law and friction without the lab, in continuous time.
-
-        The simulated spacecraft (their inertia tensors, their thrust) with the true law applied to
-        their own poses, sub-stepped finely (omega_n h <= 0.002), from the start until they part.
-
-        Args:
-            duration: How long they may take to touch and part [s] (default: the configuration's).
-
-        Returns:
-            ``None`` if they never touch, or never part, within the duration; else
-            ``{"restitution", "restitution_normal", "after", "lever_chaser", "lever_target",
-            "normal"}``: ``e`` of the relative x velocity of the centres and of the closing rate
-            along the normal at the contact point (both from the twists before and after, the
-            point and the normal of first touch), each spacecraft's twist ``[v; w]`` in {L} after
-            the contact, the contact point minus each centre of mass and the direction the chaser
-            pushes the target (in {L}) at first touch.
-        """
-        dt = self.dt
-        a, b = (bodies := self._bodies(True))["chaser"], bodies["target"]
-        prop = Propagator.of(self.config["orbit"], b.c.copy())
-        geo = pair_geometry(self.lab, self.tip_offset)
-        mu = a.mass * b.mass / (a.mass + b.mass)
-        k_lin = self.law.stiffness if self.law.law == "linear" else 0.0
-        nsub = max(50, int(math.ceil(math.sqrt(k_lin / mu) * dt / 0.002)))
-        contact = geo.wrenches(self.law.normal_force, self.law.friction, self.law.slip)
-        thrust = self.thrust() or {s: np.zeros(6) for s in SIDES}
-        first, touched = None, False
-        for _ in range(int((self.config["duration"] if duration is None else duration) / dt) + 1):
-            cs = geo.state(a, b)
-            near = cs.d + abs(cs.dd) * dt > -1e-9
-            if near and first is None:
-                r_c, r_t, n = cs.x - a.c, cs.x - b.c, -cs.n
-                first = (_closing_rate(a.twist, b.twist, r_c, r_t, n), a.v[0] - b.v[0], r_c, r_t, n)
-            if touched and not near:
-                dd0, vx0, r_c, r_t, n = first
-                after = _closing_rate(a.twist, b.twist, r_c, r_t, n)
-                return {"restitution": float(-(a.v[0] - b.v[0]) / vx0), "restitution_normal": float(-after / dd0),
-                        "after": {"chaser": a.twist.tolist(), "target": b.twist.tolist()},
-                        "lever_chaser": r_c.tolist(), "lever_target": r_t.tolist(), "normal": n.tolist()}
-            touched = touched or near
-            advance_pair(a, b, thrust["chaser"], thrust["target"], dt, nsub if near else 0, prop,
-                         contact if near else None)
-        return None
-
-    def ideal_restitution(self) -> float | None:
-        """:meth:`ideal`'s restitution of the relative x velocity of the centres (for a central
-        impact, the normal rate's too), or ``None``."""
-        r = self.ideal()
-        return None if r is None else r["restitution"]
-
-    def _prefill(self, lab: EmulatedLab, runs: dict, prop: Propagator) -> None:
-        """The command history before ``t = 0``: each plate carrying its spacecraft on its initial
-        free motion (the run starts with the chaser already approaching)."""
-        dt = self.dt
-        m = int(math.ceil(max(self.delay, self.lab_delay) / dt)) + 4
-        for s, r in runs.items():
-            b = r.body
-            times, joints = [], []
-            for j in range(m, -1, -1):
-                tj = -j * dt
-                c, _ = prop.step(b.c, b.v, np.zeros(3), tj) if j else (b.c, b.v)
-                R = pin.exp3(b.omega() * tj) @ b.R
-                T = r.T_0L * pin.SE3(R, c) * r.T_BP
-                times.append(tj)
-                joints.append(self._joints_at(r.side, self.aux0[s], T))
-                r.cmd.push(tj, T)
-            lab.start(s, times, joints)
-        self._prime(lab, 0.0)
-
 
 class RunLoop:
     """One run's tick, in three calls, for any lab that answers ``sample``/``command`` (the
