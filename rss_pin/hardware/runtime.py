@@ -116,6 +116,25 @@ BRIDGE = 2.5  # periods between the identification's readings beyond which a gap
 CALIBRATION_LIMIT = 60.0  # s: a calibration touch that has not ended by then holds the run
 
 
+@dataclasses.dataclass
+class _Ticks:
+    """The loop's timing, a tick at a time (ns): compute and lateness, deadlines missed, and commands
+    sent later after their deadline than the drives' transport delay ``slack_ns``."""
+
+    slack_ns: int
+    compute: list = dataclasses.field(default_factory=list)
+    lateness: list = dataclasses.field(default_factory=list)
+    missed: int = 0
+    late_at_drives: int = 0
+
+    def count(self, deadline: int, wake: int, done: int, dt_ns: int) -> None:
+        """One tick that woke at ``wake`` and sent at ``done``, due at ``deadline``."""
+        self.compute.append(done - wake)
+        self.lateness.append(wake - deadline)
+        self.missed += done > deadline + dt_ns
+        self.late_at_drives += done - deadline > self.slack_ns
+
+
 class LabRuntime:
     """The lab run (see the module docstring).
 
@@ -706,11 +725,53 @@ class LabRuntime:
                 d.send(ENABLE | HOLD, ax.side.counts(ax.q), time.monotonic_ns() + self.dt_ns)
 
     def _loop(self, log: RunLogWriter) -> dict:
-        dt, dt_ns = self.dt, self.dt_ns
-        spin = self.c["wait"] == "spin"
+        """The schedule: a tick a period, each in named steps (wait, read, age the streams, check,
+        tick, send, account), until a hold with a stop ends it; returns the summary."""
+        self._start_schedule()
+        restore = hold_collections(collect=True)  # no collection pauses a tick (rss_pin._gc)
+        # another thread (the SpaceMouse's reader) gives the GIL back within 0.1 ms, not Python's 5 ms
+        switch = sys.getswitchinterval()
+        sys.setswitchinterval(SWITCH_INTERVAL)
+        for x in (*self.sensors.values(), *self.drives.values()):
+            x.poll()  # what queued during the set-up
+        self.fb_q = {s: self.axes[s].side.joints(self.drives[s].counts) for s in SIDES}
+        t0 = self._t0_ns = time.monotonic_ns()
+        self.new_rdt = {s: t0 for s in SIDES}
+        # a command sent later than this after its tick's deadline reaches the drives after they
+        # began the segment towards it (its target is due one period on, followed after the delay)
+        ticks = _Ticks(int(round(self.docking.delay * 1e9)))
+        k = 0
+        while True:
+            deadline = self._t0_ns + k * self.dt_ns
+            waited = self._wait(deadline)
+            wake = time.monotonic_ns()
+            self._receive(wake, not waited)  # (the sensors' and drives' that came in since; all, after no wait)
+            t = (deadline - self._t0_ns) * 1e-9
+            self._age(wake)
+            self._control()
+            row = log.row()
+            self._check(t, wake - deadline, log)
+            commands = self._tick(t, row, log)
+            self._send(commands, deadline)
+            self._account(row, t, commands, deadline, wake, time.monotonic_ns(), ticks)
+            ended = self._ended(t)
+            if ended:
+                break
+            self._between_ticks()
+            # a tick late by a period or more is not skipped: the next runs at once, and its targets
+            # keep their due times (the drives' transport delay is the slack; skipping a tick would
+            # stretch a segment of the command stream and break its acceleration limit)
+            k += 1
+        restore()
+        sys.setswitchinterval(switch)
+        return self._summary(ticks, ended, t, log)
+
+    def _start_schedule(self) -> None:
+        """The loop's state before its first tick: the streams' ages, the phases done, the wait."""
+        self._spin = self.c["wait"] == "spin"
         # hybrid: sleep until this close to the deadline, then spin (a vCPU woken only at the deadline
         # runs the tick's first hundreds of us slower)
-        wake_early = int(HYBRID_SPIN * 1e9) if self.c["wait"] == "hybrid" else 0
+        self._wake_early = int(HYBRID_SPIN * 1e9) if self.c["wait"] == "hybrid" else 0
         self.age_rdt = {s: 0 for s in SIDES}
         self.age_fb = {s: 0 for s in SIDES}
         self.ferr = {s: 0.0 for s in SIDES}
@@ -723,123 +784,117 @@ class LabRuntime:
         self._build_at_rest = False  # (held, tared: the loop a resume takes, to build after this tick)
         self._begin(0.0)
         self.pause_s = 0.0  # (the set-up's work comes before the schedule: no pause of it)
-        restore = hold_collections(collect=True)  # no collection pauses a tick (rss_pin._gc)
-        # another thread (the SpaceMouse's reader) gives the GIL back within 0.1 ms, not Python's 5 ms
-        switch = sys.getswitchinterval()
-        sys.setswitchinterval(SWITCH_INTERVAL)
-        for x in (*self.sensors.values(), *self.drives.values()):
-            x.poll()  # what queued during the set-up
-        self.fb_q = {s: self.axes[s].side.joints(self.drives[s].counts) for s in SIDES}
-        t0 = self._t0_ns = time.monotonic_ns()
-        self.new_rdt = {s: t0 for s in SIDES}
-        socks = list(self._fds)  # (the sockets' file descriptors, as _open registered them for the poll)
+        self._socks = list(self._fds)  # (the sockets' file descriptors, as _open registered them for the poll)
         self._operator_rx, self._control_rx = {s: [] for s in SIDES}, []
-        k = 0
-        compute, lateness, missed = [], [], 0
-        # a command sent later than this after its tick's deadline reaches the drives after they
-        # began the segment towards it (its target is due one period on, followed after the delay)
-        slack_ns = int(round(self.docking.delay * 1e9))
-        late_at_drives = 0
-        ended = None
         self.t_first_run = None
-        while True:
-            deadline = t0 + k * dt_ns
-            # until the deadline, the datagrams are read as they arrive (waking in select, or
-            # spinning), so that the tick finds them read
-            waited = deadline > time.monotonic_ns()
-            if not spin:
-                sleep_until = deadline - wake_early
-                while (left := sleep_until - time.monotonic_ns()) > 0:
-                    if select.select(socks, (), (), left * 1e-9)[0]:
-                        self._receive(time.monotonic_ns(), True)
-            while (now := time.monotonic_ns()) < deadline:
-                self._receive(now, True)
-            wake = time.monotonic_ns()
-            self._receive(wake, not waited)  # (the sensors' and drives' that came in since; all, after no wait)
-            t = (deadline - t0) * 1e-9
-            # a sensor's age: periods of wall time since its newest sample arrived (a tick run late,
-            # back to back with the next, does not age it); a drive's: whole periods the oldest
-            # command it has not answered has waited (a loop that stalls sends nothing, so it does
-            # not age its drives, and a burst of late ticks back to back does not either)
-            for s in SIDES:
-                self.age_rdt[s] = (wake - self.new_rdt[s]) // dt_ns
-                self.age_fb[s] = self.drives[s].waiting_ns(wake) // dt_ns
-            self._control()
-            row = log.row()
-            why = self._operator() or self._watchdog() or self._late(wake - deadline)
-            for s in SIDES:
-                self.ferr_why[s] = None  # (each feedback's once: the watchdog has seen it)
-            if why:
-                self._hold(why, t, log)
-            if self._stop and self.mode not in (STOPPING, HELD):
-                self._hold(f"stop: {self._stop}", t, log)
-            if self._resume:
-                self._resume = False
-                if self.mode == HELD and not why and not self._stop:
-                    log.event(t=t, event="resume", after=self.reason)
-                    self.out(f"[{t:8.3f} s] resume (after: {self.reason})", flush=True)
-                    self.reason = ""
-                    if self.tared:
-                        self._start_run(t)
-                    else:
-                        self._begin(t)
-                elif self.mode == HELD:
-                    self.out(f"[{t:8.3f} s] resume refused: {why or self._stop}", flush=True)
-                elif self.mode == STOPPING:
-                    self.out(f"[{t:8.3f} s] resume refused: the platforms are still stopping", flush=True)
-            commands = self._tick(t, row, log)
-            due = deadline + dt_ns
-            flags = ENABLE | (HOLD if self.mode == HELD else 0)
-            for s in SIDES:  # each command into its stream (its counts from there), then sent
-                self.drives[s].send(flags, self.axes[s].accept(commands[s], due * 1e-9, dt), due)
-            done = time.monotonic_ns()
-            self._fill(row, t, commands)
-            self._sensed = False
-            row[LCOL["compute"]] = (done - wake) * 1e-9
-            row[LCOL["lateness"]] = (wake - deadline) * 1e-9
-            late = done > deadline + dt_ns
-            row[LCOL["missed"]] = float(late)
-            if self.view is not None:
-                self.view.push(row)
-            compute.append(done - wake)
-            lateness.append(wake - deadline)
-            missed += late
-            late_at_drives += done - deadline > slack_ns
-            # the duration counts from the run's start (or a hold before it), in any mode: a hold does
-            # not extend it
-            if self.t_first_run is not None and self.duration is not None and not self._stop \
-                    and t - self.t_first_run >= self.duration - 1e-9:
-                self._stop = "end of run"
-            if self.mode == HELD and self._stop:
-                ended = self._stop
-                break
-            if self._build_at_rest:  # held: the loop a resume takes, built where the platforms stand
-                self._build_at_rest = False
-                self._out_of_schedule(lambda: self._prepare_run({s: self.axes[s].q for s in SIDES}))
-            if self.pause_s:  # a deliberate pause (_out_of_schedule): the schedule and the streams' ages start again
-                # after what queued meanwhile is read (the sensors' hundreds of samples: read in the
-                # tick, they would make it late)
-                t_read = time.monotonic()
-                self._receive(time.monotonic_ns(), True)
-                self.pause_s += time.monotonic() - t_read
-                t0 += int(math.ceil(self.pause_s / dt)) * dt_ns
-                self._t0_ns = t0
-                self.new_rdt = {s: time.monotonic_ns() for s in SIDES}
-                self.pause_s = 0.0
-            # a tick late by a period or more is not skipped: the next runs at once, and its targets
-            # keep their due times (the drives' transport delay is the slack; skipping a tick would
-            # stretch a segment of the command stream and break its acceleration limit)
-            k += 1
-        restore()
-        sys.setswitchinterval(switch)
-        comp = np.asarray(compute) * 1e-3
-        late = np.asarray(lateness) * 1e-3
+
+    def _wait(self, deadline: int) -> bool:
+        """Until the ``deadline`` (ns), read the datagrams as they arrive (waking in select, or
+        spinning), so that the tick finds them read; whether there was time left to wait."""
+        waited = deadline > time.monotonic_ns()
+        if not self._spin:
+            sleep_until = deadline - self._wake_early
+            while (left := sleep_until - time.monotonic_ns()) > 0:
+                if select.select(self._socks, (), (), left * 1e-9)[0]:
+                    self._receive(time.monotonic_ns(), True)
+        while (now := time.monotonic_ns()) < deadline:
+            self._receive(now, True)
+        return waited
+
+    def _age(self, wake: int) -> None:
+        """The streams' ages at ``wake`` (ns).
+
+        A sensor's: periods of wall time since its newest sample arrived (a tick run late, back to
+        back with the next, does not age it). A drive's: whole periods the oldest command it has
+        not answered has waited (a loop that stalls sends nothing, so it does not age its drives,
+        and a burst of late ticks back to back does not either).
+        """
+        dt_ns = self.dt_ns
+        for s in SIDES:
+            self.age_rdt[s] = (wake - self.new_rdt[s]) // dt_ns
+            self.age_fb[s] = self.drives[s].waiting_ns(wake) // dt_ns
+
+    def _check(self, t: float, late_ns: int, log) -> None:
+        """The tick's holds (the operators, the watchdogs, a late wake, a stop) and an operator's
+        resume, before the tick."""
+        why = self._operator() or self._watchdog() or self._late(late_ns)
+        for s in SIDES:
+            self.ferr_why[s] = None  # (each feedback's once: the watchdog has seen it)
+        if why:
+            self._hold(why, t, log)
+        if self._stop and self.mode not in (STOPPING, HELD):
+            self._hold(f"stop: {self._stop}", t, log)
+        if not self._resume:
+            return
+        self._resume = False
+        if self.mode == HELD and not why and not self._stop:
+            log.event(t=t, event="resume", after=self.reason)
+            self.out(f"[{t:8.3f} s] resume (after: {self.reason})", flush=True)
+            self.reason = ""
+            if self.tared:
+                self._start_run(t)
+            else:
+                self._begin(t)
+        elif self.mode == HELD:
+            self.out(f"[{t:8.3f} s] resume refused: {why or self._stop}", flush=True)
+        elif self.mode == STOPPING:
+            self.out(f"[{t:8.3f} s] resume refused: the platforms are still stopping", flush=True)
+
+    def _send(self, commands: dict, deadline: int) -> None:
+        """Each side's command into its stream (its counts from there), sent, due a period on."""
+        due = deadline + self.dt_ns
+        flags = ENABLE | (HOLD if self.mode == HELD else 0)
+        for s in SIDES:
+            self.drives[s].send(flags, self.axes[s].accept(commands[s], due * 1e-9, self.dt), due)
+
+    def _account(self, row, t: float, commands: dict, deadline: int, wake: int, done: int, ticks: _Ticks) -> None:
+        """The tick's row completed and pushed to the view, and its timing counted (ns)."""
+        self._fill(row, t, commands)
+        self._sensed = False
+        row[LCOL["compute"]] = (done - wake) * 1e-9
+        row[LCOL["lateness"]] = (wake - deadline) * 1e-9
+        row[LCOL["missed"]] = float(done > deadline + self.dt_ns)
+        if self.view is not None:
+            self.view.push(row)
+        ticks.count(deadline, wake, done, self.dt_ns)
+
+    def _ended(self, t: float) -> str | None:
+        """Why the run ends after this tick (held, with a stop), or ``None``.
+
+        The duration counts from the run's start (or a hold before it), in any mode: a hold does not
+        extend it.
+        """
+        if self.t_first_run is not None and self.duration is not None and not self._stop \
+                and t - self.t_first_run >= self.duration - 1e-9:
+            self._stop = "end of run"
+        return self._stop if self.mode == HELD and self._stop else None
+
+    def _between_ticks(self) -> None:
+        """The work that waits for the end of a tick: the loop a resume takes, and a pause's new schedule."""
+        if self._build_at_rest:  # held: the loop a resume takes, built where the platforms stand
+            self._build_at_rest = False
+            self._out_of_schedule(lambda: self._prepare_run({s: self.axes[s].q for s in SIDES}))
+        if self.pause_s:  # a deliberate pause (_out_of_schedule): the schedule and the streams' ages start again
+            # after what queued meanwhile is read (the sensors' hundreds of samples: read in the
+            # tick, they would make it late)
+            t_read = time.monotonic()
+            self._receive(time.monotonic_ns(), True)
+            self.pause_s += time.monotonic() - t_read
+            self._t0_ns += int(math.ceil(self.pause_s / self.dt)) * self.dt_ns
+            self.new_rdt = {s: time.monotonic_ns() for s in SIDES}
+            self.pause_s = 0.0
+
+    def _summary(self, ticks: _Ticks, ended: str | None, t: float, log) -> dict:
+        """The run's summary (timing, holds, biases, streams), logged and told to the operator."""
+        comp = np.asarray(ticks.compute) * 1e-3
+        late = np.asarray(ticks.lateness) * 1e-3
         fault = None if self.reason.startswith("stop:") else self.reason  # the hold it ended in
-        summary = {"ticks": len(compute), "ended": ended, "fault": fault, "holds": self.holds, "rate": self.c["rate"],
+        summary = {"ticks": len(ticks.compute), "ended": ended, "fault": fault, "holds": self.holds,
+                   "rate": self.c["rate"],
                    "compute_median_us": float(np.median(comp)), "compute_p99_us": float(np.percentile(comp, 99)),
                    "lateness_median_us": float(np.median(late)), "lateness_p99_us": float(np.percentile(late, 99)),
-                   "lateness_max_us": float(late.max()), "missed_deadlines": int(missed),
-                   "commands_late_at_drives": int(late_at_drives),
+                   "lateness_max_us": float(late.max()), "missed_deadlines": int(ticks.missed),
+                   "commands_late_at_drives": int(ticks.late_at_drives),
                    "bias": {s: self.docking.bias[s].tolist() for s in SIDES},
                    "identification": self.identification,
                    "streams": {self.axes[s].name: {
@@ -851,9 +906,9 @@ class LabRuntime:
         log.event(t=t, event="end", reason=ended)
         self.out(f"lab run ended ({ended}): {summary['ticks']} ticks, compute median "
                  f"{summary['compute_median_us']:.0f} us p99 {summary['compute_p99_us']:.0f} us, "
-                 f"{missed} missed deadlines, {late_at_drives} commands past the drives' {slack_ns * 1e-6:g} ms delay "
-                 f"(the latest tick woke {summary['lateness_max_us'] * 1e-3:.1f} ms late), {len(self.holds)} holds",
-                 flush=True)
+                 f"{ticks.missed} missed deadlines, {ticks.late_at_drives} commands past the drives' "
+                 f"{ticks.slack_ns * 1e-6:g} ms delay (the latest tick woke {summary['lateness_max_us'] * 1e-3:.1f} "
+                 f"ms late), {len(self.holds)} holds", flush=True)
         return summary
 
     def _receive(self, now: int, waiting: bool = False) -> None:
