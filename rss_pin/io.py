@@ -26,8 +26,17 @@ def _decode_error(path: Path, exc: UnicodeDecodeError) -> InputFileError:
 
 
 def read_header(path) -> list[str]:
-    """The header row of a CSV, stripped (:class:`InputFileError` for a missing, empty or
-    undecodable file)."""
+    """The header row of a CSV, stripped.
+
+    Args:
+        path: The CSV file.
+
+    Returns:
+        The column names.
+
+    Raises:
+        InputFileError: The file is missing, empty or not UTF-8.
+    """
     path = Path(path)
     with _open_text(path) as handle:
         try:
@@ -45,12 +54,21 @@ def _header(path: Path, reader) -> list[str]:
 
 
 def read_table(path, required: Sequence[str], *, lines: bool = False):
-    """Read a CSV with a header row; return the ``required`` columns as float arrays (and, with
-    ``lines``, the file's line number of each row: blank lines are skipped, not renumbered).
+    """Read the required columns of a CSV with a header row.
 
-    Extra columns are ignored. A missing file or column, a short row, a value that is not a
-    finite number or text that is not UTF-8 raises :class:`InputFileError` naming the line
-    (header = line 1) and column.
+    Extra columns are ignored. Blank lines are skipped, not renumbered.
+
+    Args:
+        path: The CSV file.
+        required: The columns to read.
+        lines: Also return the file's line number of each row.
+
+    Returns:
+        The columns by name as float arrays; with ``lines``, ``(columns, line numbers)``.
+
+    Raises:
+        InputFileError: A missing file or column, a short row, a value that is not a finite number,
+            or text that is not UTF-8 (the line, header = line 1, and the column named).
     """
     path = Path(path)
     with _open_text(path) as handle:
@@ -94,8 +112,17 @@ def _read_rows(path: Path, handle, required, with_lines: bool):
 
 
 def read_yaml(path):
-    """A YAML file's document (``None`` if empty); a file that cannot be read, is not UTF-8 or is
-    not YAML raises :class:`~rss_pin.errors.ConfigError` naming the file (and the line)."""
+    """A YAML file's document.
+
+    Args:
+        path: The YAML file.
+
+    Returns:
+        The document (``None`` if the file is empty).
+
+    Raises:
+        ConfigError: The file cannot be read, is not UTF-8 or is not YAML (the file and the line named).
+    """
     import yaml
 
     path = Path(path)
@@ -111,8 +138,19 @@ def read_yaml(path):
 
 
 def writable(path) -> Path:
-    """``path`` if a file can be written there (its folder is made), else :class:`OutputFileError`
-    -- checked before the work that would fill it, so that nothing is lost."""
+    """Check that a file can be written, before the work that would fill it, so that nothing is lost.
+
+    Its folder is made if missing.
+
+    Args:
+        path: The file.
+
+    Returns:
+        ``path`` as a ``Path``.
+
+    Raises:
+        OutputFileError: It is a directory, its folder cannot be made, or it cannot be written.
+    """
     path = Path(path)
     if path.is_dir():
         raise OutputFileError(path, "is a directory")
@@ -132,8 +170,19 @@ def writable(path) -> Path:
 
 
 def write_table(path, columns: Sequence[str], data: np.ndarray, fmt: str = "%.12g") -> None:
-    """Write ``data`` (rows x len(columns)) as CSV with a header row, or as Parquet when the path
-    ends in ``.parquet`` (any case); refuses non-finite values."""
+    """Write a table as CSV with a header row, or as Parquet when the path ends in ``.parquet``.
+
+    Args:
+        path: The file (any case of the suffix).
+        columns: The column names.
+        data: ``(rows, len(columns))`` values.
+        fmt: The CSV's number format.
+
+    Raises:
+        ShapeError: ``data`` does not have one column a name.
+        NonFiniteInputError: A value is not finite (its column and row named).
+        OutputFileError: The file cannot be written.
+    """
     data = np.asarray(data, dtype=float)
     if data.ndim != 2 or data.shape[1] != len(columns):
         raise ShapeError("data", data.shape, f"(N, {len(columns)})")
@@ -151,6 +200,38 @@ def write_table(path, columns: Sequence[str], data: np.ndarray, fmt: str = "%.12
             np.savetxt(path, data, delimiter=",", header=",".join(columns), comments="", fmt=fmt)
     except OSError as exc:
         raise OutputFileError(path, exc.strerror or str(exc)) from None
+
+
+def save_log(path, columns: Sequence[str], data: np.ndarray, meta: dict, fmt: str = "%.10g") -> Path:
+    """Save a run's log: CSV with a header row, or Parquet with ``meta`` in its schema's metadata.
+
+    Unlike :func:`write_table`, a log may hold NaN: a value that was not measured on that tick.
+
+    Args:
+        path: The file; Parquet when it ends in ``.parquet`` (any case).
+        columns: The column names.
+        data: ``(ticks, len(columns))`` values.
+        meta: What the Parquet file keeps beside the table, as JSON under ``rss_pin``.
+        fmt: The CSV's number format.
+
+    Returns:
+        The path written.
+
+    Raises:
+        OutputFileError: The file cannot be written.
+    """
+    import json
+
+    path = writable(path)
+    if path.suffix.lower() == ".parquet":
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        table = pa.table({c: data[:, k] for k, c in enumerate(columns)})
+        pq.write_table(table.replace_schema_metadata({"rss_pin": json.dumps(meta)}), path)
+    else:
+        np.savetxt(path, data, delimiter=",", header=",".join(columns), comments="", fmt=fmt)
+    return path
 
 
 TABLE_SUFFIXES = (".csv", ".parquet")

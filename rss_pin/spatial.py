@@ -14,9 +14,19 @@ from .errors import NonFiniteInputError, OutOfRangeError, RotationError, ShapeEr
 
 
 def as_finite(x, field: str, shape: tuple | None = None) -> np.ndarray:
-    """Return ``x`` as a float array, raising if it is not finite or not of ``shape``.
+    """Check that an input is a finite float array of a shape.
 
-    ``shape`` may hold ``-1`` for a free dimension.
+    Args:
+        x: The input.
+        field: Its name, for the error.
+        shape: The shape it must have; ``-1`` for a free dimension (``None``: any).
+
+    Returns:
+        ``x`` as a float array.
+
+    Raises:
+        ShapeError: It does not have ``shape``.
+        NonFiniteInputError: An entry is not finite (the first one named).
     """
     a = np.asarray(x, dtype=float)
     if shape is not None:
@@ -31,8 +41,22 @@ def as_finite(x, field: str, shape: tuple | None = None) -> np.ndarray:
 
 def in_range(value, field: str, lower: float | None = None, upper: float | None = None, *,
              open_lower: bool = False) -> float:
-    """``value`` as a finite float within ``[lower, upper]`` (``(lower, upper]`` with ``open_lower``),
-    else :class:`~rss_pin.errors.OutOfRangeError` naming the field, the value and the range."""
+    """Check that a value is a finite number within a range.
+
+    Args:
+        value: The value.
+        field: Its name, for the error.
+        lower: The lowest allowed (``None``: no bound).
+        upper: The highest allowed (``None``: no bound).
+        open_lower: Exclude ``lower`` itself.
+
+    Returns:
+        ``value`` as a float.
+
+    Raises:
+        OutOfRangeError: It is not a number, not finite, a bool, or outside the range (the field,
+            the value and the range named).
+    """
     try:
         x = float(value)
     except (TypeError, ValueError):
@@ -49,8 +73,21 @@ QUATERNION_TOLERANCE = 1e-3  # max | |q| - 1 | of a unit quaternion accepted (as
 
 
 def as_rotation(R, field: str, tolerance: float = ROTATION_TOLERANCE) -> np.ndarray:
-    """``R`` as a finite 3x3 rotation matrix, or :class:`~rss_pin.errors.RotationError` (a
-    reflection, a scaled or sheared matrix) / ``ShapeError`` / ``NonFiniteInputError``."""
+    """Check that an input is a finite 3x3 rotation matrix.
+
+    Args:
+        R: The matrix.
+        field: Its name, for the error.
+        tolerance: The largest ``|R^T R - I|`` accepted.
+
+    Returns:
+        ``R`` as a float array.
+
+    Raises:
+        RotationError: A reflection, or a scaled or sheared matrix.
+        ShapeError: It is not 3x3.
+        NonFiniteInputError: An entry is not finite.
+    """
     R = as_finite(R, field, (3, 3))
     with np.errstate(over="ignore", invalid="ignore"):  # huge entries overflow: refused below
         dev = float(np.abs(R.T @ R - np.eye(3)).max())
@@ -62,7 +99,21 @@ def as_rotation(R, field: str, tolerance: float = ROTATION_TOLERANCE) -> np.ndar
 
 
 def as_unit_quaternion(q, field: str, tolerance: float = QUATERNION_TOLERANCE) -> np.ndarray:
-    """``q = [w, x, y, z]`` as a finite unit quaternion (normalised), or an error naming ``field``."""
+    """Check that an input is a finite unit quaternion ``[w, x, y, z]``, and normalise it.
+
+    Args:
+        q: The quaternion.
+        field: Its name, for the error.
+        tolerance: The largest ``| |q| - 1 |`` accepted.
+
+    Returns:
+        ``q / |q|``.
+
+    Raises:
+        RotationError: Its norm is further than ``tolerance`` from 1.
+        ShapeError: It does not have four entries.
+        NonFiniteInputError: An entry is not finite.
+    """
     q = as_finite(q, field, (4,))
     with np.errstate(over="ignore"):  # huge entries overflow to inf: refused below
         n = float(np.linalg.norm(q))
@@ -72,7 +123,16 @@ def as_unit_quaternion(q, field: str, tolerance: float = QUATERNION_TOLERANCE) -
 
 
 def rpy_to_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
-    """Rotation matrix ``Rz(yaw) Ry(pitch) Rx(roll)``."""
+    """The rotation matrix ``Rz(yaw) Ry(pitch) Rx(roll)``.
+
+    Args:
+        roll: About x [rad].
+        pitch: About y [rad].
+        yaw: About z [rad].
+
+    Returns:
+        The (3, 3) rotation.
+    """
     cr, sr = math.cos(roll), math.sin(roll)
     cp, sp = math.cos(pitch), math.sin(pitch)
     cy, sy = math.cos(yaw), math.sin(yaw)
@@ -86,7 +146,14 @@ def rpy_to_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
 
 
 def rpy_to_matrix_batch(rpy: np.ndarray) -> np.ndarray:
-    """Vectorised :func:`rpy_to_matrix`: ``(N, 3)`` angles to ``(N, 3, 3)`` matrices."""
+    """Vectorised :func:`rpy_to_matrix`.
+
+    Args:
+        rpy: ``(N, 3)`` roll, pitch and yaw [rad].
+
+    Returns:
+        ``(N, 3, 3)`` rotations.
+    """
     cr, cp, cy = np.cos(rpy).T
     sr, sp, sy = np.sin(rpy).T
     R = np.empty((rpy.shape[0], 3, 3))
@@ -103,7 +170,14 @@ def rpy_to_matrix_batch(rpy: np.ndarray) -> np.ndarray:
 
 
 def matrix_to_rpy(R: np.ndarray) -> np.ndarray:
-    """Inverse of :func:`rpy_to_matrix` (pitch in [-pi/2, pi/2])."""
+    """The roll, pitch and yaw of a rotation: the inverse of :func:`rpy_to_matrix`.
+
+    Args:
+        R: A (3, 3) rotation.
+
+    Returns:
+        ``[roll, pitch, yaw]`` [rad], pitch in [-pi/2, pi/2].
+    """
     pitch = math.atan2(-R[2, 0], math.hypot(R[0, 0], R[1, 0]))
     roll = math.atan2(R[2, 1], R[2, 2])
     yaw = math.atan2(R[1, 0], R[0, 0])
@@ -111,7 +185,14 @@ def matrix_to_rpy(R: np.ndarray) -> np.ndarray:
 
 
 def matrix_to_rpy_batch(R: np.ndarray) -> np.ndarray:
-    """Vectorised :func:`matrix_to_rpy`: ``(N, 3, 3)`` to ``(N, 3)``."""
+    """Vectorised :func:`matrix_to_rpy`.
+
+    Args:
+        R: ``(N, 3, 3)`` rotations.
+
+    Returns:
+        ``(N, 3)`` roll, pitch and yaw [rad].
+    """
     pitch = np.arctan2(-R[:, 2, 0], np.hypot(R[:, 0, 0], R[:, 1, 0]))
     roll = np.arctan2(R[:, 2, 1], R[:, 2, 2])
     yaw = np.arctan2(R[:, 1, 0], R[:, 0, 0])
@@ -119,12 +200,26 @@ def matrix_to_rpy_batch(R: np.ndarray) -> np.ndarray:
 
 
 def skew(w) -> np.ndarray:
-    """The 3x3 matrix ``[w]`` with ``[w] @ v == cross(w, v)``."""
+    """The skew-symmetric matrix of a 3-vector.
+
+    Args:
+        w: The vector (3,).
+
+    Returns:
+        The (3, 3) ``[w]`` with ``[w] @ v == cross(w, v)``.
+    """
     return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
 
 
 def exp_so3(w) -> np.ndarray:
-    """Rodrigues' formula: the rotation ``exp([w])`` for a rotation vector ``w`` [rad]."""
+    """Rodrigues' formula: the rotation of a rotation vector.
+
+    Args:
+        w: The rotation vector (3,) [rad].
+
+    Returns:
+        The (3, 3) rotation ``exp([w])``.
+    """
     th2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2]
     K = skew(w)
     if th2 < 1e-16:
@@ -134,7 +229,15 @@ def exp_so3(w) -> np.ndarray:
 
 
 def cross(a, b) -> np.ndarray:
-    """``a x b`` for two 3-vectors (``np.cross`` costs ~10 us a call on 3-vectors; this ~1 us)."""
+    """The cross product of two 3-vectors, without ``np.cross``'s overhead for general shapes.
+
+    Args:
+        a: A 3-vector.
+        b: A 3-vector.
+
+    Returns:
+        ``a x b`` (3,).
+    """
     a0, a1, a2 = float(a[0]), float(a[1]), float(a[2])
     b0, b1, b2 = float(b[0]), float(b[1]), float(b[2])
     return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])

@@ -220,10 +220,18 @@ class Controller:
 
     # -- the tick -------------------------------------------------------------------------------
     def step_twist(self, twist) -> TickResult:
-        """One tick with the payload twist ``[v; w]`` of {P} in {0} commanded [m/s, rad/s].
+        """One tick with a payload twist commanded.
 
-        A non-finite or misshapen twist raises :class:`~rss_pin.errors.NonFiniteInputError`
-        (nothing moves); a command beyond the limits is scaled down and flagged ``saturated``.
+        A command beyond the limits is scaled down and flagged ``saturated``.
+
+        Args:
+            twist: The payload twist ``[v; w]`` of {P} in {0} [m/s, rad/s].
+
+        Returns:
+            The tick's legs, aux, poses reached, twist applied, scale and flags.
+
+        Raises:
+            NonFiniteInputError: ``twist`` is not six finite numbers (nothing moves).
         """
         t = np.asarray(twist, dtype=float)
         if t.shape != (6,):
@@ -238,10 +246,19 @@ class Controller:
             ws_plat=c.ws_plat, ws_aux=c.ws_aux, saturated=braked or s < 1.0 - 1e-9, platform=self.platform)
 
     def tick(self, twist) -> tuple[bool, float, np.ndarray]:
-        """:meth:`step_twist` without its :class:`TickResult` (the simulator loop's call): the
-        same tick, read from the controller after it (:attr:`joints`, ``aux``, ``pw``, ``Rw``).
-        ``twist`` must be a ``(6,)`` float array. Returns ``(saturated, s, applied)``: the payload
-        twist applied is ``s * applied``."""
+        """:meth:`step_twist` without its :class:`TickResult`: the simulator loop's call.
+
+        The tick's result is read from the controller after it (:attr:`joints`, ``aux``, ``pw``, ``Rw``).
+
+        Args:
+            twist: The payload twist ``[v; w]`` of {P} in {0}, a ``(6,)`` float array.
+
+        Returns:
+            ``(saturated, s, applied)``, the payload twist applied being ``s * applied``.
+
+        Raises:
+            NonFiniteInputError: ``twist`` is not six finite numbers (nothing moves).
+        """
         if twist.shape != (6,):
             twist = as_finite(twist, "twist", (6,))
         s, applied, _, braked = self._step(twist)
@@ -395,11 +412,20 @@ class Controller:
     def step(self, wrench=None, operator_input=None) -> TickResult:
         """One tick driven by the spacecraft dynamics.
 
-        ``wrench``: the external wrench ``F_ext = [f; tau]`` in {S} (torque about the origin of
-        {S}), e.g. from :mod:`rss_pin.zerog.payload`; ``operator_input``: the operator's attitude-control
-        wrench at the centre of mass, in {0}. Both are moved to the centre of mass, in {0}, and
-        summed; the spacecraft's twist becomes the payload command. When the tick saturates the
-        spacecraft's velocity is set to what the platform could do (an inelastic stop).
+        Both wrenches are moved to the centre of mass, in {0}, and summed; the spacecraft's twist
+        becomes the payload command. When the tick saturates, the spacecraft's velocity is set to what
+        the platform could do (an inelastic stop).
+
+        Args:
+            wrench: The external wrench ``F_ext = [f; tau]`` in {S} (torque about the origin of {S}),
+                e.g. from :mod:`rss_pin.zerog.payload`.
+            operator_input: The operator's attitude-control wrench at the centre of mass, in {0}.
+
+        Returns:
+            The tick's legs, aux, poses reached, twist applied, scale and flags.
+
+        Raises:
+            NonFiniteInputError: A wrench is not six finite numbers (nothing moves).
         """
         F = np.zeros(6)
         com_w = self.pw + self.Rw @ self.com

@@ -12,14 +12,13 @@ twists put it (``drift_*``).
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from ..io import writable
+from ..io import save_log
 from ..platform.kinematics import ForwardKinematics
 from ..platform.model import Platform
 from ..spatial import in_range, matrix_to_rpy_batch
@@ -49,18 +48,15 @@ class RunLog:
         return self.data[:, COLUMNS.index(name)]
 
     def save(self, path) -> Path:
-        """CSV, or Parquet when the path ends in ``.parquet`` (needs pyarrow)."""
-        path = writable(path)
-        if path.suffix.lower() == ".parquet":
-            import pyarrow as pa
-            import pyarrow.parquet as pq
+        """Save the log (:func:`~rss_pin.io.save_log`), its header in a Parquet file's metadata.
 
-            table = pa.table({c: self.data[:, k] for k, c in enumerate(COLUMNS)})
-            table = table.replace_schema_metadata({"rss_pin": json.dumps(self.header())})
-            pq.write_table(table, path)
-        else:
-            np.savetxt(path, self.data, delimiter=",", header=",".join(COLUMNS), comments="", fmt="%.10g")
-        return path
+        Args:
+            path: The file: CSV, or Parquet when it ends in ``.parquet``.
+
+        Returns:
+            The path written.
+        """
+        return save_log(path, COLUMNS, self.data, self.header())
 
     def header(self) -> dict:
         return {"platform": self.platform, "scenario": self.scenario, "strategy": self.strategy,
@@ -77,9 +73,27 @@ def _reach_coordinate(log_cols, scen: Scenario, revolute: bool) -> np.ndarray:
 
 def run(platform: Platform, scenario, strategy="workspace", dt: float = 1e-3, *, duration: float | None = None,
         path=None, check_fk: bool = True, progress=None, view=None, **controller_args) -> RunLog:
-    """Simulate ``scenario`` (a name or a :class:`Scenario`) with ``strategy``; return the log.
+    """Simulate a scenario with a strategy, a tick at a time.
 
-    ``view``: a :class:`~rss_pin.viz.live.LiveView` given each tick's row as it is logged."""
+    Args:
+        platform: The platform.
+        scenario: A scenario's name or a :class:`~rss_pin.allocation.scenarios.Scenario`.
+        strategy: The allocation strategy's name.
+        dt: The tick [s].
+        duration: The scenario's length [s] (default: its own).
+        path: A twist or wrench CSV file, for the scenarios that read one.
+        check_fk: Check each tick's legs against forward kinematics.
+        progress: Called with 1000 every 1000 ticks (a progress bar's ``update``).
+        view: A :class:`~rss_pin.viz.live.LiveView` given each tick's row as it is logged.
+        **controller_args: Passed to :class:`~rss_pin.allocation.controller.Controller`.
+
+    Returns:
+        The run's log and its metrics.
+
+    Raises:
+        OutOfRangeError: ``dt`` or the number of ticks is out of range.
+        ChoiceError: The scenario or the strategy is unknown.
+    """
     P = platform
     dt = in_range(dt, "dt", 0.0, 1.0, open_lower=True)
     scen = scenario if isinstance(scenario, Scenario) else make_scenario(scenario, P, duration, path)

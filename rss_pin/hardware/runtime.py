@@ -637,7 +637,14 @@ class LabRuntime:
 
     # -- the loop --------------------------------------------------------------------------------
     def run(self) -> dict:
-        """Set up, move, tare, run, stop; returns the summary (also in the log)."""
+        """Set up, move, tare, run and stop.
+
+        Returns:
+            The run's summary of timing, holds, biases, streams and docking figures (also in the log).
+
+        Raises:
+            LabFault: The lab could not be reached, or failed during the set-up (no log is left).
+        """
         c = self.c
         main = threading.current_thread() is threading.main_thread()
         old = {}
@@ -1135,9 +1142,23 @@ def docking_figures(path, docking: Docking) -> dict | None:
 
 
 def run_lab(config, log, duration: float | None = None, out=print, view=None, controller=None) -> dict:
-    """``rss-pin lab run``: :class:`LabRuntime` of the checked ``config`` (a mapping or path);
-    ``view``: a :class:`~rss_pin.viz.live.LiveView` given each tick's row; ``controller``: the
-    user's, called each tick of the run (default: the docking configuration's)."""
+    """Run the lab over the network (``rss-pin lab run``).
+
+    Args:
+        config: A lab configuration: a mapping or a YAML path (checked here), or one already checked.
+        log: The log folder (never overwritten).
+        duration: Of the run phase [s] (``None``: the configuration's, else until stopped).
+        out: Where lines for the operator go (``print``-like; ``None``: nowhere).
+        view: A :class:`~rss_pin.viz.live.LiveView` given each tick's row.
+        controller: The user's, called each tick of the run (default: the docking configuration's).
+
+    Returns:
+        The run's summary (also in the log), its docking figures under ``docking``.
+
+    Raises:
+        ConfigError: A key of the configuration is wrong.
+        LabFault: The lab could not be reached, or failed during the set-up.
+    """
     from .config import lab_config
 
     c = config if isinstance(config, dict) and "emulator" in config else lab_config(config)

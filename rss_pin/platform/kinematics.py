@@ -27,12 +27,30 @@ from .model import Platform
 
 
 def leg_vectors(platform: Platform, p, R) -> np.ndarray:
-    """``(6, 3)`` leg vectors :math:`d_i = p + R b_i - a_i` in {C} [m]."""
+    """The six leg vectors :math:`d_i = p + R b_i - a_i`, in {C}.
+
+    Args:
+        platform: The platform.
+        p: Position of {P} in {C} (3,) [m].
+        R: Rotation of {P} in {C} (3, 3).
+
+    Returns:
+        ``(6, 3)`` leg vectors [m], base anchor to top anchor.
+    """
     return p + platform.top_anchors @ R.T - platform.base_anchors
 
 
 def cone_angles(platform: Platform, R, d) -> tuple[np.ndarray, np.ndarray]:
-    """Angles [rad] of each leg from its universal cone axis (in {C}) and spherical axis (in {P})."""
+    """Each leg's angles from its universal cone axis and from its spherical axis.
+
+    Args:
+        platform: The platform.
+        R: Rotation of {P} in {C} (3, 3).
+        d: The leg vectors (:func:`leg_vectors`) (6, 3) [m].
+
+    Returns:
+        ``(universal, spherical)``, two (6,) arrays [rad], the first in {C}, the second in {P}.
+    """
     u = d / np.sqrt((d * d).sum(axis=1))[:, None]
     cu = (u * platform.universal_axes).sum(axis=1)
     cs = ((u @ R) * platform.spherical_axes).sum(axis=1)
@@ -40,9 +58,20 @@ def cone_angles(platform: Platform, R, d) -> tuple[np.ndarray, np.ndarray]:
 
 
 def check_pose(platform: Platform, p, R, tolerance: float = 0.0) -> None:
-    """Raise :class:`UnreachablePoseError` for the worst limit the pose passes by more than
-    ``tolerance`` [m or rad], if any; a position that is not a finite 3-vector or a matrix that is
-    not a rotation raises too (a NaN pose is never "reachable")."""
+    """Check that a pose is within every stroke, cone and the plate's yaw limit.
+
+    Args:
+        platform: The platform.
+        p: Position of {P} in {C} (3,) [m].
+        R: Rotation of {P} in {C} (3, 3).
+        tolerance: How far past a limit still passes [m or rad].
+
+    Raises:
+        UnreachablePoseError: The worst limit the pose passes by more than ``tolerance``, with the
+            leg, the value and the limit.
+        NonFiniteInputError: ``p`` or ``R`` is not finite (a NaN pose is never reachable).
+        RotationError: ``R`` is not a rotation.
+    """
     P = platform
     p = as_finite(p, "p", (3,))
     R = as_rotation(R, "R")
@@ -62,10 +91,21 @@ def check_pose(platform: Platform, p, R, tolerance: float = 0.0) -> None:
 
 
 def leg_lengths(platform: Platform, p, R, check: bool = True) -> np.ndarray:
-    """Inverse kinematics: the six leg lengths [m] for the pose ``(p, R)`` of {P} in {C}.
+    """Inverse kinematics: the six leg lengths for a pose of {P} in {C}.
 
-    With ``check`` (the default) the inputs must be finite and the pose within every stroke and
-    cone, else :class:`~rss_pin.errors.UnreachablePoseError` names the leg and the excess.
+    Args:
+        platform: The platform.
+        p: Position of {P} in {C} (3,) [m].
+        R: Rotation of {P} in {C} (3, 3).
+        check: Check the input and every stroke and cone first (:func:`check_pose`).
+
+    Returns:
+        The six leg lengths (6,) [m].
+
+    Raises:
+        UnreachablePoseError: With ``check``, the pose passes a limit (the leg and the excess named).
+        NonFiniteInputError: With ``check``, ``p`` or ``R`` is not finite.
+        RotationError: With ``check``, ``R`` is not a rotation.
     """
     if check:
         p = as_finite(p, "p", (3,))
@@ -85,16 +125,39 @@ def _batch_leg_vectors(platform: Platform, positions, rotations):
 
 
 def leg_lengths_batch(platform: Platform, positions, rotations) -> np.ndarray:
-    """Vectorised IK: ``(N, 3)`` positions and ``(N, 3, 3)`` rotations to ``(N, 6)`` lengths [m].
+    """Vectorised inverse kinematics, without limit checks (see :func:`reachable_batch`).
 
-    No limit check (use :func:`reachable_batch`); non-finite input raises.
+    Args:
+        platform: The platform.
+        positions: ``(N, 3)`` positions of {P} in {C} [m].
+        rotations: ``(N, 3, 3)`` rotations of {P} in {C}.
+
+    Returns:
+        ``(N, 6)`` leg lengths [m].
+
+    Raises:
+        NonFiniteInputError: An input is not finite.
+        ShapeError: The shapes do not match.
     """
     d, _ = _batch_leg_vectors(platform, positions, rotations)
     return np.sqrt(np.einsum("nij,nij->ni", d, d))
 
 
 def reachable_batch(platform: Platform, positions, rotations) -> np.ndarray:
-    """``(N,)`` booleans: pose within every stroke, every cone and the plate's yaw limit."""
+    """Whether each pose is within every stroke, every cone and the plate's yaw limit.
+
+    Args:
+        platform: The platform.
+        positions: ``(N, 3)`` positions of {P} in {C} [m].
+        rotations: ``(N, 3, 3)`` rotations of {P} in {C}.
+
+    Returns:
+        ``(N,)`` booleans.
+
+    Raises:
+        NonFiniteInputError: An input is not finite.
+        ShapeError: The shapes do not match.
+    """
     d, Rs = _batch_leg_vectors(platform, positions, rotations)
     L = np.sqrt(np.einsum("nij,nij->ni", d, d))
     u = d / L[..., None]
@@ -108,12 +171,26 @@ def reachable_batch(platform: Platform, positions, rotations) -> np.ndarray:
 
 
 def closed_configuration(platform: Platform, p, R, aux: float = 0.0, check: bool = True) -> np.ndarray:
-    """The full Pinocchio configuration ``q`` (nq,) that closes all six loops, in closed form.
+    """The full Pinocchio configuration that closes all six loops, in closed form.
 
-    Universal angles from the leg direction in the universal-joint frame
-    (``Rx(u1) Ry(u2) e_z = [sin u2, -sin u1 cos u2, cos u1 cos u2]``), the prismatic extension
-    from the length, spherical angles from ``Rx(s1) Ry(s2) Rz(s3) = R_leg^T R R_socket``, and
-    the plate's free-flyer from its offset to the neutral placement.
+    Universal angles come from the leg direction in the universal joint's frame
+    (``Rx(u1) Ry(u2) e_z = [sin u2, -sin u1 cos u2, cos u1 cos u2]``), the prismatic extension from
+    the length, the spherical angles from ``Rx(s1) Ry(s2) Rz(s3) = R_leg^T R R_socket``, and the
+    plate's free-flyer from its offset to the neutral placement.
+
+    Args:
+        platform: The platform.
+        p: Position of {P} in {C} (3,) [m].
+        R: Rotation of {P} in {C} (3, 3).
+        aux: The aux axis's coordinate [m or rad].
+        check: Check the pose's limits first (:func:`check_pose`).
+
+    Returns:
+        The configuration ``q`` (``model.nq``,).
+
+    Raises:
+        UnreachablePoseError: With ``check``, the pose passes a limit.
+        NonFiniteInputError: ``p`` or ``R`` is not finite.
     """
     p = as_finite(p, "p", (3,))
     R = as_finite(R, "R", (3, 3))
@@ -143,7 +220,15 @@ def closed_configuration(platform: Platform, p, R, aux: float = 0.0, check: bool
 
 
 def loop_closure_residual(platform: Platform, q) -> float:
-    """Largest norm over the six closures of ``log6(tip^-1 socket)`` for configuration ``q``."""
+    """How far a configuration is from closing the six loops.
+
+    Args:
+        platform: The platform.
+        q: A Pinocchio configuration (``model.nq``,).
+
+    Returns:
+        The largest norm over the six closures of ``log6(tip^-1 socket)``.
+    """
     model = platform.model
     data = model.createData()
     pin.forwardKinematics(model, data, q)
@@ -156,22 +241,37 @@ def loop_closure_residual(platform: Platform, q) -> float:
 
 
 def inverse_jacobian(platform: Platform, p, R) -> np.ndarray:
-    """Analytic ``(6, 6)`` map from the twist ``[v; w]`` of {P} (in {C}) to leg rates [m/s].
+    """The analytic map from the plate's twist to the leg rates.
 
-    Row ``i`` is ``[n_i; (R b_i) x n_i]``.
+    Row ``i`` is ``[n_i; (R b_i) x n_i]``, with ``n_i`` the unit vector of leg ``i``.
+
+    Args:
+        platform: The platform.
+        p: Position of {P} in {C} (3,) [m].
+        R: Rotation of {P} in {C} (3, 3).
+
+    Returns:
+        The ``(6, 6)`` leg rates [m/s] per unit twist ``[v; w]`` of {P} in {C}.
     """
     return _k.inverse_jacobian(np.asarray(p, float), np.asarray(R, float),
                                platform.base_anchors, platform.top_anchors)[0]
 
 
 def inverse_jacobian_pinocchio(platform: Platform, q) -> np.ndarray:
-    """The inverse Jacobian from Pinocchio's constraint Jacobians at closed configuration ``q``.
+    r"""The inverse Jacobian from Pinocchio's constraint Jacobians, as an independent check.
 
-    With the stacked 36 x 43 Jacobian :math:`J_c` of the six 6D closures, every admissible
-    velocity satisfies :math:`J_c \\dot q = 0`. Holding the aux joint still and prescribing the
-    plate's free-flyer velocity :math:`\\nu` (body frame), the leg joints follow from
-    :math:`J_{c,legs} \\dot q_{legs} = -J_{c,plate} \\nu`; the prismatic rows are the leg rates.
-    The body velocity is then re-expressed as the twist ``[v; w]`` in {C}.
+    With the stacked 36 x 43 Jacobian :math:`J_c` of the six 6D closures, every admissible velocity
+    satisfies :math:`J_c \dot q = 0`. Holding the aux joint still and prescribing the plate's
+    free-flyer velocity :math:`\nu` (body frame), the leg joints follow from
+    :math:`J_{c,legs} \dot q_{legs} = -J_{c,plate} \nu`; the prismatic rows are the leg rates. The
+    body velocity is then re-expressed as the twist ``[v; w]`` in {C}.
+
+    Args:
+        platform: The platform.
+        q: A closed configuration (:func:`closed_configuration`).
+
+    Returns:
+        The ``(6, 6)`` leg rates [m/s] per unit twist ``[v; w]`` of {P} in {C}.
     """
     model = platform.model
     data = model.createData()
@@ -197,8 +297,21 @@ def inverse_jacobian_pinocchio(platform: Platform, q) -> np.ndarray:
 
 
 def jacobian(platform: Platform, p, R) -> np.ndarray:
-    """Forward ``(6, 6)`` Jacobian: twist ``[v; w]`` of {P} in {C} per unit leg rate; at a singular
-    pose :class:`~rss_pin.errors.SingularPoseError`."""
+    """The forward Jacobian: the plate's twist per unit leg rate.
+
+    Args:
+        platform: The platform.
+        p: Position of {P} in {C} (3,) [m].
+        R: Rotation of {P} in {C} (3, 3).
+
+    Returns:
+        The ``(6, 6)`` twist ``[v; w]`` of {P} in {C} per unit leg rate.
+
+    Raises:
+        SingularPoseError: The inverse Jacobian's condition number is 1e12 or more.
+        NonFiniteInputError: ``p`` or ``R`` is not finite.
+        RotationError: ``R`` is not a rotation.
+    """
     p = as_finite(p, "p", (3,))
     R = as_rotation(R, "R")
     Ji = inverse_jacobian(platform, p, R)
@@ -209,9 +322,17 @@ def jacobian(platform: Platform, p, R) -> np.ndarray:
 
 
 def condition_number(platform: Platform, p, R) -> float:
-    """2-norm condition number of the inverse Jacobian (``inf`` at a singular pose).
+    """The 2-norm condition number of the inverse Jacobian.
 
     Angular columns are scaled by the top radius so that the number is unit-consistent.
+
+    Args:
+        platform: The platform.
+        p: Position of {P} in {C} (3,) [m].
+        R: Rotation of {P} in {C} (3, 3).
+
+    Returns:
+        The condition number (``inf`` at a singular pose).
     """
     J = inverse_jacobian(platform, p, R)
     scale = float(np.max(np.linalg.norm(platform.top_anchors, axis=1)))
@@ -221,11 +342,25 @@ def condition_number(platform: Platform, p, R) -> float:
 
 
 def payload_jacobian(platform: Platform, aux: float, p, R) -> np.ndarray:
-    """The combined ``(6, 7)`` map of Eq. 2: twist of {P} in {0} per ``[aux rate, leg rates]``.
+    """The combined map of Eq. 2: the twist of {P} in {0} per aux rate and leg rates.
 
-    The twist ``[v; w]`` is the velocity of the origin of {P} and the angular velocity, in {0}
-    axes. Column 0 is the aux axis (a translation along its axis, or a rotation about it through
-    the carriage origin); columns 1..6 are the hexapod's Jacobian rotated into {0}.
+    The twist ``[v; w]`` is the velocity of the origin of {P} and the angular velocity, in {0} axes.
+    Column 0 is the aux axis (a translation along it, or a rotation about it through the carriage
+    origin); columns 1..6 are the hexapod's Jacobian rotated into {0}.
+
+    Args:
+        platform: The platform.
+        aux: The aux axis's coordinate [m or rad].
+        p: Position of {P} in {C} (3,) [m].
+        R: Rotation of {P} in {C} (3, 3).
+
+    Returns:
+        The ``(6, 7)`` twist per ``[aux rate, l1..l6 rates]``.
+
+    Raises:
+        SingularPoseError: The hexapod is at a singular pose.
+        NonFiniteInputError: An input is not finite.
+        RotationError: ``R`` is not a rotation.
     """
     aux = float(as_finite(aux, "aux", ()))
     p = as_finite(p, "p", (3,))
@@ -268,9 +403,21 @@ class ForwardKinematics:
         self.R = self.platform.neutral_rotation.copy()
 
     def solve(self, lengths, guess: tuple | None = None, check: bool = True) -> tuple[np.ndarray, np.ndarray]:
-        """Pose ``(p, R)`` of {P} in {C} with the given six leg lengths [m].
+        """The pose of {P} in {C} with the given six leg lengths.
 
-        With ``check`` the pose must also be within every cone (the strokes are always checked).
+        Args:
+            lengths: The six leg lengths (6,) [m].
+            guess: ``(p, R)`` to start from (default: the last solution).
+            check: Check every cone too (the strokes are always checked).
+
+        Returns:
+            ``(p, R)``, position (3,) [m] and rotation (3, 3).
+
+        Raises:
+            UnreachablePoseError: A length is outside its stroke, or (``check``) the pose passes a cone.
+            ConvergenceError: Newton's method did not converge (a singular pose, or lengths that are
+                unreachable together).
+            NonFiniteInputError: An input is not finite.
         """
         P = self.platform
         target = as_finite(lengths, "lengths", (6,))
@@ -296,7 +443,20 @@ class ForwardKinematics:
 
 
 def forward_kinematics(platform: Platform, lengths, guess: tuple | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """One-shot :class:`ForwardKinematics` from ``guess`` (default: neutral)."""
+    """One-shot forward kinematics (:class:`ForwardKinematics`).
+
+    Args:
+        platform: The platform.
+        lengths: The six leg lengths (6,) [m].
+        guess: ``(p, R)`` to start from (default: the neutral pose).
+
+    Returns:
+        ``(p, R)``, position (3,) [m] and rotation (3, 3) of {P} in {C}.
+
+    Raises:
+        UnreachablePoseError: A length is outside its stroke, or the pose passes a cone.
+        ConvergenceError: Newton's method did not converge.
+    """
     return ForwardKinematics(platform).solve(lengths, guess)
 
 

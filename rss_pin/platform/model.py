@@ -120,20 +120,44 @@ class Platform:
         return self.length_max - self.length_min
 
     def pose_from_offset(self, offset) -> tuple[np.ndarray, np.ndarray]:
-        """Pose ``(p, R)`` of {P} in {C} from ``[x, y, z, roll, pitch, yaw]`` offset from neutral.
+        """The pose of {P} in {C} at an offset from neutral.
 
         ``p = p0 + [x, y, z]`` and ``R = Rz(yaw) Ry(pitch) Rx(roll) R0``.
+
+        Args:
+            offset: ``[x, y, z, roll, pitch, yaw]`` from the neutral pose [m, rad].
+
+        Returns:
+            ``(p, R)``, position (3,) [m] and rotation (3, 3).
+
+        Raises:
+            NonFiniteInputError: ``offset`` is not six finite numbers.
         """
         o = as_finite(offset, "offset", (6,))
         return self.neutral_position + o[:3], rpy_to_matrix(*o[3:]) @ self.neutral_rotation
 
     def offset_from_pose(self, p, R) -> np.ndarray:
-        """Inverse of :meth:`pose_from_offset`."""
+        """The offset from neutral of a pose of {P} in {C}: the inverse of :meth:`pose_from_offset`.
+
+        Args:
+            p: Position (3,) [m].
+            R: Rotation (3, 3).
+
+        Returns:
+            ``[x, y, z, roll, pitch, yaw]`` [m, rad].
+        """
         return np.concatenate([np.asarray(p) - self.neutral_position,
                                matrix_to_rpy(np.asarray(R) @ self.neutral_rotation.T)])
 
     def carriage_pose(self, aux: float) -> tuple[np.ndarray, np.ndarray]:
-        """Pose ``(o, R)`` of {C} in {0} at aux position ``aux`` [m or rad]."""
+        """The pose of the carriage frame {C} in {0} at an aux position.
+
+        Args:
+            aux: The aux axis's coordinate [m or rad].
+
+        Returns:
+            ``(o, R)``, origin (3,) [m] and rotation (3, 3).
+        """
         M = self.carriage_placement
         if self.aux.kind == "prismatic":
             return M.translation + M.rotation @ (aux * self.aux.axis_local), M.rotation.copy()
@@ -141,7 +165,16 @@ class Platform:
         return M.translation.copy(), M.rotation @ Ra
 
     def world_pose(self, aux: float, p, R) -> tuple[np.ndarray, np.ndarray]:
-        """Pose of {P} in {0} from the aux position and the pose ``(p, R)`` of {P} in {C}."""
+        """The pose of {P} in {0} from the aux position and the pose of {P} in {C}.
+
+        Args:
+            aux: The aux axis's coordinate [m or rad].
+            p: Position of {P} in {C} (3,) [m].
+            R: Rotation of {P} in {C} (3, 3).
+
+        Returns:
+            ``(p, R)`` of {P} in {0}.
+        """
         o, Rc = self.carriage_pose(aux)
         return o + Rc @ p, Rc @ R
 
@@ -192,7 +225,19 @@ def _check_limits(source, aux: AuxAxis, closures, lmin, lmax, vel) -> None:
 
 
 def from_urdf_text(text: str, source="<urdf>") -> Platform:
-    """Build a :class:`Platform` from URDF text (see :func:`load_platform`)."""
+    """Build a :class:`Platform` from URDF text (see :func:`load_platform`).
+
+    Args:
+        text: The URDF.
+        source: Where it came from, for errors.
+
+    Returns:
+        The platform.
+
+    Raises:
+        ModelError: The text is not valid XML, or a joint, link, limit or the ``rss_pin_platform``
+            element is missing or wrong (the file and the element named).
+    """
     try:
         root = ET.fromstring(text)
     except ET.ParseError as exc:
@@ -307,10 +352,20 @@ def from_urdf_text(text: str, source="<urdf>") -> Platform:
 
 
 def load_platform(which="slide") -> Platform:
-    """Load a platform: ``"slide"``, ``"rotary"``, or a path to a ``.urdf`` or ``.yaml`` geometry.
+    """Load a platform by name or from a file.
 
     A name loads the committed ``urdf/NAME.urdf``; a YAML geometry is expanded through the xacro
-    macro first. Raises :class:`~rss_pin.errors.ModelError` naming the file and the element.
+    macro first.
+
+    Args:
+        which: ``"slide"``, ``"rotary"``, or a path to a ``.urdf`` or ``.yaml`` geometry.
+
+    Returns:
+        The platform.
+
+    Raises:
+        ModelError: The file does not exist, cannot be read, or is not a platform (the file and the
+            element named).
     """
     if isinstance(which, str) and which in _urdf.PLATFORMS:
         path = _urdf.URDF_DIR / f"{which}.urdf"

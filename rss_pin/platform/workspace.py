@@ -72,7 +72,20 @@ def _yaw_args(platform: Platform, p, R):
 
 
 def x_interval(platform: Platform, p, R) -> Interval:
-    """Exact interval of the x offset of {P} (along the aux axis, in {C}) at pose ``(p, R)``."""
+    """The exact interval of the x offset of {P} along the aux axis, in {C}, at a pose.
+
+    Args:
+        platform: The platform.
+        p: Position of {P} in {C} (3,) [m].
+        R: Rotation of {P} in {C} (3, 3).
+
+    Returns:
+        The interval [m] and the limit met at each end.
+
+    Raises:
+        UnreachablePoseError: The pose itself is not reachable (the leg and the excess named).
+        NonFiniteInputError: ``p`` or ``R`` is not finite.
+    """
     p = as_finite(p, "p", (3,))
     R = as_finite(R, "R", (3, 3))
     x0 = float((p - platform.neutral_position) @ platform.aux.axis_local)
@@ -82,11 +95,22 @@ def x_interval(platform: Platform, p, R) -> Interval:
 
 
 def yaw_interval(platform: Platform, p, R) -> Interval:
-    """Exact interval of the yaw of {P} about the aux axis (in {C}) at pose ``(p, R)`` [rad].
+    """The exact interval of the yaw of {P} about the aux axis, in {C}, at a pose.
 
     The yaw coordinate is the one of ``R = Rz(yaw) Ry(pitch) Rx(roll)``: rotating {P} about the
-    carriage z axis through its own origin, position held. The interval stays within a half turn
-    of the current yaw.
+    carriage z axis through its own origin, position held.
+
+    Args:
+        platform: The platform.
+        p: Position of {P} in {C} (3,) [m].
+        R: Rotation of {P} in {C} (3, 3).
+
+    Returns:
+        The interval [rad], within a half turn of the current yaw, and the limit met at each end.
+
+    Raises:
+        UnreachablePoseError: As :func:`x_interval`.
+        NonFiniteInputError: As :func:`x_interval`.
     """
     p = as_finite(p, "p", (3,))
     R = as_finite(R, "R", (3, 3))
@@ -95,20 +119,44 @@ def yaw_interval(platform: Platform, p, R) -> Interval:
 
 
 def aux_interval(platform: Platform, p, R) -> Interval:
-    """:func:`x_interval` for a prismatic aux axis, :func:`yaw_interval` for a revolute one."""
+    """The exact interval along the aux axis: :func:`x_interval` or :func:`yaw_interval` by its kind.
+
+    Args:
+        platform: The platform.
+        p: Position of {P} in {C} (3,) [m].
+        R: Rotation of {P} in {C} (3, 3).
+
+    Returns:
+        The interval [m or rad] and the limit met at each end.
+
+    Raises:
+        UnreachablePoseError: The pose itself is not reachable (the leg and the excess named).
+        NonFiniteInputError: ``p`` or ``R`` is not finite.
+    """
     return x_interval(platform, p, R) if platform.aux.kind == "prismatic" else yaw_interval(platform, p, R)
 
 
 def eq5_interval(platform: Platform, offset, plat_max=PLAT_MAX, yaw_max: float = YAW_MAX) -> tuple[float, float]:
-    r"""The paper's Eq. 5 approximation of the interval, from the pose offset ``[x y z r p y]``.
+    r"""The paper's Eq. 5 approximation of the interval, from the pose offset.
 
     .. math:: x_{bound} = x_{max} \cos\!\big(\tfrac{\pi}{2}\tfrac{y}{y_{max}}\big)
               \cos\!\big(\tfrac{\pi}{2}\tfrac{z}{z_{max}}\big)
 
-    with ``plat_max = +-[0.45, 0.45, 0.30] m``, ignoring orientation; the interval is
-    ``[-x_bound, x_bound]`` (empty, ``(0, 0)``, outside the box). For the rotary platform the
+    with ``plat_max = +-[0.45, 0.45, 0.30] m``, ignoring orientation. For the rotary platform the
     paper gives no formula; the analogue used here is
     ``yaw_bound = yaw_max cos(pi/2 x/x_max) cos(pi/2 y/y_max) cos(pi/2 z/z_max)``.
+
+    Args:
+        platform: The platform (its aux axis's kind picks the formula).
+        offset: ``[x, y, z, roll, pitch, yaw]`` from neutral [m, rad].
+        plat_max: The box's half extents ``[x_max, y_max, z_max]`` [m].
+        yaw_max: The rotary analogue's largest yaw [rad].
+
+    Returns:
+        ``(-bound, bound)``; ``(0, 0)`` outside the box.
+
+    Raises:
+        NonFiniteInputError: ``offset`` is not six finite numbers.
     """
     o = as_finite(offset, "offset", (6,))
     xm, ym, zm = plat_max
@@ -124,9 +172,19 @@ def eq5_interval(platform: Platform, offset, plat_max=PLAT_MAX, yaw_max: float =
 
 
 def bisection_interval(platform: Platform, p, R, tol: float = 1e-12, span: float | None = None) -> tuple[float, float]:
-    """Brute-force reference for :func:`aux_interval`: march out, then bisect the feasibility edge.
+    """A brute-force reference for :func:`aux_interval`: march out, then bisect the feasibility edge.
 
-    Slow on purpose; used by the tests and as the benchmark baseline.
+    Slow on purpose; the tests and the benchmark's baseline use it.
+
+    Args:
+        platform: The platform.
+        p: Position of {P} in {C} (3,) [m].
+        R: Rotation of {P} in {C} (3, 3).
+        tol: The bisection's tolerance [m or rad].
+        span: How far to march each way (default 2 m, or a half turn).
+
+    Returns:
+        ``(lo, hi)`` [m or rad].
     """
     e = platform.aux.axis_local
     prismatic = platform.aux.kind == "prismatic"
@@ -156,10 +214,20 @@ def bisection_interval(platform: Platform, p, R, tol: float = 1e-12, span: float
 
 
 def workspace_map(platform: Platform, u, v, plane: str = "yz", offset=None) -> np.ndarray:
-    """Grid map of the exact interval over a plane of offsets: ``(len(v), len(u), 2)`` [lo, hi].
+    """The exact interval over a grid of offsets in a plane.
 
-    ``plane`` names the two offset coordinates varied (``"yz"``, ``"xy"``, ``"xz"``); the rest
-    come from ``offset`` (default neutral). Unreachable grid points hold NaN.
+    Args:
+        platform: The platform.
+        u: The first coordinate's values [m].
+        v: The second coordinate's values [m].
+        plane: The two offset coordinates varied: ``"yz"``, ``"xy"`` or ``"xz"``.
+        offset: The other coordinates, ``[x, y, z, roll, pitch, yaw]`` (default: neutral).
+
+    Returns:
+        ``(len(v), len(u), 2)`` values ``[lo, hi]``, one a grid point; NaN where it is unreachable.
+
+    Raises:
+        NonFiniteInputError: ``offset`` is not six finite numbers.
     """
     base = np.zeros(6) if offset is None else as_finite(offset, "offset", (6,)).copy()
     idx = ["xyz".index(plane[0]), "xyz".index(plane[1])]
@@ -178,12 +246,24 @@ def workspace_map(platform: Platform, u, v, plane: str = "yz", offset=None) -> n
 
 
 def box_reachable(platform: Platform, half_extents, R=None, center=None) -> bool:
-    """Exact test: is the whole axis-aligned box ``center +- half_extents`` reachable at ``R``?
+    """Whether the whole axis-aligned box ``center +- half_extents`` is reachable at ``R``, exactly.
 
     At fixed orientation each leg's feasible positions are a spherical shell intersected with two
-    convex cones (apex at the universal centre). The box lies inside a ball or a convex cone iff
-    its 8 corners do, and misses the inner ball iff its distance to the ball's centre is at least
+    convex cones (apex at the universal centre). The box lies inside a ball or a convex cone iff its
+    8 corners do, and misses the inner ball iff its distance to the ball's centre is at least
     ``length_min``; so corners plus one clamp per leg decide it exactly.
+
+    Args:
+        platform: The platform.
+        half_extents: The box's half extents (3,) [m].
+        R: The orientation (default: neutral).
+        center: The box's centre in {C} (default: the neutral position) [m].
+
+    Returns:
+        Whether every point of the box is reachable.
+
+    Raises:
+        NonFiniteInputError: An input is not finite.
     """
     h = as_finite(half_extents, "half_extents", (3,))
     R = platform.neutral_rotation if R is None else as_finite(R, "R", (3, 3))
@@ -199,7 +279,16 @@ def box_reachable(platform: Platform, half_extents, R=None, center=None) -> bool
 
 
 def largest_box_scale(platform: Platform, shape=PLAT_MAX, tol: float = 1e-6) -> float:
-    """Largest ``s`` with the box ``+- s * shape`` about neutral reachable (bisection on the exact test)."""
+    """The largest scale of a box about neutral that is reachable (bisection on :func:`box_reachable`).
+
+    Args:
+        platform: The platform.
+        shape: The box's half extents at scale 1 [m].
+        tol: The bisection's tolerance.
+
+    Returns:
+        The largest ``s`` with the box ``+- s * shape`` reachable.
+    """
     lo, hi = 0.0, 1.0
     while box_reachable(platform, np.multiply(hi, shape)):
         lo, hi = hi, 2 * hi

@@ -112,7 +112,19 @@ def _merge(base: dict, user, path, where=""):
 
 
 def dock_config(user=None, path="<config>") -> dict:
-    """The checked configuration: ``user`` (a mapping, a YAML path, or ``None``) over the defaults."""
+    """The checked docking configuration: the user's keys over the defaults.
+
+    Args:
+        user: A mapping, a YAML path, or ``None`` (the defaults).
+        path: The file the mapping came from, for errors.
+
+    Returns:
+        The full configuration, every key checked.
+
+    Raises:
+        ConfigError: A key is unknown or its value wrong (the file, the key, the value and the
+            limit named), or the YAML file cannot be read or parsed.
+    """
     if isinstance(user, str | Path):
         path = Path(user)
         user = read_yaml(path) or {}

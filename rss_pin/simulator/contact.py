@@ -68,7 +68,16 @@ class ContactLaw:
         return 1.5 if self.law == "hunt-crossley" else float(self.exponent)
 
     def normal_force(self, d: float, dd: float) -> float:
-        """``f_n`` [N] at penetration ``d`` [m] and rate ``dd`` [m/s] (zero out of contact)."""
+        """The normal force at a penetration and its rate.
+
+        Args:
+            d: The penetration [m] (negative: apart).
+            dd: Its rate [m/s].
+
+        Returns:
+            ``max(0, k d + c dd)`` for the linear law, ``max(0, d^n (k + c dd))`` for a power law [N];
+        zero out of contact.
+        """
         return _k.normal_force(self.code, self.stiffness, self.damping, float(d), float(dd))
 
 
@@ -87,13 +96,30 @@ class ContactState:
 
 
 def contact_state(tip_B, face_B, normal_B, half_size, c_c, R_c, v_c, w_c, c_t, R_t, v_t, w_t) -> ContactState:
-    """Contact kinematics from both bodies' states in {L}: ``c`` centre of mass, ``R`` orientation,
-    ``v``, ``w`` velocity of the centre of mass and angular velocity; ``*_B`` points and the normal
-    in each body's frame. The penetration's rate is that of the target's material point under the
-    tip against the tip's, along the normal (the normal's turning drops out); the slip is the tip's
-    over the face; the tip is over the face when its offset within the face's plane, in the face's
-    axes, is within ``half_size`` (any, for ``half_size <= 0``). Compiled:
-    :func:`rss_pin._kernels.pair_kinematics`."""
+    """The contact's kinematics from both bodies' states in {L}.
+
+    The penetration's rate is that of the target's material point under the tip against the tip's,
+    along the normal (the normal's turning drops out). The slip is the tip's over the face. The tip
+    is over the face when its offset within the face's plane, in the face's axes, is within
+    ``half_size`` (any, for ``half_size <= 0``).
+
+    Args:
+        tip_B: The probe's tip in the chaser's body frame (3,) [m].
+        face_B: A point of the face in the target's body frame (3,) [m].
+        normal_B: The face's outward normal in the target's body frame (3,).
+        half_size: The face's half size [m].
+        c_c: The chaser's centre of mass in {L} (3,) [m].
+        R_c: The chaser's orientation (3, 3).
+        v_c: The chaser's velocity (3,) [m/s].
+        w_c: The chaser's angular velocity (3,) [rad/s].
+        c_t: The target's centre of mass in {L} (3,) [m].
+        R_t: The target's orientation (3, 3).
+        v_t: The target's velocity (3,) [m/s].
+        w_t: The target's angular velocity (3,) [rad/s].
+
+    Returns:
+        The penetration, its rate, the tip, the normal, the slip and whether the tip is over the face.
+    """
     f = np.asarray
     return ContactState(*_k.pair_kinematics(f(tip_B, float), f(face_B, float), f(normal_B, float), float(half_size),
                                             f(c_c, float), f(R_c, float), f(v_c, float), f(w_c, float), f(c_t, float),
@@ -101,7 +127,7 @@ def contact_state(tip_B, face_B, normal_B, half_size, c_c, R_c, v_c, w_c, c_t, R
 
 
 def restitution_1dof(stiffness: float, damping: float, m1: float, m2: float) -> float:
-    r"""Restitution of a central impact under :math:`f = \max(0, k d + c\dot d)`, continuous time.
+    r"""The restitution of a central impact under :math:`f = \max(0, k d + c\dot d)`, in continuous time.
 
     With the reduced mass :math:`\mu = m_1 m_2/(m_1+m_2)`, :math:`\omega_n = \sqrt{k/\mu}`,
     :math:`\zeta = c/(2\sqrt{k\mu})`, the compression starts at ``d = 0, d' = v_0`` and, while the
@@ -109,6 +135,15 @@ def restitution_1dof(stiffness: float, damping: float, m1: float, m2: float) -> 
     when ``k d + c d' = 0`` (at :math:`\tan\omega_d t = -c\omega_d/(k - c\zeta\omega_n)`, in the
     second quarter period); then :math:`e = -\dot d(t_e)/v_0`. This is not
     :math:`e^{-\zeta\pi/\sqrt{1-\zeta^2}}`, which holds for a force that may pull.
+
+    Args:
+        stiffness: ``k`` [N/m].
+        damping: ``c`` [N s/m].
+        m1: One body's mass [kg].
+        m2: The other's [kg].
+
+    Returns:
+        The restitution ``e`` in [0, 1].
     """
     from scipy.optimize import brentq  # (scipy.optimize is slow to import, and a loop needs none of it)
 
@@ -162,19 +197,43 @@ class PairGeometry:
     half_size: float
 
     def state(self, chaser, target) -> ContactState:
-        """:func:`contact_state` of two :class:`~rss_pin.simulator.bodies.Body` (compiled, one call)."""
+        """:func:`contact_state` of two bodies, in one compiled call.
+
+        Args:
+            chaser: The chaser's :class:`~rss_pin.simulator.bodies.Body`.
+            target: The target's.
+
+        Returns:
+            The contact's state.
+        """
         return ContactState(*self.state_and_units(chaser, target)[:6])
 
     def state_and_units(self, chaser, target) -> tuple:
-        """``(d, dd, x, n, slip, inside, U_chaser, U_target)``: :meth:`state`'s fields and the wrench of
-        a unit normal force at the tip on each body (about its centre of mass, {L} axes)."""
+        """:meth:`state`'s fields and the wrench of a unit normal force at the tip on each body.
+
+        Args:
+            chaser: The chaser's :class:`~rss_pin.simulator.bodies.Body`.
+            target: The target's.
+
+        Returns:
+            ``(d, dd, x, n, slip, inside, U_chaser, U_target)``, the wrenches about each centre of mass
+            in {L} axes.
+        """
         return _k.pair_state(self.tip, self.face, self.normal, float(self.half_size), chaser.c, chaser.R, chaser.v,
                              chaser.L, chaser._Iinv, target.c, target.R, target.v, target.L, target._Iinv)
 
     def wrenches(self, force, friction: float = 0.0, slip: float = 1e-3):
-        """``(chaser, target) -> (W_chaser, W_target)`` for a normal force law ``force(d, dd)`` and
-        a Coulomb friction ``friction`` (regularised below ``slip`` m/s): equal and opposite at the
-        tip, about each centre of mass, {L} axes."""
+        """The contact's wrenches for a normal force law and Coulomb friction.
+
+        Args:
+            force: The normal force law ``force(d, dd)`` [N].
+            friction: Coulomb's coefficient.
+            slip: The slip speed below which friction is regularised [m/s].
+
+        Returns:
+            ``contact(chaser, target) -> (W_chaser, W_target)``, equal and opposite at the tip, about
+            each centre of mass, {L} axes.
+        """
 
         def contact(a, b):
             cs = self.state(a, b)

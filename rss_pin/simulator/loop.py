@@ -317,8 +317,21 @@ class Docking(Preparation):
 
     # -- the run ---------------------------------------------------------------------------------------
     def run(self, duration: float | None = None, progress=None, view=None) -> DockLog:
-        """The docking run; returns its log and summary (:func:`summarise`). ``view``: a
-        :class:`~rss_pin.viz.live.LiveView` given each tick's row when it is complete."""
+        """Run the docking in the emulated lab.
+
+        Args:
+            duration: How long [s] (default: the configuration's ``duration``).
+            progress: Called with 250 every 250 ticks (a progress bar's ``update``).
+            view: A :class:`~rss_pin.viz.live.LiveView` given each tick's row when it is complete.
+
+        Returns:
+            The log, its summary (:func:`~rss_pin.simulator.summary.summarise`) in ``summary``; a run
+            the controller stopped has the reason in ``summary["stopped"]``.
+
+        Raises:
+            ConvergenceError: The forward kinematics of the joint feedback failed.
+            OutOfRangeError: A command left the axes' limits (a defect upstream: never sent).
+        """
         dt = self.dt
         duration = self.config["duration"] if duration is None else duration
         n = int(round(duration / dt))
@@ -499,8 +512,21 @@ class RunLoop:
                        self.docking.dt, 2)
 
     def sense(self, smp, t: float, row) -> dict:
-        """Measure the tick's sample ``smp`` at ``t`` and log the state in ``row``; the sensed wrenches
-        at the centres of mass (the loop's own arrays: the next sense writes them)."""
+        """Measure a tick's sample and log the state.
+
+        Args:
+            smp: The lab's :class:`~rss_pin.simulator.emulator.Sample` (wrenches and encoder counts).
+            t: The tick's time [s].
+            row: The log's row for this tick, filled in place.
+
+        Returns:
+            Each side's sensed wrench at its spacecraft's centre of mass, {L} axes, in the loop's own
+            arrays, which the next ``sense`` writes.
+
+        Raises:
+            NonFiniteInputError: The lab's first sample is not fit to use (nothing to hold in its place).
+            ConvergenceError: The forward kinematics of the joint feedback failed.
+        """
         d, est = self.docking, self.docking.estimator
         bc, bt = self.bc, self.bt
         fb, w = smp.feedback, smp.wrench
@@ -539,8 +565,14 @@ class RunLoop:
         return self._W
 
     def advance(self, W: dict, row, extra: dict | None = None) -> None:
-        """Both spacecraft over the tick under the sensed wrenches ``W`` (and ``extra``, each
-        ``[f; tau]`` at the centre of mass in {L})."""
+        """Step both spacecraft over the tick under the sensed wrenches.
+
+        Args:
+            W: Each side's sensed wrench at its centre of mass (:meth:`sense`'s).
+            row: The tick's log row, filled in place.
+            extra: Each side's further wrench ``[f; tau]`` at the centre of mass in {L} (thrust, the
+                controller's, an operator's), or ``None``.
+        """
         if extra is not None:  # (summed into the loop's arrays: W and extra stay as they are)
             for s in SIDES:
                 np.add(W[s], extra[s], out=self._Wx[s])
@@ -549,7 +581,18 @@ class RunLoop:
         self.docking._advance(self.bc, self.bt, W, f_m, d_r, dd_r, self.method, self.geo, self.prop, self.mu, row)
 
     def allocate(self, t: float, row) -> dict:
-        """Each side's joints ``[aux, l1..l6]`` for time ``t``, checked by the command gate."""
+        """Each side's joints for the next tick, checked by the command gate.
+
+        Args:
+            t: The time the joints are for [s].
+            row: The tick's log row, filled in place (the commands, whether a platform saturated).
+
+        Returns:
+            Each side's ``[aux, l1..l6]`` [m or rad, m]; their encoder counts are in :attr:`counts`.
+
+        Raises:
+            OutOfRangeError: A command is not within its axis's limits (never sent).
+        """
         out = {}
         sat = False
         gate = self.gate
@@ -640,9 +683,23 @@ def _substep_model(a: Body, b: Body, held_a, held_b, geo: PairGeometry, theta, p
 
 
 def dock(config=None, path=None, progress=None, view=None, source=None) -> DockLog:
-    """Prepare and run a docking (:class:`Docking`), add the ideal restitution to the summary, and
-    save the log to ``path`` (CSV or Parquet by suffix) when given; ``source``: the configuration's
-    file, for errors."""
+    """Prepare and run a docking, and set the ideal beside it in the summary.
+
+    Args:
+        config: A mapping or a YAML path over the defaults (``None``: the defaults).
+        path: Where to save the log (CSV, or Parquet by suffix); ``None``: not saved.
+        progress: Called with 250 every 250 ticks.
+        view: A :class:`~rss_pin.viz.live.LiveView` given each tick's row.
+        source: The configuration's file, for errors.
+
+    Returns:
+        The log; its summary holds the run's figures, ``restitution_ideal``,
+        ``restitution_normal_ideal``, ``ideal_after``, the calibration and the measured response.
+
+    Raises:
+        ConfigError: A key of the configuration is wrong (the file, the key and the value named).
+        OutputFileError: ``path`` cannot be written.
+    """
     d = Docking(config, source=source)
     log = d.run(progress=progress, view=view)
     ideal = d.ideal()

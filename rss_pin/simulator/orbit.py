@@ -106,12 +106,28 @@ class Propagator:
 
     @classmethod
     def of(cls, orbit: dict | None, origin) -> Propagator:
-        """The propagator of a docking configuration's ``orbit`` block (``None``: free motion)."""
+        """The propagator of a docking configuration's ``orbit`` block.
+
+        Args:
+            orbit: ``{mean_motion, approach}``, or ``None`` (free motion).
+            origin: The reference point in {L}, which the target's centre of mass starts at [m].
+
+        Returns:
+            The propagator.
+        """
         if not orbit:
             return cls(None, origin)
         return cls(orbit["mean_motion"], origin, orbit.get("approach", "vbar"))
 
     def matrices(self, h: float) -> tuple[np.ndarray, np.ndarray]:
+        """The exact held-acceleration step's matrices in lab axes, cached per step length.
+
+        Args:
+            h: The step [s].
+
+        Returns:
+            ``(Phi, Gamma)``, with ``Phi [r; v] + Gamma a`` the ``[r; v]`` after the step.
+        """
         m = self._cache.get(h)
         if m is None:
             Phi, Gam = transition(self.mean_motion, h)
@@ -119,7 +135,17 @@ class Propagator:
         return m
 
     def step(self, c, v, accel, h: float) -> tuple[np.ndarray, np.ndarray]:
-        """Position (in {L}) and velocity after ``h`` under the held acceleration ``accel``."""
+        """The position and velocity after a step under a held acceleration.
+
+        Args:
+            c: The position in {L} (3,) [m].
+            v: The velocity (3,) [m/s].
+            accel: The held acceleration (3,) [m/s^2].
+            h: The step [s].
+
+        Returns:
+            ``(c, v)`` after the step.
+        """
         Phi, Gam = self.matrices(h)
         s = np.concatenate([c - self.origin, v])
         s = Phi @ s + Gam @ accel
@@ -136,9 +162,18 @@ def _x_minus_sin(x: float) -> float:
 
 
 def transition(mean_motion: float | None, h: float) -> tuple[np.ndarray, np.ndarray]:
-    """``(Phi, Gamma)`` of a held-acceleration step ``h`` (see the module docstring), Hill axes: the
-    Clohessy-Wiltshire state transition (the closed form of :func:`cw_closed_form`) and its
-    integral over the step; free motion for ``None`` or 0."""
+    """The matrices of a held-acceleration step in Hill axes (see the module docstring).
+
+    ``Phi`` is the Clohessy-Wiltshire state transition (the closed form of :func:`cw_closed_form`)
+    and ``Gamma`` its integral over the step.
+
+    Args:
+        mean_motion: The orbit's mean motion [rad/s]; ``None`` or 0: free motion.
+        h: The step [s].
+
+    Returns:
+        ``(Phi, Gamma)``, (6, 6) and (6, 3).
+    """
     Phi, Gam = np.eye(6), np.zeros((6, 3))
     Phi[:3, 3:] = h * np.eye(3)
     Gam[:3] = 0.5 * h * h * np.eye(3)

@@ -72,9 +72,17 @@ class Preparation:
 
     # -- preparation -----------------------------------------------------------------------------
     def tare(self, samples: int = 100) -> dict:
-        """Zero each sensor at rest with nothing in contact: the bias is the mean reading minus the
-        hardware's expected wrench at the measured pose (so the weight is not counted twice, and a
-        tare at a tilted pose is as good as one at level)."""
+        """Zero each sensor at rest with nothing in contact.
+
+        The bias is the mean reading minus the hardware's expected wrench at the measured pose, so that
+        the weight is not counted twice and a tare at a tilted pose is as good as one at level.
+
+        Args:
+            samples: How many readings to average.
+
+        Returns:
+            Each side's bias ``[f; tau]`` in its sensor's frame [N, N m] (also kept in ``bias``).
+        """
         lab = self._new_lab(1)
         runs = self._runs(self._bodies(False), self._compensators())
         self._start_at_rest(lab, runs)
@@ -88,9 +96,21 @@ class Preparation:
         return self.bias
 
     def identify(self, duration: float = 40.0) -> dict:
-        """Identify each side's hardware and its sensor's biases (consistent fit) from an excitation
-        run of the emulated lab: the dynamic program of :mod:`~rss_pin.zerog.synthetic`, within the
-        platforms' limits, logged from the joint feedback and the sensors."""
+        """Identify each side's hardware and its sensor's biases from an excitation run.
+
+        The run is the dynamic program of :mod:`~rss_pin.zerog.synthetic`, within the platforms'
+        limits, logged from the joint feedback and the sensors, and fitted consistently.
+
+        Args:
+            duration: The excitation's length [s].
+
+        Returns:
+            Each side's mass (identified and true), centre-of-mass error [m] and biases (also kept in
+            ``identification``; the fitted hardware replaces ``hardware``).
+
+        Raises:
+            IdentificationError: A log that cannot give a mass.
+        """
         from ..zerog.identification import identify_log
         from ..zerog.synthetic import SensorLog, dynamic_program
 
@@ -237,7 +257,11 @@ class Preparation:
         return None
 
     def ideal_restitution(self) -> float | None:
-        """:meth:`ideal`'s restitution of the relative x velocity of the centres (for a central
-        impact, the normal rate's too), or ``None``."""
+        """The ideal's restitution of the relative x velocity of the centres (:meth:`ideal`).
+
+        Returns:
+            The restitution (for a central impact, the normal rate's too), or ``None`` if the bodies
+            never touch, or never part.
+        """
         r = self.ideal()
         return None if r is None else r["restitution"]

@@ -7,13 +7,12 @@ bodies were apart, whether the run stayed physics, and each platform's leg loads
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from ..io import writable
+from ..io import save_log
 from ..platform.loads import peak
 from ..units import DOCK, with_units
 from ..zerog.estimation import quat_to_matrix_batch
@@ -44,26 +43,44 @@ class DockLog:
     tick_times: np.ndarray = field(default_factory=lambda: np.zeros(0))  # wall time of each tick [s]
 
     def column(self, name: str) -> np.ndarray:
+        """One column of the log by name.
+
+        Args:
+            name: A name of :data:`COLUMNS`.
+
+        Returns:
+            The column, one value a tick.
+
+        Raises:
+            ValueError: No column has that name.
+        """
         return self.data[:, COLUMNS.index(name)]
 
     def save(self, path) -> Path:
-        """CSV, or Parquet when the suffix is ``.parquet`` (the summary in its metadata)."""
-        path = writable(path)
-        if path.suffix.lower() == ".parquet":
-            import pyarrow as pa
-            import pyarrow.parquet as pq
+        """Save the log: CSV, or Parquet when the suffix is ``.parquet`` (the summary in its metadata).
 
-            table = pa.table({c: self.data[:, k] for k, c in enumerate(COLUMNS)})
-            meta = {"rss_pin": json.dumps({"kind": "dock", "config": self.config, "summary": self.summary})}
-            pq.write_table(table.replace_schema_metadata(meta), path)
-        else:
-            np.savetxt(path, self.data, delimiter=",", header=",".join(COLUMNS), comments="", fmt="%.10g")
-        return path
+        Args:
+            path: The file.
+
+        Returns:
+            The path written.
+
+        Raises:
+            OutputFileError: The file cannot be written.
+        """
+        return save_log(path, COLUMNS, self.data, {"kind": "dock", "config": self.config, "summary": self.summary})
 
 
 def simulated_penetration(log: DockLog, geo: PairGeometry) -> np.ndarray:
-    """The simulated spacecraft's penetration at each tick [m] (negative: apart), from the log's
-    centres and attitudes and the contact geometry ``geo`` (:func:`pair_geometry`)."""
+    """The simulated spacecraft's penetration at each tick, from the log's centres and attitudes.
+
+    Args:
+        log: The run's log.
+        geo: The contact geometry (:func:`~rss_pin.simulator.contact.pair_geometry`).
+
+    Returns:
+        One penetration a tick [m]; negative: apart.
+    """
     rows = {s: (np.column_stack([log.column(f"{s}_{c}") for c in "xyz"]),
                 quat_to_matrix_batch(np.column_stack([log.column(f"{s}_q{c}") for c in "wxyz"]))) for s in SIDES}
     (cc, Rc), (ct, Rt) = rows["chaser"], rows["target"]
@@ -104,11 +121,27 @@ def _contact_motion(log: DockLog, geo: PairGeometry, i: int) -> dict:
 
 def summarise(log: DockLog, m_c: float, m_t: float, config: dict, identification=None, geo=None,
               lab: Lab | None = None) -> dict:
-    """Figures of the run, measured on the log: restitution ``e = -dv_after/dv_before`` of the
-    relative x velocity of the simulated spacecraft across the contact (the ticks in which the lab's
-    contact or the force the spacecraft received is non-zero), momentum and energy before and
-    after, contact duration and peak force (the lab's true contact), saturated ticks; with the
-    ``lab``, each platform's largest leg force and whether a leg passed its effort."""
+    """Measure a run on its log.
+
+    The restitution ``e = -dv_after/dv_before`` is the relative x velocity's across the contact (the
+    ticks in which the lab's contact or the force the spacecraft received is non-zero, with two ticks
+    of margin either side). Momentum and energy come before and after it; the contact's duration and
+    peak force are the lab's true contact's.
+
+    Args:
+        log: The run's log.
+        m_c: The chaser's mass [kg].
+        m_t: The target's mass [kg].
+        config: The run's checked configuration.
+        identification: The identification's figures, added as they are.
+        geo: The contact geometry: adds the normal rate's restitution, the levers, the normal, the
+            twists after and the impulse received while the bodies were apart.
+        lab: The layout: adds each platform's largest leg force and any overload.
+
+    Returns:
+        The summary, with its ``units``; ``valid`` is false, with the reason, when a platform could
+        not follow its spacecraft.
+    """
     cols = {c: log.data[:, k] for k, c in enumerate(COLUMNS)}
     dt = 1.0 / config["rate"]
     # the contact: the lab's, or what the spacecraft received above the sensors' noise
@@ -161,8 +194,15 @@ def summarise(log: DockLog, m_c: float, m_t: float, config: dict, identification
 
 
 def leg_loads(cols: dict, lab: Lab) -> dict:
-    """``leg_force_peak`` (each platform's largest leg force in magnitude, N) and ``leg_overload``
-    (``None``, or which leg passed its effort first, when and by how much) of a log's columns."""
+    """Each platform's largest leg force of a log, and the first leg past its effort.
+
+    Args:
+        cols: The log's columns by name.
+        lab: The layout (each platform's ``leg_effort``).
+
+    Returns:
+        ``{"leg_force_peak": {platform: N}, "leg_overload": None or which leg, when, how much}``.
+    """
     peaks, first = {}, None
     for side in (lab.chaser, lab.target):
         P = side.platform

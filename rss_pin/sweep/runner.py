@@ -72,9 +72,18 @@ class Store:
 
 @contextmanager
 def dask_client(scheduler: str | None = None, workers: int | None = None):
-    """A ``distributed.Client``: to the cluster at ``scheduler``, or to a new
-    ``LocalCluster`` of ``workers`` single-threaded processes (default: one per core) on
-    127.0.0.1 without a dashboard, closed on exit."""
+    """A ``distributed.Client``, to a cluster or to a new local one.
+
+    The local cluster has ``workers`` single-threaded processes on 127.0.0.1, without a dashboard,
+    and is closed on exit.
+
+    Args:
+        scheduler: The address of a running cluster's scheduler.
+        workers: The local cluster's processes (default: one per core).
+
+    Returns:
+        The client.
+    """
     import dask
     from distributed import Client, LocalCluster
 
@@ -108,9 +117,23 @@ def dask_client(scheduler: str | None = None, workers: int | None = None):
 
 def run_sweep(sweep, out, *, scheduler: str | None = None, workers: int | None = None, progress: bool = False,
               on_result=None) -> dict:
-    """Run ``sweep`` (a :class:`~rss_pin.sweep.spec.Sweep`, a mapping or a YAML path) into the
-    Parquet file ``out``. ``workers=0`` runs serially in this process (no Dask); ``on_result(row)``
-    is called as each point finishes. Returns ``{"points", "computed", "found", "out"}``."""
+    """Run a sweep into a Parquet file, resuming what the file already holds.
+
+    Args:
+        sweep: A :class:`~rss_pin.sweep.spec.Sweep`, a mapping or a YAML path.
+        out: The Parquet file of results (its journal beside it).
+        scheduler: The address of a Dask cluster (default: a local one).
+        workers: The local cluster's processes (default: one per core); 0 runs serially, without Dask.
+        progress: Print a progress bar.
+        on_result: Called with each point's row as it finishes.
+
+    Returns:
+        ``{"points", "computed", "found", "out"}``.
+
+    Raises:
+        ConfigError: The sweep, or one of its points, is wrong.
+        OutputFileError: ``out`` cannot be written.
+    """
     sweep = sweep if isinstance(sweep, Sweep) else load_sweep(sweep)
     store = Store(out)
     points = sweep.points()

@@ -129,7 +129,19 @@ def _axis(key, value, path) -> Axis:
 
 
 def load_sweep(source, path="<sweep>") -> Sweep:
-    """A :class:`Sweep` from a YAML path or a mapping, checked (every point by its job too)."""
+    """Load and check a sweep, every point by its job too.
+
+    Args:
+        source: A YAML path or a mapping with ``job``, ``base`` and ``grid`` or ``random``.
+        path: The file the mapping came from, for errors.
+
+    Returns:
+        The sweep.
+
+    Raises:
+        ConfigError: A key, an axis or a point is wrong (the file, the key and the value named),
+            or the YAML file cannot be read or parsed.
+    """
     if isinstance(source, str | Path):
         path = str(source)
         doc = read_yaml(source)

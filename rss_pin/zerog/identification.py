@@ -231,14 +231,33 @@ def _finish(method, x, diag) -> Identification:
 
 def identify(R_0P, v_P, a_P, F_S, M_PS: pin.SE3, method: str = "joint", gravity=GRAVITY,
              mask=None, reject: float | None = None) -> Identification:
-    """Identify ``[pi; biases]`` from ``N`` samples: orientation of {P}, its body twist and
-    acceleration (:mod:`rss_pin.zerog.estimation`), and ``F_S`` in {S}. ``mask`` selects samples.
+    """Identify the payload's inertial parameters and the sensor's biases from samples.
 
-    ``reject``: leave out the samples that no one rigid body explains -- a residual of the joint
-    fit beyond ``reject`` robust standard deviations in any axis (:func:`inliers`) -- before the
-    method's fit: a motion the estimates cannot resolve (a drive catching up on a late setpoint
-    jolts the hardware for a few milliseconds; a smoothing window of 0.3 s sees none of it), a
-    knock, a corrupt sample. ``diagnostics["rejected"]`` counts them (``None``: every sample fits).
+    ``reject`` leaves out the samples that no one rigid body explains -- a residual of the joint fit
+    beyond ``reject`` robust standard deviations in any axis (:func:`inliers`) -- before the method's
+    fit: a motion the estimates cannot resolve (a drive catching up on a late setpoint jolts the
+    hardware for a few milliseconds; a smoothing window of 0.3 s sees none of it), a knock, a corrupt
+    sample. ``diagnostics["rejected"]`` counts them.
+
+    Args:
+        R_0P: ``(N, 3, 3)`` orientations of {P} in {0}.
+        v_P: ``(N, 6)`` body twists of {P} (:mod:`rss_pin.zerog.estimation`).
+        a_P: ``(N, 6)`` body accelerations of {P}.
+        F_S: ``(N, 6)`` sensor readings ``[f; tau]`` in {S} [N, N m].
+        M_PS: The sensor's placement in {P}.
+        method: ``"sequential"``, ``"joint"`` or ``"consistent"`` (physically consistent).
+        gravity: Gravity in {0} [m/s^2].
+        mask: ``(N,)`` booleans selecting the samples (``None``: all).
+        reject: Standard deviations beyond which a sample is left out (at least 2; ``None``: none).
+
+    Returns:
+        The fit of ``[pi; biases]``, with the payload and its diagnostics (rank, residuals, advice).
+
+    Raises:
+        ChoiceError: ``method`` is unknown.
+        IdentificationError: The samples cannot give a mass (forces of the wrong sign, one
+            orientation), or ``reject`` is below 2.
+        NonFiniteInputError: An input is not finite.
     """
     if method not in METHODS:
         raise ChoiceError("identification method", method, METHODS)
@@ -438,10 +457,31 @@ MAX_SPEED = 10.0  # m/s: no RSS axis moves its payload this fast; a log that doe
 def identify_log(log, sensor_placement: pin.SE3, method: str = "joint", force_limit: float | None = None,
                  torque_limit: float | None = None, window: float = 0.3,
                  max_speed: float = MAX_SPEED, mask=None, reject: float | None = None) -> Identification:
-    """From a :class:`~rss_pin.zerog.synthetic.SensorLog`: offline (zero-lag) motion estimates, samples
-    at the sensor's range left out (and counted), then :func:`identify` of the samples ``mask``
-    selects (``None``: all), its outliers beyond ``reject`` robust standard deviations left out. A
-    position that jumps faster than ``max_speed`` between samples is refused, naming the samples."""
+    """Identify the payload and the biases from a sensor log.
+
+    The motion is estimated offline (zero lag); samples at the sensor's range are left out and
+    counted; then :func:`identify` fits the samples ``mask`` selects, its outliers beyond ``reject``
+    robust standard deviations left out.
+
+    Args:
+        log: A :class:`~rss_pin.zerog.synthetic.SensorLog` (times, positions, quaternions, wrenches).
+        sensor_placement: The sensor's placement in {P}.
+        method: ``"sequential"``, ``"joint"`` or ``"consistent"``.
+        force_limit: The sensor's force range [N]; samples at it are left out (``None``: none).
+        torque_limit: The sensor's torque range [N m].
+        window: The smoothing window of the motion estimates [s].
+        max_speed: The fastest a position may move between samples [m/s].
+        mask: Booleans selecting the samples (``None``: all).
+        reject: Standard deviations beyond which a sample is left out (``None``: none).
+
+    Returns:
+        The fit (:func:`identify`'s).
+
+    Raises:
+        IdentificationError: A position jumps faster than ``max_speed`` (the samples named), or the
+            log cannot give a mass.
+        ChoiceError: ``method`` is unknown.
+    """
     from ..io import saturated_samples
     from .estimation import offline
 

@@ -77,12 +77,21 @@ class PayloadInertia:
 
 
 def load_payload(path):
-    """``(payload, force_bias, torque_bias)`` from the JSON ``rss-pin identify`` writes.
+    """Load the payload and the biases from the JSON that ``rss-pin identify`` writes.
 
     ``mass`` (> 0) and ``com`` (3 numbers) are required; ``inertia`` is a symmetric, physically
     consistent 3x3 or ``null`` (not identified: the payload is then a point mass, with a warning);
-    ``force_bias`` and ``torque_bias`` are 3 numbers each, zero when the key is left out. Anything
-    else raises :class:`~rss_pin.errors.InputFileError` naming the field and what it holds.
+    ``force_bias`` and ``torque_bias`` are 3 numbers each, zero when the key is left out.
+
+    Args:
+        path: The JSON file.
+
+    Returns:
+        ``(payload, force_bias, torque_bias)``.
+
+    Raises:
+        InputFileError: The file cannot be read, or a field is missing or wrong (the field and what
+            it holds named).
     """
     import json
     import warnings
@@ -172,7 +181,16 @@ class Compensator:
         self._q = pin.neutral(model)
 
     def dynamic_wrench(self, R_0P, v_P, a_P) -> np.ndarray:
-        """``F_dyn`` in {S} (Eq. 14) for the orientation ``R_0P`` of {P} and its body motion."""
+        """The hardware's wrench on the sensor, ``F_dyn`` in {S} (Eq. 14), by Pinocchio's RNEA.
+
+        Args:
+            R_0P: The orientation of {P} in {0} (3, 3).
+            v_P: The body twist of {P} (6,).
+            a_P: The body acceleration of {P} (6,).
+
+        Returns:
+            ``F_dyn`` (6,) [N, N m].
+        """
         R_0S = R_0P @ self.M_PS.rotation
         q = self._q
         q[3:7] = pin.Quaternion(R_0S).coeffs()
@@ -181,7 +199,17 @@ class Compensator:
         return -pin.rnea(self.model, self.data, q, v_S, a_S)
 
     def external_wrench(self, F_S, R_0P, v_P=None, a_P=None) -> np.ndarray:
-        """``F_ext = F_S - F_dyn - bias`` in {S}; zero motion if ``v_P``/``a_P`` are omitted."""
+        """The external wrench ``F_ext = F_S - F_dyn - bias`` in {S}.
+
+        Args:
+            F_S: The sensor's reading (6,) [N, N m].
+            R_0P: The orientation of {P} in {0} (3, 3).
+            v_P: The body twist of {P} (default: at rest).
+            a_P: The body acceleration of {P} (default: at rest).
+
+        Returns:
+            ``F_ext`` (6,) [N, N m].
+        """
         z = np.zeros(6)
         return np.asarray(F_S, float) - self.dynamic_wrench(R_0P, z if v_P is None else v_P,
                                                              z if a_P is None else a_P) - self.bias
@@ -235,8 +263,23 @@ def sensor_motion(M_PS: pin.SE3, R_0P: np.ndarray, v_P: np.ndarray, a_P: np.ndar
 
 def compensate_batch(payload: PayloadInertia, M_PS: pin.SE3, R_0P, v_P, a_P, F_S, bias=None,
                      gravity=GRAVITY) -> np.ndarray:
-    """Vectorised ``F_ext = F_S + Y(v_S, a_S - g) pi - bias`` for ``N`` samples (equal to the
-    streaming RNEA path; tests hold them together)."""
+    """Vectorised ``F_ext = F_S + Y(v_S, a_S - g) pi - bias`` for ``N`` samples.
+
+    It equals the streaming RNEA path; the tests hold them together.
+
+    Args:
+        payload: The mounted hardware's inertial parameters.
+        M_PS: The sensor's placement in {P}.
+        R_0P: ``(N, 3, 3)`` orientations of {P} in {0}.
+        v_P: ``(N, 6)`` body twists of {P}.
+        a_P: ``(N, 6)`` body accelerations of {P}.
+        F_S: ``(N, 6)`` sensor readings.
+        bias: The sensor's bias (6,) (default: zero).
+        gravity: Gravity in {0} [m/s^2].
+
+    Returns:
+        ``F_ext`` ``(N, 6)`` in {S}.
+    """
     v_S, a_S = sensor_motion(M_PS, R_0P, v_P, a_P, gravity)
     Y = body_regressor_batch(v_S, a_S)
     return F_S + Y @ payload.dynamic_parameters() - (0.0 if bias is None else np.asarray(bias, float))
@@ -262,11 +305,25 @@ class StreamingCompensator:
         self._X = np.ascontiguousarray(self.compensator.X_SP)
 
     def update(self, p, q, F_S, v=None, a=None) -> np.ndarray:
-        """``F_ext`` in {S} for the newest sample (gravity from the measured orientation).
+        """The external wrench in {S} for the newest sample, gravity from the measured orientation.
 
-        A sample that is not a finite position (3,), a unit quaternion (4,) and a finite wrench (6,)
-        -- or a ``v``/``a`` that is not a finite (6,) -- raises before the estimator sees it, so one
-        bad sample never poisons the samples after it.
+        A sample that is checked and refused never reaches the estimator, so one bad sample never
+        poisons the samples after it.
+
+        Args:
+            p: The position of {P} in {0} (3,) [m].
+            q: The orientation of {P} in {0} as a unit quaternion (4,).
+            F_S: The sensor's reading (6,) [N, N m].
+            v: The body twist of {P}, when known (default: estimated from the poses).
+            a: The body acceleration of {P}, when known (default: estimated).
+
+        Returns:
+            ``F_ext`` (6,) [N, N m].
+
+        Raises:
+            NonFiniteInputError: An input is not finite.
+            RotationError: ``q`` is not a unit quaternion.
+            ShapeError: An input has the wrong shape.
         """
         from .estimation import _stream_step
 
@@ -291,9 +348,23 @@ class StreamingCompensator:
 
 def compensate_log(log, payload: PayloadInertia, sensor_placement: pin.SE3, force_bias=(0, 0, 0),
                    torque_bias=(0, 0, 0), offline: bool = False, gravity=GRAVITY) -> np.ndarray:
-    """``F_ext`` ``(N, 6)`` in {S} for a whole log: by default causal -- each row what the control
-    loop would have computed then (the causal estimator over its past) -- or with the zero-lag
-    offline estimate."""
+    """The external wrench for a whole log, causal or offline.
+
+    By default each row is what the control loop would have computed then (the causal estimator
+    over its past); ``offline`` uses the zero-lag estimate.
+
+    Args:
+        log: A :class:`~rss_pin.zerog.synthetic.SensorLog`.
+        payload: The mounted hardware's inertial parameters.
+        sensor_placement: The sensor's placement in {P}.
+        force_bias: The sensor's force bias (3,) [N].
+        torque_bias: The sensor's torque bias (3,) [N m].
+        offline: Use the zero-lag offline motion estimate.
+        gravity: Gravity in {0} [m/s^2].
+
+    Returns:
+        ``F_ext`` ``(N, 6)`` in {S} [N, N m].
+    """
     from . import estimation
 
     est = estimation.offline if offline else estimation.causal_batch
