@@ -21,10 +21,17 @@ _found = (True, False)  # when the first hold began: (collector enabled, a freez
 
 
 def hold_collections(collect: bool = False) -> Callable[[], None]:
-    """Freeze what exists and disable the collector (``collect``: collect once first, some 0.1 s);
-    returns the function that ends this hold (once; calling it again does nothing). The collector
-    is put back as the first hold found it when the last hold ends. A freeze made before is left
-    to whoever made it (nothing is frozen or unfrozen here then)."""
+    """Freeze what exists and disable the garbage collector until the hold ends.
+
+    The collector is put back as the first hold found it when the last hold ends. A freeze made
+    before is left to whoever made it (nothing is frozen or unfrozen here then).
+
+    Args:
+        collect: Collect once first (some 0.1 s).
+
+    Returns:
+        The function that ends this hold (once; calling it again does nothing).
+    """
     global _holds, _found
     with _lock:
         if _holds == 0:

@@ -455,6 +455,11 @@ def _stop_on_signal():
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``rss-pin`` command's parser, every subcommand and flag with its default and unit.
+
+    Returns:
+        The ``argparse.ArgumentParser``.
+    """
     from . import __version__
 
     ap = _Parser(prog="rss-pin", description=__doc__.splitlines()[0])
@@ -648,7 +653,15 @@ def _warning_line(message, category, filename, lineno, line=None) -> str:
 
 
 def main(argv=None) -> int:
-    """The command line: returns the exit status (0, or 2 for bad input, with one line on stderr)."""
+    """The command line.
+
+    Args:
+        argv: The arguments (default: ``sys.argv[1:]``).
+
+    Returns:
+        The exit status: 0; 2 for bad input, with one line on stderr; 3 for a ``--strict`` docking
+        that was not physics, or a lab run that ended in a fault; 130 for a sweep interrupted.
+    """
     try:
         args = build_parser().parse_args(argv)
     except SystemExit as done:  # --help, --version, or a flag argparse refused

@@ -261,11 +261,18 @@ LOG_COLUMNS = ("t", "x", "y", "z", "qw", "qx", "qy", "qz", "fx", "fy", "fz", "tx
 
 
 def read_sensor_log(path, quaternion_tolerance: float = 1e-3):
-    """Read a sensor log (CSV, or Parquet by suffix) with columns :data:`LOG_COLUMNS`.
+    """Read a sensor log (CSV, or Parquet by suffix) with the columns :data:`LOG_COLUMNS`.
 
-    Returns a :class:`rss_pin.zerog.synthetic.SensorLog`. A missing column, a non-number or NaN, time
-    not increasing, or a quaternion whose norm is off 1 by more than ``quaternion_tolerance``
-    raises :class:`InputFileError` naming the line (header = line 1) and column.
+    Args:
+        path: The file.
+        quaternion_tolerance: How far a quaternion's norm may be off 1.
+
+    Returns:
+        The :class:`~rss_pin.zerog.synthetic.SensorLog`.
+
+    Raises:
+        InputFileError: A missing column, a value that is not a finite number, time not increasing,
+            or a quaternion off unit norm (the line, header = line 1, and the column named).
     """
     from .zerog.synthetic import SensorLog
 
@@ -339,13 +346,34 @@ def _read_parquet_columns(path: Path, names) -> dict[str, np.ndarray]:
 
 
 def write_sensor_log(path, log) -> Path:
-    """Write a :class:`~rss_pin.zerog.synthetic.SensorLog` as CSV, or Parquet by suffix."""
+    """Write a sensor log as CSV, or Parquet by suffix.
+
+    Args:
+        path: The file.
+        log: The :class:`~rss_pin.zerog.synthetic.SensorLog`.
+
+    Returns:
+        The path written.
+
+    Raises:
+        NonFiniteInputError: A value is not finite.
+        OutputFileError: The file cannot be written.
+    """
     path = Path(path)
     write_table(path, LOG_COLUMNS, np.column_stack([log.t, log.position, log.quaternion, log.wrench]), fmt="%.12g")
     return path
 
 
 def saturated_samples(wrench: np.ndarray, force_limit: float, torque_limit: float) -> np.ndarray:
-    """``(N,)`` booleans: a channel at (or past) the sensor's range."""
+    """The samples in which a channel is at or past the sensor's range.
+
+    Args:
+        wrench: ``(N, 6)`` readings [N, N m].
+        force_limit: The force channels' range [N].
+        torque_limit: The torque channels' range [N m].
+
+    Returns:
+        ``(N,)`` booleans.
+    """
     w = np.abs(np.asarray(wrench, float))
     return (w[:, :3] >= force_limit * (1 - 1e-9)).any(axis=1) | (w[:, 3:] >= torque_limit * (1 - 1e-9)).any(axis=1)

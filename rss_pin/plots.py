@@ -17,7 +17,16 @@ def _plt():
 
 
 def run_figure(logs, path, title: str) -> Path:
-    """Aux and platform workspace use, error e, and the payload coordinate, one line per strategy."""
+    """A scenario's figure: aux and platform workspace use, error e, and the payload coordinate, a line a strategy.
+
+    Args:
+        logs: The runs' logs, one a strategy.
+        path: The PNG file.
+        title: The figure's title.
+
+    Returns:
+        The path written.
+    """
     plt = _plt()
     fig, axes = plt.subplots(2, 2, figsize=(12, 6.5), sharex=True, constrained_layout=True)
     for log in logs:

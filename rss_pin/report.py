@@ -29,7 +29,14 @@ def _tilt_reach(platform, axis: int, step: float = math.radians(0.25)) -> float:
 
 
 def workspace_report(out_dir) -> dict:
-    """Write ``workspace_<platform>.png`` and ``workspace.json``; return the figures of merit."""
+    """Write ``workspace_<platform>.png`` and ``workspace.json``.
+
+    Args:
+        out_dir: The folder.
+
+    Returns:
+        The figures of merit.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -78,8 +85,16 @@ def workspace_report(out_dir) -> dict:
 
 
 def zero_g_report(out_dir, seed: int = 0) -> dict:
-    """Identification and compensation on synthetic logs (Section III-C, Fig. 11), written to a
-    folder: ``zero_g.png`` (uncompensated vs compensated external wrench) and ``zero_g.json``."""
+    """Identification and compensation on synthetic logs (Section III-C, Fig. 11).
+
+    Args:
+        out_dir: The folder: ``zero_g.png`` (the uncompensated against the compensated external
+            wrench) and ``zero_g.json``.
+        seed: The synthetic logs' seed.
+
+    Returns:
+        The figures.
+    """
     import warnings
 
     import matplotlib
@@ -144,8 +159,17 @@ def zero_g_report(out_dir, seed: int = 0) -> dict:
 
 
 def docking_report(out_dir) -> dict:
-    """Write ``docking.png`` (a default docking: approach, contact force, energy; and restitution
-    over delay for every compensation method against the ideal), ``docking.json`` and ``docking.md``."""
+    """Write ``docking.png``, ``docking.json`` and ``docking.md``.
+
+    The figure shows a default docking (approach, contact force, energy) and the restitution over
+    delay for every compensation method against the ideal.
+
+    Args:
+        out_dir: The folder.
+
+    Returns:
+        The figures.
+    """
     import matplotlib
 
     matplotlib.use("Agg")

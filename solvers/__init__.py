@@ -28,8 +28,18 @@ STRATEGIES = {cls.name: cls for cls in (Equal, Pinv, Workspace, WorkspaceApprox,
 
 
 def make_strategy(name: str, **params) -> Strategy:
-    """A new strategy by name (see the table above); an unknown name raises
-    :class:`~rss_pin.errors.ChoiceError` (a ``ValueError``) listing the strategies."""
+    """A new strategy by name (see the table above).
+
+    Args:
+        name: The strategy's name, a key of :data:`STRATEGIES`.
+        **params: Its parameters (``kp``, ``alpha_aux``, ...).
+
+    Returns:
+        The strategy.
+
+    Raises:
+        ChoiceError: The name is unknown (a ``ValueError``; the strategies listed).
+    """
     try:
         cls = STRATEGIES[name]
     except (KeyError, TypeError):

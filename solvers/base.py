@@ -72,14 +72,30 @@ class Strategy:
     hard = False
 
     def reset(self, ctx: TickContext) -> None:
-        """Called once before the first tick."""
+        """Prepare for a run; called once before the first tick.
+
+        Args:
+            ctx: The first tick's context.
+        """
 
     def rate(self, ctx: TickContext) -> float:
-        """Desired aux rate at this tick [m/s or rad/s]."""
+        """The aux rate this strategy wants at this tick.
+
+        Args:
+            ctx: The tick's context (pose, Jacobian, leg lengths, workspace ratios).
+
+        Returns:
+            The desired aux rate [m/s or rad/s].
+        """
         raise NotImplementedError
 
     def observe(self, ctx: TickContext, applied_rate: float) -> None:
-        """The rate the QP applied (for anti-windup of integrating strategies)."""
+        """Learn the rate the QP applied, for the anti-windup of integrating strategies.
+
+        Args:
+            ctx: The tick's context.
+            applied_rate: The aux rate applied [m/s or rad/s].
+        """
 
     @property
     def error(self) -> float | None:
@@ -103,10 +119,24 @@ class PDIntegrator:
         self.reset()
 
     def reset(self, e0: float | None = None) -> None:
+        """Start again: no previous error, and a zero rate.
+
+        Args:
+            e0: The error to difference the first one against (``None``: the first's rate of change is 0).
+        """
         self.e_prev = e0
         self.v = 0.0
 
     def update(self, e: float, dt: float) -> float:
+        """Integrate one tick.
+
+        Args:
+            e: The error signal now.
+            dt: The tick [s].
+
+        Returns:
+            The integrated rate.
+        """
         de = 0.0 if self.e_prev is None else (e - self.e_prev) / dt
         self.e_prev = e
         self.v += (self.kd * de + self.kp * e) / self.mass * dt
@@ -122,18 +152,29 @@ class PDStrategy(Strategy):
     kp = 1.0
 
     def reset(self, ctx: TickContext) -> None:
+        """Start the PD integrator from the context's aux rate (see :meth:`Strategy.reset`)."""
         self.pd = PDIntegrator(self.kp, ctx.mass)
         self.pd.v = ctx.aux_rate
         self._e = 0.0
 
     def error_signal(self, ctx: TickContext) -> float:
+        """The error signal the strategy drives to zero (Eq. 3 or Eq. 7).
+
+        Args:
+            ctx: The tick's context.
+
+        Returns:
+            The error signal.
+        """
         raise NotImplementedError
 
     def rate(self, ctx: TickContext) -> float:
+        """The PD integrator's rate on :meth:`error_signal` (see :meth:`Strategy.rate`)."""
         self._e = self.error_signal(ctx)
         return self.pd.update(self._e, ctx.dt)
 
     def observe(self, ctx: TickContext, applied_rate: float) -> None:
+        """Reset the integrated rate to the one applied: no windup (see :meth:`Strategy.observe`)."""
         self.pd.v = applied_rate
 
     @property

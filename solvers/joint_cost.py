@@ -31,7 +31,14 @@ class JointCost(PDStrategy):
         super().reset(ctx)
 
     def gradient(self, ctx: TickContext) -> float:
-        """Eq. 7."""
+        """The gradient of the joint cost along the aux axis (Eq. 7), the error signal it drives to zero.
+
+        Args:
+            ctx: The tick's context.
+
+        Returns:
+            ``2 alpha_legs (l - l0) . dl/daux - 2 alpha_aux aux``.
+        """
         dl = ctx.J_inv[:, ctx.aux_column]
         return float(2.0 * self.alpha_legs * ((ctx.lengths - self.l0) @ dl) - 2.0 * self.alpha_aux * ctx.aux)
 

@@ -83,17 +83,27 @@ class AllocationQP:
         self.status = None
 
     def set(self, w, u, rate, lb, ub, yaw=(0.0, 0.0, -1e9, 1e9)) -> None:
-        """Fill the problem of this tick (see the module docstring); ``yaw`` is the plate's yaw
-        rate per unit aux rate and per unit ``s``, and its bounds."""
+        """Fill this tick's problem (see the module docstring).
+
+        Args:
+            w: The leg rates per unit aux rate, ``J^-1 T^T c_aux`` (6,).
+            u: The leg rates of the commanded twist, ``J^-1 T^T t`` (6,).
+            rate: The strategy's aux rate.
+            lb: The lower bounds of ``[aux rate, leg rates]``.
+            ub: The upper bounds.
+            yaw: The plate's yaw rate per unit aux rate and per unit ``s``, and its bounds.
+        """
         f = float
         _k.qp_rows(self.A, self.lb, self.ub, self.C, self.l, self.u, np.asarray(w, f), np.asarray(u, f), 1.0,
                    np.asarray(lb, f), np.asarray(ub, f), *(f(y) for y in yaw), self.hard)
         self.set_rate(f(rate))
 
     def set_rate(self, rate: float) -> None:
-        """The strategy's ``rate`` into a problem filled but for it (:func:`rss_pin._kernels.qp_rows`,
-        or the control tick's :func:`~rss_pin._kernels.prepare_qp`): the cost's term, or the hard
-        equality's row."""
+        """The strategy's rate into a problem filled but for it: the cost's term, or the hard equality's row.
+
+        Args:
+            rate: The strategy's aux rate.
+        """
         if self.hard:
             self.A[6, 7] = -rate
         else:
@@ -112,10 +122,13 @@ class AllocationQP:
                    np.zeros(6), np.zeros(6), 1.0, np.zeros(N - 1), np.ones(N - 1), 0.0, 0.0, -1e9, 1e9, self.hard)
 
     def met(self) -> np.ndarray:
-        """The problem set was solved in closed form (:func:`rss_pin._kernels.qp_met` held, its
-        solution in ``_x``: :meth:`solve`'s, or the controller's :func:`rss_pin._kernels.met_accept`):
-        the status, and proxsuite set up on the run's first problem all the same. Returns that
-        solution, the problem's own array (the next solve writes it)."""
+        """Take the problem set as solved in closed form (its solution in ``_x``).
+
+        proxsuite is still set up on the run's first problem.
+
+        Returns:
+            The solution: the problem's own array, which the next solve writes.
+        """
         if not self._initialised:
             self.qp.init(self.H, self.g, self.A, self.b, self.C, self.l, self.u, self.lb, self.ub)
             self._initialised = True
@@ -123,8 +136,14 @@ class AllocationQP:
         return self._x
 
     def solve(self, closed_form: bool = True):
-        """Solve the problem set by :meth:`set`; ``z`` (8,) or ``None`` if proxsuite did not solve it
-        (``closed_form=False``: the closed form already found not to hold, proxsuite's at once)."""
+        """Solve the problem set by :meth:`set`.
+
+        Args:
+            closed_form: Try the closed form first; ``False`` when it is already known not to hold.
+
+        Returns:
+            ``z`` (8,), or ``None`` if the problem is infeasible or proxsuite did not solve it.
+        """
         qp = self.qp
         # the command met (s = 1) leaves one free variable, the aux rate: its clamped parabola is the
         # optimum when the KKT conditions hold there -- exact, without an iteration. proxsuite then
@@ -158,10 +177,16 @@ class AllocationQP:
         return None
 
     def solve_reference(self, solver: str = "daqp"):
-        """The same problem through ``qpsolvers.solve_qp`` (rebuilt each call; for tests).
+        """The same problem through ``qpsolvers.solve_qp``, rebuilt each call (for tests).
 
-        The default is DAQP, a dual active-set method: an independent algorithm, exact on a
-        problem this small.
+        The default is DAQP, a dual active-set method: an independent algorithm, exact on a problem this
+        small.
+
+        Args:
+            solver: The ``qpsolvers`` solver's name.
+
+        Returns:
+            The solution, or ``None``.
         """
         import qpsolvers
 

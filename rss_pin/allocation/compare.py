@@ -35,9 +35,21 @@ def _one(task):
 def compare(out_dir, dt: float = 4e-3, platforms=("slide", "rotary"), scenarios=SCENARIOS,
             strategies=tuple(STRATEGIES), progress: bool = True, workers: int | None = None,
             scheduler: str | None = None) -> list[dict]:
-    """Run everything as Dask tasks -- on a local cluster of ``workers`` processes (default one
-    per core, ``0``: serially here) or the cluster at ``scheduler`` -- and write
-    ``DIR/<platform>_<scenario>.png``, ``report.md`` and ``report.json``."""
+    """Run every platform x scenario x strategy as Dask tasks, and write the figures and the report.
+
+    Args:
+        out_dir: The folder: ``<platform>_<scenario>.png``, ``report.md`` and ``report.json``.
+        dt: The tick [s].
+        platforms: The platforms' names.
+        scenarios: The scenarios' names.
+        strategies: The strategies' names.
+        progress: Print a progress bar.
+        workers: The local cluster's processes (default: one per core; 0: serially here).
+        scheduler: The address of a Dask cluster to use instead.
+
+    Returns:
+        One row of metrics a run.
+    """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     plats = {name: load_platform(name) for name in platforms}

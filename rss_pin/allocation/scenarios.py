@@ -82,7 +82,22 @@ def _given(duration) -> float | None:
 
 
 def make_scenario(name: str, platform: Platform, duration: float | None = None, path=None) -> Scenario:
-    """The named scenario for ``platform`` (``file`` needs ``path``, not the platform)."""
+    """A scenario by name.
+
+    Args:
+        name: One of :data:`SCENARIOS`, or ``"file"``.
+        platform: The platform it is for (not needed by ``"file"``).
+        duration: Its length [s] (default: the scenario's own).
+        path: The CSV file of ``"file"``.
+
+    Returns:
+        The scenario.
+
+    Raises:
+        ChoiceError: The name is unknown, or ``"file"`` has no path.
+        OutOfRangeError: ``duration`` is not positive.
+        InputFileError: The CSV file is wrong (the line and the column named).
+    """
     if name == "file":
         if path is None:
             raise ChoiceError("scenario", "file (without a CSV path)", SCENARIOS + ("file PATH",))
@@ -129,7 +144,19 @@ def make_scenario(name: str, platform: Platform, duration: float | None = None, 
 
 
 def scenario_from_file(path, duration: float | None = None) -> Scenario:
-    """A twist or wrench CSV (header decides), held constant from each row's ``t`` to the next."""
+    """A twist or wrench CSV (its header decides which), held constant from each row's ``t`` to the next.
+
+    Args:
+        path: The CSV file: ``t,vx,vy,vz,wx,wy,wz`` or ``t,fx,fy,fz,tx,ty,tz``.
+        duration: Its length [s] (default: up to the last row's time).
+
+    Returns:
+        The scenario.
+
+    Raises:
+        InputFileError: The columns are neither, a value is not finite, or the times do not
+            increase (the line named).
+    """
     header = set(read_header(path))
     if {"vx", "wx"} <= header:
         cols, kind = TWIST_COLUMNS, "twist"

@@ -45,6 +45,14 @@ class RunLog:
     metrics: dict = field(default_factory=dict)
 
     def column(self, name: str) -> np.ndarray:
+        """One column of the log by name.
+
+        Args:
+            name: A name of :data:`COLUMNS`.
+
+        Returns:
+            The column, one value a tick.
+        """
         return self.data[:, COLUMNS.index(name)]
 
     def save(self, path) -> Path:
@@ -59,6 +67,11 @@ class RunLog:
         return save_log(path, COLUMNS, self.data, self.header())
 
     def header(self) -> dict:
+        """What a saved log keeps beside its table.
+
+        Returns:
+            ``{"platform", "scenario", "strategy", "dt", "metrics"}``.
+        """
         return {"platform": self.platform, "scenario": self.scenario, "strategy": self.strategy,
                 "dt": self.dt, "metrics": self.metrics}
 

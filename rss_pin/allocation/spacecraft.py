@@ -46,7 +46,19 @@ def _spd(matrix, name: str, n: int) -> np.ndarray:
 
 
 def mass_matrix(mass: float = DEFAULT_MASS, inertia=DEFAULT_INERTIA) -> np.ndarray:
-    """The 6x6 ``M = blockdiag(m I3, I)``; ``inertia`` a 3-vector (principal) or a 3x3 matrix."""
+    """The spacecraft's 6x6 mass matrix ``M = blockdiag(m I3, I)``.
+
+    Args:
+        mass: The mass [kg].
+        inertia: The principal moments (3,) or the (3, 3) inertia [kg m^2].
+
+    Returns:
+        ``M``.
+
+    Raises:
+        OutOfRangeError: The mass is not positive.
+        InertiaError: ``M`` is not symmetric positive definite.
+    """
     mass = in_range(mass, "mass", 0.0, None, open_lower=True)
     In = np.diag(as_finite(inertia, "inertia", (3,))) if np.ndim(inertia) == 1 else as_finite(
         inertia, "inertia", (3, 3))
@@ -99,7 +111,17 @@ class Spacecraft:
         return float(self.M[0, 0])
 
     def step(self, wrench) -> np.ndarray:
-        """Advance one tick under ``wrench = [f; tau]`` (at the centre of mass, {0}); return the twist."""
+        """Advance one tick under a wrench (exact zero-order hold).
+
+        Args:
+            wrench: ``[f; tau]`` at the centre of mass, in {0} [N, N m].
+
+        Returns:
+            The twist after the tick.
+
+        Raises:
+            NonFiniteInputError: The wrench is not six finite numbers.
+        """
         F = np.asarray(wrench, dtype=float)
         if F.shape != (6,) or not np.isfinite(F).all():
             F = as_finite(wrench, "wrench", (6,))
@@ -132,7 +154,14 @@ class RigidBodySpacecraft:
         self.M = mass_matrix(self.mass, self.inertia)
 
     def omega(self, R=None) -> np.ndarray:
-        """Angular velocity in {0}: ``w = R I^-1 R^T L``."""
+        """The angular velocity in {0}, ``w = R I^-1 R^T L``.
+
+        Args:
+            R: An orientation to take (default: the body's).
+
+        Returns:
+            The angular velocity (3,) [rad/s].
+        """
         R = self.R if R is None else R
         return R @ (self._Iinv @ (R.T @ self.L))
 
@@ -148,10 +177,26 @@ class RigidBodySpacecraft:
         self.L = self.R @ self.inertia @ (self.R.T @ t[3:])
 
     def energy(self) -> float:
+        """The kinetic energy.
+
+        Returns:
+            The energy [J].
+        """
         w = self.omega()
         return 0.5 * self.mass * self.vc @ self.vc + 0.5 * w @ self.L
 
     def step(self, wrench) -> np.ndarray:
+        """Advance one tick under a held wrench: exact translation, implicit-midpoint rotation.
+
+        Args:
+            wrench: As :meth:`Spacecraft.step`'s.
+
+        Returns:
+            The twist ``[v; w]`` of the centre of mass in {0} after the tick.
+
+        Raises:
+            NonFiniteInputError: The wrench is not six finite numbers.
+        """
         F = as_finite(wrench, "wrench", (6,))
         dt = self.dt
         a = F[:3] / self.mass

@@ -82,16 +82,22 @@ class RDTClient:
         self.received = self.lost = self.stale = self.bad_size = 0
 
     def start(self) -> None:
+        """Ask the sensor to start streaming."""
         self.sock.send(pack_rdt_request(RDT_START, 0))
 
     def stop(self) -> None:
+        """Ask the sensor to stop streaming (a peer already gone is no error)."""
         try:
             self.sock.send(pack_rdt_request(RDT_STOP, 0))
         except OSError:
             pass
 
     def poll(self) -> bool:
-        """Read what is waiting; ``True`` if a newer sample arrived."""
+        """Read every datagram waiting, counting the lost, stale and misshapen ones.
+
+        Returns:
+            Whether a newer sample arrived (then in :attr:`wrench`).
+        """
         newest = None
         for data in _drain(self.sock):
             if len(data) != RDT_RESPONSE.size:
@@ -118,13 +124,19 @@ class RDTClient:
         return True
 
     def reset_counts(self) -> None:
+        """Zero the counts of received, lost, stale and misshapen datagrams."""
         self.received = self.lost = self.stale = self.bad_size = 0
 
     def at_range(self) -> int:
-        """Index of the first reading at or beyond the sensor's range, or -1."""
+        """Where the newest reading reaches the sensor's range.
+
+        Returns:
+            The index of the first axis at or beyond its range, or -1.
+        """
         return self._at_range
 
     def close(self) -> None:
+        """Stop the stream and close the socket."""
         self.stop()
         self.sock.close()
 
@@ -143,6 +155,16 @@ class DriveClient:
         self.bad = self.stale = self.received = 0
 
     def send(self, flags: int, counts, due_ns: int) -> int:
+        """Send one command to the drives.
+
+        Args:
+            flags: The command's flags (``ENABLE``, ``HOLD``).
+            counts: Each axis's target in encoder counts (7,).
+            due_ns: When the target is due [ns, the loop's monotonic clock].
+
+        Returns:
+            The command's sequence number.
+        """
         self.sequence += 1
         data = pack_drive(COMMAND_MAGIC, flags, self.sequence, due_ns, counts)
         try:
@@ -154,8 +176,15 @@ class DriveClient:
         return self.sequence
 
     def waiting_ns(self, now_ns: int) -> int:
-        """How long the oldest command not yet answered has waited [ns] (0 if all are answered; a
-        command before the last 64 counts from the oldest kept)."""
+        """How long the oldest command not yet answered has waited.
+
+        Args:
+            now_ns: The time now [ns].
+
+        Returns:
+            The wait [ns]: 0 if every command is answered; a command before the last 64 counts from the
+            oldest kept.
+        """
         answered = self.feedback.sequence if self.feedback is not None else 0
         behind = (self.sequence - answered) % 2**32  # the commands sent since (the wire's sequence wraps)
         if behind == 0 or behind > 2**31:
@@ -164,7 +193,11 @@ class DriveClient:
         return max(0, now_ns - oldest) if oldest is not None else 0
 
     def poll(self) -> bool:
-        """Read what is waiting; ``True`` if newer feedback arrived."""
+        """Read every datagram waiting, counting the malformed and stale ones.
+
+        Returns:
+            Whether newer feedback arrived (then in :attr:`feedback` and :attr:`counts`).
+        """
         new = False
         for data in _drain(self.sock):
             try:
@@ -185,9 +218,11 @@ class DriveClient:
         return new
 
     def reset_counts(self) -> None:
+        """Zero the counts of received, malformed and stale datagrams."""
         self.bad = self.stale = self.received = 0
 
     def close(self) -> None:
+        """Close the socket."""
         self.sock.close()
 
 
@@ -198,15 +233,31 @@ class DatagramInput:
         self.sock = _udp(host, port, connect=False)
 
     def poll(self) -> list[bytes]:
+        """Read what is waiting.
+
+        Returns:
+            The datagrams, oldest first.
+        """
         return list(_drain(self.sock))
 
     def close(self) -> None:
+        """Close the socket."""
         self.sock.close()
 
 
 def wait_for(what: str, ready, timeout: float, poke=None, every: float = 0.02) -> None:
-    """Call ``poke()`` every ``every`` s until ``ready()``; :class:`~rss_pin.errors.LabFault`
-    naming ``what`` after ``timeout`` s."""
+    """Wait until something is ready, poking it meanwhile.
+
+    Args:
+        what: What is waited for, for the error.
+        ready: Called after each wait; true ends it.
+        timeout: How long to wait [s].
+        poke: Called before each wait (e.g. to send a request again).
+        every: The wait between tries [s].
+
+    Raises:
+        LabFault: ``ready()`` was not true within ``timeout`` (``what`` named).
+    """
     t_end = time.monotonic() + timeout
     while True:
         if poke is not None:

@@ -37,8 +37,15 @@ FOLLOWING_ERROR = [0.005] * 7
 
 
 def defaults(layout=None) -> dict:
-    """The complete configuration for the emulated lab on 127.0.0.1, every key at its default
-    (scales from the lab layout ``layout``, default the shipped one; speeds from the URDF)."""
+    """The complete configuration of the emulated lab on 127.0.0.1, every key at its default.
+
+    Args:
+        layout: The lab layout YAML the encoder scales come from (default: the shipped one); the
+            drives' speeds come from the URDF.
+
+    Returns:
+        The configuration.
+    """
     lab = load_lab(layout)
     dock = {k: copy.deepcopy(v) for k, v in DOCK_DEFAULTS.items() if k not in _DOCK_OWN}
     sensors, drives = {}, {}
@@ -140,7 +147,19 @@ def _check_event(ev, k, path) -> dict:
 
 
 def lab_config(user=None, path="<config>") -> dict:
-    """The checked configuration: ``user`` (a mapping, a YAML path, or ``None``) over :func:`defaults`."""
+    """The checked lab configuration: the user's keys over :func:`defaults`.
+
+    Args:
+        user: A mapping, a YAML path, or ``None``: the emulated lab on 127.0.0.1.
+        path: The file the mapping came from, for errors; a relative ``layout`` is read from
+            beside it.
+
+    Returns:
+        The full configuration: hosts, ports, scales, limits, watchdogs and the docking block.
+
+    Raises:
+        ConfigError: A key is unknown or its value wrong, as :func:`rss_pin.simulator.config.dock_config`'s.
+    """
     if isinstance(user, str | Path):
         path = Path(user)
         user = read_yaml(path) or {}
@@ -273,7 +292,14 @@ def lab_config(user=None, path="<config>") -> dict:
 
 
 def dump(config: dict) -> str:
-    """``config`` as the YAML ``rss-pin lab config`` prints."""
+    """A configuration as the YAML ``rss-pin lab config`` prints, with a header of comments.
+
+    Args:
+        config: The configuration.
+
+    Returns:
+        The YAML text.
+    """
     import yaml
 
     head = ("# rss-pin lab configuration: the emulated lab on 127.0.0.1, every key at its default.\n"
@@ -283,7 +309,14 @@ def dump(config: dict) -> str:
 
 
 def layout(config: dict) -> Lab:
-    """The configuration's lab layout with each platform's encoder scales those of its drives."""
+    """The configuration's lab layout, each platform's encoder scales those of its drives.
+
+    Args:
+        config: A checked configuration.
+
+    Returns:
+        The layout.
+    """
     lab = load_lab(config["layout"])
     sides = {}
     for s in SIDES:
@@ -295,9 +328,16 @@ def layout(config: dict) -> Lab:
 
 
 def set_affinity(cpus, out=None) -> list | None:
-    """Run the calling thread (and the threads it starts from now on) on the CPUs ``cpus``
-    (``None``: leave it as it is); the CPUs it now runs on, or ``None``, with a line to ``out``,
-    where the system refuses them (a CPU it does not have, or one outside the process's cpuset)."""
+    """Run the calling thread, and the threads it starts from now on, on some CPUs.
+
+    Args:
+        cpus: The CPUs (``None``: leave it as it is).
+        out: Where to say that the system refused them (``print``-like).
+
+    Returns:
+        The CPUs it now runs on, or ``None`` where the system refuses them (a CPU it does not have,
+        or one outside the process's cpuset).
+    """
     import os
 
     if cpus is None:
@@ -312,8 +352,11 @@ def set_affinity(cpus, out=None) -> list | None:
 
 
 def set_normal(pid: int = 0) -> None:
-    """Run the process ``pid`` (0: this one) at normal priority (``SCHED_OTHER``); as it is where
-    it is so already, or the system has no such call."""
+    """Run a process at normal priority (``SCHED_OTHER``), where the system has the call.
+
+    Args:
+        pid: The process (0: this one).
+    """
     import os
 
     try:
@@ -324,8 +367,16 @@ def set_normal(pid: int = 0) -> None:
 
 
 def set_realtime(priority: int, out=None) -> bool:
-    """Run this process under ``SCHED_FIFO`` at ``priority`` (0: leave it); ``False``, with a line
-    to ``out``, where the system refuses it (no CAP_SYS_NICE, no ``ulimit -r``)."""
+    """Run this process under ``SCHED_FIFO``.
+
+    Args:
+        priority: The priority (0: leave it).
+        out: Where to say that the system refused it (``print``-like).
+
+    Returns:
+        Whether it runs under ``SCHED_FIFO`` now: ``False`` where the system refuses (no
+        CAP_SYS_NICE, no ``ulimit -r``).
+    """
     import os
 
     if not priority:

@@ -226,7 +226,15 @@ class LabEmulator:
 
     # -- serving -----------------------------------------------------------------------------------
     def serve(self, duration: float | None = None, stop=None) -> dict:
-        """Serve until ``duration`` s have passed or ``stop()`` is true; returns counters."""
+        """Serve the sensors and the drives in real time.
+
+        Args:
+            duration: How long [s] (``None``: until ``stop()``).
+            stop: Called each turn; true ends the serving.
+
+        Returns:
+            The counters (:meth:`counters`).
+        """
         restore = hold_collections(collect=True)  # as the runtime: no collection pauses the emulated hardware
         t_end = None if duration is None else time.monotonic() + duration
         next_sample = time.monotonic()
@@ -268,6 +276,12 @@ class LabEmulator:
         return self.counters()
 
     def counters(self) -> dict:
+        """What the emulator did.
+
+        Returns:
+            Samples sent, the longest gap of its loop, datagrams sent, lost and bad, commands answered,
+            and the drives' faults.
+        """
         return {"samples": self.samples, "longest_gap": self.longest_gap, "sent": self.link.sent,
                 "lost": self.link.lost, **self.bad,
                 "answered": {n: d.answered for n, d in self.drives.items()},
@@ -381,11 +395,18 @@ class LabEmulator:
                     del subs[addr]
 
     def reading(self, name: str) -> np.ndarray:
-        """Sensor ``name``'s filtered reading ``[f; tau]`` (N, N m) at the last sample, before
-        its range and counts."""
+        """A sensor's filtered reading at the last sample, before its range and counts.
+
+        Args:
+            name: The platform's name.
+
+        Returns:
+            ``[f; tau]`` (6,) [N, N m].
+        """
         return self._weights @ self._window[name]
 
     def close(self) -> None:
+        """Close every socket."""
         for key in list(self.sel.get_map().values()):
             self.sel.unregister(key.fileobj)
             key.fileobj.close()
@@ -393,7 +414,20 @@ class LabEmulator:
 
 
 def emulate(config=None, duration: float | None = None, stop=None, announce=print) -> dict:
-    """Serve the emulated lab until ``duration`` or ``stop()``; returns its counters."""
+    """Serve the emulated lab (``rss-pin lab emulate``).
+
+    Args:
+        config: A lab configuration: a mapping or a YAML path (checked here), or one already checked.
+        duration: How long [s] (``None``: until ``stop()``).
+        stop: Called each turn; true ends the serving.
+        announce: Where to say where it listens (``print``-like; ``None``: nowhere).
+
+    Returns:
+        The counters (:meth:`LabEmulator.counters`).
+
+    Raises:
+        ConfigError: A key of the configuration is wrong.
+    """
     em = LabEmulator(config if isinstance(config, dict) and "emulator" in config else lab_config(config))
     c = em.config
     set_realtime(c["realtime"], announce)

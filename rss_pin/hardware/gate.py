@@ -52,7 +52,16 @@ class Axes:
             self._zero, self._per_unit = np.zeros(7), np.ones(7)
 
     def check(self, q, dt) -> str | None:
-        """Why ``q`` cannot follow the sent stream within the limits, or ``None``."""
+        """Why a target cannot follow the sent stream within the limits, if it cannot.
+
+        Args:
+            q: The next target ``[aux, l1..l6]``.
+            dt: The tick [s].
+
+        Returns:
+            ``None`` if its position, velocity and acceleration are within every limit, else the first
+            one it passes (the axis, the value and the limit named). NaN never passes.
+        """
         if _k.motion_ok(q, self.q, self.v, dt, self.vlim, self.alim, self.lo_t, self.hi_t):  # (False for NaN)
             return None
         v = (q - self.q) / dt
@@ -69,15 +78,30 @@ class Axes:
         return None
 
     def brake(self, dt: float) -> np.ndarray:
-        """The next target of the stream slowing every axis at (just under) its acceleration limit:
-        the fallback of a ramp whose step the gate would refuse (a dead stop would break the limit)."""
+        """The stream's next target slowing every axis at just under its acceleration limit.
+
+        It is the fallback of a ramp whose step the gate would refuse: a dead stop would break the limit.
+
+        Args:
+            dt: The tick [s].
+
+        Returns:
+            The target ``[aux, l1..l6]``, within the position limits.
+        """
         v = self.v - np.clip(self.v, -0.999 * self.amax * dt, 0.999 * self.amax * dt)
         return np.clip(self.q + v * dt, self.lo, self.hi)
 
     def accept(self, q, due: float, dt: float) -> np.ndarray:
-        """``q`` (due at ``due`` s) into the stream -- its position, rate and acceleration, the
-        history -- in one compiled call (:func:`rss_pin._kernels.stream_accept`); its encoder
-        counts (:attr:`counts`, overwritten by the next)."""
+        """Take a target into the stream: its position, rate and acceleration, and the history, in one compiled call.
+
+        Args:
+            q: The target ``[aux, l1..l6]``.
+            due: When it is due [s].
+            dt: The tick [s].
+
+        Returns:
+            Its encoder counts (:attr:`counts`, which the next call overwrites).
+        """
         if self.q is q:
             self.q = q.copy()  # (the stream's own array: written in place)
         _k.stream_accept(q, due, dt, self.q, self.v, self.a, self._zero, self._per_unit, self.counts, self.h_t,
@@ -85,9 +109,16 @@ class Axes:
         return self.counts
 
     def following(self, q, t: float) -> tuple[float, int, np.ndarray] | None:
-        """Feedback ``q``'s following error against the commanded stream at ``t`` (linear between
-        commands): ``(max |q - want|, the first axis beyond its limit or -1, want)``, or ``None``
-        before the stream (``want`` overwritten by the next call)."""
+        """The following error of a feedback against the commanded stream, linear between commands.
+
+        Args:
+            q: The feedback ``[aux, l1..l6]``.
+            t: The time it stands for, the transport delay taken off [s].
+
+        Returns:
+            ``(max |q - want|, the first axis beyond its limit or -1, want)``, ``want`` overwritten by the
+            next call; ``None`` before the stream begins.
+        """
         found, worst, k = _k.stream_error(t, self.h_t, self.h_q, self.ring, q, self.ferr, self._want)
         return (worst, k, self._want) if found else None
 
@@ -111,6 +142,14 @@ class StopRamp:
         self.dt = dt
 
     def step(self, ax: Axes) -> np.ndarray:
+        """The ramp's next target, or the axis's own braking where ruckig refuses the state.
+
+        Args:
+            ax: The platform's stream.
+
+        Returns:
+            The target ``[aux, l1..l6]``, within the position limits.
+        """
         from ruckig import Result
 
         if not (self.done or self.failed):

@@ -74,11 +74,31 @@ class DriveMessage(NamedTuple):
 
 
 def pack_rdt_request(command: int, count: int = 0) -> bytes:
+    """An RDT request datagram.
+
+    Args:
+        command: ``RDT_START`` or ``RDT_STOP``.
+        count: The samples asked for (0: until stopped).
+
+    Returns:
+        The datagram.
+    """
     return RDT_REQUEST.pack(RDT_HEADER, command, count)
 
 
 def unpack_rdt_request(data: bytes) -> tuple[int, int]:
-    """``(command, count)`` of an RDT request."""
+    """Read an RDT request.
+
+    Args:
+        data: The datagram.
+
+    Returns:
+        ``(command, count)``.
+
+    Raises:
+        ProtocolError: The datagram's size, header, CRC, magic or version is wrong (named with the
+            value found and the one expected).
+    """
     if len(data) != RDT_REQUEST.size:
         raise ProtocolError("RDT request", f"{len(data)} bytes, expected {RDT_REQUEST.size}")
     header, command, count = RDT_REQUEST.unpack(data)
@@ -88,6 +108,20 @@ def unpack_rdt_request(data: bytes) -> tuple[int, int]:
 
 
 def pack_rdt(rdt_sequence: int, ft_sequence: int, status: int, counts) -> bytes:
+    """An RDT response datagram.
+
+    Args:
+        rdt_sequence: The stream's sequence number (wraps at 2^32).
+        ft_sequence: The sensor's own sample number.
+        status: The sensor's status word.
+        counts: The six readings in counts (int32).
+
+    Returns:
+        The datagram.
+
+    Raises:
+        ProtocolError: The counts are not six int32.
+    """
     c = [int(x) for x in counts]
     if len(c) != 6 or min(c) < INT32[0] or max(c) > INT32[1]:
         raise ProtocolError("RDT response", f"six int32 counts needed, got {c}")
@@ -95,6 +129,18 @@ def pack_rdt(rdt_sequence: int, ft_sequence: int, status: int, counts) -> bytes:
 
 
 def unpack_rdt(data: bytes) -> RDTRecord:
+    """Read an RDT response.
+
+    Args:
+        data: The datagram.
+
+    Returns:
+        The record: sequences, status and counts.
+
+    Raises:
+        ProtocolError: The datagram's size, header, CRC, magic or version is wrong (named with the
+            value found and the one expected).
+    """
     if len(data) != RDT_RESPONSE.size:
         raise ProtocolError("RDT response", f"{len(data)} bytes, expected {RDT_RESPONSE.size}")
     v = RDT_RESPONSE.unpack(data)
@@ -102,7 +148,21 @@ def unpack_rdt(data: bytes) -> RDTRecord:
 
 
 def pack_drive(magic: bytes, flags: int, sequence: int, time_ns: int, positions) -> bytes:
-    """A command (``COMMAND_MAGIC``) or feedback (``FEEDBACK_MAGIC``) datagram, CRC appended."""
+    """A drive command (``COMMAND_MAGIC``) or feedback (``FEEDBACK_MAGIC``) datagram, CRC appended.
+
+    Args:
+        magic: Which of the two.
+        flags: ``ENABLE``, ``HOLD``, ``FAULT``.
+        sequence: The command's sequence number (wraps at 2^32).
+        time_ns: When the target is due, or when the feedback was read [ns].
+        positions: The seven axes in encoder counts (int32).
+
+    Returns:
+        The datagram.
+
+    Raises:
+        ProtocolError: The positions are not seven int32.
+    """
     if isinstance(positions, np.ndarray) and positions.dtype.kind in "iu" and positions.shape == (7,):
         p, ints = positions.tolist(), True  # (the runtime's: int64 counts, Python ints in the list)
     else:
@@ -117,7 +177,19 @@ def pack_drive(magic: bytes, flags: int, sequence: int, time_ns: int, positions)
 
 
 def unpack_drive(data: bytes, magic: bytes) -> DriveMessage:
-    """Check size, CRC, magic and version, in that order; the message, or :class:`ProtocolError`."""
+    """Read a drive datagram, checking its size, CRC, magic and version in that order.
+
+    Args:
+        data: The datagram.
+        magic: The kind expected.
+
+    Returns:
+        The message.
+
+    Raises:
+        ProtocolError: The datagram's size, header, CRC, magic or version is wrong (named with the
+            value found and the one expected).
+    """
     what = "drive command" if magic == COMMAND_MAGIC else "drive feedback"
     if len(data) != DRIVE.size:
         raise ProtocolError(what, f"{len(data)} bytes, expected {DRIVE.size}")
@@ -133,6 +205,17 @@ def unpack_drive(data: bytes, magic: bytes) -> DriveMessage:
 
 
 def pack_operator(wrench) -> bytes:
+    """An operator datagram: a wrench as six float64.
+
+    Args:
+        wrench: ``[f; tau]`` (6,).
+
+    Returns:
+        The datagram.
+
+    Raises:
+        ProtocolError: The wrench is not six numbers.
+    """
     w = np.asarray(wrench, float)
     if w.shape != (6,):
         raise ProtocolError("operator input", f"six numbers needed, got shape {w.shape}")
@@ -140,8 +223,17 @@ def pack_operator(wrench) -> bytes:
 
 
 def unpack_operator(data: bytes) -> np.ndarray:
-    """The six float64 of an operator datagram (not checked for finiteness: the runtime's watchdog
-    decides what a NaN does)."""
+    """Read an operator datagram (not checked for finiteness: the runtime's watchdog decides what a NaN does).
+
+    Args:
+        data: The datagram.
+
+    Returns:
+        The wrench (6,).
+
+    Raises:
+        ProtocolError: The datagram's size is wrong.
+    """
     if len(data) != OPERATOR.size:
         raise ProtocolError("operator input", f"{len(data)} bytes, expected {OPERATOR.size}")
     return np.array(OPERATOR.unpack(data))

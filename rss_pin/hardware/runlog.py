@@ -39,8 +39,8 @@ class RunLogWriter:
     The writer is a process of its own (``cpus``: the CPUs it runs on), which reads the parts
     from memory the two share: a thread would share the loop's GIL, and a part's conversion and
     write held it from the loop for up to 0.5 ms at a time -- for several ms when the writer's
-    core was busy beside it (measured: half the missed deadlines of a 1 kHz lab run lay in the
-    30 ms after each part). Handing over a part costs the loop its copy into a slot and a message
+    core was busy beside it, so that a lab run's missed deadlines gathered just after each part.
+    Handing over a part costs the loop its copy into a slot and a message
     of four numbers. Should the writer fall ``SLOTS`` parts behind, the next part goes over the
     pipe whole: nothing is lost (the loop may then wait for the pipe).
     """
@@ -90,9 +90,17 @@ class RunLogWriter:
             self.wait_ready()
 
     def wait_ready(self, timeout: float = 60.0) -> None:
-        """Until the writer process has set itself up (its imports take a core for 0.3-1.3 s): a
-        loop begins after it. ``wait=False`` at creation leaves this to the caller, who may set
-        up meanwhile. A writer that does not start is an error (the log discarded)."""
+        """Wait until the writer process has set itself up: a loop begins after it.
+
+        Its imports take a core for a second or so; ``wait=False`` at creation leaves this call to the
+        caller, who may set up meanwhile.
+
+        Args:
+            timeout: How long to wait [s].
+
+        Raises:
+            OutputFileError: The writer did not start (the log is discarded).
+        """
         if self._ready:
             return
         try:
@@ -104,7 +112,11 @@ class RunLogWriter:
             raise OutputFileError(self.path, "the log's writer process did not start")
 
     def row(self) -> np.ndarray:
-        """The next row to fill (it counts as written)."""
+        """The next row to fill; it counts as written.
+
+        Returns:
+            The row, a view into the current part.
+        """
         if self._k == self.n:
             self._flush()
         r = self._block[self._k]
@@ -145,10 +157,23 @@ class RunLogWriter:
         self._k = 0
 
     def event(self, **fields) -> None:
+        """Write an event to ``_events.jsonl`` at once.
+
+        Args:
+            **fields: The event's fields (``t``, ``event`` and what it carries), as JSON.
+        """
         self._events.write(json.dumps(fields) + "\n")
         self._events.flush()
 
     def close(self, summary: dict | None = None) -> None:
+        """Write the last part, stop the writer, and write the summary.
+
+        Args:
+            summary: The run's summary (``None``: none yet).
+
+        Raises:
+            OutputFileError: A part could not be written.
+        """
         self._flush()
         try:
             self._conn.send(None)
@@ -271,9 +296,18 @@ def _background(cpus, pid: int = 0) -> None:
 
 
 def read_run_log(path) -> tuple[dict, dict, list, dict | None]:
-    """``(columns, meta, events, summary)`` of a lab run's log: every column (NumPy arrays) over
-    every complete part, in order; the run's configuration; its events; its summary (``None``
-    after a crash)."""
+    """Read a lab run's log.
+
+    Args:
+        path: The log's folder.
+
+    Returns:
+        ``(columns, meta, events, summary)``: every column (NumPy arrays) over every complete part,
+        in order; the run's configuration; its events; its summary (``None`` after a crash).
+
+    Raises:
+        InputFileError: The folder holds no parts, or a part cannot be read.
+    """
     import pyarrow.parquet as pq
 
     path = Path(path)

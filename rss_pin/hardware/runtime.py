@@ -697,7 +697,7 @@ class LabRuntime:
         """Work of seconds -- the set-up, the identification's fit -- at normal priority, then the
         granted one again: under SCHED_FIFO it would use up the kernel's real-time share
         (``sched_rt_runtime_us``, 0.95 s a second) and the kernel would throttle the ticks after it
-        (measured: a run's tick 1 woke 24-37 ms late after a set-up under FIFO)."""
+        (its first ticks then wake tens of milliseconds late)."""
         if not self.realtime:
             yield
             return

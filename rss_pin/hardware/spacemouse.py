@@ -28,7 +28,15 @@ READ_PERIOD = 0.002  # s between the thread's reads (the device reports at most 
 
 
 def shape(axes, deadband: float) -> np.ndarray:
-    """Deflections in [-1, 1] through the dead band, rescaled to [-1, 1] (clipped)."""
+    """Deflections through the dead band, rescaled to [-1, 1].
+
+    Args:
+        axes: The device's deflections, clipped to [-1, 1].
+        deadband: The dead band's half width, in [0, 1).
+
+    Returns:
+        The shaped deflections.
+    """
     a = np.clip(np.asarray(axes, float), -1.0, 1.0)
     return np.sign(a) * np.maximum(0.0, np.abs(a) - deadband) / (1.0 - deadband)
 
@@ -86,8 +94,13 @@ class SpaceMouseInput:
                 self._last_ok = time.monotonic()
 
     def wrench(self) -> tuple[np.ndarray, str | None]:
-        """``(wrench, why)``: the wrench ``[f; tau]`` in {L}, and why the input is not to be
-        trusted (``None`` when it is; the wrench is then zero)."""
+        """The operator's wrench now, and whether to trust it.
+
+        Returns:
+            ``(wrench, why)``: ``[f; tau]`` in {L}, and why the input is not to be trusted (``None``
+            when it is; the wrench is then zero): a device error, no reading within the timeout, or a
+            reading that is not finite.
+        """
         c = self.c
         with self._lock:
             axes, pressed, last, error = self._axes, self._pressed, self._last_ok, self._error
@@ -104,6 +117,7 @@ class SpaceMouseInput:
         return np.r_[c["max_force"] * s[:3], c["max_torque"] * s[3:]], None
 
     def close(self) -> None:
+        """Stop the reader's thread and close the device."""
         self._stop.set()
         self._thread.join(timeout=1.0)
         try:

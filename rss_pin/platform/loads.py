@@ -32,7 +32,17 @@ GRAVITY = np.array([0.0, 0.0, -9.81])
 
 
 def plate_joint(platform: Platform) -> int:
-    """The Pinocchio joint id of the top plate's free flyer."""
+    """The Pinocchio joint of the top plate's free flyer.
+
+    Args:
+        platform: The platform.
+
+    Returns:
+        The joint's id.
+
+    Raises:
+        ValueError: No joint has the plate's velocity index (a model not built by rss_pin).
+    """
     model = platform.model
     for j in range(1, model.njoints):
         if model.joints[j].idx_v == platform.plate_v_index:

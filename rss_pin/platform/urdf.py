@@ -107,7 +107,18 @@ def _check(path: Path, key: str, kind: str, value) -> None:
 
 
 def load_geometry(path) -> dict:
-    """Read and check a YAML geometry file; errors name the file, the line or the key."""
+    """Read and check a YAML geometry file.
+
+    Args:
+        path: The YAML file.
+
+    Returns:
+        The geometry, every key checked.
+
+    Raises:
+        ModelError: A key is missing, unknown or wrong, or a length no hexapod of this kind has (over
+            20 m: likely millimetres); the file, the line or the key named.
+    """
     path = Path(path)
     try:
         doc = yaml.safe_load(path.read_text(encoding="utf-8"))
@@ -158,7 +169,17 @@ _BANNER = re.compile(r"<!-- =+ -->\s*<!-- \|.*?\| -->\s*<!-- \|.*?\| -->\s*<!-- 
 
 
 def expand(geometry) -> str:
-    """URDF text of the platform described by a YAML geometry file (or a platform name)."""
+    """The URDF of a platform described by a YAML geometry, through the xacro macro.
+
+    Args:
+        geometry: A YAML geometry file, or a shipped platform's name.
+
+    Returns:
+        The URDF text.
+
+    Raises:
+        ModelError: The geometry is wrong, or xacro fails (the file named).
+    """
     import xacro
 
     path = geometry_path(geometry)
@@ -179,14 +200,29 @@ def expand(geometry) -> str:
 
 
 def geometry_path(geometry) -> Path:
-    """``urdf/NAME.yaml`` for a platform name, else the given path."""
+    """The geometry file of a platform.
+
+    Args:
+        geometry: A shipped platform's name, or a path.
+
+    Returns:
+        ``urdf/NAME.yaml`` for a name, else the path.
+    """
     if isinstance(geometry, str) and geometry in PLATFORMS:
         return URDF_DIR / f"{geometry}.yaml"
     return Path(geometry)
 
 
 def validate(urdf_text: str, source="<urdf>") -> None:
-    """Parse with ``yourdfpy`` and check its own validation; raise :class:`ModelError`."""
+    """Parse a URDF with ``yourdfpy`` and run its own validation.
+
+    Args:
+        urdf_text: The URDF.
+        source: Where it came from, for errors.
+
+    Raises:
+        ModelError: The URDF does not parse or does not validate.
+    """
     import io
 
     import yourdfpy
@@ -201,7 +237,17 @@ def validate(urdf_text: str, source="<urdf>") -> None:
 
 
 def write_all(out_dir: Path = URDF_DIR) -> list[Path]:
-    """Expand, validate and write ``NAME.urdf`` for every platform; return the paths."""
+    """Expand, validate and write ``NAME.urdf`` for every shipped platform.
+
+    Args:
+        out_dir: The folder.
+
+    Returns:
+        The paths written.
+
+    Raises:
+        ModelError: A platform's URDF does not validate.
+    """
     paths = []
     for name in PLATFORMS:
         text = expand(name)

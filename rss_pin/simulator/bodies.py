@@ -47,7 +47,15 @@ class Body:
         self.R = np.ascontiguousarray(self.R, float)
 
     def omega(self, R=None, L=None) -> np.ndarray:
-        """Angular velocity in {L}: ``R I^-1 R^T L``."""
+        """The angular velocity in {L}, ``R I^-1 R^T L``.
+
+        Args:
+            R: An orientation to take (default: the body's).
+            L: An angular momentum to take (default: the body's).
+
+        Returns:
+            The angular velocity (3,) [rad/s].
+        """
         R = self.R if R is None else R
         return R @ (self._Iinv @ (R.T @ (self.L if L is None else L)))
 
@@ -57,32 +65,70 @@ class Body:
         return np.concatenate([self.v, self.omega()])
 
     def set_twist(self, twist) -> None:
+        """Set the velocity and the angular momentum from a twist.
+
+        Args:
+            twist: ``[v; w]`` of the centre of mass, {L} axes [m/s, rad/s].
+        """
         t = np.asarray(twist, float)
         self.v = t[:3].copy()
         self.L = self.R @ self.inertia @ (self.R.T @ t[3:])
 
     def energy(self) -> float:
-        """Kinetic energy [J]."""
+        """The kinetic energy.
+
+        Returns:
+            The energy [J].
+        """
         return float(_k.body_energy(self.mass, self.v, self.R, self._Iinv, self.L))
 
     def state(self):
+        """A copy of the state, for :meth:`restore`.
+
+        Returns:
+            ``(c, v, R, L)``.
+        """
         return self.c.copy(), self.v.copy(), self.R.copy(), self.L.copy()
 
     def restore(self, s) -> None:
+        """Restore a state of :meth:`state`.
+
+        Args:
+            s: ``(c, v, R, L)``.
+        """
         self.c, self.v, self.R, self.L = (x.copy() for x in s)
 
     def step(self, wrench, h: float, prop: Propagator) -> None:
-        """Advance by ``h`` under the held ``wrench`` (see the module docstring; three fixed-point
-        passes of the implicit midpoint, compiled: :func:`rss_pin._kernels.body_step`)."""
+        """Advance by a step under a held wrench.
+
+        Three fixed-point passes of the implicit midpoint (see the module docstring), compiled.
+
+        Args:
+            wrench: ``[f; tau]`` at the centre of mass, {L} axes [N, N m].
+            h: The step [s].
+            prop: The translation's propagator (free, or Clohessy-Wiltshire).
+        """
         Phi, Gam = prop.matrices(h)
         self.c, self.v, self.R, self.L = _k.body_step(self.c, self.v, self.R, self.L, self._Iinv, self.mass,
                                                       np.asarray(wrench, float), Phi, Gam, prop.origin, h)
 
 
 def advance_pair(a: Body, b: Body, held_a, held_b, h: float, n: int, prop: Propagator, contact=None) -> np.ndarray:
-    """Step ``a`` and ``b`` by ``h`` under held wrenches plus ``contact(a, b) -> (W_a, W_b)``,
-    sub-stepped ``n`` times (explicit midpoint). Returns the contact's mean wrench on ``a`` over
-    the step (its impulse over ``h``), ``[f; tau]``."""
+    """Step two bodies under held wrenches plus a contact, sub-stepped (explicit midpoint).
+
+    Args:
+        a: One body, stepped in place.
+        b: The other.
+        held_a: The wrench held on ``a`` over the step, ``[f; tau]`` at its centre of mass.
+        held_b: The wrench held on ``b``.
+        h: The step [s].
+        n: The sub-steps (0, or no ``contact``: one held step each).
+        prop: The translation's propagator.
+        contact: ``contact(a, b) -> (W_a, W_b)`` (:meth:`~rss_pin.simulator.contact.PairGeometry.wrenches`).
+
+    Returns:
+        The contact's mean wrench on ``a`` over the step (its impulse over ``h``), ``[f; tau]``.
+    """
     if contact is None or n <= 0:
         a.step(held_a, h, prop)
         b.step(held_b, h, prop)

@@ -109,7 +109,12 @@ class CalibrationTouch:
         return out
 
     def result(self) -> dict:
-        """The touch's outcome: samples in contact, the estimate, the law chosen, the touch's length."""
+        """The touch's outcome.
+
+        Returns:
+            ``{"samples", "stiffness", "damping", "meeting", "law", "exponent", "duration"}``: the samples
+            in contact, the estimate, the law chosen and the touch's length [s].
+        """
         e = self.docking.estimator
         law = e.choose_law()
         return {"samples": self.samples, "stiffness": e.stiffness, "damping": e.damping, "meeting": e.meeting,

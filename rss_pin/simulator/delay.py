@@ -75,8 +75,13 @@ class ContactEstimator:
         self.deepest = -math.inf  # the deepest penetration in contact seen [m]
 
     def update(self, d: float, dd: float, f: float) -> None:
-        """Add a sample: the reached penetration ``d`` [m], its rate ``dd`` [m/s] and the sensed
-        normal force ``f`` [N] (ignored at or below :attr:`threshold`)."""
+        """Add a sample in contact; one at or below :attr:`threshold` is ignored.
+
+        Args:
+            d: The reached penetration [m].
+            dd: Its rate [m/s].
+            f: The sensed normal force [N].
+        """
         if f <= self.threshold:
             return
         if len(self.samples) < MAX_SAMPLES:
@@ -180,8 +185,16 @@ class ContactEstimator:
         return float(self.d0) if self.exponent else float(-self.theta[2] / self.theta[0])
 
     def tangent_stiffness(self, d: float) -> float:
-        """``df/dd`` of the model at penetration ``d`` [N/m]: ``k`` for the linear law, ``n k s^(n-1)``
-        for the power law (at the deepest sample seen, if deeper: a contact stiffens as it goes in)."""
+        """The model's ``df/dd`` at a penetration.
+
+        At the deepest sample seen, if that is deeper: a contact stiffens as it goes in.
+
+        Args:
+            d: The penetration [m].
+
+        Returns:
+            ``k`` for the linear law, ``n k s^(n-1)`` for the power law [N/m]; NaN before the model is ready.
+        """
         if not self.ready:
             return float("nan")
         if not self.exponent:
@@ -190,7 +203,15 @@ class ContactEstimator:
         return float(self.exponent * self.theta[0] * max(s, 0.0) ** (self.exponent - 1.0))
 
     def force(self, d: float, dd: float) -> float:
-        """The model's normal force (unilateral, zero before the surfaces meet)."""
+        """The model's normal force, unilateral and zero before the surfaces meet.
+
+        Args:
+            d: The penetration [m].
+            dd: Its rate [m/s].
+
+        Returns:
+            The force [N]; 0 before the model is ready.
+        """
         if not self.ready:
             return 0.0
         k, c, b, n, d0 = self.theta
@@ -218,17 +239,31 @@ class Method:
         self.mu = mu
 
     def normal_force(self, f_m: float, dd_sim: float) -> float:
-        """The normal force to apply over the tick for the sensed ``f_m`` and the simulated rate."""
+        """The normal force to apply over the tick.
+
+        Args:
+            f_m: The sensed normal force [N].
+            dd_sim: The simulated penetration's rate [m/s].
+
+        Returns:
+            The force [N].
+        """
         return f_m
 
     def observe(self, f: float, delta_d: float) -> None:
-        """After the tick: ``f`` was applied while the simulated penetration changed by ``delta_d``."""
+        """Learn what the tick did.
+
+        Args:
+            f: The force applied over it [N].
+            delta_d: The simulated penetration's change over it [m].
+        """
 
 
 class VirtualDamping(Method):
     name = "damping"
 
     def normal_force(self, f_m, dd_sim):
+        """The sensed force plus a virtual damping of the delay's phase lag (see :meth:`Method.normal_force`)."""
         if f_m <= self.estimator.threshold or not self.estimator.ready:
             return f_m
         c_v = self.estimator.tangent_stiffness(0.0) * (self.delay + 0.5 * self.dt)
@@ -249,6 +284,7 @@ class Passivity(Method):
         self.active = False
 
     def normal_force(self, f_m, dd_sim):
+        """The sensed force, capped so that the port's energy stays non-negative (see :meth:`Method.normal_force`)."""
         self.active = f_m > self.estimator.threshold
         if not self.active:
             self.energy = 0.0  # out of contact (the sensors' noise aside): the next contact starts with an empty port
@@ -260,6 +296,7 @@ class Passivity(Method):
         return float(min(f_m, max(0.0, root)))
 
     def observe(self, f, delta_d):
+        """Add the tick's work to the port's energy (see :meth:`Method.observe`)."""
         if self.active:
             self.energy += f * delta_d
 
@@ -273,7 +310,21 @@ _CLASSES = {cls.name: cls for cls in (ModelBased, VirtualDamping, Passivity, Met
 
 
 def make_method(name: str, estimator: ContactEstimator, dt: float, delay: float, mu: float) -> Method:
-    """A method by name (:data:`~rss_pin.simulator.config.METHODS`)."""
+    """A delay compensation method by name.
+
+    Args:
+        name: One of :data:`~rss_pin.simulator.config.METHODS`.
+        estimator: The contact estimator it reads.
+        dt: The tick [s].
+        delay: The lab's delay it compensates [s].
+        mu: The reduced mass of the two spacecraft along the contact normal [kg].
+
+    Returns:
+        The method.
+
+    Raises:
+        ChoiceError: The name is unknown.
+    """
     if name not in METHODS:
         raise ChoiceError("compensation", name, METHODS)
     return _CLASSES[name](estimator, dt, delay, mu)

@@ -63,9 +63,16 @@ class Sample:
 
 
 def servo_array(lag: float = 0.0, bandwidth: float | None = None, damping_ratio: float = 0.7) -> np.ndarray:
-    """The servo as the compiled calls take it (:data:`rss_pin._kernels.SERVO_LAG` and after):
-    ``[lag [s], natural frequency [rad/s] (0: none), damping ratio]`` from a lag, a bandwidth [Hz]
-    (``None``: none) and a damping ratio."""
+    """The servo as the compiled calls take it (:data:`rss_pin._kernels.SERVO_LAG` and after).
+
+    Args:
+        lag: The first-order lag [s].
+        bandwidth: The second-order response's bandwidth [Hz] (``None``: none).
+        damping_ratio: Its damping ratio.
+
+    Returns:
+        ``[lag [s], natural frequency [rad/s] (0: none), damping ratio]``.
+    """
     return np.array([float(lag), 0.0 if bandwidth is None else 2.0 * math.pi * float(bandwidth), float(damping_ratio)])
 
 
@@ -143,10 +150,17 @@ def _pack(size: int, parts) -> np.ndarray:
 
 
 def unit_arrays(side: Side, comp: FastCompensator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """One side's arrays for :func:`rss_pin._kernels.emulate_unit` and :func:`~rss_pin._kernels.sense_unit`:
-    the platform's packed geometry, the constants (its {0} in {L}, the compensator ``comp``'s
-    parameters, the axes' encoder zero offsets and counts per unit, the plate's inertia) and a fresh state (the forward
-    kinematics' guess at neutral, no sample yet)."""
+    """One side's arrays for :func:`rss_pin._kernels.emulate_unit` and :func:`~rss_pin._kernels.sense_unit`.
+
+    Args:
+        side: The layout's side.
+        comp: Its sensor's compensator.
+
+    Returns:
+        ``(geometry, constants, state)``: the platform's packed geometry; its {0} in {L}, the
+        compensator's parameters, the axes' encoder zero offsets and counts per unit, and the
+        plate's inertia; and a fresh state (the forward kinematics' guess at neutral, no sample yet).
+    """
     P = side.platform
     cst = _pack(_k.C_SIZE, ((_k.C_RL0, side.T_L0.rotation), (_k.C_PL0, side.T_L0.translation), (_k.C_RPS, comp.R_PS),
                             (_k.C_XSP, comp.X_SP), (_k.C_PI, comp.pi), (_k.C_G, comp.g),
@@ -158,9 +172,16 @@ def unit_arrays(side: Side, comp: FastCompensator) -> tuple[np.ndarray, np.ndarr
 
 
 def contact_arrays(lab: Lab, tip_S, law: ContactLaw | None = None) -> np.ndarray:
-    """The contact's constants for :func:`rss_pin._kernels.emulate_contact` and
-    :func:`~rss_pin._kernels.measure_pair`: the sensors' placements, the tip ``tip_S`` (chaser's
-    {S}), the face, and the law's parameters (``None``: geometry only)."""
+    """The contact's constants for :func:`rss_pin._kernels.emulate_contact` and :func:`~rss_pin._kernels.measure_pair`.
+
+    Args:
+        lab: The layout.
+        tip_S: The probe's tip in the chaser's {S} [m].
+        law: The contact law (``None``: the geometry only).
+
+    Returns:
+        The sensors' placements, the tip, the face and the law's parameters, packed.
+    """
     ch, tg = lab.chaser, lab.target
     Sc, St = ch.platform.sensor_placement, tg.platform.sensor_placement
     k = _pack(_k.K_SIZE, ((_k.K_RC, Sc.rotation), (_k.K_PC, Sc.translation), (_k.K_RT, St.rotation),
@@ -224,18 +245,42 @@ class EmulatedLab:
 
     # -- the interface the loop drives -----------------------------------------------------------
     def start(self, name: str, times, joints) -> None:
-        """The command history before the run: targets ``joints[i]`` (7,) for ``times[i]``."""
+        """The command history before the run.
+
+        Args:
+            name: The side, ``"chaser"`` or ``"target"``.
+            times: The targets' times [s].
+            joints: The targets ``[aux, l1..l6]``, one a time.
+        """
         for t, q in zip(times, joints, strict=True):
             self.units[name].axes.push(t, q)
 
     def command(self, name: str, t: float, counts) -> None:
-        """Targets, in encoder counts, for time ``t`` (reached ``delay`` later)."""
+        """A target for a time, reached after the lab's delay and servo.
+
+        Args:
+            name: The side.
+            t: The time it is for [s].
+            counts: The target in encoder counts (7,).
+        """
         u = self.units[name]
         u.axes.push_counts(t, counts, u.cst)
 
     def sample(self, t: float, *, contact: bool = True) -> Sample:
-        """Both sensors and the joint feedback at ``t`` (``contact=False``: hardware only), after
-        the last sample's time (the motion's rates are over the interval between them)."""
+        """Both sensors and the joint feedback at a time after the last sample's.
+
+        The motion's rates are taken over the interval since the last sample.
+
+        Args:
+            t: The time [s].
+            contact: Include the contact (``False``: the hardware only).
+
+        Returns:
+            The sample: wrenches, encoder counts, and the truth (the contact force, the penetration).
+
+        Raises:
+            OutOfRangeError: ``t`` is not after the last sample's time.
+        """
         if not t > self._t_last:  # (its rates would be over no time)
             raise OutOfRangeError("the emulated lab's sample time t [s] (after the last sample's)", t, self._t_last,
                                   None, open_lower=True)

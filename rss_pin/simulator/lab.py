@@ -81,11 +81,25 @@ class Side:
         return self.platform.sensor_placement * pin.SE3(np.eye(3), self.com_S)
 
     def counts(self, joints) -> np.ndarray:
-        """Encoder counts (int64) of ``[aux, l1..l6]`` [m, rad]."""
+        """The encoder counts of joint values.
+
+        Args:
+            joints: ``[aux, l1..l6]`` [m or rad, m].
+
+        Returns:
+            The counts (7,) as int64.
+        """
         return _k.to_counts(np.asarray(joints, float).reshape(7), self.zero_offset, self.counts_per_unit)
 
     def joints(self, counts) -> np.ndarray:
-        """Inverse of :meth:`counts`."""
+        """The joint values of encoder counts: the inverse of :meth:`counts`.
+
+        Args:
+            counts: The counts (7,).
+
+        Returns:
+            ``[aux, l1..l6]`` [m or rad, m].
+        """
         return _k.from_counts(np.asarray(counts, float).reshape(7), self.zero_offset, self.counts_per_unit)
 
 
@@ -98,6 +112,14 @@ class Lab:
     source: Path
 
     def side(self, name: str) -> Side:
+        """A side by its role.
+
+        Args:
+            name: ``"chaser"`` or ``"target"``.
+
+        Returns:
+            The side.
+        """
         return self.chaser if name == "chaser" else self.target
 
 
@@ -191,7 +213,19 @@ def _hardware(items, platform: Platform, path, where) -> tuple[PayloadInertia, t
 
 
 def load_lab(path=None) -> Lab:
-    """Read and check a lab layout (default: the shipped ``urdf/lab.yaml``)."""
+    """Read and check a lab layout.
+
+    Args:
+        path: The layout YAML (default: the shipped ``urdf/lab.yaml``).
+
+    Returns:
+        The layout, with both platforms loaded.
+
+    Raises:
+        ConfigError: A key is missing, unknown or wrong (the file, the key and the value named), or
+            the file cannot be read or parsed.
+        ModelError: A platform's model is wrong.
+    """
     path = Path(path) if path is not None else LAB_YAML
     doc = read_yaml(path)
     if not isinstance(doc, dict):

@@ -226,8 +226,11 @@ class Docking(Preparation):
                               f"{P.leg_velocity.max():g} m/s)")
 
     def thrust(self) -> dict | None:
-        """The spacecraft's constant thrust (``chaser.wrench``, ``target.wrench``: ``[f; tau]`` at the
-        centre of mass, {L} axes), or ``None`` when both are zero."""
+        """The spacecraft's constant thrust, ``chaser.wrench`` and ``target.wrench``.
+
+        Returns:
+            ``{side: [f; tau]}`` at each centre of mass, {L} axes [N, N m]; ``None`` when both are zero.
+        """
         w = {s: np.asarray(self.config[s]["wrench"], float) for s in SIDES}
         return w if any(x.any() for x in w.values()) else None
 

@@ -78,7 +78,12 @@ class Response:
         return self.delay + self.lag + second
 
     def as_dict(self) -> dict:
-        """The response as plain numbers, for a run's summary."""
+        """The response as plain numbers, for a run's summary.
+
+        Returns:
+            ``{"delay", "lag", "bandwidth", "damping_ratio", "rms", "model"}`` [s, s, Hz]; the second
+            order's ``None`` without one.
+        """
         second = self.bandwidth is not None
         return {"delay": float(self.delay), "lag": float(self.lag),
                 "bandwidth": float(self.bandwidth) if second else None,
@@ -278,7 +283,14 @@ class Probe:
         self.feedback = {k: ([], []) for k in rest}
 
     def command(self, due: float) -> dict | None:
-        """Each side's targets for time ``due`` (recorded), or ``None`` when the probe is over."""
+        """Each side's targets for a time, recorded for the fit.
+
+        Args:
+            due: The time the targets are for [s].
+
+        Returns:
+            ``{side: [aux, l1..l6]}``, or ``None`` when the probe is over.
+        """
         if self.k >= len(self.offsets):
             return None
         if self.k == 0:  # the history before: at rest
@@ -295,7 +307,13 @@ class Probe:
         return out
 
     def record(self, side: str, t: float, q) -> None:
-        """Side ``side``'s joint feedback ``q`` stamped ``t`` [s] (a repeated or older stamp is skipped)."""
+        """Record a side's joint feedback; a repeated or older stamp is skipped.
+
+        Args:
+            side: ``"chaser"`` or ``"target"``.
+            t: The feedback's stamp [s].
+            q: The joints ``[aux, l1..l6]``.
+        """
         times, joints = self.feedback[side]
         if not times or t > times[-1]:
             times.append(float(t))

@@ -19,8 +19,19 @@ SHORT = {"duration": 1.2, "contact": {"gap": 0.02}}
 
 
 def restitution_table(methods=METHODS, delays=DELAYS, contacts=None, base=None, progress=None) -> list[dict]:
-    """Rows ``{method, delay, stiffness, damping, restitution, restitution_ideal, error,
-    momentum_error, peak_force}`` for every combination (``base`` a config over :data:`SHORT`)."""
+    """The restitution over every combination of method, delay and contact.
+
+    Args:
+        methods: The compensation methods.
+        delays: The lab's delays [s].
+        contacts: ``{name: {stiffness, damping}}`` (default: :data:`CONTACTS`).
+        base: A configuration over :data:`SHORT`.
+        progress: Called with 1 after each run.
+
+    Returns:
+        Rows ``{method, delay, stiffness, damping, restitution, restitution_ideal, error,
+        momentum_error, peak_force}``.
+    """
     contacts = CONTACTS if contacts is None else contacts
     rows = []
     for k, c in contacts.items():

@@ -25,7 +25,14 @@ from ..simulator.config import _choice  # (the docking config's check of a name 
 
 @functools.cache
 def platform(name: str):
-    """The platform model, loaded once per process."""
+    """The platform model, loaded once per process.
+
+    Args:
+        name: ``"slide"`` or ``"rotary"``.
+
+    Returns:
+        The platform.
+    """
     from ..platform.model import load_platform
 
     return load_platform(name)
@@ -33,7 +40,14 @@ def platform(name: str):
 
 @functools.cache
 def lab(path: str | None):
-    """The lab layout (with both platforms' models), loaded once per process."""
+    """The lab layout, with both platforms' models, loaded once per process.
+
+    Args:
+        path: The layout file (``None``: the shipped one).
+
+    Returns:
+        The layout.
+    """
     from ..simulator.lab import load_lab
 
     return load_lab(path)
@@ -59,7 +73,18 @@ def _over(defaults: dict, c: dict, path) -> dict:
 
 
 def with_point(base: dict, point: dict) -> dict:
-    """``base`` with every dotted key of ``point`` set (a copy)."""
+    """A copy of a base configuration with every dotted key of a point set.
+
+    Args:
+        base: The sweep's base configuration.
+        point: ``{"contact.stiffness": 1e6, ...}``.
+
+    Returns:
+        The configuration of the point.
+
+    Raises:
+        ConfigError: A dotted key goes through a value that is not a mapping.
+    """
     out = copy.deepcopy(base)
     for key, value in point.items():
         where = out
@@ -79,15 +104,43 @@ class Job:
 
     @classmethod
     def check(cls, sweep) -> None:
+        """Check every point of a sweep by this job's configuration.
+
+        Args:
+            sweep: The sweep.
+
+        Raises:
+            ConfigError: A point's configuration is wrong (the key and the value named).
+        """
         for point in sweep.points():
             cls.config(with_point(sweep.base, point), sweep.source)
 
     @classmethod
     def config(cls, c: dict, path) -> dict:  # pragma: no cover - every job has its own
+        """The job's configuration: the point's keys over its defaults, checked.
+
+        Args:
+            c: The base with the point set.
+            path: The sweep file, for errors.
+
+        Returns:
+            The checked configuration.
+
+        Raises:
+            ConfigError: A key is unknown or its value wrong.
+        """
         raise NotImplementedError
 
     @classmethod
     def run(cls, config: dict) -> dict:  # pragma: no cover
+        """Run one point.
+
+        Args:
+            config: The checked configuration (:meth:`config`'s).
+
+        Returns:
+            The job's figures by name.
+        """
         raise NotImplementedError
 
 
@@ -104,12 +157,14 @@ class DockJob(Job):
 
     @classmethod
     def config(cls, c, path):
+        """The docking's checked configuration (:func:`~rss_pin.simulator.config.dock_config`)."""
         from ..simulator.config import dock_config
 
         return dock_config(c, path)
 
     @classmethod
     def run(cls, config):
+        """Prepare and run the docking and its ideal; see :meth:`Job.run`."""
         from ..simulator.loop import Docking
 
         d = Docking(config, lab=lab(config["lab"]))
@@ -139,6 +194,7 @@ class CompareJob(Job):
 
     @classmethod
     def config(cls, c, path):
+        """The allocation run's checked configuration, its strategy's parameters too; see :meth:`Job.config`."""
         from ..allocation.scenarios import SCENARIOS
         from ..solvers import STRATEGIES
 
@@ -166,6 +222,7 @@ class CompareJob(Job):
 
     @classmethod
     def run(cls, config):
+        """Run the scenario with the strategy; see :meth:`Job.run`."""
         from ..allocation.sim import run
         from ..solvers import make_strategy
 
@@ -190,6 +247,7 @@ class IdentifyJob(Job):
 
     @classmethod
     def config(cls, c, path):
+        """The synthetic log's and the fit's checked configuration; see :meth:`Job.config`."""
         from ..zerog.identification import METHODS
 
         out = _over(IDENTIFY_DEFAULTS, c, path)
@@ -206,6 +264,7 @@ class IdentifyJob(Job):
 
     @classmethod
     def run(cls, c):
+        """Make the synthetic log, identify it, and compare with the truth; see :meth:`Job.run`."""
         from ..zerog.identification import IdentifiabilityWarning, identify_log
         from ..zerog.synthetic import dynamic_program, make_log, paper_program, ur20_payload
 
@@ -232,9 +291,19 @@ JOBS = {cls.name: cls for cls in (DockJob, CompareJob, IdentifyJob)}
 
 
 def run_point(job: str, base: dict, point: dict, path: str = "<sweep>") -> dict:
-    """One task: the job's figures for ``base`` with ``point`` set, plus ``error`` (``None``, or
-    the message of the :class:`~rss_pin.errors.RssPinError` that refused the point) and
-    ``seconds``, the task's wall time."""
+    """One task of a sweep: a job's figures at one point.
+
+    Args:
+        job: The job's name (:data:`JOBS`).
+        base: The sweep's base configuration.
+        point: The point's dotted keys and values.
+        path: The sweep file, for errors.
+
+    Returns:
+        The job's figures, plus ``error`` (``None``, or the message of the
+        :class:`~rss_pin.errors.RssPinError` that refused the point) and ``seconds``, the task's
+        wall time.
+    """
     import time
 
     cls = JOBS[job]

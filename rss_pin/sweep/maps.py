@@ -30,7 +30,16 @@ def _value(row, figure):
 
 
 def sweep_maps(rows: list[dict], sweep, out_dir) -> list[Path]:
-    """Write the heat maps (PNG) and ``best.md`` into ``out_dir``; return the files written."""
+    """Write the sweep's heat maps (PNG) and ``best.md``.
+
+    Args:
+        rows: The sweep's result rows.
+        sweep: The sweep (its axes and its job's figure).
+        out_dir: The folder.
+
+    Returns:
+        The files written.
+    """
     import matplotlib
 
     matplotlib.use("Agg")

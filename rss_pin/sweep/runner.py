@@ -36,8 +36,13 @@ class Store:
         writable(self.journal)
 
     def load(self) -> dict[str, dict]:
-        """Every kept row by key: the Parquet file's, then the journal's (a torn last line, from a
-        crash mid-write, is ignored)."""
+        """Every kept row by key: the Parquet file's, then the journal's.
+
+        A torn last line of the journal, from a crash mid-write, is ignored.
+
+        Returns:
+            ``{key: row}``.
+        """
         rows = {}
         if self.out.exists():
             import pyarrow.parquet as pq
@@ -57,11 +62,22 @@ class Store:
         return rows
 
     def add(self, row: dict, handle) -> None:
+        """Append a row to the journal, synced to disk.
+
+        Args:
+            row: The point's figures.
+            handle: The journal, open for appending.
+        """
         handle.write(json.dumps(row) + "\n")
         handle.flush()
         os.fsync(handle.fileno())
 
     def write(self, rows: list[dict]) -> None:
+        """Write every row to the Parquet file, replacing it whole.
+
+        Args:
+            rows: The rows.
+        """
         import pyarrow as pa
         import pyarrow.parquet as pq
 

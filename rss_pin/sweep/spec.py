@@ -45,7 +45,14 @@ class Axis:
     form: str = "list"  # list | logspace | linspace | range
 
     def draw(self, rng: np.random.Generator):
-        """One random value (see the module docstring)."""
+        """One random value of the axis (see the module docstring).
+
+        Args:
+            rng: The generator.
+
+        Returns:
+            A value: one of a list, or uniform (in log for ``logspace``) between its bounds.
+        """
         if self.form == "list":
             return self.values[int(rng.integers(len(self.values)))]
         lo, hi = min(self.values), max(self.values)
@@ -71,8 +78,11 @@ class Sweep:
         return [a.key for a in self.grid] + [a.key for a in self.random]
 
     def points(self) -> list[dict]:
-        """Every point: the grid's product, each with ``samples`` random draws when there are
-        random axes (reproducible: one generator seeded by ``seed``)."""
+        """Every point of the sweep, reproducibly (one generator seeded by ``seed``).
+
+        Returns:
+            The grid's product, each with ``samples`` random draws when there are random axes.
+        """
         rng = np.random.default_rng(self.seed)
         out = []
         for combo in itertools.product(*(a.values for a in self.grid)):
@@ -86,7 +96,17 @@ class Sweep:
 
 
 def point_key(job: str, base: dict, point: dict, version: str) -> str:
-    """The identity of a point's result: the job, its base, the point and the code's version."""
+    """The identity of a point's result, so that a resumed sweep knows what it has.
+
+    Args:
+        job: The job's name.
+        base: The sweep's base configuration.
+        point: The point.
+        version: The code's version.
+
+    Returns:
+        A 16-digit hex key.
+    """
     text = json.dumps({"job": job, "base": base, "point": point, "version": version}, sort_keys=True, default=str)
     return hashlib.sha1(text.encode()).hexdigest()[:16]
 

@@ -7,6 +7,7 @@ import threading
 
 
 def main() -> None:
+    """Serve the live view: read the rows from shared memory until stdin closes (``python -m``)."""
     from .live import _serve
 
     spec = json.loads(sys.argv[1])

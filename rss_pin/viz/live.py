@@ -79,7 +79,11 @@ class LiveView:
         self.url = line.split()[1]
 
     def push(self, row) -> None:
-        """The tick's log row (the newest wins; the view draws what it finds)."""
+        """Give the view a tick's log row; the newest wins, and the view draws what it finds.
+
+        Args:
+            row: The row, as the run's log has it.
+        """
         s = self._slot
         seq = s[0]
         s[0] = seq + 1.0  # odd: being written

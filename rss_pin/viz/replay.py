@@ -142,7 +142,12 @@ def read_run(path, platform: str | None = None, layout=None) -> Run:
         platform: The platform of a ``simulate`` log in CSV (which does not name it; Parquet does).
         layout: A lab layout YAML (default: the log's own, else the shipped one).
 
-    Raises :class:`~rss_pin.errors.InputFileError` naming the file and the column at fault.
+    Returns:
+        The run: its kind, times, each platform's configurations, contact and plots.
+
+    Raises:
+        InputFileError: The file cannot be read, or a column is missing or wrong (the file and the
+            column named).
     """
     path = Path(path)
     cols, meta, fmt = _columns_of(path)
@@ -243,15 +248,40 @@ class Frames:
         return len(self.index)
 
     def configurations(self, k: int) -> dict:
+        """Each platform's full configuration at a frame.
+
+        Args:
+            k: The frame.
+
+        Returns:
+            ``{platform name: q}``.
+        """
         return {name: q[k] for name, q in self.q.items()}
 
     def arrow(self, k: int):
+        """The contact's arrow at a frame.
+
+        Args:
+            k: The frame.
+
+        Returns:
+            ``(point, force)`` in {L}, or ``None`` for a log without contact.
+        """
         return None if self.contact is None else (self.contact[k, 0], self.contact[k, 1])
 
 
 def contact_arrow(lab: Lab, configurations: dict, force: float) -> tuple[np.ndarray, np.ndarray]:
-    """``(point, force)`` in {L}: the chaser's probe tip, and ``force`` [N] as the push on the
-    target (against the face's outward normal), at the platforms' full configurations."""
+    """The contact's arrow at the platforms' full configurations.
+
+    Args:
+        lab: The layout.
+        configurations: Each platform's full configuration by name.
+        force: The contact force [N].
+
+    Returns:
+        ``(point, force)`` in {L}: the chaser's probe tip, and the push on the target (against the
+        face's outward normal).
+    """
     ch, tg = lab.chaser, lab.target
     Tc = sensor_in_lab(ch, configurations[ch.platform.name])
     Tt = sensor_in_lab(tg, configurations[tg.platform.name])
@@ -259,7 +289,15 @@ def contact_arrow(lab: Lab, configurations: dict, force: float) -> tuple[np.ndar
 
 
 def sensor_in_lab(side, q) -> pin.SE3:
-    """The side's sensor frame {S} in {L} at the platform's full configuration ``q``."""
+    """A side's sensor frame {S} in {L}.
+
+    Args:
+        side: The layout's side.
+        q: Its platform's full configuration.
+
+    Returns:
+        The placement of {S} in {L}.
+    """
     P = side.platform
     data = P.model.createData()
     pin.framesForwardKinematics(P.model, data, np.asarray(q, float))
@@ -315,14 +353,32 @@ class ReplayApp:
         self._player.start()
 
     def frame_at(self, t: float) -> int:
+        """The frame at a time of the log.
+
+        Args:
+            t: The time [s].
+
+        Returns:
+            The last frame at or before ``t``, within the run.
+        """
         F = self.frames
         return int(np.clip(np.searchsorted(F.t, t - 1e-12), 0, len(F) - 1))
 
     def show_time(self, t: float) -> None:
+        """Draw the frame at a time of the log.
+
+        Args:
+            t: The time [s].
+        """
         self.show(self.frame_at(t))
 
     def show(self, k: int, plots: bool = True) -> None:
-        """Draw frame ``k`` and move the plots' markers to its time."""
+        """Draw a frame and move the plots' markers to its time.
+
+        Args:
+            k: The frame.
+            plots: Move the markers too.
+        """
         if k == self.k:
             return
         self.k = k
@@ -341,6 +397,7 @@ class ReplayApp:
             handle.data = tuple(data)
 
     def toggle(self) -> None:
+        """Play, or pause; from the start again when at the end."""
         if not self.playing and self.slider.value >= self.frames.t[-1]:
             self.slider.value = float(self.frames.t[0])  # from the start again
         self.playing = not self.playing
@@ -359,13 +416,21 @@ class ReplayApp:
             last = now
 
     def close(self) -> None:
+        """Stop the player's thread."""
         self._stop.set()
         self._player.join(timeout=2.0)
 
 
 def open_server(host: str = "127.0.0.1", port: int = 8080):
-    """A viser server (``port=0``: any free port; :meth:`get_port` tells which). Its banner is not
-    printed: rss_pin says where it listens."""
+    """A viser server, its banner not printed (rss_pin says where it listens).
+
+    Args:
+        host: The address to listen on.
+        port: The port (0: any free one; ``get_port`` tells which).
+
+    Returns:
+        The ``viser.ViserServer``.
+    """
     import viser
 
     with contextlib.redirect_stdout(io.StringIO()):
@@ -373,13 +438,30 @@ def open_server(host: str = "127.0.0.1", port: int = 8080):
 
 
 def stop_server(server) -> None:
-    """Stop a server of :func:`open_server` (quietly)."""
+    """Stop a server of :func:`open_server`, quietly.
+
+    Args:
+        server: The server.
+    """
     with contextlib.redirect_stdout(io.StringIO()):
         server.stop()
 
 
 def export_html(run: Run, out, fps: float = MAX_FPS, dark_mode: bool = False) -> Path:
-    """The run's frames as one self-contained HTML page (viser's player; no server needed)."""
+    """The run's frames as one self-contained HTML page (viser's player; no server needed).
+
+    Args:
+        run: The run (:func:`read_run`).
+        out: The HTML file.
+        fps: Frames per second of log time, at most :data:`MAX_FPS`.
+        dark_mode: Use viser's dark theme.
+
+    Returns:
+        The path written.
+
+    Raises:
+        OutputFileError: ``out`` cannot be written.
+    """
     from ..io import writable
 
     out = writable(out)
@@ -403,7 +485,15 @@ def export_html(run: Run, out, fps: float = MAX_FPS, dark_mode: bool = False) ->
 
 
 def serve(run: Run, host: str = "127.0.0.1", port: int = 8080, duration: float | None = None, ready=None) -> None:
-    """Serve the replay until Ctrl-C (or ``duration`` seconds); ``ready(url)`` once it listens."""
+    """Serve the replay until Ctrl-C, or for a while.
+
+    Args:
+        run: The run (:func:`read_run`).
+        host: The address to listen on.
+        port: The port (0: any free one).
+        duration: How long to serve [s] (``None``: until Ctrl-C).
+        ready: Called with the URL once the server listens.
+    """
     server = open_server(host, port)
     app = ReplayApp(run, server)
     url = f"http://{host}:{server.get_port()}"

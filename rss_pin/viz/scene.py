@@ -31,8 +31,16 @@ ARROW_MIN_FORCE = 1.0  # N: below this the arrow is hidden
 
 
 def visual_model(platform: Platform, side: Side | None = None) -> pin.GeometryModel:
-    """The platform's visual geometry: its URDF's ``<visual>`` elements, and, with ``side``, the
-    shapes of the hardware on its sensor, attached to the plate's joint."""
+    """A platform's visual geometry: its URDF's ``<visual>`` elements, and the hardware on its sensor.
+
+    Args:
+        platform: The platform.
+        side: The layout's side, whose hardware's shapes are attached to the plate's joint
+            (``None``: the platform alone).
+
+    Returns:
+        The geometry model.
+    """
     gm = pin.buildGeomFromUrdfString(platform.model, platform.urdf, pin.GeometryType.VISUAL)
     if side is None:
         return gm
@@ -135,9 +143,14 @@ class LabScene:
         cam.up = (0.0, 0.0, 1.0)
 
     def show(self, configurations: dict, contact: tuple | None = None) -> None:
-        """Place every platform at its full configuration ``q`` (``{name: q}``; a name left out
-        stays where it is) and the contact arrow: ``(point_L, force_L)`` (its length
-        :data:`ARROW_METRES_PER_NEWTON`), hidden when ``None`` or below :data:`ARROW_MIN_FORCE`."""
+        """Place the platforms and the contact arrow.
+
+        Args:
+            configurations: ``{name: q}``, each platform's full configuration; a name left out stays
+                where it is.
+            contact: ``(point_L, force_L)``, the arrow :data:`ARROW_METRES_PER_NEWTON` long a newton;
+                hidden when ``None`` or below :data:`ARROW_MIN_FORCE`.
+        """
         with self.server.atomic():
             for name, q in configurations.items():
                 viz = self.drawn[name].viz
@@ -151,8 +164,11 @@ class LabScene:
                 self.arrow.visible = True
 
     def node_poses(self) -> dict[str, pin.SE3]:
-        """Every visual node's pose in {L}, as the scene holds it (its frame's placement times the
-        node's own): what a client draws."""
+        """Every visual node's pose in {L} as the scene holds it: what a client draws.
+
+        Returns:
+            ``{node name: pose}``, its frame's placement times the node's own.
+        """
         out = {}
         for name, d in self.drawn.items():
             root = pin.SE3(pin.Quaternion(*d.root.wxyz).matrix(), np.asarray(d.root.position, float))

@@ -66,7 +66,14 @@ def _body(p_d1, p_d2, q, q_d1, q_d2):
 
 
 def quat_to_matrix_batch(q: np.ndarray) -> np.ndarray:
-    """``(N, 4)`` unit quaternions ``[w, x, y, z]`` to ``(N, 3, 3)`` rotation matrices."""
+    """Unit quaternions to rotation matrices, vectorised.
+
+    Args:
+        q: ``(N, 4)`` unit quaternions ``[w, x, y, z]``.
+
+    Returns:
+        ``(N, 3, 3)`` rotations.
+    """
     w, x, y, z = q.T
     R = np.empty((len(q), 3, 3))
     R[:, 0, 0] = 1 - 2 * (y * y + z * z)
@@ -82,9 +89,22 @@ def quat_to_matrix_batch(q: np.ndarray) -> np.ndarray:
 
 
 def offline(t, p, q, window: float = 0.3, degree: int = 5):
-    """Zero-lag estimate for a whole log: ``(v, a)``, each ``(N, 6)``, body frame of {P}.
+    """The zero-lag motion estimate of a whole log (Savitzky-Golay), in the body frame of {P}.
 
-    ``t`` uniform sample times [s]; ``p`` ``(N, 3)`` positions; ``q`` ``(N, 4)`` ``[w, x, y, z]``.
+    Args:
+        t: ``(N,)`` sample times, increasing and near uniform [s].
+        p: ``(N, 3)`` positions [m].
+        q: ``(N, 4)`` quaternions ``[w, x, y, z]``.
+        window: The smoothing window [s].
+        degree: The smoothing polynomial's degree.
+
+    Returns:
+        ``(v, a)``: body twists and accelerations, each ``(N, 6)``.
+
+    Raises:
+        OutOfRangeError: Too few samples for the window, or times that do not increase (the sample
+            named).
+        NonFiniteInputError: An input is not finite.
     """
     t = as_finite(t, "t", (-1,))
     p = as_finite(p, "p", (len(t), 3))
@@ -110,8 +130,17 @@ def offline(t, p, q, window: float = 0.3, degree: int = 5):
 
 
 def causal_weights(dt: float, window: float, degree: int) -> np.ndarray:
-    """``(3, N)`` FIR weights giving the value, first and second derivative at the newest of ``N``
-    samples from a least-squares polynomial of ``degree`` (oldest sample first)."""
+    """The FIR weights of a causal least-squares polynomial fit.
+
+    Args:
+        dt: The sample period [s].
+        window: The window's length [s].
+        degree: The polynomial's degree.
+
+    Returns:
+        ``(3, N)`` weights giving the value, first and second derivative at the newest of ``N``
+        samples (oldest sample first).
+    """
     n = max(degree + 2, int(round(window / dt)))
     tau = (np.arange(n) - (n - 1)) * dt
     V = np.vander(tau, degree + 1, increasing=True)
@@ -213,6 +242,15 @@ class CausalEstimator:
         self.lag_free_degree = degree
 
     def update(self, p, q):
+        """Add the newest pose and estimate the motion at it from the past alone.
+
+        Args:
+            p: The position (3,) [m].
+            q: The quaternion ``[w, x, y, z]`` (4,).
+
+        Returns:
+            ``(v, a, R)``: the body twist and acceleration of {P}, and its rotation.
+        """
         q = np.asarray(q, float)
         v, a, _ = _stream_step(self.buf, self.W, self.count, np.asarray(p, float), q, _Q_IDENTITY, _X_IDENTITY)
         self.count += 1
@@ -224,7 +262,21 @@ _X_IDENTITY = np.eye(6)
 
 
 def causal_batch(t, p, q, window: float = 0.16, degree: int = 3):
-    """:class:`CausalEstimator` over a whole log at once (each row sees only its past): ``(v, a)``."""
+    """:class:`CausalEstimator` over a whole log at once, each row seeing only its past.
+
+    Args:
+        t: ``(N,)`` sample times [s].
+        p: ``(N, 3)`` positions [m].
+        q: ``(N, 4)`` quaternions ``[w, x, y, z]``.
+        window: The window's length [s].
+        degree: The polynomial's degree.
+
+    Returns:
+        ``(v, a)``, each ``(N, 6)``; zero before the window fills.
+
+    Raises:
+        NonFiniteInputError: An input is not finite.
+    """
     t = as_finite(t, "t", (-1,))
     p = as_finite(p, "p", (len(t), 3))
     q = _continuous(as_finite(q, "q", (len(t), 4)))
@@ -242,8 +294,19 @@ def causal_batch(t, p, q, window: float = 0.16, degree: int = 3):
 
 
 def commanded_body_motion(R_0P, twist_world, accel_world):
-    """Feed-forward: the body twist and acceleration of {P} from a commanded twist ``[v; w]`` and
-    its derivative, both in {0} (``v`` of the origin of {P})."""
+    """The feed-forward body motion of {P} from a commanded twist and its derivative in {0}.
+
+    Args:
+        R_0P: The orientation of {P} in {0} (3, 3).
+        twist_world: ``[v; w]`` in {0}, ``v`` of the origin of {P} (6,).
+        accel_world: Its time derivative (6,).
+
+    Returns:
+        ``(v_b, a_b)``: the body twist and acceleration of {P}.
+
+    Raises:
+        NonFiniteInputError: The twist or its derivative is not finite.
+    """
     R = np.asarray(R_0P, float)
     t = as_finite(twist_world, "twist", (6,))
     dt_ = as_finite(accel_world, "acceleration", (6,))

@@ -70,6 +70,12 @@ class Identification:
         return not any(p.startswith("I") for p in self.diagnostics.get("unidentifiable", []))
 
     def to_dict(self) -> dict:
+        """The fit as JSON-ready numbers, as ``rss-pin identify`` writes it.
+
+        Returns:
+            ``{"method", "mass", "com", "inertia", "force_bias", "torque_bias", "diagnostics"}``;
+            ``inertia`` is ``None`` when it was not identified.
+        """
         pl = self.payload
         return {"method": self.method, "mass": pl.mass, "com": pl.com.tolist(),
                 "inertia": pl.inertia.tolist() if self.inertia_identified else None,
@@ -78,7 +84,18 @@ class Identification:
 
 
 def regressor(R_0P, v_P, a_P, M_PS: pin.SE3, gravity=GRAVITY) -> np.ndarray:
-    """The stacked ``(6N, 16)`` matrix ``A`` with ``F_S = A [pi; b]`` (rows: f then tau per sample)."""
+    """The stacked regressor of the payload's parameters and the sensor's biases.
+
+    Args:
+        R_0P: ``(N, 3, 3)`` orientations of {P} in {0}.
+        v_P: ``(N, 6)`` body twists of {P}.
+        a_P: ``(N, 6)`` body accelerations of {P}.
+        M_PS: The sensor's placement in {P}.
+        gravity: Gravity in {0} [m/s^2].
+
+    Returns:
+        The ``(6N, 16)`` matrix ``A`` with ``F_S = A [pi; b]`` (rows: f then tau, per sample).
+    """
     v_S, a_S = sensor_motion(M_PS, R_0P, v_P, a_P, gravity)
     Y = body_regressor_batch(v_S, a_S)
     n = len(Y)
@@ -312,19 +329,28 @@ _SPREAD_NORMAL = 0.31863936396437514  # that quantile of |z| for z ~ N(0, 1) (sc
 
 
 def inliers(A: np.ndarray, y: np.ndarray, k: float, rounds: int = 50) -> np.ndarray:
-    """The samples (of ``A x = y``, six rows each) within ``k`` robust standard deviations of the
-    joint least-squares fit to themselves, in every axis: fit the samples kept, measure each axis'
-    spread of the residuals -- the quarter of them nearest their median, scaled to a normal
-    spread's standard deviation, and at least :data:`NOISE_FLOOR` (so exact data keeps every
-    sample) --, keep the samples within ``k`` of it, until the kept set stands (or ``rounds``).
+    """The samples that one rigid body explains, found by refitting on the samples kept.
+
+    Each round fits the samples kept and measures each axis's spread of the residuals: the quarter
+    of them nearest their median, scaled to a normal spread's standard deviation, and at least
+    :data:`NOISE_FLOOR` (so exact data keeps every sample). It keeps the samples within ``k`` of it,
+    until the kept set stands.
 
     A single gross sample moves a least-squares fit; a quantile moves by at most one sample. The
     median absolute deviation (Huber, *Robust Statistics*, 1981) stands until half the samples are
-    gross; this spread until three quarters are: a lab run's identification on a loaded 2-core
-    machine, whose drives jolted after every stall, had 1860 of 3795 samples gross (its fit then
-    within 0.2 mm), and each round's refit on a cleaner set narrows the spread further. Beyond
-    that no spread of the samples tells noise from the outliers, the fit is theirs -- a residual
-    RMS (``diagnostics``) far above the sensor's noise says so."""
+    gross; this spread stands until three quarters are, which a drive that jolts after every stall
+    of its loop can reach. Beyond that no spread tells noise from the outliers: a residual RMS
+    (``diagnostics``) far above the sensor's noise then says so.
+
+    Args:
+        A: The stacked regressor, six rows a sample.
+        y: The stacked readings.
+        k: The robust standard deviations a residual may reach.
+        rounds: The most refits.
+
+    Returns:
+        ``(N,)`` booleans, the samples kept.
+    """
     n = len(y) // 6
     keep = np.ones(n, bool)
     for _ in range(rounds):

@@ -56,7 +56,20 @@ class PayloadInertia:
 
     @classmethod
     def from_dynamic_parameters(cls, pi, check: bool = True) -> PayloadInertia:
-        """From ``[m, m cx, m cy, m cz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz]`` about the origin of {S}."""
+        """A payload from its ten dynamic parameters about the origin of {S}.
+
+        Args:
+            pi: ``[m, m cx, m cy, m cz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz]``.
+            check: Refuse a payload no body can be (see the class).
+
+        Returns:
+            The payload, its inertia moved to the centre of mass.
+
+        Raises:
+            NonFiniteInputError: ``pi`` is not ten finite numbers.
+            OutOfRangeError: The mass is not positive.
+            InertiaError: With ``check``, the inertia is physically impossible.
+        """
         pi = as_finite(pi, "dynamic parameters", (10,))
         m = in_range(pi[0], "mass (dynamic parameters[0])", 0.0, None, open_lower=True)
         c = pi[1:4] / m
@@ -66,13 +79,27 @@ class PayloadInertia:
         return cls(m, c, I_c, check=check)
 
     def to_pinocchio(self) -> pin.Inertia:
-        """``pin.Inertia`` expressed at the origin of {S}."""
+        """The payload as Pinocchio's inertia.
+
+        Returns:
+            ``pin.Inertia``, expressed at the origin of {S}.
+        """
         return pin.Inertia(self.mass, self.com, self.inertia)
 
     def dynamic_parameters(self) -> np.ndarray:
+        """The ten dynamic parameters about the origin of {S}.
+
+        Returns:
+            ``[m, m cx, m cy, m cz, Ixx, Ixy, Iyy, Ixz, Iyz, Izz]``.
+        """
         return self.to_pinocchio().toDynamicParameters()
 
     def to_dict(self) -> dict:
+        """The payload as JSON-ready numbers.
+
+        Returns:
+            ``{"mass", "com", "inertia"}``.
+        """
         return {"mass": self.mass, "com": self.com.tolist(), "inertia": self.inertia.tolist()}
 
 
@@ -145,7 +172,16 @@ def load_payload(path):
 
 
 def consistency_problem(mass: float, inertia: np.ndarray) -> str | None:
-    """``None`` if ``(mass, inertia about the centre of mass)`` is physically possible, else why."""
+    """Why a mass and an inertia are physically impossible, if they are.
+
+    Args:
+        mass: The mass [kg].
+        inertia: The (3, 3) inertia about the centre of mass [kg m^2].
+
+    Returns:
+        ``None`` if a body can have them, else the reason: a mass that is not positive, an inertia
+        that is not positive definite, or principal moments that break the triangle inequality.
+    """
     if not mass > 0:
         return f"mass {mass} is not positive"
     sym = 0.5 * (inertia + inertia.T)
@@ -216,11 +252,18 @@ class Compensator:
 
 
 def body_regressor_batch(v: np.ndarray, a: np.ndarray) -> np.ndarray:
-    r"""Vectorised ``pin.bodyRegressor``: ``(N, 6)`` body twists and accelerations to ``(N, 6, 10)``.
+    """Vectorised ``pin.bodyRegressor``.
 
     With ``abar = a_lin + w x v_lin`` (classical acceleration of the origin, gravity included as
     ``-g``) and ``h = m c``, ``I_O`` the inertia about the origin:
     ``f = m abar + alpha x h + w x (w x h)``, ``tau = I_O alpha + w x I_O w + h x abar``.
+
+    Args:
+        v: ``(N, 6)`` body twists.
+        a: ``(N, 6)`` body accelerations, gravity folded in (:func:`sensor_motion`).
+
+    Returns:
+        ``(N, 6, 10)`` regressors: the wrench is ``Y @ pi``.
     """
     n = v.shape[0]
     vl, w = v[:, :3], v[:, 3:]
@@ -251,8 +294,18 @@ def body_regressor_batch(v: np.ndarray, a: np.ndarray) -> np.ndarray:
 
 
 def sensor_motion(M_PS: pin.SE3, R_0P: np.ndarray, v_P: np.ndarray, a_P: np.ndarray, gravity=GRAVITY):
-    """Body twist and acceleration of {S} for ``N`` samples, gravity folded into the acceleration
-    (``a_lin - R_0S^T g``) as the regressor wants."""
+    """The body twist and acceleration of {S}, gravity folded into the acceleration as the regressor wants.
+
+    Args:
+        M_PS: The sensor's placement in {P}.
+        R_0P: ``(N, 3, 3)`` orientations of {P} in {0}.
+        v_P: ``(N, 6)`` body twists of {P}.
+        a_P: ``(N, 6)`` body accelerations of {P}.
+        gravity: Gravity in {0} [m/s^2].
+
+    Returns:
+        ``(v_S, a_S)``, each ``(N, 6)``; ``a_S``'s linear part is ``a_lin - R_0S^T g``.
+    """
     X = M_PS.inverse().action
     v_S = v_P @ X.T
     a_S = a_P @ X.T
@@ -390,11 +443,30 @@ class FastCompensator:
         self.g = np.asarray(gravity, float).copy()
 
     def dynamic_wrench(self, R_0P, v_P, a_P) -> np.ndarray:
-        """``F_dyn`` in {S} (Eq. 14): minus the wrench that moves the body."""
+        """The hardware's wrench on the sensor, ``F_dyn`` in {S} (Eq. 14), compiled.
+
+        Args:
+            R_0P: The orientation of {P} in {0} (3, 3).
+            v_P: The body twist of {P} (6,).
+            a_P: The body acceleration of {P} (6,).
+
+        Returns:
+            ``F_dyn`` (6,): minus the wrench that moves the body.
+        """
         from .._kernels import body_wrench
 
         return -body_wrench(self.pi, R_0P @ self.R_PS, self.X_SP @ v_P, self.X_SP @ a_P, self.g)
 
     def external_wrench(self, F_S, R_0P, v_P, a_P) -> np.ndarray:
-        """``F_ext = F_S - F_dyn - bias`` in {S}."""
+        """The external wrench ``F_ext = F_S - F_dyn - bias`` in {S}.
+
+        Args:
+            F_S: The sensor's reading (6,) [N, N m].
+            R_0P: The orientation of {P} in {0} (3, 3).
+            v_P: The body twist of {P} (6,).
+            a_P: The body acceleration of {P} (6,).
+
+        Returns:
+            ``F_ext`` (6,) [N, N m].
+        """
         return np.asarray(F_S, float) - self.dynamic_wrench(R_0P, v_P, a_P) - self.bias

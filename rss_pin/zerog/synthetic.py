@@ -34,7 +34,14 @@ UR10_POSE = np.array([0.0, -math.pi / 2, math.pi / 2, -math.pi / 2, -math.pi / 2
 
 
 def ur10_urdf() -> Path:
-    """Path of the UR10 URDF shipped by the ``example-robot-data`` wheel (no Python loader there)."""
+    """The UR10 URDF that the ``example-robot-data`` wheel ships (it has no Python loader).
+
+    Returns:
+        The file's path.
+
+    Raises:
+        FileNotFoundError: ``example-robot-data`` is not installed.
+    """
     rel = Path("cmeel.prefix/share/example-robot-data/robots/ur_description/urdf/ur10_robot.urdf")
     for base in map(Path, sys.path):
         if (base / rel).exists():
@@ -43,7 +50,17 @@ def ur10_urdf() -> Path:
 
 
 def ur20_payload(platform: Platform, q_arm=UR10_POSE, mount_radius=0.18, mount_height=0.12) -> PayloadInertia:
-    """The mounted hardware's mass properties in the sensor frame {S} of ``platform``."""
+    """The mounted hardware's mass properties in the sensor frame {S}: a UR20-like arm on a mount.
+
+    Args:
+        platform: The platform the hardware is mounted on.
+        q_arm: The arm's joint angles [rad].
+        mount_radius: The mount's radius [m].
+        mount_height: The mount's height [m].
+
+    Returns:
+        The payload.
+    """
     model = pin.buildModelFromUrdf(str(ur10_urdf()))
     data = model.createData()
     pin.forwardKinematics(model, data, np.asarray(q_arm, float))
@@ -62,9 +79,19 @@ def ur20_payload(platform: Platform, q_arm=UR10_POSE, mount_radius=0.18, mount_h
 
 
 def ur20_solids(platform: Platform, q_arm=UR10_POSE, mount_radius=0.18, mount_height=0.12, radius=0.075):
-    """The shape of :func:`ur20_payload`'s hardware, for drawing: its mount, and a cylinder between
-    each pair of successive joint origins of the posed arm. ``[(name, placement in {S}, radius,
-    length)]``, each cylinder along its placement's z axis, centred on its origin."""
+    """The shape of :func:`ur20_payload`'s hardware, for drawing.
+
+    Args:
+        platform: The platform the hardware is mounted on.
+        q_arm: The arm's joint angles [rad].
+        mount_radius: The mount's radius [m].
+        mount_height: The mount's height [m].
+        radius: The links' cylinders' radius [m].
+
+    Returns:
+        ``[(placement in {S}, radius, length)]``: the mount, and a cylinder between consecutive
+        joints, each along its placement's z axis and centred on its origin.
+    """
     model = pin.buildModelFromUrdf(str(ur10_urdf()))
     data = model.createData()
     pin.forwardKinematics(model, data, np.asarray(q_arm, float))
@@ -98,6 +125,14 @@ class Program:
     platform: Platform
 
     def poses(self, t: np.ndarray):
+        """The program's poses at sample times.
+
+        Args:
+            t: The times [s].
+
+        Returns:
+            ``(p, R, (p_C, R_C))``: positions and rotations of {P} in {0}, and the same in {C}.
+        """
         off = self.offsets(np.asarray(t, float))
         P = self.platform
         pc = P.neutral_position + off[:, :3]
@@ -105,8 +140,15 @@ class Program:
         o, R_c = P.carriage_pose(0.0)
         return o + pc @ R_c.T, np.einsum("ij,njk->nik", R_c, Rc), (pc, Rc)
 
-    def check(self, rate: float = 250.0, margin: float = 0.0) -> dict:
-        """Reachability and peak leg speed over the program, sampled at ``rate``."""
+    def check(self, rate: float = 250.0) -> dict:
+        """The program's reachability and peak leg speed, sampled.
+
+        Args:
+            rate: The sampling rate [Hz].
+
+        Returns:
+            ``{"reachable", "peak_leg_speed", "leg_speed_limit"}``.
+        """
         t = np.arange(0.0, self.duration, 1.0 / rate)
         _, _, (pc, Rc) = self.poses(t)
         ok = reachable_batch(self.platform, pc, Rc)
@@ -122,7 +164,16 @@ def _min_jerk(s):
 
 
 def paper_program(platform: Platform, move: float = 1.5, hold: float = 0.5) -> Program:
-    """All 125 roll/pitch/yaw combinations of {-30, -15, 0, 15, 30} deg, serpentine order."""
+    """The paper's program: all 125 roll/pitch/yaw combinations of {-30, -15, 0, 15, 30} deg, in serpentine order.
+
+    Args:
+        platform: The platform.
+        move: Each move's length [s] (minimum jerk).
+        hold: Each hold's length [s].
+
+    Returns:
+        The program.
+    """
     a = np.radians([-30.0, -15.0, 0.0, 15.0, 30.0])
     seq = []
     for i, r in enumerate(a):
@@ -148,8 +199,19 @@ def paper_program(platform: Platform, move: float = 1.5, hold: float = 0.5) -> P
 
 
 def dynamic_program(platform: Platform, duration: float = 60.0, scale: float = 1.0) -> Program:
-    """A multi-sine in all six axes (distinct frequencies 0.035-0.3 Hz), ramped in and out, within
-    the leg and speed limits (``Program.check`` says so; the tests hold it)."""
+    """A multi-sine in all six axes, within the leg and speed limits.
+
+    The frequencies are distinct, 0.035-0.3 Hz, ramped in and out; :meth:`Program.check` says it
+    stays within the limits, and the tests hold it.
+
+    Args:
+        platform: The platform.
+        duration: Its length [s].
+        scale: The amplitudes' scale.
+
+    Returns:
+        The program.
+    """
     duration = in_range(duration, "duration", 0.0, 1e6, open_lower=True)
     scale = in_range(scale, "scale", 0.0, 1.0)
     amp = scale * np.array([0.15, 0.15, 0.10, math.radians(28), math.radians(28), math.radians(30)])
@@ -207,10 +269,30 @@ def make_log(platform: Platform, payload: PayloadInertia, program: Program, rate
              force_bias=(4.0, -3.0, 6.0), torque_bias=(0.4, -0.6, 0.2), force_noise: float = 0.3,
              torque_noise: float = 0.03, position_noise: float = 2e-6, rotation_noise: float = 1e-5,
              pushes: int = 0, push_force: float = 60.0, seed: int = 0) -> SensorLog:
-    """Sample ``program`` at ``rate`` Hz into a sensor log (see the module docstring).
+    """Sample a program into a synthetic sensor log (see the module docstring).
 
-    ``pushes`` external pushes (half-sine, 0.6 s, random direction, ``push_force`` N at a point
-    0.3 m from the sensor origin) are added, their true wrench in ``truth["F_ext"]``.
+    Args:
+        platform: The platform.
+        payload: The mounted hardware's truth.
+        program: The motion.
+        rate: The sampling rate [Hz].
+        force_bias: The sensor's force bias (3,) [N].
+        torque_bias: The sensor's torque bias (3,) [N m].
+        force_noise: The force noise's standard deviation [N].
+        torque_noise: The torque noise's [N m].
+        position_noise: The encoders' position noise [m].
+        rotation_noise: Their rotation noise [rad].
+        pushes: External pushes (half-sine, 0.6 s, a random direction, ``push_force`` at a point near
+            0.3 m from the sensor origin), their true wrench in ``truth["F_ext"]``.
+        push_force: The pushes' peak force [N].
+        seed: The random generator's seed.
+
+    Returns:
+        The log, its ground truth in ``truth``.
+
+    Raises:
+        OutOfRangeError: The rate, the pushes, or the samples are out of range (a run with pushes
+            needs more than 4.6 s).
     """
     rate = in_range(rate, "rate", 0.0, 1e5, open_lower=True)
     if isinstance(pushes, bool) or not isinstance(pushes, int | np.integer) or pushes < 0:
