@@ -27,6 +27,8 @@ def test_printed_defaults_read_back_to_the_same_configuration(tmp_path):
     ({"sensors": {"slide": {"port": 70000}}}, "sensors.slide.port"),
     ({"sensors": {"rotary": {"port": 49152}}}, "sensors.rotary.port"),  # the slide's
     ({"sensors": {"slide": {"range": [1e4] * 6}}}, "sensors.slide.range"),  # 1e4 N x 1e6 counts > int32
+    ({"sensors": {"slide": {"filter_delay": -0.001}}}, "sensors.slide.filter_delay"),
+    ({"sensors": {"rotary": {"filter_delay": 0.5}}}, "sensors.rotary.filter_delay"),  # no filter that slow
     ({"drives": {"slide": {"counts_per_unit": [1e8] * 6}}}, "drives.slide.counts_per_unit"),
     ({"drives": {"slide": {"counts_per_unit": [1e10] * 7}}}, "drives.slide.counts_per_unit"),  # > int32
     ({"drives": {"slide": {"max_velocity": [5.0] * 7}}}, "drives.slide.max_velocity"),  # beyond the URDF

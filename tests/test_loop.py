@@ -552,6 +552,28 @@ def test_an_off_centre_impact_follows_the_6dof_ideal(offset, truth):
         assert np.linalg.norm(L_got - L_want) <= 0.05 * np.linalg.norm(L_want)
 
 
+def test_each_force_is_paired_with_the_penetration_of_its_own_time():
+    # a network lab's feedback is read a period before the force it meets: the penetration's rate is
+    # taken over the drives' stamps, and the penetration carried at it to the force's time
+    d = Docking(SHORT, prepare=False)
+    d._d_prev, d._dd_last = None, 0.0
+    v = 0.05  # m/s, the penetration's rate
+    out = []
+    for k, stamp in enumerate([0.0, 0.0037, 0.0081, 0.0081, 0.0119]):  # jittered, one repeated
+        d._m[0] = v * stamp
+        out.append(d._measured(0.004 * (k + 1), stamp, 0.004 * (k + 1) - 0.002))
+    assert out[0][1] == 0.0  # no rate from one reading
+    for k in (1, 2, 4):
+        dd = out[k][1]
+        assert dd == pytest.approx(v, rel=1e-9)
+        assert out[k][0] == pytest.approx(v * (0.004 * (k + 1) - 0.002), rel=1e-9)
+    assert out[3][1] == out[2][1]  # the same feedback again: the last rate, not zero
+    # in the emulated lab each reading is of its tick's own time: the penetration as it was read
+    d._d_prev = None
+    d._m[0] = 0.001
+    assert d._measured(0.1)[0] == 0.001
+
+
 SUSTAINED = {"duration": 20.0, "delay": 0.008, "servo_lag": 0.005, "contact": {"gap": 0.002},
              "chaser": {"velocity": [0, 0, 0, 0, 0, 0], "wrench": [20.0, 0, 0, 0, 0, 0]},
              "target": {"velocity": [0, 0, 0, 0, 0, 0], "wrench": [-20.0, 0, 0, 0, 0, 0]}}

@@ -882,13 +882,14 @@ def test_a_default_run_measures_the_lab_then_docks(lab, tmp_path):
     # over the network the drives' stamps are the emulator's clock: the delay to a millisecond
     assert response["delay"] == pytest.approx(0.008, abs=1e-3) and response["lag"] == pytest.approx(0.004, abs=1e-3)
     calibrated = next(e for e in events if e["event"] == "calibrated")
-    # (over the network the touch's estimate is coarser than in the emulated loop: 0.8-1.0e5 here)
-    assert calibrated["stiffness"] == pytest.approx(1e5, rel=0.3)
+    # each force is paired with the penetration of its own time (the drives' stamps, the sensors'
+    # filter): timed by the ticks, the feedback a period older than the force reads as less damping
+    assert calibrated["stiffness"] == pytest.approx(1e5, rel=0.05)
+    assert calibrated["damping"] == pytest.approx(600.0, rel=0.15)
     assert_within_limits(cols, meta["config"])
     dock = summary["docking"]
-    # within 0.06 of the ideal (-0.016 to -0.04 in runs here), where passivity, the default before, gives
-    # e = 1.0 (+0.15) and none more: the network's timing, not yet the emulated loop's 1e-4
-    assert dock["restitution"] == pytest.approx(dock["restitution_ideal"], abs=0.06), dock
+    # passivity, the default before, gives e = 1.0 (+0.15) here, and none more
+    assert dock["restitution"] == pytest.approx(dock["restitution_ideal"], abs=0.02), dock
 
 
 def test_a_leg_beyond_its_effort_or_not_finite_is_a_hold_s_reason():

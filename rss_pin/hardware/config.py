@@ -53,7 +53,10 @@ def defaults(layout=None) -> dict:
         side = lab.chaser if lab.chaser.platform.name == name else lab.target
         P = side.platform
         sensors[name] = {"host": "127.0.0.1", "port": RDT_PORT + k, "counts_per_force": 1.0e6,
-                         "counts_per_torque": 1.0e6, "range": [2000.0, 2000.0, 2000.0, 1500.0, 1500.0, 1500.0]}
+                         "counts_per_torque": 1.0e6, "range": [2000.0, 2000.0, 2000.0, 1500.0, 1500.0, 1500.0],
+                         # s: the group delay of the sensor's low-pass filter, how long before it arrives a
+                         # reading stands for (null: half a loop period, a mean over one, as the emulator's)
+                         "filter_delay": None}
         drives[name] = {"host": "127.0.0.1", "port": 50152 + k,
                         "counts_per_unit": side.counts_per_unit.tolist(), "zero_offset": side.zero_offset.tolist(),
                         "max_velocity": [float(P.aux.velocity)] + [float(v) for v in P.leg_velocity],
@@ -226,6 +229,11 @@ def lab_config(user=None, path="<config>") -> dict:
         s["counts_per_force"] = _number(s["counts_per_force"], f"{w}.counts_per_force", path, positive=True)
         s["counts_per_torque"] = _number(s["counts_per_torque"], f"{w}.counts_per_torque", path, positive=True)
         s["range"] = _vector(s["range"], f"{w}.range", path, 6, " [N, N m]", positive=True)
+        if s["filter_delay"] is not None:
+            s["filter_delay"] = _number(s["filter_delay"], f"{w}.filter_delay", path, nonneg=True)
+            if s["filter_delay"] > 0.1:
+                raise ConfigError(path, f"{w}.filter_delay", s["filter_delay"],
+                                  "must be within 0..0.1 s (a filter's group delay, or null)")
         scale = np.repeat([s["counts_per_force"], s["counts_per_torque"]], 3)
         if (np.asarray(s["range"]) * scale).max() > INT32[1]:
             raise ConfigError(path, f"{w}.range", s["range"], "times the counts per unit does not fit int32 counts")

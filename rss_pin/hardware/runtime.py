@@ -174,6 +174,11 @@ class LabRuntime:
             self.docking.acceleration[s] = np.asarray(d["max_acceleration"])
             self.docking.jerk[s] = np.asarray(d["max_jerk"])
         self.fk = {s: PlateFK(self.layout.side(s).platform) for s in SIDES}
+        # how long before it arrives each sensor's reading stands for (its low-pass filter's group delay)
+        self._filter_delay = {}
+        for s in SIDES:
+            fd = c["sensors"][self.axes[s].name]["filter_delay"]
+            self._filter_delay[s] = 0.5 * self.dt if fd is None else fd
         self.log_path = log
         self.holds: list[dict] = []
         self.reason = ""
@@ -511,7 +516,7 @@ class LabRuntime:
         self.out(f"[{t:8.3f} s] the calibration touch", flush=True)
 
     def _calibrate_step(self, t: float, log) -> dict:
-        smp = Sample(t, {s: self.sensors[s].wrench for s in SIDES}, {s: self.drives[s].counts for s in SIDES})
+        smp = self._sample(t)
         try:
             q = self.touch.step(smp, t)
         except RssPinError as exc:
@@ -978,9 +983,7 @@ class LabRuntime:
         if self.mode == CALIBRATE:
             return self._gated(self._calibrate_step(t, log), t, log)
         if self.mode == RUN:
-            # (each sensor's newest wrench and drive's newest counts are arrays of their own: a newer
-            # sample is a new array, never written into)
-            smp = Sample(t, {s: self.sensors[s].wrench for s in SIDES}, {s: self.drives[s].counts for s in SIDES})
+            smp = self._sample(t)
             try:
                 W = self.loop.sense(smp, t, row)
                 self._sensed = True  # (the row has the spacecraft's state at t: before the tick's step)
@@ -1012,6 +1015,18 @@ class LabRuntime:
             if self.axes[s].check(q[s], dt):  # a ramp's step the gate refuses: brake at the limit instead
                 q[s] = self.axes[s].brake(dt)
         return q
+
+    def _sample(self, t: float) -> Sample:
+        """Each sensor's newest wrench and each drive's newest counts at the tick ``t``, with their
+        own times on the loop's clock (each side's mean): the drives' stamps, and when the sensors'
+        readings arrived. A tick reads feedback about a period old (the answer to the last tick's
+        command), and the loop pairs each force with the penetration of its own time."""
+        # (each is an array of its own: a newer sample is a new array, never written into)
+        stamps = [d.feedback.time_ns for d in self.drives.values() if d.feedback is not None]
+        read = (sum(stamps) / len(stamps) - self._t0_ns) * 1e-9 if len(stamps) == len(SIDES) else None
+        force = sum((self.new_rdt[s] - self._t0_ns) * 1e-9 - self._filter_delay[s] for s in SIDES) / len(SIDES)
+        return Sample(t, {s: self.sensors[s].wrench for s in SIDES}, {s: self.drives[s].counts for s in SIDES},
+                      feedback_time=read, wrench_time=min(force, t))
 
     def _controlled(self, t: float, W: dict, extra: dict, row) -> tuple[dict, str | None]:
         """The user's controller's wrenches added to ``extra`` (:meth:`~rss_pin.simulator.loop.Docking._control`),

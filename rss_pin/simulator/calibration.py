@@ -46,7 +46,7 @@ class CalibrationTouch:
         self.phase, self.d_on, self.d_press, self.t_osc, self.quiet, self.speed = "approach", None, None, 0.0, 0, 0.0
         self.samples = 0
         self.t_end = None
-        docking._d_prev = None
+        docking._d_prev, docking._dd_last = None, 0.0
 
     @property
     def done(self) -> bool:

@@ -54,12 +54,18 @@ class Sample:
     ``wrench[side]``: ``F_S`` in {S} (the hardware's wrench on the sensor); ``feedback[side]``: the
     seven axes' encoder counts (aux, legs 1..6). ``truth``: what no real lab gives -- the contact's
     normal force [N] and penetration [m], the reached plate poses ``T_LP`` -- for logs and tests.
+    ``feedback_time`` and ``wrench_time``: when the drives read that feedback and the sensors that
+    wrench, on the loop's clock [s] (``None``: at ``t``). A network lab's drives answer a tick's
+    command with the positions of their last sample, so the next tick reads feedback about a
+    period old; its sensors stream, so their newest reading is at most a sensor period old.
     """
 
     t: float
     wrench: dict
     feedback: dict
     truth: dict = field(default_factory=dict)
+    feedback_time: float | None = None
+    wrench_time: float | None = None
 
 
 def servo_array(lag: float = 0.0, bandwidth: float | None = None, damping_ratio: float = 0.7) -> np.ndarray:

@@ -300,7 +300,7 @@ class Docking(Preparation):
                                self._contact_k, self._m)
         if failed:
             self._fk_failed(runs, fb, failed)
-        return self._measured(t)
+        return self._measured(t, smp.feedback_time, smp.wrench_time)
 
     def _fk_failed(self, runs, feedback, failed: int):
         """The :class:`ConvergenceError` of a side's feedback whose forward kinematics failed
@@ -309,14 +309,26 @@ class Docking(Preparation):
         raise ConvergenceError("forward kinematics of the joint feedback", 30, float("nan"),
                                f"{r.side.platform.name} joints {r.side.joints(feedback[SIDES[failed - 1]]).tolist()}")
 
-    def _measured(self, t: float):
-        """:meth:`_measure`'s result from what :func:`rss_pin._kernels.sense_pair` wrote."""
+    def _measured(self, t: float, t_read: float | None = None, t_force: float | None = None):
+        """:meth:`_measure`'s result from what :func:`rss_pin._kernels.sense_pair` wrote.
+
+        The penetration's rate is taken over the feedback's own times ``t_read`` (default ``t``;
+        a feedback no newer than the last keeps the last rate), and the penetration is carried at
+        that rate to the time of the sensed force, ``t_force`` (default ``t``): the contact's
+        estimate and model pair each force with the penetration of its own time.
+        """
         m = self._m
         d = float(m[0])
+        t_read = t if t_read is None else t_read
+        t_force = t if t_force is None else t_force
         prev = self._d_prev
-        dd = 0.0 if prev is None or prev[0] >= t else (d - prev[1]) / (t - prev[0])
-        self._d_prev = (t, d)
-        return d, dd, float(m[1]), m[2:5]
+        if prev is not None and prev[0] >= t_read:  # (the same feedback as the last tick's)
+            dd = self._dd_last
+        else:
+            dd = 0.0 if prev is None else (d - prev[1]) / (t_read - prev[0])
+            self._d_prev = (t_read, d)
+            self._dd_last = dd
+        return d + dd * (t_force - t_read), dd, float(m[1]), m[2:5]
 
     # -- the run ---------------------------------------------------------------------------------------
     def run(self, duration: float | None = None, progress=None, view=None) -> DockLog:
@@ -492,7 +504,7 @@ class RunLoop:
         self.mu = self.bc.mass * self.bt.mass / (self.bc.mass + self.bt.mass)
         self.method = make_method(c["compensation"], d.estimator, d.dt, d.response.effective_delay, self.mu)
         self.learn = c["compensation"] in ("model", "damping")
-        d._d_prev = None
+        d._d_prev, d._dd_last = None, 0.0
         self.geo = pair_geometry(d.lab, d.tip_offset)
         self.gate = _LabGate(d.lab)
         self._screen = (*self.gate.counts["chaser"], *self.gate.counts["target"])  # sense_log_pair's
@@ -547,10 +559,10 @@ class RunLoop:
             row[COL["dropped"]] = self.gate.keep(smp)
             if code > 0:
                 d._fk_failed(self.runs, fb, code)
-            d_r, dd_r, f_m, _ = d._measured(t)
+            d_r, dd_r, f_m, n_L = d._measured(t, smp.feedback_time, smp.wrench_time)
         else:  # a sample to screen (what it drops replaced by the last), or of other types: call by call
             row[COL["dropped"]] = self.gate.screen(smp)
-            d_r, dd_r, f_m, _ = d._measure(self.runs, smp, t)
+            d_r, dd_r, f_m, n_L = d._measure(self.runs, smp, t)
             _k.log_pair(row, bc.c, bc.v, bc.R, bc.L, bc._Iinv, bc.mass, bt.c, bt.v, bt.R, bt.L, bt._Iinv, bt.mass,
                         COL["energy"])
         _k.log_attitudes(row, COL["chaser_qw"], bc.R, bc.L, bc._Iinv, bt.R, bt.L, bt._Iinv)
