@@ -1075,8 +1075,10 @@ def pair_advance_held(tip, face, normal, half, ca, va, Ra, La, Iia, ma, cb, vb, 
 @njit(cache=True)
 def _model_contact(ca, va, Ra, La, Iia, cb, vb, Rb, Lb, Iib, tip, face, normal, half, theta):
     """The contact model's wrenches on both bodies (:meth:`rss_pin.simulator.contact.PairGeometry.wrenches`)
-    for ``theta = [k, c, b, n, d0]``: with ``n = 0`` the linear ``f = max(0, k d + c d' + b)`` once
-    ``k d + b > 0``, else the power law ``f = max(0, s^n (k + c d'))`` once ``s = d - d0 > 0``."""
+    for ``theta = [k, c, b, n, d0, mu, slip]``: with ``n = 0`` the linear ``f = max(0, k d + c d' + b)``
+    once ``k d + b > 0``, else the power law ``f = max(0, s^n (k + c d'))`` once ``s = d - d0 > 0``;
+    and Coulomb's friction ``mu f`` against the tip's slip over the face, regularised below ``slip``
+    [m/s] (``mu = 0``: none)."""
     Wa = np.zeros(6)
     Wb = np.zeros(6)
     rx = mv(Ra, tip)
@@ -1099,6 +1101,13 @@ def _model_contact(ca, va, Ra, La, Iia, cb, vb, Rb, Lb, Iib, tip, face, normal, 
     if f <= 0.0:
         return Wa, Wb
     F = f * n
+    mu = theta[5]
+    if mu > 0.0:
+        rel = vf - vx
+        slip = -(rel - np.dot(rel, n) * n)
+        s = math.sqrt(np.dot(slip, slip))
+        if s > 0.0:
+            F = F - (mu * f / max(s, theta[6])) * slip
     Wa[:3] = F
     Wa[3:] = cross3(x - ca, F)
     Wb[:3] = -F

@@ -38,7 +38,8 @@ def test_substepped_pair_meets_the_closed_form(k, c, n):
     assert 500.0 * a.v[0] + 800.0 * b.v[0] == pytest.approx(25.0, rel=1e-12)
 
 
-def test_compiled_model_substeps_equal_the_python_pair():
+@pytest.mark.parametrize("friction", [0.0, 0.3])
+def test_compiled_model_substeps_equal_the_python_pair(friction):
     from rss_pin.simulator.contact import PairGeometry
     from rss_pin.simulator.loop import _substep_model
 
@@ -60,8 +61,8 @@ def test_compiled_model_substeps_equal_the_python_pair():
     a2, b2 = pair()
     held = np.array([1.0, -2.0, 0.5, 0.1, 0.0, -0.1])
     for _ in range(10):
-        W1 = advance_pair(a1, b1, held, -held, 0.004, 12, prop, geo.wrenches(force))
-        W2 = _substep_model(a2, b2, held, -held, geo, theta, prop, 0.004, 12)
+        W1 = advance_pair(a1, b1, held, -held, 0.004, 12, prop, geo.wrenches(force, friction, 1e-3))
+        W2 = _substep_model(a2, b2, held, -held, geo, theta, prop, 0.004, 12, friction, 1e-3)
         np.testing.assert_allclose(W2, W1, atol=1e-9)
     for x, y in ((a1, a2), (b1, b2)):
         np.testing.assert_allclose(y.c, x.c, atol=1e-12)
@@ -69,6 +70,8 @@ def test_compiled_model_substeps_equal_the_python_pair():
         np.testing.assert_allclose(y.R, x.R, atol=1e-12)
         np.testing.assert_allclose(y.L, x.L, atol=1e-12)
     assert np.abs(W1).max() > 1.0  # they touched
+    if friction:  # ... and slid: the friction's force lies in the face's plane
+        assert np.abs(W1[1:3]).max() > 0.05 * abs(W1[0])
 
 
 def test_the_loops_held_step_is_the_held_wrenches_step_or_none():

@@ -30,6 +30,26 @@ def test_estimator_ignores_samples_out_of_contact():
     assert not est.ready and est.force(0.01, 0.0) == 0.0
 
 
+def test_estimator_finds_coulomb_friction_from_a_slide_and_none_from_noise():
+    # a contact that sticks, then slides: the tangential force reaches mu f only while it slides
+    rng = np.random.default_rng(3)
+    est = ContactEstimator()
+    f = 200.0 * np.sin(np.linspace(0.05, np.pi - 0.05, 60))
+    slip = np.linspace(0.0, 3e-3, 60)  # the regularised law's: mu f min(1, slip / 1 mm/s)
+    for fi, si in zip(f, slip, strict=True):
+        est.update_friction(fi, 0.25 * fi * min(1.0, si / 1e-3) + abs(rng.normal(0.0, 0.3)))
+    assert est.friction == pytest.approx(0.25, abs=0.01)
+    # a frictionless contact: the sensors' noise alone stays below the floor
+    quiet = ContactEstimator()
+    for fi in f:
+        quiet.update_friction(fi, abs(rng.normal(0.0, 0.3)) * np.sqrt(2))
+    assert quiet.friction == 0.0
+    # samples at forces the noise dominates never count
+    weak = ContactEstimator()
+    weak.update_friction(5.0, 2.0)
+    assert weak.friction == 0.0
+
+
 @settings(max_examples=60, deadline=None)
 @given(st.lists(st.tuples(st.floats(0.0, 500.0), st.floats(-0.1, 0.1)), min_size=1, max_size=60))
 def test_passivity_never_lets_the_port_give_energy(samples):

@@ -536,9 +536,15 @@ def test_the_ideal_s_normal_restitution_is_the_1dof_one_at_the_effective_mass(of
     assert r["restitution"] < r["restitution_normal"] - 0.05  # the centres' x rate is another quantity
 
 
-@pytest.mark.parametrize("offset,truth", [([0.15, 0.0], {}), ([0.1, -0.2], {"delay": 0.008, "servo_lag": 0.004})])
-def test_an_off_centre_impact_follows_the_6dof_ideal(offset, truth):
-    log = dock({**SHORT, **truth, "contact": {**SHORT["contact"], "offset": offset}})
+@pytest.mark.parametrize("offset,truth,friction", [
+    ([0.15, 0.0], {}, 0.0),
+    ([0.1, -0.2], {"delay": 0.008, "servo_lag": 0.004}, 0.0),
+    # Coulomb friction, which the loop learns from the sensed tangential force and runs in its
+    # model (the lab's, delayed and held over the tick, leaves the chaser's spin over 10 % off)
+    ([0.1, -0.2], {"delay": 0.008, "servo_lag": 0.004}, 0.3),
+])
+def test_an_off_centre_impact_follows_the_6dof_ideal(offset, truth, friction):
+    log = dock({**SHORT, **truth, "contact": {**SHORT["contact"], "offset": offset, "friction": friction}})
     s = log.summary
     assert abs(s["restitution"] - s["restitution_ideal"]) <= 0.01
     assert abs(s["restitution_normal"] - s["restitution_normal_ideal"]) <= 0.01

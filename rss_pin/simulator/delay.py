@@ -24,7 +24,10 @@ the hardware's geometry, the loop's measured delay -- and what it learns itself:
   (:class:`ContactEstimator`; ``d_0``, where the surfaces meet, is an unknown), run on the
   *simulated* bodies' poses and sub-stepped within the tick; what the model does not explain (the
   sensed wrench minus the model at the reached poses: other forces, model error) is passed through
-  as measured. A slow calibration touch before the run gives its prior.
+  as measured. A slow calibration touch before the run gives its prior. Friction is learnt the same
+  way (:meth:`ContactEstimator.update_friction`, Coulomb's coefficient from the sensed tangential
+  force): once found, the sensed tangential force is taken out too, and the model's friction acts
+  on the simulated slip.
 """
 
 from __future__ import annotations
@@ -45,6 +48,13 @@ POWER_BETTER = 0.5
 EXPONENTS = (1.0, 2.5)  # the power law's exponents tried
 MEETING_SEARCH = 0.005  # m: how far before the shallowest sample in contact the meeting point is sought
 MAX_SAMPLES = 20000  # samples in contact kept for choose_law
+# friction is learnt from samples whose normal force is above this [N] and this share of the largest
+# seen, where the sensors' noise is a small part of the tangential force
+FRICTION_FORCE = 50.0
+FRICTION_SHARE = 0.3
+# a tangential force below this share of the normal is the sensors' noise and the reached normal's
+# misalignment, not friction
+FRICTION_FLOOR = 0.02
 
 
 class ContactEstimator:
@@ -73,6 +83,9 @@ class ContactEstimator:
         self.d0 = 0.0
         self.samples: list[tuple[float, float, float]] = []  # (d, dd, f) in contact, for choose_law
         self.deepest = -math.inf  # the deepest penetration in contact seen [m]
+        self.friction = 0.0  # Coulomb's coefficient: 0 until a tangential force above the floor is sensed
+        self._ratio = 0.0  # the largest tangential-to-normal ratio sensed
+        self._f_peak = 0.0  # the largest normal force of those samples [N]
 
     def update(self, d: float, dd: float, f: float) -> None:
         """Add a sample in contact; one at or below :attr:`threshold` is ignored.
@@ -100,6 +113,25 @@ class ContactEstimator:
             th = _k.sym_lstsq(self.A, self.y, 1e-12)
             if th[0] > 0:
                 self.theta = np.array([th[0], th[1], th[2], 0.0, 0.0])
+
+    def update_friction(self, f: float, f_t: float) -> None:
+        """Add a sample of the sensed force in contact to the friction's estimate.
+
+        Coulomb's coefficient is the largest ratio of the tangential to the normal force among the
+        samples whose normal force is above :data:`FRICTION_FORCE` and :data:`FRICTION_SHARE` of the
+        largest seen: the slip of a contact reaches its friction cone, where sticking stays inside
+        it. A ratio below :data:`FRICTION_FLOOR` leaves it 0.
+
+        Args:
+            f: The sensed normal force [N].
+            f_t: The sensed tangential force's magnitude [N].
+        """
+        if not f >= FRICTION_FORCE:
+            return
+        self._f_peak = max(self._f_peak, float(f))
+        if f >= FRICTION_SHARE * self._f_peak:
+            self._ratio = max(self._ratio, float(f_t) / float(f))
+            self.friction = self._ratio if self._ratio >= FRICTION_FLOOR else 0.0
 
     def _accumulate_power(self, s, dd, f) -> None:
         sn = s ** self.exponent

@@ -59,6 +59,8 @@ _I64, _F64 = np.dtype(np.int64), np.dtype(np.float64)  # (a lab sample's counts 
 SUBSTEP_OMEGA_H = 0.02
 # the contact model is sub-stepped in a tick whose motion (d + |d'| dt) comes this near where it meets [m]
 MEETING_MARGIN = 0.002
+# the contact model's friction is regularised below this slip [m/s] (as the ideal's law by default)
+FRICTION_SLIP = 1e-3
 
 
 class _Commanded:
@@ -422,11 +424,20 @@ class Docking(Preparation):
         return extra
 
     def _advance(self, bc: Body, bt: Body, W: dict, f_m: float, d_r: float, dd_r: float, method, geo, prop, mu,
-                 row) -> None:
+                 row, tangential=None) -> None:
         """Step both spacecraft over the tick under what the method makes of the sensed wrenches
-        ``W`` (at each centre of mass, {L}); log what they received."""
+        ``W`` (at each centre of mass, {L}); log what they received. ``tangential``: the sensed
+        forces' tangential parts, which the contact model's friction replaces (``None``: none)."""
         dt, est = self.dt, self.estimator
         Wc, Wt = W["chaser"], W["target"]
+        if method.substeps and tangential is not None:
+            # the lab's friction, delayed, is taken out as the normal force is: the model's friction acts on
+            # the simulated slip instead (and none where the simulated bodies are apart)
+            Tc, Tt = tangential
+            r_c = bc.R @ geo.tip
+            r_t = bc.c + r_c - bt.c
+            Wc = Wc - np.concatenate([Tc, cross(r_c, Tc)])
+            Wt = Wt - np.concatenate([Tt, cross(r_t, Tt)])
         if method.substeps:
             # what the model explains at the reached poses is taken out, and run on the simulated ones;
             # where the model cannot act within the tick, both bodies are stepped under the rest in
@@ -445,7 +456,7 @@ class Docking(Preparation):
                 held_c, held_t = Wc - f_model_r * U[:6], Wt - f_model_r * U[6:12]
                 k_t = est.tangent_stiffness(float(d_r))
                 nsub = max(2, int(math.ceil(math.sqrt(k_t / mu) * dt / SUBSTEP_OMEGA_H)))
-                Fc = _substep_model(bc, bt, held_c, held_t, geo, est.theta, prop, dt, nsub)
+                Fc = _substep_model(bc, bt, held_c, held_t, geo, est.theta, prop, dt, nsub, est.friction)
                 applied = float(Fc[:3] @ n_L)
                 fx_c, fx_t = held_c[0] + Fc[0], held_t[0] - Fc[0]
         else:  # the contact's state, the method's force, both bodies stepped in place: two compiled calls
@@ -514,6 +525,7 @@ class RunLoop:
         self._cols = {s: COL[f"{r.side.platform.name}_aux"] for s, r in self.runs.items()}  # its joints' in a row
         self._legs = {s: COL[f"{r.side.platform.name}_f1"] for s, r in self.runs.items()}  # ... and its legs' forces
         self._meas = None
+        self._tangential = None  # the sensed forces' tangential parts, once the estimator has found friction
 
     def warm_contact(self) -> None:
         """Load the compiled paths that a tick first takes mid-contact -- the contact model's
@@ -569,8 +581,11 @@ class RunLoop:
         for s, r in self.runs.items():
             at = self._legs[s]
             row[at:at + 6] = r.legs
+        self._tangential = None
         if self.learn:
             est.update(d_r, dd_r, f_m)
+            if f_m > est.threshold:
+                self._tangential = self._friction(f_m, n_L)
         row[COL["t"]] = t
         truth = smp.truth
         row[COL["contact_force"]] = truth.get("contact_force", math.nan)
@@ -593,7 +608,18 @@ class RunLoop:
                 np.add(W[s], extra[s], out=self._Wx[s])
             W = self._Wx
         f_m, d_r, dd_r = self._meas
-        self.docking._advance(self.bc, self.bt, W, f_m, d_r, dd_r, self.method, self.geo, self.prop, self.mu, row)
+        self.docking._advance(self.bc, self.bt, W, f_m, d_r, dd_r, self.method, self.geo, self.prop, self.mu, row,
+                              self._tangential)
+
+    def _friction(self, f_m: float, n_L) -> tuple | None:
+        """The tangential part of each sensed force (the lab's friction), about the reached face's
+        normal ``n_L``, given to the estimator; the two forces once it has found friction, else ``None``."""
+        est = self.docking.estimator
+        n = np.array(n_L, float)
+        Fc, Ft = self._W["chaser"][:3], self._W["target"][:3]
+        Tc, Tt = Fc - (Fc @ n) * n, Ft - (Ft @ n) * n
+        est.update_friction(f_m, 0.5 * (math.sqrt(Tc @ Tc) + math.sqrt(Tt @ Tt)))
+        return (Tc, Tt) if est.friction > 0.0 else None
 
     def allocate(self, t: float, row) -> dict:
         """Each side's joints for the next tick, checked by the command gate.
@@ -682,12 +708,13 @@ class _LabGate:
 
 
 def _substep_model(a: Body, b: Body, held_a, held_b, geo: PairGeometry, theta, prop: Propagator, h: float,
-                   n: int) -> np.ndarray:
+                   n: int, friction: float = 0.0, slip: float = FRICTION_SLIP) -> np.ndarray:
     """:func:`~rss_pin.simulator.bodies.advance_pair` under the estimated contact model, compiled
-    (``theta``: :attr:`~rss_pin.simulator.delay.ContactEstimator.theta`; three entries, the linear law's)."""
+    (``theta``: :attr:`~rss_pin.simulator.delay.ContactEstimator.theta`, or its first three entries,
+    the linear law's; ``friction``: Coulomb's coefficient, regularised below ``slip`` m/s)."""
     hs = h / n
-    if len(theta) < 5:
-        theta = np.concatenate([np.asarray(theta, float), np.zeros(5 - len(theta))])
+    theta = np.asarray(theta, float)[:5]
+    theta = np.concatenate([theta, np.zeros(5 - len(theta)), [float(friction), float(slip)]])
     Phi_h, Gam_h = prop.matrices(hs)
     Phi_2, Gam_2 = prop.matrices(0.5 * hs)
     (a.c, a.v, a.R, a.L, b.c, b.v, b.R, b.L, W) = _k.substep_pair(
