@@ -96,6 +96,20 @@ def test_calibration_touch_finds_the_contact():
     assert abs(cal["meeting"]) < 1e-5
 
 
+@pytest.mark.parametrize("seed", [0, 2])
+def test_the_touch_finds_a_stiff_contact_through_the_encoders_noise(seed):
+    # pressed to its force, a 1e7 N/m contact moves microns: the encoders' noise differenced over one
+    # tick would swamp its rate (the damping came out 2000 or -60 for 6000, and e 0.09-0.14 high);
+    # the touch's penetration is smoothed before its rate is taken
+    c = {**SHORT, "noise": True, "seed": seed, "delay": 0.0054, "servo_lag": 0.0051,
+         "contact": {**SHORT["contact"], "stiffness": 1e7, "damping": 6000.0}}
+    d = Docking(c)
+    assert d.calibration["stiffness"] == pytest.approx(1e7, rel=0.03)
+    assert d.calibration["damping"] == pytest.approx(6000.0, rel=0.2)
+    e = d.run().summary["restitution"]
+    assert e == pytest.approx(d.ideal_restitution(), abs=0.05)  # the bound with the sensors' noise
+
+
 # time-scaled orbits; on R-bar the chaser starts 3.7 m down the radial, where 3 n^2 x pulls it away
 # faster than the slide's 1 m/s could follow at n = 0.5
 @pytest.mark.parametrize("approach, n", [("vbar", 0.5), ("rbar", 0.1)])

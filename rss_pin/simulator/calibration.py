@@ -6,8 +6,9 @@ The chaser's plate, under position control, approaches the face along its normal
 m/s, then ``press`` m/s from 5 mm before the nominal contact) until the sensed normal force reaches
 ``press_force``, oscillates its penetration by ``amplitude`` of the pressed depth at ``frequency``
 for ``cycles`` periods (so that stiffness, damping and the meeting point are all seen), and backs
-off, coming to rest. The target's plate holds. Every sample in contact goes to the estimator; at the end the
-estimator chooses its law (:meth:`~rss_pin.simulator.delay.ContactEstimator.choose_law`).
+off, coming to rest. The target's plate holds. At the end every sample in contact goes to the estimator,
+its penetration and rate smoothed, and the estimator chooses its law
+(:meth:`~rss_pin.simulator.delay.ContactEstimator.choose_law`).
 """
 
 from __future__ import annotations
@@ -21,6 +22,10 @@ import pinocchio as pin
 EASE = 0.25
 NEAR = 0.005  # m before the nominal contact: from here the approach slows to the press speed
 QUIET_TICKS = 25  # ticks out of contact that end the retreat
+# the touch's penetration is smoothed over this long before its rate is taken [s]: a stiff contact
+# pressed to its force moves microns, and the encoders' noise differenced over one tick would swamp
+# its rate (a cubic over a window this short follows the oscillation to a part in 1e4)
+SMOOTHING = 0.04
 
 
 class CalibrationTouch:
@@ -45,6 +50,7 @@ class CalibrationTouch:
         self.amplitude, self.frequency, self.cycles = amplitude, frequency, cycles
         self.phase, self.d_on, self.d_press, self.t_osc, self.quiet, self.speed = "approach", None, None, 0.0, 0, 0.0
         self.samples = 0
+        self._touched = []  # (t, d, dd, f) of each sample in contact, given to the estimator at the end
         self.t_end = None
         docking._d_prev, docking._dd_last = None, 0.0
 
@@ -71,7 +77,7 @@ class CalibrationTouch:
         d, dd, f_m, n_L = d_._measure(self.runs, smp, t)
         touching = f_m > est.threshold and d > -NEAR
         if touching:
-            est.update(d, dd, f_m)
+            self._touched.append((t, d, dd, f_m))
             self.samples += 1
             if self.d_on is None:
                 self.d_on = d
@@ -108,13 +114,45 @@ class CalibrationTouch:
             r.cmd.push(due, pin.SE3(r.ctl.Rw, r.ctl.pw))
         return out
 
+    def _learn(self) -> None:
+        """Give the estimator every sample in contact: with the penetration's rate over each tick,
+        or from a zero-lag smoothing of each stretch of consecutive samples (:data:`SMOOTHING`),
+        whichever the linear law fits better. Through the encoders' noise the smoothing wins; on a
+        noise-free lab the rate over each tick is the law's own."""
+        from scipy.signal import savgol_filter  # (imported where used: it is slow to import)
+
+        est, dt = self.docking.estimator, self.docking.dt
+        if not self._touched:
+            return
+        S = np.array(self._touched)
+        n = max(5, int(round(SMOOTHING / dt)) | 1)
+        smooth = []
+        for part in np.split(S, np.flatnonzero(np.diff(S[:, 0]) > 1.5 * dt) + 1):
+            t, d, dd, _ = part.T
+            if len(part) >= n:
+                d, dd = savgol_filter(d, n, 3), savgol_filter(d, n, 3, deriv=1, delta=dt)
+            smooth.append(np.column_stack([d, dd]))
+        f = S[:, 3]
+
+        def residual(d, dd):
+            X = np.column_stack([d, dd, np.ones_like(d)])
+            return float(np.linalg.norm(X @ np.linalg.lstsq(X, f, rcond=None)[0] - f))
+
+        smooth = np.vstack(smooth)
+        d, dd = (smooth[:, 0], smooth[:, 1]) if residual(*smooth.T) < residual(S[:, 1], S[:, 2]) else (S[:, 1], S[:, 2])
+        for x in zip(d, dd, f, strict=True):
+            est.update(*x)
+
     def result(self) -> dict:
-        """The touch's outcome.
+        """Give the estimator the touch's samples, let it choose its law, and say what it found.
 
         Returns:
             ``{"samples", "stiffness", "damping", "meeting", "law", "exponent", "duration"}``: the samples
             in contact, the estimate, the law chosen and the touch's length [s].
         """
+        if self._touched:  # (with the law's choice, up to a second of work: the runtime calls this out of its schedule)
+            self._learn()
+            self._touched = []
         e = self.docking.estimator
         law = e.choose_law()
         return {"samples": self.samples, "stiffness": e.stiffness, "damping": e.damping, "meeting": e.meeting,
