@@ -12,9 +12,9 @@ from rss_pin.spatial import rpy_to_matrix_batch
 
 #: reruns of a ``realtime`` test: a lab run over the network, the runtime and the emulated lab two
 #: processes keeping real time on this shared 2-core machine. Its assertions are of what the run did
-#: (limits, holds, physics), so a defect fails both runs; a stall of the machine can spoil one -- CI's
-#: ran 5x slower than usual on 2026-12-20 and missed 605 of a run's deadlines. pytest's summary
-#: counts the reruns.
+#: (limits, holds, physics), so a defect fails both runs; a stall of the machine can spoil one (a
+#: shared machine can run several times slower for minutes, and miss hundreds of a run's
+#: deadlines). pytest's summary counts the reruns.
 REALTIME_RERUNS = 1
 
 

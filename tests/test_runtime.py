@@ -641,7 +641,7 @@ def test_the_set_up_runs_at_normal_priority_the_loop_at_the_granted_one(lab, tmp
     """Seconds of work -- the set-up (connect, warm-up), the identification's fit -- run at normal
     priority and the loop under the SCHED_FIFO priority the system grants (root: CI): the set-up's
     work under FIFO used up the kernel's real-time share (``sched_rt_runtime_us``) and the kernel
-    throttled the loop's first ticks (tick 1 woke 24-37 ms late here). The fit here is a spy that
+    throttled the loop's first ticks (they woke tens of ms late). The fit here is a spy that
     says how it was called, then refuses the data: the run holds for that reason."""
     from rss_pin.hardware import runtime as R
     from rss_pin.zerog import identification
