@@ -1890,32 +1890,11 @@ def leg_forces_unit(st, geo, cst, Rw, v, a, F_S, out):
     (axis_local, axis, Mrot, Mtrans, base, top, nu, ns, lmin, lmax, neutral_p, neutral_R, vleg,
      sc) = _unpack(geo)
     J = inverse_jacobian(st[U_P:U_P + 3], R, base, top)[0]
-    # (a Gaussian elimination with partial pivoting: no LAPACK call for a 6x6 a tick)
-    A = np.empty((6, 7))
-    for i in range(6):
-        for j in range(6):
-            A[i, j] = J[j, i]
-        A[i, 6] = W[i]
-    for c in range(6):
-        k = c
-        for r in range(c + 1, 6):
-            if abs(A[r, c]) > abs(A[k, c]):
-                k = r
-        if A[k, c] == 0.0:
-            out[:] = np.nan
-            return
-        if k != c:
-            for j in range(7):
-                A[c, j], A[k, j] = A[k, j], A[c, j]
-        for r in range(c + 1, 6):
-            m = A[r, c] / A[c, c]
-            for j in range(c, 7):
-                A[r, j] -= m * A[c, j]
-    for i in range(5, -1, -1):
-        acc = A[i, 6]
-        for j in range(i + 1, 6):
-            acc -= A[i, j] * out[j]
-        out[i] = acc / A[i, i]
+    f, det = solve6(J.T.copy(), W)
+    if det == 0.0:
+        out[:] = np.nan
+        return
+    out[:] = f
 
 
 @njit(cache=True)
