@@ -58,10 +58,8 @@ def _radians(values, where, line=None, columns=POSE_COLUMNS[3:]) -> None:
 
 
 def _print_table(columns, data) -> None:
-    """A table to the terminal, as the CSV ``--out`` would hold."""
-    print(",".join(columns))
-    for row in np.atleast_2d(data):
-        print(",".join(f"{x:.12g}" for x in row))
+    """A table to the terminal, as the CSV ``--out`` would hold (:func:`rss_pin.io.write_table`'s format)."""
+    np.savetxt(sys.stdout, np.atleast_2d(data), delimiter=",", header=",".join(columns), comments="", fmt="%.12g")
 
 
 def _ik(args) -> int:

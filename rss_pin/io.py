@@ -189,17 +189,29 @@ def write_table(path, columns: Sequence[str], data: np.ndarray, fmt: str = "%.12
     if not np.isfinite(data).all():
         r, c = np.argwhere(~np.isfinite(data))[0]
         raise NonFiniteInputError(f"{columns[c]} (row {r}) of the table for {path}", int(r), float(data[r, c]))
+    _write(path, columns, data, fmt)
+
+
+def _write(path, columns, data, fmt: str, meta: dict | None = None) -> Path:
+    """``data`` as CSV with a header row, or as Parquet (``meta`` as JSON under ``rss_pin`` in its
+    schema's metadata) when the path ends in ``.parquet``: :func:`write_table`'s and :func:`save_log`'s."""
     path = writable(path)
     try:
         if path.suffix.lower() == ".parquet":
             import pyarrow as pa
             import pyarrow.parquet as pq
 
-            pq.write_table(pa.table({c: data[:, k] for k, c in enumerate(columns)}), path)
+            table = pa.table({c: data[:, k] for k, c in enumerate(columns)})
+            if meta is not None:
+                import json
+
+                table = table.replace_schema_metadata({"rss_pin": json.dumps(meta)})
+            pq.write_table(table, path)
         else:
             np.savetxt(path, data, delimiter=",", header=",".join(columns), comments="", fmt=fmt)
     except OSError as exc:
         raise OutputFileError(path, exc.strerror or str(exc)) from None
+    return path
 
 
 def save_log(path, columns: Sequence[str], data: np.ndarray, meta: dict, fmt: str = "%.10g") -> Path:
@@ -220,18 +232,7 @@ def save_log(path, columns: Sequence[str], data: np.ndarray, meta: dict, fmt: st
     Raises:
         OutputFileError: The file cannot be written.
     """
-    import json
-
-    path = writable(path)
-    if path.suffix.lower() == ".parquet":
-        import pyarrow as pa
-        import pyarrow.parquet as pq
-
-        table = pa.table({c: data[:, k] for k, c in enumerate(columns)})
-        pq.write_table(table.replace_schema_metadata({"rss_pin": json.dumps(meta)}), path)
-    else:
-        np.savetxt(path, data, delimiter=",", header=",".join(columns), comments="", fmt=fmt)
-    return path
+    return _write(path, columns, data, fmt, meta)
 
 
 TABLE_SUFFIXES = (".csv", ".parquet")
