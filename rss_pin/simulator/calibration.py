@@ -18,6 +18,8 @@ import math
 import numpy as np
 import pinocchio as pin
 
+from .delay import linear_rms
+
 # a gentle start and stop keeps the hardware's inertia out of the readings [m/s^2]
 EASE = 0.25
 NEAR = 0.005  # m before the nominal contact: from here the approach slows to the press speed
@@ -128,18 +130,14 @@ class CalibrationTouch:
         n = max(5, int(round(SMOOTHING / dt)) | 1)
         smooth = []
         for part in np.split(S, np.flatnonzero(np.diff(S[:, 0]) > 1.5 * dt) + 1):
-            t, d, dd, _ = part.T
+            _, d, dd, _ = part.T
             if len(part) >= n:
                 d, dd = savgol_filter(d, n, 3), savgol_filter(d, n, 3, deriv=1, delta=dt)
             smooth.append(np.column_stack([d, dd]))
-        f = S[:, 3]
-
-        def residual(d, dd):
-            X = np.column_stack([d, dd, np.ones_like(d)])
-            return float(np.linalg.norm(X @ np.linalg.lstsq(X, f, rcond=None)[0] - f))
-
         smooth = np.vstack(smooth)
-        d, dd = (smooth[:, 0], smooth[:, 1]) if residual(*smooth.T) < residual(S[:, 1], S[:, 2]) else (S[:, 1], S[:, 2])
+        f = S[:, 3]
+        better = linear_rms(smooth[:, 0], smooth[:, 1], f) < linear_rms(S[:, 1], S[:, 2], f)
+        d, dd = (smooth[:, 0], smooth[:, 1]) if better else (S[:, 1], S[:, 2])
         for x in zip(d, dd, f, strict=True):
             est.update(*x)
 

@@ -57,6 +57,21 @@ FRICTION_SHARE = 0.3
 FRICTION_FLOOR = 0.02
 
 
+def linear_rms(d, dd, f) -> float:
+    """The residual of the linear law's least-squares fit ``f = k d + c d' + b`` to samples.
+
+    Args:
+        d: The penetrations [m].
+        dd: Their rates [m/s].
+        f: The normal forces [N].
+
+    Returns:
+        The residual's RMS [N].
+    """
+    X = np.column_stack([d, dd, np.ones_like(d)])
+    return float(np.sqrt(np.mean((X @ np.linalg.lstsq(X, f, rcond=None)[0] - f) ** 2)))
+
+
 class ContactEstimator:
     r"""The contact's law, learnt from the sensed force and the reached penetration.
 
@@ -161,8 +176,7 @@ class ContactEstimator:
         if len(S) < 10:
             return out
         d, dd, f = S.T
-        X = np.column_stack([d, dd, np.ones_like(d)])
-        rms_lin = float(np.sqrt(np.mean((X @ np.linalg.lstsq(X, f, rcond=None)[0] - f) ** 2)))
+        rms_lin = linear_rms(d, dd, f)
         best = (math.inf, 0.0, 0.0)
         dmin = float(d.min())
         for n in np.arange(EXPONENTS[0], EXPONENTS[1] + 1e-9, 0.05):
