@@ -6,10 +6,18 @@ STAMP := $(VENV)/.installed
 
 .PHONY: demo test bench lint docs notebooks urdf clean
 
-$(STAMP): pyproject.toml
+CORE := CMakeLists.txt $(wildcard rss_pin/_core/*.cpp rss_pin/_core/*.hpp)
+
+# the compiled core (rss_pin/_core) is built by the install: the system's C++ compiler is the one
+# build requirement beyond PyPI (apt installs it where it is missing); the build tools come from PyPI
+# and the build runs in this environment, so that a change to a C++ file rebuilds only what uses it
+# (in build/, which the wheel test's build shares)
+$(STAMP): pyproject.toml $(CORE)
+	command -v c++ >/dev/null 2>&1 || { apt-get update -qq && apt-get install -y -qq g++ >/dev/null; }
 	test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	$(BIN)/python -m pip install --quiet 'scikit-build-core>=0.11' 'nanobind>=2.4' 'cmake>=3.18' ninja
+	$(BIN)/python -m pip install --quiet --no-build-isolation -e '.[dev]'
 	touch $(STAMP)
 
 demo: $(STAMP)
@@ -18,8 +26,8 @@ demo: $(STAMP)
 	$(BIN)/rss-pin sweep examples/sweep_stability.yaml --out report/sweep/stability.parquet --figures report/sweep
 	$(BIN)/rss-pin sweep examples/fidelity.yaml --out report/fidelity/fidelity.parquet --figures report/fidelity
 
-# the tests that keep no real time in two processes (pytest-xdist; a test module to a process, so
-# that the numba kernels a module needs compile in one of them), then the ones that do (marked
+# the tests that keep no real time in two processes (pytest-xdist, a test module to a process),
+# then the ones that do (marked
 # serial: lab runs, the emulated lab, the SpaceMouse, the run log's writer, the browser's), alone;
 # the exit code is a failure if either part failed
 test: $(STAMP)

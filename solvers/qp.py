@@ -109,18 +109,6 @@ class AllocationQP:
         else:
             self.g[0] = -_WA * rate
 
-    def warm(self) -> None:
-        """Load the compiled calls that only a tick whose command must shrink makes -- the
-        feasibility check, the closed form's own call, and :meth:`set`'s rows for a second solve --
-        on copies of the problem (it is left as it was): numba loads a cached kernel on its first
-        call, a stall of tens of ms that in a real-time loop would fall on that tick."""
-        _k.qp_feasible(self.A, self.lb, self.ub, self.C, self.l[0], self.u[0], self.hard, ACCEPT_RESIDUAL)
-        # (the closed form alone: a tick whose command can be met calls it within met_accept)
-        _k.qp_met(self.H, self.g, self.A, self.lb, self.ub, self.C, self.l[0], self.u[0], self.hard, self._x.copy(),
-                  self._y.copy(), self._zd.copy())
-        _k.qp_rows(self.A.copy(), self.lb.copy(), self.ub.copy(), self.C.copy(), self.l.copy(), self.u.copy(),
-                   np.zeros(6), np.zeros(6), 1.0, np.zeros(N - 1), np.ones(N - 1), 0.0, 0.0, -1e9, 1e9, self.hard)
-
     def met(self) -> np.ndarray:
         """Take the problem set as solved in closed form (its solution in ``_x``).
 

@@ -382,31 +382,3 @@ def test_the_state_is_read_only_and_its_arrays_live(slide):
     assert view is ctl.pw and view[0] == pytest.approx(kept[0] + 0.1e-3, abs=1e-12)
     np.testing.assert_array_equal(res.ee_position, kept)
     np.testing.assert_array_equal(ctl.joints, np.r_[ctl.aux, ctl.ctx.lengths])
-
-
-def test_warm_leaves_the_controller_as_it_was(slide):
-    """``warm`` (the lab runtime's, before its loop) calls the paths only saturated ticks take on
-    copies: mid-run, after a saturated stretch, every piece of the controller's state -- its context
-    array, its rates, the strategy's integrator, the QP's arrays and the closed form's certificate
-    -- is bit for bit what it was, and it ticks on, saturated and braking. (Twin controllers cannot
-    be compared through saturated ticks: proxsuite's solution of the same problem differs in its
-    last digits from one instance to the next, and those ticks amplify it.)"""
-    ctl = Controller(slide, "workspace", 4e-3, acceleration=ACCEL, jerk=JERK, aux=-1.0)
-    for k in range(60):
-        ctl.tick(np.array([0.0, 0.8, 0.0, 0.0, 0.0, 0.4 * (-1) ** (k // 20)]))
-
-    def state():
-        q, pd = ctl.qp, ctl.strategy.pd
-        arrays = (ctl._X, ctl._linear, q.A, q.lb, q.ub, q.C, q.l, q.u, q.g, q.H, q._x, q._y, q._zd)
-        return [x.copy() for x in arrays], (ctl.aux_rate, ctl._err_valid, ctl._e, ctl.t, pd.v, pd.e_prev, q.status)
-
-    arrays, scalars = state()
-    ctl.warm()
-    arrays2, scalars2 = state()
-    for x, y in zip(arrays2, arrays, strict=True):
-        np.testing.assert_array_equal(x, y)
-    assert scalars2 == scalars
-    saturated = 0
-    for k in range(300):
-        saturated += ctl.tick(np.array([0.0, 0.8 if k < 150 else -0.8, 0.0, 0.0, 0.0, 0.3]))[0]
-    assert saturated > 50

@@ -67,18 +67,3 @@ def test_passivity_never_lets_the_port_give_energy(samples):
 def test_unknown_method_is_refused():
     with pytest.raises(ValueError, match="unknown compensation 'magic'"):
         make_method("magic", ContactEstimator(), 0.004, 0.0, 1.0)
-
-
-def test_warm_leaves_the_estimate_as_it_was():
-    """``warm`` loads the update's compiled calls on copies: the estimate and what follows it are
-    those of an estimator never warmed."""
-    a, b = ContactEstimator(), ContactEstimator()
-    for e in (a, b):
-        for k in range(4):
-            e.update(1e-3 * k, 0.01, 100.0 * k + 50.0)
-    a.warm()
-    for e in (a, b):
-        e.update(5e-3, 0.0, 600.0)
-    np.testing.assert_array_equal(a.A, b.A)
-    np.testing.assert_array_equal(a.y, b.y)
-    assert a.n == b.n and np.array_equal(a.theta, b.theta)

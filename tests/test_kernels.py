@@ -173,3 +173,20 @@ def test_the_commanded_streams_kernels_equal_the_numpy_and_the_list_they_replace
     empty = np.zeros(2, np.int64)
     assert not _k.stream_at(1.0, ht, hq, empty, want)
     assert _k.stream_error(1.0, ht, hq, empty, sq, np.ones(7), want) == (False, 0.0, -1)
+
+
+def test_an_array_a_kernel_writes_must_be_one_it_can_write_in_place():
+    """A kernel writes its outputs in place: an output of another dtype or layout is refused (a
+    converted copy would take the writes and drop them), an input is converted, and an array too
+    short for what the kernel reads or writes is refused with its name and sizes."""
+    R = np.eye(3)
+    out = np.zeros(4)
+    _k.quaternion_wxyz(R.T, out)  # (an input of another layout is converted)
+    np.testing.assert_array_equal(out, [1.0, 0.0, 0.0, 0.0])
+    for bad in (np.zeros(4, np.float32), np.zeros(8)[::2], [0.0] * 4):
+        with pytest.raises(TypeError):
+            _k.quaternion_wxyz(R, bad)
+    with pytest.raises(ValueError, match="out: 3 values, needs 4"):
+        _k.quaternion_wxyz(R, np.zeros(3))
+    with pytest.raises(ValueError, match="R: 6 values, needs 9"):
+        _k.log3(np.zeros(6))

@@ -442,26 +442,6 @@ def test_the_gate_refuses_a_command_past_a_limit_or_nan_naming_it():
         np.testing.assert_array_equal(loop.counts["target"], before["target"])
 
 
-def test_a_run_loads_the_paths_it_first_takes_mid_contact_before_its_first_tick():
-    """numba loads a cached kernel on its first call (a stall of tens of ms): ``Docking.run`` with
-    the contact model loads the model's sub-steps before its first tick -- here, in a fresh
-    process, a run too short to touch loads them. (The pair's contact state of a sub-stepped tick
-    comes from the held step's own compiled call: no tick calls ``pair_state`` on its own.)"""
-    code = """
-import json
-from rss_pin import _kernels as K
-from rss_pin.simulator.loop import Docking
-paths = (K.substep_pair,)
-d = Docking({"duration": 0.02})
-before = [len(k.signatures) for k in paths]
-log = d.run()
-print(json.dumps([before, [len(k.signatures) for k in paths], float(log.column("contact_force").max())]))
-"""
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, check=True)
-    before, after, force = json.loads(out.stdout.strip().splitlines()[-1])
-    assert before == [0] and after == [1] and force == 0.0, (before, after, force)
-
-
 # a lab that is not what the compensation assumes (issue 26): the loop measures the drives' delay and
 # servo itself, and learns the contact's law; it is told neither
 LAB_TRUTHS = [

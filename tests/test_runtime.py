@@ -5,7 +5,6 @@ the right hold at the right tick, and a log readable to its last part."""
 
 from __future__ import annotations
 
-import json
 import os
 import signal
 import socket
@@ -803,67 +802,6 @@ def test_the_identifications_rows_go_on_the_schedule():
                                    - 2 * np.pi, atol=2e-6)
 
 
-def test_the_warm_up_loads_every_compiled_path_a_run_takes(tmp_path):
-    """numba loads a cached kernel on its first call (a stall of ms to tens of ms): the runtime's
-    warm-up calls, in a fresh process, each compiled path of the loop before the loop -- the contact
-    model's sub-steps and the contact estimator's update, which a run with ``compensation: model``
-    first takes mid-contact; the tare's forward kinematics (it was a 13 ms tick), the commanded
-    stream's bookkeeping and the watchdog's following error; the QP's closed form, and what a
-    saturated tick adds: the feasibility check, the second solve's rows, the exact step's checks,
-    backtracking, the rates' tracking (a run's first saturated tick stalled 19 ms for two of them,
-    and held on the following error that left). Then 800 controller ticks far past the limits
-    (saturated, braking) and contact updates of the estimator load nothing more: the warm-up's calls
-    have the types of the loop's own."""
-    cfg = write_config(tmp_path, **{"docking.compensation": "model"})
-    code = f"""
-import collections
-import numpy as np
-from rss_pin import _kernels as K
-from rss_pin.hardware.config import lab_config
-from rss_pin.hardware.runtime import LAB_COLUMNS, LabRuntime
-from rss_pin.simulator.loop import Docking, RunLoop
-names = ("substep_pair", "sense_pair", "sense_log_pair", "pair_advance_held", "prepare_qp", "qp_met",
-         "qp_feasible", "qp_rows", "accept_into", "met_accept", "check_step", "backtrack", "store_pose", "track_rates",
-         "side_command", "plate_from_joints", "stream_accept", "stream_error", "ls_accumulate", "sym_lstsq")
-every = {{n: f for n, f in vars(K).items() if hasattr(f, "signatures")}}
-before = [len(every[n].signatures) for n in names]
-rt = LabRuntime(lab_config({str(cfg)!r}), {str(tmp_path / 'run.parquet')!r}, out=None)
-rt._warm()
-after = [len(every[n].signatures) for n in names]
-warm = {{n: len(f.signatures) for n, f in every.items()}}
-calls = collections.Counter()
-for n in ("qp_feasible", "check_step", "track_rates", "ls_accumulate"):
-    setattr(K, n, lambda *a, f=every[n], n=n: (calls.update([n]), f(*a))[1])
-d = Docking({{**rt.c["docking"], "rate": rt.c["rate"], "duration": 1.0}}, lab=rt.layout, prepare=False)
-d.acceleration, d.jerk = rt.docking.acceleration, rt.docking.jerk
-loop = RunLoop(d, d._bodies(False))
-# a sample as the network gives it: the drives' counts and the sensors' wrenches made by NumPy from
-# the datagrams' numbers (the warm-up's own counts come from a compiled call)
-from rss_pin.simulator.emulator import Sample
-counts = {{s: np.array([int(x) for x in r.side.counts(r.ctl.joints)], np.int64) for s, r in loop.runs.items()}}
-for k in range(3):
-    loop.sense(Sample(k * d.dt, {{s: np.array([0.5, 0, 0, 0, 0, 0.1], float) for s in counts}}, counts), k * d.dt,
-               np.zeros(len(LAB_COLUMNS)))
-saturated = 0
-for r in loop.runs.values():
-    for k in range(400):
-        saturated += r.ctl.tick(np.array([0.0, 0.5 if k < 200 else -0.5, 0.0, 0.0, 0.0, 0.3]))[0]
-for k in range(5):
-    d.estimator.update(0.001 * k, 0.01, 50.0 + k)
-new = {{n: len(f.signatures) - warm[n] for n, f in every.items() if len(f.signatures) != warm[n]}}
-print(json.dumps([before, after, int(saturated), dict(calls), new]))
-"""
-    out = subprocess.run([sys.executable, "-c", "import json" + code], capture_output=True, text=True, timeout=300,
-                         check=True)
-    before, after, saturated, calls, new = json.loads(out.stdout.strip().splitlines()[-1])
-    assert before == [0] * len(before) and all(n >= 1 for n in after), (before, after)
-    # the workload took the saturated paths (and the estimator's), and loaded nothing
-    assert saturated > 100 and all(calls.get(n, 0) > 0 for n in ("qp_feasible", "check_step", "track_rates",
-                                                                 "ls_accumulate")), (saturated, calls)
-    assert new == {}, new
-
-
-
 @pytest.mark.realtime
 def test_a_default_run_measures_the_lab_then_docks(lab, tmp_path):
     """With the default compensation (model) a lab run first measures the drives' response (the
@@ -918,7 +856,6 @@ def test_a_controller_that_fails_or_is_slow_is_a_hold_s_reason():
     one that raises, or takes longer than a quarter of the tick, gives the reason to hold."""
     from types import SimpleNamespace
 
-    from rss_pin import _kernels as _k
     from rss_pin.hardware.runtime import CONTROLLER_SHARE, LAB_COLUMNS, LabRuntime
     from rss_pin.simulator.loop import COL, RunLoop
 
@@ -935,7 +872,6 @@ def test_a_controller_that_fails_or_is_slow_is_a_hold_s_reason():
     d = Docking({"duration": 1.0}, lab=load_lab(), prepare=False, controller=control)
     loop = RunLoop(d, d._bodies(False))
     rt = SimpleNamespace(docking=d, loop=loop, dt=0.004, _thrust=None)
-    _k.quaternion_wxyz(np.eye(3), np.empty(4))  # (loaded before the run by LabRuntime._warm)
     W = {s: np.zeros(6) for s in ("chaser", "target")}
     launch = {s: np.full(6, 2.0) for s in ("chaser", "target")}
     row = np.zeros(len(LAB_COLUMNS))

@@ -361,24 +361,6 @@ class Controller:
         self.t += self.dt
         return s, t, a_rate, braked is not None
 
-    def warm(self) -> None:
-        """Load the compiled paths that only some ticks take -- a shrunk command's feasibility check,
-        proxsuite's solution's exact step and second solve, the exact step's checks, backtracking,
-        braking, the tracking of the rates -- each called once on copies of the state (the controller is
-        left as it was): numba loads a cached kernel on its first call, a stall of tens of ms that in a
-        real-time loop falls on the first tick that saturates (in a lab run: late commands, a following
-        error, a hold)."""
-        self.qp.warm()
-        c, t = self.ctx, np.zeros(6)
-        for legs, use_z in ((self._no_legs, False), (np.zeros(7)[1:], True)):  # (_try's and _brake's)
-            _, _, state = _k.check_step(self.aux, self.pw, self.Rw, t, 0.0, 0.0, c.lengths, legs, use_z, self._geo)
-        _k.backtrack(self.aux, self.pw, self.Rw, t, 0.0, 0.0, c.lengths, self._geo)
-        X = self._X.copy()
-        _k.accept_into(t, np.zeros(8), self._geo, self.dt, self._err_valid, X, np.zeros(6))  # (proxsuite's z)
-        _k.store_pose(X, *state[1:])
-        _k.track_rates(self.aux, self.aux, X[_k.X_L:_k.X_L + 6], c.lengths.copy(), self.dt, np.zeros(6),
-                       X[_k.X_RT:_k.X_RT + 7], X[_k.X_LE:_k.X_LE + 6], X[_k.X_EL:_k.X_EL + 6], self._err_valid)
-
     def _brake(self):
         """A tick no step of the command can serve, with acceleration limits: every rate goes
         towards zero by as much as its limit allows (a dead stop would break them), and the payload

@@ -607,8 +607,9 @@ class LabRuntime:
         return out
 
     def _warm(self) -> None:
-        """Each compiled path once, on a throwaway copy of the loop: numba loads a cached kernel on
-        its first call (0.1-0.3 s), which inside the loop would starve the drives."""
+        """Each path of the loop once, on a throwaway copy of it: a path's first call in a process
+        costs more than the next (its lazy imports, such as ruckig's for the stop ramp, and NumPy's
+        and Pinocchio's first calls), a fraction of a millisecond that at 1 kHz is a whole tick."""
         from ..zerog.payload import FastCompensator
 
         c, dt = self.c, self.dt
@@ -629,9 +630,6 @@ class LabRuntime:
             loop.allocate((k + 1) * dt, row)
         # a sample the loop's screen drops (a reading not finite): the sense's calls one by one
         loop.sense(Sample(3 * dt, {s: np.full(6, np.nan) for s in SIDES}, counts), 3 * dt, row)
-        loop.warm_contact()  # the paths (compensation model, estimator) that a run first takes mid-contact
-        for r in loop.runs.values():  # ... and that a run first takes on a saturated tick
-            r.ctl.warm()
         ax = dataclasses.replace(self.axes["chaser"], v=np.zeros(7), a=np.zeros(7))  # (a stream of its own)
         ax.q = np.asarray(d._joints_at(ax.side, d.aux0["chaser"], d._neutral_plate(ax.side, d.aux0["chaser"])))
         ax.accept(StopRamp(ax, dt).step(ax), dt, dt)

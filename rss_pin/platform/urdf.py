@@ -18,8 +18,8 @@ import yaml
 from ..errors import ModelError
 
 #: Folder holding the xacro macro, the YAML geometries and the generated URDF files.
-# the package data rss_pin.data: the checkout's urdf/ in an editable install, site-packages in a wheel
-URDF_DIR = Path(str(importlib.resources.files("rss_pin.data")))
+# the package data rss_pin.urdf: the checkout's urdf/ in an editable install, site-packages in a wheel
+URDF_DIR = Path(str(importlib.resources.files("rss_pin.urdf")))
 XACRO_TOP = "platform.urdf.xacro"
 PLATFORMS = ("slide", "rotary")
 

@@ -201,14 +201,6 @@ class ContactEstimator:
             out.update(law="power", exponent=self.exponent)
         return out
 
-    def warm(self) -> None:
-        """Load the compiled calls of :meth:`update` -- made only in contact -- on copies of the
-        estimate (it is left as it was): numba loads a cached kernel on its first call, a stall of
-        ms that would fall on a run's first tick in contact."""
-        A, y = self.A.copy(), self.y.copy()
-        _k.ls_accumulate(A, y, 0.0, 0.0, 1.0)
-        _k.sym_lstsq(A, y, 1e-12)
-
     @property
     def ready(self) -> bool:
         return self.theta is not None

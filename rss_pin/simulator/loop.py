@@ -355,8 +355,6 @@ class Docking(Preparation):
         lab = self._new_lab(0)
         loop = RunLoop(self, self._bodies(True))
         self._prefill(lab, loop.runs, loop.prop)
-        if loop.method.substeps or loop.learn:
-            loop.warm_contact()
         data = np.zeros((n + 1, len(COLUMNS)))
         ticks = np.zeros(n)
         thrust = self.thrust()
@@ -526,17 +524,6 @@ class RunLoop:
         self._legs = {s: COL[f"{r.side.platform.name}_f1"] for s, r in self.runs.items()}  # ... and its legs' forces
         self._meas = None
         self._tangential = None  # the sensed forces' tangential parts, once the estimator has found friction
-
-    def warm_contact(self) -> None:
-        """Load the compiled paths that a tick first takes mid-contact -- the contact model's
-        sub-steps, on a throwaway copy of the two spacecraft, and the
-        contact estimator's update (:meth:`~rss_pin.simulator.delay.ContactEstimator.warm`): numba
-        loads a cached kernel on its first call, a stall of ms that in contact would hold up a
-        tick (and, in a lab, the drives)."""
-        self.docking.estimator.warm()
-        a, b = (Body(x.mass, x.inertia, *x.state()) for x in (self.bc, self.bt))
-        _substep_model(a, b, np.zeros(6), np.zeros(6), self.geo, np.array([1e5, 600.0, 0.0, 0.0, 0.0]), self.prop,
-                       self.docking.dt, 2)
 
     def sense(self, smp, t: float, row) -> dict:
         """Measure a tick's sample and log the state.

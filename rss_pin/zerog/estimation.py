@@ -32,11 +32,9 @@ twice with an interpolating spline or a raw difference turns it into acceleratio
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
-from numba import njit
 
+from .. import _native
 from ..errors import OutOfRangeError
 from ..spatial import as_finite, in_range
 
@@ -153,72 +151,10 @@ def causal_weights(dt: float, window: float, degree: int) -> np.ndarray:
     return W
 
 
-@njit(cache=True)
-def _causal_step(buf, W, count):
-    n = buf.shape[0]
-    d = np.zeros((3, 7))
-    if count < n:  # warm-up: not enough history, hold the latest sample still
-        d[0] = buf[n - 1]
-        return d
-    for k in range(3):
-        for j in range(7):
-            s = 0.0
-            for i in range(n):
-                s += W[k, i] * buf[i, j]
-            d[k, j] = s
-    return d
-
-
-@njit(cache=True)
-def _body_one(d):
-    p1, p2 = d[1, :3], d[2, :3]
-    q, q1, q2 = d[0, 3:], d[1, 3:], d[2, 3:]
-    w, x = q[0], q[1:]
-    n2 = q[0] ** 2 + q[1] ** 2 + q[2] ** 2 + q[3] ** 2
-    om = 2.0 * (w * q1[1:] - q1[0] * x - np.cross(x, q1[1:])) / n2
-    al = 2.0 * (w * q2[1:] - q2[0] * x - np.cross(x, q2[1:])) / n2
-    s = 1.0 / math.sqrt(n2)
-    qw, qx, qy, qz = q[0] * s, q[1] * s, q[2] * s, q[3] * s
-    R = np.array([[1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qz * qw), 2 * (qx * qz + qy * qw)],
-                  [2 * (qx * qy + qz * qw), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qx * qw)],
-                  [2 * (qx * qz - qy * qw), 2 * (qy * qz + qx * qw), 1 - 2 * (qx * qx + qy * qy)]])
-    v = R.T @ p1
-    a = R.T @ p2 - np.cross(om, v)
-    out_v = np.empty(6)
-    out_a = np.empty(6)
-    out_v[:3], out_v[3:] = v, om
-    out_a[:3], out_a[3:] = a, al
-    return out_v, out_a, R
-
-
-@njit(cache=True)
-def _stream_step(buf, W, count, p, q, q_ps, X):
-    """Shift in the newest sample, fit, and return the body motion of {S} (through the motion
-    transform ``X``) and the orientation of {S} as Pinocchio's ``[x, y, z, w]``."""
-    n = buf.shape[0]
-    for i in range(n - 1):
-        for j in range(7):
-            buf[i, j] = buf[i + 1, j]
-    s = 1.0
-    if count > 0 and q[0] * buf[n - 2, 3] + q[1] * buf[n - 2, 4] + q[2] * buf[n - 2, 5] + q[3] * buf[n - 2, 6] < 0:
-        s = -1.0
-    for j in range(3):
-        buf[n - 1, j] = p[j]
-    for j in range(4):
-        buf[n - 1, 3 + j] = s * q[j]
-    v = np.zeros(6)
-    a = np.zeros(6)
-    if count + 1 >= n:
-        d = _causal_step(buf, W, n)
-        v, a, _ = _body_one(d)
-    vs = X @ v
-    as_ = X @ a
-    # q_S = q (x) q_ps, both [w, x, y, z]
-    w1, x1, y1, z1 = q[0], q[1], q[2], q[3]
-    w2, x2, y2, z2 = q_ps[0], q_ps[1], q_ps[2], q_ps[3]
-    qs = np.array([w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2, w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
-                   w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2, w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2])
-    return vs, as_, qs
+#: Shift the newest sample into the window, fit, and give the body motion of {S} (through the
+#: motion transform ``X``) and the orientation of {S} as Pinocchio's ``[x, y, z, w]``: the compiled
+#: core's ``stream_step`` (``rss_pin/_core/zerog.cpp``); until the window has filled, zero motion.
+_stream_step = _native.stream_step
 
 
 class CausalEstimator:

@@ -1,0 +1,78 @@
+#include "zerog.hpp"
+
+#include <cmath>
+
+#include "linalg.hpp"
+
+namespace rss {
+
+namespace {
+
+// the body twist and its derivative from the fit's [value, first, second derivative] (3 x 7)
+void body_one(const double* d, double* v_out, double* a_out) {
+    const double* p1 = d + 7;
+    const double* p2 = d + 14;
+    const double* q = d + 3;
+    const double* q1 = d + 7 + 3;
+    const double* q2 = d + 14 + 3;
+    double w = q[0];
+    const double* x = q + 1;
+    double n2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
+    double c1[3], c2[3], om[3], al[3];
+    cross3(x, q1 + 1, c1);
+    cross3(x, q2 + 1, c2);
+    for (int k = 0; k < 3; ++k) {
+        om[k] = 2.0 * (w * q1[1 + k] - q1[0] * x[k] - c1[k]) / n2;
+        al[k] = 2.0 * (w * q2[1 + k] - q2[0] * x[k] - c2[k]) / n2;
+    }
+    double s = 1.0 / std::sqrt(n2);
+    double qw = q[0] * s, qx = q[1] * s, qy = q[2] * s, qz = q[3] * s;
+    const double R[9] = {1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qz * qw), 2 * (qx * qz + qy * qw),
+                         2 * (qx * qy + qz * qw),     1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qx * qw),
+                         2 * (qx * qz - qy * qw),     2 * (qy * qz + qx * qw), 1 - 2 * (qx * qx + qy * qy)};
+    double v[3], a[3], ov[3];
+    mtv3(R, p1, v);
+    mtv3(R, p2, a);
+    cross3(om, v, ov);
+    for (int k = 0; k < 3; ++k) {
+        v_out[k] = v[k];
+        v_out[3 + k] = om[k];
+        a_out[k] = a[k] - ov[k];
+        a_out[3 + k] = al[k];
+    }
+}
+
+}  // namespace
+
+void stream_step(double* buf, size_t n, const double* W, long count, const double* p, const double* q,
+                 const double* q_ps, const double* X, double* vs, double* as, double* qs) {
+    for (size_t i = 0; i + 1 < n; ++i)
+        for (int j = 0; j < 7; ++j) buf[7 * i + j] = buf[7 * (i + 1) + j];
+    double s = 1.0;
+    const double* last = buf + 7 * (n - 2);
+    if (count > 0 && q[0] * last[3] + q[1] * last[4] + q[2] * last[5] + q[3] * last[6] < 0) s = -1.0;
+    for (int j = 0; j < 3; ++j) buf[7 * (n - 1) + j] = p[j];
+    for (int j = 0; j < 4; ++j) buf[7 * (n - 1) + 3 + j] = s * q[j];
+    double v[6] = {0, 0, 0, 0, 0, 0}, a[6] = {0, 0, 0, 0, 0, 0};
+    if (static_cast<size_t>(count + 1) >= n) {
+        double d[21];
+        for (int k = 0; k < 3; ++k)
+            for (int j = 0; j < 7; ++j) {
+                double acc = 0.0;
+                for (size_t i = 0; i < n; ++i) acc += W[n * k + i] * buf[7 * i + j];
+                d[7 * k + j] = acc;
+            }
+        body_one(d, v, a);
+    }
+    mvn(X, 6, 6, v, vs);
+    mvn(X, 6, 6, a, as);
+    // q_S = q (x) q_ps, both [w, x, y, z]
+    double w1 = q[0], x1 = q[1], y1 = q[2], z1 = q[3];
+    double w2 = q_ps[0], x2 = q_ps[1], y2 = q_ps[2], z2 = q_ps[3];
+    qs[0] = w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2;
+    qs[1] = w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2;
+    qs[2] = w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2;
+    qs[3] = w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2;
+}
+
+}  // namespace rss
