@@ -3,7 +3,6 @@
 // input of another dtype or layout is converted, an output (written in place) must already be one,
 // or the call raises TypeError -- a converted copy would silently drop the writes.
 #include <nanobind/nanobind.h>
-#include <nanobind/ndarray.h>
 #include <nanobind/stl/tuple.h>
 
 #include <algorithm>
@@ -14,6 +13,7 @@
 #include <tuple>
 
 #include "allocation.hpp"
+#include "arrays.hpp"
 #include "hardware.hpp"
 #include "layout.hpp"
 #include "linalg.hpp"
@@ -27,10 +27,10 @@ using namespace rss;
 
 namespace {
 
-using In = nb::ndarray<const double, nb::c_contig, nb::device::cpu>;
-using Out = nb::ndarray<double, nb::c_contig, nb::device::cpu>;
-using I64 = nb::ndarray<int64_t, nb::c_contig, nb::device::cpu>;
-using Any = nb::ndarray<nb::ro, nb::device::cpu>;  // encoder counts: any integer or float dtype, any layout
+using rss::py::Any;
+using rss::py::I64;
+using rss::py::In;
+using rss::py::Out;
 
 // the array's data once it holds at least n numbers (a kernel reads that many)
 template <typename A>
@@ -49,48 +49,52 @@ inline bool truth(nb::handle h) {
     return r == 1;
 }
 
-// a new float64 numpy array of the given shape holding n = prod(shape) values from src
-nb::object array(const double* src, std::initializer_list<size_t> shape) {
+// a new numpy array of the given shape holding prod(shape) values from src
+template <typename T, int TYPE>
+nb::object new_array(const T* src, std::initializer_list<size_t> shape) {
+    npy_intp dims[4];
+    int nd = 0;
     size_t n = 1;
-    for (size_t s : shape) n *= s;
-    double* d = new double[n];
-    std::memcpy(d, src, n * sizeof(double));
-    nb::capsule owner(d, [](void* p) noexcept { delete[] static_cast<double*>(p); });
-    return nb::cast(nb::ndarray<nb::numpy, double>(d, shape, owner), nb::rv_policy::reference);
+    for (size_t s : shape) {
+        dims[nd++] = static_cast<npy_intp>(s);
+        n *= s;
+    }
+    PyObject* o = PyArray_SimpleNew(nd, dims, TYPE);
+    if (!o) throw nb::python_error();
+    std::memcpy(PyArray_DATA(reinterpret_cast<PyArrayObject*>(o)), src, n * sizeof(T));
+    return nb::steal(o);
 }
 
-nb::object array_i64(const int64_t* src, size_t n) {
-    int64_t* d = new int64_t[n];
-    std::memcpy(d, src, n * sizeof(int64_t));
-    nb::capsule owner(d, [](void* p) noexcept { delete[] static_cast<int64_t*>(p); });
-    return nb::cast(nb::ndarray<nb::numpy, int64_t>(d, {n}, owner), nb::rv_policy::reference);
+nb::object array(const double* src, std::initializer_list<size_t> shape) {
+    return new_array<double, NPY_DOUBLE>(src, shape);
 }
 
-// an array of counts (any numeric dtype, any strides) as doubles
-void read_numbers(const Any& a, double* out, size_t n, const char* name) {
-    if (a.ndim() != 1 || a.shape(0) < n)
+nb::object array_i64(const int64_t* src, size_t n) { return new_array<int64_t, NPY_INT64>(src, {n}); }
+
+// a vector of numbers (any integer or float dtype, any strides) as doubles
+void read_numbers(const Any& any, double* out, size_t n, const char* name) {
+    PyArrayObject* a = any.a;
+    if (PyArray_NDIM(a) != 1 || static_cast<size_t>(PyArray_DIM(a, 0)) < n)
         throw std::invalid_argument(std::string(name) + ": needs a vector of " + std::to_string(n) + " values");
-    const char* base = static_cast<const char*>(a.data());
-    int64_t s = a.stride(0);
-    nb::dlpack::dtype t = a.dtype();
+    const char* base = static_cast<const char*>(PyArray_DATA(a));
+    npy_intp s = PyArray_STRIDE(a, 0);
+    int t = PyArray_TYPE(a);
+    if (!PyArray_ISNOTSWAPPED(a)) throw std::invalid_argument(std::string(name) + ": needs native byte order");
     for (size_t i = 0; i < n; ++i) {
-        const char* p = base + static_cast<int64_t>(i) * s * (t.bits / 8);
-        if (t == nb::dtype<double>())
-            out[i] = *reinterpret_cast<const double*>(p);
-        else if (t == nb::dtype<int64_t>())
-            out[i] = static_cast<double>(*reinterpret_cast<const int64_t*>(p));
-        else if (t == nb::dtype<int32_t>())
-            out[i] = *reinterpret_cast<const int32_t*>(p);
-        else if (t == nb::dtype<float>())
-            out[i] = *reinterpret_cast<const float*>(p);
-        else if (t == nb::dtype<uint32_t>())
-            out[i] = *reinterpret_cast<const uint32_t*>(p);
-        else if (t == nb::dtype<uint64_t>())
-            out[i] = static_cast<double>(*reinterpret_cast<const uint64_t*>(p));
-        else if (t == nb::dtype<int16_t>())
-            out[i] = *reinterpret_cast<const int16_t*>(p);
-        else
-            throw std::invalid_argument(std::string(name) + ": needs integer or float values");
+        const char* p = base + static_cast<npy_intp>(i) * s;
+        switch (t) {
+            case NPY_DOUBLE: out[i] = *reinterpret_cast<const double*>(p); break;
+            case NPY_FLOAT: out[i] = *reinterpret_cast<const float*>(p); break;
+            case NPY_INT64: out[i] = static_cast<double>(*reinterpret_cast<const int64_t*>(p)); break;
+            case NPY_UINT64: out[i] = static_cast<double>(*reinterpret_cast<const uint64_t*>(p)); break;
+            case NPY_INT32: out[i] = *reinterpret_cast<const int32_t*>(p); break;
+            case NPY_UINT32: out[i] = *reinterpret_cast<const uint32_t*>(p); break;
+            case NPY_INT16: out[i] = *reinterpret_cast<const int16_t*>(p); break;
+            case NPY_UINT16: out[i] = *reinterpret_cast<const uint16_t*>(p); break;
+            case NPY_INT8: out[i] = *reinterpret_cast<const int8_t*>(p); break;
+            case NPY_UINT8: out[i] = *reinterpret_cast<const uint8_t*>(p); break;
+            default: throw std::invalid_argument(std::string(name) + ": needs integer or float values");
+        }
     }
 }
 
@@ -130,6 +134,7 @@ SenseSide sense_args(const double* counts, const In& F, Out& st, const In& geo, 
 }  // namespace
 
 NB_MODULE(_native, m) {
+    if (_import_array() < 0) throw nb::python_error();
     m.doc() = "The compiled core of rss_pin: the per-tick kernels (rss_pin._kernels documents each).";
 
     // --- the layouts ---------------------------------------------------------------------------------
@@ -690,7 +695,7 @@ NB_MODULE(_native, m) {
         "outt"_a.noconvert(), "k"_a, "m"_a.noconvert(), "row"_a.noconvert(), "ca"_a, "va"_a, "Ra"_a, "La"_a, "Iia"_a,
         "ma"_a, "cb"_a, "vb"_a, "Rb"_a, "Lb"_a, "Iib"_a, "mb"_a, "at_energy"_a);
     m.def("sample_ok", [](const In& w, const Any& fb, const Any& lo, const Any& hi) {
-        size_t n = fb.ndim() == 1 ? fb.shape(0) : 0;
+        size_t n = PyArray_NDIM(fb.a) == 1 ? static_cast<size_t>(PyArray_DIM(fb.a, 0)) : 0;
         if (n > 16) throw std::invalid_argument("fb: more than 16 counts");
         double q[16], l[16], h[16];
         read_numbers(fb, q, n, "fb");
@@ -800,7 +805,7 @@ NB_MODULE(_native, m) {
         return array_i64(c, n);
     });
     m.def("from_counts", [](const Any& c, const In& zero, const In& per_unit) {
-        size_t n = c.ndim() == 1 ? c.shape(0) : 0;
+        size_t n = PyArray_NDIM(c.a) == 1 ? static_cast<size_t>(PyArray_DIM(c.a, 0)) : 0;
         if (n > 64) throw std::invalid_argument("c: more than 64 counts");
         double x[64];
         read_numbers(c, x, n, "c");
