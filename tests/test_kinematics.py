@@ -238,3 +238,28 @@ def test_fk_accepts_legs_exactly_at_their_limits(platform):
             assert "length" not in exc.joint
         else:
             np.testing.assert_allclose(leg_lengths(platform, p, R, check=False), L, atol=1e-9)
+
+
+def test_fk_checks_and_solves_in_one_compiled_call_as_the_python_checks_do(slide):
+    """Without a guess, ``solve`` checks the lengths, solves and tests the limits in one compiled
+    call; with one it takes the Python checks: the same pose to the last bit, the same error in the
+    same words."""
+    fast, checked = ForwardKinematics(slide), ForwardKinematics(slide)
+    rng = np.random.default_rng(4)
+    for _ in range(50):
+        p = slide.neutral_position + rng.uniform(-0.05, 0.05, 3)
+        R = pin.exp3(rng.uniform(-0.05, 0.05, 3)) @ slide.neutral_rotation
+        L = leg_lengths(slide, p, R)
+        a = fast.solve(L)
+        b = checked.solve(L, guess=(checked.p, checked.R))
+        for x, y in zip(a, b, strict=True):
+            np.testing.assert_array_equal(x, y)
+        assert fast.iterations == checked.iterations
+    for bad in ([2.2] * 5, [2.2, 2.2, 2.2, 3.5, 2.2, 2.2], [2.0, 2.0, np.nan, 2.0, 2.0, 2.0], [[2.2] * 6],
+                np.full(6, np.inf)):
+        errors = []
+        for fk, guess in ((fast, None), (checked, (checked.p, checked.R))):
+            with pytest.raises(Exception) as e:
+                fk.solve(bad, guess)
+            errors.append(e.value)
+        assert type(errors[0]) is type(errors[1]) and str(errors[0]) == str(errors[1]), errors

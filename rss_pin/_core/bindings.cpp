@@ -262,6 +262,17 @@ NB_MODULE(_native, m) {
         carriage(aux, truth(revolute), P(axis_local, 3), P(Mrot, 9), P(Mtrans, 3), o, Rc);
         return nb::make_tuple(array(o, {3}), array(Rc, {3, 3}));
     });
+    m.def("fk_solve", [](const In& target, const In& p, const In& R, const In& geo, double tol, int max_iter,
+                         nb::handle check) {
+        double p1[3], R1[9];
+        size_t n = target.ndim() == 1 ? target.shape(0) : 0;
+        FkResult r = fk_solve(target.data(), n, P(p, 3), P(R, 9), P(geo, G::SIZE), tol, max_iter, truth(check), p1, R1);
+        if (r.code == 0 || r.code == 4)
+            return nb::make_tuple(r.code, array(p1, {3}), array(R1, {3, 3}), r.iterations, r.residual, r.status,
+                                  r.kind, r.leg, r.value);
+        return nb::make_tuple(r.code, nb::none(), nb::none(), r.iterations, r.residual, r.status, r.kind, r.leg,
+                              r.value);
+    });
     m.def("plate_from_joints", [](const In& q, const In& p, const In& R, const In& geo, double tol) {
         double p1[3], R1[9], pw[3], Rw[9];
         int status = plate_from_joints(P(q, 7), P(p, 3), P(R, 9), P(geo, G::SIZE), tol, p1, R1, pw, Rw);
@@ -815,6 +826,22 @@ NB_MODULE(_native, m) {
     });
 
     // --- the zero-g side's streaming estimate ---------------------------------------------------------------
+    m.def(
+        "stream_compensate",
+        [](Out& buf, const In& W, long count, const In& p, const In& q, const In& F_S, const In& q_ps, const In& X,
+           const In& pi, const In& g, const In& bias, double tol) -> nb::object {
+            if (buf.ndim() != 2 || buf.shape(1) != 7 || buf.shape(0) < 2)
+                throw std::invalid_argument("buf: needs n >= 2 rows of 7");
+            size_t n = buf.shape(0);
+            auto flat = [](const In& a) { return a.ndim() == 1 ? a.shape(0) : 0; };
+            double out[6];
+            if (stream_compensate(buf.data(), n, P(W, 3 * n), count, p.data(), flat(p), q.data(), flat(q), F_S.data(),
+                                  flat(F_S), P(q_ps, 4), P(X, 36), P(pi, 10), P(g, 3), P(bias, 6), tol, out))
+                return nb::none();
+            return array(out, {6});
+        },
+        "buf"_a.noconvert(), "W"_a, "count"_a, "p"_a, "q"_a, "F_S"_a, "q_ps"_a, "X"_a, "pi"_a, "g"_a, "bias"_a,
+        "tol"_a);
     m.def(
         "stream_step",
         [](Out& buf, const In& W, long count, const In& p, const In& q, const In& q_ps, const In& X) {

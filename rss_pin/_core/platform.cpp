@@ -374,3 +374,45 @@ int plate_from_joints(const double* q, const double* p, const double* R, const d
 }
 
 }  // namespace rss
+
+namespace rss {
+
+FkResult fk_solve(const double* target, size_t n_target, const double* p, const double* R, const double* geo,
+                  double tol, int max_iter, bool check, double* p_out, double* R_out) {
+    FkResult r{0, 0, 0, -1, -1, 0.0, 0.0};
+    if (n_target != 6) {
+        r.code = 1;
+        return r;
+    }
+    for (int i = 0; i < 6; ++i)
+        if (!finite(target[i])) {
+            r.code = 1;
+            return r;
+        }
+    Geo gm(geo);
+    const double *lmin = gm.lmin(), *lmax = gm.lmax();
+    for (int i = 0; i < 6; ++i)  // a length within the solver's tolerance of its limit is at the limit
+        if (target[i] < lmin[i] - tol || target[i] > lmax[i] + tol) {
+            r.code = 2;
+            r.leg = i;
+            return r;
+        }
+    r.status = fk_newton(target, p, R, gm.base(), gm.top(), tol, max_iter, p_out, R_out, &r.iterations, &r.residual);
+    if (r.status != 0) {
+        r.code = 3;
+        return r;
+    }
+    if (check) {
+        Violation v = worst_violation(p_out, R_out, gm.base(), gm.top(), gm.nu(), gm.ns(), lmin, lmax,
+                                      gm.sc(G::CONE_U), gm.sc(G::CONE_S), gm.sc(G::YAW_LIMIT), gm.neutral_R());
+        if (!(v.excess <= tol)) {
+            r.code = 4;
+            r.kind = v.kind;
+            r.leg = v.leg;
+            r.value = v.value;
+        }
+    }
+    return r;
+}
+
+}  // namespace rss

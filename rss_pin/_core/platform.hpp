@@ -69,3 +69,18 @@ int plate_from_joints(const double* q, const double* p, const double* R, const d
                       double* R1, double* pw, double* Rw);
 
 }  // namespace rss
+
+namespace rss {
+
+// ForwardKinematics.solve's checks and solve in one call: the lengths finite and within their
+// strokes (to tol), Newton from (p, R), then (check) every cone and the yaw to tol
+struct FkResult {
+    int code;  // 0 solved; 1 an input not finite or of the wrong size; 2 a length outside its stroke
+               // (leg); 3 Newton failed (status, iterations, residual); 4 a limit passed (kind, leg, value)
+    int status, iterations, kind, leg;
+    double residual, value;
+};
+FkResult fk_solve(const double* target, size_t n_target, const double* p, const double* R, const double* geo,
+                  double tol, int max_iter, bool check, double* p_out, double* R_out);
+
+}  // namespace rss

@@ -76,3 +76,36 @@ void stream_step(double* buf, size_t n, const double* W, long count, const doubl
 }
 
 }  // namespace rss
+
+#include "simulator.hpp"
+
+namespace rss {
+
+int stream_compensate(double* buf, size_t n, const double* W, long count, const double* p, size_t np_,
+                      const double* q, size_t nq, const double* F_S, size_t nf, const double* q_ps, const double* X,
+                      const double* pi, const double* g, const double* bias, double tol,
+                      double* out) {
+    if (np_ != 3 || nq != 4 || nf != 6) return 1;
+    for (int i = 0; i < 3; ++i)
+        if (!finite(p[i])) return 1;
+    for (int i = 0; i < 4; ++i)
+        if (!finite(q[i])) return 1;
+    for (int i = 0; i < 6; ++i)
+        if (!finite(F_S[i])) return 1;
+    double norm = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    if (!(std::fabs(norm - 1.0) <= tol)) return 1;
+    double vs[6], as[6], qs[4];
+    stream_step(buf, n, W, count, p, q, q_ps, X, vs, as, qs);
+    // R_0S from the sensor's quaternion, as Pinocchio's configuration of the one body ([x, y, z, w])
+    double s = 1.0 / std::sqrt(qs[0] * qs[0] + qs[1] * qs[1] + qs[2] * qs[2] + qs[3] * qs[3]);
+    double qx = qs[0] * s, qy = qs[1] * s, qz = qs[2] * s, qw = qs[3] * s;
+    const double R[9] = {1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qz * qw), 2 * (qx * qz + qy * qw),
+                         2 * (qx * qy + qz * qw),     1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qx * qw),
+                         2 * (qx * qz - qy * qw),     2 * (qy * qz + qx * qw), 1 - 2 * (qx * qx + qy * qy)};
+    double Wd[6];
+    body_wrench(pi, R, vs, as, g, Wd);
+    for (int i = 0; i < 6; ++i) out[i] = F_S[i] + Wd[i] - bias[i];
+    return 0;
+}
+
+}  // namespace rss

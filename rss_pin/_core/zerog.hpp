@@ -12,3 +12,16 @@ void stream_step(double* buf, size_t n, const double* W, long count, const doubl
                  const double* q_ps, const double* X, double* vs, double* as, double* qs);
 
 }  // namespace rss
+
+namespace rss {
+
+// StreamingCompensator.update in one call: p (3), q (4) and F_S (6) checked finite and q a unit
+// quaternion (to tol); the stream step, then F_ext = F_S + the wrench that moves the hardware of
+// dynamic parameters pi at {S} (its orientation q (x) q_ps) - bias. Returns 0, or 1 if an input is refused
+// (nothing then changes: the window is shifted only for a sample taken)
+int stream_compensate(double* buf, size_t n, const double* W, long count, const double* p, size_t np_,
+                      const double* q, size_t nq, const double* F_S, size_t nf, const double* q_ps, const double* X,
+                      const double* pi, const double* g, const double* bias, double tol,
+                      double* out);
+
+}  // namespace rss

@@ -81,6 +81,11 @@ def check_pose(platform: Platform, p, R, tolerance: float = 0.0) -> None:
         P.universal_cone, P.spherical_cone, P.yaw_limit, P.neutral_rotation)
     if excess <= tolerance:
         return
+    _raise_violation(P, kind, leg, value)
+
+
+def _raise_violation(P: Platform, kind: int, leg: int, value: float) -> None:
+    """Raise the :class:`UnreachablePoseError` of the limit ``kind`` of :func:`rss_pin._kernels.worst_violation`."""
     if kind == 4:
         raise UnreachablePoseError("plate yaw", value, -P.yaw_limit, P.yaw_limit, "rad")
     name = f"leg {leg + 1}"
@@ -394,6 +399,7 @@ class ForwardKinematics:
         self.platform = platform
         self.tol = tol
         self.max_iter = max_iter
+        self._geo = _k.pack_geometry(platform, 0.0, 1.0, 1.0)  # (the limits: margins and tick unused)
         self.reset()
         self.iterations = 0
 
@@ -420,6 +426,22 @@ class ForwardKinematics:
             NonFiniteInputError: An input is not finite.
         """
         P = self.platform
+        if guess is None:
+            # the checks, the solve and the limits in one compiled call; an input it refuses takes
+            # the checks below, which name what is wrong
+            try:
+                code, p, R, it, err, status, kind, leg, value = _k.fk_solve(
+                    lengths, self.p, self.R, self._geo, self.tol, self.max_iter, check)
+            except TypeError:  # (not an array of numbers)
+                code = 1
+            if code == 0:
+                self.iterations = it
+                self.p, self.R = p, R
+                return p.copy(), R.copy()
+            if code == 4:
+                self.iterations = it
+                self.p, self.R = p, R
+                _raise_violation(P, kind, leg, value)
         target = as_finite(lengths, "lengths", (6,))
         # a length within the solver's tolerance of its limit is at the limit, not past it
         bad = np.flatnonzero((target < P.length_min - self.tol) | (target > P.length_max + self.tol))

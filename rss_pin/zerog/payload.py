@@ -24,8 +24,9 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from .. import _kernels as _k
 from ..errors import InertiaError
-from ..spatial import as_finite, as_unit_quaternion, in_range
+from ..spatial import QUATERNION_TOLERANCE, as_finite, as_unit_quaternion, in_range
 
 GRAVITY = np.array([0.0, 0.0, -9.81])
 
@@ -356,6 +357,8 @@ class StreamingCompensator:
         q = pin.Quaternion(sensor_placement.rotation)
         self._q_ps = np.array([q.w, q.x, q.y, q.z])
         self._X = np.ascontiguousarray(self.compensator.X_SP)
+        self._pi = np.ascontiguousarray(payload.dynamic_parameters())
+        self._g = np.asarray(gravity, float).copy()
 
     def update(self, p, q, F_S, v=None, a=None) -> np.ndarray:
         """The external wrench in {S} for the newest sample, gravity from the measured orientation.
@@ -380,6 +383,18 @@ class StreamingCompensator:
         """
         from .estimation import _stream_step
 
+        c, e = self.compensator, self.estimator
+        if v is None and a is None:
+            # the checks, the estimate and the compensation in one compiled call; a sample it
+            # refuses (and leaves out of the window) takes the checks below, which name what is wrong
+            try:
+                out = _k.stream_compensate(e.buf, e.W, e.count, p, q, F_S, self._q_ps, self._X, self._pi, self._g,
+                                           c.bias, QUATERNION_TOLERANCE)
+            except TypeError:  # (not an array of numbers)
+                out = None
+            if out is not None:
+                e.count += 1
+                return out
         p = as_finite(p, "p", (3,))
         q = as_finite(q, "q", (4,))
         as_unit_quaternion(q, "q")  # checked, used as given (as the batch path does)
@@ -388,7 +403,6 @@ class StreamingCompensator:
             v = as_finite(v, "v", (6,))
         if a is not None:
             a = as_finite(a, "a", (6,))
-        c, e = self.compensator, self.estimator
         v_S, a_S, q_S = _stream_step(e.buf, e.W, e.count, p, q, self._q_ps, self._X)
         e.count += 1
         if v is not None:
