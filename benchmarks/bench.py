@@ -96,8 +96,31 @@ def bench_ik(P, n=200_000):
     t = statistics.median(per)
     loop = median_us(lambda p, R: leg_lengths(P, p, R, check=False), list(zip(pos[:2000], rot[:2000], strict=True)),
                      repeat=3)
-    return {"median_us": t / n * 1e6, "baseline_us": loop, "n": n, "poses_per_s": n / t,
+    threads = _two_threads(lambda: leg_lengths_batch(P, pos, rot))
+    return {"median_us": t / n * 1e6, "baseline_us": loop, "n": n, "poses_per_s": n / t, **threads,
             "baseline": "leg_lengths one pose at a time in a Python loop"}
+
+
+def _two_threads(fn, repeat: int = 5) -> dict:
+    """Whether a call gives up the GIL: the median wall time of two calls in one thread, one after
+    the other, against the same two calls in two threads at once (2x: they ran side by side)."""
+    import threading
+
+    serial, parallel = [], []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        fn()
+        serial.append(time.perf_counter() - t0)
+        workers = [threading.Thread(target=fn) for _ in range(2)]
+        t0 = time.perf_counter()
+        for w in workers:
+            w.start()
+        for w in workers:
+            w.join()
+        parallel.append(time.perf_counter() - t0)
+    return {"two_calls_serial_s": statistics.median(serial), "two_calls_two_threads_s": statistics.median(parallel),
+            "two_threads_speedup": statistics.median(serial) / statistics.median(parallel)}
 
 
 def bench_controller_tick(P, strategy="workspace", n=3000, saturated=False):
@@ -180,7 +203,13 @@ def bench_identify():
         return np.linalg.lstsq(A, log.wrench.reshape(-1), rcond=None)[0]
 
     base = median_us(loop, [()], repeat=3)
+    from rss_pin.zerog.payload import body_regressor_batch
+
+    v, a = offline(log.t, log.position, log.quaternion)
+    v_S, a_S = sensor_motion(P.sensor_placement, log.rotations, v, a)
+    threads = _two_threads(lambda: body_regressor_batch(v_S, a_S))
     return {"median_us": ours, "baseline_us": base, "n": n, "median_s": ours * 1e-6,
+            **{"regressor_" + k: x for k, x in threads.items()},
             "baseline": "the same fit with the regressor built sample by sample (pin.bodyRegressor loop)"}
 
 
@@ -713,6 +742,16 @@ def details(results: dict) -> str:
                     lines[-1] += f" (That run held: {', '.join(held)}; its figures are of the ticks before.)"
             elif held:
                 lines[-1] += f" The floor's run (fixed work in place of the tick) held before it was sized: {held[0]}."
+    ik, idf = results.get("ik_batch", {}), results.get("identify_62500", {})
+    if "two_threads_speedup" in ik and "regressor_two_threads_speedup" in idf:
+        lines.append("")
+        lines.append(f"The batch calls give up the GIL: two calls in two threads at once took "
+                     f"{1 / ik['two_threads_speedup']:.2f}x the time of one after the other for `leg_lengths_batch` "
+                     f"of {ik['n']} poses ({ik['two_calls_two_threads_s'] * 1e3:.0f} ms against "
+                     f"{ik['two_calls_serial_s'] * 1e3:.0f} ms), and {1 / idf['regressor_two_threads_speedup']:.2f}x "
+                     f"for the identification's regressor of {idf['n']} samples "
+                     f"({idf['regressor_two_calls_two_threads_s'] * 1e3:.0f} ms against "
+                     f"{idf['regressor_two_calls_serial_s'] * 1e3:.0f} ms).")
     lines.append("")
     lines.append("A tick by phase (slide): " + "; ".join(f"{k} {v:.1f} us" for k, v in phases.items())
                  + "; the rest is the Python around them. A saturated tick is one QP too (the exact step's "

@@ -218,6 +218,21 @@ NB_MODULE(_native, m) {
         lengths(P(p, 3), P(R, 9), P(base, 18), P(top, 18), out);
         return array(out, {6});
     });
+    m.def("lengths_batch", [](const In& positions, const In& rotations, const In& base, const In& top) {
+        size_t n = positions.size() / 3;
+        if (positions.size() != 3 * n || rotations.size() != 9 * n)
+            throw std::invalid_argument("positions, rotations: need n x 3 and n x 3 x 3 values");
+        npy_intp dims[2] = {static_cast<npy_intp>(n), 6};
+        PyObject* o = PyArray_SimpleNew(2, dims, NPY_DOUBLE);
+        if (!o) throw nb::python_error();
+        double* out = static_cast<double*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(o)));
+        const double *b = P(base, 18), *t = P(top, 18);
+        {
+            nb::gil_scoped_release unlocked;  // (a batch is long enough for another thread to use the time)
+            lengths_batch(positions.data(), rotations.data(), n, b, t, out);
+        }
+        return nb::steal(o);
+    });
     m.def("plate_yaw", [](const In& R, const In& neutral_R) { return plate_yaw(P(R, 9), P(neutral_R, 9)); });
     m.def("worst_violation", [](const In& p, const In& R, const In& base, const In& top, const In& nu, const In& ns,
                                 const In& lmin, const In& lmax, double cone_u, double cone_s, double yaw_limit,
@@ -842,6 +857,19 @@ NB_MODULE(_native, m) {
         },
         "buf"_a.noconvert(), "W"_a, "count"_a, "p"_a, "q"_a, "F_S"_a, "q_ps"_a, "X"_a, "pi"_a, "g"_a, "bias"_a,
         "tol"_a);
+    m.def("regressor_batch", [](const In& v, const In& a) {
+        size_t n = v.size() / 6;
+        if (v.size() != 6 * n || a.size() != 6 * n) throw std::invalid_argument("v, a: need n x 6 values each");
+        npy_intp dims[3] = {static_cast<npy_intp>(n), 6, 10};
+        PyObject* o = PyArray_SimpleNew(3, dims, NPY_DOUBLE);
+        if (!o) throw nb::python_error();
+        double* Y = static_cast<double*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(o)));
+        {
+            nb::gil_scoped_release unlocked;
+            regressor_batch(v.data(), a.data(), n, Y);
+        }
+        return nb::steal(o);
+    });
     m.def(
         "stream_step",
         [](Out& buf, const In& W, long count, const In& p, const In& q, const In& q_ps, const In& X) {

@@ -416,3 +416,12 @@ FkResult fk_solve(const double* target, size_t n_target, const double* p, const 
 }
 
 }  // namespace rss
+
+namespace rss {
+
+void lengths_batch(const double* positions, const double* rotations, size_t n, const double* base, const double* top,
+                   double* out) {
+    for (size_t k = 0; k < n; ++k) lengths(positions + 3 * k, rotations + 9 * k, base, top, out + 6 * k);
+}
+
+}  // namespace rss

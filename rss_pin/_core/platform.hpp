@@ -84,3 +84,11 @@ FkResult fk_solve(const double* target, size_t n_target, const double* p, const 
                   double tol, int max_iter, bool check, double* p_out, double* R_out);
 
 }  // namespace rss
+
+namespace rss {
+
+// the six leg lengths of n poses (positions n x 3, rotations n x 3 x 3) into out (n x 6)
+void lengths_batch(const double* positions, const double* rotations, size_t n, const double* base, const double* top,
+                   double* out);
+
+}  // namespace rss

@@ -109,3 +109,45 @@ int stream_compensate(double* buf, size_t n, const double* W, long count, const 
 }
 
 }  // namespace rss
+
+namespace rss {
+
+void regressor_batch(const double* v, const double* a, size_t n, double* Y) {
+    // f = m abar + alpha x h + w x (w x h), tau = I_O alpha + w x I_O w + h x abar, with
+    // abar = a_lin + w x v_lin, h = m c and I_O the inertia about the origin
+    for (size_t k = 0; k < n; ++k) {
+        const double* vl = v + 6 * k;
+        const double* w = vl + 3;
+        const double* al = a + 6 * k;
+        const double* alpha = al + 3;
+        double* y = Y + 60 * k;
+        for (int i = 0; i < 60; ++i) y[i] = 0.0;
+        double wv[3], abar[3];
+        cross3(w, vl, wv);
+        for (int i = 0; i < 3; ++i) abar[i] = al[i] + wv[i];
+        const double Sw[9] = {0.0, -w[2], w[1], w[2], 0.0, -w[0], -w[1], w[0], 0.0};
+        const double Sa[9] = {0.0, -alpha[2], alpha[1], alpha[2], 0.0, -alpha[0], -alpha[1], alpha[0], 0.0};
+        const double Sb[9] = {0.0, -abar[2], abar[1], abar[2], 0.0, -abar[0], -abar[1], abar[0], 0.0};
+        // L(x) w_I = I x for the inertia's six entries [xx, xy, yy, xz, yz, zz]
+        const double Lw[18] = {w[0], w[1], 0.0, w[2], 0.0, 0.0, 0.0, w[0], w[1], 0.0, w[2], 0.0,
+                               0.0, 0.0, 0.0, w[0], w[1], w[2]};
+        const double La[18] = {alpha[0], alpha[1], 0.0, alpha[2], 0.0, 0.0, 0.0, alpha[0], alpha[1], 0.0, alpha[2], 0.0,
+                               0.0, 0.0, 0.0, alpha[0], alpha[1], alpha[2]};
+        for (int i = 0; i < 3; ++i) {
+            y[10 * i] = abar[i];
+            for (int j = 0; j < 3; ++j) {
+                double ww = 0.0;
+                for (int q = 0; q < 3; ++q) ww += Sw[3 * i + q] * Sw[3 * q + j];
+                y[10 * i + 1 + j] = Sa[3 * i + j] + ww;
+                y[10 * (3 + i) + 1 + j] = -Sb[3 * i + j];
+            }
+            for (int j = 0; j < 6; ++j) {
+                double wl = 0.0;
+                for (int q = 0; q < 3; ++q) wl += Sw[3 * i + q] * Lw[6 * q + j];
+                y[10 * (3 + i) + 4 + j] = La[6 * i + j] + wl;
+            }
+        }
+    }
+}
+
+}  // namespace rss

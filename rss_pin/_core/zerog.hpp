@@ -25,3 +25,11 @@ int stream_compensate(double* buf, size_t n, const double* W, long count, const 
                       double* out);
 
 }  // namespace rss
+
+namespace rss {
+
+// Pinocchio's body regressor (pin.bodyRegressor) of n samples of body twist v and acceleration a
+// (n x 6 each, gravity folded into a) into Y (n x 6 x 10): the wrench of a body is Y pi
+void regressor_batch(const double* v, const double* a, size_t n, double* Y);
+
+}  // namespace rss

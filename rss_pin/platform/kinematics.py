@@ -144,8 +144,9 @@ def leg_lengths_batch(platform: Platform, positions, rotations) -> np.ndarray:
         NonFiniteInputError: An input is not finite.
         ShapeError: The shapes do not match.
     """
-    d, _ = _batch_leg_vectors(platform, positions, rotations)
-    return np.sqrt(np.einsum("nij,nij->ni", d, d))
+    Ps = as_finite(positions, "positions", (-1, 3))
+    Rs = as_finite(rotations, "rotations", (Ps.shape[0], 3, 3))
+    return _k.lengths_batch(Ps, Rs, platform.base_anchors, platform.top_anchors)  # (without the GIL)
 
 
 def reachable_batch(platform: Platform, positions, rotations) -> np.ndarray:

@@ -266,32 +266,8 @@ def body_regressor_batch(v: np.ndarray, a: np.ndarray) -> np.ndarray:
     Returns:
         ``(N, 6, 10)`` regressors: the wrench is ``Y @ pi``.
     """
-    n = v.shape[0]
-    vl, w = v[:, :3], v[:, 3:]
-    al, al_ang = a[:, :3], a[:, 3:]
-    abar = al + np.cross(w, vl)
-    Y = np.zeros((n, 6, 10))
-    Y[:, :3, 0] = abar
-
-    def skew(x):
-        S = np.zeros((n, 3, 3))
-        S[:, 0, 1], S[:, 0, 2], S[:, 1, 2] = -x[:, 2], x[:, 1], -x[:, 0]
-        S[:, 1, 0], S[:, 2, 0], S[:, 2, 1] = x[:, 2], -x[:, 1], x[:, 0]
-        return S
-
-    Sw = skew(w)
-    Y[:, :3, 1:4] = skew(al_ang) + Sw @ Sw
-    Y[:, 3:, 1:4] = -skew(abar)
-
-    def L(x):
-        M = np.zeros((n, 3, 6))
-        M[:, 0, 0], M[:, 0, 1], M[:, 0, 3] = x[:, 0], x[:, 1], x[:, 2]
-        M[:, 1, 1], M[:, 1, 2], M[:, 1, 4] = x[:, 0], x[:, 1], x[:, 2]
-        M[:, 2, 3], M[:, 2, 4], M[:, 2, 5] = x[:, 0], x[:, 1], x[:, 2]
-        return M
-
-    Y[:, 3:, 4:] = L(al_ang) + Sw @ L(w)
-    return Y
+    # compiled, one sample after the other, without the GIL (rss_pin/_core/zerog.cpp)
+    return _k.regressor_batch(v, a)
 
 
 def sensor_motion(M_PS: pin.SE3, R_0P: np.ndarray, v_P: np.ndarray, a_P: np.ndarray, gravity=GRAVITY):
