@@ -148,7 +148,9 @@ def _scaled_svd(A: np.ndarray):
     need of the regressor alone, whatever the fit (computed once when a method diagnoses two fits)."""
     norms = np.linalg.norm(A, axis=0)
     norms[norms == 0] = 1.0
-    _, s, Vt = np.linalg.svd(A / norms, full_matrices=False)
+    # a tall A's singular values and right vectors are its QR factor R's (16 x 16), as accurately,
+    # without the (6N, 16) left vectors that no diagnostic reads
+    _, s, Vt = np.linalg.svd(np.linalg.qr(A / norms, mode="r"))
     tol = s[0] * max(A.shape) * np.finfo(float).eps * 1e3
     return norms, s, Vt, int((s > tol).sum())
 
