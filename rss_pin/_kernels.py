@@ -32,7 +32,7 @@ __all__ = [name for name in dir(_native) if not name.startswith("_")] + ["pack_g
 
 
 def pack_geometry(P, margin, speed_margin, dt) -> np.ndarray:
-    """The platform's constants as one flat array, in the order of ``rss_pin/_core/layout.hpp``'s ``G``.
+    """The platform's constants as one flat array, each at its offset of ``rss_pin/_core/layout.hpp``'s ``G``.
 
     Args:
         P: The platform (:class:`rss_pin.platform.model.Platform`).
@@ -44,14 +44,23 @@ def pack_geometry(P, margin, speed_margin, dt) -> np.ndarray:
         The flat float64 array (``GEO_SIZE`` values).
     """
     M = P.carriage_placement
-    scalars = [float(P.aux.kind == "revolute"), math.cos(P.universal_cone), math.cos(P.spherical_cone),
-               P.universal_cone, P.spherical_cone, P.aux.lower, P.aux.upper, margin, speed_margin,
-               P.aux.velocity, dt, P.yaw_limit]
-    parts = [P.aux.axis_local, P.aux.axis, M.rotation, M.translation, P.base_anchors, P.top_anchors,
-             P.universal_axes, P.spherical_axes, P.length_min, P.length_max, P.neutral_position,
-             P.neutral_rotation, P.leg_velocity, scalars]
-    geo = np.ascontiguousarray(np.concatenate([np.ravel(np.asarray(x, float)) for x in parts]))
-    assert geo.size == GEO_SIZE  # noqa: F405 (the layout's size, from the compiled core)
+    geo = np.zeros(_native.GEO_SIZE)
+    parts = ((_native.GEO_AXIS_LOCAL, P.aux.axis_local), (_native.GEO_AXIS, P.aux.axis), (_native.GEO_MROT, M.rotation),
+             (_native.GEO_MTRANS, M.translation), (_native.GEO_BASE, P.base_anchors), (_native.GEO_TOP, P.top_anchors),
+             (_native.GEO_NU, P.universal_axes), (_native.GEO_NS, P.spherical_axes), (_native.GEO_LMIN, P.length_min),
+             (_native.GEO_LMAX, P.length_max), (_native.GEO_NEUTRAL_P, P.neutral_position),
+             (_native.GEO_NEUTRAL_R, P.neutral_rotation), (_native.GEO_VLEG, P.leg_velocity))
+    for at, x in parts:
+        v = np.ravel(np.asarray(x, float))
+        geo[at:at + v.size] = v
+    sc = geo[_native.GEO_SC:]
+    for at, x in ((_native.GEO_REVOLUTE, float(P.aux.kind == "revolute")),
+                  (_native.GEO_COS_U, math.cos(P.universal_cone)), (_native.GEO_COS_S, math.cos(P.spherical_cone)),
+                  (_native.GEO_CONE_U, P.universal_cone), (_native.GEO_CONE_S, P.spherical_cone),
+                  (_native.GEO_AUX_LO, P.aux.lower), (_native.GEO_AUX_HI, P.aux.upper), (_native.GEO_MARGIN, margin),
+                  (_native.GEO_SPEED_MARGIN, speed_margin), (_native.GEO_VAUX, P.aux.velocity), (_native.GEO_DT, dt),
+                  (_native.GEO_YAW_LIMIT, P.yaw_limit)):
+        sc[at] = x
     return geo
 
 

@@ -155,7 +155,16 @@ NB_MODULE(_native, m) {
     EXPORT(K_HALF); EXPORT(K_LAW); EXPORT(K_K); EXPORT(K_C); EXPORT(K_MU); EXPORT(K_SLIP); EXPORT(K_SIZE);
     EXPORT(SERVO_LAG); EXPORT(SERVO_OMEGA); EXPORT(SERVO_ZETA);
     EXPORT(BAND_TOL); EXPORT(MET_TOL);
-    m.attr("GEO_SIZE") = G::SIZE;
+    // pack_geometry's array: each part's offset, and the scalars' places from GEO_SC
+    m.attr("GEO_AXIS_LOCAL") = G::AXIS_LOCAL; m.attr("GEO_AXIS") = G::AXIS; m.attr("GEO_MROT") = G::MROT;
+    m.attr("GEO_MTRANS") = G::MTRANS; m.attr("GEO_BASE") = G::BASE; m.attr("GEO_TOP") = G::TOP;
+    m.attr("GEO_NU") = G::NU; m.attr("GEO_NS") = G::NS; m.attr("GEO_LMIN") = G::LMIN; m.attr("GEO_LMAX") = G::LMAX;
+    m.attr("GEO_NEUTRAL_P") = G::NEUTRAL_P; m.attr("GEO_NEUTRAL_R") = G::NEUTRAL_R; m.attr("GEO_VLEG") = G::VLEG;
+    m.attr("GEO_SC") = G::SC; m.attr("GEO_SIZE") = G::SIZE;
+    m.attr("GEO_REVOLUTE") = G::REVOLUTE; m.attr("GEO_COS_U") = G::COS_U; m.attr("GEO_COS_S") = G::COS_S;
+    m.attr("GEO_CONE_U") = G::CONE_U; m.attr("GEO_CONE_S") = G::CONE_S; m.attr("GEO_AUX_LO") = G::AUX_LO;
+    m.attr("GEO_AUX_HI") = G::AUX_HI; m.attr("GEO_MARGIN") = G::MARGIN; m.attr("GEO_SPEED_MARGIN") = G::SPEED_MARGIN;
+    m.attr("GEO_VAUX") = G::VAUX; m.attr("GEO_DT") = G::DT; m.attr("GEO_YAW_LIMIT") = G::YAW_LIMIT;
 #undef EXPORT
 
     // --- linear algebra and rotations ----------------------------------------------------------------
