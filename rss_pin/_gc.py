@@ -1,8 +1,8 @@
 """The loops' hold on Python's cyclic garbage collector.
 
 A collection runs when allocations of container objects pass a threshold, in whatever tick that
-happens: a full one scans every object of the process (some 130 000 with Pinocchio and numba
-loaded: tens of ms). The lab runtime's and the emulated lab's loops (their datagrams, dicts and
+happens: a full one scans every object of the process (some 56 000 with Pinocchio and a docking
+loaded: milliseconds). The lab runtime's and the emulated lab's loops (their datagrams, dicts and
 records each tick) make no reference cycles, so for their run the collector is switched off, and
 what exists at its start is frozen out of every later scan. (A docking in the emulated lab,
 ``Docking.run``, runs no collection at all: ``gc.get_stats()`` counts none over a 6 s one.) Holds
