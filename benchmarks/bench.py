@@ -25,7 +25,7 @@ from rss_pin.spatial import exp_so3, rpy_to_matrix_batch
 
 def median_us(fn, args_list, repeat: int = 7) -> float:
     """Median over ``repeat`` passes of the mean time per call over ``args_list`` [us]."""
-    fn(*args_list[0])  # warm (compiles numba kernels on a fresh machine)
+    fn(*args_list[0])  # warm (a path's first call: its lazy imports, its caches)
     per = []
     for _ in range(repeat):
         t0 = time.perf_counter()
@@ -404,6 +404,44 @@ def bench_view():
             "baseline": "the same dockings' ticks without the view, alternated in the same run"}
 
 
+def bench_first_run(duration: float = 2.0):
+    """A new user's first docking: the wheel built from a clean folder, installed in a fresh virtual
+    environment (its dependencies this environment's, as tests/test_wheel.py does), then ``rss-pin
+    dock`` of ``duration`` run twice, each in a new process. With the kernels compiled when the wheel
+    is built, the first run costs what the second does."""
+    import subprocess
+    import sys
+    import tempfile
+
+    root = Path(__file__).resolve().parent.parent
+    with tempfile.TemporaryDirectory() as tmp:
+        tmp = Path(tmp)
+        t0 = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q",
+                        "-Cbuild-dir=" + str(tmp / "build"), "-w", str(tmp / "dist"), str(root)], check=True,
+                       capture_output=True)
+        build = time.perf_counter() - t0
+        venv = tmp / "venv"
+        subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
+        py = venv / "bin" / "python"
+        wheel = next((tmp / "dist").glob("rss_pin-*.whl"))
+        subprocess.run([str(py), "-m", "pip", "install", "-q", "--no-deps", "--no-index", str(wheel)], check=True)
+        purelib = subprocess.run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+                                 check=True, capture_output=True, text=True).stdout.strip()
+        deps = [p for p in sys.path if p.startswith(sys.prefix) and Path(p).is_dir()]
+        (Path(purelib) / "zz_rss_pin_bench_deps.pth").write_text("\n".join(deps) + "\n")
+        (tmp / "dock.yaml").write_text(f"duration: {duration}\n")
+        walls = []
+        for k in range(2):
+            t0 = time.perf_counter()
+            subprocess.run([str(venv / "bin" / "rss-pin"), "dock", str(tmp / "dock.yaml"), "--out",
+                            str(tmp / f"dock{k}.parquet")], check=True, capture_output=True, cwd=tmp)
+            walls.append(time.perf_counter() - t0)
+    return {"median_us": walls[0] * 1e6, "baseline_us": walls[1] * 1e6, "n": 1, "first_s": walls[0],
+            "second_s": walls[1], "wheel_build_s": build, "duration_s": duration,
+            "baseline": "the same command's second run"}
+
+
 README_ROWS = (
     ("fk_warm", "`fk_warm`", "`scipy.optimize.root` (hybr) on the same equations, same warm start"),
     ("workspace_interval", "`workspace_interval` (slide, x)", "march + bisection on the exact feasibility test"),
@@ -420,11 +458,12 @@ README_ROWS = (
      "a plain per-sample NumPy loop: the same fit + `pin.rnea`"),
     ("dock_tick", "`dock_tick` (simulator loop, both platforms, emulated lab)",
      'one `qpsolvers.solve_qp(..., solver="proxqp")` on the allocation QP'),
+    ("first_run", "`first_run` (`rss-pin dock`, 2 s, a fresh install)", "the same command's second run"),
 )
 
 
 def _warm_worker():
-    """A worker's first docking loads the compiled kernels and the models: done before timing."""
+    """A worker's first docking imports rss_pin and builds the models: done before timing."""
     from rss_pin.sweep import run_point
 
     run_point("dock", {"duration": 0.1, "contact": {"gap": 0.02}}, {})
@@ -752,6 +791,13 @@ def details(results: dict) -> str:
                      f"for the identification's regressor of {idf['n']} samples "
                      f"({idf['regressor_two_calls_two_threads_s'] * 1e3:.0f} ms against "
                      f"{idf['regressor_two_calls_serial_s'] * 1e3:.0f} ms).")
+    fr = results.get("first_run")
+    if fr:
+        lines.append("")
+        lines.append(f"`first_run` (the wheel built from a clean folder in {fr['wheel_build_s']:.0f} s, installed in "
+                     f"a fresh virtual environment, then `rss-pin dock` of {fr['duration_s']:.0f} s twice): the first "
+                     f"run {fr['first_s']:.1f} s, the second {fr['second_s']:.1f} s "
+                     f"({fr['first_s'] / fr['second_s']:.2f}x).")
     lines.append("")
     lines.append("A tick by phase (slide): " + "; ".join(f"{k} {v:.1f} us" for k, v in phases.items())
                  + "; the rest is the Python around them. A saturated tick is one QP too (the exact step's "
@@ -790,6 +836,7 @@ def main(argv=None):
         "view": bench_view(),
         "sweep_scaling": bench_sweep_scaling(),
         "lab_loop": bench_lab_loop(),
+        "first_run": bench_first_run(),
     }
     path = Path(args.json)
     merged = json.loads(path.read_text()) if path.exists() else {}
