@@ -190,3 +190,39 @@ def test_an_array_a_kernel_writes_must_be_one_it_can_write_in_place():
         _k.quaternion_wxyz(R, np.zeros(3))
     with pytest.raises(ValueError, match="R: 6 values, needs 9"):
         _k.log3(np.zeros(6))
+
+
+def test_the_commanded_motion_of_a_short_history_is_the_motion_from_rest():
+    """``cmd_motion`` of a history of no pose or one is at rest; of two, the twist between them
+    and its change from rest (the row before the first is a zero twist, not another row's data)."""
+    cap = 16
+    B = np.zeros(_k.M_T + cap * (1 + _k.M_W))
+    out = np.full(12, np.nan)
+    _k.cmd_motion(B, 0.0, 0.004, out)
+    np.testing.assert_array_equal(out, np.zeros(12))
+    R, p = np.eye(3), np.zeros(3)
+    _k.cmd_push(B, 0.0, R, p)
+    _k.cmd_motion(B, 0.0, 0.004, out)
+    np.testing.assert_array_equal(out, np.zeros(12))
+    _k.cmd_push(B, 0.004, R, p + [0.004 * 0.05, 0.0, 0.0])
+    _k.cmd_motion(B, 0.004, 0.004, out)
+    np.testing.assert_allclose(out[:6], [0.05, 0, 0, 0, 0, 0], atol=1e-15)
+    np.testing.assert_allclose(out[6:], [0.05 / 0.004, 0, 0, 0, 0, 0], atol=1e-9)
+
+
+def test_a_full_history_is_refused_not_written_past():
+    """A history the caller forgot to grow (:func:`rss_pin._kernels.grown`) is refused: the push
+    would write past the array's end."""
+    cap = 2
+    B = np.zeros(_k.M_T + cap * (1 + _k.M_W))
+    assert not _k.cmd_push(B, 0.0, np.eye(3), np.zeros(3))
+    assert _k.cmd_push(B, 0.004, np.eye(3), np.zeros(3))  # now full
+    with pytest.raises(ValueError, match="history is full"):
+        _k.cmd_push(B, 0.008, np.eye(3), np.zeros(3))
+    grown = _k.grown(B, _k.M_T, _k.M_W)
+    assert not _k.cmd_push(grown, 0.008, np.eye(3), np.zeros(3))
+    A = np.zeros(_k.A_T + 8 * cap)
+    _k.axes_push(A, 0.0, np.zeros(7))
+    _k.axes_push(A, 0.004, np.zeros(7))
+    with pytest.raises(ValueError, match="stream is full"):
+        _k.axes_push(A, 0.008, np.zeros(7))

@@ -393,6 +393,7 @@ void servo_lead(double* B, const double* T, const double* V, int64_t n, int64_t 
 bool cmd_push(double* B, size_t size, double t, const double* R, const double* p) {
     int64_t cap = (static_cast<int64_t>(size) - M_T) / (1 + M_W);
     int64_t n = static_cast<int64_t>(B[M_N]);
+    if (n < 0 || n >= cap) throw std::invalid_argument("the commanded history is full (grow it: _kernels.grown)");
     double* T = B + M_T;
     double* V = B + M_T + cap;
     for (int i = 0; i < M_W; ++i) V[M_W * n + i] = 0.0;
@@ -431,6 +432,10 @@ void cmd_motion(double* B, size_t size, double t, double dt, double* out) {
     int64_t n = static_cast<int64_t>(B[M_N]);
     const double* T = B + M_T;
     const double* V = B + M_T + cap;
+    if (n == 0) {  // nothing commanded yet: at rest
+        for (int c = 0; c < 12; ++c) out[c] = 0.0;
+        return;
+    }
     int64_t j = n - 1;
     while (j > 2 && T[j] > t + 1e-12) --j;
     if (j > 8) {
@@ -438,10 +443,12 @@ void cmd_motion(double* B, size_t size, double t, double dt, double* out) {
         j = 3;
     }
     bool inside = j + 1 < n && T[j] < t;
+    // the row before j; with a single pose the history's last row, zero (the twist from rest)
+    int64_t before = j > 0 ? j - 1 : cap - 1;
     if (inside) {
         double s = (t - T[j]) / (T[j + 1] - T[j]);
         for (int c = 0; c < 6; ++c) {
-            double v1 = V[M_W * j + c], v0 = V[M_W * (j - 1) + c], v2 = V[M_W * (j + 1) + c];
+            double v1 = V[M_W * j + c], v0 = V[M_W * before + c], v2 = V[M_W * (j + 1) + c];
             double a1 = (v1 - v0) / dt, a2 = (v2 - v1) / dt;
             out[c] = v1 + s * (v2 - v1);
             out[6 + c] = a1 + s * (a2 - a1);
@@ -449,7 +456,7 @@ void cmd_motion(double* B, size_t size, double t, double dt, double* out) {
     } else {
         for (int c = 0; c < 6; ++c) {
             out[c] = V[M_W * j + c];
-            out[6 + c] = (V[M_W * j + c] - V[M_W * (j - 1) + c]) / dt;
+            out[6 + c] = (V[M_W * j + c] - V[M_W * before + c]) / dt;
         }
     }
     if (B[M_SV] > 0.0 || B[M_SV + 1] > 0.0) {
@@ -547,6 +554,7 @@ int emulate_unit(const double* q, double t, double* st, const double* geo, const
 bool axes_push(double* B, size_t size, double t, const double* q) {
     int64_t cap = (static_cast<int64_t>(size) - A_T) / 8;
     int64_t n = static_cast<int64_t>(B[A_N]);
+    if (n < 0 || n >= cap) throw std::invalid_argument("the axes' stream is full (grow it: _kernels.grown)");
     B[A_T + n] = t;
     for (int i = 0; i < 7; ++i) B[A_T + cap + 7 * n + i] = q[i];
     B[A_N] = static_cast<double>(n + 1);
