@@ -52,6 +52,7 @@ class CalibrationTouch:
         self.amplitude, self.frequency, self.cycles = amplitude, frequency, cycles
         self.phase, self.d_on, self.d_press, self.t_osc, self.quiet, self.speed = "approach", None, None, 0.0, 0, 0.0
         self.samples = 0
+        self.left = False  # whether the probe has left the face on its way out
         self._touched = []  # (t, d, dd, f) of each sample in contact, given to the estimator at the end
         self.t_end = None
         docking._d_prev, docking._dd_last = None, 0.0
@@ -77,7 +78,12 @@ class CalibrationTouch:
         d_, est, dt = self.docking, self.docking.estimator, self.docking.dt
         due = t + dt if due is None else due
         d, dd, f_m, n_L = d_._measure(self.runs, smp, t)
-        touching = f_m > est.threshold and d > -NEAR
+        # once the probe has left the face on its way out, a force above the threshold is the
+        # compensation's error while the chaser backs off, not contact: one such sample 4 mm off
+        # the face took a touch's fit from k 1e5 to 8e4 and its damping from 600 to 60
+        touching = f_m > est.threshold and d > -NEAR and not self.left
+        if self.phase in ("retreat", "stop") and not touching:
+            self.left = True
         if touching:
             self._touched.append((t, d, dd, f_m))
             self.samples += 1
