@@ -32,6 +32,15 @@ using rss::py::I64;
 using rss::py::In;
 using rss::py::Out;
 
+// the length of a one-dimensional array, 0 for any other (a kernel then refuses it)
+template <typename A>
+size_t vector_size(const A& a) {
+    return a.ndim() == 1 ? a.shape(0) : 0;
+}
+inline size_t vector_size(const Any& a) {
+    return PyArray_NDIM(a.a) == 1 ? static_cast<size_t>(PyArray_DIM(a.a, 0)) : 0;
+}
+
 // the array's data once it holds at least n numbers (a kernel reads that many)
 template <typename A>
 auto at_least(const A& a, size_t n, const char* name) {
@@ -49,20 +58,27 @@ inline bool truth(nb::handle h) {
     return r == 1;
 }
 
+// a new, uninitialised numpy array of the given shape, and its data
+template <typename T, int TYPE>
+nb::object empty_array(std::initializer_list<size_t> shape, T** data) {
+    npy_intp dims[4];
+    int nd = 0;
+    for (size_t s : shape) dims[nd++] = static_cast<npy_intp>(s);
+    PyObject* o = PyArray_SimpleNew(nd, dims, TYPE);
+    if (!o) throw nb::python_error();
+    *data = static_cast<T*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(o)));
+    return nb::steal(o);
+}
+
 // a new numpy array of the given shape holding prod(shape) values from src
 template <typename T, int TYPE>
 nb::object new_array(const T* src, std::initializer_list<size_t> shape) {
-    npy_intp dims[4];
-    int nd = 0;
     size_t n = 1;
-    for (size_t s : shape) {
-        dims[nd++] = static_cast<npy_intp>(s);
-        n *= s;
-    }
-    PyObject* o = PyArray_SimpleNew(nd, dims, TYPE);
-    if (!o) throw nb::python_error();
-    std::memcpy(PyArray_DATA(reinterpret_cast<PyArrayObject*>(o)), src, n * sizeof(T));
-    return nb::steal(o);
+    for (size_t s : shape) n *= s;
+    T* data;
+    nb::object o = empty_array<T, TYPE>(shape, &data);
+    std::memcpy(data, src, n * sizeof(T));
+    return o;
 }
 
 nb::object array(const double* src, std::initializer_list<size_t> shape) {
@@ -101,6 +117,10 @@ void read_numbers(const Any& any, double* out, size_t n, const char* name) {
 Body body(Out& c, Out& v, Out& R, Out& L, const In& Iinv, double mass) {
     return Body{at_least(c, 3, "c"), at_least(v, 3, "v"), at_least(R, 9, "R"), at_least(L, 3, "L"),
                 at_least(Iinv, 9, "Iinv"), mass};
+}
+
+Face face_of(const In& tip, const In& face, const In& normal, double half) {
+    return Face{at_least(tip, 3, "tip"), at_least(face, 3, "face"), at_least(normal, 3, "normal"), half};
 }
 
 nb::tuple pair_tuple(const PairState& s) {
@@ -231,16 +251,14 @@ NB_MODULE(_native, m) {
         size_t n = positions.size() / 3;
         if (positions.size() != 3 * n || rotations.size() != 9 * n)
             throw std::invalid_argument("positions, rotations: need n x 3 and n x 3 x 3 values");
-        npy_intp dims[2] = {static_cast<npy_intp>(n), 6};
-        PyObject* o = PyArray_SimpleNew(2, dims, NPY_DOUBLE);
-        if (!o) throw nb::python_error();
-        double* out = static_cast<double*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(o)));
         const double *b = P(base, 18), *t = P(top, 18);
+        double* out;
+        nb::object o = empty_array<double, NPY_DOUBLE>({n, 6}, &out);
         {
             nb::gil_scoped_release unlocked;  // (a batch is long enough for another thread to use the time)
             lengths_batch(positions.data(), rotations.data(), n, b, t, out);
         }
-        return nb::steal(o);
+        return o;
     });
     m.def("plate_yaw", [](const In& R, const In& neutral_R) { return plate_yaw(P(R, 9), P(neutral_R, 9)); });
     m.def("worst_violation", [](const In& p, const In& R, const In& base, const In& top, const In& nu, const In& ns,
@@ -289,8 +307,7 @@ NB_MODULE(_native, m) {
     m.def("fk_solve", [](const In& target, const In& p, const In& R, const In& geo, double tol, int max_iter,
                          nb::handle check) {
         double p1[3], R1[9];
-        size_t n = target.ndim() == 1 ? target.shape(0) : 0;
-        FkResult r = fk_solve(target.data(), n, P(p, 3), P(R, 9), P(geo, G::SIZE), tol, max_iter, truth(check), p1, R1);
+        FkResult r = fk_solve(target.data(), vector_size(target), P(p, 3), P(R, 9), P(geo, G::SIZE), tol, max_iter, truth(check), p1, R1);
         if (r.code == 0 || r.code == 4)
             return nb::make_tuple(r.code, array(p1, {3}), array(R1, {3, 3}), r.iterations, r.residual, r.status,
                                   r.kind, r.leg, r.value);
@@ -448,7 +465,7 @@ NB_MODULE(_native, m) {
                                 const In& Ra, const In& va, const In& wa, const In& cb, const In& Rb, const In& vb,
                                 const In& wb) {
         PairState s;
-        pair_kinematics(Face{P(tip, 3), P(face, 3), P(normal, 3), half}, P(ca, 3), P(Ra, 9), P(va, 3), P(wa, 3),
+        pair_kinematics(face_of(tip, face, normal, half), P(ca, 3), P(Ra, 9), P(va, 3), P(wa, 3),
                         P(cb, 3), P(Rb, 9), P(vb, 3), P(wb, 3), s);
         return pair_tuple(s);
     });
@@ -456,7 +473,7 @@ NB_MODULE(_native, m) {
                            const In& va, const In& La, const In& Iia, const In& cb, const In& Rb, const In& vb,
                            const In& Lb, const In& Iib) {
         PairState s;
-        pair_state(Face{P(tip, 3), P(face, 3), P(normal, 3), half}, P(ca, 3), P(Ra, 9), P(va, 3), P(La, 3),
+        pair_state(face_of(tip, face, normal, half), P(ca, 3), P(Ra, 9), P(va, 3), P(La, 3),
                    P(Iia, 9), P(cb, 3), P(Rb, 9), P(vb, 3), P(Lb, 3), P(Iib, 9), s);
         return pair_tuple(s);
     });
@@ -466,7 +483,7 @@ NB_MODULE(_native, m) {
            const In& La, const In& Iia, const In& cb, const In& Rb, const In& vb, const In& Lb, const In& Iib,
            Out& U) {
             PairState s;
-            pair_state(Face{P(tip, 3), P(face, 3), P(normal, 3), half}, P(ca, 3), P(Ra, 9), P(va, 3), P(La, 3),
+            pair_state(face_of(tip, face, normal, half), P(ca, 3), P(Ra, 9), P(va, 3), P(La, 3),
                        P(Iia, 9), P(cb, 3), P(Rb, 9), P(vb, 3), P(Lb, 3), P(Iib, 9), s);
             double* u = P(U, 12);
             for (int i = 0; i < 6; ++i) {
@@ -490,7 +507,7 @@ NB_MODULE(_native, m) {
             double d = NAN;
             if (truth(want_d)) {
                 PairState s;
-                pair_state(Face{P(tip, 3), P(face, 3), P(normal, 3), half}, a.c, a.R, a.v, a.L, a.Iinv, b.c, b.R,
+                pair_state(face_of(tip, face, normal, half), a.c, a.R, a.v, a.L, a.Iinv, b.c, b.R,
                            b.v, b.L, b.Iinv, s);
                 d = s.d;
             }
@@ -508,7 +525,7 @@ NB_MODULE(_native, m) {
            const In& origin, double h, Out& U) {
             Body a = body(ca, va, Ra, La, Iia, ma), b = body(cb, vb, Rb, Lb, Iib, mb);
             double fa, fb;
-            bool stepped = pair_advance_held(Face{P(tip, 3), P(face, 3), P(normal, 3), half}, a, b, P(Wa, 6),
+            bool stepped = pair_advance_held(face_of(tip, face, normal, half), a, b, P(Wa, 6),
                                              P(Wb, 6), f, truth(ready), meeting, margin, P(Phi, 36), P(Gam, 18),
                                              P(origin, 3), h, P(U, 15), &fa, &fb);
             return std::make_tuple(stepped, fa, fb);
@@ -533,7 +550,7 @@ NB_MODULE(_native, m) {
         std::copy(P(Rb, 9), Rb.data() + 9, R2);
         std::copy(P(Lb, 3), Lb.data() + 3, L2);
         Body a{c1, v1, R1, L1, P(Iia, 9), ma}, b{c2, v2, R2, L2, P(Iib, 9), mb};
-        substep_pair(a, b, P(held_a, 6), P(held_b, 6), Face{P(tip, 3), P(face, 3), P(normal, 3), half}, P(theta, 7),
+        substep_pair(a, b, P(held_a, 6), P(held_b, 6), face_of(tip, face, normal, half), P(theta, 7),
                      P(Phi_h, 36), P(Gam_h, 18), P(Phi_2, 36), P(Gam_2, 18), P(origin, 3), h, n, mean);
         return nb::make_tuple(array(c1, {3}), array(v1, {3}), array(R1, {3, 3}), array(L1, {3}), array(c2, {3}),
                               array(v2, {3}), array(R2, {3, 3}), array(L2, {3}), array(mean, {6}));
@@ -596,7 +613,7 @@ NB_MODULE(_native, m) {
             double c[7], q[7];
             read_numbers(counts, c, 7, "counts");
             const double* k = P(cst, C_SIZE);
-            for (int i = 0; i < 7; ++i) q[i] = (c[i] - k[C_ZERO + i]) / k[C_CPU + i];
+            from_counts(c, 7, k + C_ZERO, k + C_CPU, q);
             return axes_push(P(B, A_T + 8), B.size(), t, q);
         },
         "B"_a.noconvert(), "t"_a, "counts"_a, "cst"_a);
@@ -730,7 +747,7 @@ NB_MODULE(_native, m) {
         "outt"_a.noconvert(), "k"_a, "m"_a.noconvert(), "row"_a.noconvert(), "ca"_a, "va"_a, "Ra"_a, "La"_a, "Iia"_a,
         "ma"_a, "cb"_a, "vb"_a, "Rb"_a, "Lb"_a, "Iib"_a, "mb"_a, "at_energy"_a);
     m.def("sample_ok", [](const In& w, const Any& fb, const Any& lo, const Any& hi) {
-        size_t n = PyArray_NDIM(fb.a) == 1 ? static_cast<size_t>(PyArray_DIM(fb.a, 0)) : 0;
+        size_t n = vector_size(fb);
         if (n > 16) throw std::invalid_argument("fb: more than 16 counts");
         double q[16], l[16], h[16];
         read_numbers(fb, q, n, "fb");
@@ -840,12 +857,11 @@ NB_MODULE(_native, m) {
         return array_i64(c, n);
     });
     m.def("from_counts", [](const Any& c, const In& zero, const In& per_unit) {
-        size_t n = PyArray_NDIM(c.a) == 1 ? static_cast<size_t>(PyArray_DIM(c.a, 0)) : 0;
+        size_t n = vector_size(c);
         if (n > 64) throw std::invalid_argument("c: more than 64 counts");
         double x[64];
         read_numbers(c, x, n, "c");
-        const double *z = P(zero, n), *u = P(per_unit, n);
-        for (size_t i = 0; i < n; ++i) x[i] = (x[i] - z[i]) / u[i];
+        from_counts(x, n, P(zero, n), P(per_unit, n), x);
         return array(x, {n});
     });
 
@@ -857,10 +873,9 @@ NB_MODULE(_native, m) {
             if (buf.ndim() != 2 || buf.shape(1) != 7 || buf.shape(0) < 2)
                 throw std::invalid_argument("buf: needs n >= 2 rows of 7");
             size_t n = buf.shape(0);
-            auto flat = [](const In& a) { return a.ndim() == 1 ? a.shape(0) : 0; };
             double out[6];
-            if (stream_compensate(buf.data(), n, P(W, 3 * n), count, p.data(), flat(p), q.data(), flat(q), F_S.data(),
-                                  flat(F_S), P(q_ps, 4), P(X, 36), P(pi, 10), P(g, 3), P(bias, 6), tol, out))
+            if (stream_compensate(buf.data(), n, P(W, 3 * n), count, p.data(), vector_size(p), q.data(), vector_size(q),
+                                  F_S.data(), vector_size(F_S), P(q_ps, 4), P(X, 36), P(pi, 10), P(g, 3), P(bias, 6), tol, out))
                 return nb::none();
             return array(out, {6});
         },
@@ -869,15 +884,13 @@ NB_MODULE(_native, m) {
     m.def("regressor_batch", [](const In& v, const In& a) {
         size_t n = v.size() / 6;
         if (v.size() != 6 * n || a.size() != 6 * n) throw std::invalid_argument("v, a: need n x 6 values each");
-        npy_intp dims[3] = {static_cast<npy_intp>(n), 6, 10};
-        PyObject* o = PyArray_SimpleNew(3, dims, NPY_DOUBLE);
-        if (!o) throw nb::python_error();
-        double* Y = static_cast<double*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(o)));
+        double* Y;
+        nb::object o = empty_array<double, NPY_DOUBLE>({n, 6, 10}, &Y);
         {
             nb::gil_scoped_release unlocked;
             regressor_batch(v.data(), a.data(), n, Y);
         }
-        return nb::steal(o);
+        return o;
     });
     m.def(
         "stream_step",

@@ -14,6 +14,11 @@ inline void counts_into(const double* q, size_t n, const double* zero, const dou
     for (size_t i = 0; i < n; ++i) out[i] = static_cast<int64_t>(std::nearbyint(zero[i] + per_unit[i] * q[i]));
 }
 
+// positions of encoder counts c: (c - zero) / per_unit
+inline void from_counts(const double* c, size_t n, const double* zero, const double* per_unit, double* out) {
+    for (size_t i = 0; i < n; ++i) out[i] = (c[i] - zero[i]) / per_unit[i];
+}
+
 int64_t first_outside(const double* x, size_t n, const double* lo, const double* hi, double tol);
 int64_t gate_counts(const double* x, size_t n, const double* lo, const double* hi, double tol, const double* zero,
                     const double* per_unit, int64_t* counts);

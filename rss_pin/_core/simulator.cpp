@@ -919,7 +919,7 @@ int sense_unit(const double* q, double* st, const double* geo, const double* cst
 
 int sense_side(const SenseSide& s, double t, double dt) {
     double q[7], m[12];
-    for (int i = 0; i < 7; ++i) q[i] = (s.counts[i] - s.cst[C_ZERO + i]) / s.cst[C_CPU + i];
+    from_counts(s.counts, 7, s.cst + C_ZERO, s.cst + C_CPU, q);
     cmd_motion(s.B, s.size, t, dt, m);
     return sense_unit(q, s.st, s.geo, s.cst, s.F_S, m, m + 6, s.bias, s.com, s.R_B, s.out, s.n_out);
 }

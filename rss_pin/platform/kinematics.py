@@ -120,9 +120,14 @@ def leg_lengths(platform: Platform, p, R, check: bool = True) -> np.ndarray:
     return np.sqrt((d * d).sum(axis=1))
 
 
-def _batch_leg_vectors(platform: Platform, positions, rotations):
+def _batch_poses(positions, rotations):
+    """The batch's positions ``(N, 3)`` and rotations ``(N, 3, 3)``, checked."""
     P = as_finite(positions, "positions", (-1, 3))
-    Rs = as_finite(rotations, "rotations", (P.shape[0], 3, 3))
+    return P, as_finite(rotations, "rotations", (P.shape[0], 3, 3))
+
+
+def _batch_leg_vectors(platform: Platform, positions, rotations):
+    P, Rs = _batch_poses(positions, rotations)
     # d[n, i, :] = P[n] + Rs[n] @ b_i - a_i, as one matmul over the batch
     d = np.matmul(platform.top_anchors, Rs.transpose(0, 2, 1))
     d += P[:, None, :] - platform.base_anchors
@@ -144,8 +149,7 @@ def leg_lengths_batch(platform: Platform, positions, rotations) -> np.ndarray:
         NonFiniteInputError: An input is not finite.
         ShapeError: The shapes do not match.
     """
-    Ps = as_finite(positions, "positions", (-1, 3))
-    Rs = as_finite(rotations, "rotations", (Ps.shape[0], 3, 3))
+    Ps, Rs = _batch_poses(positions, rotations)
     return _k.lengths_batch(Ps, Rs, platform.base_anchors, platform.top_anchors)  # (without the GIL)
 
 
@@ -428,21 +432,19 @@ class ForwardKinematics:
         """
         P = self.platform
         if guess is None:
-            # the checks, the solve and the limits in one compiled call; an input it refuses takes
-            # the checks below, which name what is wrong
+            # the checks, the solve and the limits in one compiled call; an input it refuses, or a
+            # solve that fails, takes the path below, which names what is wrong
             try:
                 code, p, R, it, err, status, kind, leg, value = _k.fk_solve(
                     lengths, self.p, self.R, self._geo, self.tol, self.max_iter, check)
             except TypeError:  # (not an array of numbers)
                 code = 1
-            if code == 0:
+            if code in (0, 4):  # solved: within every limit (0), or past one (4)
                 self.iterations = it
                 self.p, self.R = p, R
+                if code == 4:
+                    _raise_violation(P, kind, leg, value)
                 return p.copy(), R.copy()
-            if code == 4:
-                self.iterations = it
-                self.p, self.R = p, R
-                _raise_violation(P, kind, leg, value)
         target = as_finite(lengths, "lengths", (6,))
         # a length within the solver's tolerance of its limit is at the limit, not past it
         bad = np.flatnonzero((target < P.length_min - self.tol) | (target > P.length_max + self.tol))
