@@ -129,7 +129,8 @@ nb::tuple pair_tuple(const PairState& s) {
 }
 
 nb::tuple step_tuple(const Step& s) {
-    return nb::make_tuple(s.aux, array(s.pw, {3}), array(s.Rw, {3, 3}), array(s.p, {3}), array(s.R, {3, 3}));
+    return nb::make_tuple(s.aux, array(s.pw, {3}), array(s.Rw, {3, 3}), array(s.p, {3}), array(s.R, {3, 3}),
+                          array(s.L, {6}));
 }
 
 // log_pair of two bodies given by their arrays (only read)

@@ -32,6 +32,7 @@ from .spacecraft import DEFAULT_INERTIA, DEFAULT_MASS, Spacecraft
 
 ACCEL_MARGIN = 0.995  # of the acceleration limits the QP may use
 BRAKE_MARGIN = 0.99  # ... and a braking tick (its first step's second-order difference is the least known)
+BRAKE_ITERATIONS = 3  # a braking tick's plans, each corrected by what the exact step's legs missed
 
 
 def _limits(value, field: str):
@@ -341,7 +342,7 @@ class Controller:
             else:
                 L0 = c.lengths.copy()
                 X[_k.X_Q] = new[0]
-                _k.store_pose(X, *new[1:])
+                _k.store_pose(X, *new[1:5])
             self.aux_rate = a_rate
             self._refresh(computed=tracked)
             # the exact step's legs differ from the linear model's at second order: the next
@@ -349,8 +350,9 @@ class Controller:
             # last's (it changes smoothly with the twist), so that the exact rates, not only the
             # linear ones, keep the limits -- and a tick at a band's edge needs one QP, not two
             if not tracked:
+                # (a braking tick's second-order error is not the smooth run of the ticks before)
                 _k.track_rates(self.aux, aux0, c.lengths, L0, self.dt, linear, self._rates, self._lin_err,
-                               self._err_last, self._err_valid)
+                               self._err_last, self._err_valid and braked is None)
             self._err_valid = True
         else:  # held still: only the aux rate changes
             self.aux_rate = c.aux_rate = 0.0
@@ -368,16 +370,24 @@ class Controller:
         difference, so that the exact ones brake as planned). ``(state, twist, aux rate, the legs'
         linear rates)``, or ``None`` if even that step would pass a hard limit."""
         c, dt, a = self.ctx, self.dt, self._accel * (BRAKE_MARGIN / ACCEL_MARGIN)
-        r = self._rates - np.clip(self._rates, -a * dt, a * dt)
+        want = self._rates - np.clip(self._rates, -a * dt, a * dt)
+        r = want.copy()
         r[1:] -= self._lin_err
-        u = r[1:] + r[0] * c.aux_share  # l' + a' w = J t_C
-        tC = np.linalg.solve(c.J_inv, u)
         Rc = self._Rc
-        t = np.concatenate([Rc @ tC[:3], Rc @ tC[3:]])
-        code, _, state = _k.check_step(self.aux, self.pw, self.Rw, t, 1.0, float(r[0]), c.lengths, r[1:], True,
-                                       self._geo)
-        if code == 1:
-            return None
+        for _ in range(BRAKE_ITERATIONS):
+            u = r[1:] + r[0] * c.aux_share  # l' + a' w = J t_C
+            tC = np.linalg.solve(c.J_inv, u)
+            t = np.concatenate([Rc @ tC[:3], Rc @ tC[3:]])
+            code, _, state = _k.check_step(self.aux, self.pw, self.Rw, t, 1.0, float(r[0]), c.lengths, r[1:], True,
+                                           self._geo)
+            if code == 1:
+                return None
+            # the exact step's legs differ from the planned rates at second order: plan again by
+            # what they missed, so that the exact rates, not the linear ones, brake at the limits
+            miss = want[1:] - (state[5] - c.lengths) / dt
+            if np.abs(miss).max() <= 1e-3 * a[1:].min() * dt:
+                break
+            r[1:] += miss
         return state, t, float(r[0]), r[1:]
 
     def _try(self, t, s, a_rate, z):
