@@ -274,3 +274,20 @@ class LabFault(RssPinError, RuntimeError):
         self._init_args = (reason,)
         self.reason = reason
         super().__init__(reason)
+
+
+class PreparationError(RssPinError, RuntimeError):
+    """What the loop measures before a run found no model of the lab: the probe's response fit
+    explains too little of an axis' motion, or the calibration touch found no contact (or too
+    little of one) within its bounds. The docking does not start on it.
+
+    Attributes:
+        phase: ``"response"`` or ``"calibration"``.
+        reason: What was found, naming the axis, the figure and its limit.
+    """
+
+    def __init__(self, phase: str, reason: str):
+        self._init_args = (phase, reason)
+        self.phase = phase
+        self.reason = reason
+        super().__init__(f"{phase}: {reason}")

@@ -6,6 +6,8 @@ Each table maps a summary's key to its unit: ``"1"`` for a ratio, ``"count"`` fo
 
 from __future__ import annotations
 
+import math
+
 #: a docking's summary (:func:`rss_pin.simulator.summary.summarise`, :func:`~rss_pin.simulator.loop.dock`)
 DOCK = {
     "restitution": "1", "restitution_ideal": "1", "restitution_normal": "1", "restitution_normal_ideal": "1",
@@ -46,7 +48,8 @@ def simulate(kind: str) -> dict:
 
 
 def with_units(summary: dict, table: dict) -> dict:
-    """``summary`` with a ``units`` map of the keys it holds that ``table`` knows.
+    """``summary`` with a ``units`` map of the keys it holds that ``table`` knows, and every
+    figure with no value (a non-finite float, at any depth) ``None``: JSON has no NaN.
 
     Args:
         summary: A summary (changed in place).
@@ -55,8 +58,21 @@ def with_units(summary: dict, table: dict) -> dict:
     Returns:
         ``summary``.
     """
+    for k, v in summary.items():
+        summary[k] = _nulls(v)
     summary["units"] = {k: table[k] for k in summary if k in table}
     return summary
+
+
+def _nulls(value):
+    """``value`` with its non-finite floats ``None`` (dicts and lists gone through)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _nulls(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return type(value)(_nulls(v) for v in value)
+    return value
 
 
 __all__ = ["DOCK", "IDENTIFY", "LAB", "simulate", "with_units"]

@@ -19,6 +19,7 @@ from rss_pin.errors import ChoiceError
 from .barrier_cost import BarrierCost
 from .base import PDIntegrator, PDStrategy, Strategy, TickContext
 from .equal import Equal
+from .hold import Hold
 from .joint_cost import JointCost
 from .pinv import Pinv
 from .qp import AllocationQP
@@ -47,5 +48,5 @@ def make_strategy(name: str, **params) -> Strategy:
     return cls(**params)
 
 
-__all__ = ["STRATEGIES", "AllocationQP", "BarrierCost", "Equal", "JointCost", "PDIntegrator", "PDStrategy", "Pinv",
-           "Strategy", "TickContext", "Workspace", "WorkspaceApprox", "make_strategy"]
+__all__ = ["STRATEGIES", "AllocationQP", "BarrierCost", "Equal", "Hold", "JointCost", "PDIntegrator", "PDStrategy",
+           "Pinv", "Strategy", "TickContext", "Workspace", "WorkspaceApprox", "make_strategy"]

@@ -44,7 +44,11 @@ def test_compiled_model_substeps_equal_the_python_pair(friction):
     from rss_pin.simulator.loop import _substep_model
 
     geo = PairGeometry(np.array([1.0, 0.1, -0.05]), np.array([-1.0, 0.0, 0.0]), np.array([-1.0, 0.0, 0.0]), 0.4)
+    from rss_pin import _kernels as K
+
     theta = (1e5, 600.0, -1e5 * 0.001)  # meets at d = 1 mm
+    model = np.zeros(K.MODEL_SIZE)  # the same linear law, as the compiled model takes it
+    model[[K.MODEL_A1, K.MODEL_C0, K.MODEL_D0, K.MODEL_MU, K.MODEL_SLIP]] = 1e5, 600.0, 0.001, friction, 1e-3
     prop = Propagator(0.2, origin=[2.0, 0, 0])
 
     def pair():
@@ -62,7 +66,7 @@ def test_compiled_model_substeps_equal_the_python_pair(friction):
     held = np.array([1.0, -2.0, 0.5, 0.1, 0.0, -0.1])
     for _ in range(10):
         W1 = advance_pair(a1, b1, held, -held, 0.004, 12, prop, geo.wrenches(force, friction, 1e-3))
-        W2 = _substep_model(a2, b2, held, -held, geo, theta, prop, 0.004, 12, friction, 1e-3)
+        W2 = _substep_model(a2, b2, held, -held, geo, model, prop, 0.004, 12)
         np.testing.assert_allclose(W2, W1, atol=1e-9)
     for x, y in ((a1, a2), (b1, b2)):
         np.testing.assert_allclose(y.c, x.c, atol=1e-12)

@@ -46,7 +46,7 @@ def test_defaults_are_the_issue_s():
     ({"contact": {"damping": 1e20}}, "contact.damping"),
     ({"contact": {"friction": 1e20}}, "contact.friction"),
     # the lab's truths (issue 26)
-    ({"contact": {"law": "power", "exponent": 3.0}}, "contact.exponent"),
+    ({"contact": {"law": "power", "exponent": 3.5}}, "contact.exponent"),
     ({"contact": {"exponent": 0.5}}, "contact.exponent"),
     ({"servo_lag": -0.001}, "servo_lag"),
     ({"servo_bandwidth": 0.0}, "servo_bandwidth"),

@@ -348,3 +348,110 @@ def test_a_power_law_s_force_is_d_to_the_n_times_k_plus_c_rate():
         assert law.normal_force(-1e-6, 1.0) == 0.0
     hc = ContactLaw(1e6, 2e5, "hunt-crossley", exponent=2.0)  # hunt-crossley fixes n = 1.5
     assert hc.normal_force(2e-3, 0.01) == pytest.approx(2e-3 ** 1.5 * (1e6 + 2e5 * 0.01), rel=1e-12)
+
+
+def test_a_stiffening_law_and_flores_law_are_their_formulas():
+    stiff = ContactLaw(1e5, 600.0, "stiffening", depth=2e-3)
+    for d, dd in ((1e-3, 0.01), (4e-3, -0.02), (3e-3, 0.0)):
+        assert stiff.normal_force(d, dd) == pytest.approx(max(0.0, 1e5 * d * (1 + (d / 2e-3) ** 2) + 600 * dd),
+                                                          rel=1e-12)
+    assert stiff.normal_force(-1e-4, 1.0) == 0.0
+    flores = ContactLaw(1e7, 0.0, "flores", restitution=0.7)
+    v0 = 0.05
+    for d, dd in ((1e-4, 0.03), (2e-4, -0.02)):
+        want = 1e7 * d ** 1.5 * (1 + 8 * (1 - 0.7) / (5 * 0.7) * dd / v0)
+        assert flores.normal_force(d, dd, v0) == pytest.approx(max(0.0, want), rel=1e-12)
+    # below the onset floor the damping stops growing: a touch at rest is damped as one at 1 cm/s
+    assert flores.normal_force(1e-4, 0.001, 1e-5) == flores.normal_force(1e-4, 0.001, 0.01)
+
+
+def test_each_axis_follows_its_own_servo(lab):
+    """Per-axis servos, each side its own: every axis' step response is its own closed form."""
+    lags = [0.002, 0.004, 0.0, 0.001, 0.003, 0.005, 0.0015]
+    bws = [15.0, None, 40.0, 25.0, None, 30.0, 20.0]
+    zetas = [0.5, 0.7, 0.4, 0.8, 0.7, 0.6, 0.7]
+    em = EmulatedLab(lab, LAW, servo_lag={"chaser": lags, "target": 0.01}, servo_bandwidth={"chaser": bws,
+                     "target": None}, servo_damping_ratio={"chaser": zetas, "target": 0.7})
+    for s in ("chaser", "target"):
+        ax = em.units[s].axes
+        q0 = _joints(lab.side(s), 0.0)
+        q1 = q0 + 0.01
+        for t, q in ((-1.0, q0), (0.0, q0), (1e-9, q1), (10.0, q1)):
+            ax.push(t, q)
+        ax.reached(0.0)
+        for tt in (0.004, 0.013, 0.05):
+            got = (ax.reached(tt) - q0) / 0.01
+            for c in range(7):
+                lag, bw, z = (lags[c], bws[c], zetas[c]) if s == "chaser" else (0.01, None, 0.7)
+                if bw is None:
+                    want = 1 - np.exp(-tt / lag) if lag else 1.0
+                elif lag == 0:
+                    want = _second_order_step(tt, 2 * np.pi * bw, z)
+                else:  # their convolution
+                    wn = 2 * np.pi * bw
+                    wd = wn * np.sqrt(1 - z * z)
+                    u = np.linspace(0.0, tt, 40001)
+                    g = wn * wn / wd * np.exp(-z * wn * u) * np.sin(wd * u)
+                    want = np.trapezoid(g * (1 - np.exp(-(tt - u) / lag)), u)
+                assert got[c] == pytest.approx(want, abs=1e-6), (s, c, tt)
+
+
+def test_a_servo_list_of_the_wrong_length_is_refused(lab):
+    with pytest.raises(ValueError, match=r"\(7\) expected"):
+        EmulatedLab(lab, LAW, servo_lag=[0.001] * 6)
+
+
+def test_jitter_moves_each_command_within_its_bound(lab):
+    """With jitter J, the drives reach each target up to J early or late: on a ramp the reached
+    aux stays within v J of the ramp's, it does leave it, and it does not drift from it on average."""
+    dt, v, J, delay = 0.004, 0.2, 4e-4, 0.003
+    em = EmulatedLab(lab, LAW, delay=delay, jitter=J, seed=3)
+    side = lab.chaser
+    q0 = _joints(side, 0.0)
+    em.start("chaser", [-0.008, -0.004], [q0 - np.r_[2 * dt * v, np.zeros(6)], q0 - np.r_[dt * v, np.zeros(6)]])
+    em.start("target", [0.0], [_joints(lab.target, 0.0)])
+    errors = []
+    for k in range(400):
+        t = k * dt
+        smp = em.sample(t)
+        if k > 2:
+            aux = side.joints(smp.feedback["chaser"])[0]
+            errors.append(aux - v * (t - delay))
+        em.command("chaser", t + dt, side.counts(q0 + np.r_[v * (t + dt), np.zeros(6)]))
+    e = np.array(errors)
+    assert np.abs(e).max() <= v * J + 1e-8
+    assert np.abs(e).max() > 0.3 * v * J
+    assert abs(e.mean()) < 0.1 * v * J
+
+
+def test_a_filtered_sensor_reads_the_weight_at_rest_and_lags_a_step_of_contact(lab):
+    """At rest a filtered sensor reads the hardware's weight as an unfiltered one does; the contact's
+    force reaches it through the filter: a first-order low-pass of 100 Hz reads a press that steps
+    in between two of its samples as the filter's exact response to that sampled step (the input
+    taken linear between samples: a ramp over one sensor period), a sample late -- the sample's
+    contact is of the time its inertia stands for, the change of the twists a sample back."""
+    from rss_pin.simulator.filters import filter_spec
+
+    spring = ContactLaw(1e5, 0.0)
+    rate = 8000.0
+    spec = filter_spec(100.0, "sensor_filter", "<test>", 250.0)
+    plain = EmulatedLab(lab, spring)
+    filt, free = (EmulatedLab(lab, spring, sensor_filter=spec, sensor_rate=rate) for _ in range(2))
+    q_t = _joints(lab.target, 0.0)
+    aux_out, aux_in = 1.8 - 1e-3, 1.8 + 1e-3  # 1 mm before first contact, then 1 mm in
+    for em in (plain, filt, free):
+        em.start("chaser", [-1.0, -0.5, 0.0, 1e-6, 5.0], [_joints(lab.chaser, aux_out)] * 3
+                 + [_joints(lab.chaser, aux_in)] * 2)
+        em.start("target", [-1.0], [q_t])
+    for tt in (-0.2, -0.1):
+        a, b = plain.sample(tt), filt.sample(tt)
+        free.sample(tt, contact=False)
+        np.testing.assert_allclose(b.wrench["chaser"], a.wrench["chaser"], atol=1e-9)
+    f_in, wc, T = 1e5 * 1e-3, 2 * np.pi * 100.0, 1 / rate
+    for tt in (0.002, 0.005, 0.01, 0.03):
+        a, b, c = plain.sample(tt), filt.sample(tt), free.sample(tt, contact=False)
+        assert a.truth["contact_force"] == pytest.approx(f_in, rel=1e-9)
+        # the step's inertia is the same in both filtered labs (a linear filter): the contact's part is left
+        sensed = c.wrench["chaser"][0] - b.wrench["chaser"][0]  # (the chaser's {S} x is -n)
+        ramp = (np.exp(-wc * (tt - 2 * T)) - np.exp(-wc * (tt - T))) / (wc * T)
+        assert sensed == pytest.approx(f_in * (1 - ramp), rel=1e-6)

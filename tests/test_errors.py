@@ -25,6 +25,7 @@ ARGS = {
     errors.InertiaError: ("inertia", "not symmetric"),
     errors.ProtocolError: ("drive feedback", "51 bytes, expected 52"),
     errors.LabFault: ("the slide drives at 127.0.0.1:50152 did not answer within 2 s",),
+    errors.PreparationError: ("calibration", "no contact found within 10 mm past the nominal contact"),
 }
 
 

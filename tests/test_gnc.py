@@ -14,12 +14,14 @@ SHORT = {"duration": 1.5, "chaser": {"velocity": [0, 0, 0, 0, 0, 0]}, "contact":
 def test_approach_closes_at_its_speed_as_the_discrete_loop_says_then_cuts_at_contact():
     speed, gain = 0.03, 2.0
     log = dock({**SHORT, "controller": "approach", "controller_args": {"speed": speed, "gain": gain}})
-    v, f, fl = log.column("chaser_vx"), log.column("chaser_cmd_fx"), log.column("contact_force")
+    v = log.column("chaser_vx") - log.column("target_vx")  # (the controller's: the relative velocity)
+    f, fl = log.column("chaser_cmd_fx"), log.column("contact_force")
     dt = 1.0 / 250.0
     touch = int(np.flatnonzero(fl > 0)[0])
     k = np.arange(touch - 5)
     # the force m g (S - v) held over each tick: v_k = S (1 - (1 - g dt)^k), before any contact (to
-    # the sensed wrench's residual: the hardware's inertia, compensated, leaves a fraction of a newton)
+    # the sensed wrench's residual near the face: the hardware's inertia, compensated, leaves a
+    # fraction of a newton, and what the sensors read in common is taken out of both)
     np.testing.assert_allclose(v[k], speed * (1 - (1 - gain * dt) ** k), atol=2e-6)
     np.testing.assert_allclose(f[k], 500.0 * gain * (speed - v[k]), atol=1e-9)
     assert (f[touch + 3:] == 0.0).all()  # cut for good once the sensors felt the contact

@@ -194,20 +194,22 @@ def test_an_array_a_kernel_writes_must_be_one_it_can_write_in_place():
 
 def test_the_commanded_motion_of_a_short_history_is_the_motion_from_rest():
     """``cmd_motion`` of a history of no pose or one is at rest; of two, the twist between them
-    and its change from rest (the row before the first is a zero twist, not another row's data)."""
+    and its change from rest (the row before the first is a zero twist, not another row's data);
+    with no servo, no joint deviates from its command."""
     cap = 16
     B = np.zeros(_k.M_T + cap * (1 + _k.M_W))
-    out = np.full(12, np.nan)
+    out = np.full(_k.MOTION_SIZE, np.nan)
     _k.cmd_motion(B, 0.0, 0.004, out)
-    np.testing.assert_array_equal(out, np.zeros(12))
-    R, p = np.eye(3), np.zeros(3)
-    _k.cmd_push(B, 0.0, R, p)
+    np.testing.assert_array_equal(out, np.zeros(_k.MOTION_SIZE))
+    R, p, q = np.eye(3), np.zeros(3), np.zeros(7)
+    _k.cmd_push(B, 0.0, R, p, q)
     _k.cmd_motion(B, 0.0, 0.004, out)
-    np.testing.assert_array_equal(out, np.zeros(12))
-    _k.cmd_push(B, 0.004, R, p + [0.004 * 0.05, 0.0, 0.0])
+    np.testing.assert_array_equal(out, np.zeros(_k.MOTION_SIZE))
+    _k.cmd_push(B, 0.004, R, p + [0.004 * 0.05, 0.0, 0.0], q + 1e-4)
     _k.cmd_motion(B, 0.004, 0.004, out)
     np.testing.assert_allclose(out[:6], [0.05, 0, 0, 0, 0, 0], atol=1e-15)
-    np.testing.assert_allclose(out[6:], [0.05 / 0.004, 0, 0, 0, 0, 0], atol=1e-9)
+    np.testing.assert_allclose(out[6:12], [0.05 / 0.004, 0, 0, 0, 0, 0], atol=1e-9)
+    np.testing.assert_array_equal(out[12:], np.zeros(_k.MOTION_SIZE - 12))
 
 
 def test_a_full_history_is_refused_not_written_past():
@@ -215,12 +217,13 @@ def test_a_full_history_is_refused_not_written_past():
     would write past the array's end."""
     cap = 2
     B = np.zeros(_k.M_T + cap * (1 + _k.M_W))
-    assert not _k.cmd_push(B, 0.0, np.eye(3), np.zeros(3))
-    assert _k.cmd_push(B, 0.004, np.eye(3), np.zeros(3))  # now full
+    R, p, q = np.eye(3), np.zeros(3), np.zeros(7)
+    assert not _k.cmd_push(B, 0.0, R, p, q)
+    assert _k.cmd_push(B, 0.004, R, p, q)  # now full
     with pytest.raises(ValueError, match="history is full"):
-        _k.cmd_push(B, 0.008, np.eye(3), np.zeros(3))
+        _k.cmd_push(B, 0.008, R, p, q)
     grown = _k.grown(B, _k.M_T, _k.M_W)
-    assert not _k.cmd_push(grown, 0.008, np.eye(3), np.zeros(3))
+    assert not _k.cmd_push(grown, 0.008, R, p, q)
     A = np.zeros(_k.A_T + 8 * cap)
     _k.axes_push(A, 0.0, np.zeros(7))
     _k.axes_push(A, 0.004, np.zeros(7))

@@ -12,12 +12,14 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
+from rss_pin.errors import PreparationError
 from rss_pin.platform.kinematics import forward_kinematics, leg_vectors
 from rss_pin.platform.loads import plate_inertia
 from rss_pin.simulator.config import dock_config
-from rss_pin.simulator.contact import restitution_1dof
+from rss_pin.simulator.contact import pair_geometry, restitution_1dof
 from rss_pin.simulator.loop import COL, COLUMNS, Docking, dock
 from rss_pin.simulator.orbit import cw_closed_form
+from rss_pin.simulator.summary import simulated_penetration
 
 SHORT = {"duration": 1.2, "contact": {"gap": 0.02}}
 CASES = {1e5: (600.0, 0.02), 1e6: (3000.0, 0.05)}  # stiffness: (damping, allowed |e - e_ideal|)
@@ -94,6 +96,37 @@ def test_calibration_touch_finds_the_contact():
     assert cal["stiffness"] == pytest.approx(3e5, rel=1e-3)
     assert cal["damping"] == pytest.approx(1000.0, rel=0.02)
     assert abs(cal["meeting"]) < 1e-5
+
+
+def test_the_touch_meets_the_face_once_at_its_press_speed_and_never_presses_on():
+    # the emulated lab's truth: how many times the probe met the face, and how fast; a 1e7 N/m face
+    # behind a 6 ms delay and a 5 ms lag on every axis
+    d = Docking({**SHORT, "delay": 0.006, "servo_lag": 0.005, "contact": {**SHORT["contact"], "stiffness": 1e7,
+                                                                        "damping": 6000.0}})
+    truth = d.calibration["truth"]
+    assert truth["contacts"] == 1 and truth["onset_speed"] <= 0.003
+    assert d.calibration["failure"] is None
+
+
+def test_a_touch_that_finds_no_face_stops_within_its_travel_and_says_so(monkeypatch):
+    # a target not mounted: the lab's sensors read no contact; the touch goes at most 10 mm past the
+    # nominal contact (and its braking), backs off and stops the preparation, saying why
+    from rss_pin.simulator.emulator import EmulatedLab
+
+    real_sample, real_measure = EmulatedLab.sample, Docking._measure
+    reached = []
+
+    def measure(self, runs, smp, t):
+        out = real_measure(self, runs, smp, t)
+        reached.append(out[0])
+        return out
+
+    monkeypatch.setattr(EmulatedLab, "sample", lambda self, t, contact=True: real_sample(self, t, contact=False))
+    monkeypatch.setattr(Docking, "_measure", measure)
+    with pytest.raises(PreparationError, match=r"calibration: no contact found within 10 mm past the nominal"):
+        Docking(SHORT)
+    assert 0.010 < max(reached) < 0.0101  # (2 mm/s: a tick's travel past the bound)
+    assert reached[-1] < -0.005  # backed off to before the nominal contact
 
 
 @pytest.mark.parametrize("seed", [0, 2])
@@ -219,7 +252,7 @@ def test_logs_round_trip(tmp_path):
     m_c, m_t = 500.0, 800.0
     E = 0.5 * m_c * sum(log.column(f"chaser_v{a}") ** 2 for a in "xyz") + 0.5 * m_t * sum(
         log.column(f"target_v{a}") ** 2 for a in "xyz")
-    np.testing.assert_allclose(log.column("energy"), E, rtol=1e-9)
+    np.testing.assert_allclose(log.column("energy"), E, rtol=1e-9, atol=1e-8)  # (and the spin its noise gives)
 
 
 def test_cli_dock(tmp_path):
@@ -331,13 +364,13 @@ def test_commanded_history_is_the_poses_body_twist_and_its_change():
     rng = np.random.default_rng(3)
     dt, lag = 0.004, 45  # (the first queries reach back past the last growth)
     cmd = _Commanded(capacity=16)
-    poses, times, out = [], [], np.empty(12)
+    poses, times, out = [], [], np.empty(K.MOTION_SIZE)
     T = pin.SE3.Identity()
     for k in range(300):
         T = T * pin.exp6(pin.Motion(rng.normal(scale=0.02, size=6)))
         poses.append(T)
         times.append(k * dt)
-        cmd.push(times[-1], T)
+        cmd.push(times[-1], T, np.zeros(7))
         if k > 100 and k % 3 == 0:  # (the first 100 pushes, unqueried, grow the history from 16)
             j = k - lag
             s = rng.uniform(0.0, 1.0)
@@ -345,7 +378,7 @@ def test_commanded_history_is_the_poses_body_twist_and_its_change():
             a = [(v[1] - v[0]) / dt, (v[2] - v[1]) / dt]
             K.cmd_motion(cmd.buf, times[j] + s * dt, dt, out)
             np.testing.assert_allclose(out[:6], v[1] + s * (v[2] - v[1]), rtol=0, atol=1e-9)
-            np.testing.assert_allclose(out[6:], a[0] + s * (a[1] - a[0]), rtol=0, atol=1e-6)
+            np.testing.assert_allclose(out[6:12], a[0] + s * (a[1] - a[0]), rtol=0, atol=1e-6)
     assert cmd.buf.size == K.M_T + (1 + K.M_W) * 128  # grown for the first 100; the queries keep it from growing
 
 
@@ -468,6 +501,31 @@ def test_the_default_compensation_holds_through_servo_dynamics_and_unknown_laws(
         assert d.estimator.exponent == pytest.approx(law.get("exponent", 1.5), abs=0.05)
 
 
+def test_each_axis_its_own_servo_the_aux_slowest():
+    # the aux a 5 ms lag and a 15 Hz mode, each leg a lag of its own: measured axis by axis, each
+    # axis's commands delayed to reach the plan with the slowest, the workspace strategy's aux
+    # running against the legs leaves no residual force, and the pair's momentum is kept
+    lags = [0.005, 0.0, 0.001, 0.002, 0.003, 0.004, 0.0005]
+    bws = [15.0, 35.0, None, 30.0, None, 25.0, None]
+    c = {**SHORT, "delay": 0.006, "servo_lag": lags, "servo_bandwidth": bws}
+    d = Docking(c)
+    r = d.responses["chaser"]
+    assert r.lag == pytest.approx(tuple(lags), abs=2e-4)
+    eff = r.effective_delays
+    np.testing.assert_allclose(d.alignment["chaser"], eff.max() - eff, atol=1e-12)
+    assert d.alignment["chaser"][0] == 0.0 and d.motion_delay == pytest.approx(eff.max())
+    log = d.run()
+    s = log.summary
+    # before the contact the lab's probe trails the simulated one by the approach speed times the
+    # slowest axis's delay, steadily (unaligned, it wandered from 0 to 3 mm ahead)
+    sim = simulated_penetration(log, pair_geometry(d.lab, d.tip_offset))
+    free = (sim < -0.001) & (log.column("t") > 0.04) & (log.column("t") < 0.35)
+    np.testing.assert_allclose(log.column("penetration")[free] - sim[free], -0.05 * d.motion_delay, atol=5e-5)
+    assert abs(s["restitution"] - d.ideal_restitution()) <= 0.002
+    assert s["impulse_apart"] <= 0.002
+    assert s["momentum_after"] == pytest.approx(s["momentum_before"], rel=1e-4)
+
+
 def test_a_noisy_lab_with_identified_hardware_a_hertzian_contact_and_servo_lag():
     c = {**SHORT, "noise": True, "payload": "identified", "servo_lag": 0.003,
          "contact": {**SHORT["contact"], "law": "hunt-crossley", "stiffness": 1e7, "damping": 3e7}}
@@ -574,7 +632,10 @@ def test_each_force_is_paired_with_the_penetration_of_its_own_time():
     assert d._measured(0.1)[0] == 0.001
 
 
-SUSTAINED = {"duration": 20.0, "delay": 0.008, "servo_lag": 0.005, "contact": {"gap": 0.002},
+# (10 s: pressed end to end through a point on a frictionless face, the pair buckles in yaw -- the
+# tip's lever turns the push into a torque of 40 N m/rad on the chaser, an e-folding of about 1.5 s --
+# and the loop's rounding seeds that from 1e-7 rad: it stays below 1e-4 rad here, as in the ideal)
+SUSTAINED = {"duration": 10.0, "delay": 0.008, "servo_lag": 0.005, "contact": {"gap": 0.002},
              "chaser": {"velocity": [0, 0, 0, 0, 0, 0], "wrench": [20.0, 0, 0, 0, 0, 0]},
              "target": {"velocity": [0, 0, 0, 0, 0, 0], "wrench": [-20.0, 0, 0, 0, 0, 0]}}
 
@@ -584,7 +645,7 @@ def test_sustained_contact_settles_on_the_thrusters_push():
     # the push, through 8 ms of delay and 5 ms of servo lag; without compensation the bodies part
     log = dock(SUSTAINED)
     t, f = log.column("t"), log.column("contact_force")
-    last = t > t[-1] - 5.0
+    last = t > t[-1] - 4.0
     assert f[last].mean() == pytest.approx(20.0, rel=0.02)
     assert f[last].std() <= 1.0
     none = dock({**SUSTAINED, "compensation": "none", "duration": 6.0})
@@ -594,8 +655,9 @@ def test_sustained_contact_settles_on_the_thrusters_push():
 
 @pytest.mark.parametrize("delay,servo", [(0.010, (0.005, 0.0, 0.7)), (0.0065, (0.003, 2 * np.pi * 20.0, 0.6))])
 def test_the_commanded_motion_through_the_servo_model_is_what_the_emulated_axes_reach(delay, servo):
-    # the loop's model of the hardware's motion (cmd_motion through the measured servo, at any fraction
-    # of a tick) against the emulated axes' own: the mean rate over each sample interval and its change
+    # the loop's model of each joint's motion (cmd_motion: the commanded rate plus the measured
+    # servo's deviation, at any fraction of a tick) against the emulated axes' own: the mean rate over
+    # each sample interval and its change -- each axis its own servo (here the aux's, the legs none)
     import pinocchio as pin
 
     from rss_pin import _kernels as K
@@ -605,20 +667,25 @@ def test_the_commanded_motion_through_the_servo_model_is_what_the_emulated_axes_
     dt = 0.004
     times = np.arange(-20, 200) * dt
     x = 0.01 * np.sin(7.0 * times) + 0.02 * np.maximum(times - 0.3, 0.0) ** 2  # a sway, then a push
+    servos = np.zeros((7, 3))
+    servos[0] = servo
     cmd = _Commanded()
-    cmd.buf[K.M_SV:K.M_SV + 3] = servo
-    axes = _Axes(delay, np.array(servo))
+    cmd.buf[K.M_SV:K.M_SV + K.SERVO_AXES] = servos.ravel()
+    axes = _Axes(delay, servos)
     for t, xi in zip(times, x, strict=True):
-        cmd.push(t, pin.SE3(np.eye(3), np.array([xi, 0.0, 0.0])))
-        axes.push(t, np.r_[xi, np.zeros(6)])
+        q = np.r_[xi, np.full(6, 0.5 * xi)]
+        cmd.push(t, pin.SE3(np.eye(3), np.array([xi, 0.0, 0.0])), q)
+        axes.push(t, q)
     # both servos start in the steady state of the first motion, long before the samples compared
     grid = np.arange(-18, 190) * dt
-    reached = np.array([axes.reached(t)[0] for t in grid])
-    v_true = np.diff(reached) / dt  # over each interval ending at grid[1:]
-    a_true = np.diff(v_true) / dt  # ... at grid[2:]
+    reached = np.array([axes.reached(t) for t in grid])
+    v_true = np.diff(reached, axis=0) / dt  # over each interval ending at grid[1:]
+    a_true = np.diff(v_true, axis=0) / dt  # ... at grid[2:]
     samples = grid[30:]
-    out = np.empty(12)
+    out = np.empty(K.MOTION_SIZE)
     for i, t in enumerate(samples):
         K.cmd_motion(cmd.buf, t - delay, dt, out)
-        assert out[0] == pytest.approx(v_true[29 + i], abs=1e-9)
-        assert out[6] == pytest.approx(a_true[28 + i], abs=1e-6)
+        # the plate's commanded twist (x only) plus the aux's servo deviation's rate is the aux's reached rate
+        assert out[0] + out[12] == pytest.approx(v_true[29 + i, 0], abs=1e-9)
+        assert out[6] + out[19] == pytest.approx(a_true[28 + i, 0], abs=1e-6)
+        assert out[13:19] == pytest.approx(np.zeros(6), abs=1e-15)  # the legs have no servo

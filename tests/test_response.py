@@ -50,11 +50,12 @@ def test_a_noise_free_lab_s_response_is_recovered_exactly(lab, truth, model):
     r = fit_response(*_probe(lab, **truth))
     assert r.model == model
     assert r.delay == pytest.approx(truth["delay"], abs=2e-6)
-    assert r.lag == pytest.approx(truth.get("servo_lag", 0.0), abs=2e-6)
+    np.testing.assert_allclose(r.lag, truth.get("servo_lag", 0.0), atol=2e-6)
     if "servo_bandwidth" in truth:
-        assert r.bandwidth == pytest.approx(truth["servo_bandwidth"], rel=1e-4)
-        assert r.damping_ratio == pytest.approx(0.7, rel=1e-4)
+        np.testing.assert_allclose(r.bandwidth, truth["servo_bandwidth"], rtol=1e-4)
+        np.testing.assert_allclose(r.damping_ratio, 0.7, rtol=1e-4)
     assert r.rms < 3e-8  # a few times the counts' rounding (1e-8 m)
+    assert r.problems(250.0) == []
 
 
 @pytest.mark.parametrize("truth", [{"delay": 0.004, "servo_lag": 0.005}, {"delay": 0.008, "servo_lag": 0.002},
@@ -62,13 +63,14 @@ def test_a_noise_free_lab_s_response_is_recovered_exactly(lab, truth, model):
 def test_the_delay_is_measured_to_half_a_millisecond_through_encoder_noise(lab, truth):
     r = fit_response(*_probe(lab, noise=True, **truth))
     assert abs(r.delay - truth["delay"]) < 5e-4
-    assert abs(r.lag - truth.get("servo_lag", 0.0)) < 5e-4
+    assert np.abs(np.asarray(r.lag) - truth.get("servo_lag", 0.0)).max() < 5e-4
     assert r.rms == pytest.approx(1e-6, rel=0.2)  # the encoders' noise, no more: the model explains the rest
 
 
 def test_a_known_delay_is_kept_and_only_the_servo_fitted(lab):
     r = fit_response(*_probe(lab, delay=0.004, servo_lag=0.005), delay_known=0.004)
-    assert r.delay == 0.004 and r.lag == pytest.approx(0.005, abs=2e-6)
+    assert r.delay == 0.004
+    np.testing.assert_allclose(r.lag, 0.005, atol=2e-6)
 
 
 def test_replay_is_the_emulated_lab(lab):
@@ -95,3 +97,46 @@ def test_the_probe_is_small_and_starts_and_ends_at_rest():
     assert abs(s).max() < 3e-3 and s[0] == 0.0 and abs(s[-1]) < 1e-12
     a = np.diff(s, 2) * 250.0 ** 2
     assert abs(a).max() < 4.0  # m/s^2: the hardware's inertia stays a few hundred N at most
+
+
+def test_each_axis_s_own_servo_is_recovered(lab):
+    """The aux slower than the legs, each leg its own: every axis' model and values, noise-free."""
+    lags = [0.005, 0.0, 0.002, 0.0, 0.001, 0.003, 0.0]
+    bws = [15.0, 30.0, None, 40.0, 25.0, None, None]
+    zetas = [0.5, 0.7, 0.7, 0.4, 0.8, 0.7, 0.7]
+    r = fit_response(*_probe(lab, delay=0.004, servo_lag=lags, servo_bandwidth=bws, servo_damping_ratio=zetas))
+    models = ["lag+second-order", "second-order", "lag", "second-order", "lag+second-order", "lag", "delay"]
+    assert list(r.model) == models
+    assert r.delay == pytest.approx(0.004, abs=2e-6)
+    np.testing.assert_allclose(r.lag, lags, atol=2e-6)
+    for k, bw in enumerate(bws):
+        if bw is not None:
+            assert r.bandwidth[k] == pytest.approx(bw, rel=1e-4)
+            assert r.damping_ratio[k] == pytest.approx(zetas[k], rel=1e-4)
+        else:
+            assert r.bandwidth[k] is None
+
+
+def test_through_jitter_and_noise_the_fit_predicts_each_axis(lab):
+    """A third-order servo (a 3 ms lag and a 25 Hz mode) behind 6 ms, each command's delay varying
+    by +-0.3 ms, the encoders noisy: whatever model the data support, it replays the jitter-free
+    lab's motion to within 1 % of it (the jitter's own part), and the delay it amounts to at low
+    frequency is the lab's within 0.3 ms."""
+    truth = {"delay": 0.006, "servo_lag": 0.003, "servo_bandwidth": 25.0, "servo_damping_ratio": 0.7}
+    r = fit_response(*_probe(lab, noise=True, jitter=3e-4, **truth))
+    cmd_t, cmd_q, t, fb = _probe(lab, **truth)  # the same lab, without jitter or noise
+    err = replay(r, cmd_t, cmd_q, t) - fb
+    assert np.sqrt(np.mean(err ** 2)) < 0.01 * np.std(cmd_q[:, 0])
+    want = 0.006 + 0.003 + 2 * 0.7 / (2 * np.pi * 25.0)
+    np.testing.assert_allclose(r.effective_delays, want, atol=3e-4)
+    assert r.problems(250.0) == []
+
+
+def test_a_miswired_axis_is_named(lab):
+    """Leg 3's feedback is leg 4's (swapped encoders): the fit explains too little of leg 3's motion,
+    and the problems name it and the share."""
+    cmd_t, cmd_q, t, fb = _probe(lab, delay=0.004)
+    fb[:, 3] = fb[:, 4][::-1]
+    r = fit_response(cmd_t, cmd_q, t, fb)
+    problems = r.problems(250.0)
+    assert len(problems) == 1 and problems[0].startswith("l3: the fit's residual is")

@@ -225,7 +225,7 @@ def test_contact_run_then_sigterm(lab, tmp_path):
     if os.geteuid() == 0:  # the priority asked for was granted, and the log says so
         assert meta["realtime"] == meta["config"]["realtime"] == 10
     assert meta["cpus"] == meta["config"]["cpus"] == [cpu]
-    assert [e["event"] for e in events][-3:] == ["hold", "held", "end"]
+    assert [e["event"] for e in events][-3:] == ["stop", "held", "end"]  # (told to stop: no hold)
     # the loop's timing in the summary is the log's: its latest wake-up, and the commands sent
     # after the drives' transport delay had passed (compute + lateness: sent since the deadline)
     assert summary["lateness_max_us"] == pytest.approx(cols["lateness"].max() * 1e6, abs=1e-3)
@@ -362,7 +362,9 @@ def test_a_resume_takes_the_loop_built_at_rest_out_of_the_schedule(lab, tmp_path
     assert not th.is_alive()
     cols, meta, events, summary = read_run_log(log)
     reasons = [e["reason"] for e in events if e["event"] == "hold"]
-    assert reasons[0].startswith("operator input chaser: not finite") and reasons[1:] == ["stop: end of run"], reasons
+    assert reasons[0].startswith("operator input chaser: not finite") and len(reasons) == 1, reasons
+    assert [e["reason"] for e in events if e["event"] == "stop"] == ["stop: end of run"]  # (a clean end)
+    assert summary["holds"] == [{"t": h["t"], "reason": h["reason"]} for h in events if h["event"] == "hold"]
     # two builds, both at normal priority: the move's, before the schedule, and the held run's, where
     # it stood, after a tick
     assert [(b["mode"], b["in_tick"], b["policy"]) for b in builds] == [("move", False, os.SCHED_OTHER),
@@ -394,7 +396,7 @@ def test_live_view_beside_a_lab_run(lab, tmp_path):
     assert rt.wait() == 0, "\n".join(rt.lines)
     _, _, _, summary = read_run_log(log)
     assert summary["ended"] == "end of run" and summary["fault"] is None
-    assert [h["reason"] for h in summary["holds"]] == ["stop: end of run"]  # the end's own stop, no other
+    assert summary["holds"] == []  # a clean end is no hold
 
 
 @pytest.mark.realtime
@@ -818,7 +820,8 @@ def test_a_default_run_measures_the_lab_then_docks(lab, tmp_path):
     assert kinds.index("response") < kinds.index("calibrated")
     response = next(e for e in events if e["event"] == "response")["chaser"]
     # over the network the drives' stamps are the emulator's clock: the delay to a millisecond
-    assert response["delay"] == pytest.approx(0.008, abs=1e-3) and response["lag"] == pytest.approx(0.004, abs=1e-3)
+    assert response["delay"] == pytest.approx(0.008, abs=1e-3)
+    assert response["lag"] == pytest.approx([0.004] * 7, abs=1e-3)  # (each axis its own)
     calibrated = next(e for e in events if e["event"] == "calibrated")
     # each force is paired with the penetration of its own time (the drives' stamps, the sensors'
     # filter): timed by the ticks, the feedback a period older than the force reads as less damping

@@ -168,13 +168,19 @@ NB_MODULE(_native, m) {
     EXPORT(U_PL); EXPORT(U_F); EXPORT(U_H); EXPORT(U_SIZE);
     EXPORT(C_RL0); EXPORT(C_PL0); EXPORT(C_RPS); EXPORT(C_XSP); EXPORT(C_PI); EXPORT(C_G); EXPORT(C_ZERO);
     EXPORT(C_CPU); EXPORT(C_PLATE); EXPORT(C_SIZE);
-    EXPORT(M_N); EXPORT(M_R); EXPORT(M_P); EXPORT(M_SV); EXPORT(M_SC); EXPORT(M_T); EXPORT(M_W);
+    EXPORT(M_N); EXPORT(M_R); EXPORT(M_P); EXPORT(M_Q); EXPORT(M_SV); EXPORT(M_SC); EXPORT(M_T); EXPORT(M_W);
+    EXPORT(M_WQ); EXPORT(M_WS); EXPORT(MOTION_SIZE);
     EXPORT(A_N); EXPORT(A_YV); EXPORT(A_TY); EXPORT(A_Y); EXPORT(A_LV); EXPORT(A_TL); EXPORT(A_QL); EXPORT(A_VL);
     EXPORT(A_S); EXPORT(A_MC); EXPORT(A_T);
     EXPORT(NOISE_WRENCH); EXPORT(NOISE_ENCODER); EXPORT(NOISE_SIDE); EXPORT(NOISE_SIZE);
     EXPORT(K_RC); EXPORT(K_PC); EXPORT(K_RT); EXPORT(K_PT); EXPORT(K_TIP); EXPORT(K_FACE); EXPORT(K_N);
-    EXPORT(K_HALF); EXPORT(K_LAW); EXPORT(K_K); EXPORT(K_C); EXPORT(K_MU); EXPORT(K_SLIP); EXPORT(K_SIZE);
-    EXPORT(SERVO_LAG); EXPORT(SERVO_OMEGA); EXPORT(SERVO_ZETA);
+    EXPORT(K_HALF); EXPORT(K_LAW); EXPORT(K_MU); EXPORT(K_SLIP); EXPORT(K_SIZE);
+    EXPORT(LAW_KIND); EXPORT(LAW_K); EXPORT(LAW_C); EXPORT(LAW_EXPONENT); EXPORT(LAW_DEPTH); EXPORT(LAW_RESTITUTION);
+    EXPORT(LAW_SIZE); EXPORT(LAW_LINEAR); EXPORT(LAW_POWER); EXPORT(LAW_STIFFENING); EXPORT(LAW_FLORES);
+    EXPORT(CONTACT_STATE); m.attr("FLORES_ONSET") = FLORES_ONSET;
+    EXPORT(SERVO_LAG); EXPORT(SERVO_OMEGA); EXPORT(SERVO_ZETA); EXPORT(SERVO_AXES);
+    EXPORT(MODEL_A1); EXPORT(MODEL_AN); EXPORT(MODEL_A3); EXPORT(MODEL_C0); EXPORT(MODEL_CN); EXPORT(MODEL_N);
+    EXPORT(MODEL_D0); EXPORT(MODEL_MU); EXPORT(MODEL_SLIP); EXPORT(MODEL_SIZE);
     EXPORT(BAND_TOL); EXPORT(MET_TOL);
     // pack_geometry's array: each part's offset, and the scalars' places from GEO_SC
     m.attr("GEO_AXIS_LOCAL") = G::AXIS_LOCAL; m.attr("GEO_AXIS") = G::AXIS; m.attr("GEO_MROT") = G::MROT;
@@ -551,7 +557,7 @@ NB_MODULE(_native, m) {
         std::copy(P(Rb, 9), Rb.data() + 9, R2);
         std::copy(P(Lb, 3), Lb.data() + 3, L2);
         Body a{c1, v1, R1, L1, P(Iia, 9), ma}, b{c2, v2, R2, L2, P(Iib, 9), mb};
-        substep_pair(a, b, P(held_a, 6), P(held_b, 6), face_of(tip, face, normal, half), P(theta, 7),
+        substep_pair(a, b, P(held_a, 6), P(held_b, 6), face_of(tip, face, normal, half), P(theta, MODEL_SIZE),
                      P(Phi_h, 36), P(Gam_h, 18), P(Phi_2, 36), P(Gam_2, 18), P(origin, 3), h, n, mean);
         return nb::make_tuple(array(c1, {3}), array(v1, {3}), array(R1, {3, 3}), array(L1, {3}), array(c2, {3}),
                               array(v2, {3}), array(R2, {3, 3}), array(L2, {3}), array(mean, {6}));
@@ -573,7 +579,12 @@ NB_MODULE(_native, m) {
                         P(out, 6));
         },
         "R_B"_a, "c_B"_a, "R_0L"_a, "p_0L"_a, "R_BP"_a, "p_BP"_a, "pw"_a, "Rw"_a, "dt"_a, "out"_a.noconvert());
-    m.def("normal_force", &normal_force, "exponent"_a, "stiffness"_a, "damping"_a, "d"_a, "dd"_a);
+    m.def(
+        "model_force", [](const In& theta, double s, double ds) { return model_force(P(theta, MODEL_SIZE), s, ds); },
+        "theta"_a, "s"_a, "ds"_a);
+    m.def(
+        "law_force", [](const In& law, double d, double dd, double v0) { return law_force(P(law, LAW_SIZE), d, dd, v0); },
+        "law"_a, "d"_a, "dd"_a, "v0"_a = 0.0);
 
     // --- the servo and the commanded history --------------------------------------------------------------
     m.def("servo_step_matrix", [](double lag, double omega, double zeta, double h) {
@@ -592,10 +603,13 @@ NB_MODULE(_native, m) {
         "B"_a.noconvert(), "head"_a, "width"_a, "k"_a);
     m.def(
         "cmd_push",
-        [](Out& B, double t, const In& R, const In& p) { return cmd_push(P(B, M_T + 1), B.size(), t, P(R, 9), P(p, 3)); },
-        "B"_a.noconvert(), "t"_a, "R"_a, "p"_a);
+        [](Out& B, double t, const In& R, const In& p, const In& q) {
+            return cmd_push(P(B, M_T + 1), B.size(), t, P(R, 9), P(p, 3), P(q, 7));
+        },
+        "B"_a.noconvert(), "t"_a, "R"_a, "p"_a, "q"_a);
     m.def(
-        "cmd_motion", [](Out& B, double t, double dt, Out& out) { cmd_motion(P(B, M_T + 1), B.size(), t, dt, P(out, 12)); },
+        "cmd_motion",
+        [](Out& B, double t, double dt, Out& out) { cmd_motion(P(B, M_T + 1), B.size(), t, dt, P(out, MOTION_SIZE)); },
         "B"_a.noconvert(), "t"_a, "dt"_a, "out"_a.noconvert());
 
     // --- the emulated lab -------------------------------------------------------------------------------
@@ -628,7 +642,7 @@ NB_MODULE(_native, m) {
         "axes_reached",
         [](Out& B, double t, const In& servo, double extrapolate, const In& acc, nb::handle use_acc, Out& out) {
             bool ua = truth(use_acc);
-            axes_reached(P(B, A_T + 8), B.size(), t, P(servo, 3), extrapolate, ua ? P(acc, 7) : acc.data(), ua,
+            axes_reached(P(B, A_T + 8), B.size(), t, P(servo, SERVO_AXES), extrapolate, ua ? P(acc, 7) : acc.data(), ua,
                          P(out, 7));
         },
         "B"_a.noconvert(), "t"_a, "servo"_a, "extrapolate"_a, "acc"_a, "use_acc"_a, "out"_a.noconvert());
@@ -636,13 +650,20 @@ NB_MODULE(_native, m) {
         "axes_replay",
         [](Out& B, const In& times, const In& servo, Out& out) {
             size_t n = times.size();
-            axes_replay(P(B, A_T + 8), B.size(), times.data(), n, P(servo, 3), P(out, 7 * n));
+            axes_replay(P(B, A_T + 8), B.size(), times.data(), n, P(servo, SERVO_AXES), P(out, 7 * n));
         },
         "B"_a.noconvert(), "times"_a, "servo"_a, "out"_a.noconvert());
     m.def(
+        "servo_replay",
+        [](const In& T, const In& U, const In& S, double delay, const In& servo, Out& out) {
+            size_t n = T.size(), m = S.size();
+            servo_replay(T.data(), P(U, n), n, S.data(), m, delay, P(servo, 3), P(out, m));
+        },
+        "T"_a, "U"_a, "S"_a, "delay"_a, "servo"_a, "out"_a.noconvert());
+    m.def(
         "emulate_contact",
         [](double t, const In& stc, const In& stt, const In& k, Out& prev, Out& out) {
-            emulate_contact(t, P(stc, U_SIZE), P(stt, U_SIZE), P(k, K_SIZE), P(prev, 6), P(out, 14));
+            emulate_contact(t, P(stc, U_SIZE), P(stt, U_SIZE), P(k, K_SIZE), P(prev, CONTACT_STATE), P(out, 14));
         },
         "t"_a, "stc"_a, "stt"_a, "k"_a, "prev"_a.noconvert(), "out"_a.noconvert());
     m.def(
@@ -653,11 +674,11 @@ NB_MODULE(_native, m) {
            Out& out, const In& noise, nb::handle noisy, const In& sd, const In& resolution, const In& bias_c,
            const In& bias_t, I64& counts_c, I64& counts_t, Out& wrench_c, Out& wrench_t) {
             bool uc = truth(use_c), ut = truth(use_t), ny = truth(noisy);
-            LabSide c{P(Bc, A_T + 8), Bc.size(), P(servo_c, 3), ext_c, uc ? P(acc_c, 7) : acc_c.data(), uc,
+            LabSide c{P(Bc, A_T + 8), Bc.size(), P(servo_c, SERVO_AXES), ext_c, uc ? P(acc_c, 7) : acc_c.data(), uc,
                       P(stc, U_SIZE), P(geoc, G::SIZE), P(cstc, C_SIZE)};
-            LabSide g{P(Bt, A_T + 8), Bt.size(), P(servo_t, 3), ext_t, ut ? P(acc_t, 7) : acc_t.data(), ut,
+            LabSide g{P(Bt, A_T + 8), Bt.size(), P(servo_t, SERVO_AXES), ext_t, ut ? P(acc_t, 7) : acc_t.data(), ut,
                       P(stt, U_SIZE), P(geot, G::SIZE), P(cstt, C_SIZE)};
-            return emulate_pair(t, c, g, P(k, K_SIZE), P(prev, 6), truth(contact), P(out, 14), P(noise, NOISE_SIZE),
+            return emulate_pair(t, c, g, P(k, K_SIZE), P(prev, CONTACT_STATE), truth(contact), P(out, 14), P(noise, NOISE_SIZE),
                                 ny, ny ? P(sd, 6) : sd.data(), ny ? P(resolution, 6) : resolution.data(),
                                 P(bias_c, 6), P(bias_t, 6), P(counts_c, 7), P(counts_t, 7), P(wrench_c, 6),
                                 P(wrench_t, 6));
@@ -780,7 +801,7 @@ NB_MODULE(_native, m) {
             const double* x = P(X, X_SIZE);
             if (at < 0 || static_cast<size_t>(at + 7) > row.size())
                 throw std::invalid_argument("at: the joints do not fit in the row");
-            bool full = cmd_push(P(B, M_T + 1), B.size(), t, x + X_RW, x + X_PW);
+            bool full = cmd_push(P(B, M_T + 1), B.size(), t, x + X_RW, x + X_PW, x + X_Q);
             const double* k = P(cst, C_SIZE);
             int64_t first = gate_counts(x + X_Q, 7, P(lo, 7), P(hi, 7), tol, k + C_ZERO, k + C_CPU, P(counts, 7));
             for (int i = 0; i < 7; ++i) row.data()[at + i] = x[X_Q + i];

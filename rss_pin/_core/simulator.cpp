@@ -191,12 +191,20 @@ bool pair_advance_held(const Face& f, Body& a, Body& b, const double* Wa, const 
     return true;
 }
 
+double model_force(const double* theta, double s, double ds) {
+    if (!(s > 0.0)) return 0.0;
+    double n = theta[MODEL_N];
+    double sn = theta[MODEL_AN] != 0.0 || theta[MODEL_CN] != 0.0 ? (n == 1.5 ? s * std::sqrt(s) : std::pow(s, n)) : 0.0;
+    double f = theta[MODEL_A1] * s + theta[MODEL_AN] * sn + theta[MODEL_A3] * s * s * s +
+               ds * (theta[MODEL_C0] + theta[MODEL_CN] * sn);
+    return std::max(0.0, f);
+}
+
 void model_contact(const double* ca, const double* va, const double* Ra, const double* La, const double* Iia,
                    const double* cb, const double* vb, const double* Rb, const double* Lb, const double* Iib,
                    const Face& fc, const double* theta, double* Wa, double* Wb) {
-    // theta = [k, c, b, n, d0, mu, slip]: with n = 0 the linear f = max(0, k d + c d' + b) once
-    // k d + b > 0, else the power law f = max(0, s^n (k + c d')) once s = d - d0 > 0; Coulomb's
-    // friction mu f against the tip's slip, regularised below slip [m/s]
+    // theta (MODEL_SIZE): the contact model f = max(0, a1 s + an s^n + a3 s^3 + s' (c0 + cn s^n)) once
+    // s = d - d0 > 0, and Coulomb's friction mu f against the tip's slip, regularised below slip [m/s]
     for (int i = 0; i < 6; ++i) Wa[i] = Wb[i] = 0.0;
     double rx[3], x[3], f0[3], n[3];
     mv3(Ra, fc.tip, rx);
@@ -206,8 +214,8 @@ void model_contact(const double* ca, const double* va, const double* Ra, const d
     mv3(Rb, fc.normal, n);
     double fx[3] = {f0[0] - x[0], f0[1] - x[1], f0[2] - x[2]};
     double d = dot3(fx, n);
-    double k = theta[0], cc = theta[1], b = theta[2], nexp = theta[3], d0 = theta[4];
-    if ((nexp == 0.0 ? k * d + b : d - d0) <= 0.0) return;
+    double sd = d - theta[MODEL_D0];
+    if (!(sd > 0.0)) return;
     double xf[3] = {x[0] - f0[0], x[1] - f0[1], x[2] - f0[2]};
     double xn = dot3(xf, n);
     double off[3], loc[3];
@@ -227,17 +235,17 @@ void model_contact(const double* ca, const double* va, const double* Ra, const d
     for (int i = 0; i < 3; ++i) vf[i] = vb[i] + t[i];
     double rel[3] = {vf[0] - vx[0], vf[1] - vx[1], vf[2] - vx[2]};
     double dd = dot3(rel, n);
-    double f = nexp == 0.0 ? k * d + cc * dd + b : std::pow(d - d0, nexp) * (k + cc * dd);
+    double f = model_force(theta, sd, dd);
     if (f <= 0.0) return;
     double F[3] = {f * n[0], f * n[1], f * n[2]};
-    double mu = theta[5];
+    double mu = theta[MODEL_MU];
     if (mu > 0.0) {
         double rn = dot3(rel, n);
         double slip[3];
         for (int i = 0; i < 3; ++i) slip[i] = -(rel[i] - rn * n[i]);
         double s = std::sqrt(dot3(slip, slip));
         if (s > 0.0) {
-            double c = mu * f / std::max(s, theta[6]);
+            double c = mu * f / std::max(s, theta[MODEL_SLIP]);
             for (int i = 0; i < 3; ++i) F[i] = F[i] - c * slip[i];
         }
     }
@@ -361,36 +369,54 @@ inline void mv4(const double* M, const double* z, double* y) {
     }
 }
 
-// the servo's output deviations (6,) at tq within the tick that ends at T[k]
+// axis c's step matrix for a step of h: its own cache (35 values an axis from ``cache``), or the
+// axis before's when their servos agree
+const double* axis_step(double* B, int cache, const double* servo, int c, double h, const double* before) {
+    const double* s = servo + 3 * c;
+    if (c > 0 && before != nullptr && s[0] == s[-3] && s[1] == s[-2] && s[2] == s[-1]) return before;
+    return cached_step_at(B, cache + 35 * c, s[SERVO_LAG], s[SERVO_OMEGA], s[SERVO_ZETA], h);
+}
+
+// each joint's servo output deviation (7,) at tq within the tick that ends at T[k]
 void servo_lead(double* B, const double* T, const double* V, int64_t n, int64_t k, double tq, double* out) {
-    for (int i = 0; i < 6; ++i) out[i] = 0.0;
+    for (int i = 0; i < 7; ++i) out[i] = 0.0;
     if (k < 1 || k >= n) return;
-    double lag = B[M_SV], omega = B[M_SV + 1], zeta = B[M_SV + 2];
+    const double* servo = B + M_SV;
     double h = tq - T[k - 1];
     double z[4], y[4];
-    if (h >= T[k] - T[k - 1]) {
-        for (int i = 0; i < 6; ++i) {
-            z[0] = V[M_W * k + 6 + 3 * i];
-            z[1] = V[M_W * k + 7 + 3 * i];
-            z[2] = V[M_W * k + 8 + 3 * i];
-            out[i] = servo_output(omega, z);
+    bool whole = h >= T[k] - T[k - 1];
+    const double* M = nullptr;
+    for (int i = 0; i < 7; ++i) {
+        const double* s = servo + 3 * i;
+        if (s[SERVO_LAG] <= 0.0 && s[SERVO_OMEGA] <= 0.0) {
+            M = nullptr;
+            continue;
         }
-        return;
-    }
-    const double* M = cached_step_at(B, M_SC, lag, omega, zeta, h);
-    for (int i = 0; i < 6; ++i) {
-        z[0] = V[M_W * (k - 1) + 6 + 3 * i];
-        z[1] = V[M_W * (k - 1) + 7 + 3 * i];
-        z[2] = V[M_W * (k - 1) + 8 + 3 * i];
-        z[3] = V[M_W * k + i];
+        const double* e = V + M_W * (whole ? k : k - 1) + M_WS + 3 * i;
+        z[0] = e[0];
+        z[1] = e[1];
+        z[2] = e[2];
+        if (whole) {
+            out[i] = servo_output(s[SERVO_OMEGA], z);
+            continue;
+        }
+        M = axis_step(B, M_SC, servo, i, h, M);
+        z[3] = V[M_W * k + M_WQ + i];
         mv4(M, z, y);
-        out[i] = servo_output(omega, y);
+        out[i] = servo_output(s[SERVO_OMEGA], y);
     }
+}
+
+bool any_servo(const double* servo) {
+    // (whether any joint has a servo: without one, the commanded motion is the reached one)
+    for (int i = 0; i < 7; ++i)
+        if (servo[3 * i + SERVO_LAG] > 0.0 || servo[3 * i + SERVO_OMEGA] > 0.0) return true;
+    return false;
 }
 
 }  // namespace
 
-bool cmd_push(double* B, size_t size, double t, const double* R, const double* p) {
+bool cmd_push(double* B, size_t size, double t, const double* R, const double* p, const double* q) {
     int64_t cap = (static_cast<int64_t>(size) - M_T) / (1 + M_W);
     int64_t n = static_cast<int64_t>(B[M_N]);
     if (n < 0 || n >= cap) throw std::invalid_argument("the commanded history is full (grow it: _kernels.grown)");
@@ -401,22 +427,31 @@ bool cmd_push(double* B, size_t size, double t, const double* R, const double* p
         double h = t - T[n - 1];
         double v[6];
         body_twist(B + M_R, B + M_P, R, p, h, v);
-        double lag = B[M_SV], omega = B[M_SV + 1], zeta = B[M_SV + 2];
         for (int i = 0; i < 6; ++i) V[M_W * n + i] = v[i];
-        if ((lag > 0.0 || omega > 0.0) && h > 0.0) {
-            const double* M = cached_step_at(B, M_SC, lag, omega, zeta, h);
+        double* rates = V + M_W * n + M_WQ;
+        for (int i = 0; i < 7; ++i) rates[i] = h > 0.0 ? (q[i] - B[M_Q + i]) / h : 0.0;
+        const double* servo = B + M_SV;
+        if (h > 0.0 && any_servo(servo)) {
             double z[4], y[4];
-            for (int i = 0; i < 6; ++i) {
-                double* e = V + M_W * (n - 1) + 6 + 3 * i;
-                if (n == 1) servo_steady(lag, omega, zeta, v[i], e);
+            const double* M = nullptr;
+            for (int i = 0; i < 7; ++i) {
+                const double* s = servo + 3 * i;
+                if (s[SERVO_LAG] <= 0.0 && s[SERVO_OMEGA] <= 0.0) {
+                    M = nullptr;
+                    continue;
+                }
+                M = axis_step(B, M_SC, servo, i, h, M);
+                double* e = V + M_W * (n - 1) + M_WS + 3 * i;
+                if (n == 1) servo_steady(s[SERVO_LAG], s[SERVO_OMEGA], s[SERVO_ZETA], rates[i], e);
                 z[0] = e[0];
                 z[1] = e[1];
                 z[2] = e[2];
-                z[3] = v[i];
+                z[3] = rates[i];
                 mv4(M, z, y);
-                V[M_W * n + 6 + 3 * i] = y[0];
-                V[M_W * n + 7 + 3 * i] = y[1];
-                V[M_W * n + 8 + 3 * i] = y[2];
+                double* out = V + M_W * n + M_WS + 3 * i;
+                out[0] = y[0];
+                out[1] = y[1];
+                out[2] = y[2];
             }
         }
     }
@@ -424,18 +459,19 @@ bool cmd_push(double* B, size_t size, double t, const double* R, const double* p
     B[M_N] = static_cast<double>(n + 1);
     for (int i = 0; i < 3; ++i) B[M_P + i] = p[i];
     for (int i = 0; i < 9; ++i) B[M_R + i] = R[i];
+    for (int i = 0; i < 7; ++i) B[M_Q + i] = q[i];
     return n + 1 == cap;
 }
+
+bool any_servo_of(const double* B) { return any_servo(B + M_SV); }
 
 void cmd_motion(double* B, size_t size, double t, double dt, double* out) {
     int64_t cap = (static_cast<int64_t>(size) - M_T) / (1 + M_W);
     int64_t n = static_cast<int64_t>(B[M_N]);
     const double* T = B + M_T;
     const double* V = B + M_T + cap;
-    if (n == 0) {  // nothing commanded yet: at rest
-        for (int c = 0; c < 12; ++c) out[c] = 0.0;
-        return;
-    }
+    for (int c = 0; c < MOTION_SIZE; ++c) out[c] = 0.0;
+    if (n == 0) return;  // nothing commanded yet: at rest
     int64_t j = n - 1;
     while (j > 2 && T[j] > t + 1e-12) --j;
     if (j > 8) {
@@ -459,31 +495,31 @@ void cmd_motion(double* B, size_t size, double t, double dt, double* out) {
             out[6 + c] = (V[M_W * j + c] - V[M_W * before + c]) / dt;
         }
     }
-    if (B[M_SV] > 0.0 || B[M_SV + 1] > 0.0) {
-        // the servo's output deviation at t, a tick before and two: v over each interval gains its change
-        double e0[6], e1[6], e2[6];
+    if (any_servo(B + M_SV)) {
+        // each joint's servo deviation at t, a tick before and two: the rate over each interval, its change
+        double e0[7], e1[7], e2[7];
         if (inside) {
             servo_lead(B, T, V, n, j + 1, t, e0);
             servo_lead(B, T, V, n, j, t - dt, e1);
             if (j >= 2)
                 servo_lead(B, T, V, n, j - 1, t - 2.0 * dt, e2);
             else
-                std::copy(e1, e1 + 6, e2);
+                std::copy(e1, e1 + 7, e2);
         } else {
             servo_lead(B, T, V, n, j, T[j], e0);
             if (j >= 1)
                 servo_lead(B, T, V, n, j - 1, T[j - 1], e1);
             else
-                std::copy(e0, e0 + 6, e1);
+                std::copy(e0, e0 + 7, e1);
             if (j >= 2)
                 servo_lead(B, T, V, n, j - 2, T[j - 2], e2);
             else
-                std::copy(e1, e1 + 6, e2);
+                std::copy(e1, e1 + 7, e2);
         }
-        for (int c = 0; c < 6; ++c) {
+        for (int c = 0; c < 7; ++c) {
             double d0 = (e0[c] - e1[c]) / dt, d1 = (e1[c] - e2[c]) / dt;
-            out[c] += d0;
-            out[6 + c] += (d0 - d1) / dt;
+            out[12 + c] = d0;
+            out[19 + c] = (d0 - d1) / dt;
         }
     }
 }
@@ -644,14 +680,17 @@ inline double servo_rate(const double* B, int c, double u, double lag, double om
     return (u - B[A_S + 3 * c]) / lag;
 }
 
+inline bool servo_none(const double* s) { return s[SERVO_LAG] <= 0.0 && s[SERVO_OMEGA] <= 0.0; }
+
 }  // namespace
 
 void axes_reached(double* B, size_t size, double t, const double* servo, double extrapolate, const double* acc,
                   bool use_acc, double* out) {
-    double lag = servo[SERVO_LAG], omega = servo[SERVO_OMEGA], zeta = servo[SERVO_ZETA];
     double u[7], r[7];
     double* y = B + A_Y;
-    if (lag <= 0.0 && omega <= 0.0) {
+    bool any = false;
+    for (int c = 0; c < 7; ++c) any = any || !servo_none(servo + 3 * c);
+    if (!any) {
         axes_stream(B, size, t, extrapolate, u, r);
         y = u;
     } else if (B[A_YV] == 0.0) {
@@ -661,18 +700,19 @@ void axes_reached(double* B, size_t size, double t, const double* servo, double 
         axes_stream(B, size, t, extrapolate, u, r);
         double z[3];
         for (int c = 0; c < 7; ++c) {
-            servo_steady(lag, omega, zeta, (u[c] - before[c]) / 1e-3, z);
+            const double* s = servo + 3 * c;
+            servo_steady(s[SERVO_LAG], s[SERVO_OMEGA], s[SERVO_ZETA], (u[c] - before[c]) / 1e-3, z);
             B[A_S + 3 * c] = u[c] + z[0];
             B[A_S + 3 * c + 1] = u[c] + z[1];
             B[A_S + 3 * c + 2] = z[2];
-            y[c] = u[c] + servo_output(omega, z);
+            y[c] = u[c] + servo_output(s[SERVO_OMEGA], z);
         }
         B[A_YV] = 1.0;
         B[A_TY] = t;
     } else {
         if (B[A_TY] < t) {
             // segment by segment of the stream between the last time and t, each of constant slope
-            // (before axes_stream drops the targets that t has passed)
+            // (before axes_stream drops the targets that t has passed); each axis through its own servo
             double t0 = B[A_TY];
             double u0[7], u1[7], z[4], zz[4];
             stream_value(B, size, t0, extrapolate, u0);
@@ -680,9 +720,18 @@ void axes_reached(double* B, size_t size, double t, const double* servo, double 
                 double t1 = std::min(next_target(B, t0), t);
                 stream_value(B, size, t1, extrapolate, u1);
                 double h = t1 - t0;
-                const double* M = cached_step_at(B, A_MC, lag, omega, zeta, h);
+                const double* M = nullptr;
                 for (int c = 0; c < 7; ++c) {
+                    const double* s = servo + 3 * c;
                     int at = A_S + 3 * c;
+                    if (servo_none(s)) {
+                        B[at] = B[at + 1] = y[c] = u1[c];
+                        B[at + 2] = 0.0;
+                        u0[c] = u1[c];
+                        M = nullptr;
+                        continue;
+                    }
+                    M = axis_step(B, A_MC, servo, c, h, M);
                     z[0] = B[at] - u0[c];
                     z[1] = B[at + 1] - u0[c];
                     z[2] = B[at + 2];
@@ -691,7 +740,7 @@ void axes_reached(double* B, size_t size, double t, const double* servo, double 
                     B[at] = u1[c] + zz[0];
                     B[at + 1] = u1[c] + zz[1];
                     B[at + 2] = zz[2];
-                    y[c] = u1[c] + servo_output(omega, zz);
+                    y[c] = u1[c] + servo_output(s[SERVO_OMEGA], zz);
                     u0[c] = u1[c];
                 }
                 t0 = t1;
@@ -718,7 +767,8 @@ void axes_reached(double* B, size_t size, double t, const double* servo, double 
     }
     double h = t - B[A_TL];
     for (int c = 0; c < 7; ++c) {
-        double ry = (lag <= 0.0 && omega <= 0.0) ? r[c] : servo_rate(B, c, u[c], lag, omega);
+        const double* s = servo + 3 * c;
+        double ry = servo_none(s) ? r[c] : servo_rate(B, c, u[c], s[SERVO_LAG], s[SERVO_OMEGA]);
         double e = y[c] - ql[c] - ry * h;
         double a = acc[c];
         double v = ry + std::copysign(std::min(std::fabs(e) / h, std::sqrt(a * std::fabs(e))), e);
@@ -727,6 +777,62 @@ void axes_reached(double* B, size_t size, double t, const double* servo, double 
         out[c] = ql[c];
     }
     B[A_TL] = t;
+}
+
+void servo_replay(const double* T, const double* U, size_t n, const double* S, size_t m, double delay,
+                  const double* servo, double* out) {
+    if (n == 0 || m == 0) return;
+    double lag = servo[SERVO_LAG], omega = servo[SERVO_OMEGA], zeta = servo[SERVO_ZETA];
+    bool none = lag <= 0.0 && omega <= 0.0;
+    size_t j = 0;  // the first knot after the last time asked for (times increase)
+    auto value = [&](double t) {
+        double tt = t - delay;
+        if (tt <= T[0]) return U[0];
+        if (tt >= T[n - 1]) return U[n - 1];
+        while (j > 0 && T[j - 1] > tt) --j;
+        while (j < n && T[j] <= tt) ++j;
+        return U[j - 1] + (U[j] - U[j - 1]) * (tt - T[j - 1]) / (T[j] - T[j - 1]);
+    };
+    auto next_knot = [&](double t) {  // the first knot time after t, on the sample's clock (compared there)
+        size_t k = j > 0 ? j - 1 : 0;
+        while (k < n && T[k] + delay <= t) ++k;
+        return k < n ? T[k] + delay : INF;
+    };
+    double cache[35] = {0};
+    double t0 = S[0];
+    double u0 = value(t0);
+    double y1 = u0, x = u0, xd = 0.0;
+    if (!none) {  // at rest in the steady state of the stream's slope before the first sample
+        double z[3];
+        servo_steady(lag, omega, zeta, (u0 - value(t0 - 1e-3)) / 1e-3, z);
+        u0 = value(t0);
+        y1 = u0 + z[0];
+        x = u0 + z[1];
+        xd = z[2];
+    }
+    out[0] = none ? u0 : (omega > 0.0 ? x : y1);
+    for (size_t i = 1; i < m; ++i) {
+        double t1 = S[i];
+        if (none) {
+            out[i] = value(t1);
+            t0 = t1;
+            continue;
+        }
+        while (t0 < t1) {
+            double tb = std::min(next_knot(t0), t1);
+            double ub = value(tb);
+            double h = tb - t0;
+            const double* M = cached_step_at(cache, 0, lag, omega, zeta, h);
+            double z[4] = {y1 - u0, x - u0, xd, (ub - u0) / h}, zz[4];
+            mv4(M, z, zz);
+            y1 = ub + zz[0];
+            x = ub + zz[1];
+            xd = zz[2];
+            u0 = ub;
+            t0 = tb;
+        }
+        out[i] = omega > 0.0 ? x : y1;
+    }
 }
 
 void axes_replay(double* B, size_t size, const double* times, size_t n, const double* servo, double* out) {
@@ -762,11 +868,27 @@ void pair_frames(const double* stc, const double* stt, const double* k, Frames& 
 
 }  // namespace
 
-double normal_force(double exponent, double stiffness, double damping, double d, double dd) {
+double law_force(const double* law, double d, double dd, double v0) {
     if (d <= 0.0) return 0.0;
-    if (exponent == 0.0) return std::max(0.0, stiffness * d + damping * dd);
-    if (exponent == 1.5) return std::max(0.0, d * std::sqrt(d) * (stiffness + damping * dd));
-    return std::max(0.0, std::pow(d, exponent) * (stiffness + damping * dd));
+    double k = law[LAW_K], c = law[LAW_C];
+    switch (static_cast<int>(law[LAW_KIND])) {
+        case LAW_LINEAR:
+            return std::max(0.0, k * d + c * dd);
+        case LAW_STIFFENING: {
+            double s = d / law[LAW_DEPTH];
+            return std::max(0.0, k * d * (1.0 + s * s) + c * dd);
+        }
+        case LAW_FLORES: {
+            double e = law[LAW_RESTITUTION];
+            double dn = std::pow(d, law[LAW_EXPONENT]);
+            return std::max(0.0, k * dn * (1.0 + 8.0 * (1.0 - e) / (5.0 * e) * dd / std::max(v0, FLORES_ONSET)));
+        }
+        default: {
+            double n = law[LAW_EXPONENT];
+            double dn = n == 1.5 ? d * std::sqrt(d) : std::pow(d, n);
+            return std::max(0.0, dn * (k + c * dd));
+        }
+    }
 }
 
 void emulate_contact(double t, const double* stc, const double* stt, const double* k, double* prev, double* out) {
@@ -783,6 +905,11 @@ void emulate_contact(double t, const double* stc, const double* stt, const doubl
         dd = (d - prev[2]) / (t - prev[1]);
         for (int i = 0; i < 3; ++i) slip[i] = (local[i] - prev[3 + i]) / (t - prev[1]);
     }
+    // the contact's onset speed (Flores's law scales its damping by it): kept while the surfaces overlap
+    if (d <= 0.0)
+        prev[6] = 0.0;
+    else if (prev[6] <= 0.0)
+        prev[6] = std::max(dd, 0.0) > 0.0 ? dd : -1.0;  // (-1: touching, at no speed)
     prev[0] = 1.0;
     prev[1] = t;
     prev[2] = d;
@@ -793,7 +920,7 @@ void emulate_contact(double t, const double* stc, const double* stt, const doubl
     double worst = 0.0;
     for (int i = 0; i < 3; ++i) worst = std::max(worst, std::fabs(local[i] - ln * nS[i]));
     if (worst > k[K_HALF] || d <= 0.0) return;
-    double fn = normal_force(k[K_LAW], k[K_K], k[K_C], d, dd);
+    double fn = law_force(k + K_LAW, d, dd, prev[6]);
     if (fn <= 0.0) return;
     double Fv[3] = {fn * F.n[0], fn * F.n[1], fn * F.n[2]};
     double mu = k[K_MU];
@@ -891,14 +1018,55 @@ void leg_forces_unit(const double* st, const double* geo, const double* cst, con
     for (int i = 0; i < 6; ++i) out[i] = f[i];
 }
 
-int sense_unit(const double* q, double* st, const double* geo, const double* cst, const double* F_S, const double* v,
-               const double* a, const double* bias, const double* com_S, const double* R_B, double* out,
-               size_t n_out) {
+void joints_to_body(const double* st, const double* geo, const double* dq, double* out) {
+    // the legs' part through the inverse Jacobian's solve (the plate's twist in {C}: origin and
+    // angular velocity), the aux's as the carriage's motion; both in the plate's axes
+    Geo gm(geo);
+    const double* R = st + U_R;
+    const double* p = st + U_P;
+    double J[36], L[6], x[6];
+    inverse_jacobian(p, R, gm.base(), gm.top(), J, L);
+    if (solve6(J, dq + 1, x) == 0.0)
+        for (int i = 0; i < 6; ++i) x[i] = 0.0;
+    const double* a = gm.axis_local();
+    double rate = dq[0];
+    if (gm.revolute()) {
+        double axp[3];
+        cross3(a, p, axp);
+        for (int i = 0; i < 3; ++i) {
+            x[i] += axp[i] * rate;
+            x[3 + i] += a[i] * rate;
+        }
+    } else {
+        // the carriage slides along Mrot a in {0}, which is a in {C}'s axes
+        for (int i = 0; i < 3; ++i) x[i] += a[i] * rate;
+    }
+    mtv3(R, x, out);
+    mtv3(R, x + 3, out + 3);
+}
+
+int sense_unit(const double* q, double* st, const double* geo, const double* cst, const double* F_S, const double* v0,
+               const double* a0, const double* bias, const double* com_S, const double* R_B, double* out,
+               size_t n_out, const double* joint_motion) {
     double pw[3], Rw[9];
     int status = place_unit(q, st, geo, cst, pw, Rw);
     if (status) return status;
     for (int k = 0; k < 3; ++k) st[U_PW + k] = pw[k];
     for (int k = 0; k < 9; ++k) st[U_RW + k] = Rw[k];
+    double v[6], a[6];
+    for (int i = 0; i < 6; ++i) {
+        v[i] = v0[i];
+        a[i] = a0[i];
+    }
+    if (joint_motion != nullptr) {  // each joint's servo deviation, mapped onto the plate's body motion
+        double dv[6], da[6];
+        joints_to_body(st, geo, joint_motion, dv);
+        joints_to_body(st, geo, joint_motion + 7, da);
+        for (int i = 0; i < 6; ++i) {
+            v[i] += dv[i];
+            a[i] += da[i];
+        }
+    }
     double Fd[6];
     moving_wrench(cst, Rw, v, a, Fd);
     for (int i = 0; i < 6; ++i) out[i] = F_S[i] + Fd[i] - bias[i];
@@ -918,10 +1086,11 @@ int sense_unit(const double* q, double* st, const double* geo, const double* cst
 }
 
 int sense_side(const SenseSide& s, double t, double dt) {
-    double q[7], m[12];
+    double q[7], m[MOTION_SIZE];
     from_counts(s.counts, 7, s.cst + C_ZERO, s.cst + C_CPU, q);
     cmd_motion(s.B, s.size, t, dt, m);
-    return sense_unit(q, s.st, s.geo, s.cst, s.F_S, m, m + 6, s.bias, s.com, s.R_B, s.out, s.n_out);
+    return sense_unit(q, s.st, s.geo, s.cst, s.F_S, m, m + 6, s.bias, s.com, s.R_B, s.out, s.n_out,
+                      any_servo_of(s.B) ? m + 12 : nullptr);
 }
 
 void measure_pair(const double* stc, const double* stt, const double* Fc, const double* Ft, const double* k,

@@ -52,6 +52,8 @@ void pair_step_held(Body& a, Body& b, const double* Wa, const double* Wb, double
 bool pair_advance_held(const Face& f, Body& a, Body& b, const double* Wa, const double* Wb, double force, bool ready,
                        double meeting, double margin, const double* Phi, const double* Gam, const double* origin,
                        double h, double* U, double* fa, double* fb);
+// the contact model's normal force (theta: MODEL_SIZE values, layout.hpp) at s = d - d0 and its rate
+double model_force(const double* theta, double s, double ds);
 void model_contact(const double* ca, const double* va, const double* Ra, const double* La, const double* Iia,
                    const double* cb, const double* vb, const double* Rb, const double* Lb, const double* Iib,
                    const Face& f, const double* theta, double* Wa, double* Wb);
@@ -70,8 +72,12 @@ inline double servo_output(double omega, const double* z) { return omega > 0.0 ?
 
 // a history array [header (head), count at 0, times (cap), rows (cap x width)] of size n
 int64_t dropped(double* B, size_t size, int head, int width, int64_t k);
-bool cmd_push(double* B, size_t size, double t, const double* R, const double* p);
+// a commanded pose T_0P = (R, p) and its joints q [aux, l1..l6] for time t; the commanded motion at t
+// (MOTION_SIZE values: the plate's body twist and acceleration, each joint's servo deviation's rate and
+// acceleration); whether the history has any servo
+bool cmd_push(double* B, size_t size, double t, const double* R, const double* p, const double* q);
 void cmd_motion(double* B, size_t size, double t, double dt, double* out);
+bool any_servo_of(const double* B);
 
 int emulate_unit(const double* q, double t, double* st, const double* geo, const double* cst);
 bool axes_push(double* B, size_t size, double t, const double* q);
@@ -79,7 +85,15 @@ void axes_stream(double* B, size_t size, double t, double extrapolate, double* u
 void axes_reached(double* B, size_t size, double t, const double* servo, double extrapolate, const double* acc,
                   bool use_acc, double* out);
 void axes_replay(double* B, size_t size, const double* times, size_t n, const double* servo, double* out);
-double normal_force(double exponent, double stiffness, double damping, double d, double dd);
+// one axis' joint at the sample times S (m, increasing) under the targets U for the times T (n,
+// increasing; linear between them, held outside), after a delay and through the servo [lag, omega,
+// zeta], at rest in its steady state at the first sample -- as axes_reached replays them
+void servo_replay(const double* T, const double* U, size_t n, const double* S, size_t m, double delay,
+                  const double* servo, double* out);
+// the emulated contact's normal force: a law of LAW_SIZE values (layout.hpp) at the penetration d and
+// its rate, v0 the contact's onset speed (Flores's law; no less than FLORES_ONSET)
+constexpr double FLORES_ONSET = 0.01;
+double law_force(const double* law, double d, double dd, double v0);
 void emulate_contact(double t, const double* stc, const double* stt, const double* k, double* prev, double* out);
 
 // one side of the emulated lab (emulate_pair's arguments for it)
@@ -99,8 +113,13 @@ int emulate_pair(double t, const LabSide& c, const LabSide& tg, const double* k,
                  const double* bias_c, const double* bias_t, int64_t* counts_c, int64_t* counts_t, double* wrench_c,
                  double* wrench_t);
 
+// joint rates dq (7) as the plate's body twist at the state's pose (its Jacobians)
+void joints_to_body(const double* st, const double* geo, const double* dq, double* out);
+// the compensated reading at the joints q: the commanded body motion (v, a) plus, unless null, each
+// joint's servo deviation (its rates, then accelerations: 14) mapped onto the plate
 int sense_unit(const double* q, double* st, const double* geo, const double* cst, const double* F_S, const double* v,
-               const double* a, const double* bias, const double* com_S, const double* R_B, double* out, size_t n_out);
+               const double* a, const double* bias, const double* com_S, const double* R_B, double* out, size_t n_out,
+               const double* joint_motion = nullptr);
 void leg_forces_unit(const double* st, const double* geo, const double* cst, const double* Rw, const double* v,
                      const double* a, const double* F_S, double* out);
 void measure_pair(const double* stc, const double* stt, const double* Fc, const double* Ft, const double* k,

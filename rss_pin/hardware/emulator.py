@@ -16,7 +16,10 @@ hardware would not cost it (``poll: 0`` waits in ``select``).
   rate, as a lab sets a Net F/T's): the drives move piecewise linearly between the loop's targets,
   so an unfiltered sample sees each change of speed as one spike of acceleration in one sensor
   period, while the mean over a loop period holds exactly one -- the acceleration the loop
-  commanded. (Sampled when this thread woke instead, a window's samples would span a loop period
+  commanded. With the docking's ``sensor_filter`` set the reading is that filter's instead
+  (:class:`~rss_pin.simulator.filters.SensorFilter`, on the lab's own sensor ticks), and with its
+  ``jitter`` each command datagram's transport time varies by up to that. (Sampled when this
+  thread woke instead, a window's samples would span a loop period
   only on average: it would hold two of the drives' changes of speed or none, and the loop's
   reading, in step with the drives, would turn that into a bias of the sensed inertia: 4 % of it
   when the thread wakes up to 0.9 ms late, ``tests/test_hardware_emulator.py``.)
@@ -123,7 +126,7 @@ class LabEmulator:
         self.docking = Docking({**c["docking"], "rate": c["rate"], "duration": 1.0}, lab=self.layout, prepare=False)
         d = self.docking
         e = c["emulator"]
-        self.lab = d._new_lab(0)
+        self.lab = d._new_lab(0, fast_sensors=True)  # (sampled on the sensors' own clock)
         self.period = 1.0 / e["sensor_rate"]
         self.poll = min(e["poll"], 0.25 / c["rate"])  # s between looks at the sockets (0: in select)
         self.link = _Link(e["faults"])
@@ -153,6 +156,7 @@ class LabEmulator:
         n = math.ceil(e["sensor_rate"] * self.window) + 2
         self._window = {name: np.zeros((n, 6)) for name in PLATFORMS}
         self._ends, self._spans = np.zeros(n), np.zeros(n)
+        self._filtered = {name: np.zeros(6) for name in PLATFORMS}  # a sensor_filter's last output
         # a drive that misses its setpoints goes on along its last segment for up to RUN_ON periods
         # (no less than 4 ms) before it holds: a late setpoint is a small correction, not a jump
         for s in SIDES:
@@ -334,7 +338,8 @@ class LabEmulator:
                 if ((q < d.lo - 1e-6) | (q > d.hi + 1e-6)).any() or (reach > d.vmax * 1.05 + 1e-3).any():
                     d.fault = True  # not followed; latched
                 else:
-                    self.lab.units[side_name].axes.push(due, q)
+                    # (each datagram's transport time its own: the lab's jitter)
+                    self.lab.units[side_name].axes.push(due + self.lab.draw_jitter(), q)
                     d.last = (due, q)
         else:
             d.enabled, d.fault = False, False
@@ -379,6 +384,7 @@ class LabEmulator:
             if not subs or self._event("sensor_silent", name, now):
                 continue
             scale, rng = self.scale[name], self.range[name]
+            self._filtered[name] = smp.wrench[s]
             reading = self.reading(name)
             counts = np.rint(np.clip(reading, -rng, rng) * scale)
             status = SENSOR_FAULT_STATUS if self._event("sensor_status", name, now) else 0
@@ -403,6 +409,8 @@ class LabEmulator:
         Returns:
             ``[f; tau]`` (6,) [N, N m].
         """
+        if self.lab.filters is not None:  # the docking's sensor_filter, the lab's own
+            return self._filtered[name]
         return self._weights @ self._window[name]
 
     def close(self) -> None:

@@ -174,11 +174,13 @@ class LabRuntime:
             self.docking.acceleration[s] = np.asarray(d["max_acceleration"])
             self.docking.jerk[s] = np.asarray(d["max_jerk"])
         self.fk = {s: PlateFK(self.layout.side(s).platform) for s in SIDES}
-        # how long before it arrives each sensor's reading stands for (its low-pass filter's group delay)
-        self._filter_delay = {}
-        for s in SIDES:
-            fd = c["sensors"][self.axes[s].name]["filter_delay"]
-            self._filter_delay[s] = 0.5 * self.dt if fd is None else fd
+        # how long before it arrives a sensor's reading of the contact stands for (its filter's group
+        # delay): as configured (the sensors' mean), else half a period (the mean over one) until the
+        # probe measures the sensors' delay (Docking.take_response)
+        told = [c["sensors"][self.axes[s].name]["filter_delay"] for s in SIDES]
+        self._configured_filter_delay = None if None in told else float(np.mean(told))
+        self.docking.contact_delay = 0.5 * self.dt if self._configured_filter_delay is None \
+            else self._configured_filter_delay
         self.log_path = log
         self.holds: list[dict] = []
         self.reason = ""
@@ -320,11 +322,13 @@ class LabRuntime:
         self.reason = reason
         self.mode = STOPPING
         self.ramps = {s: StopRamp(self.axes[s], self.dt) for s in SIDES}
-        self.holds.append({"t": t, "reason": reason})
+        stop = reason.startswith("stop:")  # (an end the run was told, or reached: no hold)
+        if not stop:
+            self.holds.append({"t": t, "reason": reason})
         if self.t_first_run is None:  # held before the run began: its duration counts from here
             self.t_first_run = t
-        log.event(t=t, event="hold", reason=reason)
-        self.out(f"[{t:8.3f} s] hold: {reason}", flush=True)
+        log.event(t=t, event="stop" if stop else "hold", reason=reason)
+        self.out(f"[{t:8.3f} s] {'stop' if stop else 'hold'}: {reason}", flush=True)
 
     # -- the run's phases ------------------------------------------------------------------------
     def _start_move(self) -> None:
@@ -474,6 +478,7 @@ class LabRuntime:
     def _probe_step(self, t: float, log) -> dict:
         for s in SIDES:  # the feedback at the drive's time
             self.probe.record(s, (self.drives[s].feedback.time_ns - self._t0_ns) * 1e-9, self.fb_q[s])
+            self.probe.record_wrench(s, t, self.sensors[s].wrench)  # (the inertia is timed by the ticks)
         q = self.probe.command(t + self.dt)
         if q is not None:
             return q
@@ -482,30 +487,35 @@ class LabRuntime:
 
         def fit():  # (a second of work)
             found.update(self.probe.fit(d.config["delay_known"]))
-            d.response = found["chaser"]
+            # a response that is no model of the lab raises here (unless accept_response)
+            d.take_response(dict(found), self.probe.sensor_delays(found, self.layout, d.hardware),
+                            self._configured_filter_delay)
 
         try:
             self._out_of_schedule(fit)
         except RssPinError as exc:
             self._hold(f"the drives' response: {exc}", t, log)
             return {s: self.axes[s].q.copy() for s in SIDES}
-        r = d.response
-        log.event(t=t, event="response", **{s: found[s].as_dict() for s in SIDES})
-        self.out(f"[{t:8.3f} s] the drives' response: delay {r.delay * 1e3:.2f} ms, lag {r.lag * 1e3:.2f} ms"
-                 + (f", {r.bandwidth:.1f} Hz" if r.bandwidth else "") + f" ({r.model})", flush=True)
+        log.event(t=t, event="response", sensor_delay=d.sensor_delay, contact_delay=d.contact_delay,
+                  problems=d.response_problems, **{s: found[s].as_dict() for s in SIDES})
+        for s in SIDES:
+            self.out(f"[{t:8.3f} s] the {self.axes[s].name}'s response: {d.responses[s].describe()}", flush=True)
+        self.out(f"[{t:8.3f} s] the sensors' delay {d.sensor_delay * 1e3:.2f} ms, the contact's "
+                 f"{d.contact_delay * 1e3:.2f} ms"
+                 + "".join(f"; accepted: {p}" for p in d.response_problems), flush=True)
         self._start_calibrate(t)
         return {s: self.axes[s].q.copy() for s in SIDES}
 
     def _start_calibrate(self, t: float) -> None:
         """The calibration touch (:class:`~rss_pin.simulator.calibration.CalibrationTouch`) from the
         docking start, its loop parts built for the measured response."""
-        from ..simulator.calibration import CalibrationTouch
+        from ..simulator.calibration import CalibrationTouch, touch_strategy
 
         d = self.docking
         built = {}
 
         def build():
-            runs = d._runs(d._bodies(False), d._compensators())
+            runs = d._runs(d._bodies(False), d._compensators(), touch_strategy())
             _history_at_rest(runs, t, self.dt)
             built["touch"] = CalibrationTouch(d, runs)
 
@@ -533,6 +543,10 @@ class LabRuntime:
             d.calibration = self.touch.result()
 
         self._out_of_schedule(choose)
+        if d.calibration["failure"]:  # backed off and at rest: the docking never starts on it
+            log.event(t=t, event="calibration failed", **d.calibration)
+            self._hold(f"calibration touch: {d.calibration['failure']}", t, log)
+            return {s: self.axes[s].q.copy() for s in SIDES}
         self.calibrated = True
         log.event(t=t, event="calibrated", **d.calibration)
         self.out(f"[{t:8.3f} s] calibrated: stiffness {d.calibration['stiffness']:.4g}, damping "
@@ -1022,7 +1036,7 @@ class LabRuntime:
         # (each is an array of its own: a newer sample is a new array, never written into)
         stamps = [d.feedback.time_ns for d in self.drives.values() if d.feedback is not None]
         read = (sum(stamps) / len(stamps) - self._t0_ns) * 1e-9 if len(stamps) == len(SIDES) else None
-        force = sum((self.new_rdt[s] - self._t0_ns) * 1e-9 - self._filter_delay[s] for s in SIDES) / len(SIDES)
+        force = sum((self.new_rdt[s] - self._t0_ns) * 1e-9 for s in SIDES) / len(SIDES)
         return Sample(t, {s: self.sensors[s].wrench for s in SIDES}, {s: self.drives[s].counts for s in SIDES},
                       feedback_time=read, wrench_time=min(force, t))
 
@@ -1119,7 +1133,7 @@ def _history_at_rest(runs: dict, t: float, dt: float) -> None:
     for r in runs.values():
         Tp = pin.SE3(r.ctl.Rw, r.ctl.pw)
         for j in range(8, -1, -1):
-            r.cmd.push(t - j * dt, Tp)
+            r.cmd.push(t - j * dt, Tp, r.ctl.joints)
 
 
 def docking_figures(path, docking: Docking) -> dict | None:

@@ -16,6 +16,7 @@ from ..errors import ConfigError
 from ..io import read_yaml
 from ..solvers import STRATEGIES
 from .contact import EXPONENT_RANGE, LAWS
+from .filters import filter_spec
 from .orbit import APPROACHES
 
 METHODS = ("model", "damping", "passivity", "none")  # the first is the default
@@ -29,10 +30,15 @@ DEFAULTS = {
     "payload": "known",     # known: true mass properties, sensors tared; identified: from an excitation run
     "orbit": None,          # or {mean_motion: n, approach: vbar | rbar}: Clohessy-Wiltshire (see simulator.orbit)
     "strategy": "workspace",  # allocation strategy of both platforms (rss_pin.solvers)
-    "servo_lag": 0.0,       # s, first-order lag of every axis of the emulated lab
-    "servo_bandwidth": None,  # Hz, or null: natural frequency of every emulated axis' second-order response
+    # the emulated lab's servos: one value for every axis, seven ([aux, l1..l6]), or {chaser: .., target: ..}
+    "servo_lag": 0.0,       # s, first-order lag
+    "servo_bandwidth": None,  # Hz, or null: natural frequency of the second-order response in series with it
     "servo_damping_ratio": 0.7,  # of that response
+    "jitter": 0.0,          # s: each command datagram's transport delay varies by up to this either way
+    "sensor_filter": None,  # the sensors' filter: null, mean, a cut-off [Hz], or {kind: lowpass, cutoff, order}
+    "sensor_rate": 4000.0,  # Hz: the rate a filtered sensor samples at
     "delay_known": None,    # s, or null: the loop measures the lab's delay and servo before the run
+    "accept_response": False,  # run on a measured response that is no model of the lab (it says why)
     "seed": 0,              # of the emulated lab's noise
     "controller": None,     # or package.module:name (or approach, station): the user's GNC, called each tick
     "controller_args": None,  # or a mapping: the controller's name is then a factory, called with these
@@ -43,9 +49,10 @@ DEFAULTS = {
                "wrench": [0, 0, 0, 0, 0, 0], "max_force": 100.0, "max_torque": 50.0},
     "target": {"mass": 800.0, "inertia": [200.0, 220.0, 180.0], "velocity": [0, 0, 0, 0, 0, 0],
                "wrench": [0, 0, 0, 0, 0, 0], "max_force": 100.0, "max_torque": 50.0},
-    # law: linear k d + c d' | hunt-crossley d^1.5 (k + c d') | power d^exponent (k + c d')
+    # law: linear k d + c d' | hunt-crossley d^1.5 (k + c d') | power d^exponent (k + c d') |
+    # stiffening k d (1 + (d/depth)^2) + c d' | flores k d^1.5 (1 + 8 (1 - e) / (5 e) d'/v0), e: restitution
     "contact": {"stiffness": 1.0e5, "damping": 600.0, "gap": 0.10, "offset": [0.0, 0.0],
-                "law": "linear", "exponent": 1.5, "friction": 0.0},
+                "law": "linear", "exponent": 1.5, "friction": 0.0, "depth": 1.0e-3, "restitution": 0.8},
 }
 
 
@@ -140,17 +147,25 @@ def dock_config(user=None, path="<config>") -> dict:
     c["delay"] = _number(c["delay"], "delay", path, nonneg=True)
     if c["delay"] > 0.5:
         raise ConfigError(path, "delay", c["delay"], "must be at most 0.5 s")
-    c["servo_lag"] = _at_most(_number(c["servo_lag"], "servo_lag", path, nonneg=True), "servo_lag", path)
-    if c["servo_bandwidth"] is not None:
-        c["servo_bandwidth"] = _at_most(_number(c["servo_bandwidth"], "servo_bandwidth", path, positive=True),
-                                        "servo_bandwidth", path)
-    c["servo_damping_ratio"] = _at_most(_number(c["servo_damping_ratio"], "servo_damping_ratio", path, positive=True),
-                                        "servo_damping_ratio", path)
+    c["servo_lag"] = _servo(c["servo_lag"], "servo_lag", path, nonneg=True)
+    c["servo_bandwidth"] = _servo(c["servo_bandwidth"], "servo_bandwidth", path, positive=True, none=True)
+    c["servo_damping_ratio"] = _servo(c["servo_damping_ratio"], "servo_damping_ratio", path, positive=True)
+    c["jitter"] = _number(c["jitter"], "jitter", path, nonneg=True)
+    if not c["jitter"] < 0.5 / c["rate"]:
+        raise ConfigError(path, "jitter", c["jitter"], f"must be less than half the loop's period, "
+                                                         f"{0.5 / c['rate']:g} s (the commands' order is kept)")
+    c["sensor_rate"] = _number(c["sensor_rate"], "sensor_rate", path, positive=True)
+    if not c["rate"] <= c["sensor_rate"] <= 100000.0:
+        raise ConfigError(path, "sensor_rate", c["sensor_rate"], f"must be within {c['rate']:g}..100000 Hz "
+                                                                   "(at least the loop rate)")
+    c["sensor_filter"] = filter_spec(c["sensor_filter"], "sensor_filter", path, c["rate"])
     if c["delay_known"] is not None:
         c["delay_known"] = _number(c["delay_known"], "delay_known", path, nonneg=True)
         if c["delay_known"] > 0.5:
             raise ConfigError(path, "delay_known", c["delay_known"], "must be at most 0.5 s")
     c["seed"] = _number(c["seed"], "seed", path, nonneg=True, integer=True)
+    if not isinstance(c["accept_response"], bool):
+        raise ConfigError(path, "accept_response", c["accept_response"], "must be true or false")
     _choice(c["compensation"], "compensation", path, METHODS)
     if not isinstance(c["noise"], bool):
         raise ConfigError(path, "noise", c["noise"], "must be true or false")
@@ -206,4 +221,34 @@ def dock_config(user=None, path="<config>") -> dict:
     if not lo <= k["exponent"] <= hi:
         raise ConfigError(path, "contact.exponent", k["exponent"], f"must be within [{lo:g}, {hi:g}]")
     k["friction"] = _at_most(_number(k["friction"], "contact.friction", path, nonneg=True), "contact.friction", path)
+    k["depth"] = _number(k["depth"], "contact.depth", path, positive=True)
+    k["restitution"] = _number(k["restitution"], "contact.restitution", path, positive=True)
+    if not k["restitution"] <= 1.0:
+        raise ConfigError(path, "contact.restitution", k["restitution"], "must be within (0, 1]")
     return c
+
+
+def _servo(value, key, path, none=False, **checks):
+    """A servo key's value: one number (or null, where ``none``) for every axis, seven for ``[aux,
+    l1..l6]``, or a mapping of either by side; each checked and within :data:`LIMITS`."""
+    def one(v, where):
+        if v is None and none:
+            return None
+        v = _number(v, where, path, **checks)
+        limit, unit = LIMITS[key]
+        if v > limit:
+            raise ConfigError(path, where, v, f"must be at most {limit:g} {unit}".rstrip())
+        return v
+
+    def axes(v, where):
+        if isinstance(v, list | tuple):
+            if len(v) != 7:
+                raise ConfigError(path, where, v, "must be one number, or seven: the aux's, then each leg's")
+            return [one(x, f"{where}[{i}]") for i, x in enumerate(v)]
+        return one(v, where)
+
+    if isinstance(value, dict):
+        if set(value) != {"chaser", "target"}:
+            raise ConfigError(path, key, value, "a mapping must name chaser and target, each one number or seven")
+        return {s: axes(value[s], f"{key}.{s}") for s in ("chaser", "target")}
+    return axes(value, key)

@@ -17,9 +17,12 @@ Laws (:class:`ContactLaw`):
 
 * ``linear`` (default): :math:`f_n = \max(0, k d + c \dot d)` -- unilateral, it never pulls, so the
   contact ends when the force reaches zero, before ``d`` does;
-* ``power``: :math:`f_n = \max(0, d^n (k + c \dot d))` with ``n`` in [1, 2.5], whose force starts and
+* ``power``: :math:`f_n = \max(0, d^n (k + c \dot d))` with ``n`` in [1, 3], whose force starts and
   ends at zero; ``hunt-crossley`` is the power law with ``n = 3/2`` (Hunt and Crossley 1975), the
   Hertzian exponent of metal on metal;
+* ``stiffening``: :math:`f_n = \max(0, k d (1 + (d/d_1)^2) + c \dot d)`, a mechanism whose springs
+  engage as it goes in; ``flores``: Hunt-Crossley with Flores's damping, which scales with the
+  contact's onset speed (Flores et al., Nonlinear Dyn. 65, 2011);
 * an optional Coulomb friction ``mu`` on the tangential slip, regularised below ``slip`` [m/s].
 
 :func:`restitution_1dof` is the continuous-time restitution of two bodies colliding centrally
@@ -28,6 +31,7 @@ under the linear law, in closed form: the ideal the loop must meet.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -40,17 +44,20 @@ from ..spatial import cross
 if TYPE_CHECKING:
     from .lab import Lab
 
-LAWS = ("linear", "hunt-crossley", "power")
-EXPONENT_RANGE = (1.0, 2.5)  # of the power law: from a flat punch to beyond Hertz's 3/2
+LAWS = ("linear", "hunt-crossley", "power", "stiffening", "flores")
+EXPONENT_RANGE = (1.0, 3.0)  # of the power law: from a flat punch to beyond Hertz's 3/2
+_KINDS = {"linear": _k.LAW_LINEAR, "hunt-crossley": _k.LAW_POWER, "power": _k.LAW_POWER,
+          "stiffening": _k.LAW_STIFFENING, "flores": _k.LAW_FLORES}
 
 
 @dataclass(frozen=True)
 class ContactLaw:
-    """Normal law and friction.
+    """Normal law and friction: the contact's truth, in the emulated lab and the ideal.
 
-    ``stiffness`` [N/m, or N/m^n for the power law], ``damping`` [N s/m, or N s/m^(n+1)], ``law`` one
-    of :data:`LAWS`, ``exponent`` the power law's ``n`` (``hunt-crossley`` fixes it at 1.5; the
-    linear law has none), ``friction`` Coulomb's coefficient, regularised below ``slip`` [m/s].
+    ``stiffness`` [N/m, or N/m^n for the power laws], ``damping`` [N s/m, or N s/m^(n+1)], ``law`` one
+    of :data:`LAWS`, ``exponent`` the power law's ``n`` (``hunt-crossley`` and ``flores`` fix it at
+    1.5; the linear and stiffening laws have none), ``depth`` the stiffening law's ``d_1`` [m],
+    ``restitution`` Flores's ``e``, ``friction`` Coulomb's coefficient, regularised below ``slip`` [m/s].
     """
 
     stiffness: float
@@ -59,26 +66,33 @@ class ContactLaw:
     friction: float = 0.0
     slip: float = 1e-3
     exponent: float = 1.5
+    depth: float = 1e-3
+    restitution: float = 0.8
 
-    @property
-    def code(self) -> float:
-        """The law as the compiled calls take it: 0 linear, else the power law's exponent."""
-        if self.law == "linear":
-            return 0.0
-        return 1.5 if self.law == "hunt-crossley" else float(self.exponent)
+    @functools.cached_property
+    def array(self) -> np.ndarray:
+        """The law as the compiled calls take it (``LAW_SIZE`` values from ``LAW_KIND``)."""
+        n = 1.5 if self.law in ("hunt-crossley", "flores") else float(self.exponent)
+        return np.array([_KINDS[self.law], self.stiffness, self.damping, n, self.depth, self.restitution], float)
 
-    def normal_force(self, d: float, dd: float) -> float:
+    def normal_force(self, d: float, dd: float, v0: float = 0.0) -> float:
         """The normal force at a penetration and its rate.
+
+        * ``linear``: :math:`\\max(0, k d + c \\dot d)`;
+        * ``hunt-crossley`` and ``power``: :math:`\\max(0, d^n (k + c \\dot d))`;
+        * ``stiffening``: :math:`\\max(0, k d (1 + (d/d_1)^2) + c \\dot d)`;
+        * ``flores``: :math:`\\max(0, k d^{3/2} (1 + \\tfrac{8 (1 - e)}{5 e} \\dot d / v_0))` (Flores et
+          al. 2011), ``v0`` the contact's onset speed, taken no less than ``FLORES_ONSET`` m/s.
 
         Args:
             d: The penetration [m] (negative: apart).
             dd: Its rate [m/s].
+            v0: The speed at which this contact began [m/s] (Flores's law only).
 
         Returns:
-            ``max(0, k d + c dd)`` for the linear law, ``max(0, d^n (k + c dd))`` for a power law [N];
-        zero out of contact.
+            The force [N]; zero out of contact (no law pulls).
         """
-        return _k.normal_force(self.code, self.stiffness, self.damping, float(d), float(dd))
+        return _k.law_force(self.array, float(d), float(dd), float(v0))
 
 
 @dataclass

@@ -59,8 +59,11 @@ _I64, _F64 = np.dtype(np.int64), np.dtype(np.float64)  # (a lab sample's counts 
 SUBSTEP_OMEGA_H = 0.02
 # the contact model is sub-stepped in a tick whose motion (d + |d'| dt) comes this near where it meets [m]
 MEETING_MARGIN = 0.002
-# the contact model's friction is regularised below this slip [m/s] (as the ideal's law by default)
-FRICTION_SLIP = 1e-3
+# s: an alignment of the axes' commands (Docking.alignment) shorter than this is none
+ALIGN_MIN = 1e-4
+# m: a lab probe this far clear of the face (and two ticks of its motion) passes the spacecraft no
+# sensed wrench under the model compensation: it touches nothing
+FREE_GAP = 0.001
 
 
 class _Commanded:
@@ -71,10 +74,10 @@ class _Commanded:
     def __init__(self, capacity: int = 64):
         self.buf = np.zeros(_k.M_T + (1 + _k.M_W) * capacity)
 
-    def push(self, t: float, T: pin.SE3) -> None:
-        """The pose ``T`` commanded for ``t`` (the loop's own ticks push theirs in
-        :func:`rss_pin._kernels.side_command`)."""
-        if _k.cmd_push(self.buf, float(t), T.rotation, T.translation):
+    def push(self, t: float, T: pin.SE3, q) -> None:
+        """The pose ``T`` and the joints ``q`` (``[aux, l1..l6]``) commanded for ``t`` (the loop's
+        own ticks push theirs in :func:`rss_pin._kernels.side_command`)."""
+        if _k.cmd_push(self.buf, float(t), T.rotation, T.translation, np.asarray(q, float)):
             self.grow()
 
     def grow(self) -> None:
@@ -104,6 +107,34 @@ class _SideRun:
         self.F_ext = self._out[:6]  # the external wrench in {S}
         self.W = self._out[6:12]  # ... at the spacecraft's centre of mass, {L} axes
         self.legs = self._out[12:18]  # each leg's axial force, positive in compression [N]
+        self.align = None  # each axis' command delay that aligns it with the slowest (None: none)
+        self._plan_t, self._plan_q = [], []  # the planned joints of the last ticks (the alignment's)
+        self._fk_sent = None
+
+    def aligned(self, t: float, q) -> tuple:
+        """The joints to send for ``t`` and their plate pose: each axis the plan's of
+        ``t - align[axis]`` (its own servo's lead on the slowest axis's taken out), so that every
+        axis reaches the plan as late as the slowest and the plate as planned -- an aux that runs
+        against the legs then moves the reached plate by no difference of their responses.
+
+        Args:
+            t: The time the joints are for [s].
+            q: The planned joints ``[aux, l1..l6]`` for ``t``.
+
+        Returns:
+            ``(joints, pose)``: the joints to send and the plate pose they put it at (in {0}).
+        """
+        self._plan_t.append(float(t))
+        self._plan_q.append(np.array(q, float))
+        horizon = t - float(self.align.max()) - 2.0 * self.ctl.dt
+        while len(self._plan_t) > 2 and self._plan_t[1] <= horizon:
+            self._plan_t.pop(0)
+            self._plan_q.pop(0)
+        T, Q = np.array(self._plan_t), np.array(self._plan_q)
+        sent = np.array([np.interp(t - self.align[j], T, Q[:, j]) for j in range(7)])
+        if self._fk_sent is None:
+            self._fk_sent = PlateFK(self.side.platform)
+        return sent, self._fk_sent(sent)
 
     def arrays(self) -> tuple:
         """What :func:`rss_pin._kernels.sense_side` reads and fills of this side, in its order: the
@@ -152,8 +183,13 @@ class Docking(Preparation):
         self.lab_delay = c["delay"]  # the emulated lab's truth; the loop's own belief is self.response
         known = c["delay_known"] if c["delay_known"] is not None else c["delay"]
         self.response = Response(known, model="told")  # until measure_response
+        self.responses = {s: self.response for s in SIDES}  # each platform's
+        self.sensor_delay, self.sensing, self.response_problems = 0.0, {}, []  # (measure_response's)
+        self.contact_delay = 0.0  # [s] the contact's delay through the sensors (force_time's)
+        self.alignment = {}  # each side's axes' command delays (take_response's; none until measured)
         k = c["contact"]
-        self.law = ContactLaw(k["stiffness"], k["damping"], k["law"], k["friction"], exponent=k["exponent"])
+        self.law = ContactLaw(k["stiffness"], k["damping"], k["law"], k["friction"], exponent=k["exponent"],
+                              depth=k["depth"], restitution=k["restitution"])
         self._place()
         self.hardware = {s: self.lab.side(s).hardware for s in SIDES}
         self.bias = {s: np.zeros(6) for s in SIDES}
@@ -248,11 +284,21 @@ class Docking(Preparation):
         or told (``delay_known``; ``delay`` for a loop prepared elsewhere)."""
         return self.response.delay
 
-    def _new_lab(self, seed_offset: int = 0) -> EmulatedLab:
-        c = self.config
-        return EmulatedLab(self.lab, self.law, self.lab_delay, c["servo_lag"], c["noise"], self.tip_offset,
-                           seed=c["seed"] * 7919 + seed_offset, servo_bandwidth=c["servo_bandwidth"],
-                           servo_damping_ratio=c["servo_damping_ratio"])
+    @property
+    def motion_delay(self) -> float:
+        """How long after it is commanded the lab reaches a motion [s]: the responses' effective
+        delay, or with the axes aligned (:attr:`alignment`) the slowest axis's of the two platforms.
+
+        Returns:
+            The delay [s].
+        """
+        if not self.alignment:
+            return float(self.response.effective_delay)
+        return float(max(r.effective_delays.max() for r in self.responses.values()))
+
+    def _new_lab(self, seed_offset: int = 0, fast_sensors: bool = False) -> EmulatedLab:
+        return EmulatedLab.from_config(self.config, self.lab, self.tip_offset, self.config["seed"] * 7919 + seed_offset,
+                                       fast_sensors)
 
     def _joints_at(self, side: Side, aux: float, T_0P: pin.SE3) -> np.ndarray:
         """``[aux, l1..l6]`` that put the plate at ``T_0P`` with the aux at ``aux``."""
@@ -262,16 +308,21 @@ class Docking(Preparation):
         R = Rc.T @ T_0P.rotation
         return np.concatenate([[aux], leg_lengths(P, p, R)])
 
-    def _runs(self, bodies: dict, comps: dict) -> dict:
+    def _runs(self, bodies: dict, comps: dict, strategy=None) -> dict:
+        """Each side's loop parts (``strategy``: the allocation's, default the configured one)."""
         c = self.config
         runs = {}
         for s in SIDES:
             side = self.lab.side(s)
-            ctl = Controller(side.platform, c["strategy"], self.dt, aux=self.aux0[s], offset=self.offset0.get(s),
+            chosen = c["strategy"] if strategy is None else strategy
+            ctl = Controller(side.platform, chosen, self.dt, aux=self.aux0[s], offset=self.offset0.get(s),
                              spacecraft=None, com=side.T_PB.translation, acceleration=self.acceleration.get(s),
                              jerk=self.jerk.get(s))
             runs[s] = _SideRun(side, bodies[s], ctl, comps[s])
-            runs[s].cmd.buf[_k.M_SV:_k.M_SV + 3] = self.response.servo
+            runs[s].cmd.buf[_k.M_SV:_k.M_SV + _k.SERVO_AXES] = self.responses[s].servo.ravel()
+            align = self.alignment.get(s)
+            if align is not None and float(np.max(align)) > ALIGN_MIN:
+                runs[s].align = np.asarray(align, float)
         return runs
 
     def _bodies(self, moving: bool) -> dict:
@@ -298,11 +349,44 @@ class Docking(Preparation):
         c, g = runs["chaser"], runs["target"]
         fb, w = smp.feedback, smp.wrench
         failed = _k.sense_pair(np.asarray(fb["chaser"]), np.asarray(w["chaser"], float), np.asarray(fb["target"]),
-                               np.asarray(w["target"], float), t - self.delay, self.dt, *c.arrays(), *g.arrays(),
-                               self._contact_k, self._m)
+                               np.asarray(w["target"], float), self.inertia_time(t) - self.delay, self.dt,
+                               *c.arrays(), *g.arrays(), self._contact_k, self._m)
         if failed:
             self._fk_failed(runs, fb, failed)
-        return self._measured(t, smp.feedback_time, smp.wrench_time)
+        return self._measured(t, smp.feedback_time, self.force_time(t, smp))
+
+    def inertia_time(self, t: float) -> float:
+        """The time whose commanded motion, as the compensation takes it (its twist over the last
+        tick and its change since the one before), the readings of the tick ``t`` hold the
+        hardware's inertia of: ``t`` less the sensors' delay the probe measured
+        (:mod:`~rss_pin.simulator.sensors`; 0 until then).
+
+        Args:
+            t: The tick's time [s].
+
+        Returns:
+            The time [s].
+        """
+        return t - self.sensor_delay
+
+    def force_time(self, t: float, smp) -> float:
+        """The time a sample's contact force stands for: its reading's time less the contact's
+        delay through the sensors (:attr:`contact_delay`).
+
+        A sensor that samples faster than the loop reads the hardware's acceleration as it is,
+        where the compensation's change of twists over a tick stands a tick behind it: its contact
+        is a tick behind its inertia (``contact_delay = sensor_delay + dt``). A sensor read once a
+        tick, as the emulated lab's without a filter, reads both alike.
+
+        Args:
+            t: The tick's time [s].
+            smp: The lab's :class:`~rss_pin.simulator.emulator.Sample` (its ``wrench_time``, when the
+                lab stamps its readings).
+
+        Returns:
+            The time [s].
+        """
+        return (t if smp.wrench_time is None else smp.wrench_time) - self.contact_delay
 
     def _fk_failed(self, runs, feedback, failed: int):
         """The :class:`ConvergenceError` of a side's feedback whose forward kinematics failed
@@ -441,6 +525,11 @@ class Docking(Preparation):
             # where the model cannot act within the tick, both bodies are stepped under the rest in
             # the same call that finds so (the bodies' arrays written in place)
             f_model_r = est.force(d_r, dd_r)
+            if est.ready and abs(d_r - est.meeting) < abs(dd_r) * dt:
+                # within a tick's travel of where the surfaces meet, whether a sample falls before or
+                # after it is its timing's chance, and a law that starts at c d' (Kelvin-Voigt's) jumps
+                # there: the normal force's residual is that chance, not a force to pass on
+                f_model_r = f_m
             Phi, Gam = prop.matrices(dt)
             stepped, fx_c, fx_t = _k.pair_advance_held(
                 geo.tip, geo.face, geo.normal, float(geo.half_size), bc.c, bc.v, bc.R, bc.L, bc._Iinv, bc.mass,
@@ -452,9 +541,11 @@ class Docking(Preparation):
                 U = self._held_units  # U*: a unit contact force's wrench on each, and the face's normal
                 n_L = U[12:15]
                 held_c, held_t = Wc - f_model_r * U[:6], Wt - f_model_r * U[6:12]
-                k_t = est.tangent_stiffness(float(d_r))
+                # (the simulated bodies lead the lab's by the response's delay: on a stiffening law
+                # their penetration's slope is the steeper)
+                k_t = est.tangent_stiffness(float(d_r) + abs(dd_r) * (self.motion_delay + 2.0 * dt))
                 nsub = max(2, int(math.ceil(math.sqrt(k_t / mu) * dt / SUBSTEP_OMEGA_H)))
-                Fc = _substep_model(bc, bt, held_c, held_t, geo, est.theta, prop, dt, nsub, est.friction)
+                Fc = _substep_model(bc, bt, held_c, held_t, geo, est.model(), prop, dt, nsub)
                 applied = float(Fc[:3] @ n_L)
                 fx_c, fx_t = held_c[0] + Fc[0], held_t[0] - Fc[0]
         else:  # the contact's state, the method's force, both bodies stepped in place: two compiled calls
@@ -511,8 +602,9 @@ class RunLoop:
         self.prop = Propagator.of(c["orbit"], self.bt.c.copy())
         self.runs = d._runs(bodies, d._compensators())
         self.mu = self.bc.mass * self.bt.mass / (self.bc.mass + self.bt.mass)
-        self.method = make_method(c["compensation"], d.estimator, d.dt, d.response.effective_delay, self.mu)
+        self.method = make_method(c["compensation"], d.estimator, d.dt, d.motion_delay, self.mu)
         self.learn = c["compensation"] in ("model", "damping")
+        self.gated = c["compensation"] == "model"  # (sense's: nothing passed on while clearly apart)
         d._d_prev, d._dd_last = None, 0.0
         self.geo = pair_geometry(d.lab, d.tip_offset)
         self.gate = _LabGate(d.lab)
@@ -551,14 +643,15 @@ class RunLoop:
                 and wc.dtype == _F64 and wt.dtype == _F64 and fc.shape == ft.shape == (7,)
                 and wc.shape == wt.shape == (6,)):
             # the lab's arrays, of the compiled call's types: screened, sensed and logged in that call
-            code = _k.sense_log_pair(fc, wc, ft, wt, *self._screen, t - d.delay, d.dt, *self.runs["chaser"].arrays(),
+            code = _k.sense_log_pair(fc, wc, ft, wt, *self._screen, d.inertia_time(t) - d.delay, d.dt,
+                                     *self.runs["chaser"].arrays(),
                                      *self.runs["target"].arrays(), d._contact_k, d._m, row, bc.c, bc.v, bc.R, bc.L,
                                      bc._Iinv, bc.mass, bt.c, bt.v, bt.R, bt.L, bt._Iinv, bt.mass, COL["energy"])
         if code >= 0:
             row[COL["dropped"]] = self.gate.keep(smp)
             if code > 0:
                 d._fk_failed(self.runs, fb, code)
-            d_r, dd_r, f_m, n_L = d._measured(t, smp.feedback_time, smp.wrench_time)
+            d_r, dd_r, f_m, n_L = d._measured(t, smp.feedback_time, d.force_time(t, smp))
         else:  # a sample to screen (what it drops replaced by the last), or of other types: call by call
             row[COL["dropped"]] = self.gate.screen(smp)
             d_r, dd_r, f_m, n_L = d._measure(self.runs, smp, t)
@@ -570,9 +663,27 @@ class RunLoop:
             row[at:at + 6] = r.legs
         self._tangential = None
         if self.learn:
-            est.update(d_r, dd_r, f_m)
-            if f_m > est.threshold:
-                self._tangential = self._friction(f_m, n_L)
+            est.update(d_r, dd_r, f_m)  # (the estimator gates its samples by the geometry too)
+        # the lab's probe clearly clear of the face, by its own reached geometry: what the sensors
+        # read is the compensation's residual (the drives' jitter, an axis's servo beside the
+        # others'), no force of the contact -- no friction to learn from, and under the model
+        # compensation nothing the spacecraft receive
+        apart = d_r - (est.meeting if est.ready else 0.0) < -(FREE_GAP + abs(dd_r) * 2.0 * d.dt)
+        if self.learn and f_m > est.threshold and not apart:
+            self._tangential = self._friction(f_m, n_L)
+        if self.gated and apart:
+            for x in self._W.values():
+                x[:] = 0.0
+        elif self.gated:
+            # a contact between the two pushes them equally and oppositely: the force both sensors
+            # read in common (each side's hardware's inertia beyond the compensation, a filter of
+            # its own) is none of it, and passed on it would change the pair's momentum -- it is
+            # taken out at each sensor, where it acts (its moment about the centre of mass with it)
+            Wc, Wt = self._W["chaser"], self._W["target"]
+            common = 0.5 * (Wc[:3] + Wt[:3])
+            for r, x in ((self.runs["chaser"], Wc), (self.runs["target"], Wt)):
+                x[:3] -= common
+                x[3:] += cross(r.body.R @ r.com_S, common)
         row[COL["t"]] = t
         truth = smp.truth
         row[COL["contact_force"]] = truth.get("contact_force", math.nan)
@@ -593,7 +704,10 @@ class RunLoop:
         if extra is not None:  # (summed into the loop's arrays: W and extra stay as they are)
             for s in SIDES:
                 np.add(W[s], extra[s], out=self._Wx[s])
+                row[COL[f"{s}_thrust_fx"]] = extra[s][0]
             W = self._Wx
+        else:
+            row[COL["chaser_thrust_fx"]] = row[COL["target_thrust_fx"]] = 0.0
         f_m, d_r, dd_r = self._meas
         self.docking._advance(self.bc, self.bt, W, f_m, d_r, dd_r, self.method, self.geo, self.prop, self.mu, row,
                               self._tangential)
@@ -627,12 +741,21 @@ class RunLoop:
         for s, r in self.runs.items():
             sat |= self.docking._allocate(r, t)
             lo, hi = gate.limits[s]
-            # the commanded pose into the history, the joints through the gate, in counts and the log
-            k, full = _k.side_command(r.ctl._X, r.cmd.buf, t, lo, hi, gate.TOLERANCE, r._cst, self.counts[s], row,
-                                      self._cols[s])
-            if full:
-                r.cmd.grow()
-            out[s] = r.ctl.joints
+            if r.align is None:
+                # the commanded pose into the history, the joints through the gate, in counts and the log
+                k, full = _k.side_command(r.ctl._X, r.cmd.buf, t, lo, hi, gate.TOLERANCE, r._cst, self.counts[s],
+                                          row, self._cols[s])
+                if full:
+                    r.cmd.grow()
+                out[s] = r.ctl.joints
+            else:  # each axis aligned with the slowest (_SideRun.aligned): what is sent is what is pushed
+                q, T = r.aligned(t, r.ctl.joints)
+                r.cmd.push(t, T, q)
+                k = _k.gate_counts(q, lo, hi, gate.TOLERANCE, r._cst[_k.C_ZERO:_k.C_ZERO + 7],
+                                   r._cst[_k.C_CPU:_k.C_CPU + 7], self.counts[s])
+                at = self._cols[s]
+                row[at:at + 7] = q
+                out[s] = q
             if k >= 0:
                 gate.refuse(s, out[s], k)
         row[COL["saturated"]] = float(sat)
@@ -694,19 +817,16 @@ class _LabGate:
         raise OutOfRangeError(f"{s} command [aux, l1..l6][{k}]", float(joints[k]), float(lo[k]), float(hi[k]))
 
 
-def _substep_model(a: Body, b: Body, held_a, held_b, geo: PairGeometry, theta, prop: Propagator, h: float,
-                   n: int, friction: float = 0.0, slip: float = FRICTION_SLIP) -> np.ndarray:
+def _substep_model(a: Body, b: Body, held_a, held_b, geo: PairGeometry, model, prop: Propagator, h: float,
+                   n: int) -> np.ndarray:
     """:func:`~rss_pin.simulator.bodies.advance_pair` under the estimated contact model, compiled
-    (``theta``: :attr:`~rss_pin.simulator.delay.ContactEstimator.theta`, or its first three entries,
-    the linear law's; ``friction``: Coulomb's coefficient, regularised below ``slip`` m/s)."""
+    (``model``: :meth:`~rss_pin.simulator.estimator.ContactEstimator.model`, the law and friction)."""
     hs = h / n
-    theta = np.asarray(theta, float)[:5]
-    theta = np.concatenate([theta, np.zeros(5 - len(theta)), [float(friction), float(slip)]])
     Phi_h, Gam_h = prop.matrices(hs)
     Phi_2, Gam_2 = prop.matrices(0.5 * hs)
     (a.c, a.v, a.R, a.L, b.c, b.v, b.R, b.L, W) = _k.substep_pair(
         a.c, a.v, a.R, a.L, a._Iinv, a.mass, b.c, b.v, b.R, b.L, b._Iinv, b.mass, held_a, held_b,
-        geo.tip, geo.face, geo.normal, geo.half_size, np.asarray(theta, float), Phi_h, Gam_h, Phi_2, Gam_2,
+        geo.tip, geo.face, geo.normal, geo.half_size, np.asarray(model, float), Phi_h, Gam_h, Phi_2, Gam_2,
         prop.origin, hs, n)
     return W
 

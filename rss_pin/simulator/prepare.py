@@ -19,9 +19,10 @@ import math
 import numpy as np
 import pinocchio as pin
 
+from ..errors import PreparationError
 from ..platform.kinematics import ForwardKinematics
 from .bodies import advance_pair
-from .calibration import CalibrationTouch
+from .calibration import CalibrationTouch, touch_strategy
 from .contact import pair_geometry
 from .emulator import EmulatedLab
 from .lab import SIDES
@@ -43,7 +44,7 @@ class Preparation:
             times = [t0 - j * self.dt for j in range(4, -1, -1)]
             lab.start(s, times, [q] * len(times))
             for t in times:
-                r.cmd.push(t, T)
+                r.cmd.push(t, T, q)
         self._prime(lab, t0)
 
     def _prime(self, lab: EmulatedLab, t0: float) -> None:
@@ -66,7 +67,7 @@ class Preparation:
                 T = r.T_0L * pin.SE3(R, c) * r.T_BP
                 times.append(tj)
                 joints.append(self._joints_at(r.side, self.aux0[s], T))
-                r.cmd.push(tj, T)
+                r.cmd.push(tj, T, joints[-1])
             lab.start(s, times, joints)
         self._prime(lab, 0.0)
 
@@ -150,18 +151,23 @@ class Preparation:
         return out
 
     def measure_response(self, duration: float = PROBE_DURATION) -> Response:
-        """Measure the lab's delay and servo (:mod:`~rss_pin.simulator.response`) from a probe motion
-        in the emulated lab: every axis of both platforms follows the
-        :class:`~rss_pin.simulator.response.Probe` about where it rests (a fraction of a
-        millimetre: nothing touches), and the fit replays the joint feedback from the commands.
-        ``delay_known`` fixes the delay; the servo is still fitted.
+        """Measure the lab's delay and servo (:mod:`~rss_pin.simulator.response`) and its sensors'
+        delay (:mod:`~rss_pin.simulator.sensors`) from a probe motion in the emulated lab: every axis
+        of both platforms follows the :class:`~rss_pin.simulator.response.Probe` about where it
+        rests (a fraction of a millimetre: nothing touches), and the fits replay the joint feedback
+        and the hardware's inertia from the commands. ``delay_known`` fixes the delay; the servo is
+        still fitted.
 
         Args:
             duration: The probe's length [s].
 
         Returns:
-            The chaser's platform's response, which the loop takes for both (the emulated lab's
-            axes share one servo; the target's fit is in ``self.responses``).
+            The chaser's platform's response (each platform's is in ``self.responses``, the sensors'
+            delays in ``self.sensing``, their mean in ``self.sensor_delay``).
+
+        Raises:
+            PreparationError: The fit is no model of the lab (:meth:`Response.problems`), unless
+                ``accept_response`` is set.
         """
         lab = self._new_lab(4)
         runs = self._runs(self._bodies(False), self._compensators())
@@ -173,15 +179,48 @@ class Preparation:
             smp = lab.sample(t)  # (a fraction of a millimetre: nothing touches)
             for n, r in runs.items():
                 probe.record(n, t, r.side.joints(smp.feedback[n]))
+                probe.record_wrench(n, t, smp.wrench[n])
             q = probe.command(t + self.dt)
             if q is None:
                 break
             for n, r in runs.items():
                 lab.command(n, t + self.dt, r.side.counts(q[n]))
             t += self.dt
-        self.responses = probe.fit(self.config["delay_known"])
-        self.response = self.responses["chaser"]
+        responses = probe.fit(self.config["delay_known"])
+        # (the emulated lab's sensors are read once a tick without a filter, and sample faster with one)
+        self.take_response(responses, probe.sensor_delays(responses, self.lab, self.hardware, lab.fast_sensors))
         return self.response
+
+    def take_response(self, responses: dict, sensing: dict, contact_delay=None) -> None:
+        """Keep what the probe measured: each platform's response, each sensor's delay of the
+        hardware's inertia and of the contact (:meth:`~rss_pin.simulator.loop.Docking.force_time`).
+
+        Args:
+            responses: ``{side: Response}``.
+            sensing: ``{side: {"delay", "contact_delay", ...}}``
+                (:meth:`~rss_pin.simulator.response.Probe.sensor_delays`).
+            contact_delay: The contact's delay, when it is known [s] (default: the sensors' measured one).
+
+        Raises:
+            PreparationError: A response is no model of the lab, unless ``accept_response`` is set.
+        """
+        rate = 1.0 / self.dt
+        problems = [f"{self.lab.side(s).platform.name} {p}" for s, r in responses.items() for p in r.problems(rate)]
+        if problems and not self.config["accept_response"]:
+            raise PreparationError("response", "; ".join(problems) + " (accept_response: true runs on it)")
+        self.response_problems = problems
+        self.responses = dict(responses)
+        self.response = self.responses["chaser"]
+        self.sensing = sensing
+        delays = [x["delay"] for x in sensing.values() if x["delay"] is not None]
+        self.sensor_delay = float(np.mean(delays)) if delays else 0.0
+        # each axis's commands delayed to reach the plan as late as its platform's slowest
+        # (RunLoop.allocate): the servos' differences then leave the reached plate where planned
+        self.alignment = {s: r.effective_delays.max() - r.effective_delays for s, r in self.responses.items()}
+        if contact_delay is None:
+            delays = [x["contact_delay"] for x in sensing.values() if x.get("contact_delay") is not None]
+            contact_delay = float(np.mean(delays)) if delays else self.contact_delay
+        self.contact_delay = float(contact_delay)
 
     def calibrate(self, **touch) -> dict:
         """The calibration touch (:class:`~rss_pin.simulator.calibration.CalibrationTouch`) in the
@@ -194,21 +233,28 @@ class Preparation:
             :meth:`~rss_pin.simulator.calibration.CalibrationTouch.result`.
 
         Raises:
-            RuntimeError: The touch did not end in 120 s.
+            PreparationError: The touch found no contact within its bounds, backed off at its force
+                limit, or did not end in 120 s.
         """
         lab = self._new_lab(3)
-        runs = self._runs(self._bodies(False), self._compensators())
+        runs = self._runs(self._bodies(False), self._compensators(), touch_strategy())
         self._start_at_rest(lab, runs)
         cal = CalibrationTouch(self, runs, **touch)
         t = 0.0
         for _ in range(int(120.0 / self.dt)):
             q = cal.step(lab.sample(t), t)
             if q is None:
-                return cal.result()
+                out = cal.result()
+                # what no real lab tells: each time the probe met the face, and how fast
+                out["truth"] = {"contacts": len(lab.onsets),
+                                "onset_speed": max((v for _, v in lab.onsets), default=None)}
+                if out["failure"]:
+                    raise PreparationError("calibration", out["failure"])
+                return out
             for s, r in runs.items():
                 lab.command(s, t + self.dt, r.side.counts(q[s]))
             t += self.dt
-        raise RuntimeError("the calibration touch did not end in 120 s")
+        raise PreparationError("calibration", "the touch did not end in 120 s")
 
     # -- the ideal -------------------------------------------------------------------------------
     def ideal(self, duration: float | None = None) -> dict | None:

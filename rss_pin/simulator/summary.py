@@ -26,7 +26,8 @@ COLUMNS = (["t"] + [f"{s}_{c}" for s in SIDES for c in ("x", "y", "z", "vx", "vy
            + ["saturated", "est_stiffness", "est_damping", "dropped"]
            + [f"{s}_{c}" for s in SIDES for c in ("qw", "qx", "qy", "qz", "wx", "wy", "wz")]
            + [f"{s}_cmd_{c}" for s in SIDES for c in ("fx", "fy", "fz", "tx", "ty", "tz")]
-           + [f"{p}_f{i}" for p in ("slide", "rotary") for i in range(1, 7)])
+           + [f"{p}_f{i}" for p in ("slide", "rotary") for i in range(1, 7)]
+           + [f"{s}_thrust_fx" for s in SIDES])
 COL = {c: i for i, c in enumerate(COLUMNS)}
 ACTIVE_FORCE = 1.0  # N: what the spacecraft receive above this counts as contact in the summary
 APART = 5e-4  # m: simulated bodies farther apart than this are not in contact (the summary's impulse_apart)
@@ -169,9 +170,10 @@ def summarise(log: DockLog, m_c: float, m_t: float, config: dict, identification
                    lever_chaser=touch["lever_chaser"], lever_target=touch["lever_target"], normal=touch["normal"],
                    after={"chaser": after["chaser"], "target": after["target"]})
     if geo is not None:
-        # the impulse the spacecraft received (beyond their own thrust) while the simulated bodies were
-        # apart by more than APART: a contact that did not happen in the simulation, only in the lab
-        f = np.abs(cols["chaser_fx"] - config["chaser"]["wrench"][0])
+        # the impulse the spacecraft received while the simulated bodies were apart by more than
+        # APART: a contact that did not happen in the simulation, only in the lab. What is not the
+        # sensors' (the thrust, the controller's, an operator's, a lab run's launch) is left out.
+        f = np.abs(cols["chaser_fx"] - cols["chaser_thrust_fx"])
         total = float(f.sum() * dt)
         apart = simulated_penetration(log, geo) < -APART
         out["impulse_apart"] = float(f[apart].sum() * dt / total) if total > 0 else 0.0
@@ -181,8 +183,11 @@ def summarise(log: DockLog, m_c: float, m_t: float, config: dict, identification
     out["invalid_reason"] = None if not sat.size else (
         f"a platform could not follow its spacecraft on {sat.size} ticks from t = {cols['t'][sat[0]]:.3f} s: "
         "each was made to do what its platform did")
-    out.update(contact_duration=float((cols["contact_force"] > 0).sum() * dt),
-               peak_force=float(cols["contact_force"].max()),
+    # the contact the spacecraft received; the peak the lab's truth, where the log has it (a lab
+    # run's does not: its figure has no value)
+    truth = cols["contact_force"][np.isfinite(cols["contact_force"])]
+    out.update(contact_duration=float((np.abs(cols["applied_contact"]) > ACTIVE_FORCE).sum() * dt),
+               peak_force=float(truth.max()) if truth.size else None,
                saturated_ticks=int(cols["saturated"].sum()), dropped_samples=int(cols["dropped"].sum()),
                compensation=config["compensation"], delay=config["delay"], rate=config["rate"],
                stiffness=config["contact"]["stiffness"], damping=config["contact"]["damping"])
