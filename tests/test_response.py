@@ -140,3 +140,13 @@ def test_a_miswired_axis_is_named(lab):
     r = fit_response(cmd_t, cmd_q, t, fb)
     problems = r.problems(250.0)
     assert len(problems) == 1 and problems[0].startswith("l3: the fit's residual is")
+
+
+def test_a_mode_faster_than_the_loop_can_see_is_left_out(lab):
+    # a 400 Hz mode behind a 250 Hz loop (under a tenth of a millisecond of effective delay): no fit
+    # of it stands, and the model without it explains the motion, so nothing stops the run
+    cmd_t, cmd_q, t, fb = _probe(lab, delay=0.004, servo_bandwidth=400.0)
+    r = fit_response(cmd_t, cmd_q, t, fb)
+    assert all(bw is None or bw <= 125.0 for bw in (r.bandwidth if isinstance(r.bandwidth, tuple) else [r.bandwidth]))
+    assert r.problems(250.0) == []
+    assert r.effective_delay == pytest.approx(0.004 + 2 * 0.7 / (2 * np.pi * 400.0), abs=2e-4)

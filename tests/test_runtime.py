@@ -906,3 +906,16 @@ def test_a_lab_run_flies_the_configured_controller(lab, tmp_path):
     np.testing.assert_allclose(vrel, 0.02, atol=2e-3)
     fx = cols["chaser_cmd_fx"][run]
     assert fx.min() < -1.0 and np.abs(fx).max() <= meta["config"]["docking"]["chaser"]["max_force"] + 1e-9
+
+
+def test_a_deadline_missed_in_contact_voids_the_docking_s_figures():
+    from rss_pin.hardware.runtime import deadlines_in_contact
+
+    applied = np.r_[np.zeros(10), np.full(5, 50.0), np.zeros(10)]
+    missed, ended = np.zeros(25), np.full(25, 1e-3)
+    missed[3], ended[3] = 1.0, 0.02  # (out of contact: the figures stand)
+    assert deadlines_in_contact(applied, missed, ended) is None
+    missed[12], ended[12] = 1.0, 0.0061
+    why = deadlines_in_contact(applied, missed, ended)
+    assert why == ("the loop missed 1 deadlines in contact (of 5 ticks, the latest ended 6.10 ms after its "
+                   "deadline): its figures are void")

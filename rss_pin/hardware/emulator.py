@@ -126,7 +126,7 @@ class LabEmulator:
         self.docking = Docking({**c["docking"], "rate": c["rate"], "duration": 1.0}, lab=self.layout, prepare=False)
         d = self.docking
         e = c["emulator"]
-        self.lab = d._new_lab(0, fast_sensors=True)  # (sampled on the sensors' own clock)
+        self.lab = d._new_lab(0)
         self.period = 1.0 / e["sensor_rate"]
         self.poll = min(e["poll"], 0.25 / c["rate"])  # s between looks at the sockets (0: in select)
         self.link = _Link(e["faults"])

@@ -69,7 +69,7 @@ from ..simulator.emulator import PlateFK, Sample
 from ..simulator.gnc import ControllerError
 from ..simulator.lab import SIDES
 from ..simulator.loop import Docking, RunLoop
-from ..simulator.summary import COL, COLUMNS
+from ..simulator.summary import ACTIVE_FORCE, COL, COLUMNS
 from ..units import with_units
 from .clients import DatagramInput, DriveClient, RDTClient, wait_for
 from .config import PLATFORMS, layout, set_affinity, set_normal, set_realtime
@@ -175,12 +175,9 @@ class LabRuntime:
             self.docking.jerk[s] = np.asarray(d["max_jerk"])
         self.fk = {s: PlateFK(self.layout.side(s).platform) for s in SIDES}
         # how long before it arrives a sensor's reading of the contact stands for (its filter's group
-        # delay): as configured (the sensors' mean), else half a period (the mean over one) until the
-        # probe measures the sensors' delay (Docking.take_response)
+        # delay): as configured (the sensors' mean), else half a period (the mean over one)
         told = [c["sensors"][self.axes[s].name]["filter_delay"] for s in SIDES]
-        self._configured_filter_delay = None if None in told else float(np.mean(told))
-        self.docking.contact_delay = 0.5 * self.dt if self._configured_filter_delay is None \
-            else self._configured_filter_delay
+        self.docking.contact_delay = 0.5 * self.dt if None in told else float(np.mean(told))
         self.log_path = log
         self.holds: list[dict] = []
         self.reason = ""
@@ -488,8 +485,10 @@ class LabRuntime:
         def fit():  # (a second of work)
             found.update(self.probe.fit(d.config["delay_known"]))
             # a response that is no model of the lab raises here (unless accept_response)
+            # (the contact's delay stays the configured one: over the network the probe's timing of
+            # the readings, their arrival against the ticks, does not resolve it to a millisecond)
             d.take_response(dict(found), self.probe.sensor_delays(found, self.layout, d.hardware),
-                            self._configured_filter_delay)
+                            d.contact_delay)
 
         try:
             self._out_of_schedule(fit)
@@ -707,6 +706,11 @@ class LabRuntime:
         log.close()  # (every part written: the docking's figures are read back from them)
         summary["docking"] = docking_figures(self.log_path, self.docking)
         log.write_summary(summary)
+        dock = summary["docking"] or {}
+        if dock.get("restitution") is not None:
+            self.out(f"docking: e {dock['restitution']:.4f} (ideal {dock['restitution_ideal'] or float('nan'):.4f}), "
+                     f"impulse apart {dock['impulse_apart']:.1%}"
+                     + ("" if dock["valid"] else f"; VOID: {dock['invalid_reason']}"), flush=True)
         return summary
 
     @contextlib.contextmanager
@@ -1136,6 +1140,28 @@ def _history_at_rest(runs: dict, t: float, dt: float) -> None:
             r.cmd.push(t - j * dt, Tp, r.ctl.joints)
 
 
+def deadlines_in_contact(applied, missed, ended) -> str | None:
+    """Why a run's docking figures are void, if they are: a deadline missed while the spacecraft
+    received the contact (a tick that ends past its period leaves the drives on their last
+    segment: the contact in the lab is then not the one the simulation had).
+
+    Args:
+        applied: The run's ``applied_contact`` column [N].
+        missed: Its ``missed`` column (1: the tick ended past its deadline and a period).
+        ended: How long after its deadline each tick ended (``lateness + compute``) [s].
+
+    Returns:
+        The reason, or ``None`` when every tick in contact kept its deadline.
+    """
+    touching = np.abs(np.asarray(applied, float)) > ACTIVE_FORCE
+    late = touching & (np.asarray(missed, float) > 0.0)
+    if not late.any():
+        return None
+    worst = float(np.nanmax(np.asarray(ended, float)[late]))
+    return (f"the loop missed {int(late.sum())} deadlines in contact (of {int(touching.sum())} ticks, the latest "
+            f"ended {worst * 1e3:.2f} ms after its deadline): its figures are void")
+
+
 def docking_figures(path, docking: Docking) -> dict | None:
     """The docking's figures of a lab run's log, as ``rss-pin dock`` reports them.
 
@@ -1147,7 +1173,8 @@ def docking_figures(path, docking: Docking) -> dict | None:
         :func:`~rss_pin.simulator.summary.summarise` over the log's rows in ``run`` mode, with the
         ideal of the configured bodies and law (:meth:`~rss_pin.simulator.loop.Docking.ideal`: the
         emulated lab's truth, not a real lab's), or ``None`` for a run with fewer than three rows
-        in ``run`` mode.
+        in ``run`` mode; ``valid`` false, with the reason, when the loop missed a deadline in
+        contact (:func:`deadlines_in_contact`).
     """
     from ..hardware.runlog import read_run_log
     from ..simulator.contact import pair_geometry
@@ -1161,6 +1188,10 @@ def docking_figures(path, docking: Docking) -> dict | None:
     log = DockLog(np.column_stack([cols[name][run] for name in COLUMNS]), c)
     out = summarise(log, c["chaser"]["mass"], c["target"]["mass"], c, docking.identification or None,
                     pair_geometry(docking.lab, docking.tip_offset), docking.lab)
+    void = deadlines_in_contact(cols["applied_contact"][run], cols["missed"][run],
+                                (cols["lateness"] + cols["compute"])[run])
+    if void is not None and out["valid"]:
+        out.update(valid=False, invalid_reason=void)
     t = cols["t"][run]
     ideal = docking.ideal(float(t[-1] - t[0])) or {}
     out.update(restitution_ideal=ideal.get("restitution"), restitution_normal_ideal=ideal.get("restitution_normal"),

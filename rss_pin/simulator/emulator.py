@@ -281,16 +281,15 @@ class EmulatedLab:
             uniformly [s]; the loop is not told (less than half a loop period).
         sensor_filter: The sensors' filter (:func:`~rss_pin.simulator.filters.filter_spec`), or
             ``None``: the reading is the wrench at its time.
-        sensor_rate: The rate at which filtered sensors sample [Hz].
-        fast_sensors: The sensors sample faster than the loop, each sample's contact of the time
-            its inertia stands for (the change of the twists over the intervals either side of the
-            last sample: a sample back), as a filtered sensor's always are.
+        sensor_rate: The rate at which filtered sensors sample [Hz]: faster than the loop, each
+            sample's contact of the time its inertia stands for (the change of the twists over the
+            intervals either side of the last sample: a sample back).
     """
 
     def __init__(self, lab: Lab, law: ContactLaw, delay: float = 0.0, servo_lag=0.0,
                  noise: bool = False, tip_offset=(0.0, 0.0, 0.0), seed: int = 0, servo_bandwidth=None,
                  servo_damping_ratio=0.7, *, jitter: float = 0.0, sensor_filter: dict | None = None,
-                 sensor_rate: float = 4000.0, fast_sensors: bool = False):
+                 sensor_rate: float = 4000.0):
         self.lab = lab
         self.law = law
         self.delay = delay
@@ -314,14 +313,13 @@ class EmulatedLab:
         self.jitter = float(jitter)
         self._jitter_rng = np.random.default_rng([seed, 1])  # (its own: the noise's draws stay as without jitter)
         self.sensor_filter = sensor_filter
-        self.fast_sensors = bool(fast_sensors) or sensor_filter is not None
+        self.fast_sensors = sensor_filter is not None  # (sampled faster than the loop: the filtered ones)
         self.sensor_period = 1.0 / sensor_rate
         self.filters = None if sensor_filter is None else {s: SensorFilter(sensor_filter, 6, sensor_rate)
                                                            for s in SIDES}
 
     @classmethod
-    def from_config(cls, config: dict, lab: Lab, tip_offset=(0.0, 0.0, 0.0), seed: int = 0,
-                    fast_sensors: bool = False) -> EmulatedLab:
+    def from_config(cls, config: dict, lab: Lab, tip_offset=(0.0, 0.0, 0.0), seed: int = 0) -> EmulatedLab:
         """The emulated lab a docking configuration describes (its lab's truths).
 
         Args:
@@ -329,8 +327,6 @@ class EmulatedLab:
             lab: The layout.
             tip_offset: Shift of the probe tip in the chaser's {S} [m].
             seed: Of the noise and the jitter.
-            fast_sensors: Whether it is sampled faster than the loop, unfiltered (``lab emulate``'s:
-                the sensors' own clock).
 
         Returns:
             The lab: ``delay``, ``jitter``, the servos, ``noise``, ``sensor_filter`` and the contact.
@@ -340,8 +336,7 @@ class EmulatedLab:
                          depth=k["depth"], restitution=k["restitution"])
         return cls(lab, law, config["delay"], config["servo_lag"], config["noise"], tip_offset, seed=seed,
                    servo_bandwidth=config["servo_bandwidth"], servo_damping_ratio=config["servo_damping_ratio"],
-                   jitter=config["jitter"], sensor_filter=config["sensor_filter"], sensor_rate=config["sensor_rate"],
-                   fast_sensors=fast_sensors)
+                   jitter=config["jitter"], sensor_filter=config["sensor_filter"], sensor_rate=config["sensor_rate"])
 
     # -- the interface the loop drives -----------------------------------------------------------
     def start(self, name: str, times, joints) -> None:
@@ -399,8 +394,7 @@ class EmulatedLab:
         if self.filters is None:
             self._t_phys = t
             out = self._physics(t, contact, self.noise)
-            wc, wt = self._contact_back(out[2], out[3]) if self.fast_sensors else (out[2], out[3])
-            return Sample(t, {"chaser": wc, "target": wt}, {"chaser": out[0], "target": out[1]}, out[4])
+            return Sample(t, {"chaser": out[2], "target": out[3]}, {"chaser": out[0], "target": out[1]}, out[4])
         t_w = t_f = t
         times = {t}
         if self.filters is not None:  # the sensors' own ticks since the last, but for one within a ns of a reading

@@ -296,9 +296,8 @@ class Docking(Preparation):
             return float(self.response.effective_delay)
         return float(max(r.effective_delays.max() for r in self.responses.values()))
 
-    def _new_lab(self, seed_offset: int = 0, fast_sensors: bool = False) -> EmulatedLab:
-        return EmulatedLab.from_config(self.config, self.lab, self.tip_offset, self.config["seed"] * 7919 + seed_offset,
-                                       fast_sensors)
+    def _new_lab(self, seed_offset: int = 0) -> EmulatedLab:
+        return EmulatedLab.from_config(self.config, self.lab, self.tip_offset, self.config["seed"] * 7919 + seed_offset)
 
     def _joints_at(self, side: Side, aux: float, T_0P: pin.SE3) -> np.ndarray:
         """``[aux, l1..l6]`` that put the plate at ``T_0P`` with the aux at ``aux``."""

@@ -244,7 +244,8 @@ def _xcorr_delay(cmd_times, commands, sample_times, feedback) -> float:
     return lag_best * h
 
 
-def _fit_axis(cmd_times, u, sample_times, y, fitted, delay, start, tol: float = 1e-10) -> tuple:
+def _fit_axis(cmd_times, u, sample_times, y, fitted, delay, start, tol: float = 1e-10,
+              max_bandwidth: float = math.inf) -> tuple:
     """One axis' model (:data:`_CANDIDATES`) with the fewest parameters for its residual, by the
     Bayesian information criterion (``n ln(RSS / n) + p ln n``): a part of the servo is kept only
     where it explains more than its parameters' share of what jitter and noise leave. ``delay``
@@ -301,6 +302,11 @@ def _fit_axis(cmd_times, u, sample_times, y, fitted, delay, start, tol: float = 
     for rich in ("lag", "lag+second-order"):
         if fits[rich][1][1] < LAG_RESOLUTION:
             fits.pop(rich)
+    # ... and a mode faster than the loop can see (above half its rate) is the ticks' timing (a busy
+    # machine's late ticks), not a servo: the models without one (which the residual's check holds)
+    for rich, at in (("second-order", 1), ("lag+second-order", 2)):
+        if rich in fits and fits[rich][1][at] > max_bandwidth:
+            fits.pop(rich)
     keep = min(fits, key=bic)
     rss, x, res = fits[keep]
     return rss * span * span, keep, x, res * span
@@ -350,13 +356,15 @@ def fit_response(cmd_times, commands, sample_times, feedback, *, delay_known: fl
     tau = _xcorr_delay(cmd_times, commands, sample_times, feedback)
     # each axis alone: its own delay (the platform's is their median), then its servo at that delay
     if delay_known is None:
-        delays = [_fit_axis(cmd_times, commands[:, j], sample_times, feedback[:, j], fitted, None, tau)[2][0]
-                  for j in moving]
+        nyquist = 0.5 / float(np.median(np.diff(cmd_times)))  # (half the loop's rate)
+        delays = [_fit_axis(cmd_times, commands[:, j], sample_times, feedback[:, j], fitted, None, tau,
+                            max_bandwidth=nyquist)[2][0] for j in moving]
         delay = float(np.median(delays))
     else:
         delay = float(delay_known)
-    fits = {j: _fit_axis(cmd_times, commands[:, j], sample_times, feedback[:, j], fitted, delay, delay)
-            for j in moving}
+    nyquist = 0.5 / float(np.median(np.diff(cmd_times)))
+    fits = {j: _fit_axis(cmd_times, commands[:, j], sample_times, feedback[:, j], fitted, delay, delay,
+                         max_bandwidth=nyquist) for j in moving}
     lag, bw, zeta, models, share = [], [], [], [], []
     sq, count = 0.0, 0
     for j in range(commands.shape[1]):

@@ -43,6 +43,7 @@ SENSOR_DELAY_RANGE = (-0.02, 0.03)
 # move the best shift)
 SIGNAL_TO_NOISE = 1.5
 FINE = 8  # the points a tick at which sensor_model replays the motion
+UNRESOLVED = 0.05  # sensor_model's shift is none when the cost varies less than this a quarter tick either side
 
 
 def predicted_wrenches(side, response, cmd_times, commands, times, hardware) -> np.ndarray:
@@ -184,9 +185,9 @@ def sensor_model(side, response, cmd_times, commands, times, wrenches, hardware,
         dt: The loop's period [s].
 
     Returns:
-        ``{"filter", "time", "shift", "delay", "rms"}``: ``"lowpass"`` or ``"mean"``, its time
-        constant or window [s], the shift [s], the group delay (the contact's delay) [s], and the
-        residual [N].
+        ``{"filter", "time", "shift", "delay", "rms", "resolved"}``: ``"lowpass"`` or ``"mean"``, its
+        time constant or window [s], the shift [s], the group delay (the contact's delay) [s], the
+        residual [N], and whether the readings resolve the shift (else it is taken as none).
     """
     from scipy.optimize import minimize_scalar
 
@@ -230,7 +231,12 @@ def sensor_model(side, response, cmd_times, commands, times, wrenches, hardware,
             own = a / (1.0 - a) * h
         else:
             own = 0.5 * max(int(round(x / h)) - 1, 0) * h
-        found.append({"filter": kind, "time": x, "shift": tau, "delay": tau + own, "rms": math.sqrt(c)})
+        # a shift the readings cannot resolve (the cost within UNRESOLVED of its least a quarter
+        # tick either side: drives without a servo move piecewise linearly, and a mean over the
+        # tick reads each change of speed whole, wherever in the tick it falls) is taken as none
+        flat = min(cost(apply(P, h, x), tau + e) for e in (-0.25 * dt, 0.25 * dt)) <= (1.0 + UNRESOLVED) * c
+        found.append({"filter": kind, "time": x, "shift": 0.0 if flat else tau, "delay": own if flat else tau + own,
+                      "rms": math.sqrt(c), "resolved": not flat})
     return min(found, key=lambda f: f["rms"])
 
 
