@@ -290,8 +290,9 @@ def test_cli_dock(tmp_path):
 
 @pytest.mark.parametrize("rate,delay", [(250.0, 0.3), (1000.0, 0.1)])
 def test_long_delays_and_fast_loops(rate, delay):
-    # a delay of 75 or 100 ticks: the lab's and the loop's histories must reach that far back
-    log = dock({"rate": rate, "delay": delay, "duration": 1.6, "contact": {"gap": 0.02}})
+    # a delay of 75 or 100 ticks: the lab's and the loop's histories must reach that far back (the
+    # delay told: its search over a 1 kHz probe of 28 axis fits is what test_response holds)
+    log = dock({"rate": rate, "delay": delay, "delay_known": delay, "duration": 1.6, "contact": {"gap": 0.02}})
     s = log.summary
     assert abs(s["restitution"] - s["restitution_ideal"]) <= 0.01
     assert s["momentum_after"] == pytest.approx(s["momentum_before"], rel=0.005)
