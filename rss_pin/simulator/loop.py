@@ -372,10 +372,10 @@ class Docking(Preparation):
         """The time a sample's contact force stands for: its reading's time less the contact's
         delay through the sensors (:attr:`contact_delay`).
 
-        A sensor that samples faster than the loop reads the hardware's acceleration as it is,
-        where the compensation's change of twists over a tick stands a tick behind it: its contact
-        is a tick behind its inertia (``contact_delay = sensor_delay + dt``). A sensor read once a
-        tick, as the emulated lab's without a filter, reads both alike.
+        The probe measures it (:func:`~rss_pin.simulator.sensors.sensor_timing`): for a sensor that
+        samples faster than the loop, its filter's group delay on the motion as it happens; for one
+        read once a tick (the emulated lab's without a filter), its inertia's delay. ``lab run``
+        keeps the configured ``filter_delay``.
 
         Args:
             t: The tick's time [s].
