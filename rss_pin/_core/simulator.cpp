@@ -369,6 +369,9 @@ inline void mv4(const double* M, const double* z, double* y) {
     }
 }
 
+// whether an axis's servo (lag, omega, zeta) is none: its reached motion is its command
+inline bool servo_none(const double* s) { return s[SERVO_LAG] <= 0.0 && s[SERVO_OMEGA] <= 0.0; }
+
 // axis c's step matrix for a step of h: its own cache (35 values an axis from ``cache``), or the
 // axis before's when their servos agree
 const double* axis_step(double* B, int cache, const double* servo, int c, double h, const double* before) {
@@ -387,11 +390,11 @@ void servo_lead(double* B, const double* T, const double* V, int64_t n, int64_t 
     bool whole = h >= T[k] - T[k - 1];
     const double* M = nullptr;
     for (int i = 0; i < 7; ++i) {
-        const double* s = servo + 3 * i;
-        if (s[SERVO_LAG] <= 0.0 && s[SERVO_OMEGA] <= 0.0) {
+        if (servo_none(servo + 3 * i)) {
             M = nullptr;
             continue;
         }
+        const double* s = servo + 3 * i;
         const double* e = V + M_W * (whole ? k : k - 1) + M_WS + 3 * i;
         z[0] = e[0];
         z[1] = e[1];
@@ -410,7 +413,7 @@ void servo_lead(double* B, const double* T, const double* V, int64_t n, int64_t 
 bool any_servo(const double* servo) {
     // (whether any joint has a servo: without one, the commanded motion is the reached one)
     for (int i = 0; i < 7; ++i)
-        if (servo[3 * i + SERVO_LAG] > 0.0 || servo[3 * i + SERVO_OMEGA] > 0.0) return true;
+        if (!servo_none(servo + 3 * i)) return true;
     return false;
 }
 
@@ -435,11 +438,11 @@ bool cmd_push(double* B, size_t size, double t, const double* R, const double* p
             double z[4], y[4];
             const double* M = nullptr;
             for (int i = 0; i < 7; ++i) {
-                const double* s = servo + 3 * i;
-                if (s[SERVO_LAG] <= 0.0 && s[SERVO_OMEGA] <= 0.0) {
+                if (servo_none(servo + 3 * i)) {
                     M = nullptr;
                     continue;
                 }
+                const double* s = servo + 3 * i;
                 M = axis_step(B, M_SC, servo, i, h, M);
                 double* e = V + M_W * (n - 1) + M_WS + 3 * i;
                 if (n == 1) servo_steady(s[SERVO_LAG], s[SERVO_OMEGA], s[SERVO_ZETA], rates[i], e);
@@ -679,8 +682,6 @@ inline double servo_rate(const double* B, int c, double u, double lag, double om
     if (omega > 0.0) return B[A_S + 3 * c + 2];
     return (u - B[A_S + 3 * c]) / lag;
 }
-
-inline bool servo_none(const double* s) { return s[SERVO_LAG] <= 0.0 && s[SERVO_OMEGA] <= 0.0; }
 
 }  // namespace
 

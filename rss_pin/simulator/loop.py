@@ -111,6 +111,23 @@ class _SideRun:
         self._plan_t, self._plan_q = [], []  # the planned joints of the last ticks (the alignment's)
         self._fk_sent = None
 
+    def gate_counts(self, q, lo, hi, tol: float, counts) -> int:
+        """The joints ``q`` through the command gate into encoder ``counts`` (written in place)
+        (:func:`rss_pin._kernels.gate_counts`, with this side's zero and counts a unit).
+
+        Args:
+            q: The joints ``[aux, l1..l6]``.
+            lo: Their lower limits.
+            hi: Their upper limits.
+            tol: How far past a limit a joint may lie.
+            counts: ``(7,)`` int64, written.
+
+        Returns:
+            The first joint outside its limits, or -1.
+        """
+        k = self._cst
+        return _k.gate_counts(q, lo, hi, tol, k[_k.C_ZERO:_k.C_ZERO + 7], k[_k.C_CPU:_k.C_CPU + 7], counts)
+
     def aligned(self, t: float, q) -> tuple:
         """The joints to send for ``t`` and their plate pose: each axis the plan's of
         ``t - align[axis]`` (its own servo's lead on the slowest axis's taken out), so that every
@@ -750,8 +767,7 @@ class RunLoop:
             else:  # each axis aligned with the slowest (_SideRun.aligned): what is sent is what is pushed
                 q, T = r.aligned(t, r.ctl.joints)
                 r.cmd.push(t, T, q)
-                k = _k.gate_counts(q, lo, hi, gate.TOLERANCE, r._cst[_k.C_ZERO:_k.C_ZERO + 7],
-                                   r._cst[_k.C_CPU:_k.C_CPU + 7], self.counts[s])
+                k = r.gate_counts(q, lo, hi, gate.TOLERANCE, self.counts[s])
                 at = self._cols[s]
                 row[at:at + 7] = q
                 out[s] = q

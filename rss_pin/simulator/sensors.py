@@ -24,7 +24,6 @@ sensor that samples faster than the loop reads the hardware's acceleration as it
 the tick too, through its filter: :func:`sensor_model` predicts that reading from the motion
 replayed :data:`FINE` times a tick, through a first-order low-pass or a mean over a window, and
 fits the filter and a shift; its group delay is the contact's delay.
-predictions explains the readings better says which sensor it is.
 """
 
 from __future__ import annotations
@@ -46,6 +45,22 @@ FINE = 8  # the points a tick at which sensor_model replays the motion
 UNRESOLVED = 0.05  # sensor_model's shift is none when the cost varies less than this a quarter tick either side
 
 
+def _replayed(side, response, cmd_times, commands, times) -> tuple:
+    """The plate's poses in {0} the commands reach at ``times`` (each axis through its measured
+    response, the plate by forward kinematics) and its body twist over each interval before them
+    (the first zero): ``(poses, (m, 6))``."""
+    from .emulator import PlateFK
+    from .response import replay
+
+    q = replay(response, cmd_times, commands, times)
+    fk = PlateFK(side.platform)
+    poses = [fk(qi) for qi in q]
+    v = np.zeros((len(times), 6))
+    for k in range(1, len(times)):
+        v[k] = pin.log6(poses[k - 1].actInv(poses[k])).vector / (times[k] - times[k - 1])
+    return poses, v
+
+
 def predicted_wrenches(side, response, cmd_times, commands, times, hardware) -> np.ndarray:
     """The sensor's reading of its hardware at ``times`` under the commands, without contact.
 
@@ -63,18 +78,10 @@ def predicted_wrenches(side, response, cmd_times, commands, times, hardware) -> 
         compensation takes the commanded motion (:func:`rss_pin._kernels.cmd_motion`): the delay
         measured against it is what the compensation and the contact's pairing need.
     """
-    from .emulator import PlateFK
-    from .response import replay
-
     times = np.asarray(times, float)
-    q = replay(response, cmd_times, commands, times)
-    fk = PlateFK(side.platform)
-    poses = [fk(qi) for qi in q]
+    poses, v = _replayed(side, response, cmd_times, commands, times)
     comp = FastCompensator(hardware, side.platform.sensor_placement)
     m = len(times)
-    v = np.zeros((m, 6))
-    for k in range(1, m):
-        v[k] = pin.log6(poses[k - 1].actInv(poses[k])).vector / (times[k] - times[k - 1])
     out = np.empty((m, 6))
     for k in range(m):
         a = (v[k] - v[k - 1]) / (0.5 * (times[k] - times[k - 2])) if k >= 2 else np.zeros(6)
@@ -129,18 +136,10 @@ def sensor_delay(side, response, cmd_times, commands, times, wrenches, hardware)
 def _fine_wrenches(side, response, cmd_times, commands, t0: float, t1: float, h: float, hardware):
     """The hardware's wrench on the sensor as it happens, on a grid of step ``h`` over ``[t0, t1]``:
     ``(grid, (n, 6))``, the twist and acceleration by central differences of the replayed poses."""
-    from .emulator import PlateFK
-    from .response import replay
-
     grid = t0 + h * np.arange(int(np.floor((t1 - t0) / h)) + 1)
-    q = replay(response, cmd_times, commands, grid)
-    fk = PlateFK(side.platform)
-    poses = [fk(qi) for qi in q]
+    poses, v = _replayed(side, response, cmd_times, commands, grid)  # (v over each interval)
     comp = FastCompensator(hardware, side.platform.sensor_placement)
     n = len(grid)
-    v = np.zeros((n, 6))  # over each interval, then at each point (the mean of the two either side)
-    for k in range(1, n):
-        v[k] = pin.log6(poses[k - 1].actInv(poses[k])).vector / h
     out = np.zeros((n, 6))
     for k in range(1, n - 1):
         out[k] = comp.dynamic_wrench(poses[k].rotation, 0.5 * (v[k] + v[k + 1]), (v[k + 1] - v[k]) / h)
@@ -223,7 +222,8 @@ def sensor_model(side, response, cmd_times, commands, times, wrenches, hardware,
         sol = minimize_scalar(of, bounds=(xs[max(k - 1, 0)], xs[min(k + 1, 16)]), method="bounded",
                               options={"xatol": 1e-5})
         x = float(sol.x)
-        tau, c = best_shift(apply(P, h, x))
+        Y = apply(P, h, x)
+        tau, c = best_shift(Y)
         # the discrete filters' own group delays: a/(1 - a) h for the low-pass, (n - 1) h / 2 for
         # the mean over n points
         if kind == "lowpass":
@@ -234,7 +234,7 @@ def sensor_model(side, response, cmd_times, commands, times, wrenches, hardware,
         # a shift the readings cannot resolve (the cost within UNRESOLVED of its least a quarter
         # tick either side: drives without a servo move piecewise linearly, and a mean over the
         # tick reads each change of speed whole, wherever in the tick it falls) is taken as none
-        flat = min(cost(apply(P, h, x), tau + e) for e in (-0.25 * dt, 0.25 * dt)) <= (1.0 + UNRESOLVED) * c
+        flat = min(cost(Y, tau + e) for e in (-0.25 * dt, 0.25 * dt)) <= (1.0 + UNRESOLVED) * c
         found.append({"filter": kind, "time": x, "shift": 0.0 if flat else tau, "delay": own if flat else tau + own,
                       "rms": math.sqrt(c), "resolved": not flat})
     return min(found, key=lambda f: f["rms"])
