@@ -514,7 +514,8 @@ def test_a_following_error_beyond_its_limit_holds_at_the_tick_after_its_feedback
     passes it. The run holds for that reason at the first tick whose logged following error (the
     newest feedback's, against the stream at its time less the delay) is beyond it -- not before,
     not later -- and the platforms stop within their limits."""
-    cfg, log, rt = launch(lab, tmp_path, 5.0, **{"drives.slide.max_following_error": [2e-5] * 7,
+    # (the launch passes the limit within its first ticks; the run then stays held to its end)
+    cfg, log, rt = launch(lab, tmp_path, 2.0, **{"drives.slide.max_following_error": [2e-5] * 7,
                                                    "docking.servo_lag": 0.01})
     assert rt.wait() == 3, "\n".join(rt.lines)  # ended in a fault's hold
     cols, meta, events, summary = read_run_log(log)

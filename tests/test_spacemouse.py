@@ -215,8 +215,9 @@ def test_lab_run_pushes_the_spacecraft_then_holds_when_unplugged(tmp_path, fake_
     try:
         em.wait_line("emulating the lab")
         log = tmp_path / "run.parquet"
+        # (a run of 10 s: unplugged 4 s after the tare, it stays held from then to its end)
         rt = Proc([sys.executable, "-m", "rss_pin.cli", "lab", "run", str(cfg), "--log", str(log), "--duration",
-                   "20"], tmp_path)
+                   "10"], tmp_path)
         i = rt.wait_line("operator input chaser: SpaceMouse")
         rt.wait_line("] tared: ", start=i + 1)
         time.sleep(4.0)

@@ -50,6 +50,7 @@ BOUNDS = {"delay": (0.0, 0.5), "lag": (0.0, 0.1), "bandwidth": (2.0, 500.0), "da
 # of it to stand for the lab: the axis is not a linear servo after a delay (or its feedback is not its own)
 RESIDUAL_LIMIT = 0.05
 AXES = ("aux", "l1", "l2", "l3", "l4", "l5", "l6")
+DELAY_AXES = 3  # the axes whose own fits give the platform's delay (their median)
 LAG_RESOLUTION = 1e-5  # s: a lag shorter than this cannot be told from the delay's rounding
 
 
@@ -317,10 +318,11 @@ def fit_response(cmd_times, commands, sample_times, feedback, *, delay_known: fl
     """The lab's response that best replays its ``feedback`` from its ``commands``: a transport
     delay, then each axis' own servo.
 
-    Each axis is fitted alone first, delay included; the delay of the platform is the median of
-    theirs (one datagram carries every axis' setpoint), and each axis is fitted again with it
-    fixed. For each, the model (a delay alone, a lag, a second order, or both in series) is the one
-    of least Bayesian information criterion, so that jitter and noise are not fitted as dynamics.
+    Three axes (:data:`DELAY_AXES`: the first, a middle and the last that move) are fitted alone
+    first, delay included; the delay of the platform is the median of theirs (one datagram carries
+    every axis' setpoint), and each axis is fitted again with it fixed. For each, the model (a
+    delay alone, a lag, a second order, or both in series) is the one of least Bayesian information
+    criterion, so that jitter and noise are not fitted as dynamics.
 
     Args:
         cmd_times: ``(n,)`` the times the targets are for [s], increasing.
@@ -354,15 +356,18 @@ def fit_response(cmd_times, commands, sample_times, feedback, *, delay_known: fl
     fitted = sample_times >= sample_times[0] + skip
     moving = [j for j in range(commands.shape[1]) if np.ptp(commands[:, j]) > 0.0]
     tau = _xcorr_delay(cmd_times, commands, sample_times, feedback)
-    # each axis alone: its own delay (the platform's is their median), then its servo at that delay
+    nyquist = 0.5 / float(np.median(np.diff(cmd_times)))  # (half the loop's rate)
+    # a few axes alone, each with its own delay: the platform's is their median (one datagram carries
+    # every axis' setpoint, so any axes tell it, and three outvote one that is miswired); then each
+    # axis' servo at that delay
     if delay_known is None:
-        nyquist = 0.5 / float(np.median(np.diff(cmd_times)))  # (half the loop's rate)
+        few = moving if len(moving) <= DELAY_AXES else [moving[round(i * (len(moving) - 1) / (DELAY_AXES - 1))]
+                                                        for i in range(DELAY_AXES)]
         delays = [_fit_axis(cmd_times, commands[:, j], sample_times, feedback[:, j], fitted, None, tau,
-                            max_bandwidth=nyquist)[2][0] for j in moving]
+                            max_bandwidth=nyquist)[2][0] for j in few]
         delay = float(np.median(delays))
     else:
         delay = float(delay_known)
-    nyquist = 0.5 / float(np.median(np.diff(cmd_times)))
     fits = {j: _fit_axis(cmd_times, commands[:, j], sample_times, feedback[:, j], fitted, delay, delay,
                          max_bandwidth=nyquist) for j in moving}
     lag, bw, zeta, models, share = [], [], [], [], []
