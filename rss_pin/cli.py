@@ -10,6 +10,7 @@ import argparse
 import json
 import sys
 import textwrap
+import traceback
 import warnings
 from pathlib import Path
 
@@ -193,6 +194,10 @@ def _sweep(args) -> int:
     files = sweep_maps(pq.read_table(out).to_pylist(), sweep, figures)
     print(f"{stats['points']} points: {stats['computed']} computed, {stats['found']} found already done; "
           f"results in {out}, figures in {figures}/ ({len(files)} files)")
+    if stats["failed"]:
+        print(f"rss-pin: error: {stats['failed']} of {stats['points']} points failed (a rerun retries them); "
+              f"the first: {stats['first_error']}", file=sys.stderr)
+        return 5
     return 0
 
 
@@ -280,15 +285,28 @@ def _dock(args) -> int:
         return 0
     if not args.out:
         raise InputFileError("--out", None, None, "is required (the run log: .csv or .parquet)")
+    from .simulator.gnc import ControllerError
     from .simulator.summary import COLUMNS
 
     config = dock_config(args.config) if args.config else dock_config()
-    with _live_view(args, "dock", COLUMNS, layout=config["lab"]) as view:
-        log = dock(config, path=args.out, view=view, source=args.config)
+    try:
+        with _live_view(args, "dock", COLUMNS, layout=config["lab"]) as view:
+            log = dock(config, path=args.out, view=view, source=args.config)
+    except ControllerError as exc:  # the user's code failed: its traceback, to its own line, then why
+        if exc.__cause__ is not None:
+            traceback.print_exception(exc.__cause__, file=sys.stderr)
+        print(f"rss-pin: error: {exc}", file=sys.stderr)
+        if exc.log is not None:
+            print(f"rss-pin: the log up to that tick is in {args.out}", file=sys.stderr)
+        return 4
     text = json.dumps(log.summary, indent=2, default=float)
     if args.json:
         Path(args.json).write_text(text + "\n")
     print(text)
+    why = {"none": f"the bodies never touched in its {config['duration']:g} s",
+           "ongoing": "the bodies were still in contact at its end"}.get(log.summary.get("contact"))
+    if why:
+        print(f"rss-pin: warning: no restitution: {why}", file=sys.stderr)
     if log.summary.get("leg_overload"):
         print(f"rss-pin: warning: a leg is overloaded: {log.summary['leg_overload']}", file=sys.stderr)
     if not log.summary["valid"]:
@@ -658,7 +676,9 @@ def main(argv=None) -> int:
 
     Returns:
         The exit status: 0; 2 for bad input, with one line on stderr; 3 for a ``--strict`` docking
-        that was not physics, or a lab run that ended in a fault; 130 for a sweep interrupted.
+        that was not physics, or a lab run that ended in a fault; 4 for a docking whose controller
+        failed (its traceback on stderr, the log up to its tick kept); 5 for a sweep with failed points
+        (the first one's error on stderr); 130 for a sweep interrupted.
     """
     try:
         args = build_parser().parse_args(argv)

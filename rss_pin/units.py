@@ -17,7 +17,7 @@ DOCK = {
     "impulse_apart": "1 (a share of the impulse)", "contact_duration": "s", "peak_force": "N",
     "saturated_ticks": "count", "dropped_samples": "count", "delay": "s", "delay_measured": "s", "rate": "Hz",
     "stiffness": "N/m (N/m^n for a power law)", "damping": "N s/m (N s/m^(n+1) for a power law)",
-    "leg_force_peak": "N",
+    "leg_force_peak": "N", "contacts": "count",
 }
 
 #: a lab run's summary (:class:`rss_pin.hardware.runtime.LabRuntime`)

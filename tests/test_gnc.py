@@ -58,15 +58,57 @@ def test_bounded_scales_force_and_torque_along_their_direction():
 @pytest.mark.parametrize("controller,why", [
     (lambda t, c, tg: 1 / 0 if t > 0.2 else (np.zeros(6), np.zeros(6)), "raised ZeroDivisionError"),
     (lambda t, c, tg: np.zeros(6), "not \\(wrench_chaser, wrench_target\\)"),
-    (lambda t, c, tg: (np.full(6, np.inf), np.zeros(6)), "not finite"),
+    (lambda t, c, tg: (np.full(6, np.inf), np.zeros(6)), "the chaser's wrench .* is not finite"),
 ])
 def test_a_failing_controller_stops_the_run_with_its_reason_and_keeps_the_log(controller, why):
-    log = Docking({**SHORT, "duration": 0.6}, controller=controller, calibrate=False).run()
-    assert "the controller at t = " in log.summary["stopped"]
-    import re
+    with pytest.raises(ControllerError, match=why) as err:
+        Docking({**SHORT, "duration": 0.6}, controller=controller, calibrate=False).run()
+    exc = err.value
+    # the message names the controller, the tick and its time; the log up to that tick is kept
+    assert f"the controller {__name__}:<lambda> at tick {exc.tick}, t = " in str(exc)
+    log = exc.log
+    assert len(log.data) == exc.tick + 1 and log.data[-1, 0] == pytest.approx(exc.t)
+    assert np.isfinite(log.data[:, :13]).all() and log.summary["stopped"] == str(exc)
 
-    assert re.search(why, log.summary["stopped"])
-    assert 1 <= len(log.data) < 151 and np.isfinite(log.data[:, :13]).all()
+
+def test_a_raising_controller_s_traceback_reaches_the_user_s_line(tmp_path):
+    """From Python the user's exception is the cause, its traceback to the user's file and line;
+    from the shell the exit is 4, with that traceback on stderr and the log kept on disk."""
+    import subprocess
+    import sys
+    import traceback
+
+    (tmp_path / "mygnc.py").write_text("import numpy as np\n\n\ndef brake(t, chaser, target):\n"
+                                       "    if t > 0.1:\n        return [1, 2][5], np.zeros(6)\n"
+                                       "    return np.zeros(6), np.zeros(6)\n")
+    cfg = tmp_path / "dock.yaml"
+    cfg.write_text("duration: 0.5\ncontroller: mygnc:brake\n")
+    log = tmp_path / "run.parquet"
+    with pytest.raises(ControllerError) as err:
+        dock(str(cfg), path=log, source=str(cfg))
+    frames = traceback.extract_tb(err.value.__cause__.__traceback__)
+    assert (frames[-1].filename, frames[-1].lineno) == (str(tmp_path / "mygnc.py"), 6)
+    assert isinstance(err.value.__cause__, IndexError) and "mygnc:brake at tick " in str(err.value)
+    log.unlink()
+    out = subprocess.run([sys.executable, "-m", "rss_pin.cli", "dock", str(cfg), "--out", str(log)],
+                         capture_output=True, text=True, timeout=120, cwd="/")
+    assert out.returncode == 4, out.stderr
+    assert f'File "{tmp_path / "mygnc.py"}", line 6, in brake' in out.stderr
+    assert "IndexError: list index out of range" in out.stderr
+    import pyarrow.parquet as pq
+
+    t = pq.read_table(log).column("t").to_numpy()
+    assert 20 < len(t) < 40 and t[-1] == pytest.approx(err.value.t, abs=1e-9)
+
+
+def test_a_controller_beside_the_yaml_is_found_and_a_missing_one_says_where_it_looked(tmp_path):
+    (tmp_path / "beside.py").write_text("def make(speed):\n    from rss_pin.simulator.gnc import approach\n"
+                                        "    return approach(speed)\n")
+    cfg = tmp_path / "dock.yaml"
+    cfg.write_text("controller: beside:make\ncontroller_args: {speed: 0.01}\n")
+    assert callable(load_controller("beside:make", {"speed": 0.01}, str(cfg)))
+    with pytest.raises(ConfigError, match=f"looked in the configuration's folder {tmp_path}, then the Python path"):
+        load_controller("nowhere_beside:make", None, str(cfg))
 
 
 def test_controllers_are_named_in_the_configuration_and_checked():

@@ -127,7 +127,7 @@ def test_an_interrupted_sweep_keeps_its_rows_and_a_rerun_computes_only_the_rest(
         run_sweep(FAST, out, workers=0, on_result=interrupt)
     assert len(_rows(out)) == 2  # written on the way out
     again = run_sweep(FAST, out, workers=0)
-    assert again == {"points": 6, "computed": 4, "found": 2, "out": str(out)}
+    assert again == {"points": 6, "computed": 4, "found": 2, "failed": 0, "first_error": None, "out": str(out)}
     assert run_sweep(FAST, out, workers=2)["computed"] == 0  # nothing left, not even a cluster's worth
     full = run_sweep(FAST, tmp_path / "full.parquet", workers=0)
     assert full["computed"] == 6
@@ -198,3 +198,28 @@ def test_a_docking_sweep_over_methods_tables_each_method_s_error_in_each_case(tm
     assert text[0] == "# Restitution error, e - e_ideal, by method (2 cases)"
     assert text[2] == "| delay | ideal | model | none |"
     assert text[4:] == ["| 0.0 | 0.8500 | +0.0000 | +0.0460 |", "| 0.004 | 0.8500 | -0.0000 | - |"]
+
+
+def test_a_sweep_with_failed_points_exits_non_zero_and_a_rerun_retries_them(tmp_path, capsys):
+    """The controller beside the sweep file raises until a flag file exists: every point is an error
+    row, the sweep exits 5 naming the first one's cause; the rerun computes them again."""
+    import yaml
+
+    (tmp_path / "armed.py").write_text(
+        "import os\n\nimport numpy as np\n\n\ndef make(flag):\n    def control(t, chaser, target):\n"
+        "        if not os.path.exists(flag):\n            raise RuntimeError('not armed')\n"
+        "        return np.zeros(6), np.zeros(6)\n    return control\n")
+    flag = tmp_path / "flag"
+    sweep = tmp_path / "s.yaml"
+    sweep.write_text(yaml.safe_dump({"job": "dock", "base": {"duration": 0.3, "controller": "armed:make",
+                                                             "controller_args": {"flag": str(flag)}},
+                                     "grid": {"delay": [0.0, 0.004]}}))
+    out = tmp_path / "r.parquet"
+    assert main(["sweep", str(sweep), "--out", str(out), "--workers", "0", "--quiet"]) == 5
+    err = capsys.readouterr().err
+    assert "2 of 2 points failed (a rerun retries them); the first: the controller armed:make at tick 0" in err
+    assert "raised RuntimeError: not armed" in err
+    flag.touch()
+    assert main(["sweep", str(sweep), "--out", str(out), "--workers", "0", "--quiet"]) == 0
+    assert "2 points: 2 computed, 0 found already done" in capsys.readouterr().out
+    assert [r["error"] for r in pq.read_table(out).to_pylist()] == [None, None]

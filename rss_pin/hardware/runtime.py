@@ -1192,8 +1192,7 @@ def docking_figures(path, docking: Docking) -> dict | None:
                                 (cols["lateness"] + cols["compute"])[run])
     if void is not None and out["valid"]:
         out.update(valid=False, invalid_reason=void)
-    t = cols["t"][run]
-    ideal = docking.ideal(float(t[-1] - t[0])) or {}
+    ideal = docking.ideal_of(log) or {}
     out.update(restitution_ideal=ideal.get("restitution"), restitution_normal_ideal=ideal.get("restitution_normal"),
                ideal_after=ideal.get("after"))
     return with_units(out, units.DOCK)

@@ -18,7 +18,9 @@ from __future__ import annotations
 
 import importlib
 import math
+import sys
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -30,16 +32,43 @@ CONTACT_FORCE = 2.0  # N: a sensed force above this is contact (the sensors' noi
 class ControllerError(RssPinError, RuntimeError):
     """The user's controller failed, or returned what no thruster can do.
 
+    What the controller raised is this error's ``__cause__``, with its traceback into the user's
+    code; a run that it stopped keeps its log up to that tick in ``log``.
+
     Attributes:
         t: The run's time of the tick [s].
         reason: What went wrong.
+        tick: The tick's index in the run (``None``: not told).
+        controller: The controller's name (``None``: not told).
+        log: The run's :class:`~rss_pin.simulator.summary.DockLog` up to the tick (``None``: none).
     """
 
-    def __init__(self, t: float, reason: str):
-        self._init_args = (t, reason)
+    def __init__(self, t: float, reason: str, tick: int | None = None, controller: str | None = None):
+        self._init_args = (t, reason, tick, controller)
         self.t = t
         self.reason = reason
-        super().__init__(f"the controller at t = {t:.4f} s: {reason}")
+        self.tick = tick
+        self.controller = controller
+        self.log = None
+        who = "the controller" if controller is None else f"the controller {controller}"
+        at = f"t = {t:.4f} s" if tick is None else f"tick {tick}, t = {t:.4f} s"
+        super().__init__(f"{who} at {at}: {reason}")
+
+
+def controller_name(controller, spec: str | None = None) -> str:
+    """How a run names its controller: the configuration's ``controller``, else the callable's own.
+
+    Args:
+        controller: The callable.
+        spec: The configuration's name for it (``None``: none).
+
+    Returns:
+        ``spec``, or the callable's ``module:qualname`` (its type's for an object that is called).
+    """
+    if spec:
+        return str(spec)
+    named = controller if hasattr(controller, "__qualname__") else type(controller)
+    return f"{getattr(named, '__module__', '?')}:{getattr(named, '__qualname__', repr(named))}"
 
 
 @dataclass(frozen=True)
@@ -169,14 +198,25 @@ def station(offset=(-2.0, 0.0, 0.0), frequency: float = 0.2, damping_ratio: floa
 BUILT_IN = {"approach": approach, "station": station}
 
 
+def _config_folder(path) -> str | None:
+    """The folder of a configuration file (``None``: not a file, such as ``<config>``)."""
+    if not isinstance(path, str | Path) or str(path).startswith("<"):
+        return None
+    p = Path(path)
+    return str(p.resolve().parent) if p.is_file() else None
+
+
 def load_controller(spec: str, args: dict | None = None, path="<config>"):
     """The controller a docking configuration names.
+
+    ``package.module:name`` is imported from the configuration file's folder first (put at the
+    front of ``sys.path``, as a script's folder is), then from the Python path.
 
     Args:
         spec: ``package.module:name``, or the name of a built-in (``approach``, ``station``).
         args: Keywords for the named factory (``None``: the name is the controller itself, or a
             built-in factory called with its defaults).
-        path: The configuration's file (for the error).
+        path: The configuration's file (its folder is searched first; named in the errors).
 
     Returns:
         The controller, a callable ``(t, chaser, target) -> (wrench_chaser, wrench_target)``.
@@ -197,10 +237,15 @@ def load_controller(spec: str, args: dict | None = None, path="<config>"):
     if not sep or not module or not name:
         raise ConfigError(path, "controller", spec,
                           f"must be package.module:name or one of {', '.join(BUILT_IN)}")
+    folder = _config_folder(path)
+    if folder is not None and folder not in sys.path:  # (a module beside the YAML, as beside a script)
+        sys.path.insert(0, folder)
     try:
         obj = getattr(importlib.import_module(module), name)
     except (ImportError, AttributeError) as exc:
-        raise ConfigError(path, "controller", spec, f"cannot be imported: {exc}") from None
+        where = (f"the configuration's folder {folder}, then " if folder is not None else "") + \
+            "the Python path (PYTHONPATH and the installed packages)"
+        raise ConfigError(path, "controller", spec, f"cannot be imported: {exc} (looked in {where})") from None
     if not callable(obj):
         raise ConfigError(path, "controller", spec, "is not callable")
     if args is None:
@@ -214,4 +259,5 @@ def load_controller(spec: str, args: dict | None = None, path="<config>"):
     return out
 
 
-__all__ = ["ControllerError", "SpacecraftState", "approach", "bounded", "load_controller", "station"]
+__all__ = ["ControllerError", "SpacecraftState", "approach", "bounded", "controller_name", "load_controller",
+           "station"]

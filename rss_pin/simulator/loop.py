@@ -47,7 +47,7 @@ from .config import dock_config
 from .contact import ContactLaw, PairGeometry, pair_geometry
 from .delay import ContactEstimator, make_method
 from .emulator import EmulatedLab, PlateFK, contact_arrays, unit_arrays
-from .gnc import ControllerError, SpacecraftState, bounded, load_controller
+from .gnc import ControllerError, SpacecraftState, bounded, controller_name, load_controller
 from .lab import SIDES, Lab, Side, load_lab
 from .orbit import Propagator
 from .prepare import Preparation
@@ -195,6 +195,8 @@ class Docking(Preparation):
             config if isinstance(config, str | Path) else "<config>")
         self.controller = controller if controller is not None else (
             load_controller(c["controller"], c["controller_args"], path) if c["controller"] else None)
+        self.controller_name = None if self.controller is None else controller_name(
+            self.controller, None if controller is not None else c["controller"])
         self.lab = lab if lab is not None else load_lab(c["lab"])
         self.dt = 1.0 / c["rate"]
         self.lab_delay = c["delay"]  # the emulated lab's truth; the loop's own belief is self.response
@@ -442,10 +444,13 @@ class Docking(Preparation):
             view: A :class:`~rss_pin.viz.live.LiveView` given each tick's row when it is complete.
 
         Returns:
-            The log, its summary (:func:`~rss_pin.simulator.summary.summarise`) in ``summary``; a run
-            the controller stopped has the reason in ``summary["stopped"]``.
+            The log, its summary (:func:`~rss_pin.simulator.summary.summarise`) in ``summary``.
 
         Raises:
+            ControllerError: The user's controller raised (its exception the ``__cause__``),
+                returned what no thruster can do, or took longer than its period: the run stops at
+                that tick, its log up to there in the error's ``log`` (``summary["stopped"]`` says
+                why).
             ConvergenceError: The forward kinematics of the joint feedback failed.
             OutOfRangeError: A command left the axes' limits (a defect upstream: never sent).
         """
@@ -458,7 +463,7 @@ class Docking(Preparation):
         data = np.zeros((n + 1, len(COLUMNS)))
         ticks = np.zeros(n)
         thrust = self.thrust()
-        stopped = None
+        stopped = failure = None
         t = 0.0
         clock = time.perf_counter
         for k in range(n + 1):
@@ -470,9 +475,9 @@ class Docking(Preparation):
                 break
             if self.controller is not None:
                 try:
-                    extra = self._control(t, loop, W, thrust, row)
-                except ControllerError as exc:  # the run ends here, its log kept
-                    stopped = str(exc)
+                    extra = self._control(t, loop, W, thrust, row, k)
+                except ControllerError as exc:  # the run ends here, its log kept, then the error raised
+                    failure, stopped = exc, str(exc)
                     data, ticks = data[:k + 1], ticks[:k]
                     break
             else:
@@ -497,26 +502,33 @@ class Docking(Preparation):
                                 self.lab)
         if stopped is not None:
             log.summary["stopped"] = stopped
+        if failure is not None:
+            failure.log = log
+            raise failure
         return log
 
-    def _control(self, t: float, loop: RunLoop, W: dict, thrust: dict | None, row) -> dict:
-        """The user's controller's wrenches for this tick (:mod:`~rss_pin.simulator.gnc`), bounded,
-        logged, and added to the thrust; raises :class:`~rss_pin.simulator.gnc.ControllerError`."""
+    def _control(self, t: float, loop: RunLoop, W: dict, thrust: dict | None, row, tick: int | None = None) -> dict:
+        """The user's controller's wrenches for tick ``tick`` at ``t`` (:mod:`~rss_pin.simulator.gnc`),
+        bounded, logged, and added to the thrust; raises :class:`~rss_pin.simulator.gnc.ControllerError`."""
         states = {}
         for s, b in loop.bodies.items():
             q = np.empty(4)
             _k.quaternion_wxyz(b.R, q)
             states[s] = SpacecraftState(b.c.copy(), q, b.twist, W[s].copy(), b.mass)
+        name = self.controller_name
         try:
             out = self.controller(t, states["chaser"], states["target"])
         except Exception as exc:  # (the user's code: whatever it raises stops the run, with its reason)
-            raise ControllerError(t, f"raised {type(exc).__name__}: {exc}") from exc
+            raise ControllerError(t, f"raised {type(exc).__name__}: {exc}", tick, name) from exc
         if not isinstance(out, tuple | list) or len(out) != 2:
-            raise ControllerError(t, f"returned {out!r}, not (wrench_chaser, wrench_target)")
+            raise ControllerError(t, f"returned {out!r}, not (wrench_chaser, wrench_target)", tick, name)
         extra = {}
         for s, w in zip(SIDES, out, strict=True):
             c = self.config[s]
-            w = bounded(w, c["max_force"], c["max_torque"], s, t)
+            try:
+                w = bounded(w, c["max_force"], c["max_torque"], s, t)
+            except ControllerError as exc:
+                raise ControllerError(t, exc.reason, tick, name) from None
             row[COL[f"{s}_cmd_fx"]:COL[f"{s}_cmd_fx"] + 6] = w
             extra[s] = w if thrust is None else w + thrust[s]
         return extra
@@ -862,11 +874,18 @@ def dock(config=None, path=None, progress=None, view=None, source=None) -> DockL
 
     Raises:
         ConfigError: A key of the configuration is wrong (the file, the key and the value named).
+        ControllerError: The user's controller failed (:meth:`Docking.run`); the log up to its
+            tick is saved at ``path`` first.
         OutputFileError: ``path`` cannot be written.
     """
     d = Docking(config, source=source)
-    log = d.run(progress=progress, view=view)
-    ideal = d.ideal()
+    try:
+        log = d.run(progress=progress, view=view)
+    except ControllerError as exc:  # (the log up to the failing tick kept where it was asked for)
+        if path is not None and exc.log is not None:
+            exc.log.save(path)
+        raise
+    ideal = d.ideal_of(log)
     log.summary["restitution_ideal"] = None if ideal is None else ideal["restitution"]
     log.summary["restitution_normal_ideal"] = None if ideal is None else ideal["restitution_normal"]
     log.summary["ideal_after"] = None if ideal is None else ideal["after"]

@@ -28,7 +28,7 @@ from .emulator import EmulatedLab
 from .lab import SIDES
 from .orbit import Propagator
 from .response import PROBE_DURATION, Probe, Response
-from .summary import _closing_rate
+from .summary import _closing_rate, contact_start
 
 
 class Preparation:
@@ -257,14 +257,23 @@ class Preparation:
         raise PreparationError("calibration", "the touch did not end in 120 s")
 
     # -- the ideal -------------------------------------------------------------------------------
-    def ideal(self, duration: float | None = None) -> dict | None:
+    def ideal(self, duration: float | None = None, start: dict | None = None) -> dict | None:
         """The same two bodies, law and friction without the lab, in continuous time.
 
         The simulated spacecraft (their inertia tensors, their thrust) with the true law applied to
         their own poses, sub-stepped finely (omega_n h <= 0.002), from the start until they part.
+        From ``start`` (:func:`~rss_pin.simulator.summary.contact_start` of a run's log) they
+        start as the run had them just before its first contact, each under the wrench it then
+        received besides the contact, held: the ideal of the contact the run really made, whatever
+        a controller did before it.
 
         Args:
             duration: How long they may take to touch and part [s] (default: the configuration's).
+            start: Where they start: ``{"chaser", "target", "margin"}``, each side
+                ``{"position", "rotation", "twist", "wrench"}`` in {L}, ``wrench`` one ``(6,)`` a
+                tick from there (the last held), and the restitution measured from there to
+                ``margin`` ticks after they part (default: the configuration's start and thrust,
+                measured from first touch to parting).
 
         Returns:
             ``None`` if they never touch, or never part, within the duration; else
@@ -277,21 +286,37 @@ class Preparation:
         """
         dt = self.dt
         a, b = (bodies := self._bodies(True))["chaser"], bodies["target"]
-        prop = Propagator.of(self.config["orbit"], b.c.copy())
+        prop = Propagator.of(self.config["orbit"], b.c.copy())  # (the run's: the target's start)
+        thrust = self.thrust() or {s: np.zeros(6) for s in SIDES}
+        held, margin = None, 0
+        if start is not None:
+            for s, body in bodies.items():
+                body.c = np.array(start[s]["position"], float)
+                body.R = np.ascontiguousarray(start[s]["rotation"], float)
+                body.set_twist(start[s]["twist"])
+            # the run's wrenches besides the contact, a tick at a time (the last held after the log)
+            held = {s: np.atleast_2d(np.asarray(start[s]["wrench"], float)) for s in SIDES}
+            margin = int(start.get("margin", 0))
+            twists0 = (a.twist, b.twist)
         geo = pair_geometry(self.lab, self.tip_offset)
         mu = a.mass * b.mass / (a.mass + b.mass)
         k_lin = self.law.stiffness if self.law.law == "linear" else 0.0
         nsub = max(50, int(math.ceil(math.sqrt(k_lin / mu) * dt / 0.002)))
         contact = geo.wrenches(self.law.normal_force, self.law.friction, self.law.slip)
-        thrust = self.thrust() or {s: np.zeros(6) for s in SIDES}
-        first, touched = None, False
-        for _ in range(int((self.config["duration"] if duration is None else duration) / dt) + 1):
+        first, touched, parted = None, False, None
+        for k in range(int((self.config["duration"] if duration is None else duration) / dt) + 1):
+            if held is not None:
+                thrust = {s: w[min(k, len(w) - 1)] for s, w in held.items()}
             cs = geo.state(a, b)
             near = cs.d + abs(cs.dd) * dt > -1e-9
             if near and first is None:
                 r_c, r_t, n = cs.x - a.c, cs.x - b.c, -cs.n
-                first = (_closing_rate(a.twist, b.twist, r_c, r_t, n), a.v[0] - b.v[0], r_c, r_t, n)
-            if touched and not near:
+                # from a run's state: measured from there, over the window its summary measures
+                tw = twists0 if held is not None else (a.twist, b.twist)
+                first = (_closing_rate(*tw, r_c, r_t, n), tw[0][0] - tw[1][0], r_c, r_t, n)
+            if touched and not near and parted is None:
+                parted = k
+            if parted is not None and k - parted >= margin:
                 dd0, vx0, r_c, r_t, n = first
                 after = _closing_rate(a.twist, b.twist, r_c, r_t, n)
                 return {"restitution": float(-(a.v[0] - b.v[0]) / vx0), "restitution_normal": float(-after / dd0),
@@ -301,6 +326,20 @@ class Preparation:
             advance_pair(a, b, thrust["chaser"], thrust["target"], dt, nsub if near else 0, prop,
                          contact if near else None)
         return None
+
+    def ideal_of(self, log) -> dict | None:
+        """The ideal of the contact a run made (:meth:`ideal` from
+        :func:`~rss_pin.simulator.summary.contact_start` of its log).
+
+        Args:
+            log: The run's :class:`~rss_pin.simulator.summary.DockLog`.
+
+        Returns:
+            :meth:`ideal`'s result, or ``None`` when the run's bodies never touched (or the ideal's
+            never part within the configured duration).
+        """
+        start = contact_start(log, pair_geometry(self.lab, self.tip_offset), self.thrust())
+        return None if start is None else self.ideal(start=start)
 
     def ideal_restitution(self) -> float | None:
         """The ideal's restitution of the relative x velocity of the centres (:meth:`ideal`).

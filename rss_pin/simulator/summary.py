@@ -30,6 +30,7 @@ COLUMNS = (["t"] + [f"{s}_{c}" for s in SIDES for c in ("x", "y", "z", "vx", "vy
            + [f"{s}_thrust_fx" for s in SIDES])
 COL = {c: i for i, c in enumerate(COLUMNS)}
 ACTIVE_FORCE = 1.0  # N: what the spacecraft receive above this counts as contact in the summary
+CONTACT_GAP_TICKS = 5  # ticks: contact rows closer than this are one contact
 APART = 5e-4  # m: simulated bodies farther apart than this are not in contact (the summary's impulse_apart)
 
 
@@ -91,6 +92,49 @@ def simulated_penetration(log: DockLog, geo: PairGeometry) -> np.ndarray:
     return np.einsum("ij,ij->i", face - tip, n)
 
 
+def contact_start(log: DockLog, geo: PairGeometry, thrust: dict | None = None, margin: int = 2) -> dict | None:
+    """Both spacecraft as they were just before their first contact, for an ideal that starts there.
+
+    The row is ``margin`` ticks before the first in which the lab's contact, the force the
+    spacecraft received or the simulated bodies' own penetration says they touch (the summary's
+    window): whatever a controller did before, the ideal then starts from the motion the run
+    really had, under the wrenches the run then applied, tick by tick.
+
+    Args:
+        log: The run's log.
+        geo: The contact geometry (:func:`~rss_pin.simulator.contact.pair_geometry`).
+        thrust: Each side's constant wrench (the configuration's ``wrench``), added to the
+            controller's of that row (``None``: none).
+        margin: Ticks before the first contact.
+
+    Returns:
+        ``None`` when they never touch; else ``{"t", "margin", "chaser", "target"}``, each side
+        ``{"position", "rotation", "twist", "wrench"}``: the centre of mass, the attitude (3, 3),
+        ``[v; w]``, and ``(n, 6)`` the wrench it received besides the contact from that row on
+        (the controller's and ``thrust``), all in {L}.
+    """
+    cols = {c: log.data[:, k] for k, c in enumerate(COLUMNS)}
+    touch = (cols["contact_force"] > 0) | (np.abs(cols["applied_contact"]) > ACTIVE_FORCE) \
+        | (simulated_penetration(log, geo) >= 0.0)
+    idx = np.flatnonzero(touch)
+    if not idx.size:
+        return None
+    i = max(0, int(idx[0]) - margin)
+    row = log.data[i]
+    out = {"t": float(row[COL["t"]]), "margin": margin}
+    for side in SIDES:
+        def vec(names, side=side):
+            return np.array([row[COL[f"{side}_{k}"]] for k in names])
+
+        w = log.data[i:, COL[f"{side}_cmd_fx"]:COL[f"{side}_cmd_fx"] + 6].copy()
+        if thrust is not None:
+            w += np.asarray(thrust[side], float)
+        R = quat_to_matrix_batch(vec(["qw", "qx", "qy", "qz"])[None])[0]
+        out[side] = {"position": vec(["x", "y", "z"]), "rotation": R,
+                     "twist": np.concatenate([vec(["vx", "vy", "vz"]), vec(["wx", "wy", "wz"])]), "wrench": w}
+    return out
+
+
 def _closing_rate(chaser, target, lever_chaser, lever_target, normal) -> float:
     """The rate at which the chaser's point at ``lever_chaser`` closes on the target's at
     ``lever_target`` along ``normal`` (the direction the chaser pushes the target), for the twists
@@ -124,10 +168,11 @@ def summarise(log: DockLog, m_c: float, m_t: float, config: dict, identification
               lab: Lab | None = None) -> dict:
     """Measure a run on its log.
 
-    The restitution ``e = -dv_after/dv_before`` is the relative x velocity's across the contact (the
-    ticks in which the lab's contact or the force the spacecraft received is non-zero, with two ticks
-    of margin either side). Momentum and energy come before and after it; the contact's duration and
-    peak force are the lab's true contact's.
+    The restitution ``e = -dv_after/dv_before`` is the relative x velocity's across the first contact
+    (the ticks in which the lab's contact or the force the spacecraft received is non-zero, with two
+    ticks of margin either side; a later contact is another impact, counted in ``contacts``).
+    Momentum and energy come before and after it; the contact's duration and peak force are the
+    lab's true contact's.
 
     Args:
         log: The run's log.
@@ -141,7 +186,8 @@ def summarise(log: DockLog, m_c: float, m_t: float, config: dict, identification
 
     Returns:
         The summary, with its ``units``; ``valid`` is false, with the reason, when a platform could
-        not follow its spacecraft.
+        not follow its spacecraft; ``contact`` is ``none`` (they never touched), ``parted`` or
+        ``ongoing`` (the first contact lasted to the end: no restitution), ``contacts`` how many.
     """
     cols = {c: log.data[:, k] for k, c in enumerate(COLUMNS)}
     dt = 1.0 / config["rate"]
@@ -150,11 +196,18 @@ def summarise(log: DockLog, m_c: float, m_t: float, config: dict, identification
     out = {"restitution": None, "momentum_before": None, "momentum_after": None, "energy_before": None,
            "energy_after": None}
     idx = np.flatnonzero(active)
+    # the first contact is measured: its rows, with gaps shorter than CONTACT_GAP_TICKS closed (a
+    # force that flickers about the threshold as it starts or ends); a later one is another impact
+    breaks = np.flatnonzero(np.diff(idx) > CONTACT_GAP_TICKS)
+    first_end = int(idx[breaks[0]]) if breaks.size else (int(idx[-1]) if idx.size else -1)
+    # whether there is a contact to measure: none, one that ended, one that lasted to the end
+    out["contact"] = "none" if not idx.size else ("ongoing" if first_end + 3 >= len(active) else "parted")
+    out["contacts"] = 0 if not idx.size else int(breaks.size) + 1
     vrel = cols["chaser_vx"] - cols["target_vx"]
     p = m_c * cols["chaser_vx"] + m_t * cols["target_vx"]
     if idx.size:
         # two ticks of margin either side: the motion there is free, so the figures do not depend on it
-        i0, i1 = max(0, int(idx[0]) - 2), int(idx[-1]) + 3
+        i0, i1 = max(0, int(idx[0]) - 2), first_end + 3
         if i1 < len(vrel):
             out.update(restitution=float(-vrel[i1] / vrel[i0]) if vrel[i0] != 0 else None,
                        momentum_before=float(p[i0]), momentum_after=float(p[i1]),

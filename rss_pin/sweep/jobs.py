@@ -132,11 +132,12 @@ class Job:
         raise NotImplementedError
 
     @classmethod
-    def run(cls, config: dict) -> dict:  # pragma: no cover
+    def run(cls, config: dict, path="<sweep>") -> dict:  # pragma: no cover
         """Run one point.
 
         Args:
             config: The checked configuration (:meth:`config`'s).
+            path: The sweep file (a controller beside it is found; named in errors).
 
         Returns:
             The job's figures by name.
@@ -163,13 +164,14 @@ class DockJob(Job):
         return dock_config(c, path)
 
     @classmethod
-    def run(cls, config):
+    def run(cls, config, path="<sweep>"):
         """Prepare and run the docking and its ideal; see :meth:`Job.run`."""
         from ..simulator.loop import Docking
 
-        d = Docking(config, lab=lab(config["lab"]))
-        s = d.run().summary
-        ideal = d.ideal() or {}
+        d = Docking(config, lab=lab(config["lab"]), source=path)
+        log = d.run()
+        s = log.summary
+        ideal = d.ideal_of(log) or {}
         s["restitution_ideal"] = ideal.get("restitution")
         s["restitution_normal_ideal"] = ideal.get("restitution_normal")
         s["delay_measured"] = d.response.delay
@@ -221,7 +223,7 @@ class CompareJob(Job):
         return out
 
     @classmethod
-    def run(cls, config):
+    def run(cls, config, path="<sweep>"):
         """Run the scenario with the strategy; see :meth:`Job.run`."""
         from ..allocation.sim import run
         from ..solvers import make_strategy
@@ -263,7 +265,7 @@ class IdentifyJob(Job):
         return out
 
     @classmethod
-    def run(cls, c):
+    def run(cls, c, path="<sweep>"):
         """Make the synthetic log, identify it, and compare with the truth; see :meth:`Job.run`."""
         from ..zerog.identification import IdentifiabilityWarning, identify_log
         from ..zerog.synthetic import dynamic_program, make_log, paper_program, ur20_payload
@@ -309,7 +311,7 @@ def run_point(job: str, base: dict, point: dict, path: str = "<sweep>") -> dict:
     cls = JOBS[job]
     t0 = time.perf_counter()
     try:
-        out = {**cls.run(cls.config(with_point(base, point), path)), "error": None}
+        out = {**cls.run(cls.config(with_point(base, point), path), path), "error": None}
     except RssPinError as exc:
         out = {**dict.fromkeys(cls.figures), "error": str(exc)}
     out["seconds"] = time.perf_counter() - t0

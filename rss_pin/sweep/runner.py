@@ -6,7 +6,7 @@ cluster at ``scheduler`` -- and collected as it finishes. A finished point is ap
 the journal beside the results (``RESULTS.parquet.journal``: one JSON line a point, flushed and
 synced), keyed by the job, its base, the point and rss_pin's version; the Parquet file is rewritten
 from it (atomically) every few seconds and at the end, rows in the sweep's point order. A rerun of
-the same sweep reads what is kept and computes only what is missing; an interrupted sweep (Ctrl-C)
+the same sweep reads what is kept and computes only what is missing or failed; an interrupted sweep (Ctrl-C)
 writes what has finished before it stops; a worker that dies takes its running task with it and
 Dask runs that task again on another worker (a point is kept once, whatever ran twice).
 """
@@ -144,7 +144,10 @@ def run_sweep(sweep, out, *, scheduler: str | None = None, workers: int | None =
         on_result: Called with each point's row as it finishes.
 
     Returns:
-        ``{"points", "computed", "found", "out"}``.
+        ``{"points", "computed", "found", "failed", "first_error", "out"}``: ``found`` counts the
+        points kept from before (a failed point is not kept as done: it runs again), ``failed``
+        the points whose row has an error, the first of them in the sweep's order named by
+        ``first_error``.
 
     Raises:
         ConfigError: The sweep, or one of its points, is wrong.
@@ -155,8 +158,10 @@ def run_sweep(sweep, out, *, scheduler: str | None = None, workers: int | None =
     points = sweep.points()
     keys = [point_key(sweep.job, sweep.base, p, __version__) for p in points]
     kept = store.load()
-    found = sum(k in kept for k in set(keys))
-    todo = {k: p for k, p in zip(keys, points, strict=True) if k not in kept}
+    # a point that failed is kept (its error in the table) but not done: a rerun retries it
+    done = {k for k, row in kept.items() if not row.get("error")}
+    found = sum(k in done for k in set(keys))
+    todo = {k: p for k, p in zip(keys, points, strict=True) if k not in done}
     bar = None
     if progress:
         from tqdm import tqdm
@@ -201,7 +206,9 @@ def run_sweep(sweep, out, *, scheduler: str | None = None, workers: int | None =
             bar.close()
         if kept:
             store.write(rows())
-    return {"points": len(set(keys)), "computed": computed, "found": found, "out": str(store.out)}
+    failed = [kept[k] for k in dict.fromkeys(keys) if k in kept and kept[k].get("error")]
+    return {"points": len(set(keys)), "computed": computed, "found": found, "failed": len(failed),
+            "first_error": failed[0]["error"] if failed else None, "out": str(store.out)}
 
 
 __all__ = ["JOBS", "Store", "dask_client", "run_sweep"]
