@@ -29,6 +29,25 @@ def test_rows_parts_events_and_summary_round_trip(tmp_path):
     assert pq.read_table(path).num_rows == 10
 
 
+def test_a_run_log_as_a_table_names_its_modes(tmp_path):
+    from rss_pin.hardware.runtime import MODES
+
+    path = tmp_path / "run.parquet"
+    w = RunLogWriter(path, ["t", "mode", "x"], {"config": {"rate": 10}, "modes": MODES}, rows_per_part=4)
+    modes = [MODES.index(m) for m in ("move", "tare", "run", "run", "stopping", "held")]
+    for k, m in enumerate(modes):
+        w.row()[:] = (0.1 * k, m, 2.0 * k)
+    w.event(t=0.5, event="hold", reason="test")
+    w.close({"ticks": 6})
+    log = read_run_log(path)
+    frame = log.to_pandas()
+    assert list(frame.columns) == ["t", "mode", "x"] and len(frame) == 6
+    assert list(frame["mode"]) == ["move", "tare", "run", "run", "stopping", "held"]
+    assert list(frame["mode"].cat.categories) == list(MODES)
+    np.testing.assert_array_equal(frame["x"].to_numpy(), log.columns["x"])
+    assert log.events_frame().to_dict("records") == [{"t": 0.5, "event": "hold", "reason": "test"}]
+
+
 def test_a_log_closed_before_its_first_part_is_empty_and_clean(tmp_path):
     """No row at all (a run that failed before its loop): close() ends the writer without error
     and leaves the events and the summary."""

@@ -61,3 +61,10 @@ def test_contact_duration_is_the_contact_the_spacecraft_received_and_no_figure_i
         return not (isinstance(x, float) and not math.isfinite(x))
 
     assert walk(json.loads(text))
+
+
+def test_a_dock_log_as_a_table_is_its_columns():
+    data = np.arange(3 * len(COLUMNS), dtype=float).reshape(3, len(COLUMNS))
+    frame = DockLog(data, {}).to_pandas()
+    assert list(frame.columns) == list(COLUMNS)
+    np.testing.assert_array_equal(frame["chaser_vx"].to_numpy(), data[:, COLUMNS.index("chaser_vx")])

@@ -20,6 +20,7 @@ import sys
 from multiprocessing import resource_tracker, shared_memory
 from multiprocessing.connection import Connection
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -295,15 +296,57 @@ def _background(cpus, pid: int = 0) -> None:
         pass
 
 
-def read_run_log(path) -> tuple[dict, dict, list, dict | None]:
+class RunLog(NamedTuple):
+    """A lab run's log, as :func:`read_run_log` reads it (it unpacks as the four fields).
+
+    Attributes:
+        columns: Every column, NumPy arrays over every complete part, in order.
+        meta: The run's metadata: its configuration, columns, mode names, rate.
+        events: Its events (holds, resumes, the preparation's results), in order.
+        summary: Its summary (``None`` after a crash).
+    """
+
+    columns: dict
+    meta: dict
+    events: list
+    summary: dict | None
+
+    def to_pandas(self):
+        """The columns as a table, ``mode`` a categorical of the modes' names.
+
+        Returns:
+            A ``pandas.DataFrame``, a row a tick.
+        """
+        import pandas as pd
+
+        frame = pd.DataFrame(self.columns)
+        if "mode" in frame:
+            names = list(self.meta.get("modes") or ())
+            codes = frame["mode"].to_numpy().astype(int)
+            frame["mode"] = pd.Categorical.from_codes(codes, categories=names) if names else codes
+        return frame
+
+    def events_frame(self):
+        """The events as a table, one row an event (its keys the columns).
+
+        Returns:
+            A ``pandas.DataFrame``.
+        """
+        import pandas as pd
+
+        return pd.DataFrame(self.events)
+
+
+def read_run_log(path) -> RunLog:
     """Read a lab run's log.
 
     Args:
         path: The log's folder.
 
     Returns:
-        ``(columns, meta, events, summary)``: every column (NumPy arrays) over every complete part,
-        in order; the run's configuration; its events; its summary (``None`` after a crash).
+        :class:`RunLog` ``(columns, meta, events, summary)``: every column (NumPy arrays) over every
+        complete part, in order; the run's configuration; its events; its summary (``None`` after a
+        crash). ``.to_pandas()`` gives the columns as a table.
 
     Raises:
         InputFileError: The folder holds no parts, or a part cannot be read.
@@ -335,4 +378,4 @@ def read_run_log(path) -> tuple[dict, dict, list, dict | None]:
                 break
     sm = path / "_summary.json"
     summary = json.loads(sm.read_text()) if sm.exists() else None
-    return cols, meta, events, summary
+    return RunLog(cols, meta, events, summary)

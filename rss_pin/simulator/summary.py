@@ -58,6 +58,16 @@ class DockLog:
         """
         return self.data[:, COLUMNS.index(name)]
 
+    def to_pandas(self):
+        """The log as a table.
+
+        Returns:
+            A ``pandas.DataFrame`` of :data:`COLUMNS`, a row a tick.
+        """
+        import pandas as pd
+
+        return pd.DataFrame(self.data, columns=list(COLUMNS))
+
     def save(self, path) -> Path:
         """Save the log: CSV, or Parquet when the suffix is ``.parquet`` (the summary in its metadata).
 
