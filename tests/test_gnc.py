@@ -45,6 +45,37 @@ def test_station_holds_the_chaser_against_the_orbit_s_drift():
     assert drift_held < 0.05 * drift_free
 
 
+def test_the_ports_are_the_lab_s_geometry_and_station_holds_its_standoff_from_them():
+    """The controller sees the range to contact (minus the log's penetration) and the tip's offset
+    on the face; ``station`` without an offset holds the tip 5 cm before the face, on its axis,
+    against the orbit's drift, and never touches."""
+    seen = []
+    inner = station(standoff=0.05, frequency=0.5)
+
+    def watch(t, chaser, target):
+        seen.append((t, chaser.ports.range, chaser.ports.closing_rate, *chaser.ports.position))
+        assert chaser.ports is target.ports
+        return inner(t, chaser, target)
+
+    base = {"duration": 8.0, "orbit": {"mean_motion": 0.2}, "chaser": {"velocity": [0.05, 0, 0.004, 0, 0, 0]},
+            "contact": {"gap": 0.1, "offset": [0.02, 0.0]}}
+    d = Docking(base, controller=watch)
+    log = d.run()
+    t, rng, rate, px, py, pz = np.array(seen).T
+    # the simulated spacecraft's, each tick's row (the lab's own penetration is the platforms', a delay later)
+    from rss_pin.simulator.contact import pair_geometry
+    from rss_pin.simulator.summary import simulated_penetration
+
+    sim = simulated_penetration(log, pair_geometry(d.lab, d.tip_offset))
+    np.testing.assert_allclose(rng, -sim[:len(rng)], atol=1e-9)
+    np.testing.assert_allclose(rng[0], 0.1, atol=1e-9)
+    np.testing.assert_allclose(rate[1:-1], -np.gradient(rng, t)[1:-1], atol=2e-4)
+    assert (log.column("contact_force") == 0).all() and log.summary["contact"] == "none"
+    assert abs(rng[-1] - 0.05) < 1e-3  # held at the standoff
+    assert np.hypot(py[-1], pz[-1]) < 0.1 * np.hypot(py[0], pz[0])  # and brought onto the face's axis
+    assert abs(px[-1] - rng[-1]) < 1e-3  # (the face's normal is the target's x)
+
+
 def test_bounded_scales_force_and_torque_along_their_direction():
     w = bounded([300.0, 400.0, 0.0, 0.0, 0.0, 10.0], 100.0, 50.0, "chaser", 0.0)
     np.testing.assert_allclose(w, [60.0, 80.0, 0.0, 0.0, 0.0, 10.0])

@@ -72,6 +72,48 @@ def controller_name(controller, spec: str | None = None) -> str:
 
 
 @dataclass(frozen=True)
+class Ports:
+    """The docking ports as the lab's geometry places them: the chaser's probe tip against the
+    target's face, in the target's body axes with the face's point as origin.
+
+    Attributes:
+        position: The probe's tip from the face's point, in the target's body axes [m], (3,).
+        quaternion: The chaser's attitude in the target's body axes, ``[w, x, y, z]``, (4,).
+        range: The tip's distance from the face's plane, along its outward normal [m]: positive
+            apart, negative in contact (the penetration).
+        closing_rate: The rate at which the range closes [m/s] (positive closing).
+        normal: The face's outward normal in {L}, (3,): the chaser pushes the target along minus it.
+    """
+
+    position: np.ndarray
+    quaternion: np.ndarray
+    range: float
+    closing_rate: float
+    normal: np.ndarray
+
+
+def ports_of(geo, chaser, target) -> Ports:
+    """The ports' relative pose and range for two bodies (:class:`Ports`).
+
+    Args:
+        geo: The contact geometry (:class:`~rss_pin.simulator.contact.PairGeometry`).
+        chaser: The chaser's :class:`~rss_pin.simulator.bodies.Body`.
+        target: The target's.
+
+    Returns:
+        The ports.
+    """
+    from .. import _kernels as _k
+
+    cs = geo.state(chaser, target)
+    Rt = target.R
+    tip = chaser.c + chaser.R @ geo.tip
+    q = np.empty(4)
+    _k.quaternion_wxyz(np.ascontiguousarray(Rt.T @ chaser.R), q)
+    return Ports(Rt.T @ (tip - (target.c + Rt @ geo.face)), q, float(-cs.d), float(cs.dd), Rt @ geo.normal)
+
+
+@dataclass(frozen=True)
 class SpacecraftState:
     """One spacecraft as its controller sees it, all in {L}.
 
@@ -82,6 +124,8 @@ class SpacecraftState:
         wrench: The sensed external wrench it received this tick, ``[f; tau]`` at the centre of
             mass [N, N m], (6,).
         mass: Its mass [kg].
+        ports: The docking ports' relative pose and the range to contact (:class:`Ports`), the
+            same for both spacecraft (``None``: not given).
     """
 
     position: np.ndarray
@@ -89,6 +133,7 @@ class SpacecraftState:
     twist: np.ndarray
     wrench: np.ndarray
     mass: float
+    ports: Ports | None = None
 
 
 def bounded(wrench, max_force: float, max_torque: float, side: str, t: float) -> np.ndarray:
@@ -158,15 +203,19 @@ def approach(speed: float = 0.02, gain: float = 2.0):
     return control
 
 
-def station(offset=(-2.0, 0.0, 0.0), frequency: float = 0.2, damping_ratio: float = 1.0):
-    """A controller that holds the chaser's centre at ``offset`` from the target's, in {L}.
+def station(offset=None, standoff: float = 0.05, frequency: float = 0.2, damping_ratio: float = 1.0):
+    """A controller that holds the chaser at a standoff from the target's docking port, or at a
+    fixed offset from its centre.
 
-    A PD loop on the relative position and velocity (natural frequency ``frequency``, damping
-    ratio ``damping_ratio``) against whatever drifts the pair apart (the Clohessy-Wiltshire
-    terms of ``orbit``). The target is left free.
+    A PD loop (natural frequency ``frequency``, damping ratio ``damping_ratio``) against whatever
+    drifts the pair apart (the Clohessy-Wiltshire terms of ``orbit``). Without ``offset`` it holds
+    the probe's tip ``standoff`` in front of the face, on the face's axis, from the lab's geometry
+    (:class:`Ports`); with it, the chaser's centre at ``offset`` from the target's. The target is
+    left free.
 
     Args:
-        offset: The chaser's centre minus the target's [m], (3,).
+        offset: The chaser's centre minus the target's [m], (3,) (``None``: from the ports).
+        standoff: The range to contact to hold [m] (without ``offset``).
         frequency: The loop's natural frequency [Hz].
         damping_ratio: Its damping ratio.
 
@@ -174,25 +223,48 @@ def station(offset=(-2.0, 0.0, 0.0), frequency: float = 0.2, damping_ratio: floa
         The controller.
 
     Raises:
-        ConfigError: ``offset`` is not three finite numbers, or a gain is not positive.
+        ConfigError: ``offset`` is not three finite numbers, ``standoff`` is not a positive number,
+            or a gain is not positive.
     """
-    try:
-        off = np.array(offset, dtype=float).reshape(3)
-    except (TypeError, ValueError):
-        raise ConfigError("<controller_args>", "offset", offset, "must be three numbers [m]") from None
-    if not np.isfinite(off).all():
-        raise ConfigError("<controller_args>", "offset", offset, "must be finite")
-    for key, value in (("frequency", frequency), ("damping_ratio", damping_ratio)):
+    off = None
+    if offset is not None:
+        try:
+            off = np.array(offset, dtype=float).reshape(3)
+        except (TypeError, ValueError):
+            raise ConfigError("<controller_args>", "offset", offset, "must be three numbers [m]") from None
+        if not np.isfinite(off).all():
+            raise ConfigError("<controller_args>", "offset", offset, "must be finite")
+    for key, value in (("standoff", standoff), ("frequency", frequency), ("damping_ratio", damping_ratio)):
         if isinstance(value, bool) or not isinstance(value, int | float) or not value > 0 or not math.isfinite(value):
             raise ConfigError("<controller_args>", key, value, "must be a positive number")
     wn = 2.0 * math.pi * frequency
 
     def control(t, chaser: SpacecraftState, target: SpacecraftState):
-        e = target.position + off - chaser.position
         de = target.twist[:3] - chaser.twist[:3]
+        if off is not None:
+            e = target.position + off - chaser.position
+        else:
+            p = chaser.ports
+            if p is None:
+                raise ControllerError(t, "station without an offset needs the ports (SpacecraftState.ports)")
+            # in {L}: along the face's inward normal by the range beyond the standoff, across it
+            # back onto the face's axis (the tip's offset in the face's plane)
+            n = p.normal
+            Rt = _rotation(target.quaternion)
+            lateral = Rt @ p.position
+            lateral = lateral - (lateral @ n) * n
+            e = -n * (p.range - standoff) - lateral
         return np.concatenate([chaser.mass * (wn * wn * e + 2.0 * damping_ratio * wn * de), np.zeros(3)]), np.zeros(6)
 
     return control
+
+
+def _rotation(q) -> np.ndarray:
+    """The rotation matrix of a unit quaternion ``[w, x, y, z]``."""
+    w, x, y, z = q
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
 
 
 BUILT_IN = {"approach": approach, "station": station}
@@ -259,5 +331,5 @@ def load_controller(spec: str, args: dict | None = None, path="<config>"):
     return out
 
 
-__all__ = ["ControllerError", "SpacecraftState", "approach", "bounded", "controller_name", "load_controller",
-           "station"]
+__all__ = ["ControllerError", "Ports", "SpacecraftState", "approach", "bounded", "controller_name", "load_controller",
+           "ports_of", "station"]

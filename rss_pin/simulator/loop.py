@@ -47,7 +47,7 @@ from .config import dock_config
 from .contact import ContactLaw, PairGeometry, pair_geometry
 from .delay import ContactEstimator, make_method
 from .emulator import EmulatedLab, PlateFK, contact_arrays, unit_arrays
-from .gnc import ControllerError, SpacecraftState, bounded, controller_name, load_controller
+from .gnc import ControllerError, SpacecraftState, bounded, controller_name, load_controller, ports_of
 from .lab import SIDES, Lab, Side, load_lab
 from .orbit import Propagator
 from .prepare import Preparation
@@ -511,10 +511,11 @@ class Docking(Preparation):
         """The user's controller's wrenches for tick ``tick`` at ``t`` (:mod:`~rss_pin.simulator.gnc`),
         bounded, logged, and added to the thrust; raises :class:`~rss_pin.simulator.gnc.ControllerError`."""
         states = {}
+        ports = ports_of(loop.geo, loop.bodies["chaser"], loop.bodies["target"])
         for s, b in loop.bodies.items():
             q = np.empty(4)
             _k.quaternion_wxyz(b.R, q)
-            states[s] = SpacecraftState(b.c.copy(), q, b.twist, W[s].copy(), b.mass)
+            states[s] = SpacecraftState(b.c.copy(), q, b.twist, W[s].copy(), b.mass, ports)
         name = self.controller_name
         try:
             out = self.controller(t, states["chaser"], states["target"])
