@@ -20,6 +20,52 @@ DOCK = {
     "leg_force_peak": "N", "contacts": "count",
 }
 
+#: a docking configuration's keys (:data:`rss_pin.simulator.config.DEFAULTS`), for axes and tables;
+#: a vector's element takes its own (``chaser.velocity[0]`` m/s, ``chaser.velocity[3]`` rad/s)
+DOCK_CONFIG = {
+    "rate": "Hz", "duration": "s", "delay": "s", "servo_lag": "s", "servo_bandwidth": "Hz",
+    "servo_damping_ratio": "1", "jitter": "s", "sensor_filter": "Hz", "sensor_rate": "Hz", "delay_known": "s",
+    "orbit.mean_motion": "rad/s", "contact.stiffness": "N/m", "contact.damping": "N s/m", "contact.gap": "m",
+    "contact.offset": "m", "contact.friction": "1", "contact.exponent": "1", "contact.depth": "m",
+    "contact.restitution": "1", "contact.slip": "m/s",
+    **{f"{s}.{k}": u for s in ("chaser", "target") for k, u in
+       (("mass", "kg"), ("inertia", "kg m^2"), ("velocity", ("m/s",) * 3 + ("rad/s",) * 3),
+        ("wrench", ("N",) * 3 + ("N m",) * 3), ("max_force", "N"), ("max_torque", "N m"))},
+}
+
+
+def unit_of(key: str, table: dict) -> str | None:
+    """The unit of a configuration key or a summary's figure, a vector's element included.
+
+    Args:
+        key: ``contact.stiffness``, ``chaser.velocity[0]``, ``peak_force``, ...
+        table: Key to unit (a vector's: one unit, or one an element).
+
+    Returns:
+        The unit, or ``None`` when the table does not know the key.
+    """
+    name, _, rest = key.partition("[")
+    unit = table.get(name)
+    if isinstance(unit, tuple):
+        index = rest.rstrip("]")
+        return unit[int(index)] if index.isdigit() and int(index) < len(unit) else ", ".join(dict.fromkeys(unit))
+    return unit
+
+
+def label(key: str, table: dict) -> str:
+    """An axis' label: the key and its unit, ``contact.stiffness [N/m]`` (the key alone without one).
+
+    Args:
+        key: The key.
+        table: Key to unit (:func:`unit_of`).
+
+    Returns:
+        The label.
+    """
+    unit = unit_of(key, table)
+    return key if unit is None else f"{key} [{unit}]"
+
+
 #: a lab run's summary (:class:`rss_pin.hardware.runtime.LabRuntime`)
 LAB = {
     "ticks": "count", "rate": "Hz", "compute_median_us": "us", "compute_p99_us": "us", "lateness_median_us": "us",

@@ -223,3 +223,47 @@ def test_a_sweep_with_failed_points_exits_non_zero_and_a_rerun_retries_them(tmp_
     assert main(["sweep", str(sweep), "--out", str(out), "--workers", "0", "--quiet"]) == 0
     assert "2 points: 2 computed, 0 found already done" in capsys.readouterr().out
     assert [r["error"] for r in pq.read_table(out).to_pylist()] == [None, None]
+
+
+def test_a_study_of_your_own_vector_elements_several_figures_and_units(tmp_path):
+    """An axis on a vector's element, two figures of merit, a heat map each with the units on its
+    axes and its colour bar; a figure or an index that is not there is refused before any point."""
+    import matplotlib.image
+
+    from rss_pin.sweep import sweep_maps
+
+    doc = {"job": "compare", "base": {"scenario": "impulse", "duration": 0.3, "params": {}},
+           "grid": {"params.kp": [300.0, 3000.0], "speed_margin": [0.5, 0.98]},
+           "figures": ["max_abs_e", "settling_time"]}
+    sweep = load_sweep(doc)
+    out = tmp_path / "r.parquet"
+    run_sweep(sweep, out, workers=0)
+    files = sweep_maps(pq.read_table(out).to_pylist(), sweep, tmp_path / "maps")
+    names = sorted(p.name for p in files if p.suffix == ".png")
+    assert names == ["max_abs_e_speed_margin_over_params_kp.png", "settling_time_speed_margin_over_params_kp.png"]
+    assert matplotlib.image.imread(files[0]).shape[0] > 100
+    from rss_pin.sweep.jobs import JOBS
+    from rss_pin.units import label
+
+    assert label("settling_time", JOBS["compare"].units) == "settling_time [s]"
+    assert label("chaser.velocity[0]", JOBS["dock"].units) == "chaser.velocity[0] [m/s]"
+    assert label("chaser.velocity[4]", JOBS["dock"].units) == "chaser.velocity[4] [rad/s]"
+    assert label("contact.stiffness", JOBS["dock"].units) == "contact.stiffness [N/m]"
+    # a vector's element is an axis of its own, its column named by it
+    dock = load_sweep({"job": "dock", "base": {"duration": 0.5}, "grid": {"chaser.velocity[0]": [0.02, 0.05]}})
+    from rss_pin.sweep.jobs import with_point
+
+    c = with_point(dock.base, dock.points()[0], JOBS["dock"].defaults)
+    assert c["chaser"]["velocity"] == [0.02, 0, 0, 0, 0, 0]
+    for bad, where, why in (({"figures": ["peak"]}, "figures[0]", "not a figure of compare; one of reach"),
+                            ({"grid": {"params.kp": [1.0], "platform[0]": [1.0]}}, "platform[0]",
+                             "platform is not a vector")):
+        with pytest.raises(ConfigError, match=why) as err:
+            load_sweep({**doc, **bad})
+        assert err.value.key == where
+    with pytest.raises(ConfigError, match="index 6 is past the end of velocity, of length 6"):
+        load_sweep({"job": "dock", "base": {}, "grid": {"chaser.velocity[6]": [0.01]}})
+    with pytest.warns(UserWarning, match="a vector axis is not numeric; sweep its elements instead"):
+        vec = load_sweep({"job": "compare", "base": {"duration": 0.3}, "grid": {"speed_margin": [0.5, 0.98]}})
+        vec.grid[0].values = [[0.5, 0.5], [0.9, 0.9]]
+        sweep_maps([], vec, tmp_path / "vec")

@@ -15,12 +15,15 @@ import copy
 import functools
 import inspect
 import math
+import re
 import warnings
 
 import numpy as np
 
 from ..errors import ConfigError, RssPinError
+from ..simulator.config import DEFAULTS as DOCK_DEFAULTS
 from ..simulator.config import _choice  # (the docking config's check of a name among choices)
+from ..units import DOCK, DOCK_CONFIG
 
 
 @functools.cache
@@ -72,28 +75,48 @@ def _over(defaults: dict, c: dict, path) -> dict:
     return {**copy.deepcopy(defaults), **c}
 
 
-def with_point(base: dict, point: dict) -> dict:
+ELEMENT = re.compile(r"^(?P<name>[^\[\]]+)\[(?P<index>\d+)\]$")
+
+
+def with_point(base: dict, point: dict, defaults: dict | None = None) -> dict:
     """A copy of a base configuration with every dotted key of a point set.
+
+    A key's last part may index a vector, ``chaser.velocity[0]``: that element is set in the
+    base's vector, or in a copy of ``defaults``' where the base has none.
 
     Args:
         base: The sweep's base configuration.
-        point: ``{"contact.stiffness": 1e6, ...}``.
+        point: ``{"contact.stiffness": 1e6, "chaser.velocity[0]": 0.02, ...}``.
+        defaults: The job's defaults, where an indexed vector is taken from when the base lacks it.
 
     Returns:
         The configuration of the point.
 
     Raises:
-        ConfigError: A dotted key goes through a value that is not a mapping.
+        ConfigError: A dotted key goes through a value that is not a mapping, or indexes what is
+            not a vector, or past its end (the key, its length named).
     """
     out = copy.deepcopy(base)
     for key, value in point.items():
-        where = out
+        where, known = out, defaults
         *parents, last = key.split(".")
         for p in parents:
             where = where.setdefault(p, {})
+            known = known.get(p) if isinstance(known, dict) else None
             if not isinstance(where, dict):
                 raise ConfigError("<sweep>", key, value, f"{p} is not a mapping in the base")
-        where[last] = value
+        m = ELEMENT.match(last)
+        if m is None:
+            where[last] = value
+            continue
+        name, index = m["name"], int(m["index"])
+        vector = where.get(name, known.get(name) if isinstance(known, dict) else None)
+        if not isinstance(vector, list | tuple):
+            raise ConfigError("<sweep>", key, value, f"{name} is not a vector in the base or the defaults")
+        if index >= len(vector):
+            raise ConfigError("<sweep>", key, value, f"index {index} is past the end of {name}, of length "
+                              f"{len(vector)} (0 to {len(vector) - 1})")
+        where[name] = [*vector[:index], value, *vector[index + 1:]]
     return out
 
 
@@ -101,6 +124,8 @@ class Job:
     name = ""
     figure = ""
     figures: tuple = ()
+    defaults: dict = {}  # the job's configuration where a point does not set it (vectors an axis indexes)
+    units: dict = {}  # the units of its configuration's keys and its figures (the figures' axes)
 
     @classmethod
     def check(cls, sweep) -> None:
@@ -113,7 +138,7 @@ class Job:
             ConfigError: A point's configuration is wrong (the key and the value named).
         """
         for point in sweep.points():
-            cls.config(with_point(sweep.base, point), sweep.source)
+            cls.config(with_point(sweep.base, point, cls.defaults), sweep.source)
 
     @classmethod
     def config(cls, c: dict, path) -> dict:  # pragma: no cover - every job has its own
@@ -154,7 +179,9 @@ class DockJob(Job):
     figures = ("restitution", "restitution_ideal", "restitution_error", "abs_restitution_error", "momentum_before",
                "momentum_after", "energy_before", "energy_after", "contact_duration", "peak_force",
                "saturated_ticks", "dropped_samples", "restitution_normal", "restitution_normal_ideal", "impulse_apart",
-               "delay_measured")
+               "delay_measured", "contacts", "contact")
+    defaults = DOCK_DEFAULTS
+    units = {**DOCK_CONFIG, **DOCK, "restitution_error": "1", "abs_restitution_error": "1"}
 
     @classmethod
     def config(cls, c, path):
@@ -193,6 +220,9 @@ class CompareJob(Job):
     name = "compare"
     figure = "settling_time"
     figures = ("reach", "max_abs_e", "settling_time", "drift_position", "min_leg_margin", "time_saturated")
+    defaults = COMPARE_DEFAULTS
+    units = {"dt": "s", "duration": "s", "margin": "m", "speed_margin": "1", "settling_time": "s",
+             "time_saturated": "s", "drift_position": "m", "drift_rotation": "rad", "min_leg_margin": "m"}
 
     @classmethod
     def config(cls, c, path):
@@ -246,6 +276,9 @@ class IdentifyJob(Job):
     name = "identify"
     figure = "mass_error"
     figures = ("mass_error", "com_error", "inertia_error", "force_bias_error", "torque_bias_error", "unidentifiable")
+    defaults = IDENTIFY_DEFAULTS
+    units = {"duration": "s", "rate": "Hz", "mass_error": "1 (of the mass)", "com_error": "m",
+             "inertia_error": "1 (of the inertia's norm)", "force_bias_error": "N", "torque_bias_error": "N m"}
 
     @classmethod
     def config(cls, c, path):
@@ -311,7 +344,7 @@ def run_point(job: str, base: dict, point: dict, path: str = "<sweep>") -> dict:
     cls = JOBS[job]
     t0 = time.perf_counter()
     try:
-        out = {**cls.run(cls.config(with_point(base, point), path), path), "error": None}
+        out = {**cls.run(cls.config(with_point(base, point, cls.defaults), path), path), "error": None}
     except RssPinError as exc:
         out = {**dict.fromkeys(cls.figures), "error": str(exc)}
     out["seconds"] = time.perf_counter() - t0

@@ -1,7 +1,8 @@
 """The figures of a sweep: a heat map for every pair of numeric grid axes, and the best points.
 
-For each pair of grid axes with numbers (at least two values each), the job's main figure
-(:attr:`~rss_pin.sweep.jobs.Job.figure`) averaged over the other numeric axes, one panel for each
+For each figure of the sweep (``figures:``, default the job's main one,
+:attr:`~rss_pin.sweep.jobs.Job.figure`) and each pair of grid axes with numbers (at least two
+values each), the figure averaged over the other numeric axes, its axes labelled with their units, one panel for each
 combination of the non-numeric axes (a compensation method, a strategy). ``best.md`` lists the
 points with the lowest figure; for a docking sweep over ``compensation``, ``methods.md`` sets each
 method's restitution error beside the others' in every case.
@@ -11,10 +12,12 @@ from __future__ import annotations
 
 import itertools
 import math
+import warnings
 from pathlib import Path
 
 import numpy as np
 
+from ..units import label
 from .jobs import JOBS
 
 PANELS_PER_ROW = 4
@@ -48,58 +51,24 @@ def sweep_maps(rows: list[dict], sweep, out_dir) -> list[Path]:
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    figure = JOBS[sweep.job].figure
+    job = JOBS[sweep.job]
+    figures = list(getattr(sweep, "figures", None) or [job.figure])
     axes = {a.key: a for a in sweep.grid}
     numeric = [k for k, a in axes.items() if _numeric(a.values)]
     other = [k for k, a in axes.items() if k not in numeric and len(set(map(str, a.values))) >= 2]
     written = []
     panels = list(itertools.product(*(list(dict.fromkeys(map(str, axes[k].values))) for k in other))) or [()]
-    for xa, ya in itertools.combinations(numeric, 2):
-        xs, ys = sorted(set(axes[xa].values)), sorted(set(axes[ya].values))
-        maps = []
-        for panel in panels:
-            sel = [r for r in rows if all(str(r.get(k)) == v for k, v in zip(other, panel, strict=True))]
-            Z = np.full((len(ys), len(xs)), np.nan)
-            for i, yv in enumerate(ys):
-                for j, xv in enumerate(xs):
-                    vals = [_value(r, figure) for r in sel if r.get(xa) == xv and r.get(ya) == yv]
-                    vals = [v for v in vals if not math.isnan(v)]
-                    if vals:
-                        Z[i, j] = float(np.mean(vals))
-            maps.append(Z)
-        # one colour scale for every panel, so that the panels compare; logarithmic when the figure
-        # is positive and spans decades (a restitution error of 1e-5 beside 1)
-        finite = np.concatenate([Z[np.isfinite(Z)] for Z in maps]) if maps else np.array([])
-        norm = None
-        if finite.size and finite.min() > 0 and finite.max() / finite.min() > 100:
-            norm = LogNorm(finite.min(), finite.max())
-        elif finite.size:
-            norm = Normalize(finite.min(), finite.max())
-        # the panels in rows of at most PANELS_PER_ROW, so that a sweep of many cases stays readable
-        ncols = min(PANELS_PER_ROW, len(panels))
-        nrows = math.ceil(len(panels) / ncols)
-        fig, grid = plt.subplots(nrows, ncols, figsize=(3.6 * ncols + 1.2, 3.4 * nrows + 0.6), squeeze=False,
-                                 layout="constrained", sharey=True)
-        cells = list(grid.flat)
-        for ax in cells[len(panels):]:
-            ax.set_axis_off()
-        for k, (ax, panel, Z) in enumerate(zip(cells, panels, maps, strict=False)):
-            im = ax.imshow(Z, origin="lower", aspect="auto", cmap="viridis", norm=norm)
-            ax.set_xticks(range(len(xs)), [f"{v:.3g}" for v in xs], rotation=45)
-            ax.set_yticks(range(len(ys)), [f"{v:.3g}" for v in ys])
-            for i, j in itertools.product(range(len(ys)), range(len(xs))):
-                if not math.isnan(Z[i, j]):
-                    ax.text(j, i, f"{Z[i, j]:.3g}", ha="center", va="center", fontsize=7, color="w")
-            ax.set_xlabel(xa)
-            if k % ncols == 0:
-                ax.set_ylabel(ya)
-            ax.set_title("\n".join(f"{k}={v}" for k, v in zip(other, panel, strict=True)) or figure, fontsize=8)
-        fig.colorbar(im, ax=cells, label=figure)
-        path = out / f"{figure}_{ya}_over_{xa}.png".replace(".", "_").replace("_png", ".png")
-        fig.savefig(path, dpi=110)
-        plt.close(fig)
-        written.append(path)
+    if len(numeric) < 2:
+        vectors = [k for k, a in axes.items() if any(isinstance(v, list) for v in a.values)]
+        if vectors:  # (a whole vector is no number to map: its elements are, chaser.velocity[0])
+            warnings.warn(f"sweep: no heat map of {', '.join(vectors)}: a vector axis is not numeric; sweep its "
+                          f"elements instead ({vectors[0]}[0], ...)", stacklevel=2)
+    for figure in figures:
+        for xa, ya in itertools.combinations(numeric, 2):
+            written.append(_heat_map(plt, (LogNorm, Normalize), rows, figure, xa, ya, axes, other, panels, job.units,
+                                     out))
     keys = sweep.keys
+    figure = figures[0]
     ranked = sorted(rows, key=lambda r: (math.isnan(_value(r, figure)), _value(r, figure)))
     lines = [f"# Best points of the {sweep.job} sweep by {figure} (lowest first)", "",
              "| " + " | ".join([*keys, figure, "error"]) + " |", "|" + "---|" * (len(keys) + 2)]
@@ -112,6 +81,56 @@ def sweep_maps(rows: list[dict], sweep, out_dir) -> list[Path]:
     if sweep.job == "dock" and "compensation" in axes and len(set(axes["compensation"].values)) >= 2:
         written.append(method_table(rows, sweep, out / "methods.md"))
     return written
+
+
+def _heat_map(plt, norms, rows, figure, xa, ya, axes, other, panels, units, out) -> Path:
+    """One figure's heat map over two numeric axes, a panel for each combination of the others."""
+    LogNorm, Normalize = norms
+    xs, ys = sorted(set(axes[xa].values)), sorted(set(axes[ya].values))
+    maps = []
+    for panel in panels:
+        sel = [r for r in rows if all(str(r.get(k)) == v for k, v in zip(other, panel, strict=True))]
+        Z = np.full((len(ys), len(xs)), np.nan)
+        for i, yv in enumerate(ys):
+            for j, xv in enumerate(xs):
+                vals = [_value(r, figure) for r in sel if r.get(xa) == xv and r.get(ya) == yv]
+                vals = [v for v in vals if not math.isnan(v)]
+                if vals:
+                    Z[i, j] = float(np.mean(vals))
+        maps.append(Z)
+    # one colour scale for every panel, so that the panels compare; logarithmic when the figure
+    # is positive and spans decades (a restitution error of 1e-5 beside 1)
+    finite = np.concatenate([Z[np.isfinite(Z)] for Z in maps]) if maps else np.array([])
+    norm = None
+    if finite.size and finite.min() > 0 and finite.max() / finite.min() > 100:
+        norm = LogNorm(finite.min(), finite.max())
+    elif finite.size:
+        norm = Normalize(finite.min(), finite.max())
+    # the panels in rows of at most PANELS_PER_ROW, so that a sweep of many cases stays readable
+    ncols = min(PANELS_PER_ROW, len(panels))
+    nrows = math.ceil(len(panels) / ncols)
+    fig, grid = plt.subplots(nrows, ncols, figsize=(3.6 * ncols + 1.2, 3.4 * nrows + 0.6), squeeze=False,
+                             layout="constrained", sharey=True)
+    cells = list(grid.flat)
+    for ax in cells[len(panels):]:
+        ax.set_axis_off()
+    for k, (ax, panel, Z) in enumerate(zip(cells, panels, maps, strict=False)):
+        im = ax.imshow(Z, origin="lower", aspect="auto", cmap="viridis", norm=norm)
+        ax.set_xticks(range(len(xs)), [f"{v:.3g}" for v in xs], rotation=45)
+        ax.set_yticks(range(len(ys)), [f"{v:.3g}" for v in ys])
+        for i, j in itertools.product(range(len(ys)), range(len(xs))):
+            if not math.isnan(Z[i, j]):
+                ax.text(j, i, f"{Z[i, j]:.3g}", ha="center", va="center", fontsize=7, color="w")
+        ax.set_xlabel(label(xa, units))
+        if k % ncols == 0:
+            ax.set_ylabel(label(ya, units))
+        ax.set_title("\n".join(f"{k}={v}" for k, v in zip(other, panel, strict=True)) or figure, fontsize=8)
+    fig.colorbar(im, ax=cells, label=label(figure, units))
+    name = f"{figure}_{ya}_over_{xa}".replace(".", "_").replace("[", "_").replace("]", "")
+    path = out / f"{name}.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
 
 
 def method_table(rows: list[dict], sweep, path) -> Path:

@@ -8,7 +8,9 @@
       delay: [0.0, 0.004, 0.008]
       contact.stiffness: {logspace: [4, 6, 3]}   # also {linspace: [a, b, n]}, {range: [start, stop, step]}
     random: {samples: 0, seed: 1, axes: {}}      # optional Monte Carlo within every grid point
+    figures: [peak_force, restitution_error]     # optional: the figures mapped (default the job's main one)
 
+A key's last part may index a vector: ``chaser.velocity[0]`` (its results' column has that name).
 An axis is a list of values, ``{logspace: [a, b, n]}`` (``n`` values from ``10**a`` to ``10**b``),
 ``{linspace: [a, b, n]}`` or ``{range: [start, stop, step]}`` (``stop`` included when the steps land
 on it). ``random.axes`` take the same forms: each of the ``samples`` draws per grid point takes a
@@ -72,6 +74,7 @@ class Sweep:
     samples: int = 0
     seed: int = 0
     source: str = "<sweep>"
+    figures: list[str] = field(default_factory=list)  # the figures of merit mapped (default: the job's main one)
 
     @property
     def keys(self) -> list[str]:
@@ -169,10 +172,10 @@ def load_sweep(source, path="<sweep>") -> Sweep:
         doc = source
     if not isinstance(doc, dict):
         raise ConfigError(path, "(top)", doc, "must be a mapping with job, base, grid")
-    extra = set(doc) - {"job", "base", "grid", "random"}
+    extra = set(doc) - {"job", "base", "grid", "random", "figures"}
     if extra:
         k = sorted(extra)[0]
-        raise ConfigError(path, k, doc[k], "unknown key; expected job, base, grid, random")
+        raise ConfigError(path, k, doc[k], "unknown key; expected job, base, grid, random, figures")
     job = doc.get("job")
     if not isinstance(job, str) or job not in JOBS:
         raise ConfigError(path, "job", job, f"must be one of {', '.join(JOBS)}")
@@ -200,7 +203,15 @@ def load_sweep(source, path="<sweep>") -> Sweep:
         raise ConfigError(path, f"random.axes.{k}", raxes_doc[k], "already a grid axis")
     if raxes and not samples:
         raise ConfigError(path, "random.samples", samples, "random axes need samples >= 1")
-    sweep = Sweep(job, base, axes, raxes, samples, seed, path)
+    figures = doc.get("figures", [JOBS[job].figure])
+    if isinstance(figures, str):
+        figures = [figures]
+    if not isinstance(figures, list) or not figures:
+        raise ConfigError(path, "figures", figures, "must be a list of the job's figures")
+    for k, f in enumerate(figures):
+        if f not in JOBS[job].figures:
+            raise ConfigError(path, f"figures[{k}]", f, f"not a figure of {job}; one of {', '.join(JOBS[job].figures)}")
+    sweep = Sweep(job, base, axes, raxes, samples, seed, path, list(figures))
     n = math.prod(len(a.values) for a in axes) * (samples if raxes else 1)
     if n > MAX_POINTS:
         raise ConfigError(path, "grid", n, f"{n} points, more than {MAX_POINTS}")
