@@ -329,6 +329,49 @@ def bench_dock_tick(rounds: int = 3):
             "baseline": "one qpsolvers.solve_qp(..., solver='proxqp') on the chaser's allocation QP"}
 
 
+def bench_controller_hook(n: int = 4000):
+    """The user's controller's hook in the loop (:class:`~rss_pin.simulator.gnc.ControlChain`), a
+    call a tick on a docking's bodies: the hook alone (a controller that returns zeros), and with a
+    navigation model (noise, bias, latency) and pulse-width thrusters, against the bare controller
+    called with states made beforehand (the user's own cost, the baseline). Calls alternated, so
+    that the machine's drift reaches all three alike."""
+    from rss_pin.simulator.gnc import ControlChain, SpacecraftState
+    from rss_pin.simulator.loop import Docking, RunLoop
+
+    zero = (np.zeros(6), np.zeros(6))
+
+    def control(t, chaser, target):
+        return zero
+
+    nav = {"position_noise": 1e-3, "velocity_noise": 1e-4, "position_bias": [0.01, 0, 0], "latency": 0.008}
+    thr = {"max_force": [20.0, 20.0, 20.0], "pwm_period": 0.04, "min_impulse": 0.01}
+    d = Docking({"duration": 0.1, "navigation": nav, "thrusters": thr}, controller=control, calibrate=False)
+    loop = RunLoop(d, d._bodies(True))
+    plain = ControlChain(control, "bench", {**d.config, "navigation": None, "thrusters": None}, d.dt)
+    full = ControlChain(control, "bench", d.config, d.dt)
+    W = {s: np.zeros(6) for s in ("chaser", "target")}
+    b = loop.bodies
+    states = {s: SpacecraftState(x.c.copy(), np.array([1.0, 0, 0, 0]), x.twist, W[s], x.mass) for s, x in b.items()}
+    times = {"bare": [], "hook": [], "full": []}
+    clock = time.perf_counter
+    for k in range(n):
+        t = k * d.dt
+        t0 = clock()
+        control(t, states["chaser"], states["target"])
+        t1 = clock()
+        plain(t, b, W, loop.geo, k)
+        t2 = clock()
+        full(t, b, W, loop.geo, k)
+        t3 = clock()
+        times["bare"].append(t1 - t0), times["hook"].append(t2 - t1), times["full"].append(t3 - t2)
+    med = {k: float(np.median(v)) * 1e6 for k, v in times.items()}
+    p99 = {k: float(np.percentile(v, 99)) * 1e6 for k, v in times.items()}
+    return {"median_us": med["hook"], "p99_us": p99["hook"], "baseline_us": med["bare"],
+            "hook_added_us": med["hook"] - med["bare"], "navigation_thrusters_added_us": med["full"] - med["hook"],
+            "full_median_us": med["full"], "full_p99_us": p99["full"], "n": n,
+            "baseline": "the bare controller called with its states made beforehand"}
+
+
 def bench_dock_tick_paced(rate: float = 250.0, duration: float = 3.0):
     """The simulator loop's tick on a real-time schedule: the same docking's ticks at ``rate`` Hz,
     waiting between them by sleeping or by spinning (as ``rss-pin lab run``'s ``wait``), beside
@@ -722,6 +765,14 @@ def details(results: dict) -> str:
                  f"{dk['run_6s_wall_s']:.1f} s. A fixed piece of pure Python work timed as often, median "
                  f"{dk['fixed_work_median_us']:.0f} us: 99th percentile {dk['fixed_work_p99_us']:.0f} us (the "
                  f"machine's own tail).")
+    ch = results.get("controller_hook")
+    if ch:
+        lines.append("")
+        lines.append(f"`controller_hook` (the user's controller in the loop, a call a tick): the hook adds "
+                     f"{ch['hook_added_us']:.1f} us median to the controller's own {ch['baseline_us']:.1f} us "
+                     f"(99th percentile of the hook {ch['p99_us']:.1f} us); a navigation model and pulse-width "
+                     f"thrusters add {ch['navigation_thrusters_added_us']:.1f} us more (99th percentile "
+                     f"{ch['full_p99_us']:.1f} us all told).")
     dp = results.get("dock_tick_paced")
     if dp:
         m, p = dp["median_by_wait_us"], dp["p99_by_wait_us"]
@@ -818,8 +869,24 @@ def main(argv=None):
     ap.add_argument("--json", default="bench.json", help="file to update with the figures")
     ap.add_argument("--readme", help="README whose table between <!-- bench:start/end --> to rewrite")
     ap.add_argument("--details", help="page whose run details between <!-- bench:start/end --> to rewrite")
+    ap.add_argument("--only", help="comma-separated figures to measure (merged into --json); default: all")
     args = ap.parse_args(argv)
     slide, rotary = load_platform("slide"), load_platform("rotary")
+    if args.only:  # (each figure's own call, the others kept from the file)
+        calls = {"controller_hook": bench_controller_hook, "dock_tick": bench_dock_tick, "first_run": bench_first_run}
+        unknown = set(args.only.split(",")) - set(calls)
+        if unknown:
+            ap.error(f"--only: no figure {', '.join(sorted(unknown))}; one of {', '.join(calls)}")
+        results = {k: calls[k]() for k in args.only.split(",")}
+        path = Path(args.json)
+        merged = json.loads(path.read_text()) if path.exists() else {}
+        merged.update(results)
+        path.write_text(json.dumps(merged, indent=2) + "\n")
+        for page, block in ((args.readme, readme_table), (args.details, details)):
+            if page:
+                _between_markers(Path(page), block(merged))
+        print(json.dumps(results, indent=2))
+        return
     results = {
         "fk_warm": bench_fk(slide),
         "workspace_interval": bench_interval(slide),
@@ -833,6 +900,7 @@ def main(argv=None):
         "compensate_sample": bench_compensate(),
         "dock_tick": bench_dock_tick(),
         "dock_tick_paced": bench_dock_tick_paced(),
+        "controller_hook": bench_controller_hook(),
         "view": bench_view(),
         "sweep_scaling": bench_sweep_scaling(),
         "lab_loop": bench_lab_loop(),

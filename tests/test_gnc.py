@@ -166,3 +166,81 @@ def test_controllers_are_named_in_the_configuration_and_checked():
     with pytest.raises(ConfigError) as err:
         load_controller("station", {"ofset": [1, 0, 0]}, "dock.yaml")
     assert err.value.path == "dock.yaml" and err.value.key == "controller_args" and "ofset" in str(err.value)
+
+
+def _recording(log_to, wrench=None):
+    def control(t, chaser, target):
+        log_to.append((t, chaser.position.copy(), chaser.twist.copy(), chaser.ports.range))
+        return (np.zeros(6) if wrench is None else wrench(t, chaser)), np.zeros(6)
+    return control
+
+
+FREE = {"duration": 1.0, "contact": {"gap": 0.2}}
+
+
+def test_navigation_delays_samples_holds_and_corrupts_what_the_controller_is_told():
+    """A latency of 5 ticks is the state 5 ticks old; a rate of 50 Hz holds it 5 ticks; noise and
+    bias have the statistics they were given (the chaser coasts at 5 cm/s: its truth is known)."""
+    truth, seen = [], []
+    Docking(FREE, controller=_recording(truth), calibrate=False).run()
+    Docking({**FREE, "navigation": {"latency": 0.02, "rate": 50.0}}, controller=_recording(seen),
+            calibrate=False).run()
+    x_true = np.array([p[0] for _, p, _, _ in truth])
+    x_seen = np.array([p[0] for _, p, _, _ in seen])
+    for k in range(10, len(seen)):
+        sample = k - k % 5  # (held from the latest 50 Hz sample)
+        assert x_seen[k] == pytest.approx(x_true[sample - 5], abs=1e-12), k
+    noisy = []
+    Docking({**FREE, "duration": 4.0, "navigation": {"position_noise": 1e-3, "velocity_noise": 2e-4,
+                                                     "position_bias": [0.01, 0, 0], "seed": 3}},
+            controller=_recording(noisy), calibrate=False).run()
+    truth4 = []
+    Docking({**FREE, "duration": 4.0}, controller=_recording(truth4), calibrate=False).run()
+    e = np.array([n[1] - t[1] for n, t in zip(noisy, truth4, strict=True)])
+    ev = np.array([n[2][:3] - t[2][:3] for n, t in zip(noisy, truth4, strict=True)])
+    assert e.mean(0) == pytest.approx([0.01, 0, 0], abs=1e-4)  # (1e-3 / sqrt(1000): 3e-5)
+    assert e.std(0) == pytest.approx([1e-3] * 3, rel=0.1) and ev.std(0) == pytest.approx([2e-4] * 3, rel=0.1)
+    # the ports are those of what the controller is told: both bodies' errors, the common bias cancelled
+    r = np.array([n[3] - t[3] for n, t in zip(noisy, truth4, strict=True)])
+    assert abs(r.mean()) < 1e-4 and r.std() == pytest.approx(np.sqrt(2) * 1e-3, rel=0.1)
+
+
+def test_a_controller_of_its_own_rate_is_called_at_it_and_held_between():
+    calls = []
+    log = Docking({**FREE, "controller_rate": 25.0}, calibrate=False,
+                  controller=_recording(calls, lambda t, c: np.array([10.0 * (1 + t), 0, 0, 0, 0, 0]))).run()
+    t = np.array([c[0] for c in calls])
+    np.testing.assert_allclose(np.diff(t), 0.04, atol=1e-9)  # every 10 ticks of 4 ms
+    f = log.column("chaser_cmd_fx")[:-1]
+    held = 10.0 * (1 + np.repeat(t, 10)[:len(f)])
+    np.testing.assert_allclose(f, held, atol=1e-9)
+
+
+def test_thrusters_saturate_drop_the_small_and_pulse_to_the_mean():
+    from rss_pin.simulator.gnc import Thrusters
+
+    R = np.eye(3)
+    thr = Thrusters(0.004, 1, max_force=[20.0, 20.0, 20.0], min_impulse=0.02)
+    np.testing.assert_allclose(thr.apply([50.0, -3.0, 4.0, 0, 0, 1.0], R, 0), [20.0, 0.0, 0.0, 0, 0, 1.0])
+    # (4 N for a tick: 0.016 N s, under the bit of 0.02; 3 N likewise)
+    R90 = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])  # body x along lab y
+    np.testing.assert_allclose(thr.apply([0.0, 50.0, 0, 0, 0, 0], R90, 0), [0.0, 20.0, 0, 0, 0, 0], atol=1e-12)
+    pwm = Thrusters(0.004, 1, max_force=[20.0, 20.0, 20.0], pwm_period=0.04, min_impulse=0.1)
+    out = np.array([pwm.apply([7.0, -1.0, 0, 0, 0, 0], R, k) for k in range(20)])
+    assert set(np.unique(out[:, 0])) == {0.0, 20.0}  # on or off
+    assert out[:10, 0].mean() == pytest.approx(7.0, abs=20.0 / 10 / 2)  # the mean, to half a tick's pulse
+    assert (out[:, 1] == 0).all()  # 1 N: a pulse of one tick, 0.08 N s, under the bit
+
+
+def test_navigation_thrusters_and_rate_are_checked():
+    from rss_pin.simulator.config import dock_config
+
+    for over, key, why in (({"navigation": {"latency": 0.005}}, "navigation.latency", "whole number"),
+                           ({"navigation": {"noise": 1.0}}, "navigation.noise", "unknown key"),
+                           ({"navigation": {"position_noise": -1.0}}, "navigation.position_noise", ">= 0"),
+                           ({"thrusters": {"max_force": [1.0, 0.0, 1.0]}}, "thrusters.max_force", "positive"),
+                           ({"thrusters": {"pwm_period": 0.04}}, "thrusters.pwm_period", "give thrusters.max_force"),
+                           ({"controller_rate": 100.0}, "controller_rate", "2.5 ticks")):
+        with pytest.raises(ConfigError, match=why) as err:
+            dock_config(over)
+        assert err.value.key == key

@@ -17,6 +17,7 @@ from ..io import read_yaml
 from ..solvers import STRATEGIES
 from .contact import EXPONENT_RANGE, LAWS
 from .filters import filter_spec
+from .gnc import navigation_config, thrusters_config
 from .orbit import APPROACHES
 
 METHODS = ("model", "damping", "passivity", "none")  # the first is the default
@@ -42,6 +43,10 @@ DEFAULTS = {
     "seed": 0,              # of the emulated lab's noise
     "controller": None,     # or package.module:name (or approach, station): the user's GNC, called each tick
     "controller_args": None,  # or a mapping: the controller's name is then a factory, called with these
+    "controller_rate": None,  # Hz, or null: every tick; its wrench is held between its calls
+    "navigation": None,     # or {position_noise, velocity_noise, attitude_noise, rate_noise, position_bias,
+                            #     velocity_bias, latency, rate, seed}: what the controller is told (gnc.NAVIGATION)
+    "thrusters": None,      # or {max_force, max_torque, min_impulse, pwm_period}: what it gets (gnc.THRUSTERS)
     "lab": None,            # a lab layout YAML (default: the shipped urdf/lab.yaml)
     # wrench: a constant thrust [f; tau] in {L} at the centre of mass [N, N m] (sustained contact)
     # max_force, max_torque: the controller's wrench is bounded by these norms [N, N m]
@@ -179,6 +184,15 @@ def dock_config(user=None, path="<config>") -> dict:
         raise ConfigError(path, "controller_args", c["controller_args"], "must be a mapping of keywords")
     if c["controller_args"] is not None and c["controller"] is None:
         raise ConfigError(path, "controller_args", c["controller_args"], "needs a controller to pass them to")
+    c["navigation"] = navigation_config(c["navigation"], path, c["rate"])
+    c["thrusters"] = thrusters_config(c["thrusters"], path, c["rate"])
+    if c["controller_rate"] is not None:
+        rate = _number(c["controller_rate"], "controller_rate", path, positive=True)
+        n = c["rate"] / rate
+        if not n >= 1.0 - 1e-9 or abs(n - round(n)) > 1e-6 * n:
+            raise ConfigError(path, "controller_rate", rate, f"must divide the loop's {c['rate']:g} Hz into whole "
+                                                             f"ticks (got {n:.4g} ticks a call)")
+        c["controller_rate"] = rate
     orbit = c["orbit"]
     if orbit is not None:
         if not isinstance(orbit, dict) or "mean_motion" not in orbit or not set(orbit) <= {"mean_motion", "approach"}:

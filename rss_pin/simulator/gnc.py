@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import _kernels as _k
 from ..errors import ConfigError, RssPinError
 
 CONTACT_FORCE = 2.0  # N: a sensed force above this is contact (the sensors' noise is not)
@@ -103,14 +104,13 @@ def ports_of(geo, chaser, target) -> Ports:
     Returns:
         The ports.
     """
-    from .. import _kernels as _k
-
-    cs = geo.state(chaser, target)
+    d, dd = geo.state_and_units(chaser, target)[:2]
     Rt = target.R
-    tip = chaser.c + chaser.R @ geo.tip
+    RtT = Rt.T
     q = np.empty(4)
-    _k.quaternion_wxyz(np.ascontiguousarray(Rt.T @ chaser.R), q)
-    return Ports(Rt.T @ (tip - (target.c + Rt @ geo.face)), q, float(-cs.d), float(cs.dd), Rt @ geo.normal)
+    _k.quaternion_wxyz(np.ascontiguousarray(RtT @ chaser.R), q)
+    tip = chaser.c + chaser.R @ geo.tip - target.c
+    return Ports(RtT @ tip - geo.face, q, -float(d), float(dd), Rt @ geo.normal)
 
 
 @dataclass(frozen=True)
@@ -158,12 +158,14 @@ def bounded(wrench, max_force: float, max_torque: float, side: str, t: float) ->
         raise ControllerError(t, f"the {side}'s wrench {wrench!r} is not six numbers") from None
     if w.shape != (6,):
         raise ControllerError(t, f"the {side}'s wrench has {w.size} numbers, not six ([f; tau])")
-    if not np.isfinite(w).all():
-        raise ControllerError(t, f"the {side}'s wrench {w.tolist()} is not finite")
-    for part, limit in ((slice(0, 3), max_force), (slice(3, 6), max_torque)):
-        norm = float(np.linalg.norm(w[part]))
-        if norm > limit:
-            w[part] *= limit / norm
+    values = w.tolist()  # (six numbers: plain floats beat NumPy's calls)
+    if not all(map(math.isfinite, values)):
+        raise ControllerError(t, f"the {side}'s wrench {values} is not finite")
+    nf, nt = math.hypot(*values[:3]), math.hypot(*values[3:])
+    if nf > max_force:
+        w[:3] *= max_force / nf
+    if nt > max_torque:
+        w[3:] *= max_torque / nt
     return w
 
 
@@ -267,6 +269,306 @@ def _rotation(q) -> np.ndarray:
                      [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
 
 
+#: ``navigation:`` in a docking YAML: what the controller is told of the states (all zero: the truth)
+NAVIGATION = {"position_noise": 0.0, "velocity_noise": 0.0, "attitude_noise": 0.0, "rate_noise": 0.0,
+              "position_bias": [0.0, 0.0, 0.0], "velocity_bias": [0.0, 0.0, 0.0], "latency": 0.0, "rate": None,
+              "seed": 0}
+#: ``thrusters:`` in a docking YAML: what the spacecraft receive of the controller's wrench
+THRUSTERS = {"max_force": None, "max_torque": None, "min_impulse": 0.0, "pwm_period": None}
+
+
+def _finite(value, key, path, nonneg=True) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value) \
+            or (nonneg and value < 0):
+        raise ConfigError(path, key, value, "must be a finite number" + (" >= 0" if nonneg else ""))
+    return float(value)
+
+
+def _ticks(value, key, path, dt: float, what: str) -> int:
+    """A period of whole ticks (``value`` a rate [Hz] or a period [s] per ``what``)."""
+    period = 1.0 / value if what == "rate" else value
+    n = period / dt
+    if not n >= 1.0 - 1e-9 or abs(n - round(n)) > 1e-6 * n:
+        raise ConfigError(path, key, value, f"must make a whole number of the loop's {dt * 1e3:g} ms ticks "
+                                            f"(got {n:.4g} ticks)")
+    return int(round(n))
+
+
+def navigation_config(value, path, rate: float) -> dict | None:
+    """The checked ``navigation`` block (:data:`NAVIGATION`'s keys; ``None``: the truth).
+
+    Args:
+        value: The YAML's value.
+        path: The configuration's file (for the error).
+        rate: The loop rate [Hz].
+
+    Returns:
+        Every key, filled from the defaults, or ``None``.
+
+    Raises:
+        ConfigError: A key is unknown, a noise, the latency or a bias is not finite (or negative),
+            or the rate or the latency is not a whole number of ticks.
+    """
+    if value is None:
+        return None
+    if not isinstance(value, dict):
+        raise ConfigError(path, "navigation", value, f"must be null or a mapping of {', '.join(NAVIGATION)}")
+    for key in value:
+        if key not in NAVIGATION:
+            raise ConfigError(path, f"navigation.{key}", value[key], f"unknown key; expected one of "
+                                                                     f"{', '.join(NAVIGATION)}")
+    c = {**NAVIGATION, **value}
+    for key in ("position_noise", "velocity_noise", "attitude_noise", "rate_noise", "latency"):
+        c[key] = _finite(c[key], f"navigation.{key}", path)
+    for key in ("position_bias", "velocity_bias"):
+        v = c[key]
+        if not isinstance(v, list | tuple) or len(v) != 3:
+            raise ConfigError(path, f"navigation.{key}", v, "must be three numbers")
+        c[key] = [_finite(x, f"navigation.{key}[{i}]", path, nonneg=False) for i, x in enumerate(v)]
+    dt = 1.0 / rate
+    if c["latency"] > 0:
+        _ticks(c["latency"], "navigation.latency", path, dt, "period")
+    if c["rate"] is not None:
+        _ticks(_finite(c["rate"], "navigation.rate", path), "navigation.rate", path, dt, "rate")
+    if isinstance(c["seed"], bool) or not isinstance(c["seed"], int) or c["seed"] < 0:
+        raise ConfigError(path, "navigation.seed", c["seed"], "must be a whole number >= 0")
+    return c
+
+
+def thrusters_config(value, path, rate: float) -> dict | None:
+    """The checked ``thrusters`` block (:data:`THRUSTERS`'s keys; ``None``: the wrench as commanded).
+
+    Args:
+        value: The YAML's value.
+        path: The configuration's file (for the error).
+        rate: The loop rate [Hz].
+
+    Returns:
+        Every key, filled from the defaults, or ``None``.
+
+    Raises:
+        ConfigError: A key is unknown, a limit is not three positive numbers, the minimum impulse is
+            negative, or the pulse-width period is not a whole number of ticks or has no
+            ``max_force`` to fire at.
+    """
+    if value is None:
+        return None
+    if not isinstance(value, dict):
+        raise ConfigError(path, "thrusters", value, f"must be null or a mapping of {', '.join(THRUSTERS)}")
+    for key in value:
+        if key not in THRUSTERS:
+            raise ConfigError(path, f"thrusters.{key}", value[key], f"unknown key; expected one of "
+                                                                   f"{', '.join(THRUSTERS)}")
+    c = {**THRUSTERS, **value}
+    for key in ("max_force", "max_torque"):
+        v = c[key]
+        if v is None:
+            continue
+        if not isinstance(v, list | tuple) or len(v) != 3:
+            raise ConfigError(path, f"thrusters.{key}", v, "must be three positive numbers (body x, y, z)")
+        c[key] = [_finite(x, f"thrusters.{key}[{i}]", path) for i, x in enumerate(v)]
+        if min(c[key]) <= 0:
+            raise ConfigError(path, f"thrusters.{key}", v, "must be three positive numbers (body x, y, z)")
+    c["min_impulse"] = _finite(c["min_impulse"], "thrusters.min_impulse", path)
+    if c["pwm_period"] is not None:
+        _ticks(_finite(c["pwm_period"], "thrusters.pwm_period", path), "thrusters.pwm_period", path, 1.0 / rate,
+               "period")
+        if c["max_force"] is None:
+            raise ConfigError(path, "thrusters.pwm_period", c["pwm_period"],
+                              "on/off thrusters fire at max_force: give thrusters.max_force")
+    return c
+
+
+class Navigation:
+    """What the controller is told of both spacecraft: the true states, ``latency`` old, sampled at
+    its own ``rate`` (held between), with white noise and a constant bias.
+
+    Args:
+        dt: The loop's period [s].
+        **config: :data:`NAVIGATION`'s keys (checked: :func:`navigation_config`).
+    """
+
+    def __init__(self, dt: float, **config):
+        c = {**NAVIGATION, **config}
+        self.lag = int(round(c["latency"] / dt))
+        self.every = 1 if c["rate"] is None else int(round(1.0 / (c["rate"] * dt)))
+        self.sigma = np.repeat([c["position_noise"], c["velocity_noise"], c["attitude_noise"], c["rate_noise"]], 3)
+        self.noisy = bool(self.sigma.any())
+        self.attitude = c["attitude_noise"] > 0
+        self.bias = np.concatenate([c["position_bias"], c["velocity_bias"], np.zeros(6)])
+        self.rng = np.random.default_rng(c["seed"])
+        self.history: dict = {}  # each side's last lag + 1 states [c, v, R (9), w], a ring
+        self.out = None
+        self.k = 0
+
+    def observe(self, bodies: dict) -> dict:
+        """This tick's estimate of each body (call once a tick).
+
+        Args:
+            bodies: Each side's true :class:`~rss_pin.simulator.bodies.Body`.
+
+        Returns:
+            Each side's estimate, a :class:`~rss_pin.simulator.bodies.Body` (the same objects,
+            updated at the navigation's rate).
+        """
+        from .bodies import Body
+
+        k, n = self.k, self.lag + 1
+        self.k += 1
+        if self.out is None:
+            self.out = {s: Body(b.mass, b.inertia, b.c, b.v, b.R) for s, b in bodies.items()}
+            self.history = {s: np.empty((n, 18)) for s in bodies}
+        for s, b in bodies.items():  # (the truth of this tick, into the ring)
+            row = self.history[s][k % n]
+            row[:3], row[3:6], row[6:15], row[15:] = b.c, b.v, b.R.ravel(), b.omega()
+        if k % self.every:
+            return self.out
+        old = max(0, k - self.lag) % n  # (the oldest kept: lag ticks ago, or the first)
+        for s, est in self.out.items():
+            x = self.history[s][old]
+            e = self.bias + (self.sigma * self.rng.standard_normal(12) if self.noisy else 0.0)
+            R = x[6:15].reshape(3, 3)
+            est.R = np.ascontiguousarray(_rotation_of(e[6:9]) @ R if self.attitude else R)
+            est.c = x[:3] + e[:3]
+            est.set_twist(np.concatenate([x[3:6] + e[3:6], x[15:] + e[9:]]))
+        return self.out
+
+
+def _rotation_of(phi) -> np.ndarray:
+    """The rotation of the rotation vector ``phi`` (Rodrigues)."""
+    angle = float(np.linalg.norm(phi))
+    if angle < 1e-12:
+        return np.eye(3)
+    k = phi / angle
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + math.sin(angle) * K + (1 - math.cos(angle)) * (K @ K)
+
+
+class Thrusters:
+    """What a spacecraft receives of its controller's wrench: each body axis saturated, commands
+    below the minimum impulse bit dropped, and on/off thrusters fired by pulse-width modulation.
+
+    Args:
+        dt: The loop's period [s].
+        hold: The controller's period [ticks] (a proportional command's impulse is over it).
+        **config: :data:`THRUSTERS`'s keys (checked: :func:`thrusters_config`).
+    """
+
+    def __init__(self, dt: float, hold: int = 1, **config):
+        c = {**THRUSTERS, **config}
+        inf = (math.inf,) * 3
+        self.limit = np.array([*(c["max_force"] or inf), *(c["max_torque"] or inf)], float)
+        self.min_impulse = c["min_impulse"]
+        self.dt, self.hold = dt, hold
+        self.lower = -self.limit
+        self.period = None if c["pwm_period"] is None else int(round(c["pwm_period"] / dt))
+        self.level = np.where(np.isfinite(self.limit), self.limit, 0.0)  # (an on/off axis' force)
+        self.proportional = ~np.isfinite(self.limit)  # (axes without a limit: as commanded)
+        self.on = np.zeros(6)  # the ticks each axis fires in this period (PWM)
+        self.pulse = np.zeros(6)
+
+    def apply(self, wrench, R, k: int) -> np.ndarray:
+        """The wrench received at tick ``k`` for a commanded one.
+
+        Args:
+            wrench: ``[f; tau]`` in {L} (6,), as the controller commands it.
+            R: The spacecraft's attitude (the thrusters are fixed in its body).
+            k: The tick's index in the run.
+
+        Returns:
+            ``[f; tau]`` in {L} (6,).
+        """
+        u = (np.asarray(wrench, float).reshape(2, 3) @ R).reshape(6)  # (body axes: R^T f, R^T tau)
+        np.clip(u, self.lower, self.limit, out=u)
+        if self.period is None:
+            if self.min_impulse > 0.0:  # a proportional command whose impulse over its period is below the bit
+                u[:3][np.abs(u[:3]) * (self.dt * self.hold) < self.min_impulse] = 0.0
+        else:
+            phase = k % self.period
+            if phase == 0:  # each period: as many ticks on at the full force as the mean asks
+                on = np.rint(np.abs(u) / self.limit * self.period)  # (0 where there is no limit)
+                on[:3][on[:3] * self.dt * self.limit[:3] < self.min_impulse] = 0.0
+                self.on, self.pulse = on, np.sign(u) * self.level
+            pulsed = np.where(phase < self.on, self.pulse, 0.0)
+            u = np.where(self.proportional, u, pulsed)
+        return (u.reshape(2, 3) @ R.T).reshape(6)
+
+
+class ControlChain:
+    """The user's controller in the loop, a tick at a time: navigation (what it is told), the
+    controller at its own rate (its wrench held between calls), the bounds, then the thrusters
+    (what the spacecraft receive).
+
+    Args:
+        controller: The callable ``(t, chaser, target) -> (wrench_chaser, wrench_target)``.
+        name: How errors name it (:func:`controller_name`).
+        config: The docking's checked configuration (``controller_rate``, ``navigation``,
+            ``thrusters``, each side's ``max_force`` and ``max_torque``).
+        dt: The loop's period [s].
+    """
+
+    def __init__(self, controller, name: str, config: dict, dt: float):
+        self.controller, self.name, self.dt = controller, name, dt
+        rate = config.get("controller_rate")
+        self.every = 1 if rate is None else int(round(1.0 / (rate * dt)))
+        nav, thr = config.get("navigation"), config.get("thrusters")
+        self.navigation = Navigation(dt, **nav) if nav else None
+        self.thrusters = {s: Thrusters(dt, self.every, **thr) for s in _SIDES} if thr else None
+        self.bounds = {s: (config[s]["max_force"], config[s]["max_torque"]) for s in _SIDES}
+        self.k = 0
+        self.held = None
+
+    def __call__(self, t: float, bodies: dict, W: dict, geo, tick: int | None = None) -> dict:
+        """Each spacecraft's wrench from the controller this tick.
+
+        Args:
+            t: The tick's time [s].
+            bodies: Each side's true :class:`~rss_pin.simulator.bodies.Body`.
+            W: Each side's sensed wrench at its centre of mass, {L} (6,).
+            geo: The contact geometry (:class:`~rss_pin.simulator.contact.PairGeometry`), for the ports.
+            tick: The tick's index in the run (default: the calls counted).
+
+        Returns:
+            ``{side: [f; tau]}`` in {L} at each centre of mass, as the spacecraft receive it.
+
+        Raises:
+            ControllerError: The controller raised, or returned what no thruster can do.
+        """
+        k = self.k if tick is None else tick
+        self.k = k + 1
+        seen = self.navigation.observe(bodies) if self.navigation is not None else bodies
+        if self.held is None or k % self.every == 0:
+            states = {}
+            ports = ports_of(geo, seen["chaser"], seen["target"])
+            for s, b in seen.items():
+                q = np.empty(4)
+                _quaternion(b.R, q)
+                states[s] = SpacecraftState(b.c.copy(), q, b.twist, W[s].copy(), b.mass, ports)
+            try:
+                out = self.controller(t, states["chaser"], states["target"])
+            except Exception as exc:  # (the user's code: whatever it raises stops the run, with its reason)
+                raise ControllerError(t, f"raised {type(exc).__name__}: {exc}", k, self.name) from exc
+            if not isinstance(out, tuple | list) or len(out) != 2:
+                raise ControllerError(t, f"returned {out!r}, not (wrench_chaser, wrench_target)", k, self.name)
+            held = {}
+            for s, w in zip(_SIDES, out, strict=True):
+                try:
+                    held[s] = bounded(w, *self.bounds[s], s, t)
+                except ControllerError as exc:
+                    raise ControllerError(t, exc.reason, k, self.name) from None
+            self.held = held
+        if self.thrusters is None:
+            return self.held
+        return {s: self.thrusters[s].apply(self.held[s], bodies[s].R, k) for s in _SIDES}
+
+
+_SIDES = ("chaser", "target")
+
+
+def _quaternion(R, out) -> None:
+    _k.quaternion_wxyz(R if R.flags.c_contiguous else np.ascontiguousarray(R), out)
+
+
 BUILT_IN = {"approach": approach, "station": station}
 
 
@@ -331,5 +633,6 @@ def load_controller(spec: str, args: dict | None = None, path="<config>"):
     return out
 
 
-__all__ = ["ControllerError", "Ports", "SpacecraftState", "approach", "bounded", "controller_name", "load_controller",
-           "ports_of", "station"]
+__all__ = ["NAVIGATION", "THRUSTERS", "ControlChain", "ControllerError", "Navigation", "Ports", "SpacecraftState",
+           "Thrusters", "approach", "bounded", "controller_name", "load_controller", "navigation_config", "ports_of",
+           "station", "thrusters_config"]

@@ -47,7 +47,7 @@ from .config import dock_config
 from .contact import ContactLaw, PairGeometry, pair_geometry
 from .delay import ContactEstimator, make_method
 from .emulator import EmulatedLab, PlateFK, contact_arrays, unit_arrays
-from .gnc import ControllerError, SpacecraftState, bounded, controller_name, load_controller, ports_of
+from .gnc import ControlChain, ControllerError, controller_name, load_controller
 from .lab import SIDES, Lab, Side, load_lab
 from .orbit import Propagator
 from .prepare import Preparation
@@ -508,28 +508,13 @@ class Docking(Preparation):
         return log
 
     def _control(self, t: float, loop: RunLoop, W: dict, thrust: dict | None, row, tick: int | None = None) -> dict:
-        """The user's controller's wrenches for tick ``tick`` at ``t`` (:mod:`~rss_pin.simulator.gnc`),
-        bounded, logged, and added to the thrust; raises :class:`~rss_pin.simulator.gnc.ControllerError`."""
-        states = {}
-        ports = ports_of(loop.geo, loop.bodies["chaser"], loop.bodies["target"])
-        for s, b in loop.bodies.items():
-            q = np.empty(4)
-            _k.quaternion_wxyz(b.R, q)
-            states[s] = SpacecraftState(b.c.copy(), q, b.twist, W[s].copy(), b.mass, ports)
-        name = self.controller_name
-        try:
-            out = self.controller(t, states["chaser"], states["target"])
-        except Exception as exc:  # (the user's code: whatever it raises stops the run, with its reason)
-            raise ControllerError(t, f"raised {type(exc).__name__}: {exc}", tick, name) from exc
-        if not isinstance(out, tuple | list) or len(out) != 2:
-            raise ControllerError(t, f"returned {out!r}, not (wrench_chaser, wrench_target)", tick, name)
+        """The user's controller's wrenches for tick ``tick`` at ``t`` (:class:`~rss_pin.simulator.gnc.ControlChain`:
+        navigation, the controller at its rate, the bounds, the thrusters), logged as the spacecraft
+        receive them, and added to the thrust; raises :class:`~rss_pin.simulator.gnc.ControllerError`."""
+        out = loop.chain(t, loop.bodies, W, loop.geo, tick)
         extra = {}
-        for s, w in zip(SIDES, out, strict=True):
-            c = self.config[s]
-            try:
-                w = bounded(w, c["max_force"], c["max_torque"], s, t)
-            except ControllerError as exc:
-                raise ControllerError(t, exc.reason, tick, name) from None
+        for s in SIDES:
+            w = out[s]
             row[COL[f"{s}_cmd_fx"]:COL[f"{s}_cmd_fx"] + 6] = w
             extra[s] = w if thrust is None else w + thrust[s]
         return extra
@@ -636,6 +621,8 @@ class RunLoop:
         self.gated = c["compensation"] == "model"  # (sense's: nothing passed on while clearly apart)
         d._d_prev, d._dd_last = None, 0.0
         self.geo = pair_geometry(d.lab, d.tip_offset)
+        # the user's controller chain of this run (navigation, rate, thrusters: their own state)
+        self.chain = None if d.controller is None else ControlChain(d.controller, d.controller_name, c, d.dt)
         self.gate = _LabGate(d.lab)
         self._screen = (*self.gate.counts["chaser"], *self.gate.counts["target"])  # sense_log_pair's
         self._W = {s: r.W for s, r in self.runs.items()}  # what sense returns (written in place)
