@@ -864,6 +864,17 @@ def _between_markers(page: Path, block: str) -> None:
     page.write_text(text[:start] + "<!-- bench:start -->\n" + block + "\n" + text[end:])
 
 
+def _record(results: dict, args) -> None:
+    """Merge the figures into ``--json`` and rewrite the pages' tables from the merged file."""
+    path = Path(args.json)
+    merged = json.loads(path.read_text()) if path.exists() else {}
+    merged.update(results)
+    path.write_text(json.dumps(merged, indent=2) + "\n")
+    for page, block in ((args.readme, readme_table), (args.details, details)):
+        if page:
+            _between_markers(Path(page), block(merged))
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", default="bench.json", help="file to update with the figures")
@@ -878,13 +889,7 @@ def main(argv=None):
         if unknown:
             ap.error(f"--only: no figure {', '.join(sorted(unknown))}; one of {', '.join(calls)}")
         results = {k: calls[k]() for k in args.only.split(",")}
-        path = Path(args.json)
-        merged = json.loads(path.read_text()) if path.exists() else {}
-        merged.update(results)
-        path.write_text(json.dumps(merged, indent=2) + "\n")
-        for page, block in ((args.readme, readme_table), (args.details, details)):
-            if page:
-                _between_markers(Path(page), block(merged))
+        _record(results, args)
         print(json.dumps(results, indent=2))
         return
     results = {
@@ -906,13 +911,7 @@ def main(argv=None):
         "lab_loop": bench_lab_loop(),
         "first_run": bench_first_run(),
     }
-    path = Path(args.json)
-    merged = json.loads(path.read_text()) if path.exists() else {}
-    merged.update(results)
-    path.write_text(json.dumps(merged, indent=2) + "\n")
-    for page, block in ((args.readme, readme_table), (args.details, details)):
-        if page:
-            _between_markers(Path(page), block(merged))
+    _record(results, args)
     print(f"| {'figure':24s} | {'median [us]':>11s} | {'baseline [us]':>13s} | {'ratio':>7s} | baseline |")
     print(f"|{'-' * 26}|{'-' * 13}|{'-' * 15}|{'-' * 9}|----------|")
     for name, r in results.items():

@@ -294,6 +294,18 @@ def _ticks(value, key, path, dt: float, what: str) -> int:
     return int(round(n))
 
 
+def _block(value, name: str, defaults: dict, path) -> dict | None:
+    """An optional block of the YAML (``None``: absent) over its defaults, its keys checked."""
+    if value is None:
+        return None
+    if not isinstance(value, dict):
+        raise ConfigError(path, name, value, f"must be null or a mapping of {', '.join(defaults)}")
+    for key in value:
+        if key not in defaults:
+            raise ConfigError(path, f"{name}.{key}", value[key], f"unknown key; expected one of {', '.join(defaults)}")
+    return {**defaults, **value}
+
+
 def navigation_config(value, path, rate: float) -> dict | None:
     """The checked ``navigation`` block (:data:`NAVIGATION`'s keys; ``None``: the truth).
 
@@ -309,15 +321,9 @@ def navigation_config(value, path, rate: float) -> dict | None:
         ConfigError: A key is unknown, a noise, the latency or a bias is not finite (or negative),
             or the rate or the latency is not a whole number of ticks.
     """
-    if value is None:
+    c = _block(value, "navigation", NAVIGATION, path)
+    if c is None:
         return None
-    if not isinstance(value, dict):
-        raise ConfigError(path, "navigation", value, f"must be null or a mapping of {', '.join(NAVIGATION)}")
-    for key in value:
-        if key not in NAVIGATION:
-            raise ConfigError(path, f"navigation.{key}", value[key], f"unknown key; expected one of "
-                                                                     f"{', '.join(NAVIGATION)}")
-    c = {**NAVIGATION, **value}
     for key in ("position_noise", "velocity_noise", "attitude_noise", "rate_noise", "latency"):
         c[key] = _finite(c[key], f"navigation.{key}", path)
     for key in ("position_bias", "velocity_bias"):
@@ -351,15 +357,9 @@ def thrusters_config(value, path, rate: float) -> dict | None:
             negative, or the pulse-width period is not a whole number of ticks or has no
             ``max_force`` to fire at.
     """
-    if value is None:
+    c = _block(value, "thrusters", THRUSTERS, path)
+    if c is None:
         return None
-    if not isinstance(value, dict):
-        raise ConfigError(path, "thrusters", value, f"must be null or a mapping of {', '.join(THRUSTERS)}")
-    for key in value:
-        if key not in THRUSTERS:
-            raise ConfigError(path, f"thrusters.{key}", value[key], f"unknown key; expected one of "
-                                                                   f"{', '.join(THRUSTERS)}")
-    c = {**THRUSTERS, **value}
     for key in ("max_force", "max_torque"):
         v = c[key]
         if v is None:
