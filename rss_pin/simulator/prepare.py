@@ -318,6 +318,8 @@ class Preparation:
                 parted = k
             if parted is not None and k - parted >= margin:
                 dd0, vx0, r_c, r_t, n = first
+                if vx0 == 0.0 or dd0 == 0.0:  # (from a state at rest: no restitution to measure)
+                    return None
                 after = _closing_rate(a.twist, b.twist, r_c, r_t, n)
                 return {"restitution": float(-(a.v[0] - b.v[0]) / vx0), "restitution_normal": float(-after / dd0),
                         "after": {"chaser": a.twist.tolist(), "target": b.twist.tolist()},

@@ -124,8 +124,13 @@ def contact_start(log: DockLog, geo: PairGeometry, thrust: dict | None = None, m
         (the controller's and ``thrust``), all in {L}.
     """
     cols = {c: log.data[:, k] for k, c in enumerate(COLUMNS)}
+    # (a row without the bodies' attitudes -- a lab run's first, the tare's last tick -- has no pose)
+    posed = np.ones(len(log.data), bool)
+    for side in SIDES:
+        q = np.column_stack([cols[f"{side}_q{c}"] for c in "wxyz"])
+        posed &= np.abs(np.einsum("ij,ij->i", q, q) - 1.0) < 1e-6
     touch = (cols["contact_force"] > 0) | (np.abs(cols["applied_contact"]) > ACTIVE_FORCE) \
-        | (simulated_penetration(log, geo) >= 0.0)
+        | (posed & (simulated_penetration(log, geo) >= 0.0))
     idx = np.flatnonzero(touch)
     if not idx.size:
         return None
