@@ -29,12 +29,17 @@ def run_figure(logs, path, title: str) -> Path:
     """
     plt = _plt()
     fig, axes = plt.subplots(2, 2, figsize=(12, 6.5), sharex=True, constrained_layout=True)
-    for log in logs:
+    # a style a strategy (colour, dash, width), drawn widest first: strategies that agree (equal on
+    # pinv) overlap, and each stays visible through the others
+    styles = [("-", 3.2), ("--", 2.4), ("-.", 1.8), (":", 1.6), ((0, (5, 1, 1, 1, 1, 1)), 1.2), ("-", 0.8)]
+    for n, log in enumerate(logs):
         t = log.column("t")
         lbl = log.strategy
-        axes[0, 0].plot(t, log.column("ws_aux"), label=lbl)
-        axes[0, 1].plot(t, log.column("ws_plat"), label=lbl)
-        axes[1, 0].plot(t, log.column("e"), label=lbl)
+        ls, lw = styles[n % len(styles)]
+        kw = {"label": lbl, "ls": ls, "lw": lw, "zorder": 2 + n}
+        axes[0, 0].plot(t, log.column("ws_aux"), **kw)
+        axes[0, 1].plot(t, log.column("ws_plat"), **kw)
+        axes[1, 0].plot(t, log.column("e"), **kw)
         rot = log.platform == "rotary"
         if log.scenario in ("sweep-y", "sweep-z"):
             coord, name = log.column("ee_" + log.scenario[-1]), f"payload {log.scenario[-1]} [m]"
@@ -42,11 +47,11 @@ def run_figure(logs, path, title: str) -> Path:
             coord, name = np.unwrap(log.column("ee_yaw")), "payload yaw [rad]"
         else:
             coord, name = log.column("ee_x"), "payload x [m]"
-        axes[1, 1].plot(t, coord, label=lbl)
+        axes[1, 1].plot(t, coord, **kw)
         axes[1, 1].set_ylabel(name)
     axes[0, 0].set_ylabel("ws_aux (aux position in its range, -1..1)")
     axes[0, 1].set_ylabel("ws_plat (hexapod in its exact interval, -1..1)")
-    axes[1, 0].set_ylabel("strategy error e")
+    axes[1, 0].set_ylabel(f"strategy error e [{'rad' if logs and logs[0].platform == 'rotary' else 'm'}]")
     axes[1, 0].set_yscale("symlog", linthresh=1e-3)
     for ax in axes[1]:
         ax.set_xlabel("t [s]")

@@ -62,16 +62,20 @@ def workspace_report(out_dir) -> dict:
                                  float(exact[len(z) // 2, len(y) // 2, 1])],
             "tilt_reach_deg": {k: math.degrees(_tilt_reach(P, i)) for i, k in enumerate(("roll", "pitch", "yaw"))},
         }
-        fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
+        fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True, sharey=True)
         unit = "m" if P.aux.kind == "prismatic" else "rad"
+        # one colour scale for both panels, so that a colour means the same half-width in each
+        both = np.concatenate([half[np.isfinite(half)], approx[np.isfinite(approx)]])
+        levels = np.linspace(float(both.min()), float(both.max()), 21)
         for ax, data, title in ((axes[0], half, "exact (closed form)"), (axes[1], approx, "Eq. 5 approximation")):
-            im = ax.contourf(y, z, data, levels=20, cmap="viridis")
-            ax.set_title(f"{name}: half-width of the {P.aux.hexapod_coordinate} interval, {title}")
+            im = ax.contourf(y, z, data, levels=levels, cmap="viridis")
+            ax.set_title(title)
             ax.set_xlabel("y offset [m]")
-            ax.set_ylabel("z offset [m]")
             ax.add_patch(plt.Rectangle((-PLAT_MAX[1], -PLAT_MAX[2]), 2 * PLAT_MAX[1], 2 * PLAT_MAX[2],
                                        fill=False, ec="w", ls="--", lw=1.2))
-            fig.colorbar(im, ax=ax, label=f"[{unit}]")
+        axes[0].set_ylabel("z offset [m]")
+        fig.suptitle(f"{name}: half-width of the {P.aux.hexapod_coordinate} interval (dashed: the paper's box)")
+        fig.colorbar(im, ax=axes, label=f"half-width [{unit}]")
         fig.savefig(out / f"workspace_{name}.png", dpi=110)
         plt.close(fig)
     (out / "workspace.json").write_text(json.dumps(summary, indent=2))

@@ -21,6 +21,7 @@ from ..units import label
 from .jobs import JOBS
 
 PANELS_PER_ROW = 4
+MAX_COLUMNS = 8  # a small multiple's columns, at most (more: wrapped in rows of PANELS_PER_ROW)
 
 
 def _numeric(values) -> bool:
@@ -106,8 +107,12 @@ def _heat_map(plt, norms, rows, figure, xa, ya, axes, other, panels, units, out)
         norm = LogNorm(finite.min(), finite.max())
     elif finite.size:
         norm = Normalize(finite.min(), finite.max())
-    # the panels in rows of at most PANELS_PER_ROW, so that a sweep of many cases stays readable
-    ncols = min(PANELS_PER_ROW, len(panels))
+    # small multiples: a row for each value of the first other axis (a method), a column for each
+    # case of the rest, each named once, on its row's left and its column's top; without other
+    # axes to lay out so, rows of at most PANELS_PER_ROW
+    first = len(set(panel[0] for panel in panels)) if other else 1
+    grid_like = len(other) >= 2 and len(panels) // first <= MAX_COLUMNS
+    ncols = len(panels) // first if grid_like else min(PANELS_PER_ROW, len(panels))
     nrows = math.ceil(len(panels) / ncols)
     fig, grid = plt.subplots(nrows, ncols, figsize=(3.6 * ncols + 1.2, 3.4 * nrows + 0.6), squeeze=False,
                              layout="constrained", sharey=True)
@@ -119,12 +124,19 @@ def _heat_map(plt, norms, rows, figure, xa, ya, axes, other, panels, units, out)
         ax.set_xticks(range(len(xs)), [f"{v:.3g}" for v in xs], rotation=45)
         ax.set_yticks(range(len(ys)), [f"{v:.3g}" for v in ys])
         for i, j in itertools.product(range(len(ys)), range(len(xs))):
-            if not math.isnan(Z[i, j]):
-                ax.text(j, i, f"{Z[i, j]:.3g}", ha="center", va="center", fontsize=7, color="w")
+            if not math.isnan(Z[i, j]):  # (dark text on viridis' bright end, light on its dark)
+                shade = float(norm(Z[i, j])) if norm is not None else 0.0
+                ax.text(j, i, f"{Z[i, j]:.3g}", ha="center", va="center", fontsize=7, color="k" if shade > 0.6 else "w")
         ax.set_xlabel(label(xa, units))
-        if k % ncols == 0:
-            ax.set_ylabel(label(ya, units))
-        ax.set_title("\n".join(f"{k}={v}" for k, v in zip(other, panel, strict=True)) or figure, fontsize=8)
+        if grid_like:
+            if k % ncols == 0:
+                ax.set_ylabel(f"{other[0]} = {panel[0]}\n{label(ya, units)}", fontsize=9)
+            if k < ncols:
+                ax.set_title("\n".join(f"{o} = {v}" for o, v in zip(other[1:], panel[1:], strict=True)), fontsize=8)
+        else:
+            if k % ncols == 0:
+                ax.set_ylabel(label(ya, units))
+            ax.set_title(", ".join(f"{o} = {v}" for o, v in zip(other, panel, strict=True)) or figure, fontsize=8)
     fig.colorbar(im, ax=cells, label=label(figure, units))
     name = f"{figure}_{ya}_over_{xa}".replace(".", "_").replace("[", "_").replace("]", "")
     path = out / f"{name}.png"
