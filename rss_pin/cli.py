@@ -315,6 +315,19 @@ def _dock(args) -> int:
     return 0
 
 
+def _export(args) -> int:
+    from .mcap_export import export_mcap
+
+    try:
+        out = export_mcap(args.log, args.mcap)
+    except ImportError as exc:  # (the [mcap] extra)
+        raise InputFileError("--mcap", None, None, f"needs mcap and mcap-ros2-support: pip install "
+                                                   f"'rss_pin[mcap]' ({exc})") from None
+    topics = ", ".join(f"{k} ({v})" for k, v in out["topics"].items())
+    print(f"{out['out']}: {out['ticks']} ticks; {topics}")
+    return 0
+
+
 def _view(args) -> int:
     from .viz.replay import export_html, read_run, serve
 
@@ -656,6 +669,14 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--layout", help="a lab layout YAML (default: the log's own, else the shipped one)")
     s.add_argument("--duration", type=_positive, help="stop serving after this long [s] (default: on Ctrl-C)")
     s.set_defaults(func=_view)
+
+    s = sub.add_parser("export", help="a run log as an MCAP file of ROS 2 messages (Foxglove, PlotJuggler)",
+                       description="Writes the spacecraft's poses and twists, the wrenches they received, the "
+                       "joints, and a lab run's sensor readings, modes and events, a message a tick, with ROS 2 "
+                       "message types (no ROS install needed: pip install rss_pin[mcap]).")
+    s.add_argument("log", help="a run log: dock's CSV/Parquet, or a lab run's folder")
+    s.add_argument("--mcap", required=True, help="the MCAP file to write")
+    s.set_defaults(func=_export)
 
     s = sub.add_parser("report", help="workspace, zero-g and docking reports: figures and figures of merit")
     s.add_argument("--out", default="report", help="output folder")
