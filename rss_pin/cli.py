@@ -436,8 +436,16 @@ def _lab(args) -> int:
             writable(args.json)  # before the run, so that its summary has somewhere to go
         from .hardware.runtime import LAB_COLUMNS
 
+        log, mcap = Path(args.log), None
+        if log.suffix == ".mcap":  # the run logs its Parquet parts beside (what a crash leaves), then converts
+            from .mcap_export import export_mcap  # (the [mcap] extra: checked before the run)
+
+            mcap, log = writable(log), log.with_suffix(".parquet")
         with _live_view(args, "lab", LAB_COLUMNS, layout=c["layout"]) as view:
-            summary = run_lab(c, args.log, args.duration, view=view)
+            summary = run_lab(c, log, args.duration, view=view)
+        if mcap is not None:
+            out = export_mcap(log, mcap)
+            print(f"{mcap}: {out['ticks']} ticks of the run, from {log}")
         if args.json:
             Path(args.json).write_text(json.dumps(summary, indent=1, default=float), encoding="utf-8")
         return 3 if summary["fault"] else 0
@@ -648,7 +656,8 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--duration", type=_positive, help="stop after this long [s] (default: on SIGINT/SIGTERM)")
     t = lab.add_parser("run", help="the simulator loop against the lab over the network, failing safe")
     t.add_argument("config", help="lab configuration YAML (rss-pin lab config)")
-    t.add_argument("--log", required=True, help="the run log: a Parquet dataset folder, written as it runs")
+    t.add_argument("--log", required=True, help="the run log: a Parquet dataset folder, written as it runs; "
+                   "NAME.mcap: that folder as NAME.parquet, then MCAP of ROS 2 messages at the end")
     t.add_argument("--duration", type=_positive, help="of the run, after the move and the tare [s]")
     t.add_argument("--json", help="write the summary here too")
     _view_flags(t)

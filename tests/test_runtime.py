@@ -893,11 +893,19 @@ def test_a_controller_that_fails_or_is_slow_is_a_hold_s_reason():
 
 def test_a_lab_run_flies_the_configured_controller(lab, tmp_path):
     """``docking.controller: approach`` in a lab run: the chaser brakes from its launch's 5 cm/s to
-    the 2 cm/s closing rate asked for, and the log has the thrust it used."""
-    cfg, log, rt = launch(lab, tmp_path, 4.0, **{"docking.controller": "approach",
-                                                  "docking.controller_args": {"speed": 0.02}})
+    the 2 cm/s closing rate asked for, and the log has the thrust it used. Logged to ``run.mcap``:
+    the Parquet parts beside it, and at the end the MCAP of them (read back with the ROS 2 decoder)."""
+    from test_mcap_export import _messages
+
+    start, runtime = lab
+    cfg = write_config(tmp_path, **{"docking.controller": "approach", "docking.controller_args": {"speed": 0.02}})
+    start(cfg)
+    rt = runtime(cfg, tmp_path / "run.mcap", 4.0)
     assert rt.wait() == 0, "\n".join(rt.lines)
+    log = tmp_path / "run.parquet"
     cols, meta, events, summary = read_run_log(log)
+    thrust = [m.wrench.force.x for _, _, m in _messages(tmp_path / "run.mcap")["/chaser/thrust"]]
+    np.testing.assert_allclose(thrust, cols["chaser_cmd_fx"][cols["mode"] == 2], atol=1e-12)
     assert summary["fault"] is None, summary["holds"]
     run = np.flatnonzero(cols["mode"] == 2)
     t = cols["t"][run] - cols["t"][run[0]]
