@@ -33,8 +33,8 @@ demo: $(STAMP)
 test: $(STAMP)
 	$(BIN)/ruff check rss_pin solvers tests benchmarks docs
 	$(MAKE) docs
-	$(BIN)/python -m pytest -q -n 2 --dist loadfile -m "not serial"; shared=$$?; \
-	$(BIN)/python -m pytest -q -m serial; alone=$$?; \
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile -m "not serial" --durations=25; shared=$$?; \
+	$(BIN)/python -m pytest -q -m serial --durations=25; alone=$$?; \
 	exit $$(( shared || alone ))
 
 bench: $(STAMP)

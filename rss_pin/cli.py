@@ -131,14 +131,14 @@ def _fk(args) -> int:
 
 def _workspace(args) -> int:
     from .platform.model import load_platform
-    from .platform.workspace import aux_interval, eq5_interval
+    from .platform.workspace import aux_interval, spherical_interval
 
     P = load_platform(args.platform)
     _radians(args.pose[3:], "--pose")
     p, R = P.pose_from_offset(args.pose)
     iv = aux_interval(P, p, R)
     out = {"axis": P.aux.hexapod_coordinate, "exact": [iv.lo, iv.hi],
-           "approx": list(eq5_interval(P, args.pose)), "limits": [iv.lo_limit, iv.hi_limit]}
+           "approx": list(spherical_interval(P, args.pose)), "limits": [iv.lo_limit, iv.hi_limit]}
     if args.json:
         print(json.dumps(out))
     else:

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from .platform.model import load_platform
-from .platform.workspace import PLAT_MAX, box_reachable, eq5_interval, largest_box_scale, workspace_map
+from .platform.workspace import PLAT_MAX, box_reachable, largest_box_scale, spherical_interval, workspace_map
 
 
 def _tilt_reach(platform, axis: int, step: float = math.radians(0.25)) -> float:
@@ -51,7 +51,7 @@ def workspace_report(out_dir) -> dict:
         z = np.linspace(-0.45, 0.45, 37)
         exact = workspace_map(P, y, z, plane="yz")
         half = 0.5 * (exact[..., 1] - exact[..., 0])
-        approx = np.array([[eq5_interval(P, [0, yy, zz, 0, 0, 0])[1] for yy in y] for zz in z])
+        approx = np.array([[spherical_interval(P, [0, yy, zz, 0, 0, 0])[1] for yy in y] for zz in z])
         scale = largest_box_scale(P)
         summary[name] = {
             "axis": P.aux.hexapod_coordinate,

@@ -12,7 +12,7 @@ mass (slide) or its inertia about the turntable axis (rotary).
 
 from __future__ import annotations
 
-from rss_pin.platform.workspace import eq5_interval
+from rss_pin.platform.workspace import spherical_interval
 
 from .base import PDStrategy, TickContext
 
@@ -38,7 +38,7 @@ class WorkspaceApprox(Workspace):
     def ws_plat(self, ctx: TickContext) -> float:
         P = ctx.platform
         off = P.offset_from_pose(ctx.p, ctx.R)
-        _, bound = eq5_interval(P, off)
+        _, bound = spherical_interval(P, off)
         h = ctx.h
         if bound <= 1e-12:  # outside Eq. 5's box: the approximation says "at the edge"
             return 1.0 if h > 0 else -1.0 if h < 0 else 0.0

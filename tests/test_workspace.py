@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from conftest import random_reachable
 
-from rss_pin import UnreachablePoseError, aux_interval, eq5_interval, workspace_map
+from rss_pin import UnreachablePoseError, aux_interval, eq5_interval, spherical_interval, workspace_map
 from rss_pin.platform.kinematics import cone_angles, leg_lengths, leg_vectors, reachable_batch
 from rss_pin.platform.workspace import PLAT_MAX, bisection_interval, box_reachable, largest_box_scale
 from rss_pin.spatial import rpy_to_matrix, rpy_to_matrix_batch
@@ -112,12 +112,12 @@ def test_paper_identification_grid_is_reachable(platform):
 
 
 def test_eq5_reproduced(slide, rotary):
-    assert eq5_interval(slide, [0] * 6) == (-0.45, 0.45)
-    lo, hi = eq5_interval(slide, [0.3, 0.225, 0.15, 0.2, 0, 0])  # x and orientation ignored
+    assert spherical_interval(slide, [0] * 6) == (-0.45, 0.45)
+    lo, hi = spherical_interval(slide, [0.3, 0.225, 0.15, 0.2, 0, 0])  # x and orientation ignored
     assert math.isclose(hi, 0.45 * math.cos(math.pi / 4) ** 2, rel_tol=1e-15) and lo == -hi
-    assert eq5_interval(slide, [0, 0.45, 0, 0, 0, 0])[1] < 1e-15
-    assert eq5_interval(slide, [0, 0, 0.31, 0, 0, 0]) == (0.0, 0.0)
-    assert math.isclose(eq5_interval(rotary, [0.225, 0, 0, 0, 0, 0])[1],
+    assert spherical_interval(slide, [0, 0.45, 0, 0, 0, 0])[1] < 1e-15
+    assert spherical_interval(slide, [0, 0, 0.31, 0, 0, 0]) == (0.0, 0.0)
+    assert math.isclose(spherical_interval(rotary, [0.225, 0, 0, 0, 0, 0])[1],
                         math.radians(30) * math.cos(math.pi / 4), rel_tol=1e-15)
 
 
@@ -126,7 +126,7 @@ def test_eq5_is_inside_the_exact_interval_on_the_paper_box(slide):
     for y in np.linspace(-0.44, 0.44, 9):
         for z in np.linspace(-0.29, 0.29, 7):
             off = [0, y, z, 0, 0, 0]
-            lo, hi = eq5_interval(slide, off)
+            lo, hi = spherical_interval(slide, off)
             iv = aux_interval(slide, *slide.pose_from_offset(off))
             assert iv.lo <= lo and hi <= iv.hi
 
@@ -137,3 +137,8 @@ def test_workspace_map_shape_and_unreachable_points(slide):
     m = workspace_map(slide, y, z, plane="yz")
     assert m.shape == (2, 5, 2)
     assert np.isfinite(m[0]).all() and np.isnan(m[1]).all()
+
+
+def test_the_old_name_of_the_spherical_interval_warns_and_answers_the_same(slide):
+    with pytest.warns(DeprecationWarning, match="eq5_interval is spherical_interval now"):
+        assert eq5_interval(slide, [0, 0.2, 0.1, 0, 0, 0]) == spherical_interval(slide, [0, 0.2, 0.1, 0, 0, 0])

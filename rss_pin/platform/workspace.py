@@ -136,7 +136,7 @@ def aux_interval(platform: Platform, p, R) -> Interval:
     return x_interval(platform, p, R) if platform.aux.kind == "prismatic" else yaw_interval(platform, p, R)
 
 
-def eq5_interval(platform: Platform, offset, plat_max=PLAT_MAX, yaw_max: float = YAW_MAX) -> tuple[float, float]:
+def spherical_interval(platform: Platform, offset, plat_max=PLAT_MAX, yaw_max: float = YAW_MAX) -> tuple[float, float]:
     r"""The paper's Eq. 5 approximation of the interval, from the pose offset.
 
     .. math:: x_{bound} = x_{max} \cos\!\big(\tfrac{\pi}{2}\tfrac{y}{y_{max}}\big)
@@ -169,6 +169,26 @@ def eq5_interval(platform: Platform, offset, plat_max=PLAT_MAX, yaw_max: float =
     else:
         bound = yaw_max * c(o[0], xm) * c(o[1], ym) * c(o[2], zm)
     return -bound, bound
+
+
+
+def eq5_interval(platform: Platform, offset, plat_max=PLAT_MAX, yaw_max: float = YAW_MAX) -> tuple[float, float]:
+    """Deprecated: :func:`spherical_interval` (the name said the paper's equation, not what it returns).
+
+    Args:
+        platform: The platform.
+        offset: The pose offset.
+        plat_max: The box's half extents [m].
+        yaw_max: The yaw bound [rad].
+
+    Returns:
+        :func:`spherical_interval`'s ``(lower, upper)``.
+    """
+    import warnings
+
+    warnings.warn("eq5_interval is spherical_interval now; the old name goes in the next release",
+                  DeprecationWarning, stacklevel=2)
+    return spherical_interval(platform, offset, plat_max, yaw_max)
 
 
 def bisection_interval(platform: Platform, p, R, tol: float = 1e-12, span: float | None = None) -> tuple[float, float]:
