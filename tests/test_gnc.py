@@ -244,3 +244,28 @@ def test_navigation_thrusters_and_rate_are_checked():
         with pytest.raises(ConfigError, match=why) as err:
             dock_config(over)
         assert err.value.key == key
+
+
+def test_a_controller_slower_than_its_period_stops_the_run_with_its_time():
+    """Its own CPU time counts (a busy loop of 10 ms at 250 Hz: 2.5 periods), not the machine's
+    stalls (a sleep of 10 ms costs no CPU, and the run goes on)."""
+    import time
+
+    def slow(t, chaser, target):
+        if t > 0.1:
+            end = time.thread_time() + 0.01
+            while time.thread_time() < end:
+                pass
+        return np.zeros(6), np.zeros(6)
+
+    with pytest.raises(ControllerError, match=r"at tick 25, t = 0\.1000 s: took 1\d(\.\d+)? ms of CPU, beyond its "
+                                              r"period of 4 ms") as err:  # (t: 25 ticks of 4 ms, a hair past 0.1)
+        Docking({**SHORT, "duration": 0.3}, controller=slow, calibrate=False).run()
+    assert len(err.value.log.data) == 26
+
+    def sleepy(t, chaser, target):
+        if 0.1 < t < 0.12:
+            time.sleep(0.01)
+        return np.zeros(6), np.zeros(6)
+
+    assert len(Docking({**SHORT, "duration": 0.3}, controller=sleepy, calibrate=False).run().data) == 76

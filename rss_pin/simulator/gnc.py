@@ -19,6 +19,7 @@ from __future__ import annotations
 import importlib
 import math
 import sys
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -511,6 +512,7 @@ class ControlChain:
         self.controller, self.name, self.dt = controller, name, dt
         rate = config.get("controller_rate")
         self.every = 1 if rate is None else int(round(1.0 / (rate * dt)))
+        self.period = self.every * dt
         nav, thr = config.get("navigation"), config.get("thrusters")
         self.navigation = Navigation(dt, **nav) if nav else None
         self.thrusters = {s: Thrusters(dt, self.every, **thr) for s in _SIDES} if thr else None
@@ -532,7 +534,8 @@ class ControlChain:
             ``{side: [f; tau]}`` in {L} at each centre of mass, as the spacecraft receive it.
 
         Raises:
-            ControllerError: The controller raised, or returned what no thruster can do.
+            ControllerError: The controller raised, returned what no thruster can do, or took more
+                CPU time than its period.
         """
         k = self.k if tick is None else tick
         self.k = k + 1
@@ -544,10 +547,16 @@ class ControlChain:
                 q = np.empty(4)
                 _quaternion(b.R, q)
                 states[s] = SpacecraftState(b.c.copy(), q, b.twist, W[s].copy(), b.mass, ports)
+            c0 = time.thread_time()
             try:
                 out = self.controller(t, states["chaser"], states["target"])
             except Exception as exc:  # (the user's code: whatever it raises stops the run, with its reason)
                 raise ControllerError(t, f"raised {type(exc).__name__}: {exc}", k, self.name) from exc
+            # its own CPU time, so that a stall of a busy machine is not counted against it
+            took = time.thread_time() - c0
+            if took > self.period:
+                raise ControllerError(t, f"took {took * 1e3:.3g} ms of CPU, beyond its period of "
+                                         f"{self.period * 1e3:g} ms", k, self.name)
             if not isinstance(out, tuple | list) or len(out) != 2:
                 raise ControllerError(t, f"returned {out!r}, not (wrench_chaser, wrench_target)", k, self.name)
             held = {}
