@@ -269,3 +269,20 @@ def test_a_controller_slower_than_its_period_stops_the_run_with_its_time():
         return np.zeros(6), np.zeros(6)
 
     assert len(Docking({**SHORT, "duration": 0.3}, controller=sleepy, calibrate=False).run().data) == 76
+
+
+def test_navigation_s_attitude_and_rate_noise_have_their_spread():
+    """Rotation-vector noise of sigma a component: the angle's mean square is 3 sigma^2; the
+    angular rate's error has sigma a component (a body at rest, 4000 samples)."""
+    from rss_pin.simulator.bodies import Body
+    from rss_pin.simulator.gnc import Navigation
+
+    bodies = {"chaser": Body(500.0, np.diag([120.0, 150.0, 100.0])), "target": Body(800.0, np.diag([200.0] * 3))}
+    nav = Navigation(0.004, attitude_noise=2e-3, rate_noise=1e-3, seed=4)
+    angles, rates = [], []
+    for _ in range(4000):
+        est = nav.observe(bodies)["chaser"]
+        angles.append(np.arccos(np.clip((np.trace(est.R) - 1.0) / 2.0, -1.0, 1.0)))
+        rates.append(est.omega())
+    assert np.mean(np.square(angles)) == pytest.approx(3 * 2e-3 ** 2, rel=0.1)
+    assert np.std(rates, axis=0) == pytest.approx([1e-3] * 3, rel=0.1)

@@ -27,6 +27,8 @@ import numpy as np
 
 from .. import _kernels as _k
 from ..errors import ConfigError, RssPinError
+from ..spatial import exp_so3
+from ..zerog.estimation import quat_to_matrix_batch
 
 CONTACT_FORCE = 2.0  # N: a sensed force above this is contact (the sensors' noise is not)
 
@@ -253,21 +255,13 @@ def station(offset=None, standoff: float = 0.05, frequency: float = 0.2, damping
             # in {L}: along the face's inward normal by the range beyond the standoff, across it
             # back onto the face's axis (the tip's offset in the face's plane)
             n = p.normal
-            Rt = _rotation(target.quaternion)
+            Rt = quat_to_matrix_batch(np.asarray(target.quaternion, float)[None])[0]
             lateral = Rt @ p.position
             lateral = lateral - (lateral @ n) * n
             e = -n * (p.range - standoff) - lateral
         return np.concatenate([chaser.mass * (wn * wn * e + 2.0 * damping_ratio * wn * de), np.zeros(3)]), np.zeros(6)
 
     return control
-
-
-def _rotation(q) -> np.ndarray:
-    """The rotation matrix of a unit quaternion ``[w, x, y, z]``."""
-    w, x, y, z = q
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
 
 
 #: ``navigation:`` in a docking YAML: what the controller is told of the states (all zero: the truth)
@@ -429,20 +423,10 @@ class Navigation:
             x = self.history[s][old]
             e = self.bias + (self.sigma * self.rng.standard_normal(12) if self.noisy else 0.0)
             R = x[6:15].reshape(3, 3)
-            est.R = np.ascontiguousarray(_rotation_of(e[6:9]) @ R if self.attitude else R)
+            est.R = np.ascontiguousarray(exp_so3(e[6:9]) @ R if self.attitude else R)
             est.c = x[:3] + e[:3]
             est.set_twist(np.concatenate([x[3:6] + e[3:6], x[15:] + e[9:]]))
         return self.out
-
-
-def _rotation_of(phi) -> np.ndarray:
-    """The rotation of the rotation vector ``phi`` (Rodrigues)."""
-    angle = float(np.linalg.norm(phi))
-    if angle < 1e-12:
-        return np.eye(3)
-    k = phi / angle
-    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    return np.eye(3) + math.sin(angle) * K + (1 - math.cos(angle)) * (K @ K)
 
 
 class Thrusters:
