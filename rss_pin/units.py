@@ -121,4 +121,4 @@ def _nulls(value):
     return value
 
 
-__all__ = ["DOCK", "IDENTIFY", "LAB", "simulate", "with_units"]
+__all__ = ["DOCK", "DOCK_CONFIG", "IDENTIFY", "LAB", "label", "simulate", "unit_of", "with_units"]
