@@ -372,6 +372,55 @@ def bench_controller_hook(n: int = 4000):
             "baseline": "the bare controller called with its states made beforehand"}
 
 
+def bench_fmu_controller(n: int = 4000):
+    """An FMU controller's call (:class:`~rss_pin.simulator.fmu.FmuController`: the inputs set, a
+    co-simulation step, the outputs read) on a unit built here with pythonfmu, against the same law
+    as a Python function (the baseline), called alternately with the same states."""
+    import subprocess
+    import sys
+    import tempfile
+
+    from rss_pin.simulator.fmu import FmuController
+    from rss_pin.simulator.gnc import Ports, SpacecraftState
+
+    folder = Path(tempfile.mkdtemp())
+    (folder / "Brake.py").write_text(
+        "from pythonfmu import Fmi2Causality, Fmi2Slave, Real\n\n\nclass Brake(Fmi2Slave):\n"
+        "    def __init__(self, **kw):\n        super().__init__(**kw)\n"
+        "        self.chaser_vx = self.target_vx = self.chaser_fx = 0.0\n        self.chaser_mass = 500.0\n"
+        "        for v in ('chaser_vx', 'target_vx', 'chaser_mass'):\n"
+        "            self.register_variable(Real(v, causality=Fmi2Causality.input))\n"
+        "        self.register_variable(Real('chaser_fx', causality=Fmi2Causality.output))\n\n"
+        "    def do_step(self, t, h):\n"
+        "        self.chaser_fx = self.chaser_mass * 2.0 * (0.02 - (self.chaser_vx - self.target_vx))\n"
+        "        return True\n")
+    subprocess.run([sys.executable, "-m", "pythonfmu", "build", "-f", str(folder / "Brake.py"), "-d", str(folder)],
+                   check=True, capture_output=True)
+    unit = FmuController(folder / "Brake.fmu")
+    ports = Ports(np.zeros(3), np.array([1.0, 0, 0, 0]), 0.1, 0.05, np.array([-1.0, 0, 0]))
+    c = SpacecraftState(np.zeros(3), np.array([1.0, 0, 0, 0]), np.array([0.05, 0, 0, 0, 0, 0]), np.zeros(6), 500.0,
+                        ports)
+    tg = SpacecraftState(np.ones(3), np.array([1.0, 0, 0, 0]), np.zeros(6), np.zeros(6), 800.0, ports)
+
+    def python(t, chaser, target):
+        return np.array([chaser.mass * 2.0 * (0.02 - (chaser.twist[0] - target.twist[0])), 0, 0, 0, 0, 0]), np.zeros(6)
+
+    times = {"fmu": [], "python": []}
+    clock = time.perf_counter
+    for k in range(n):
+        t0 = clock()
+        unit(k * 0.004, c, tg)
+        t1 = clock()
+        python(k * 0.004, c, tg)
+        t2 = clock()
+        times["fmu"].append(t1 - t0), times["python"].append(t2 - t1)
+    unit.close()
+    med = {k: float(np.median(v)) * 1e6 for k, v in times.items()}
+    return {"median_us": med["fmu"], "p99_us": float(np.percentile(times["fmu"], 99)) * 1e6,
+            "baseline_us": med["python"], "n": n,
+            "baseline": "the same law as a Python controller, called with the same states"}
+
+
 def bench_dock_tick_paced(rate: float = 250.0, duration: float = 3.0):
     """The simulator loop's tick on a real-time schedule: the same docking's ticks at ``rate`` Hz,
     waiting between them by sleeping or by spinning (as ``rss-pin lab run``'s ``wait``), beside
@@ -773,6 +822,12 @@ def details(results: dict) -> str:
                      f"(99th percentile of the hook {ch['p99_us']:.1f} us); a navigation model and pulse-width "
                      f"thrusters add {ch['navigation_thrusters_added_us']:.1f} us more (99th percentile "
                      f"{ch['full_p99_us']:.1f} us all told).")
+    fm = results.get("fmu_controller")
+    if fm:
+        lines.append("")
+        lines.append(f"`fmu_controller` (an FMI 2.0 unit built with pythonfmu, stepped with fmpy): "
+                     f"{fm['median_us']:.1f} us median a call, 99th percentile {fm['p99_us']:.1f} us, for "
+                     f"{fm['baseline_us']:.1f} us of the same law as a Python controller.")
     dp = results.get("dock_tick_paced")
     if dp:
         m, p = dp["median_by_wait_us"], dp["p99_by_wait_us"]
@@ -884,7 +939,8 @@ def main(argv=None):
     args = ap.parse_args(argv)
     slide, rotary = load_platform("slide"), load_platform("rotary")
     if args.only:  # (each figure's own call, the others kept from the file)
-        calls = {"controller_hook": bench_controller_hook, "dock_tick": bench_dock_tick, "first_run": bench_first_run}
+        calls = {"controller_hook": bench_controller_hook, "fmu_controller": bench_fmu_controller,
+                 "dock_tick": bench_dock_tick, "first_run": bench_first_run}
         unknown = set(args.only.split(",")) - set(calls)
         if unknown:
             ap.error(f"--only: no figure {', '.join(sorted(unknown))}; one of {', '.join(calls)}")
@@ -906,6 +962,7 @@ def main(argv=None):
         "dock_tick": bench_dock_tick(),
         "dock_tick_paced": bench_dock_tick_paced(),
         "controller_hook": bench_controller_hook(),
+        "fmu_controller": bench_fmu_controller(),
         "view": bench_view(),
         "sweep_scaling": bench_sweep_scaling(),
         "lab_loop": bench_lab_loop(),

@@ -503,6 +503,8 @@ class ControlChain:
         self.bounds = {s: (config[s]["max_force"], config[s]["max_torque"]) for s in _SIDES}
         self.k = 0
         self.held = None
+        if callable(getattr(controller, "reset", None)):  # (a controller with state of its own: a run's start)
+            controller.reset()
 
     def __call__(self, t: float, bodies: dict, W: dict, geo, tick: int | None = None) -> dict:
         """Each spacecraft's wrench from the controller this tick.
@@ -573,17 +575,20 @@ def _config_folder(path) -> str | None:
     return str(p.resolve().parent) if p.is_file() else None
 
 
-def load_controller(spec: str, args: dict | None = None, path="<config>"):
+def load_controller(spec: str, args: dict | None = None, path="<config>", period: float = 0.004):
     """The controller a docking configuration names.
 
     ``package.module:name`` is imported from the configuration file's folder first (put at the
-    front of ``sys.path``, as a script's folder is), then from the Python path.
+    front of ``sys.path``, as a script's folder is), then from the Python path; ``fmu:PATH`` is an
+    FMI 2.0 co-simulation unit (:class:`~rss_pin.simulator.fmu.FmuController`), ``PATH`` from the
+    configuration's folder, ``args`` its parameters.
 
     Args:
         spec: ``package.module:name``, or the name of a built-in (``approach``, ``station``).
         args: Keywords for the named factory (``None``: the name is the controller itself, or a
             built-in factory called with its defaults).
         path: The configuration's file (its folder is searched first; named in the errors).
+        period: The controller's period [s] (an FMU is stepped over it).
 
     Returns:
         The controller, a callable ``(t, chaser, target) -> (wrench_chaser, wrench_target)``.
@@ -601,6 +606,12 @@ def load_controller(spec: str, args: dict | None = None, path="<config>"):
         except TypeError as exc:
             raise ConfigError(path, "controller_args", args, f"refused by {spec}: {exc}") from None
     module, sep, name = spec.partition(":")
+    if module == "fmu" and sep:  # an FMI 2.0 co-simulation unit, from the configuration's folder
+        from .fmu import FmuController
+
+        folder = _config_folder(path)
+        unit = Path(name) if folder is None or Path(name).is_absolute() else Path(folder) / name
+        return FmuController(unit, args, period, path)
     if not sep or not module or not name:
         raise ConfigError(path, "controller", spec,
                           f"must be package.module:name or one of {', '.join(BUILT_IN)}")

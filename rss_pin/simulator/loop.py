@@ -193,8 +193,9 @@ class Docking(Preparation):
         c = self.config = dock_config(config)
         path = self.source = source if source is not None else (
             config if isinstance(config, str | Path) else "<config>")
+        period = 1.0 / (c["controller_rate"] or c["rate"])
         self.controller = controller if controller is not None else (
-            load_controller(c["controller"], c["controller_args"], path) if c["controller"] else None)
+            load_controller(c["controller"], c["controller_args"], path, period) if c["controller"] else None)
         self.controller_name = None if self.controller is None else controller_name(
             self.controller, None if controller is not None else c["controller"])
         self.lab = lab if lab is not None else load_lab(c["lab"])
