@@ -71,6 +71,16 @@ def test_an_fmu_docks_as_the_same_law_in_python(units):
     assert fmu.summary["contact"] == "parted" and np.abs(fmu.column("chaser_cmd_fx")).max() > 1.0
 
 
+def test_the_loop_tells_a_unit_its_period_at_each_run_s_start(units):
+    _, brake, _ = units
+    unit = FmuController(brake, {"speed": 0.02, "gain": 2.0})
+    assert unit.period == 0.004
+    log = Docking({**CONFIG, "duration": 0.2, "controller_rate": 50.0}, controller=unit, calibrate=False).run()
+    assert unit.period == 0.02  # (its clock steps 20 ms a call, as the loop calls it)
+    f = log.column("chaser_cmd_fx")[:-1]
+    assert (f[:5] == f[0]).all() and f[5] != f[0]  # (held 5 ticks of 4 ms)
+
+
 def test_an_fmu_named_in_the_yaml_is_found_beside_it_its_args_its_parameters(units, tmp_path):
     folder, brake, _ = units
     cfg = folder / "dock.yaml"

@@ -94,10 +94,16 @@ class FmuController:
         self._fmu = None
         self.reset()
 
-    def reset(self) -> None:
-        """A fresh instance of the unit, its clock at zero (a run's start)."""
+    def reset(self, period: float | None = None) -> None:
+        """A fresh instance of the unit, its clock at zero (a run's start: the loop calls it).
+
+        Args:
+            period: The controller's period from now on [s] (``None``: as it was).
+        """
         from fmpy.fmi2 import FMU2Slave
 
+        if period is not None:
+            self.period = float(period)
         self.close()
         fmu = FMU2Slave(guid=self._md.guid, unzipDirectory=self._dir,
                         modelIdentifier=self._md.coSimulation.modelIdentifier, instanceName="rss_pin")

@@ -9,6 +9,9 @@ by its spacecraft's ``max_force`` and ``max_torque`` (the force's and the torque
 down along their own direction). A controller that raises, or returns anything but two sets of six
 finite numbers, stops the run with the reason (:class:`ControllerError`).
 
+A controller with a ``reset(period)`` method is reset at the start of each run, told its period
+[s] (an FMU's clock starts again there).
+
 In a docking YAML, ``controller: package.module:name`` names one (``approach`` and ``station``
 are this module's); with ``controller_args`` the name is a factory, called once with them as
 keywords, that returns the controller.
@@ -504,7 +507,7 @@ class ControlChain:
         self.k = 0
         self.held = None
         if callable(getattr(controller, "reset", None)):  # (a controller with state of its own: a run's start)
-            controller.reset()
+            controller.reset(self.period)
 
     def __call__(self, t: float, bodies: dict, W: dict, geo, tick: int | None = None) -> dict:
         """Each spacecraft's wrench from the controller this tick.
