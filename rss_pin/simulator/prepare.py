@@ -263,9 +263,9 @@ class Preparation:
         The simulated spacecraft (their inertia tensors, their thrust) with the true law applied to
         their own poses, sub-stepped finely (omega_n h <= 0.002), from the start until they part.
         From ``start`` (:func:`~rss_pin.simulator.summary.contact_start` of a run's log) they
-        start as the run had them just before its first contact, each under the wrench it then
-        received besides the contact, held: the ideal of the contact the run really made, whatever
-        a controller did before it.
+        start as the run had them just before its first contact, under the wrenches the run applied
+        besides the contact, tick by tick (the last held): the ideal of the contact the run really
+        made, whatever a controller did before it.
 
         Args:
             duration: How long they may take to touch and part [s] (default: the configuration's).
