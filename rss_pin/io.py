@@ -1,8 +1,10 @@
-"""CSV tables in and out, with errors that name the file, the line and the column."""
+"""CSV tables in and out, and the columns of sensor and run logs, with errors that name the file, the line
+and the column."""
 
 from __future__ import annotations
 
 import csv
+import json
 import math
 from collections.abc import Sequence
 from pathlib import Path
@@ -109,6 +111,65 @@ def _read_rows(path: Path, handle, required, with_lines: bool):
     data = np.array(rows)
     cols = {c: data[:, k] for k, c in enumerate(required)}
     return (cols, np.array(numbers)) if with_lines else cols
+
+
+def log_columns(path) -> tuple[dict, dict, str]:
+    """Every numeric column of a run log, its metadata, and the format.
+
+    Args:
+        path: A CSV or Parquet log, or a lab run's folder.
+
+    Returns:
+        ``(columns, meta, fmt)``: ``fmt`` is ``lab``, ``parquet`` or ``csv``; a CSV's columns are a
+        :class:`LazyColumns`, read when asked for.
+
+    Raises:
+        InputFileError: The file cannot be opened or read.
+    """
+    path = Path(path)
+    if path.is_dir():
+        from .hardware.runlog import read_run_log
+
+        cols, meta, _, _ = read_run_log(path)
+        return cols, meta, "lab"
+    if not path.exists():
+        raise InputFileError(path, None, None, "cannot open: No such file or directory")
+    if path.suffix.lower() == ".parquet":
+        import pyarrow.parquet as pq
+
+        try:
+            table = pq.read_table(path)
+        except Exception as exc:
+            raise InputFileError(path, None, None, f"cannot read Parquet: {exc}") from None
+        meta = json.loads((table.schema.metadata or {}).get(b"rss_pin", b"{}"))
+        cols = {}
+        for c in table.column_names:
+            try:
+                cols[c] = table.column(c).to_numpy(zero_copy_only=False).astype(float)
+            except (TypeError, ValueError):
+                continue  # not numeric: the columns the kind needs are checked by name
+        return cols, meta, "parquet"
+    header = read_header(path)
+    numeric = [h for h in header if h]
+    return LazyColumns(path, numeric, read_table), {}, "csv"
+
+
+class LazyColumns(dict):
+    """A CSV's columns, read (and checked: every value a finite number) only for the names asked:
+    :meth:`load` reads a batch of them in one pass over the file."""
+
+    def __init__(self, path, header, read_table):
+        super().__init__({h: None for h in header})
+        self._path, self._read = path, read_table
+
+    def load(self, names) -> None:
+        missing = [c for c in names if dict.__getitem__(self, c) is None]
+        if missing:
+            self.update(self._read(self._path, missing))
+
+    def __getitem__(self, key):
+        self.load([key])
+        return super().__getitem__(key)
 
 
 def read_yaml(path):

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import contextlib
 import io
-import json
 import math
 import threading
 import time
@@ -31,6 +30,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InputFileError
+from ..io import LazyColumns, log_columns
 from ..platform.kinematics import ForwardKinematics, closed_configuration
 from ..simulator.lab import Lab, load_lab
 from .scene import LabScene
@@ -71,7 +71,7 @@ class Run:
 
 def _finite_columns(path, cols: dict, names) -> dict:
     """The named columns, each required present and finite (the error names column and row)."""
-    if isinstance(cols, _LazyCsv):
+    if isinstance(cols, LazyColumns):
         cols.load([c for c in names if c in cols])
     out = {}
     for c in names:
@@ -83,55 +83,6 @@ def _finite_columns(path, cols: dict, names) -> dict:
             raise InputFileError(path, None, c, f"row {int(bad[0])}: {float(v[bad[0]])!r} is not a finite number")
         out[c] = v
     return out
-
-
-def _columns_of(path: Path) -> tuple[dict, dict, str]:
-    """Every numeric column of a CSV or Parquet log, its metadata, and the format."""
-    if path.is_dir():
-        from ..hardware.runlog import read_run_log
-
-        cols, meta, _, _ = read_run_log(path)
-        return cols, meta, "lab"
-    if not path.exists():
-        raise InputFileError(path, None, None, "cannot open: No such file or directory")
-    if path.suffix.lower() == ".parquet":
-        import pyarrow.parquet as pq
-
-        try:
-            table = pq.read_table(path)
-        except Exception as exc:
-            raise InputFileError(path, None, None, f"cannot read Parquet: {exc}") from None
-        meta = json.loads((table.schema.metadata or {}).get(b"rss_pin", b"{}"))
-        cols = {}
-        for c in table.column_names:
-            try:
-                cols[c] = table.column(c).to_numpy(zero_copy_only=False).astype(float)
-            except (TypeError, ValueError):
-                continue  # not numeric: the columns the kind needs are checked by name
-        return cols, meta, "parquet"
-    from ..io import read_header, read_table
-
-    header = read_header(path)
-    numeric = [h for h in header if h]
-    return _LazyCsv(path, numeric, read_table), {}, "csv"
-
-
-class _LazyCsv(dict):
-    """A CSV's columns, read (and checked: every value a finite number) only for the names asked:
-    :meth:`load` reads a batch of them in one pass over the file."""
-
-    def __init__(self, path, header, read_table):
-        super().__init__({h: None for h in header})
-        self._path, self._read = path, read_table
-
-    def load(self, names) -> None:
-        missing = [c for c in names if dict.__getitem__(self, c) is None]
-        if missing:
-            self.update(self._read(self._path, missing))
-
-    def __getitem__(self, key):
-        self.load([key])
-        return super().__getitem__(key)
 
 
 def read_run(path, platform: str | None = None, layout=None) -> Run:
@@ -150,7 +101,7 @@ def read_run(path, platform: str | None = None, layout=None) -> Run:
             column named).
     """
     path = Path(path)
-    cols, meta, fmt = _columns_of(path)
+    cols, meta, fmt = log_columns(path)
     names = set(cols)
     config = meta.get("config", {}) if isinstance(meta, dict) else {}
     if layout is None and isinstance(config, dict):
@@ -161,7 +112,7 @@ def read_run(path, platform: str | None = None, layout=None) -> Run:
         src = "{p}_fb_{a}" if kind == "lab" else "{p}_{a}"
         plats = [lab.chaser.platform.name, lab.target.platform.name]
         need = ["t"] + [src.format(p=p, a=a) for p in plats for a in _AXES]
-        if isinstance(cols, _LazyCsv):  # a dock log in CSV: everything drawn, in one pass
+        if isinstance(cols, LazyColumns):  # a dock log in CSV: everything drawn, in one pass
             cols.load([x for x in (*need, "applied_contact", "energy", "contact_force") if x in cols])
         c = _finite_columns(path, cols, need)
         t = c["t"]
