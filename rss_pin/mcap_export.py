@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputFileError
+from .io import LazyColumns, log_columns
 
 FRAME = "lab"
 _HEADER = """================================================================================
@@ -78,36 +79,29 @@ geometry_msgs/Vector3 torque
     "std_msgs/String": "string data\n",
 }
 JOINTS = ["aux", "l1", "l2", "l3", "l4", "l5", "l6"]
+_STATE = ("x", "y", "z", "qw", "qx", "qy", "qz", "vx", "vy", "vz", "wx", "wy", "wz")
+_TAKEN = {"t", "mode", "applied_contact", "contact_force",
+          *(f"{s}_{k}" for s in ("chaser", "target") for k in _STATE),
+          *(f"{s}_cmd_{k}" for s in ("chaser", "target") for k in ("fx", "fy", "fz", "tx", "ty", "tz"))}
 
 
 def _read(path) -> tuple[dict, list, str]:
-    """``(columns, events, kind)`` of a docking's log file or a lab run's folder."""
+    """``(columns, events, kind)`` of a docking's log file or a lab run's folder (:func:`~rss_pin.io.log_columns`;
+    a lab run's events from :func:`~rss_pin.hardware.runlog.read_run_log`, the first entry its modes)."""
     path = Path(path)
     if path.is_dir():
         from .hardware.runlog import read_run_log
 
         log = read_run_log(path)
-        modes = list(log.meta.get("modes") or ())
-        return log.columns, [{"modes": modes}, *log.events], "lab"
-    if not path.exists():
-        raise InputFileError(path, None, None, "no such run log")
-    if path.suffix == ".parquet":
-        import pyarrow.parquet as pq
-
-        try:
-            table = pq.read_table(path)
-        except Exception as exc:
-            raise InputFileError(path, None, None, f"not a Parquet run log: {exc}") from None
-        return {c: table.column(c).to_numpy() for c in table.column_names}, [], "dock"
-    if path.suffix == ".csv":
-        import pandas as pd
-
-        try:
-            frame = pd.read_csv(path, comment="#")
-        except Exception as exc:
-            raise InputFileError(path, None, None, f"not a CSV run log: {exc}") from None
-        return {c: frame[c].to_numpy(float) for c in frame.columns}, [], "dock"
-    raise InputFileError(path, None, None, "a run log is a .parquet or .csv file, or a lab run's folder")
+        return log.columns, [{"modes": list(log.meta.get("modes") or ())}, *log.events], "lab"
+    if path.suffix.lower() not in (".parquet", ".csv"):
+        raise InputFileError(path, None, None, "a run log is a .parquet or .csv file, or a lab run's folder")
+    cols, _, _ = log_columns(path)
+    if isinstance(cols, LazyColumns):  # (a CSV: the columns the topics take, read in one pass)
+        taken = [c for c in cols if c in _TAKEN or c.startswith(("slide_", "rotary_"))]
+        cols.load(taken)
+        cols = {c: cols[c] for c in taken}
+    return cols, [], "dock"
 
 
 def _stamp(t: float) -> dict:
@@ -139,8 +133,7 @@ def export_mcap(log, out) -> dict:
     from .io import writable
 
     cols, events, kind = _read(log)
-    need = ["t"] + [f"{s}_{k}" for s in ("chaser", "target") for k in
-                    ("x", "y", "z", "qw", "qx", "qy", "qz", "vx", "vy", "vz", "wx", "wy", "wz")]
+    need = ["t"] + [f"{s}_{k}" for s in ("chaser", "target") for k in _STATE]
     missing = [c for c in need if c not in cols]
     if missing:
         raise InputFileError(log, None, missing[0], f"not a run log of rss_pin: no column {missing[0]!r}")
@@ -171,8 +164,7 @@ def export_mcap(log, out) -> dict:
             if not rows[i]:
                 continue
             for s in ("chaser", "target"):
-                c = {k: float(cols[f"{s}_{k}"][i]) for k in ("x", "y", "z", "qw", "qx", "qy", "qz", "vx", "vy",
-                                                              "vz", "wx", "wy", "wz")}
+                c = {k: float(cols[f"{s}_{k}"][i]) for k in _STATE}
                 put(f"/{s}/pose", "geometry_msgs/PoseStamped",
                     {"header": header, "pose": {"position": _vec(c["x"], c["y"], c["z"]),
                                                 "orientation": {"x": c["qx"], "y": c["qy"], "z": c["qz"],
