@@ -17,7 +17,7 @@ from ..io import read_yaml
 from ..solvers import STRATEGIES
 from .contact import EXPONENT_RANGE, LAWS
 from .filters import filter_spec
-from .gnc import navigation_config, thrusters_config
+from .gnc import navigation_config, thrusters_config, whole_ticks
 from .orbit import APPROACHES
 
 METHODS = ("model", "damping", "passivity", "none")  # the first is the default
@@ -187,12 +187,8 @@ def dock_config(user=None, path="<config>") -> dict:
     c["navigation"] = navigation_config(c["navigation"], path, c["rate"])
     c["thrusters"] = thrusters_config(c["thrusters"], path, c["rate"])
     if c["controller_rate"] is not None:
-        rate = _number(c["controller_rate"], "controller_rate", path, positive=True)
-        n = c["rate"] / rate
-        if not n >= 1.0 - 1e-9 or abs(n - round(n)) > 1e-6 * n:
-            raise ConfigError(path, "controller_rate", rate, f"must divide the loop's {c['rate']:g} Hz into whole "
-                                                             f"ticks (got {n:.4g} ticks a call)")
-        c["controller_rate"] = rate
+        c["controller_rate"] = _number(c["controller_rate"], "controller_rate", path, positive=True)
+        whole_ticks(c["controller_rate"], "controller_rate", path, 1.0 / c["rate"], "rate")
     orbit = c["orbit"]
     if orbit is not None:
         if not isinstance(orbit, dict) or "mean_motion" not in orbit or not set(orbit) <= {"mean_motion", "approach"}:

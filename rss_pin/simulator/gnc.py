@@ -282,8 +282,22 @@ def _finite(value, key, path, nonneg=True) -> float:
     return float(value)
 
 
-def _ticks(value, key, path, dt: float, what: str) -> int:
-    """A period of whole ticks (``value`` a rate [Hz] or a period [s] per ``what``)."""
+def whole_ticks(value, key, path, dt: float, what: str) -> int:
+    """A rate [Hz] or a period [s] (``what``: ``rate`` or ``period``) as a whole number of ticks.
+
+    Args:
+        value: The rate or the period.
+        key: Its key in the YAML (for the error).
+        path: The configuration's file (for the error).
+        dt: The loop's period [s].
+        what: ``rate`` or ``period``.
+
+    Returns:
+        The ticks in a period, at least one.
+
+    Raises:
+        ConfigError: It is not a whole number of ticks (the ticks it makes named).
+    """
     period = 1.0 / value if what == "rate" else value
     n = period / dt
     if not n >= 1.0 - 1e-9 or abs(n - round(n)) > 1e-6 * n:
@@ -331,9 +345,9 @@ def navigation_config(value, path, rate: float) -> dict | None:
         c[key] = [_finite(x, f"navigation.{key}[{i}]", path, nonneg=False) for i, x in enumerate(v)]
     dt = 1.0 / rate
     if c["latency"] > 0:
-        _ticks(c["latency"], "navigation.latency", path, dt, "period")
+        whole_ticks(c["latency"], "navigation.latency", path, dt, "period")
     if c["rate"] is not None:
-        _ticks(_finite(c["rate"], "navigation.rate", path), "navigation.rate", path, dt, "rate")
+        whole_ticks(_finite(c["rate"], "navigation.rate", path), "navigation.rate", path, dt, "rate")
     if isinstance(c["seed"], bool) or not isinstance(c["seed"], int) or c["seed"] < 0:
         raise ConfigError(path, "navigation.seed", c["seed"], "must be a whole number >= 0")
     return c
@@ -369,7 +383,7 @@ def thrusters_config(value, path, rate: float) -> dict | None:
             raise ConfigError(path, f"thrusters.{key}", v, "must be three positive numbers (body x, y, z)")
     c["min_impulse"] = _finite(c["min_impulse"], "thrusters.min_impulse", path)
     if c["pwm_period"] is not None:
-        _ticks(_finite(c["pwm_period"], "thrusters.pwm_period", path), "thrusters.pwm_period", path, 1.0 / rate,
+        whole_ticks(_finite(c["pwm_period"], "thrusters.pwm_period", path), "thrusters.pwm_period", path, 1.0 / rate,
                "period")
         if c["max_force"] is None:
             raise ConfigError(path, "thrusters.pwm_period", c["pwm_period"],
@@ -642,4 +656,4 @@ def load_controller(spec: str, args: dict | None = None, path="<config>", period
 
 __all__ = ["NAVIGATION", "THRUSTERS", "ControlChain", "ControllerError", "Navigation", "Ports", "SpacecraftState",
            "Thrusters", "approach", "bounded", "controller_name", "load_controller", "navigation_config", "ports_of",
-           "station", "thrusters_config"]
+           "station", "thrusters_config", "whole_ticks"]

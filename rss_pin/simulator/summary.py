@@ -102,6 +102,11 @@ def simulated_penetration(log: DockLog, geo: PairGeometry) -> np.ndarray:
     return np.einsum("ij,ij->i", face - tip, n)
 
 
+def _in_contact(cols: dict) -> np.ndarray:
+    """The rows in contact: the lab's, or what the spacecraft received above the sensors' noise."""
+    return (cols["contact_force"] > 0) | (np.abs(cols["applied_contact"]) > ACTIVE_FORCE)
+
+
 def contact_start(log: DockLog, geo: PairGeometry, thrust: dict | None = None, margin: int = 2) -> dict | None:
     """Both spacecraft as they were just before their first contact, for an ideal that starts there.
 
@@ -129,8 +134,7 @@ def contact_start(log: DockLog, geo: PairGeometry, thrust: dict | None = None, m
     for side in SIDES:
         q = np.column_stack([cols[f"{side}_q{c}"] for c in "wxyz"])
         posed &= np.abs(np.einsum("ij,ij->i", q, q) - 1.0) < 1e-6
-    touch = (cols["contact_force"] > 0) | (np.abs(cols["applied_contact"]) > ACTIVE_FORCE) \
-        | (posed & (simulated_penetration(log, geo) >= 0.0))
+    touch = _in_contact(cols) | (posed & (simulated_penetration(log, geo) >= 0.0))
     idx = np.flatnonzero(touch)
     if not idx.size:
         return None
@@ -206,8 +210,7 @@ def summarise(log: DockLog, m_c: float, m_t: float, config: dict, identification
     """
     cols = {c: log.data[:, k] for k, c in enumerate(COLUMNS)}
     dt = 1.0 / config["rate"]
-    # the contact: the lab's, or what the spacecraft received above the sensors' noise
-    active = (cols["contact_force"] > 0) | (np.abs(cols["applied_contact"]) > ACTIVE_FORCE)
+    active = _in_contact(cols)
     out = {"restitution": None, "momentum_before": None, "momentum_after": None, "energy_before": None,
            "energy_after": None}
     idx = np.flatnonzero(active)
