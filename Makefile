@@ -27,14 +27,15 @@ demo: $(STAMP)
 	$(BIN)/rss-pin sweep examples/fidelity.yaml --out report/fidelity/fidelity.parquet --figures report/fidelity
 
 # the tests that keep no real time in two processes (pytest-xdist, a test module to a process),
-# then the ones that do (marked
-# serial: lab runs, the emulated lab, the SpaceMouse, the run log's writer, the browser's), alone;
-# the exit code is a failure if either part failed
+# then the ones that do (marked serial: lab runs, the emulated lab, the SpaceMouse, the run log's
+# writer, the browser's), two at a time: a lab run keeps a third of a core busy and mostly waits
+# on its clock, so two of them leave each other their deadlines (the browser's, which render in
+# software, never beside each other); the exit code is a failure if either part failed
 test: $(STAMP)
 	$(BIN)/ruff check rss_pin solvers tests benchmarks docs
 	$(MAKE) docs
 	$(BIN)/python -m pytest -q -n 2 --dist loadfile -m "not serial" --durations=25; shared=$$?; \
-	$(BIN)/python -m pytest -q -m serial --durations=25; alone=$$?; \
+	$(BIN)/python -m pytest -q -n 2 --dist loadgroup -m serial --durations=25; alone=$$?; \
 	exit $$(( shared || alone ))
 
 bench: $(STAMP)

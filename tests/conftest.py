@@ -26,6 +26,8 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(pytest.mark.serial)
         if "browser" in getattr(item, "fixturenames", ()):  # chromium renders in software: beside two
             item.add_marker(pytest.mark.serial)  # busy test processes a screenshot outlasted its 30 s
+            # (and beside another browser: the serial part runs two tests at a time, never two of these)
+            item.add_marker(pytest.mark.xdist_group("browser"))
 
 
 @pytest.fixture(scope="session", params=["slide", "rotary"])

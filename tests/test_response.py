@@ -150,3 +150,30 @@ def test_a_mode_faster_than_the_loop_can_see_is_left_out(lab):
     assert all(bw is None or bw <= 125.0 for bw in (r.bandwidth if isinstance(r.bandwidth, tuple) else [r.bandwidth]))
     assert r.problems(250.0) == []
     assert r.effective_delay == pytest.approx(0.004 + 2 * 0.7 / (2 * np.pi * 400.0), abs=2e-4)
+
+
+def test_the_same_samples_are_fitted_once_and_any_other_sample_fitted_anew(lab, monkeypatch):
+    """The fit is remembered by its data's bytes: the same probe returns the fit it gave, and a probe
+    that differs in one sample (or in what the call fixes) is fitted again, to its own answer."""
+    import rss_pin.simulator.response as response
+
+    monkeypatch.setattr(response, "_FITS", response.OrderedDict())
+    calls = []
+    real = response._fit_response
+    monkeypatch.setattr(response, "_fit_response", lambda *a: calls.append(1) or real(*a))
+    data = _probe(lab, delay=0.006, servo_lag=0.005)
+    first = fit_response(*data)
+    assert fit_response(*[x.copy() for x in data]) is first and len(calls) == 1
+    moved = data[3].copy()
+    moved[400:, 0] += 1e-4  # the aux's feedback a tenth of a millimetre off from the middle on
+    other = fit_response(*data[:3], moved)
+    assert len(calls) == 2 and other != first
+    assert fit_response(*data, delay_known=0.006).delay == 0.006 and len(calls) == 3
+    fit_response(*data)  # (remembered, and now the last used: the moved probe's is the oldest)
+    assert len(calls) == 3
+    for k in range(response.FIT_MEMORY - 3):  # others, up to the memory's size
+        response._FITS[bytes([k % 256, k // 256])] = first
+    fit_response(*data[:3], moved + 1e-4)  # one more: the least recently used forgotten
+    assert len(calls) == 4 and len(response._FITS) == response.FIT_MEMORY
+    assert fit_response(*data[:3], moved) == other and len(calls) == 5
+    assert fit_response(*data) is first and len(calls) == 5

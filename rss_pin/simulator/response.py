@@ -25,7 +25,9 @@ motion, or finds a servo faster than the loop can see, is no model of the lab:
 
 from __future__ import annotations
 
+import hashlib
 import math
+from collections import OrderedDict
 from dataclasses import dataclass
 
 import numpy as np
@@ -344,6 +346,37 @@ def fit_response(cmd_times, commands, sample_times, feedback, *, delay_known: fl
     """
     cmd_times, sample_times = np.asarray(cmd_times, float), np.asarray(sample_times, float)
     commands, feedback = np.asarray(commands, float), np.asarray(feedback, float)
+    key = _fit_key(cmd_times, commands, sample_times, feedback, delay_known, skip, max_samples)
+    if key in _FITS:
+        _FITS.move_to_end(key)
+        return _FITS[key]
+    out = _fit_response(cmd_times, commands, sample_times, feedback, delay_known, skip, max_samples)
+    _FITS[key] = out
+    if len(_FITS) > FIT_MEMORY:
+        _FITS.popitem(last=False)
+    return out
+
+
+# the fit is a pure function of its data: the same probe of the same lab (a study of methods, a
+# notebook's dockings, a sweep point's worker) is fitted once a process. Keyed by the data's bytes,
+# it can only ever return the fit of those very samples; the Response is frozen.
+FIT_MEMORY = 64
+_FITS: OrderedDict = OrderedDict()
+
+
+def _fit_key(*parts) -> bytes:
+    h = hashlib.blake2b(digest_size=20)
+    for x in parts:
+        if isinstance(x, np.ndarray):
+            h.update(repr((x.shape, x.dtype.str)).encode())
+            h.update(np.ascontiguousarray(x).tobytes())
+        else:
+            h.update(repr(x).encode())
+        h.update(b"|")
+    return h.digest()
+
+
+def _fit_response(cmd_times, commands, sample_times, feedback, delay_known, skip, max_samples) -> Response:
     span = float(np.ptp(commands, axis=0).max()) if len(commands) else 0.0
     if not span > 0.0:
         raise OutOfRangeError("the probe's commanded motion [m or rad]", span, 0.0, None, open_lower=True)
