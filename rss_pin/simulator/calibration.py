@@ -14,15 +14,20 @@ against the legs, each axis through its own servo, would slide the reached plate
 2. **Press** at the press speed until the onset: the force above that threshold on
    :data:`ONSET_TICKS` samples running, each above the last. The press then slows as the force
    rises, to meet ``press_force`` without overshoot (a speed that the local stiffness and the
-   response's delay allow), and stops.
+   response's delay allow), and stops. It is steered by the mean of its last
+   :data:`SQUEEZE_TICKS` forces, within a dead band of :data:`SQUEEZE_SPREAD` times the residual's
+   spread (a lab's jitter flips the residual each tick), and is stopped where it stands after
+   :data:`SQUEEZE_TIME`.
 3. **Oscillate** the penetration by ``amplitude`` of the pressed depth at ``frequency`` for
    ``cycles`` periods (so that the spring, the damping and the meeting point are all seen): the
    probe never leaves the face.
 4. **Retreat** and stop clear of the face.
 
 The touch stops and backs off, and :attr:`CalibrationTouch.failure` says why, when no onset comes
-within :data:`MAX_TRAVEL` past the nominal contact (a target not mounted, a sensor stuck), or the
-force reaches ``max_force`` (a face stiffer than the press speed allows). At the end every sample in
+within :data:`MAX_TRAVEL` past the nominal contact (a target not mounted, a sensor stuck), the
+force reaches ``max_force`` (a face stiffer than the press speed allows), or the platform cannot
+carry the probe towards the face with its aux held (its commands saturated for
+:data:`STUCK_TICKS` ticks running). At the end every sample in
 contact goes to the estimator, its penetration and rate smoothed where that fits better, and the
 estimator fits the law (:meth:`~rss_pin.simulator.estimator.ContactEstimator.fit`).
 """
@@ -47,6 +52,12 @@ ONSET_TICKS = 3  # samples above it, each above the last, that make the onset
 FREE_TIME = 0.4  # s: the press's first samples, whose residual force sets the onset's threshold
 PRESS_CONTROL = 4.0  # the pressing slows with a time constant of this many of the response's delays
 SQUEEZE_TOLERANCE = 0.02  # the press stops this close to its force, a fraction of it
+# ... or this many robust standard deviations of the residual force at the press speed, if more:
+# the residual that a lab's jitter leaves would otherwise flip the press's direction every tick
+SQUEEZE_SPREAD = 3.0
+SQUEEZE_TICKS = 3  # the press is steered by the mean force over this many samples running
+SQUEEZE_TIME = 3.0  # s: a press that has not settled on its force by then is stopped where it is
+STUCK_TICKS = 10  # ticks running whose motion towards the face the platform could not carry out
 # the touch's penetration is smoothed over this long before its rate is taken [s]: a stiff contact
 # pressed to its force moves microns, and the encoders' noise differenced over one tick would swamp
 # its rate (a cubic over a window this short follows the oscillation to a part in 1e4)
@@ -100,6 +111,9 @@ class CalibrationTouch:
         self._above = False
         self._touched = []  # (t, d, dd, f) of each sample in contact, given to the estimator at the end
         self._k_local = None
+        self._squeezed = deque(maxlen=SQUEEZE_TICKS)  # the press's last sensed forces
+        self.t_squeeze = 0.0  # how long it has pressed towards its force [s]
+        self.stuck = 0  # ticks running whose motion towards the face saturated
         self._commands = {s: ([], []) for s in runs}  # each side's commanded joints and their times
         self.t_end = None
         docking._d_prev, docking._dd_last = None, 0.0
@@ -110,13 +124,20 @@ class CalibrationTouch:
         return self.t_end is not None
 
     @property
+    def residual_spread(self) -> float:
+        """The robust standard deviation of the sensed normal force at the press speed, before the
+        onset: what the compensation leaves [N] (0 until five samples)."""
+        if len(self._free) < 5:
+            return 0.0
+        f = np.asarray(self._free)
+        return 1.4826 * float(np.median(np.abs(f - np.median(f))))
+
+    @property
     def onset_force(self) -> float:
         """The sensed normal force above which the press counts as touching [N]."""
         if len(self._free) < 5:
             return ONSET_FORCE
-        f = np.asarray(self._free)
-        spread = 1.4826 * float(np.median(np.abs(f - np.median(f))))
-        return max(ONSET_FORCE, float(np.median(f)) + ONSET_SPREAD * spread)
+        return max(ONSET_FORCE, float(np.median(self._free)) + ONSET_SPREAD * self.residual_spread)
 
     def _fail(self, why: str) -> None:
         self.failure = self.failure or why
@@ -170,10 +191,19 @@ class CalibrationTouch:
                         self._fail(f"no contact found within {MAX_TRAVEL * 1e3:g} mm past the nominal contact "
                                    f"(the sensed force stayed below {threshold:.3g} N)")
         if self.phase == "squeeze":
-            want = self._squeeze(t, d, f_m)
+            self._squeezed.append(f_m)
+            self.t_squeeze += dt
+            want = self._squeeze(t, d, float(np.mean(self._squeezed)))
             self.still = self.still + dt if want == 0.0 and self.speed == 0.0 else 0.0
             if self.still > self.lead + dt:  # still for as long as the motion in flight takes: pressed
                 self.phase, self.f_press, self.d_press = "oscillate", f_m, d
+            elif self.t_squeeze > SQUEEZE_TIME:  # (never pressing on without end: stopped, then pressed)
+                want = 0.0
+                if self.speed == 0.0 and f_m > threshold:
+                    self.phase, self.f_press, self.d_press = "oscillate", f_m, d
+                elif self.speed == 0.0:
+                    self._fail(f"the press did not settle on its force of {self.press_force:g} N in "
+                               f"{SQUEEZE_TIME:g} s, and stopped out of contact")
         if self.phase in ("squeeze", "oscillate") and f_m > d_.estimator.threshold and not self.left:
             self._touched.append((d_.force_time(t, smp), d, dd, f_m))
             self.samples += 1
@@ -216,6 +246,12 @@ class CalibrationTouch:
         out = {}
         for s, r in self.runs.items():
             res = r.ctl.step_twist(twists[s])
+            if s == "chaser" and self.phase in ("approach", "press"):
+                self.stuck = self.stuck + 1 if res.saturated and self.speed > 0.0 else 0
+                if self.stuck >= STUCK_TICKS:  # (a touch that cannot go on never presses on without end)
+                    self._fail(f"the {r.side.platform.name} platform cannot carry the probe further towards the "
+                               f"face with its aux held (its commands saturated {-d * 1e3:.1f} mm before the "
+                               "nominal contact)")
             out[s] = np.concatenate([[res.aux], res.legs])
             r.cmd.push(due, pin.SE3(r.ctl.Rw, r.ctl.pw), out[s])
             self._commands[s][0].append(due)
@@ -247,8 +283,8 @@ class CalibrationTouch:
         local stiffness (the force over the penetration since the onset), slowing with a time
         constant of :data:`PRESS_CONTROL` delays, the motion already commanded counted in; negative
         (backing off) when the motion in flight has pressed past it."""
-        pts = np.array([(x[1], x[3]) for x in self._touched]).reshape(-1, 2)
-        if len(pts) >= 3 and self.speed > 0.0:
+        pts = np.array([(x[1], x[3]) for x in self._touched]).reshape(-1, 2) if self.speed > 0.0 else ()
+        if len(pts) >= 3:
             # the upper part of the force's rise, while it still rises: a press that has stopped
             # spans no penetration, and a slope fitted to its noise would be anything
             upper = pts[pts[:, 1] >= 0.3 * pts[:, 1].max()]
@@ -262,8 +298,8 @@ class CalibrationTouch:
             return self.press
         coming = k * self.speed * self.lead  # the force the motion in flight will add
         left = self.press_force - f - coming
-        if abs(left) <= SQUEEZE_TOLERANCE * self.press_force:  # (the slowing would take for ever to end)
-            return 0.0
+        if abs(left) <= max(SQUEEZE_TOLERANCE * self.press_force, SQUEEZE_SPREAD * self.residual_spread):
+            return 0.0  # (the slowing would take for ever to end)
         # past the force (a stiff face, the motion in flight): back off towards it, as gently
         return float(np.clip(left / (k * PRESS_CONTROL * self.lead), -self.press, self.press))
 
