@@ -301,7 +301,7 @@ def bench_dock_tick(rounds: int = 3):
     from rss_pin.simulator.loop import Docking
 
     ctl = Docking({"duration": 0.1}, calibrate=False)
-    c = Controller(ctl.lab.chaser.platform, "workspace", ctl.dt, aux=ctl.aux0["chaser"])
+    c = Controller(ctl.lab.chaser.platform, "workspace", ctl.dt, aux=ctl.prepare_aux["chaser"])
     for _ in range(50):
         c.step_twist(np.array([0.05, 0, 0, 0, 0, 0]))
     qp = c.qp
@@ -628,7 +628,7 @@ def _lab_config(tmp: Path, rate: float, watchdog: int) -> Path:
     c["cpus"], c["emulator"]["cpus"] = _lab_cpus()
     c["wait"] = "spin" if c["cpus"] else "sleep"
     c["emulator"]["start_aux"]["slide"] = float(Docking({**c["docking"], "rate": rate}, lab=load_lab(),
-                                                        prepare=False).aux0["chaser"])
+                                                        prepare=False).prepare_aux["chaser"])
     path = tmp / f"lab_{int(rate)}.yaml"
     path.write_text(yaml.safe_dump(c, sort_keys=False))
     return path

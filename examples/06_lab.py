@@ -25,7 +25,7 @@ if __name__ == "__main__":
     tmp = Path(tempfile.mkdtemp())
     c = defaults()  # every key at its default: the emulated lab on 127.0.0.1, its default ports
     # the emulated chaser starts where the docking starts (else the runtime first moves it there)
-    start = Docking({**c["docking"], "rate": c["rate"]}, prepare=False).aux0["chaser"]
+    start = Docking({**c["docking"], "rate": c["rate"]}, prepare=False).prepare_aux["chaser"]
     c["emulator"]["start_aux"]["slide"] = float(start)
     c["watchdog_ticks"] = 10  # 40 ms: a shared machine stalls a process for tens of ms now and then
     path = tmp / "lab.yaml"

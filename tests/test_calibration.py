@@ -1,5 +1,6 @@
 """The calibration touch (rss_pin.simulator.calibration): it ends, whatever the lab does."""
 
+import numpy as np
 import pytest
 
 from rss_pin.errors import PreparationError
@@ -62,3 +63,28 @@ def test_a_touch_the_platform_cannot_carry_to_the_face_stops_and_says_why():
     with pytest.raises(PreparationError, match=r"calibration: the slide platform cannot carry the probe further "
                                                r"towards the face with its aux held \(its commands saturated \d"):
         Docking({"duration": 1.0, "compensation": "none", "contact": {"gap": 2.3}})
+
+
+def test_the_touch_runs_with_the_hexapods_at_neutral_and_the_run_where_its_allocation_rests(monkeypatch):
+    from rss_pin.simulator.emulator import PlateFK
+
+    seen = {}
+    real = CalibrationTouch.__init__
+
+    def init(self, docking, runs, **kw):
+        seen.update({s: (r.ctl.aux, r.ctl.p.copy()) for s, r in runs.items()})
+        real(self, docking, runs, **kw)
+
+    monkeypatch.setattr(CalibrationTouch, "__init__", init)
+    d = Docking(SHORT)
+    P, side = d.lab.chaser.platform, d.lab.chaser
+    np.testing.assert_allclose(seen["chaser"][1], P.neutral_position, atol=1e-12)  # the touch: at neutral
+    aux, offset = d.run_start["chaser"]
+    assert aux < seen["chaser"][0] - 0.5 and offset[0] > 0.5  # (the workspace strategy: the hexapod's share)
+    assert d.run_start["target"] == (0.0, None)  # (the target's aux mid-track: at its rest already)
+    q = d.start_joints("chaser")
+    assert q[0] == aux == d.aux0["chaser"]
+    # the run's joints put the plate, and so the spacecraft, where the touch's did
+    B = side.T_L0 * PlateFK(P)(q) * side.T_PB
+    np.testing.assert_allclose(B.translation, d.B0["chaser"].translation, atol=1e-9)
+    np.testing.assert_allclose(B.rotation, d.B0["chaser"].rotation, atol=1e-9)

@@ -75,9 +75,15 @@ def test_passivity_keeps_restitution_at_most_one():
         assert _run("passivity", k, 0.008).summary["restitution"] <= 1.0 + 1e-4
 
 
-def test_virtual_damping_cancels_the_sampling():
-    s = _run("damping", 1e5, 0.0).summary
-    assert abs(s["restitution"] - s["restitution_ideal"]) < 0.005
+@pytest.mark.parametrize("gap", [0.02, 0.0201])
+def test_virtual_damping_cancels_the_sampling(gap):
+    # the first contact a tick's sample (0.02 m at 5 cm/s, 250 Hz) and half a tick after one: a
+    # method of the first order in the sampling keeps a share of its error that depends on the phase
+    damped = _run("damping", 1e5, 0.0, contact={"gap": gap}).summary
+    raw = _run("none", 1e5, 0.0, contact={"gap": gap}).summary
+    assert abs(damped["restitution"] - damped["restitution_ideal"]) < 0.01
+    assert abs(damped["restitution"] - damped["restitution_ideal"]) < 0.2 * (raw["restitution"] -
+                                                                           raw["restitution_ideal"])
 
 
 def test_noisy_lab_with_identified_hardware():
@@ -217,24 +223,28 @@ def test_commands_stay_within_limits_when_the_platform_cannot_follow():
 
 
 def test_a_velocity_no_platform_can_follow_is_refused_before_anything_runs(tmp_path):
-    # the slide at neutral: its aux at 1 m/s and its hexapod at 2.11 m/s along x (the legs' 0.8 m/s
-    # through the inverse Jacobian), together 3.11 m/s
+    # the slide where the run starts (the workspace strategy's rest, its hexapod 0.59 m along x):
+    # its aux at 1 m/s and its hexapod at 1.59 m/s along x (the legs' 0.8 m/s through the inverse
+    # Jacobian there), together 2.59 m/s; at neutral it would be 3.11
     from rss_pin.errors import ConfigError
     from rss_pin.platform.kinematics import fastest_scale, inverse_jacobian
     from rss_pin.platform.model import load_platform
 
     P = load_platform("slide")
-    J = inverse_jacobian(P, P.neutral_position, P.neutral_rotation)
+    aux, offset = Docking({}, calibrate=False, prepare=False).run_start["chaser"]
+    assert offset[0] == pytest.approx(0.59, abs=0.01) and np.allclose(offset[1:], 0.0, atol=1e-9)
+    p, R = P.pose_from_offset(offset)
+    J = inverse_jacobian(P, p, R)
     hexapod = P.leg_velocity.max() / np.abs(J[:, 0]).max()
-    assert fastest_scale(P, 0.0, P.neutral_position, P.neutral_rotation, [1, 0, 0, 0, 0, 0]) == pytest.approx(
-        P.aux.velocity + hexapod, rel=1e-9)
+    assert fastest_scale(P, aux, p, R, [1, 0, 0, 0, 0, 0]) == pytest.approx(P.aux.velocity + hexapod, rel=1e-9)
+    assert P.aux.velocity + hexapod == pytest.approx(2.59, abs=0.01)
     cfg = tmp_path / "fast.yaml"
     cfg.write_text("chaser:\n  velocity: [5.0, 0, 0, 0, 0, 0]\n")
     with pytest.raises(ConfigError) as err:
         Docking(dock_config(cfg), source=cfg, calibrate=False)
     assert err.value.path == str(cfg) and err.value.key == "chaser.velocity"
     assert f"at most {P.aux.velocity + hexapod:.3g} m/s" in str(err.value) and "its aux at 1 m/s" in str(err.value)
-    Docking({"chaser": {"velocity": [3.0, 0, 0, 0, 0, 0]}}, calibrate=False, prepare=False)  # followable
+    Docking({"chaser": {"velocity": [2.5, 0, 0, 0, 0, 0]}}, calibrate=False, prepare=False)  # followable
 
 
 def test_logs_round_trip(tmp_path):
@@ -690,3 +700,19 @@ def test_the_commanded_motion_through_the_servo_model_is_what_the_emulated_axes_
         assert out[0] + out[12] == pytest.approx(v_true[29 + i, 0], abs=1e-9)
         assert out[6] + out[19] == pytest.approx(a_true[28 + i, 0], abs=1e-6)
         assert out[13:19] == pytest.approx(np.zeros(6), abs=1e-15)  # the legs have no servo
+
+
+def test_an_aux_slower_than_its_legs_under_jitter_leaves_the_contact_its_own():
+    # each command datagram +-0.5 ms late or early, the aux a 15 Hz servo behind a 4 ms lag and
+    # the legs 40 Hz: an aux that ran 0.3 m/s against its legs from the start (the workspace
+    # strategy from the hexapod at neutral) made each datagram's jitter a jolt of the hardware's
+    # inertia that the contact received (e 0.886 for 0.8485, 8.9 % of the impulse while apart);
+    # from where its allocation rests the aux moves at the payload's pace
+    aux_slow = {"chaser": [15.0] + [40.0] * 6, "target": [15.0] + [40.0] * 6}
+    lag = {"chaser": [0.004] + [0.0] * 6, "target": [0.004] + [0.0] * 6}
+    d = Docking({**SHORT, "delay": 0.004, "jitter": 0.0005, "servo_bandwidth": aux_slow, "servo_lag": lag})
+    log = d.run()
+    s = log.summary
+    assert abs(s["restitution"] - d.ideal_restitution()) < 0.005
+    assert s["impulse_apart"] < 0.02
+    assert np.abs(np.diff(log.column("slide_aux"))).max() / d.dt < 0.05

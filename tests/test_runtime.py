@@ -55,7 +55,7 @@ def write_config(tmp_path: Path, **over) -> Path:
     c["operator"]["chaser"], c["operator"]["target"] = next(ports), next(ports)
     c["control"]["port"] = next(ports)
     d = Docking({**c["docking"], "rate": c["rate"]}, lab=load_lab(), prepare=False)
-    c["emulator"]["start_aux"]["slide"] = float(d.aux0["chaser"])
+    c["emulator"]["start_aux"]["slide"] = float(d.prepare_aux["chaser"])
     c["tare_samples"] = 25
     # the tests of the loop's machinery take the compensation that needs no probe and no calibration
     # touch (the default, model, measures the lab first: test_a_default_run_measures_the_lab_then_docks)

@@ -337,7 +337,10 @@ class LabRuntime:
         for s in SIDES:
             ax = self.axes[s]
             if self.c["start"] == "docking":
-                target = d._joints_at(ax.side, d.aux0[s], d._neutral_plate(ax.side, d.aux0[s]))
+                # the hexapods at neutral with all their reach, for the set-up (the tare, the probe,
+                # the touch) and for a run that makes none; back from the touch, split where the
+                # run's allocation rests (its aux then runs at the payload's pace from the start)
+                target = d.start_joints(s, run=self.calibrated)
             else:
                 target = ax.q.copy()
             r, i, o = Ruckig(7, self.dt), InputParameter(7), OutputParameter(7)
@@ -514,6 +517,7 @@ class LabRuntime:
         built = {}
 
         def build():
+            d.start_from({s: self.axes[s].q for s in SIDES})  # (where the touch starts: the platforms' joints)
             runs = d._runs(d._bodies(False), d._compensators(), touch_strategy())
             _history_at_rest(runs, t, self.dt)
             built["touch"] = CalibrationTouch(d, runs)
@@ -579,14 +583,7 @@ class LabRuntime:
         tick spends its period on it (building it takes 5-20 ms: missed deadlines at 250 Hz). The
         tare's biases reach its compensators at the run's start."""
         d = self.docking
-        for s in SIDES:
-            side = self.axes[s].side
-            P = side.platform
-            T = PlateFK(P)(q[s])
-            o, Rc = P.carriage_pose(q[s][0])
-            d.aux0[s] = float(q[s][0])
-            d.offset0[s] = P.offset_from_pose(Rc.T @ (T.translation - o), Rc.T @ T.rotation)
-            d.B0[s] = side.T_L0 * T * side.T_PB
+        d.start_from(q)
         self._prepared = ({s: np.array(q[s], float) for s in SIDES}, RunLoop(d, d._bodies(False)))
 
     def _start_run(self, t: float) -> None:
@@ -632,7 +629,7 @@ class LabRuntime:
         counts = {}
         for s in loop.runs:
             side = self.layout.side(s)
-            counts[s] = side.counts(d._joints_at(side, d.aux0[s], d._neutral_plate(side, d.aux0[s])))
+            counts[s] = side.counts(d.start_joints(s))
             FastCompensator(d.hardware[s], side.platform.sensor_placement).dynamic_wrench(
                 np.eye(3), np.zeros(6), np.zeros(6))
         _history_at_rest(loop.runs, 0.0, dt)
@@ -644,7 +641,7 @@ class LabRuntime:
         # a sample the loop's screen drops (a reading not finite): the sense's calls one by one
         loop.sense(Sample(3 * dt, {s: np.full(6, np.nan) for s in SIDES}, counts), 3 * dt, row)
         ax = dataclasses.replace(self.axes["chaser"], v=np.zeros(7), a=np.zeros(7))  # (a stream of its own)
-        ax.q = np.asarray(d._joints_at(ax.side, d.aux0["chaser"], d._neutral_plate(ax.side, d.aux0["chaser"])))
+        ax.q = d.start_joints("chaser")
         ax.accept(StopRamp(ax, dt).step(ax), dt, dt)
         # the tare's and the run's start's forward kinematics of the feedback, the watchdog's following error
         PlateFK(ax.side.platform)(ax.q)

@@ -64,6 +64,9 @@ ALIGN_MIN = 1e-4
 # m: a lab probe this far clear of the face (and two ticks of its motion) passes the spacecraft no
 # sensed wrench under the model compensation: it touches nothing
 FREE_GAP = 0.001
+# the allocation's rest before the docking (Docking._settle): the aux rate below which it rests
+# [m/s or rad/s], over how many ticks running, and at most how long it is given [s]
+SETTLE_RATE, SETTLE_TICKS, SETTLE_TIME = 1e-5, 25, 30.0
 
 
 class _Commanded:
@@ -186,6 +189,13 @@ class Docking(Preparation):
 
     Raises:
         ConfigError: A key is wrong, or the platforms cannot follow a spacecraft's velocity at all.
+
+    Attributes:
+        prepare_aux: Each side's aux for the set-up (the tare, the probe, the touch), its hexapod at
+            neutral: the chaser's leaves ``contact.gap`` to the face.
+        run_start: Each side's ``(aux, offset)`` where the run starts: the plate where the set-up
+            has it, split between the aux and the hexapod where the allocation rests (``offset``
+            of {P} in {C} from neutral, ``None`` at neutral).
     """
 
     def __init__(self, config=None, *, lab: Lab | None = None, calibrate: bool = True, prepare: bool = True,
@@ -224,6 +234,7 @@ class Docking(Preparation):
             self.measure_response()
         self.estimator = ContactEstimator()
         self.calibration = self.calibrate() if calibrate and prepare else {}
+        self.start_run_split()
 
     # -- where things start ------------------------------------------------------------------------
     def _place(self):
@@ -262,18 +273,88 @@ class Docking(Preparation):
         for s in SIDES:
             side = lab.side(s)
             self.B0[s] = side.T_L0 * self._neutral_plate(side, self.aux0[s]) * side.T_PB
+        # where the run starts: the preparation (the tare, the probe, the touch) keeps the hexapods
+        # at neutral, with all their reach; the run starts where its allocation rests
+        self.prepare_aux = dict(self.aux0)  # each side's aux for the set-up, its hexapod at neutral
+        self.run_start = {s: self._settled(s) for s in SIDES}
+        for s in SIDES:
             self._check_followable(s)
+
+    def _settled(self, s: str) -> tuple:
+        """Where a side's allocation rests with the plate still, ``(aux, offset)``: a strategy that
+        shares the motion by the workspace each uses (``workspace``, ``joint-cost``) moves the aux
+        against the legs until they balance, up to 0.3 m/s from the hexapod at neutral, and in
+        contact any difference between their responses (a servo each its own, a datagram's jitter)
+        is a force of the hardware's inertia that the contact receives. The plate and the spacecraft
+        start where they would; only the split between the aux and the hexapod differs."""
+        side = self.lab.side(s)
+        P = side.platform
+        ctl = Controller(P, self.config["strategy"], self.dt, aux=self.aux0[s], spacecraft=None,
+                         com=side.T_PB.translation)
+        still, last, rest = 0, ctl.aux, np.zeros(6)
+        for _ in range(int(SETTLE_TIME / self.dt)):
+            ctl.tick(rest)
+            still = still + 1 if abs(ctl.aux - last) < SETTLE_RATE * self.dt else 0
+            last = ctl.aux
+            if still >= SETTLE_TICKS:
+                break
+        return (ctl.aux, None) if ctl.aux == self.aux0[s] else (ctl.aux, P.offset_from_pose(ctl.p, ctl.R))
+
+    def start_from(self, joints: dict) -> None:
+        """Start the next phase (the touch, the run) from the platforms' joints: the spacecraft at
+        rest where those joints put the plates, the allocations from there.
+
+        Args:
+            joints: Each side's ``[aux, l1..l6]`` [m or rad, m].
+
+        Raises:
+            ConvergenceError: The forward kinematics of a side's joints does not converge.
+        """
+        for s in SIDES:
+            side = self.lab.side(s)
+            P = side.platform
+            T = PlateFK(P)(joints[s])
+            o, Rc = P.carriage_pose(joints[s][0])
+            self.aux0[s] = float(joints[s][0])
+            self.offset0[s] = P.offset_from_pose(Rc.T @ (T.translation - o), Rc.T @ T.rotation)
+            self.B0[s] = side.T_L0 * T * side.T_PB
+
+    def start_run_split(self) -> None:
+        """Put both sides' allocations where the run starts (:attr:`run_start`): the preparation's
+        hexapods at neutral, the run's where its allocation rests."""
+        for s, (aux, offset) in self.run_start.items():
+            self.aux0[s] = aux
+            if offset is None:
+                self.offset0.pop(s, None)
+            else:
+                self.offset0[s] = offset
+
+    def start_joints(self, s: str, run: bool = True) -> np.ndarray:
+        """A side's joints at the docking's start: the plate where the spacecraft start.
+
+        Args:
+            s: The side, ``"chaser"`` or ``"target"``.
+            run: Split between the aux and the hexapod where the run's allocation rests
+                (:attr:`run_start`); ``False``: as the preparation has them, the hexapod at neutral.
+
+        Returns:
+            ``[aux, l1..l6]`` [m or rad, m].
+        """
+        side = self.lab.side(s)
+        aux = self.run_start[s][0] if run else self.prepare_aux[s]
+        return self._joints_at(side, aux, side.T_L0.inverse() * self.B0[s] * side.T_PB.inverse())
 
     def _check_followable(self, s: str) -> None:
         """Refuse a spacecraft's configured velocity that its platform cannot follow even at the
         start (:func:`~rss_pin.platform.kinematics.fastest_scale`), naming the fastest it allows."""
         side, v = self.lab.side(s), np.asarray(self.config[s]["velocity"], float)
         P = side.platform
-        T_LP = side.T_L0 * self._neutral_plate(side, self.aux0[s])
+        T_LP = self.B0[s] * side.T_PB.inverse()
         R_0L = side.T_L0.rotation.T
         v_P = v[:3] + np.cross(v[3:], T_LP.translation - self.B0[s].translation)  # the plate origin's, in {L}
-        scale = fastest_scale(P, self.aux0[s], P.neutral_position, P.neutral_rotation,
-                              np.concatenate([R_0L @ v_P, R_0L @ v[3:]]))
+        aux, offset = self.run_start[s]
+        p, R = P.pose_from_offset(np.zeros(6) if offset is None else offset)
+        scale = fastest_scale(P, aux, p, R, np.concatenate([R_0L @ v_P, R_0L @ v[3:]]))
         if scale < 1.0:
             unit = "m/s" if np.any(v[:3]) else "rad/s"
             size = float(np.linalg.norm(v[:3] if np.any(v[:3]) else v[3:]))
