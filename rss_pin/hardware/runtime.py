@@ -337,10 +337,10 @@ class LabRuntime:
         for s in SIDES:
             ax = self.axes[s]
             if self.c["start"] == "docking":
-                # the hexapods at neutral with all their reach, for the set-up (the tare, the probe,
-                # the touch) and for a run that makes none; back from the touch, split where the
-                # run's allocation rests (its aux then runs at the payload's pace from the start)
-                target = d.start_joints(s, run=self.calibrated)
+                # the hexapods at neutral, for the set-up and the run: a move to the split where the
+                # run's allocation rests (Docking.run_start) would have to keep the plate still, which a
+                # move in joint space does not (interpolated, its plate swept 0.6 m towards the target)
+                target = d.start_joints(s, run=False)
             else:
                 target = ax.q.copy()
             r, i, o = Ruckig(7, self.dt), InputParameter(7), OutputParameter(7)
