@@ -97,8 +97,8 @@ def test_the_loops_held_step_is_the_held_wrenches_step_or_none():
     U = np.zeros(15)
 
     def advance(a, b, Wa, Wb, f, ready, meeting):
-        return _k.pair_advance_held(geo.tip, geo.face, geo.normal, geo.half_size, a.c, a.v, a.R, a.L, a._Iinv,
-                                    a.mass, b.c, b.v, b.R, b.L, b._Iinv, b.mass, Wa, Wb, f, ready, meeting, 0.002,
+        return _k.pair_advance_held(geo.tip, geo.face, geo.normal, geo.half_size, a.c, a.v, a.R, a.L, a.inertia_inv,
+                                    a.mass, b.c, b.v, b.R, b.L, b.inertia_inv, b.mass, Wa, Wb, f, ready, meeting, 0.002,
                                     Phi, Gam, prop.origin, 0.004, U)
 
     Wa, Wb, f = np.array([1.0, -2.0, 0.5, 0.1, 0.0, -0.1]), np.array([-3.0, 0.5, 0.0, 0.0, 0.2, 0.0]), 40.0
@@ -149,16 +149,16 @@ def test_the_loops_step_without_a_model_is_the_held_wrenches_step_in_place():
         ref_a, ref_b = pair()
         d0, dd0, _, _, _, inside0, Ua, Ub = geo.state_and_units(ref_a, ref_b)
         U = np.zeros(12)
-        d, dd, inside = _k.pair_units(geo.tip, geo.face, geo.normal, geo.half_size, a.c, a.R, a.v, a.L, a._Iinv,
-                                      b.c, b.R, b.v, b.L, b._Iinv, U)
+        d, dd, inside = _k.pair_units(geo.tip, geo.face, geo.normal, geo.half_size, a.c, a.R, a.v, a.L, a.inertia_inv,
+                                      b.c, b.R, b.v, b.L, b.inertia_inv, U)
         assert (d, dd, inside) == (d0, dd0, inside0) and inside and d > 0  # (1 mm in contact)
         np.testing.assert_array_equal(U, np.r_[Ua, Ub])
         ref_a.step(Wa - f * Ua, 0.004, prop)
         ref_b.step(Wb - f * Ub, 0.004, prop)
         arrays = (a.c, a.v, a.R, a.L, b.c, b.v, b.R, b.L)
-        fa, fb, d1 = _k.pair_step_held_into(a.c, a.v, a.R, a.L, a._Iinv, a.mass, b.c, b.v, b.R, b.L, b._Iinv, b.mass,
-                                            Wa, Wb, f, U, Phi, Gam, prop.origin, 0.004, geo.tip, geo.face, geo.normal,
-                                            geo.half_size, want_d)
+        fa, fb, d1 = _k.pair_step_held_into(a.c, a.v, a.R, a.L, a.inertia_inv, a.mass, b.c, b.v, b.R, b.L,
+                                            b.inertia_inv, b.mass, Wa, Wb, f, U, Phi, Gam, prop.origin, 0.004,
+                                            geo.tip, geo.face, geo.normal, geo.half_size, want_d)
         assert all(x is y for x, y in zip(arrays, (a.c, a.v, a.R, a.L, b.c, b.v, b.R, b.L), strict=True))
         assert (fa, fb) == ((Wa - f * Ua)[0], (Wb - f * Ub)[0])
         for x, y in ((ref_a, a), (ref_b, b)):

@@ -342,8 +342,8 @@ def test_corrupt_samples_are_dropped_held_and_counted_never_commanded():
     faults = {120: "nan wrench", 121: "nan wrench", 160: "inf counts", 170: "counts off range"}  # in contact
 
     class Faulty(Docking):
-        def _new_lab(self, seed_offset=0):
-            return _FaultyLab(super()._new_lab(seed_offset), faults if seed_offset == 0 else {})
+        def emulated_lab(self, seed_offset=0):
+            return _FaultyLab(super().emulated_lab(seed_offset), faults if seed_offset == 0 else {})
 
     c = {**SHORT, "compensation": "model", "delay": 0.004}
     clean = dock(c)
@@ -399,7 +399,7 @@ def _first_tick_sensed():
     from rss_pin.simulator.loop import RunLoop
 
     d = Docking({"duration": 0.1}, calibrate=False)
-    lab = d._new_lab(0)
+    lab = d.emulated_lab(0)
     loop = RunLoop(d, d._bodies(True))
     d._prefill(lab, loop.runs, loop.prop)
     row = np.zeros(len(COLUMNS))

@@ -150,7 +150,7 @@ class RigidBodySpacecraft:
 
     def __post_init__(self):
         self.inertia = _spd(self.inertia, "inertia", 3)
-        self._Iinv = np.linalg.inv(self.inertia)
+        self.inertia_inv = np.linalg.inv(self.inertia)
         self.M = mass_matrix(self.mass, self.inertia)
 
     def omega(self, R=None) -> np.ndarray:
@@ -163,7 +163,7 @@ class RigidBodySpacecraft:
             The angular velocity (3,) [rad/s].
         """
         R = self.R if R is None else R
-        return R @ (self._Iinv @ (R.T @ self.L))
+        return R @ (self.inertia_inv @ (R.T @ self.L))
 
     @property
     def v(self) -> np.ndarray:
@@ -206,7 +206,7 @@ class RigidBodySpacecraft:
         # implicit midpoint for the rotation: w_mid = R_mid I^-1 R_mid^T L_mid, a few fixed-point passes
         R_new = self.R
         for _ in range(6):
-            w0, w1 = self.omega(self.R), R_new @ (self._Iinv @ (R_new.T @ L1))
+            w0, w1 = self.omega(self.R), R_new @ (self.inertia_inv @ (R_new.T @ L1))
             R_new = pin.exp3(0.5 * (w0 + w1) * dt) @ self.R
         self.R, self.L = R_new, L1
         return self.v

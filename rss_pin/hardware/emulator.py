@@ -126,7 +126,7 @@ class LabEmulator:
         self.docking = Docking({**c["docking"], "rate": c["rate"], "duration": 1.0}, lab=self.layout, prepare=False)
         d = self.docking
         e = c["emulator"]
-        self.lab = d._new_lab(0)
+        self.lab = d.emulated_lab(0)
         self.period = 1.0 / e["sensor_rate"]
         self.poll = min(e["poll"], 0.25 / c["rate"])  # s between looks at the sockets (0: in select)
         self.link = _Link(e["faults"])
@@ -189,7 +189,7 @@ class LabEmulator:
             P = side.platform
             if not P.aux.lower <= aux <= P.aux.upper:
                 raise ProtocolError("emulator.start_aux", f"{side.platform.name} {aux} outside the aux range")
-            q = d._joints_at(side, aux, d._neutral_plate(side, aux))
+            q = d.neutral_joints(side, aux)
             side.joints(side.counts(q))  # (a command's path: its compiled kernels loaded now, not at the first one)
             self.lab.start(s, [t0 - 2 * dt, t0 - dt], [q, q])
             self.drives[side.platform.name].last = (t0, q)

@@ -31,7 +31,8 @@ class Body:
     """A rigid spacecraft: ``mass`` [kg], body ``inertia`` about the centre of mass [kg m^2].
 
     The simulator loop's compiled tick (:func:`rss_pin._kernels.pair_advance_held`) writes ``c``,
-    ``v``, ``R`` and ``L`` in place: to keep a value, copy it (:meth:`state`)."""
+    ``v``, ``R`` and ``L`` in place: to keep a value, copy it (:meth:`state`). ``inertia_inv`` is
+    the inverse of ``inertia``, made once (the compiled calls read it)."""
 
     mass: float
     inertia: np.ndarray
@@ -42,7 +43,7 @@ class Body:
 
     def __post_init__(self):
         self.inertia = np.asarray(self.inertia, float)
-        self._Iinv = np.linalg.inv(self.inertia)
+        self.inertia_inv = np.linalg.inv(self.inertia)
         self.c, self.v, self.L = (np.asarray(x, float).copy() for x in (self.c, self.v, self.L))
         self.R = np.ascontiguousarray(self.R, float)
 
@@ -57,7 +58,7 @@ class Body:
             The angular velocity (3,) [rad/s].
         """
         R = self.R if R is None else R
-        return R @ (self._Iinv @ (R.T @ (self.L if L is None else L)))
+        return R @ (self.inertia_inv @ (R.T @ (self.L if L is None else L)))
 
     @property
     def twist(self) -> np.ndarray:
@@ -80,7 +81,7 @@ class Body:
         Returns:
             The energy [J].
         """
-        return float(_k.body_energy(self.mass, self.v, self.R, self._Iinv, self.L))
+        return float(_k.body_energy(self.mass, self.v, self.R, self.inertia_inv, self.L))
 
     def state(self):
         """A copy of the state, for :meth:`restore`.
@@ -109,7 +110,7 @@ class Body:
             prop: The translation's propagator (free, or Clohessy-Wiltshire).
         """
         Phi, Gam = prop.matrices(h)
-        self.c, self.v, self.R, self.L = _k.body_step(self.c, self.v, self.R, self.L, self._Iinv, self.mass,
+        self.c, self.v, self.R, self.L = _k.body_step(self.c, self.v, self.R, self.L, self.inertia_inv, self.mass,
                                                       np.asarray(wrench, float), Phi, Gam, prop.origin, h)
 
 

@@ -116,7 +116,7 @@ class CalibrationTouch:
         self.stuck = 0  # ticks running whose motion towards the face saturated
         self._commands = {s: ([], []) for s in runs}  # each side's commanded joints and their times
         self.t_end = None
-        docking._d_prev, docking._dd_last = None, 0.0
+        docking.reset_rate()
 
     @property
     def done(self) -> bool:

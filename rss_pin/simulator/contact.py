@@ -234,7 +234,7 @@ class PairGeometry:
             in {L} axes.
         """
         return _k.pair_state(self.tip, self.face, self.normal, float(self.half_size), chaser.c, chaser.R, chaser.v,
-                             chaser.L, chaser._Iinv, target.c, target.R, target.v, target.L, target._Iinv)
+                             chaser.L, chaser.inertia_inv, target.c, target.R, target.v, target.L, target.inertia_inv)
 
     def wrenches(self, force, friction: float = 0.0, slip: float = 1e-3):
         """The contact's wrenches for a normal force law and Coulomb friction.

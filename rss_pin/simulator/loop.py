@@ -224,6 +224,7 @@ class Docking(Preparation):
         self.hardware = {s: self.lab.side(s).hardware for s in SIDES}
         self.bias = {s: np.zeros(6) for s in SIDES}
         self.identification = {}
+        self.reset_rate()
         self._units = np.zeros(12)  # the tick's unit contact wrenches on each spacecraft (_advance's scratch)
         self._held_units = np.zeros(15)  # ... and the face's normal, where the model sub-steps
         if prepare and c["payload"] == "identified":
@@ -397,8 +398,28 @@ class Docking(Preparation):
             return float(self.response.effective_delay)
         return float(max(r.effective_delays.max() for r in self.responses.values()))
 
-    def _new_lab(self, seed_offset: int = 0) -> EmulatedLab:
+    def emulated_lab(self, seed_offset: int = 0) -> EmulatedLab:
+        """A new emulated lab of this docking's configuration (its delay, servos, sensors, contact).
+
+        Args:
+            seed_offset: Added to the configuration's seed (each phase its own noise).
+
+        Returns:
+            The :class:`~rss_pin.simulator.emulator.EmulatedLab`, its axes not yet started.
+        """
         return EmulatedLab.from_config(self.config, self.lab, self.tip_offset, self.config["seed"] * 7919 + seed_offset)
+
+    def neutral_joints(self, side: Side, aux: float) -> np.ndarray:
+        """``[aux, l1..l6]`` of a side's platform with its hexapod at neutral and its aux at ``aux``.
+
+        Args:
+            side: The layout's side.
+            aux: The aux position [m or rad].
+
+        Returns:
+            The joints [m or rad, m].
+        """
+        return self._joints_at(side, aux, self._neutral_plate(side, aux))
 
     def _joints_at(self, side: Side, aux: float, T_0P: pin.SE3) -> np.ndarray:
         """``[aux, l1..l6]`` that put the plate at ``T_0P`` with the aux at ``aux``."""
@@ -495,6 +516,11 @@ class Docking(Preparation):
         raise ConvergenceError("forward kinematics of the joint feedback", 30, float("nan"),
                                f"{r.side.platform.name} joints {r.side.joints(feedback[SIDES[failed - 1]]).tolist()}")
 
+    def reset_rate(self) -> None:
+        """Forget the last measured penetration: a new phase's (the touch's, the run's) first sample
+        has no rate, and the rates are taken from it on."""
+        self._d_prev, self._dd_last = None, 0.0
+
     def _measured(self, t: float, t_read: float | None = None, t_force: float | None = None):
         """:meth:`_measure`'s result from what :func:`rss_pin._kernels.sense_pair` wrote.
 
@@ -539,7 +565,7 @@ class Docking(Preparation):
         dt = self.dt
         duration = self.config["duration"] if duration is None else duration
         n = int(round(duration / dt))
-        lab = self._new_lab(0)
+        lab = self.emulated_lab(0)
         loop = RunLoop(self, self._bodies(True))
         self._prefill(lab, loop.runs, loop.prop)
         data = np.zeros((n + 1, len(COLUMNS)))
@@ -628,8 +654,8 @@ class Docking(Preparation):
                 f_model_r = f_m
             Phi, Gam = prop.matrices(dt)
             stepped, fx_c, fx_t = _k.pair_advance_held(
-                geo.tip, geo.face, geo.normal, float(geo.half_size), bc.c, bc.v, bc.R, bc.L, bc._Iinv, bc.mass,
-                bt.c, bt.v, bt.R, bt.L, bt._Iinv, bt.mass, Wc, Wt, f_model_r, est.ready, est.meeting,
+                geo.tip, geo.face, geo.normal, float(geo.half_size), bc.c, bc.v, bc.R, bc.L, bc.inertia_inv, bc.mass,
+                bt.c, bt.v, bt.R, bt.L, bt.inertia_inv, bt.mass, Wc, Wt, f_model_r, est.ready, est.meeting,
                 MEETING_MARGIN, Phi, Gam, prop.origin, dt, self._held_units)
             if stepped:
                 applied = 0.0
@@ -647,13 +673,13 @@ class Docking(Preparation):
         else:  # the contact's state, the method's force, both bodies stepped in place: two compiled calls
             U = self._units
             d, dd, inside = _k.pair_units(geo.tip, geo.face, geo.normal, float(geo.half_size), bc.c, bc.R, bc.v, bc.L,
-                                          bc._Iinv, bt.c, bt.R, bt.v, bt.L, bt._Iinv, U)
+                                          bc.inertia_inv, bt.c, bt.R, bt.v, bt.L, bt.inertia_inv, U)
             applied = method.normal_force(f_m, dd) if inside else f_m
             Phi, Gam = prop.matrices(dt)
             fx_c, fx_t, d_after = _k.pair_step_held_into(
-                bc.c, bc.v, bc.R, bc.L, bc._Iinv, bc.mass, bt.c, bt.v, bt.R, bt.L, bt._Iinv, bt.mass, Wc, Wt,
-                f_m - applied, U, Phi, Gam, prop.origin, dt, geo.tip, geo.face, geo.normal, float(geo.half_size),
-                inside)
+                bc.c, bc.v, bc.R, bc.L, bc.inertia_inv, bc.mass, bt.c, bt.v, bt.R, bt.L, bt.inertia_inv, bt.mass,
+                Wc, Wt, f_m - applied, U, Phi, Gam, prop.origin, dt, geo.tip, geo.face, geo.normal,
+                float(geo.half_size), inside)
             if inside:
                 method.observe(applied, d_after - d)
         row[COL["chaser_fx"]], row[COL["target_fx"]], row[COL["applied_contact"]] = fx_c, fx_t, applied
@@ -701,7 +727,7 @@ class RunLoop:
         self.method = make_method(c["compensation"], d.estimator, d.dt, d.motion_delay, self.mu)
         self.learn = c["compensation"] in ("model", "damping")
         self.gated = c["compensation"] == "model"  # (sense's: nothing passed on while clearly apart)
-        d._d_prev, d._dd_last = None, 0.0
+        d.reset_rate()
         self.geo = pair_geometry(d.lab, d.tip_offset)
         # the user's controller chain of this run (navigation, rate, thrusters: their own state)
         self.chain = None if d.controller is None else ControlChain(d.controller, d.controller_name, c, d.dt)
@@ -744,7 +770,8 @@ class RunLoop:
             code = _k.sense_log_pair(fc, wc, ft, wt, *self._screen, d.inertia_time(t) - d.delay, d.dt,
                                      *self.runs["chaser"].arrays(),
                                      *self.runs["target"].arrays(), d._contact_k, d._m, row, bc.c, bc.v, bc.R, bc.L,
-                                     bc._Iinv, bc.mass, bt.c, bt.v, bt.R, bt.L, bt._Iinv, bt.mass, COL["energy"])
+                                     bc.inertia_inv, bc.mass, bt.c, bt.v, bt.R, bt.L, bt.inertia_inv, bt.mass,
+                                     COL["energy"])
         if code >= 0:
             row[COL["dropped"]] = self.gate.keep(smp)
             if code > 0:
@@ -753,9 +780,9 @@ class RunLoop:
         else:  # a sample to screen (what it drops replaced by the last), or of other types: call by call
             row[COL["dropped"]] = self.gate.screen(smp)
             d_r, dd_r, f_m, n_L = d._measure(self.runs, smp, t)
-            _k.log_pair(row, bc.c, bc.v, bc.R, bc.L, bc._Iinv, bc.mass, bt.c, bt.v, bt.R, bt.L, bt._Iinv, bt.mass,
-                        COL["energy"])
-        _k.log_attitudes(row, COL["chaser_qw"], bc.R, bc.L, bc._Iinv, bt.R, bt.L, bt._Iinv)
+            _k.log_pair(row, bc.c, bc.v, bc.R, bc.L, bc.inertia_inv, bc.mass, bt.c, bt.v, bt.R, bt.L,
+                        bt.inertia_inv, bt.mass, COL["energy"])
+        _k.log_attitudes(row, COL["chaser_qw"], bc.R, bc.L, bc.inertia_inv, bt.R, bt.L, bt.inertia_inv)
         for s, r in self.runs.items():
             at = self._legs[s]
             row[at:at + 6] = r.legs
@@ -922,7 +949,7 @@ def _substep_model(a: Body, b: Body, held_a, held_b, geo: PairGeometry, model, p
     Phi_h, Gam_h = prop.matrices(hs)
     Phi_2, Gam_2 = prop.matrices(0.5 * hs)
     (a.c, a.v, a.R, a.L, b.c, b.v, b.R, b.L, W) = _k.substep_pair(
-        a.c, a.v, a.R, a.L, a._Iinv, a.mass, b.c, b.v, b.R, b.L, b._Iinv, b.mass, held_a, held_b,
+        a.c, a.v, a.R, a.L, a.inertia_inv, a.mass, b.c, b.v, b.R, b.L, b.inertia_inv, b.mass, held_a, held_b,
         geo.tip, geo.face, geo.normal, geo.half_size, np.asarray(model, float), Phi_h, Gam_h, Phi_2, Gam_2,
         prop.origin, hs, n)
     return W

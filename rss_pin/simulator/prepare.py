@@ -84,7 +84,7 @@ class Preparation:
         Returns:
             Each side's bias ``[f; tau]`` in its sensor's frame [N, N m] (also kept in ``bias``).
         """
-        lab = self._new_lab(1)
+        lab = self.emulated_lab(1)
         runs = self._runs(self._bodies(False), self._compensators())
         self._start_at_rest(lab, runs)
         acc = {s: np.zeros(6) for s in SIDES}
@@ -115,7 +115,7 @@ class Preparation:
         from ..zerog.identification import identify_log
         from ..zerog.synthetic import SensorLog, dynamic_program
 
-        lab = self._new_lab(2)
+        lab = self.emulated_lab(2)
         out = {}
         n = int(round(duration / self.dt))
         t = np.arange(n) * self.dt
@@ -169,7 +169,7 @@ class Preparation:
             PreparationError: The fit is no model of the lab (:meth:`Response.problems`), unless
                 ``accept_response`` is set.
         """
-        lab = self._new_lab(4)
+        lab = self.emulated_lab(4)
         runs = self._runs(self._bodies(False), self._compensators())
         self._start_at_rest(lab, runs)
         probe = Probe({n: self._joints_at(r.side, self.aux0[n], r.plate_target()) for n, r in runs.items()},
@@ -236,7 +236,7 @@ class Preparation:
             PreparationError: The touch found no contact within its bounds, backed off at its force
                 limit, or did not end in 120 s.
         """
-        lab = self._new_lab(3)
+        lab = self.emulated_lab(3)
         runs = self._runs(self._bodies(False), self._compensators(), touch_strategy())
         self._start_at_rest(lab, runs)
         cal = CalibrationTouch(self, runs, **touch)
