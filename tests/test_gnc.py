@@ -286,3 +286,36 @@ def test_navigation_s_attitude_and_rate_noise_have_their_spread():
         rates.append(est.omega())
     assert np.mean(np.square(angles)) == pytest.approx(3 * 2e-3 ** 2, rel=0.1)
     assert np.std(rates, axis=0) == pytest.approx([1e-3] * 3, rel=0.1)
+
+
+def test_the_ports_are_the_geometry_s_when_read_in_the_call_and_refused_after_it():
+    """The ports are computed when first read (a controller that never reads them pays nothing):
+    read in the call they are :func:`ports_of` of that tick's bodies; first read after the call,
+    when the bodies have moved on, they are refused with a reason."""
+    from rss_pin.simulator.gnc import ControlChain, Ports, ports_of
+    from rss_pin.simulator.loop import RunLoop
+
+    kept = []
+
+    def control(t, chaser, target):
+        kept.append((chaser, target))
+        if len(kept) == 1:
+            _ = chaser.ports.range  # (read in the first call only)
+        return np.zeros(6), np.zeros(6)
+
+    d = Docking({"duration": 0.1, "chaser": {"velocity": [0.05, 0.01, 0, 0.01, 0.02, 0.03]}}, controller=control,
+                calibrate=False, prepare=False)
+    loop = RunLoop(d, d._bodies(True))
+    b, W = loop.bodies, {s: np.zeros(6) for s in ("chaser", "target")}
+    chain = ControlChain(control, "test", {**d.config, "navigation": None, "thrusters": None}, d.dt)
+    truth = ports_of(loop.geo, b["chaser"], b["target"])
+    chain(0.0, b, W, loop.geo, 0)
+    first = kept[0][1].ports  # (the target's: the same ports)
+    assert isinstance(first, Ports) and first.range == truth.range
+    np.testing.assert_array_equal(first.position, truth.position)
+    np.testing.assert_array_equal(first.quaternion, truth.quaternion)
+    b["chaser"].c[0] += 0.1  # the bodies move on; the second tick's ports are never read in its call
+    chain(d.dt, b, W, loop.geo, 1)
+    with pytest.raises(RuntimeError, match="the ports' range read after the controller's call"):
+        _ = kept[1][0].ports.range
+    assert first.range == truth.range  # (what was read stays)

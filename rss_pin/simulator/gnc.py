@@ -119,6 +119,32 @@ def ports_of(geo, chaser, target) -> Ports:
     return Ports(RtT @ tip - geo.face, q, -float(d), float(dd), Rt @ geo.normal)
 
 
+class _PortsOnce(Ports):
+    """:class:`Ports` computed when first read, during the controller's call: a controller that
+    never reads them pays nothing for them. The bodies change in place after the call, so ports
+    first read after it are refused (read them in the call, or keep what was read)."""
+
+    def __init__(self, geo, chaser, target):  # (no field set yet: the first read fills them all)
+        object.__setattr__(self, "_bodies", (geo, chaser, target))
+
+    def __getattr__(self, name):
+        if name.startswith("__") or name == "_bodies":
+            raise AttributeError(name)
+        source = self.__dict__.get("_bodies")
+        if source is None:
+            raise RuntimeError(f"the ports' {name} read after the controller's call that was given them "
+                               "(read them in the call, or keep the values read)")
+        ports = ports_of(*source)
+        for field_name in ("position", "quaternion", "range", "closing_rate", "normal"):
+            object.__setattr__(self, field_name, getattr(ports, field_name))
+        return getattr(ports, name)
+
+    def close(self) -> None:
+        """End the call: ports not read by now can no longer be (the bodies move on)."""
+        if "range" not in self.__dict__:
+            object.__setattr__(self, "_bodies", None)
+
+
 @dataclass(frozen=True)
 class SpacecraftState:
     """One spacecraft as its controller sees it, all in {L}.
@@ -544,17 +570,22 @@ class ControlChain:
         self.k = k + 1
         seen = self.navigation.observe(bodies) if self.navigation is not None else bodies
         if self.held is None or k % self.every == 0:
-            states = {}
-            ports = ports_of(geo, seen["chaser"], seen["target"])
-            for s, b in seen.items():
-                q = np.empty(4)
-                _quaternion(b.R, q)
-                states[s] = SpacecraftState(b.c.copy(), q, b.twist, W[s].copy(), b.mass, ports)
+            a, b = seen["chaser"], seen["target"]
+            # both attitudes and angular velocities in one compiled call: [q_a, w_a, q_b, w_b]
+            att = np.empty(14)
+            _k.log_attitudes(att, 0, a.R, a.L, a.inertia_inv, b.R, b.L, b.inertia_inv)
+            ports = _PortsOnce(geo, a, b)
+            chaser = SpacecraftState(a.c.copy(), att[0:4], np.concatenate((a.v, att[4:7])), W["chaser"].copy(),
+                                     a.mass, ports)
+            target = SpacecraftState(b.c.copy(), att[7:11], np.concatenate((b.v, att[11:14])), W["target"].copy(),
+                                     b.mass, ports)
             c0 = time.thread_time()
             try:
-                out = self.controller(t, states["chaser"], states["target"])
+                out = self.controller(t, chaser, target)
             except Exception as exc:  # (the user's code: whatever it raises stops the run, with its reason)
                 raise ControllerError(t, f"raised {type(exc).__name__}: {exc}", k, self.name) from exc
+            finally:
+                ports.close()
             # its own CPU time, so that a stall of a busy machine is not counted against it
             took = time.thread_time() - c0
             if took > self.period:
@@ -575,10 +606,6 @@ class ControlChain:
 
 
 _SIDES = ("chaser", "target")
-
-
-def _quaternion(R, out) -> None:
-    _k.quaternion_wxyz(R if R.flags.c_contiguous else np.ascontiguousarray(R), out)
 
 
 BUILT_IN = {"approach": approach, "station": station}
