@@ -177,3 +177,31 @@ def test_the_same_samples_are_fitted_once_and_any_other_sample_fitted_anew(lab, 
     assert len(calls) == 4 and len(response._FITS) == response.FIT_MEMORY
     assert fit_response(*data[:3], moved) == other and len(calls) == 5
     assert fit_response(*data) is first and len(calls) == 5
+
+
+def test_a_start_that_replays_the_feedback_to_its_rounding_ends_the_search(lab, monkeypatch):
+    """A start whose fit replays the feedback to the counts' rounding skips the model's other
+    starts (no start can do better), and the answer is the one every start gives; through the
+    encoders' noise no fit is that close, and every start is tried."""
+    import scipy.optimize
+
+    from rss_pin.simulator import response
+
+    monkeypatch.setattr(response, "_FITS", response.OrderedDict())  # (fitted here, not remembered)
+    real, calls = scipy.optimize.least_squares, []
+    monkeypatch.setattr(scipy.optimize, "least_squares", lambda *a, **k: calls.append(1) or real(*a, **k))
+    truth = {"delay": 0.006, "servo_lag": 0.005}
+    clean = fit_response(*_probe(lab, **truth))
+    n_clean = len(calls)
+    monkeypatch.setattr(response, "EXACT_FIT", 0.0)  # every start, always
+    response._FITS.clear()
+    every = fit_response(*_probe(lab, **truth))
+    n_every = len(calls) - n_clean
+    assert n_clean < 0.8 * n_every
+    assert clean.model == every.model == "lag"
+    assert clean.delay == pytest.approx(every.delay, abs=1e-9)
+    np.testing.assert_allclose(clean.lag, every.lag, atol=1e-9)
+    monkeypatch.setattr(response, "EXACT_FIT", 2e-4)
+    before = len(calls)
+    fit_response(*_probe(lab, noise=True, **truth))
+    assert len(calls) - before == n_every  # (noisy: no fit is exact, every start is tried)

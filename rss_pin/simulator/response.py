@@ -45,6 +45,9 @@ PROBE_ACCELERATION = 0.4  # m/s^2 per component
 # s: long enough that a lag and a second order stand out of the drives' jitter (their signatures are
 # a fraction of a percent of the motion)
 PROBE_DURATION = 3.0
+# a fit whose residual's RMS is below this share of the motion's spread replays the feedback to
+# the encoders' rounding (1e-8 m in a probe of a few 1e-5 m spread): its further starts are skipped
+EXACT_FIT = 2e-4
 MAX_SAMPLES = 1000  # the fit's, at most (a probe at 250 Hz has about 875)
 # the fit's bounds: delay and lag [s], natural frequency [Hz], damping ratio
 BOUNDS = {"delay": (0.0, 0.5), "lag": (0.0, 0.1), "bandwidth": (2.0, 500.0), "damping_ratio": (0.15, 3.0)}
@@ -261,6 +264,7 @@ def _fit_axis(cmd_times, u, sample_times, y, fitted, delay, start, tol: float = 
     T, U, S = np.ascontiguousarray(cmd_times), np.ascontiguousarray(u), np.ascontiguousarray(sample_times)
     out = np.empty(len(S))
     target = y[fitted] / span
+    exact = n * EXACT_FIT ** 2  # a cost this low is a replay to the counts' rounding
 
     def residual(x, model):
         p = dict(zip(_CANDIDATES[model], x if delay is None else [delay, *x], strict=True))
@@ -283,6 +287,8 @@ def _fit_axis(cmd_times, u, sample_times, y, fitted, delay, start, tol: float = 
             cost = float(sol.fun @ sol.fun)
             if best is None or cost < best[0]:
                 best = (cost, sol.x, sol.fun)
+            if best[0] <= exact:  # (replayed to the encoders' rounding: no other start can do better)
+                break
         x = best[1] if delay is None else np.concatenate([[delay], best[1]])
         return best[0], x, best[2]
 
