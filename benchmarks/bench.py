@@ -346,7 +346,7 @@ def bench_controller_hook(n: int = 4000):
     nav = {"position_noise": 1e-3, "velocity_noise": 1e-4, "position_bias": [0.01, 0, 0], "latency": 0.008}
     thr = {"max_force": [20.0, 20.0, 20.0], "pwm_period": 0.04, "min_impulse": 0.01}
     d = Docking({"duration": 0.1, "navigation": nav, "thrusters": thr}, controller=control, calibrate=False)
-    loop = RunLoop(d, d._bodies(True))
+    loop = RunLoop(d, d.new_bodies(True))
     plain = ControlChain(control, "bench", {**d.config, "navigation": None, "thrusters": None}, d.dt)
     full = ControlChain(control, "bench", d.config, d.dt)
     W = {s: np.zeros(6) for s in ("chaser", "target")}

@@ -34,7 +34,7 @@ def test_station_holds_the_chaser_against_the_orbit_s_drift():
             "contact": {"gap": 0.05}}
     free = dock(base)
     d = Docking(base, prepare=False, calibrate=False)
-    b = d._bodies(False)
+    b = d.new_bodies(False)
     offset = (b["chaser"].c - b["target"].c).tolist()
     held = dock({**base, "controller": "station", "controller_args": {"offset": offset, "frequency": 0.5}})
     rel = {n: np.column_stack([g.column(f"chaser_{c}") - g.column(f"target_{c}") for c in "xyz"])
@@ -305,7 +305,7 @@ def test_the_ports_are_the_geometry_s_when_read_in_the_call_and_refused_after_it
 
     d = Docking({"duration": 0.1, "chaser": {"velocity": [0.05, 0.01, 0, 0.01, 0.02, 0.03]}}, controller=control,
                 calibrate=False, prepare=False)
-    loop = RunLoop(d, d._bodies(True))
+    loop = RunLoop(d, d.new_bodies(True))
     b, W = loop.bodies, {s: np.zeros(6) for s in ("chaser", "target")}
     chain = ControlChain(control, "test", {**d.config, "navigation": None, "thrusters": None}, d.dt)
     truth = ports_of(loop.geo, b["chaser"], b["target"])

@@ -400,7 +400,7 @@ def _first_tick_sensed():
 
     d = Docking({"duration": 0.1}, calibrate=False)
     lab = d.emulated_lab(0)
-    loop = RunLoop(d, d._bodies(True))
+    loop = RunLoop(d, d.new_bodies(True))
     d._prefill(lab, loop.runs, loop.prop)
     row = np.zeros(len(COLUMNS))
     loop.sense(lab.sample(0.0), 0.0, row)
@@ -589,7 +589,7 @@ def test_the_ideal_s_normal_restitution_is_the_1dof_one_at_the_effective_mass(of
     n = np.array(r["normal"])
     inv = 0.0
     for side, lever in (("chaser", r["lever_chaser"]), ("target", r["lever_target"])):
-        b = d._bodies(True)[side]
+        b = d.new_bodies(True)[side]
         I_L = b.R @ b.inertia @ b.R.T
         rn = np.cross(lever, n)
         inv += 1.0 / b.mass + rn @ np.linalg.solve(I_L, rn)
@@ -615,7 +615,7 @@ def test_an_off_centre_impact_follows_the_6dof_ideal(offset, truth, friction):
     for side in ("chaser", "target"):
         got, want = np.array(s["after"][side]), np.array(s["ideal_after"][side])
         assert np.abs(got[:3] - want[:3]).max() <= 0.02 * 0.05  # of the approach speed
-        b = d._bodies(True)[side]
+        b = d.new_bodies(True)[side]
         I_L = b.R @ b.inertia @ b.R.T  # (the rotation over the run is small: the momentum's error dominates)
         L_got, L_want = I_L @ got[3:], I_L @ want[3:]
         assert np.linalg.norm(L_got - L_want) <= 0.05 * np.linalg.norm(L_want)

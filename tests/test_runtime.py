@@ -811,7 +811,7 @@ def test_a_leg_beyond_its_effort_or_not_finite_is_a_hold_s_reason():
     from rss_pin.simulator.loop import RunLoop
 
     d = Docking({"duration": 1.0}, lab=load_lab(), prepare=False)
-    loop = RunLoop(d, d._bodies(False))
+    loop = RunLoop(d, d.new_bodies(False))
     rt = SimpleNamespace(loop=loop)
     for r in loop.runs.values():
         r.legs[:] = 0.5 * r.side.platform.leg_effort
@@ -842,7 +842,7 @@ def test_a_controller_that_fails_or_is_slow_is_a_hold_s_reason():
         return [500.0, 0, 0, 0, 0, 0], [0, 0, 1.0, 0, 0, 0]
 
     d = Docking({"duration": 1.0}, lab=load_lab(), prepare=False, controller=control)
-    loop = RunLoop(d, d._bodies(False))
+    loop = RunLoop(d, d.new_bodies(False))
     rt = SimpleNamespace(docking=d, loop=loop, dt=0.004, _thrust=None)
     W = {s: np.zeros(6) for s in ("chaser", "target")}
     launch = {s: np.full(6, 2.0) for s in ("chaser", "target")}

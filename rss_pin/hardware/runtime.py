@@ -518,7 +518,7 @@ class LabRuntime:
 
         def build():
             d.start_from({s: self.axes[s].q for s in SIDES})  # (where the touch starts: the platforms' joints)
-            runs = d._runs(d._bodies(False), d._compensators(), touch_strategy())
+            runs = d.new_runs(d.new_bodies(False), d.new_compensators(), touch_strategy())
             _history_at_rest(runs, t, self.dt)
             built["touch"] = CalibrationTouch(d, runs)
 
@@ -584,7 +584,7 @@ class LabRuntime:
         tare's biases reach its compensators at the run's start."""
         d = self.docking
         d.start_from(q)
-        self._prepared = ({s: np.array(q[s], float) for s in SIDES}, RunLoop(d, d._bodies(False)))
+        self._prepared = ({s: np.array(q[s], float) for s in SIDES}, RunLoop(d, d.new_bodies(False)))
 
     def _start_run(self, t: float) -> None:
         """The run from where the platforms stand: its loop (:meth:`_prepare_run`, built again if
@@ -625,7 +625,7 @@ class LabRuntime:
         c, dt = self.c, self.dt
         d = Docking({**c["docking"], "rate": c["rate"], "duration": 1.0}, lab=self.layout, prepare=False)
         d.acceleration, d.jerk = self.docking.acceleration, self.docking.jerk
-        loop = RunLoop(d, d._bodies(False))
+        loop = RunLoop(d, d.new_bodies(False))
         counts = {}
         for s in loop.runs:
             side = self.layout.side(s)

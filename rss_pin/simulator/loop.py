@@ -429,8 +429,17 @@ class Docking(Preparation):
         R = Rc.T @ T_0P.rotation
         return np.concatenate([[aux], leg_lengths(P, p, R)])
 
-    def _runs(self, bodies: dict, comps: dict, strategy=None) -> dict:
-        """Each side's loop parts (``strategy``: the allocation's, default the configured one)."""
+    def new_runs(self, bodies: dict, comps: dict, strategy=None) -> dict:
+        """Each side's loop parts, at rest where the docking starts (:attr:`aux0`, :attr:`offset0`).
+
+        Args:
+            bodies: Each side's :class:`~rss_pin.simulator.bodies.Body` (:meth:`new_bodies`).
+            comps: Each side's sensor compensator (:meth:`new_compensators`).
+            strategy: The allocation's strategy (default: the configured one).
+
+        Returns:
+            ``{side: _SideRun}``: its controller, commanded history and compensator.
+        """
         c = self.config
         runs = {}
         for s in SIDES:
@@ -446,7 +455,15 @@ class Docking(Preparation):
                 runs[s].align = np.asarray(align, float)
         return runs
 
-    def _bodies(self, moving: bool) -> dict:
+    def new_bodies(self, moving: bool) -> dict:
+        """The two spacecraft where the docking starts (:attr:`B0`).
+
+        Args:
+            moving: With their configured velocities (``False``: at rest).
+
+        Returns:
+            ``{side: Body}``.
+        """
         c = self.config
         out = {}
         for s in SIDES:
@@ -457,7 +474,12 @@ class Docking(Preparation):
             out[s] = b
         return out
 
-    def _compensators(self) -> dict:
+    def new_compensators(self) -> dict:
+        """Each side's compensation of its mounted hardware, with the tare's biases.
+
+        Returns:
+            ``{side: FastCompensator}``.
+        """
         return {s: FastCompensator(self.hardware[s], self.lab.side(s).platform.sensor_placement,
                                    self.bias[s][:3], self.bias[s][3:]) for s in SIDES}
 
@@ -566,7 +588,7 @@ class Docking(Preparation):
         duration = self.config["duration"] if duration is None else duration
         n = int(round(duration / dt))
         lab = self.emulated_lab(0)
-        loop = RunLoop(self, self._bodies(True))
+        loop = RunLoop(self, self.new_bodies(True))
         self._prefill(lab, loop.runs, loop.prop)
         data = np.zeros((n + 1, len(COLUMNS)))
         ticks = np.zeros(n)
@@ -722,7 +744,7 @@ class RunLoop:
         self.bodies = bodies
         self.bc, self.bt = bodies["chaser"], bodies["target"]
         self.prop = Propagator.of(c["orbit"], self.bt.c.copy())
-        self.runs = d._runs(bodies, d._compensators())
+        self.runs = d.new_runs(bodies, d.new_compensators())
         self.mu = self.bc.mass * self.bt.mass / (self.bc.mass + self.bt.mass)
         self.method = make_method(c["compensation"], d.estimator, d.dt, d.motion_delay, self.mu)
         self.learn = c["compensation"] in ("model", "damping")

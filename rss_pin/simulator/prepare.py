@@ -85,7 +85,7 @@ class Preparation:
             Each side's bias ``[f; tau]`` in its sensor's frame [N, N m] (also kept in ``bias``).
         """
         lab = self.emulated_lab(1)
-        runs = self._runs(self._bodies(False), self._compensators())
+        runs = self.new_runs(self.new_bodies(False), self.new_compensators())
         self._start_at_rest(lab, runs)
         acc = {s: np.zeros(6) for s in SIDES}
         for k in range(samples):
@@ -170,7 +170,7 @@ class Preparation:
                 ``accept_response`` is set.
         """
         lab = self.emulated_lab(4)
-        runs = self._runs(self._bodies(False), self._compensators())
+        runs = self.new_runs(self.new_bodies(False), self.new_compensators())
         self._start_at_rest(lab, runs)
         probe = Probe({n: self._joints_at(r.side, self.aux0[n], r.plate_target()) for n, r in runs.items()},
                       1.0 / self.dt, duration, self.config["seed"])
@@ -237,7 +237,7 @@ class Preparation:
                 limit, or did not end in 120 s.
         """
         lab = self.emulated_lab(3)
-        runs = self._runs(self._bodies(False), self._compensators(), touch_strategy())
+        runs = self.new_runs(self.new_bodies(False), self.new_compensators(), touch_strategy())
         self._start_at_rest(lab, runs)
         cal = CalibrationTouch(self, runs, **touch)
         t = 0.0
@@ -285,7 +285,7 @@ class Preparation:
             pushes the target (in {L}) at first touch.
         """
         dt = self.dt
-        a, b = (bodies := self._bodies(True))["chaser"], bodies["target"]
+        a, b = (bodies := self.new_bodies(True))["chaser"], bodies["target"]
         prop = Propagator.of(self.config["orbit"], b.c.copy())  # (the run's: the target's start)
         thrust = self.thrust() or {s: np.zeros(6) for s in SIDES}
         held, margin = None, 0
