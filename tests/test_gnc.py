@@ -319,3 +319,27 @@ def test_the_ports_are_the_geometry_s_when_read_in_the_call_and_refused_after_it
     with pytest.raises(RuntimeError, match="the ports' range read after the controller's call"):
         _ = kept[1][0].ports.range
     assert first.range == truth.range  # (what was read stays)
+
+
+def test_navigation_holds_the_attitude_between_its_samples():
+    # 50 Hz at 250 Hz, no latency, no attitude noise: the estimate is the truth of every fifth tick,
+    # held; its attitude was a view of the ring's row, which the next tick's truth overwrote
+    import pinocchio as pin
+
+    from rss_pin.simulator.bodies import Body
+    from rss_pin.simulator.gnc import Navigation
+
+    dt = 0.004
+    nav = Navigation(dt, rate=50.0, position_noise=1e-3)
+    bodies = {s: Body(500.0, np.diag([120.0, 150.0, 100.0])) for s in ("chaser", "target")}
+    sampled = None
+    for k in range(12):
+        for b in bodies.values():
+            b.R[:] = pin.rpy.rpyToMatrix(0.0, 0.0, 0.01 * k)
+            b.c[:] = [0.001 * k, 0.0, 0.0]
+        est = nav.observe(bodies)
+        if k % 5 == 0:
+            sampled = pin.rpy.rpyToMatrix(0.0, 0.0, 0.01 * k)
+        for s in bodies:
+            np.testing.assert_allclose(est[s].R, sampled, atol=1e-12)
+            assert abs(est[s].c[0] - 0.001 * (k - k % 5)) < 0.01  # (held too, with its noise)

@@ -431,6 +431,7 @@ class Navigation:
         self.lag = int(round(c["latency"] / dt))
         self.every = 1 if c["rate"] is None else int(round(1.0 / (c["rate"] * dt)))
         self.sigma = np.repeat([c["position_noise"], c["velocity_noise"], c["attitude_noise"], c["rate_noise"]], 3)
+        self.sigma_both = np.tile(self.sigma, 2)
         self.noisy = bool(self.sigma.any())
         self.attitude = c["attitude_noise"] > 0
         self.bias = np.concatenate([c["position_bias"], c["velocity_bias"], np.zeros(6)])
@@ -456,19 +457,27 @@ class Navigation:
         if self.out is None:
             self.out = {s: Body(b.mass, b.inertia, b.c, b.v, b.R) for s, b in bodies.items()}
             self.history = {s: np.empty((n, 18)) for s in bodies}
-        for s, b in bodies.items():  # (the truth of this tick, into the ring)
-            row = self.history[s][k % n]
-            row[:3], row[3:6], row[6:15], row[15:] = b.c, b.v, b.R.ravel(), b.omega()
+            self._att = np.empty(14)
+        (sa, a), (sb, b) = bodies.items()
+        # the truth of this tick, into the ring: [c, v, R, w], both angular velocities in one call
+        att = self._att
+        _k.log_attitudes(att, 0, a.R, a.L, a.inertia_inv, b.R, b.L, b.inertia_inv)
+        np.concatenate((a.c, a.v, a.R.ravel(), att[4:7]), out=self.history[sa][k % n])
+        np.concatenate((b.c, b.v, b.R.ravel(), att[11:14]), out=self.history[sb][k % n])
         if k % self.every:
             return self.out
         old = max(0, k - self.lag) % n  # (the oldest kept: lag ticks ago, or the first)
-        for s, est in self.out.items():
+        # (both sides' draws at once: the same numbers, in the same order, as one side's after the other)
+        noise = self.sigma_both * self.rng.standard_normal(24) if self.noisy else None
+        for i, (s, est) in enumerate(self.out.items()):
             x = self.history[s][old]
-            e = self.bias + (self.sigma * self.rng.standard_normal(12) if self.noisy else 0.0)
+            e = self.bias if noise is None else self.bias + noise[12 * i:12 * i + 12]
             R = x[6:15].reshape(3, 3)
-            est.R = np.ascontiguousarray(exp_so3(e[6:9]) @ R if self.attitude else R)
+            # (a copy: the ring's row is the truth of a later tick before the next sample is taken)
+            est.R = np.ascontiguousarray(exp_so3(e[6:9]) @ R) if self.attitude else R.copy()
             est.c = x[:3] + e[:3]
-            est.set_twist(np.concatenate([x[3:6] + e[3:6], x[15:] + e[9:]]))
+            est.v = x[3:6] + e[3:6]
+            est.L = est.R @ (est.inertia @ (est.R.T @ (x[15:] + e[9:])))
         return self.out
 
 
