@@ -716,3 +716,27 @@ def test_an_aux_slower_than_its_legs_under_jitter_leaves_the_contact_its_own():
     assert abs(s["restitution"] - d.ideal_restitution()) < 0.005
     assert s["impulse_apart"] < 0.02
     assert np.abs(np.diff(log.column("slide_aux"))).max() / d.dt < 0.05
+
+
+def test_the_move_between_the_splits_keeps_the_plate_still_within_the_drives_limits():
+    # lab run's way from the set-up's split (the hexapod at neutral) to the run's: a jerk-limited
+    # aux, the legs following it by the inverse kinematics of the plate where it is
+    from rss_pin.simulator.emulator import PlateFK
+
+    d = Docking({"rate": 250.0}, calibrate=False, prepare=False)
+    v, a, j = np.array([0.5] + [0.4] * 6), np.array([0.5] + [2.0] * 6), np.array([5.0] + [20.0] * 6)
+    path = d.split_path("chaser", d.dt, v, a, j)
+    side = d.lab.chaser
+    assert len(path) > 100
+    np.testing.assert_allclose(path[-1], d.start_joints("chaser"), atol=1e-12)
+    fk = PlateFK(side.platform)
+    for q in path[::25]:
+        B = side.T_L0 * fk(q) * side.T_PB
+        np.testing.assert_allclose(B.translation, d.B0["chaser"].translation, atol=1e-9)
+        np.testing.assert_allclose(B.rotation, d.B0["chaser"].rotation, atol=1e-9)
+    full = np.vstack([d.start_joints("chaser", run=False), path])
+    rate = np.diff(full, axis=0) / d.dt
+    assert (np.abs(rate) <= v * (1 + 1e-6)).all()
+    assert (np.abs(np.diff(rate, axis=0)) / d.dt <= a * 1.05).all()
+    assert np.abs(rate[-1]).max() < 1e-3  # (at rest at its end)
+    assert len(d.split_path("target", d.dt, v, a, j)) == 0  # (the target's aux mid-track: no way to go)

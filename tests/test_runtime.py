@@ -217,7 +217,9 @@ def test_contact_run_then_sigterm(lab, tmp_path):
     cpu = max(os.sched_getaffinity(0))
     cfg, log, rt = launch(lab, tmp_path, 30.0, cpus=[cpu])
     i = rt.wait_line("tared")
-    time.sleep(4.0)
+    # the launch, 2 s of approach, the contact: parted 3.2 s after the tare, and 6 s leave room
+    # for a run slowed by the test beside it (make test runs two lab tests at a time)
+    time.sleep(6.0)
     rt.signal(signal.SIGTERM)
     assert rt.wait() == 0, "\n".join(rt.lines)
     cols, meta, events, summary = read_run_log(log)

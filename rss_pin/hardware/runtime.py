@@ -174,6 +174,11 @@ class LabRuntime:
             self.docking.acceleration[s] = np.asarray(d["max_acceleration"])
             self.docking.jerk[s] = np.asarray(d["max_jerk"])
         self.fk = {s: PlateFK(self.layout.side(s).platform) for s in SIDES}
+        # the way from the set-up's split to the run's, the plates still (Docking.split_path): made
+        # here, before the schedule (600 ticks of inverse kinematics in a pause of it starved the
+        # emulated lab's sensors beside a busy core)
+        self.split_paths = {s: self.docking.split_path(s, self.dt, 0.5 * ax.vmax, 0.5 * ax.amax, 0.5 * ax.jmax)
+                            for s, ax in self.axes.items()}
         # how long before it arrives a sensor's reading of the contact stands for (its filter's group
         # delay): as configured (the sensors' mean), else half a period (the mean over one)
         told = [c["sensors"][self.axes[s].name]["filter_delay"] for s in SIDES]
@@ -329,17 +334,21 @@ class LabRuntime:
 
     # -- the run's phases ------------------------------------------------------------------------
     def _start_move(self) -> None:
-        """A jerk-limited move of both platforms to the docking run's start pose (or none)."""
+        """A jerk-limited move of both platforms to the docking's start pose (or none), the
+        hexapods at neutral; after the calibration touch, then on to where the run's allocation
+        rests, the plates still (:meth:`~rss_pin.simulator.loop.Docking.split_path`)."""
         from ruckig import InputParameter, OutputParameter, Ruckig
 
         d = self.docking
         self.moves = {}
+        # the hexapods at neutral for the set-up; back from the touch, then on to the split where
+        # the run's allocation rests (Docking.run_start) along a path that keeps the plate still (a
+        # move in joint space between the two swept it towards the target)
+        paths = self.split_paths if self.c["start"] == "docking" and self.calibrated else {}
         for s in SIDES:
             ax = self.axes[s]
+            then = paths.get(s, np.zeros((0, 7)))  # joints to follow, a tick each, once at the target
             if self.c["start"] == "docking":
-                # the hexapods at neutral, for the set-up and the run: a move to the split where the
-                # run's allocation rests (Docking.run_start) would have to keep the plate still, which a
-                # move in joint space does not (interpolated, its plate swept 0.6 m towards the target)
                 target = d.start_joints(s, run=False)
             else:
                 target = ax.q.copy()
@@ -351,21 +360,30 @@ class LabRuntime:
             # a gentle move: half the limits
             i.max_velocity = (0.5 * ax.vmax).tolist()
             i.max_acceleration, i.max_jerk = (0.5 * ax.amax).tolist(), (0.5 * ax.jmax).tolist()
-            self.moves[s] = [r, i, o, False, target]
+            self.moves[s] = [r, i, o, False, target, list(then)]
         self.mode = MOVE
         # where the move ends, the tare stays (a resume's move: its tick's time out of the schedule)
-        self._out_of_schedule(lambda: self._prepare_run({s: m[4] for s, m in self.moves.items()}))
+        self._out_of_schedule(lambda: self._prepare_run({s: m[5][-1] if m[5] else m[4]
+                                                         for s, m in self.moves.items()}))
 
     def _move_step(self, s: str) -> np.ndarray:
         from ruckig import Result
 
         m = self.moves[s]
-        r, i, o, done, target = m
+        r, i, o, done, target, then = m
         if done:
-            return target.copy()
+            return (then[-1] if then else target).copy()
+        if m[4] is None:  # (at the target: the path on, a tick each)
+            q = then.pop(0)
+            if not then:  # (its end: held from here)
+                m[3], m[5] = True, [q]
+            return q.copy()
         res = r.update(i, o)
         if res == Result.Finished:
-            m[3] = True
+            if then:
+                m[4] = None
+            else:
+                m[3] = True
             return target.copy()  # (ruckig's last position is the target to its precision: no jump)
         if res != Result.Working:
             raise LabFault(f"the move to the start pose: ruckig {res}")

@@ -320,6 +320,55 @@ class Docking(Preparation):
             self.offset0[s] = P.offset_from_pose(Rc.T @ (T.translation - o), Rc.T @ T.rotation)
             self.B0[s] = side.T_L0 * T * side.T_PB
 
+    def split_path(self, s: str, dt: float, velocity, acceleration, jerk) -> np.ndarray:
+        """A side's joints, tick by tick, from the set-up's split to the run's, the plate held still.
+
+        The aux follows a jerk-limited profile (ruckig) from :attr:`prepare_aux` to :attr:`run_start`'s
+        aux, and the legs follow it so that the plate stays where the spacecraft start. A move in
+        joint space between the two would not keep the plate still. The aux's limits are cut to what
+        the legs allow at the steepest ratio of their rates to the aux's on the way.
+
+        Args:
+            s: The side.
+            dt: The tick [s].
+            velocity: ``(7,)`` the axes' velocity limits to keep [m/s or rad/s].
+            acceleration: ``(7,)`` their acceleration limits.
+            jerk: ``(7,)`` their jerk limits.
+
+        Returns:
+            ``(n, 7)`` the joints after each tick, the last at the run's start, at rest (``(0, 7)``:
+            the splits are the same).
+        """
+        from ruckig import InputParameter, OutputParameter, Result, Ruckig
+
+        side = self.lab.side(s)
+        a0, a1 = self.prepare_aux[s], self.run_start[s][0]
+        if a0 == a1:
+            return np.zeros((0, 7))
+        T = side.T_L0.inverse() * self.B0[s] * side.T_PB.inverse()
+        grid = np.linspace(a0, a1, 41)
+        legs = np.array([self._joints_at(side, a, T)[1:] for a in grid])
+        slope = max(float(np.abs(np.diff(legs, axis=0) / np.diff(grid)[:, None]).max()), 1e-9)
+        v, a, j = (np.asarray(x, float) for x in (velocity, acceleration, jerk))
+        r, i, o = Ruckig(1, dt), InputParameter(1), OutputParameter(1)
+        i.current_position, i.current_velocity, i.current_acceleration = [a0], [0.0], [0.0]
+        i.target_position, i.target_velocity, i.target_acceleration = [a1], [0.0], [0.0]
+        i.max_velocity = [min(float(v[0]), float(v[1:].min()) / slope)]
+        # (the legs' acceleration has a term of the rate squared too: half of theirs for the aux's share)
+        i.max_acceleration = [min(float(a[0]), 0.5 * float(a[1:].min()) / slope)]
+        i.max_jerk = [min(float(j[0]), 0.5 * float(j[1:].min()) / slope)]
+        out = []
+        while True:
+            res = r.update(i, o)
+            if res not in (Result.Working, Result.Finished):
+                raise ConvergenceError("the move between the set-up's and the run's splits", 0, float("nan"),
+                                       f"ruckig {res}")
+            aux = a1 if res == Result.Finished else o.new_position[0]
+            out.append(self._joints_at(side, aux, T))
+            if res == Result.Finished:
+                return np.array(out)
+            o.pass_to_input(i)
+
     def start_run_split(self) -> None:
         """Put both sides' allocations where the run starts (:attr:`run_start`): the preparation's
         hexapods at neutral, the run's where its allocation rests."""
