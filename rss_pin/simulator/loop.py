@@ -64,7 +64,7 @@ ALIGN_MIN = 1e-4
 # m: a lab probe this far clear of the face (and two ticks of its motion) passes the spacecraft no
 # sensed wrench under the model compensation: it touches nothing
 FREE_GAP = 0.001
-# the allocation's rest before the docking (Docking._settle): the aux rate below which it rests
+# the allocation's rest before the docking (Docking._settled): the aux rate below which it rests
 # [m/s or rad/s], over how many ticks running, and at most how long it is given [s]
 SETTLE_RATE, SETTLE_TICKS, SETTLE_TIME = 1e-5, 25, 30.0
 
@@ -277,6 +277,7 @@ class Docking(Preparation):
         # where the run starts: the preparation (the tare, the probe, the touch) keeps the hexapods
         # at neutral, with all their reach; the run starts where its allocation rests
         self.prepare_aux = dict(self.aux0)  # each side's aux for the set-up, its hexapod at neutral
+        self._start_B = dict(self.B0)  # (the docking's start, whatever start_from starts a phase from)
         self.run_start = {s: self._settled(s) for s in SIDES}
         for s in SIDES:
             self._check_followable(s)
@@ -345,7 +346,7 @@ class Docking(Preparation):
         a0, a1 = self.prepare_aux[s], self.run_start[s][0]
         if a0 == a1:
             return np.zeros((0, 7))
-        T = side.T_L0.inverse() * self.B0[s] * side.T_PB.inverse()
+        T = side.T_L0.inverse() * self._start_B[s] * side.T_PB.inverse()
         grid = np.linspace(a0, a1, 41)
         legs = np.array([self._joints_at(side, a, T)[1:] for a in grid])
         slope = max(float(np.abs(np.diff(legs, axis=0) / np.diff(grid)[:, None]).max()), 1e-9)
@@ -392,7 +393,7 @@ class Docking(Preparation):
         """
         side = self.lab.side(s)
         aux = self.run_start[s][0] if run else self.prepare_aux[s]
-        return self._joints_at(side, aux, side.T_L0.inverse() * self.B0[s] * side.T_PB.inverse())
+        return self._joints_at(side, aux, side.T_L0.inverse() * self._start_B[s] * side.T_PB.inverse())
 
     def _check_followable(self, s: str) -> None:
         """Refuse a spacecraft's configured velocity that its platform cannot follow even at the
