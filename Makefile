@@ -30,13 +30,15 @@ demo: $(STAMP)
 # then the ones that do (marked serial: lab runs, the emulated lab, the SpaceMouse, the run log's
 # writer, the browser's), two at a time: a lab run keeps a third of a core busy and mostly waits
 # on its clock, so two of them leave each other their deadlines (the browser's, which render in
-# software, never beside each other); the exit code is a failure if either part failed
+# software, never beside each other); last those marked alone (a run pinned to a core, whose
+# figures a neighbour's load moves), one by one; the exit code is a failure if any part failed
 test: $(STAMP)
 	$(BIN)/ruff check rss_pin solvers tests benchmarks docs
 	$(MAKE) docs
 	$(BIN)/python -m pytest -q -n 2 --dist loadfile -m "not serial" --durations=25; shared=$$?; \
-	$(BIN)/python -m pytest -q -n 2 --dist loadgroup -m serial --durations=25; alone=$$?; \
-	exit $$(( shared || alone ))
+	$(BIN)/python -m pytest -q -n 2 --dist loadgroup -m "serial and not alone" --durations=25; paired=$$?; \
+	$(BIN)/python -m pytest -q -m alone; alone=$$?; \
+	exit $$(( shared || paired || alone ))
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench.py --json bench.json --readme README.md --details docs/benchmarks.md

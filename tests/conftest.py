@@ -21,7 +21,7 @@ REALTIME_RERUNS = 1
 @pytest.hookimpl(tryfirst=True)  # (before ``-m`` selects by marker: a realtime test is serial too)
 def pytest_collection_modifyitems(config, items):
     for item in items:
-        if item.get_closest_marker("realtime") is not None:
+        if item.get_closest_marker("realtime") is not None or item.get_closest_marker("alone") is not None:
             item.add_marker(pytest.mark.flaky(reruns=REALTIME_RERUNS, reruns_delay=2))
             item.add_marker(pytest.mark.serial)
         if "browser" in getattr(item, "fixturenames", ()):  # chromium renders in software: beside two

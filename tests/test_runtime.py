@@ -210,6 +210,7 @@ def test_the_run_receives_no_bias_of_the_tared_sensors(lab, tmp_path):
 
 
 @pytest.mark.realtime
+@pytest.mark.alone  # (pinned to a core, its passivity's e <= 1 to 1e-4: a neighbour's load moved it to 1.0005)
 def test_contact_run_then_sigterm(lab, tmp_path):
     """A docking over the network: the spacecraft launch, touch and part; SIGTERM while they move
     stops both platforms within their limits and closes the log. The loop runs on the CPU it was
@@ -217,9 +218,7 @@ def test_contact_run_then_sigterm(lab, tmp_path):
     cpu = max(os.sched_getaffinity(0))
     cfg, log, rt = launch(lab, tmp_path, 30.0, cpus=[cpu])
     i = rt.wait_line("tared")
-    # the launch, 2 s of approach, the contact: parted 3.2 s after the tare, and 6 s leave room
-    # for a run slowed by the test beside it (make test runs two lab tests at a time)
-    time.sleep(6.0)
+    time.sleep(4.0)  # (the launch, 2 s of approach, the contact: parted 3.2 s after the tare)
     rt.signal(signal.SIGTERM)
     assert rt.wait() == 0, "\n".join(rt.lines)
     cols, meta, events, summary = read_run_log(log)
