@@ -177,8 +177,10 @@ class LabRuntime:
         # the way from the set-up's split to the run's, the plates still (Docking.split_path): made
         # here, before the schedule (600 ticks of inverse kinematics in a pause of it starved the
         # emulated lab's sensors beside a busy core)
+        # (only a set-up that makes the touch moves back to the start and on along them)
+        touches = c["start"] == "docking" and c["docking"]["compensation"] in LEARNS
         self.split_paths = {s: self.docking.split_path(s, self.dt, 0.5 * ax.vmax, 0.5 * ax.amax, 0.5 * ax.jmax)
-                            for s, ax in self.axes.items()}
+                            for s, ax in self.axes.items()} if touches else {}
         # how long before it arrives a sensor's reading of the contact stands for (its filter's group
         # delay): as configured (the sensors' mean), else half a period (the mean over one)
         told = [c["sensors"][self.axes[s].name]["filter_delay"] for s in SIDES]
@@ -344,7 +346,7 @@ class LabRuntime:
         # the hexapods at neutral for the set-up; back from the touch, then on to the split where
         # the run's allocation rests (Docking.run_start) along a path that keeps the plate still (a
         # move in joint space between the two swept it towards the target)
-        paths = self.split_paths if self.c["start"] == "docking" and self.calibrated else {}
+        paths = self.split_paths if self.calibrated else {}
         for s in SIDES:
             ax = self.axes[s]
             then = paths.get(s, np.zeros((0, 7)))  # joints to follow, a tick each, once at the target

@@ -346,7 +346,7 @@ class Docking(Preparation):
         a0, a1 = self.prepare_aux[s], self.run_start[s][0]
         if a0 == a1:
             return np.zeros((0, 7))
-        T = side.T_L0.inverse() * self._start_B[s] * side.T_PB.inverse()
+        T = self._start_plate(s)
         grid = np.linspace(a0, a1, 41)
         legs = np.array([self._joints_at(side, a, T)[1:] for a in grid])
         slope = max(float(np.abs(np.diff(legs, axis=0) / np.diff(grid)[:, None]).max()), 1e-9)
@@ -391,9 +391,13 @@ class Docking(Preparation):
         Returns:
             ``[aux, l1..l6]`` [m or rad, m].
         """
-        side = self.lab.side(s)
         aux = self.run_start[s][0] if run else self.prepare_aux[s]
-        return self._joints_at(side, aux, side.T_L0.inverse() * self._start_B[s] * side.T_PB.inverse())
+        return self._joints_at(self.lab.side(s), aux, self._start_plate(s))
+
+    def _start_plate(self, s: str) -> pin.SE3:
+        """``T_0P`` that puts a side's spacecraft where the docking starts."""
+        side = self.lab.side(s)
+        return side.T_L0.inverse() * self._start_B[s] * side.T_PB.inverse()
 
     def _check_followable(self, s: str) -> None:
         """Refuse a spacecraft's configured velocity that its platform cannot follow even at the
